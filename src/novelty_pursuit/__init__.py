@@ -1,0 +1,18 @@
+"""novelty-pursuit: efficient exploration by novelty-pursuit (Li & Chen).
+
+Importing the package registers the mazes with gymnasium
+(``gymnasium.make("NoveltyPursuit/EmptyRoom-v0")``).
+"""
+
+from novelty_pursuit.envs import make_env, make_vector_env
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.evaluate import evaluate
+from novelty_pursuit.learners import ACER, ACERConfig
+from novelty_pursuit.train import TrainConfig, TrainResult, train
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ACER", "ACERConfig", "NoveltyPursuitError", "TrainConfig", "TrainResult",
+    "evaluate", "make_env", "make_vector_env", "train",
+]

@@ -1,0 +1,132 @@
+"""Rollout collection and ACER's trajectory replay.
+
+A rollout is a flat dict of NumPy arrays with leading dims ``[N envs, T steps]``
+(``[N, T+1]`` for observations); nested observation keys are spelt ``"obs/image"``,
+``"final_obs/position"``. Flat dicts let the replay buffer store any extra field a method
+adds (a goal, an intrinsic reward) without knowing about it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from gymnasium.vector import VectorEnv
+
+Rollout = dict[str, np.ndarray]
+# Given the batched observation, return (actions [N], behaviour probabilities mu [N, A]).
+ActFn = Callable[[dict[str, np.ndarray]], tuple[np.ndarray, np.ndarray]]
+
+
+def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One draw per row of ``probs`` by inverse CDF (one uniform per row, no Python loop)."""
+    cdf = np.cumsum(probs, axis=1)
+    u = rng.random(probs.shape[0])[:, None] * cdf[:, -1:]
+    return np.minimum((cdf <= u).sum(axis=1), probs.shape[1] - 1)
+
+
+@dataclass
+class Episode:
+    step: int  # environment steps taken by the whole run when the episode ended
+    env_index: int
+    episode_return: float
+    episode_length: int
+
+
+class RolloutCollector:
+    """Steps a vector env for T steps at a time, keeping observations across calls."""
+
+    def __init__(self, envs: VectorEnv, rollout_length: int, seed: int):
+        self.envs = envs
+        self.rollout_length = rollout_length
+        self.num_envs = envs.num_envs
+        self.obs, _ = envs.reset(seed=seed)
+        self.env_steps = 0
+        self._returns = np.zeros(self.num_envs)
+        self._lengths = np.zeros(self.num_envs, dtype=np.int64)
+        n_actions = int(envs.single_action_space.n)
+        n, t = self.num_envs, rollout_length
+        self._buffers: Rollout = {
+            "actions": np.zeros((n, t), np.int64),
+            "rewards": np.zeros((n, t), np.float32),
+            "behaviour_probs": np.zeros((n, t, n_actions), np.float32),
+            "terminated": np.zeros((n, t), bool),
+            "truncated": np.zeros((n, t), bool),
+        }
+        for key, value in self.obs.items():
+            self._buffers[f"obs/{key}"] = np.zeros((n, t + 1, *value.shape[1:]), value.dtype)
+            self._buffers[f"final_obs/{key}"] = np.zeros((n, t, *value.shape[1:]), value.dtype)
+
+    def collect(self, act: ActFn) -> tuple[Rollout, list[Episode]]:
+        """One rollout under ``act``; returns it (fresh arrays) and the episodes that ended."""
+        buf = {k: np.zeros_like(v) for k, v in self._buffers.items()}
+        episodes: list[Episode] = []
+        for t in range(self.rollout_length):
+            for key, value in self.obs.items():
+                buf[f"obs/{key}"][:, t] = value
+            actions, mu = act(self.obs)
+            self.obs, rewards, terminated, truncated, info = self.envs.step(actions)
+            self.env_steps += self.num_envs
+            buf["actions"][:, t] = actions
+            buf["behaviour_probs"][:, t] = mu
+            buf["rewards"][:, t] = rewards
+            buf["terminated"][:, t] = terminated
+            buf["truncated"][:, t] = truncated
+            self._returns += rewards
+            self._lengths += 1
+            for i in np.flatnonzero(terminated | truncated):
+                if truncated[i]:
+                    for key, value in info["final_obs"][i].items():
+                        buf[f"final_obs/{key}"][i, t] = value
+                episodes.append(Episode(self.env_steps, int(i), float(self._returns[i]), int(self._lengths[i])))
+                self._returns[i] = 0.0
+                self._lengths[i] = 0
+        for key, value in self.obs.items():
+            buf[f"obs/{key}"][:, self.rollout_length] = value
+        return buf, episodes
+
+
+class TrajectoryReplay:
+    """ACER's replay (as in baselines): a ring of whole rollouts; a sample takes, for each
+    env index, that env's trajectory from a uniformly drawn stored rollout."""
+
+    def __init__(self, capacity_transitions: int, example: Rollout):
+        n, t = example["actions"].shape
+        self.capacity = max(1, capacity_transitions // (n * t))
+        self.transitions_per_rollout = n * t
+        self._storage = {k: np.zeros((self.capacity, *v.shape), v.dtype) for k, v in example.items()}
+        self._next = 0
+        self._size = 0
+
+    @property
+    def num_transitions(self) -> int:
+        return self._size * self.transitions_per_rollout
+
+    def add(self, rollout: Rollout) -> None:
+        for key, store in self._storage.items():
+            store[self._next] = rollout[key]
+        self._next = (self._next + 1) % self.capacity
+        self._size = min(self._size + 1, self.capacity)
+
+    def sample(self, rng: np.random.Generator) -> Rollout:
+        if self._size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        n = next(iter(self._storage.values())).shape[1]
+        slots = rng.integers(0, self._size, size=n)
+        envs = np.arange(n)
+        return {k: store[slots, envs] for k, store in self._storage.items()}
+
+
+def rollout_to_torch(rollout: Rollout) -> dict:
+    """Nest ``obs/*`` and ``final_obs/*`` into dicts of tensors, as ``ACER.update`` reads them."""
+    batch: dict = {"obs": {}, "final_obs": {}}
+    for key, value in rollout.items():
+        tensor = torch.from_numpy(value)
+        head, _, tail = key.partition("/")
+        if tail:
+            batch[head][tail] = tensor
+        else:
+            batch[key] = tensor
+    return batch

@@ -1,0 +1,39 @@
+"""Checkpoints: the run's config plus tensors, loaded with ``weights_only=True`` (no pickled
+code runs on load); anything else at the path is reported as one error line."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import torch
+
+from novelty_pursuit.errors import NoveltyPursuitError
+
+FORMAT = "novelty-pursuit-checkpoint"
+VERSION = 1
+
+
+def save_checkpoint(path: Path, config: dict, step: int, learner_state: dict) -> None:
+    """Write atomically: a crash mid-save leaves the previous file intact."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save({"format": FORMAT, "version": VERSION, "config": config, "step": step, **learner_state}, tmp)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise NoveltyPursuitError(f"checkpoint {path} does not exist")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for a truncated or foreign file
+        raise NoveltyPursuitError(f"checkpoint {path} is corrupted or not a checkpoint ({type(exc).__name__})") from None
+    if not isinstance(state, dict) or state.get("format") != FORMAT:
+        raise NoveltyPursuitError(f"{path} is not a novelty-pursuit checkpoint")
+    if state.get("version") != VERSION:
+        raise NoveltyPursuitError(f"checkpoint {path} has version {state.get('version')}, expected {VERSION}")
+    for key in ("config", "step", "model"):
+        if key not in state:
+            raise NoveltyPursuitError(f"checkpoint {path} is incomplete: no {key!r}")
+    return state

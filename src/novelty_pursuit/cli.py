@@ -1,0 +1,124 @@
+"""``novelty-pursuit``: a thin command line over the library.
+
+Every subcommand parses its options into the library's config dataclasses and calls one
+library function. Bad input ends in one line on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+import typing
+
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.train import METHODS, TrainConfig
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (argparse prints the usage block too)."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _add_dataclass_options(group, cls, skip: tuple[str, ...] = ()) -> None:
+    """One ``--option`` per field of ``cls``: the field's help text, type and default."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.name in skip or dataclasses.is_dataclass(hints[f.name]):
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        kind = hints[f.name]
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        help_text = f"{f.metadata.get('help', '')} (default: {default})"
+        if kind is bool:
+            group.add_argument(flag, action=argparse.BooleanOptionalAction, default=default, help=help_text)
+        else:
+            base = next((t for t in typing.get_args(kind) if t is not type(None)), kind)
+            group.add_argument(flag, type=base, default=default, help=help_text, metavar=base.__name__.upper())
+
+
+def _dataclass_from_args(cls, args: argparse.Namespace):
+    names = {f.name for f in dataclasses.fields(cls)}
+    return cls(**{k: v for k, v in vars(args).items() if k in names})
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="novelty-pursuit", description="Efficient exploration by novelty-pursuit (Li & Chen).")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    train = commands.add_parser("train", help="train a policy and write its results",
+                                description="Train a policy with ACER (Table 3 defaults) and write "
+                                            "config.json, metrics.csv, TensorBoard events, checkpoints "
+                                            "and learning_curve.png to --out.")
+    run = train.add_argument_group("run")
+    _add_dataclass_options(run, TrainConfig)
+    run.add_argument("--out", required=True, help="output folder (created; must be empty unless --force)")
+    run.add_argument("--force", action="store_true", help="overwrite the results of an earlier run in --out")
+    run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_dataclass_options(train.add_argument_group("ACER (Table 3; baselines' ACER where the paper is silent)"),
+                           ACERConfig)
+
+    evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
+    evaluate.add_argument("--checkpoint", required=True, help="a .pt file from a run's checkpoints/ folder")
+    evaluate.add_argument("--episodes", type=int, default=10, help="episodes to run (default: 10)")
+    evaluate.add_argument("--seed", type=int, default=0, help="seed of the envs and action sampling (default: 0)")
+    evaluate.add_argument("--greedy", action="store_true", help="take the most probable action instead of sampling")
+
+    commands.add_parser("envs", help="list the environments with their sizes and step limits")
+    return parser
+
+
+def _cmd_train(args: argparse.Namespace) -> None:
+    from novelty_pursuit.train import train
+
+    config = _dataclass_from_args(TrainConfig, args)
+    config.acer = _dataclass_from_args(ACERConfig, args)
+    start = time.perf_counter()
+    result = train(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    wall = time.perf_counter() - start
+    reached = sum(e.episode_return > 0 for e in result.episodes)
+    print(f"{result.config.method} on {result.config.env}: {result.steps} steps in {wall:.0f} s "
+          f"({result.steps / wall:.0f} steps/s); {len(result.episodes)} episodes, {reached} reached the exit; "
+          f"mean return of the last 20: {result.final_return():+.3f}; results in {result.out_dir}")
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> None:
+    from novelty_pursuit.evaluate import evaluate
+
+    result = evaluate(args.checkpoint, episodes=args.episodes, seed=args.seed, greedy=args.greedy)
+    policy = "greedy" if result.greedy else "sampled"
+    print(f"return {result.mean:+.3f} ± {result.std:.3f} over {len(result.returns)} episodes "
+          f"({policy} policy, checkpoint at step {result.checkpoint_step})")
+
+
+def _cmd_envs(args: argparse.Namespace) -> None:
+    from novelty_pursuit.envs import describe_envs
+
+    print(f"{'name':<12} {'gymnasium id':<30} {'size':<6} {'cells':>5} {'max steps':>9} {'max entropy':>11}  summary")
+    for row in describe_envs():
+        print(f"{row['name']:<12} {row['gym_id']:<30} {row['size']:<6} {row['reachable_cells']:>5} "
+              f"{row['max_steps']:>9} {row['max_entropy']:>11.3f}  {row['summary']}")
+    print("maze:PATH    NoveltyPursuit/Maze-v0         any ASCII layout file ('#' wall, '.' floor, 'S' start, "
+          "'G' exit); --max-episode-steps, default 500")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _build_parser().parse_args(argv)
+    handlers = {"train": _cmd_train, "evaluate": _cmd_evaluate, "envs": _cmd_envs}
+    try:
+        handlers[args.command](args)
+    except NoveltyPursuitError as exc:
+        print(f"novelty-pursuit: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("novelty-pursuit: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

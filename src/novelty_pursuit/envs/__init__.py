@@ -1,0 +1,115 @@
+"""Environment names, gymnasium registration and vectorised construction.
+
+Names the CLI accepts: the paper's mazes (``empty-room``, ``four-rooms``) and
+``maze:PATH`` for any ASCII layout file (see ``layout.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gymnasium as gym
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+from novelty_pursuit.envs.layout import LAYOUT_DIR, Layout, LayoutError, load_layout, parse_layout
+from novelty_pursuit.envs.maze import MazeAction, MazeEnv
+from novelty_pursuit.errors import NoveltyPursuitError
+
+# A custom maze has no step limit in the paper; 500 is Four Rooms' (A.3).
+DEFAULT_MAZE_MAX_STEPS = 500
+
+
+@dataclass(frozen=True)
+class MazeSpec:
+    name: str
+    gym_id: str
+    layout_file: str
+    max_steps: int  # A.3: 190 for Empty Room, 500 for Four Rooms
+    summary: str
+
+
+PAPER_MAZES = {
+    "empty-room": MazeSpec(
+        "empty-room", "NoveltyPursuit/EmptyRoom-v0", "empty-room.txt", 190,
+        "17x17 open room, start top-left, exit bottom-right (Section 5, A.3)",
+    ),
+    "four-rooms": MazeSpec(
+        "four-rooms", "NoveltyPursuit/FourRooms-v0", "four-rooms.txt", 500,
+        "17x17 four rooms joined by four doors, start top-left, exit bottom-right (A.3)",
+    ),
+}
+
+for _spec in PAPER_MAZES.values():
+    if _spec.gym_id not in gym.registry:
+        gym.register(
+            _spec.gym_id,
+            entry_point="novelty_pursuit.envs.maze:MazeEnv",
+            kwargs={"layout": str(LAYOUT_DIR / _spec.layout_file), "max_steps": _spec.max_steps},
+        )
+if "NoveltyPursuit/Maze-v0" not in gym.registry:
+    gym.register("NoveltyPursuit/Maze-v0", entry_point="novelty_pursuit.envs.maze:MazeEnv")
+
+
+def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
+    """The layout and step limit behind an environment name; unknown names are an error."""
+    if env in PAPER_MAZES:
+        spec = PAPER_MAZES[env]
+        layout = load_layout(LAYOUT_DIR / spec.layout_file)
+        limit = spec.max_steps
+    elif env.startswith("maze:"):
+        layout = load_layout(env[len("maze:"):])
+        limit = DEFAULT_MAZE_MAX_STEPS
+    else:
+        known = ", ".join([*PAPER_MAZES, "maze:PATH"])
+        raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known}")
+    if max_steps is not None:
+        if max_steps <= 0:
+            raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
+        limit = max_steps
+    return layout, limit
+
+
+def make_env(env: str, max_steps: int | None = None, render_mode: str | None = None) -> MazeEnv:
+    """One environment by CLI name (``empty-room``, ``four-rooms`` or ``maze:PATH``)."""
+    layout, limit = resolve_maze(env, max_steps)
+    return MazeEnv(layout, max_steps=limit, render_mode=render_mode)
+
+
+def make_vector_env(env: str, num_envs: int, max_steps: int | None = None) -> SyncVectorEnv:
+    """``num_envs`` copies stepped together (the paper uses 4, Table 3).
+
+    SAME_STEP autoreset: a finished env is reset inside ``step``; its last observation is in
+    ``info["final_obs"]``, which ACER needs to bootstrap through a time-limit truncation.
+    """
+    layout, limit = resolve_maze(env, max_steps)
+    return SyncVectorEnv(
+        [lambda: MazeEnv(layout, max_steps=limit) for _ in range(num_envs)],
+        autoreset_mode=AutoresetMode.SAME_STEP,
+    )
+
+
+def describe_envs() -> list[dict]:
+    """Rows for ``novelty-pursuit envs``: size, reachable cells, step limit, maximum entropy."""
+    rows = []
+    for spec in PAPER_MAZES.values():
+        layout = load_layout(LAYOUT_DIR / spec.layout_file)
+        cells = len(layout.reachable_cells())
+        rows.append(
+            {
+                "name": spec.name,
+                "gym_id": spec.gym_id,
+                "size": f"{layout.width - 2}x{layout.height - 2}",
+                "reachable_cells": cells,
+                "max_steps": spec.max_steps,
+                "max_entropy": math.log(cells),
+                "summary": spec.summary,
+            }
+        )
+    return rows
+
+
+__all__ = [
+    "PAPER_MAZES", "Layout", "LayoutError", "MazeAction", "MazeEnv", "describe_envs",
+    "load_layout", "make_env", "make_vector_env", "parse_layout", "resolve_maze",
+]

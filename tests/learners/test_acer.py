@@ -1,0 +1,140 @@
+"""Each piece of ACER's loss against a small case computed by hand."""
+
+import numpy as np
+import pytest
+import torch
+
+from novelty_pursuit.buffers import rollout_to_torch
+from novelty_pursuit.learners.acer import (
+    ACER, ACERConfig, policy_objective, retrace_targets, trust_region_projection,
+)
+from novelty_pursuit.networks import MazeNet
+
+
+def t(values, dtype=torch.float32):
+    return torch.tensor(values, dtype=dtype)
+
+
+def test_retrace_over_a_trajectory_with_a_terminal_step():
+    # gamma 0.5; the episode terminates at t = 1, so step 0's target ends there and step 2
+    # bootstraps from V(s_3) = 4.
+    rewards, q_taken = t([[1.0, 2.0, 3.0]]), t([[1.0, 2.0, 1.0]])
+    values, rho_bar = t([[0.5, 1.0, 1.5, 4.0]]), t([[1.0, 0.5, 1.0]])
+    ends = t([[False, True, False]], torch.bool)
+    q_ret = retrace_targets(rewards, q_taken, values, rho_bar, ends, torch.zeros(1, 3), gamma=0.5)
+    # t=2: 3 + 0.5*4 = 5.  t=1: 2 (terminal).  t=0: 1 + 0.5*(0.5*(2 - 2) + 1.0) = 1.5.
+    assert q_ret.tolist() == [[1.5, 2.0, 5.0]]
+
+
+def test_retrace_weights_the_correction_by_rho_bar():
+    rewards, q_taken = t([[0.0, 1.0]]), t([[0.0, 3.0]])
+    values, ends = t([[0.0, 2.0, 10.0]]), t([[False, False]], torch.bool)
+    q_ret = retrace_targets(rewards, q_taken, values, t([[1.0, 0.25]]), ends, torch.zeros(1, 2), gamma=0.5)
+    # t=1: 1 + 0.5*10 = 6.  t=0: 0 + 0.5*(0.25*(6 - 3) + 2) = 1.375.
+    assert q_ret.tolist() == [[1.375, 6.0]]
+
+
+def test_retrace_bootstraps_from_the_final_observation_after_truncation():
+    rewards, q_taken = t([[1.0, 2.0, 3.0]]), t([[1.0, 2.0, 1.0]])
+    values, rho_bar = t([[0.5, 1.0, 1.5, 4.0]]), t([[1.0, 0.5, 1.0]])
+    ends = t([[False, True, False]], torch.bool)
+    end_values = t([[0.0, 3.0, 0.0]])  # V(final obs) of the truncated episode
+    q_ret = retrace_targets(rewards, q_taken, values, rho_bar, ends, end_values, gamma=0.5)
+    # t=1: 2 + 0.5*3 = 3.5.  t=0: 1 + 0.5*(0.5*(3.5 - 2) + 1) = 1.875.
+    assert q_ret.tolist() == [[1.875, 3.5, 5.0]]
+
+
+def test_truncated_importance_weight_and_bias_correction():
+    # Two actions; pi = (0.5, 0.5), mu = (0.04, 0.96): rho = (12.5, 0.5208).
+    probs = t([[0.5, 0.5]]).requires_grad_(True)
+    mu, actions = t([[0.04, 0.96]]), torch.tensor([0])
+    q, q_ret = t([[2.0, 0.0]]), t([3.0])  # V = 1, so Q_ret - V = 2 and Q - V = (1, -1)
+    loss, parts = policy_objective(probs, mu, actions, q, q_ret, truncation_c=10.0, entropy_coef=0.0)
+    log_half = np.log(0.5 + 1e-6)
+    # loss_f = -min(10, 12.5) * 2 * log pi(a0) = -20 log 0.5
+    assert parts["loss_f"].item() == pytest.approx(-20 * log_half, rel=1e-5)
+    # loss_bc: only a0 has rho > c: [1 - 10/12.5]_+ * pi(a0) * (Q(a0) - V) = 0.2 * 0.5 * 1
+    assert parts["loss_bc"].item() == pytest.approx(-0.1 * log_half, rel=1e-4)
+    (grad,) = torch.autograd.grad(loss, probs)
+    # d/dpi(a0) = -(20 + 0.1) / pi(a0); a1 has no weight (rho < c, not the taken action).
+    assert grad[0, 0].item() == pytest.approx(-20.1 / 0.5, rel=1e-4)
+    assert grad[0, 1].item() == pytest.approx(0.0, abs=1e-6)
+
+
+def test_no_truncation_when_rho_is_below_c():
+    probs = t([[0.5, 0.5]])
+    _, parts = policy_objective(probs, t([[0.25, 0.75]]), torch.tensor([0]), t([[2.0, 0.0]]), t([3.0]), 10.0, 0.0)
+    # rho(a0) = 2: weight 2, and no bias correction.
+    assert parts["loss_f"].item() == pytest.approx(-2 * 2 * np.log(0.5 + 1e-6), rel=1e-5)
+    assert parts["loss_bc"].item() == pytest.approx(0.0, abs=1e-9)
+
+
+def test_entropy_term_of_the_objective():
+    probs = t([[0.25, 0.75]])
+    loss, parts = policy_objective(probs, probs, torch.tensor([0]), t([[1.0, 1.0]]), t([1.0]), 10.0, 0.1)
+    entropy = -(0.25 * np.log(0.25) + 0.75 * np.log(0.75))
+    assert parts["entropy"].item() == pytest.approx(entropy, rel=1e-4)
+    assert loss.item() == pytest.approx(-0.1 * entropy, rel=1e-4)  # zero advantage
+
+
+def test_trust_region_leaves_a_small_step_alone():
+    g, k = t([[2.0, 0.0]]), t([[-1.0, -1.0]])
+    assert torch.equal(trust_region_projection(g, k, delta=1.0), g)  # k.g = -2 <= delta
+
+
+def test_trust_region_projects_onto_the_constraint():
+    g, k = t([[-2.0, -1.0]]), t([[-1.0, -1.0]])
+    projected = trust_region_projection(g, k, delta=1.0)
+    # k.g = 3 > 1: g - (3 - 1)/2 * k = (-1, 0), and then k.g' = delta exactly.
+    assert projected[0].tolist() == pytest.approx([-1.0, 0.0], abs=1e-5)
+    assert (projected * k).sum().item() == pytest.approx(1.0, abs=1e-5)
+
+
+def _bandit_batch(n=4, steps=5, rewarded_action=2):
+    """One-state batches: the rewarded action earns 1, the others 0, all episodes 1 step long."""
+    rng = np.random.default_rng(0)
+    actions = rng.integers(0, 4, size=(n, steps))
+    return {
+        "obs/image": np.ones((n, steps + 1, 7, 7, 3), np.uint8),
+        "obs/position": np.ones((n, steps + 1, 2), np.int64),
+        "final_obs/image": np.zeros((n, steps, 7, 7, 3), np.uint8),
+        "final_obs/position": np.zeros((n, steps, 2), np.int64),
+        "actions": actions,
+        "rewards": (actions == rewarded_action).astype(np.float32),
+        "behaviour_probs": np.full((n, steps, 4), 0.25, np.float32),
+        "terminated": np.ones((n, steps), bool),
+        "truncated": np.zeros((n, steps), bool),
+    }
+
+
+@pytest.mark.parametrize("trust_region", [True, False])
+def test_updates_move_the_policy_and_q_towards_the_rewarded_action(trust_region):
+    torch.manual_seed(0)
+    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(entropy_coef=0.01, trust_region=trust_region))
+    batch = rollout_to_torch(_bandit_batch())
+    obs = {k: v[:1, 0] for k, v in batch["obs"].items()}
+    before = acer.action_probs(obs)[0, 2].item()
+    for _ in range(60):
+        acer.update(batch, learning_rate=1e-3)
+    assert acer.action_probs(obs)[0, 2].item() > max(0.5, before + 0.2)
+    q = acer.model(obs)[1][0]
+    assert q.argmax().item() == 2 and q[2].item() == pytest.approx(1.0, abs=0.2)
+
+
+def test_average_network_follows_the_model_by_polyak_averaging():
+    torch.manual_seed(0)
+    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(average_decay=0.9))
+    before = [p.clone() for p in acer.average_model.parameters()]
+    acer.update(rollout_to_torch(_bandit_batch()), learning_rate=1e-3)
+    for old, avg, new in zip(before, acer.average_model.parameters(), acer.model.parameters()):
+        assert torch.allclose(avg, 0.9 * old + 0.1 * new, atol=1e-6)
+    assert not any(p.requires_grad for p in acer.average_model.parameters())
+
+
+def test_config_rejects_bad_numbers():
+    from novelty_pursuit.errors import NoveltyPursuitError
+
+    for bad in ({"gamma": 1.0}, {"num_envs": 0}, {"learning_rate": -1.0}, {"lr_schedule": "cosine"},
+                {"replay_ratio": -1.0}):
+        with pytest.raises(NoveltyPursuitError):
+            ACERConfig(**bad).validate()
