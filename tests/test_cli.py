@@ -1,0 +1,139 @@
+"""The command line: each bad input is one stderr line, exit 2, and leaves the disk as it was."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from novelty_pursuit.cli import main
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
+    return subprocess.run([sys.executable, "-m", "novelty_pursuit.cli", *args], capture_output=True, text=True,
+                          env=env, timeout=300)
+
+
+def assert_one_line_error(proc: subprocess.CompletedProcess, *words: str) -> None:
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+def tree(path):
+    return sorted((p.relative_to(path).as_posix(), p.stat().st_size) for p in path.rglob("*"))
+
+
+TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "--no-progress")
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (("--env", "nowhere"), ("unknown environment", "nowhere")),
+        (("--method", "magic"), ("unknown method", "magic")),
+        (("--steps", "0"), ("steps must be positive",)),
+        (("--steps", "-5"), ("steps must be positive",)),
+        (("--steps", "ten"), ("invalid int value",)),
+        (("--gamma", "1.5"), ("gamma",)),
+        (("--env", "maze:/no/such/file.txt"), ("/no/such/file.txt",)),
+    ],
+)
+def test_train_bad_input(tmp_path, args, words):
+    out = tmp_path / "out"
+    assert_one_line_error(run_cli("train", "--out", str(out), *args), *words)
+    assert not out.exists()
+
+
+def test_malformed_layout_names_file_and_line(tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("#####\n#S.G#\n#.x.#\n#####\n")
+    assert_one_line_error(run_cli("train", "--env", f"maze:{bad}", "--out", str(tmp_path / "o")),
+                          "bad.txt", "line 3")
+
+
+def test_out_under_a_regular_file_is_unwritable(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("keep me")
+    assert_one_line_error(run_cli("train", "--out", str(blocker / "run"), *TINY), "cannot write", str(blocker))
+    assert blocker.read_text() == "keep me"
+
+
+def test_out_is_a_file(tmp_path):
+    target = tmp_path / "file"
+    target.write_text("keep me")
+    assert_one_line_error(run_cli("train", "--out", str(target), *TINY), "not a folder")
+    assert target.read_text() == "keep me"
+
+
+def test_non_empty_out_needs_force_and_force_keeps_foreign_files(tmp_path, corridor):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    (out / "metrics.csv").write_text("old results")
+    before = tree(out)
+    assert_one_line_error(run_cli("train", "--env", corridor, "--out", str(out), *TINY), "not empty", "--force")
+    assert tree(out) == before
+    assert main(["train", "--env", corridor, "--out", str(out), "--force", *TINY]) == 0
+    assert (out / "notes.txt").read_text() == "mine"
+    assert (out / "metrics.csv").read_text().startswith("step,episode_return,episode_length")
+
+
+def test_train_then_evaluate(tmp_path, corridor, capsys):
+    out = tmp_path / "run"
+    assert main(["train", "--env", corridor, "--out", str(out), "--seed", "2", *TINY]) == 0
+    summary = capsys.readouterr().out
+    assert "160 steps" in summary and str(out) in summary
+    for name in ("config.json", "metrics.csv", "learning_curve.png", "tensorboard", "checkpoints/final.pt"):
+        assert (out / name).exists(), name
+    assert main(["evaluate", "--checkpoint", str(out / "checkpoints" / "final.pt"), "--episodes", "3"]) == 0
+    line = capsys.readouterr().out
+    assert "±" in line and "over 3 episodes" in line
+
+
+@pytest.mark.parametrize("content", [b"", b"not a checkpoint at all", b"PK\x03\x04garbage"])
+def test_corrupted_checkpoint(tmp_path, content):
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(content)
+    assert_one_line_error(run_cli("evaluate", "--checkpoint", str(bad)), str(bad))
+    assert bad.read_bytes() == content
+
+
+def test_foreign_torch_file_is_not_a_checkpoint(tmp_path):
+    import torch
+
+    path = tmp_path / "weights.pt"
+    torch.save({"weight": torch.zeros(2)}, path)
+    assert_one_line_error(run_cli("evaluate", "--checkpoint", str(path)), "not a novelty-pursuit checkpoint")
+
+
+def test_missing_checkpoint(tmp_path):
+    assert_one_line_error(run_cli("evaluate", "--checkpoint", str(tmp_path / "none.pt")), "does not exist")
+
+
+def test_evaluate_bad_episodes(tmp_path):
+    assert_one_line_error(run_cli("evaluate", "--checkpoint", str(tmp_path / "x.pt"), "--episodes", "0"),
+                          "episodes must be positive")
+
+
+def test_envs_lists_the_paper_mazes(capsys):
+    assert main(["envs"]) == 0
+    out = capsys.readouterr().out
+    assert "empty-room" in out and "289" in out and "190" in out and "5.666" in out
+    assert "four-rooms" in out and "500" in out and "maze:PATH" in out
+
+
+@pytest.mark.parametrize("command", ["train", "evaluate", "envs"])
+def test_help(command):
+    proc = run_cli(command, "--help")
+    assert proc.returncode == 0 and "usage" in proc.stdout
+
+
+def test_train_help_shows_paper_defaults():
+    text = run_cli("train", "--help").stdout
+    for default in ("0.0007", "0.95", "0.1", "(default: 20)", "(default: 4)"):
+        assert default in text, default
