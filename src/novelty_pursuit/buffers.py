@@ -16,8 +16,12 @@ import torch
 from gymnasium.vector import VectorEnv
 
 Rollout = dict[str, np.ndarray]
-# Given the batched observation, return (actions [N], behaviour probabilities mu [N, A]).
-ActFn = Callable[[dict[str, np.ndarray]], tuple[np.ndarray, np.ndarray]]
+# Given the batched observation, return (actions [N], behaviour probabilities mu [N, A]),
+# optionally with a dict of extra per-step fields [N, ...] (a goal) stored as "key" [N, T, ...].
+ActFn = Callable[[dict[str, np.ndarray]], tuple]
+# Called after each vector step with (next obs, terminated, truncated, final obs of ended
+# episodes as a dict of [N, ...] arrays, valid where an episode ended).
+StepHook = Callable[[dict[str, np.ndarray], np.ndarray, np.ndarray, dict[str, np.ndarray]], None]
 
 
 def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -59,14 +63,23 @@ class RolloutCollector:
             self._buffers[f"obs/{key}"] = np.zeros((n, t + 1, *value.shape[1:]), value.dtype)
             self._buffers[f"final_obs/{key}"] = np.zeros((n, t, *value.shape[1:]), value.dtype)
 
-    def collect(self, act: ActFn) -> tuple[Rollout, list[Episode]]:
-        """One rollout under ``act``; returns it (fresh arrays) and the episodes that ended."""
+    def collect(self, act: ActFn, after_step: StepHook | None = None) -> tuple[Rollout, list[Episode]]:
+        """One rollout under ``act``; returns it (fresh arrays) and the episodes that ended.
+
+        ``final_obs/*`` holds the last observation of every episode that ended at a step
+        (terminated or truncated); elsewhere it is zero.
+        """
         buf = {k: np.zeros_like(v) for k, v in self._buffers.items()}
         episodes: list[Episode] = []
         for t in range(self.rollout_length):
             for key, value in self.obs.items():
                 buf[f"obs/{key}"][:, t] = value
-            actions, mu = act(self.obs)
+            actions, mu, *more = act(self.obs)
+            for key, value in (more[0] if more else {}).items():
+                if key not in buf:
+                    buf[key] = np.zeros((self.num_envs, self.rollout_length, *np.shape(value)[1:]),
+                                        np.asarray(value).dtype)
+                buf[key][:, t] = value
             self.obs, rewards, terminated, truncated, info = self.envs.step(actions)
             self.env_steps += self.num_envs
             buf["actions"][:, t] = actions
@@ -76,10 +89,14 @@ class RolloutCollector:
             buf["truncated"][:, t] = truncated
             self._returns += rewards
             self._lengths += 1
-            for i in np.flatnonzero(terminated | truncated):
-                if truncated[i]:
-                    for key, value in info["final_obs"][i].items():
-                        buf[f"final_obs/{key}"][i, t] = value
+            ended = np.flatnonzero(terminated | truncated)
+            for i in ended:
+                for key, value in info["final_obs"][i].items():
+                    buf[f"final_obs/{key}"][i, t] = value
+            if after_step is not None:
+                after_step(self.obs, terminated, truncated, {k[len("final_obs/"):]: v[:, t] for k, v in buf.items()
+                                                             if k.startswith("final_obs/")})
+            for i in ended:
                 episodes.append(Episode(self.env_steps, int(i), float(self._returns[i]), int(self._lengths[i])))
                 self._returns[i] = 0.0
                 self._lengths[i] = 0
@@ -111,12 +128,47 @@ class TrajectoryReplay:
         self._size = min(self._size + 1, self.capacity)
 
     def sample(self, rng: np.random.Generator) -> Rollout:
+        return self._gather(self._draw_slots(rng))
+
+    def _draw_slots(self, rng: np.random.Generator) -> np.ndarray:
         if self._size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         n = next(iter(self._storage.values())).shape[1]
-        slots = rng.integers(0, self._size, size=n)
-        envs = np.arange(n)
+        return rng.integers(0, self._size, size=n)
+
+    def _gather(self, slots: np.ndarray) -> Rollout:
+        envs = np.arange(len(slots))
         return {k: store[slots, envs] for k, store in self._storage.items()}
+
+    def sample_timeline(self, rng: np.random.Generator, keys: tuple[str, ...],
+                        future_rollouts: int) -> tuple[Rollout, dict[str, np.ndarray], np.ndarray]:
+        """A replay sample plus, for each env, the ``keys`` of the rollouts stored after it
+        (up to ``future_rollouts`` of them) joined into one timeline ``[N, (1 + F) * T, ...]``,
+        and a mask of which timeline steps exist (the newest stored rollout ends it). Rollouts of one env index in consecutive ring
+        slots are consecutive in time, so the future of a segment is the next slots'."""
+        slots = self._draw_slots(rng)
+        newest = (self._next - 1) % self.capacity
+        ahead = (newest - slots) % self.capacity  # how many stored rollouts follow each slot
+        offsets = np.arange(future_rollouts + 1)
+        later = (slots[:, None] + offsets[None, :]) % self.capacity  # [N, 1 + F]
+        exists = offsets[None, :] <= ahead[:, None]
+        envs = np.arange(len(slots))[:, None]
+        t = next(iter(self._storage.values())).shape[2]
+        timeline = {}
+        for key in keys:
+            store = self._storage[key]
+            values = store[later, envs]  # [N, 1 + F, T, ...]
+            timeline[key] = values.reshape(len(slots), -1, *values.shape[3:])
+        valid = np.repeat(exists, t, axis=1)
+        return self._gather(slots), timeline, valid
+
+
+def next_values(rollout: Rollout, key: str) -> np.ndarray:
+    """``key`` of the observation after each step ``[N, T, ...]``: the next observation, or
+    the final one where an episode ended (the next stored one is already the reset's)."""
+    obs, final = rollout[f"obs/{key}"][:, 1:], rollout[f"final_obs/{key}"]
+    ended = rollout["terminated"] | rollout["truncated"]
+    return np.where(ended.reshape(*ended.shape, *([1] * (obs.ndim - 2))), final, obs)
 
 
 def rollout_to_torch(rollout: Rollout) -> dict:

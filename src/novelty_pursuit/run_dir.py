@@ -16,8 +16,9 @@ RUN_ARTIFACTS = ("config.json", "metrics.csv", "learning_curve.png", "checkpoint
 METRIC_FIELDS = ("step", "episode_return", "episode_length")
 
 
-def prepare_out_dir(path: str | Path, force: bool = False) -> Path:
-    """Create ``path`` or accept it if empty; a non-empty one needs ``force``.
+def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str, ...] = RUN_ARTIFACTS) -> Path:
+    """Create ``path`` or accept it if empty; a non-empty one needs ``force``, which removes
+    exactly the ``artifacts`` a run writes there and nothing else.
 
     Raises :class:`NoveltyPursuitError` (nothing on disk changed) if the folder cannot be
     created or written, or holds files and ``force`` is off.
@@ -36,7 +37,7 @@ def prepare_out_dir(path: str | Path, force: bool = False) -> Path:
     except OSError as exc:
         raise NoveltyPursuitError(f"cannot write to output folder {path}: {exc.strerror or exc}") from None
     if force:
-        for name in RUN_ARTIFACTS:
+        for name in artifacts:
             target = path / name
             if target.is_dir():
                 shutil.rmtree(target)

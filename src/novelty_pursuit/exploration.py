@@ -1,0 +1,415 @@
+"""Exploration runs (Algorithm 1, Section 5.1): novelty-pursuit, its oracles and the baselines,
+measured by the entropy of the positions the exploring policy visits.
+
+A method is composed of parts:
+- a novelty estimator (``novelty.py``): RND, or true counts for the counts oracle;
+- goal selection from the priority queue (``goal_queue.py``);
+- a goal reacher: the goal-conditioned ACER policy pi_g(s, g), or the shortest-path
+  planner for the planning oracle (``planner.py``);
+- after the goal is reached, uniform random actions until the episode ends.
+The baselines are ``random`` (uniform actions; RND and the queue run alongside, without
+acting, so the run can draw Figure 7 as the paper did from random data) and ``bonus``
+(ACER on the environment reward plus the normalised RND bonus).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from novelty_pursuit.buffers import RolloutCollector, TrajectoryReplay, next_values, rollout_to_torch, sample_categorical
+from novelty_pursuit.envs import make_vector_env, resolve_maze
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.goal_queue import NoveltyQueue
+from novelty_pursuit.goal_rewards import DISTANCES, GOAL_REWARDS, goal_distance, goal_rewards, her_relabel
+from novelty_pursuit.learners.acer import ACER, ACERConfig
+from novelty_pursuit.measure import max_entropy, plot_visit_heatmap, visit_entropy
+from novelty_pursuit.networks import MazeNet
+from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
+from novelty_pursuit.planner import ShortestPathPlanner
+from novelty_pursuit.run_dir import prepare_out_dir, write_json
+
+EXPLORE_METHODS = (
+    "random", "bonus", "novelty-pursuit", "novelty-pursuit-planning-oracle",
+    "novelty-pursuit-counts-oracle", "novelty-pursuit-oracles",
+)
+# Table 3: total steps. A custom maze gets Empty Room's budget.
+PAPER_STEPS = {"empty-room": 200_000, "four-rooms": 500_000}
+DEFAULT_STEPS = 200_000
+EXPLORE_ARTIFACTS = ("result.json", "visits.csv", "visits.png", "config.json")
+
+
+@dataclass
+class NoveltyPursuitConfig:
+    """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/exploration.md)."""
+
+    goal_reward: str = field(default="shaping", metadata={
+        "help": "pi_g's goal reward: " + ", ".join(GOAL_REWARDS) + " (A.5 uses shaping, Eq. 3)"})
+    queue_size: int = field(default=100, metadata={"help": "priority queue capacity (Table 3)"})
+    temperature: float = field(default=0.5, metadata={
+        "help": "softmax temperature over the queue's standardised novelty (footnote 4)"})
+    goal_epsilon: float = field(default=1.0, metadata={"help": "success when d(ag, g) < epsilon (a cell)"})
+    goal_distance: str = field(default="l1", metadata={"help": "d(ag, g): " + ", ".join(DISTANCES)})
+    env_reward_weight: float = field(default=1.0, metadata={"help": "weight of env reward in pi_g's reward (A.5)"})
+    her_relabel_prob: float = field(default=0.8, metadata={
+        "help": "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)"})
+    rnd_learning_rate: float = field(default=5e-4, metadata={"help": "RND predictor Adam learning rate (A.5)"})
+    bonus_coef: float = field(default=0.1, metadata={"help": "bonus method: weight beta of the RND bonus (A.5)"})
+
+    def validate(self) -> None:
+        if self.goal_reward not in GOAL_REWARDS:
+            raise NoveltyPursuitError(f"unknown goal reward {self.goal_reward!r}; known: {', '.join(GOAL_REWARDS)}")
+        if self.goal_distance not in DISTANCES:
+            raise NoveltyPursuitError(f"unknown goal distance {self.goal_distance!r}; known: {', '.join(DISTANCES)}")
+        for name in ("queue_size", "temperature", "goal_epsilon", "rnd_learning_rate"):
+            if not getattr(self, name) > 0:
+                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
+        if not 0 <= self.her_relabel_prob <= 1:
+            raise NoveltyPursuitError(f"her-relabel-prob must lie in [0, 1], got {self.her_relabel_prob}")
+        for name in ("env_reward_weight", "bonus_coef"):
+            if getattr(self, name) < 0:
+                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be non-negative, got {getattr(self, name)}")
+
+
+@dataclass
+class ExploreConfig:
+    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
+    method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
+    steps: int | None = field(default=None, metadata={
+        "help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms)"})
+    seed: int = field(default=0, metadata={"help": "seed of networks, sampling and envs"})
+    max_episode_steps: int | None = field(default=None, metadata={
+        "help": "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms)"})
+    torch_threads: int = field(default=1, metadata={"help": "PyTorch CPU threads"})
+    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
+    acer: ACERConfig = field(default_factory=ACERConfig)
+
+    def resolved(self) -> ExploreConfig:
+        self.validate()
+        steps = self.steps if self.steps is not None else PAPER_STEPS.get(self.env, DEFAULT_STEPS)
+        return dataclasses.replace(self, steps=steps)
+
+    def validate(self) -> None:
+        if self.method not in EXPLORE_METHODS:
+            raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(EXPLORE_METHODS)}")
+        resolve_maze(self.env, self.max_episode_steps)
+        if self.steps is not None and self.steps <= 0:
+            raise NoveltyPursuitError(f"steps must be positive, got {self.steps}")
+        if self.torch_threads <= 0:
+            raise NoveltyPursuitError(f"torch-threads must be positive, got {self.torch_threads}")
+        self.pursuit.validate()
+        self.acer.validate()
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class ExplorationResult:
+    config: ExploreConfig
+    visits: np.ndarray  # [height, width] visit counts of the exploring policy's states
+    reachable: np.ndarray  # [height, width] bool
+    queue_goals: np.ndarray | None  # the queue's cells at the end (estimated boundary)
+    goal_attempts: int
+    goal_successes: int
+    wall_time: float
+
+    @property
+    def entropy(self) -> float:
+        return visit_entropy(self.visits)
+
+    @property
+    def max_entropy(self) -> float:
+        return max_entropy(int(self.reachable.sum()))
+
+    def summary(self) -> dict:
+        return {
+            "env": self.config.env, "method": self.config.method, "seed": self.config.seed,
+            "steps": int(self.visits.sum()), "entropy": self.entropy, "max_entropy": self.max_entropy,
+            "visited_cells": int((self.visits > 0).sum()), "reachable_cells": int(self.reachable.sum()),
+            "goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes,
+            "wall_time_s": round(self.wall_time, 2),
+        }
+
+
+# --- parts ---------------------------------------------------------------------------------
+
+
+class GoalPursuit:
+    """Per-env goal state of Algorithm 1: pursue the episode's goal with ``reach``, then act
+    uniformly at random once it is reached (or while there is no goal yet)."""
+
+    def __init__(self, num_envs: int, n_actions: int, queue: NoveltyQueue, reach, epsilon: float, metric: str,
+                 rng: np.random.Generator):
+        self.queue, self.reach, self.rng = queue, reach, rng
+        self.epsilon, self.metric, self.n_actions = epsilon, metric, n_actions
+        self.goals = np.zeros((num_envs, 2), np.int64)
+        self.pursuing = np.zeros(num_envs, bool)
+        self.attempts = 0
+        self.successes = 0
+
+    def new_goal(self, i: int) -> None:
+        if len(self.queue):
+            self.goals[i] = self.queue.sample(self.rng)
+            self.pursuing[i] = True
+            self.attempts += 1
+        else:
+            self.pursuing[i] = False
+
+    def act(self, obs: dict[str, np.ndarray]):
+        probs = np.full((len(self.goals), self.n_actions), 1.0 / self.n_actions)
+        if self.pursuing.any():
+            probs[self.pursuing] = self.reach({k: v[self.pursuing] for k, v in obs.items()},
+                                              self.goals[self.pursuing])
+        actions = sample_categorical(probs, self.rng)
+        return actions, probs, {"goal": self.goals.copy(), "pursuing": self.pursuing.copy()}
+
+    def after_step(self, obs, terminated, truncated, final_obs) -> None:
+        ended = terminated | truncated
+        position = np.where(ended[:, None], final_obs["position"], obs["position"])
+        reached = self.pursuing & (goal_distance(position, self.goals, self.metric) < self.epsilon)
+        self.successes += int(reached.sum())
+        self.pursuing &= ~reached
+        for i in np.flatnonzero(ended):
+            self.new_goal(i)
+
+
+class GoalConditionedLearner:
+    """pi_g(s, g): ACER with the goal as an extra input (Section 4.2), learning from its
+    rollouts and from replay with the goal reward plus the weighted environment reward."""
+
+    def __init__(self, envs, config: ExploreConfig, rng: np.random.Generator):
+        obs_space = envs.single_observation_space
+        self.cfg, self.p = config.acer, config.pursuit
+        self.acer = ACER(MazeNet(int(envs.single_action_space.n), float(obs_space["position"].high.max()),
+                                 goal_conditioned=True), config.acer)
+        self.rng = rng
+        self.replay: TrajectoryReplay | None = None
+        # a replayed segment's goal may come from this many later rollouts (an episode's length)
+        limit = resolve_maze(config.env, config.max_episode_steps)[1]
+        self.future_rollouts = math.ceil(limit / config.acer.rollout_length)
+
+    def policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
+        batch = {k: torch.as_tensor(v) for k, v in obs.items()}
+        batch["goal"] = torch.as_tensor(goals)
+        return self.acer.action_probs(batch).numpy()
+
+    def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
+        """ACER's batch for pi_g under ``goals`` ``[N, T, 2]``: rewards recomputed from the
+        stored positions, and reaching the goal ends pi_g's episode."""
+        achieved = rollout["obs/position"][:, :-1]
+        reward, reached = goal_rewards(self.p.goal_reward, achieved, next_values(rollout, "position"), goals,
+                                       self.p.goal_epsilon, self.p.goal_distance)
+        batch = {
+            "obs/image": rollout["obs/image"], "obs/position": rollout["obs/position"],
+            "obs/goal": np.concatenate([goals, goals[:, -1:]], axis=1),
+            "final_obs/image": rollout["final_obs/image"], "final_obs/position": rollout["final_obs/position"],
+            "final_obs/goal": goals,
+            "actions": rollout["actions"], "behaviour_probs": rollout["behaviour_probs"],
+            "rewards": (reward + self.p.env_reward_weight * rollout["rewards"]).astype(np.float32),
+            "terminated": rollout["terminated"] | reached,
+            "truncated": rollout["truncated"] & ~reached,
+        }
+        return rollout_to_torch(batch)
+
+    def learn(self, rollout: dict[str, np.ndarray], lr: float, replay_rng: np.random.Generator) -> dict:
+        rollout = {**rollout, "next_position": next_values(rollout, "position")}  # HER reads it from replay
+        stats = self.acer.update(self.goal_batch(rollout, rollout["goal"]), lr)
+        if self.replay is None:
+            self.replay = TrajectoryReplay(self.cfg.buffer_size, rollout)
+        self.replay.add(rollout)
+        if self.cfg.replay_ratio > 0 and self.replay.num_transitions >= self.cfg.replay_start:
+            for _ in range(replay_rng.poisson(self.cfg.replay_ratio)):
+                self.acer.update(self.goal_batch(*self._replayed(replay_rng)), lr)
+        return stats
+
+    def _replayed(self, rng: np.random.Generator) -> tuple[dict, np.ndarray]:
+        if self.p.goal_reward != "her":
+            sample = self.replay.sample(rng)
+            return sample, sample["goal"]
+        sample, timeline, valid = self.replay.sample_timeline(
+            rng, ("next_position", "terminated", "truncated"), self.future_rollouts)
+        ended = timeline["terminated"] | timeline["truncated"]
+        goals = her_relabel(sample["goal"], timeline["next_position"], ended, valid, sample["actions"].shape[1],
+                            self.p.her_relabel_prob, rng)
+        return sample, goals
+
+
+class ShortestPathReacher:
+    """The planning oracle as a goal reacher: a one-hot behaviour distribution on a
+    shortest-path action."""
+
+    def __init__(self, layout, n_actions: int):
+        self.planner = ShortestPathPlanner(layout)
+        self.n_actions = n_actions
+
+    def __call__(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
+        actions = self.planner.actions(obs["position"], obs["direction"], goals)
+        return np.eye(self.n_actions)[actions]
+
+
+class IntrinsicRewardNormaliser:
+    """RND's normalisation of the bonus: divide by a running standard deviation of the
+    discounted intrinsic return, accumulated without episode boundaries (non-episodic)."""
+
+    def __init__(self, num_envs: int, gamma: float):
+        self.gamma = gamma
+        self.returns = np.zeros(num_envs)
+        self.stats = RunningMeanStd(())
+
+    def __call__(self, bonus: np.ndarray) -> np.ndarray:  # bonus [N, T]
+        discounted = np.empty_like(bonus)
+        for t in range(bonus.shape[1]):
+            self.returns = self.returns * self.gamma + bonus[:, t]
+            discounted[:, t] = self.returns
+        self.stats.update(discounted.reshape(-1))
+        return bonus / np.sqrt(self.stats.var + 1e-8)
+
+
+# --- the run -------------------------------------------------------------------------------
+
+
+def _flat_states(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The states s_t of a rollout (not the bootstrap one), flattened to ``[N*T, ...]``."""
+    return {k[len("obs/"):]: v[:, :-1].reshape(-1, *v.shape[2:]) for k, v in rollout.items()
+            if k.startswith("obs/") and k != "obs/direction"}
+
+
+def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: bool = False,
+            progress: bool = True) -> ExplorationResult:
+    """Run ``config.method`` for ``config.steps`` environment steps and measure its visits.
+
+    With ``out_dir``, writes ``config.json``, ``result.json``, ``visits.csv`` (x, y, count)
+    and ``visits.png`` (Figure 7's heatmap).
+    """
+    config = config.resolved()
+    out = prepare_out_dir(out_dir, force, EXPLORE_ARTIFACTS) if out_dir is not None else None
+    cfg, p, method = config.acer, config.pursuit, config.method
+    torch.set_num_threads(config.torch_threads)
+    torch.manual_seed(config.seed)
+    act_rng = np.random.default_rng([config.seed, 1])
+    replay_rng = np.random.default_rng([config.seed, 2])
+    start = time.perf_counter()
+
+    layout, _ = resolve_maze(config.env, config.max_episode_steps)
+    envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
+    n_actions = int(envs.single_action_space.n)
+    collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
+    visits = np.zeros(layout.walls.shape, np.int64)
+
+    counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
+    planning_oracle = method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles")
+    uses_queue = method not in ("bonus",)
+    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else RND(config.seed, p.rnd_learning_rate)
+    queue = NoveltyQueue(p.queue_size, p.temperature) if uses_queue else None
+
+    learner = acer = None
+    bonus_norm = None
+    pursuit: GoalPursuit | None = None
+    if method == "random":
+        uniform = np.full((cfg.num_envs, n_actions), 1.0 / n_actions)
+        act = lambda obs: (sample_categorical(uniform, act_rng), uniform)  # noqa: E731
+        after_step = None
+    elif method == "bonus":
+        from novelty_pursuit.train import build_model, obs_to_torch
+
+        acer = ACER(build_model(envs), cfg)
+        bonus_norm = IntrinsicRewardNormaliser(cfg.num_envs, cfg.gamma)
+        replay: TrajectoryReplay | None = None
+
+        def act(obs):
+            probs = acer.action_probs(obs_to_torch(obs)).numpy()
+            return sample_categorical(probs, act_rng), probs
+
+        after_step = None
+    else:
+        if planning_oracle:
+            reach = ShortestPathReacher(layout, n_actions)
+        else:
+            learner = GoalConditionedLearner(envs, config, replay_rng)
+            reach = learner.policy
+        pursuit = GoalPursuit(cfg.num_envs, n_actions, queue, reach, p.goal_epsilon, p.goal_distance, act_rng)
+        act, after_step = pursuit.act, pursuit.after_step
+
+    recent = deque(maxlen=20)
+    bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
+               desc=f"{method} {config.env}")
+    try:
+        while collector.env_steps < config.steps:
+            rollout, finished = collector.collect(act, after_step)
+            positions = rollout["obs/position"][:, :-1].reshape(-1, 2)
+            np.add.at(visits, (positions[:, 1], positions[:, 0]), 1)
+            lr_progress = collector.env_steps / config.steps
+
+            if method == "bonus":
+                nxt = {k: next_values(rollout, k).reshape(-1, *rollout[f"obs/{k}"].shape[2:])
+                       for k in ("image", "position")}
+                bonus = estimator.novelty(nxt).reshape(rollout["rewards"].shape)
+                estimator.update(nxt)
+                rollout["rewards"] = (rollout["rewards"] + p.bonus_coef * bonus_norm(bonus)).astype(np.float32)
+                lr = acer.learning_rate_at(lr_progress)
+                acer.update(rollout_to_torch(rollout), lr)
+                if replay is None:
+                    replay = TrajectoryReplay(cfg.buffer_size, rollout)
+                replay.add(rollout)
+                if cfg.replay_ratio > 0 and replay.num_transitions >= cfg.replay_start:
+                    for _ in range(replay_rng.poisson(cfg.replay_ratio)):
+                        acer.update(rollout_to_torch(replay.sample(replay_rng)), lr)
+            else:
+                # Algorithm 1, lines 84-88: score the fresh states, queue the novel ones,
+                # then train the predictor on them (once). Queued errors are refreshed first
+                # so that old and new errors come from the same predictor.
+                states = _flat_states(rollout)
+                queue.refresh(estimator.novelty)
+                queue.push(states["position"], estimator.novelty(states), states)
+                estimator.update(states)
+                if pursuit is not None and pursuit.attempts == 0:
+                    for i in range(cfg.num_envs):  # the first goals, once the queue holds random states
+                        pursuit.new_goal(i)
+                if learner is not None and rollout["pursuing"].any():
+                    learner.learn(rollout, learner.acer.learning_rate_at(lr_progress), replay_rng)
+
+            recent.extend(e.episode_return for e in finished)
+            bar.update(collector.env_steps - bar.n)
+            bar.set_postfix(entropy=f"{visit_entropy(visits):.3f}",
+                            recent_return=f"{np.mean(recent):+.3f}" if recent else "n/a", refresh=False)
+    finally:
+        bar.close()
+        envs.close()
+
+    reachable = np.zeros(layout.walls.shape, bool)
+    for x, y in layout.reachable_cells():
+        reachable[y, x] = True
+    result = ExplorationResult(
+        config, visits, reachable, queue.goals if queue is not None else None,
+        pursuit.attempts if pursuit else 0, pursuit.successes if pursuit else 0, time.perf_counter() - start,
+    )
+    if out is not None:
+        write_exploration(result, out)
+    return result
+
+
+def write_exploration(result: ExplorationResult, out: Path) -> None:
+    write_json(out / "config.json", result.config.to_dict())
+    write_json(out / "result.json", {**result.summary(),
+                                     "queue_goals": None if result.queue_goals is None else result.queue_goals.tolist()})
+    ys, xs = np.nonzero(result.reachable)
+    rows = ["x,y,visits"] + [f"{x},{y},{result.visits[y, x]}" for x, y in zip(xs, ys)]
+    (out / "visits.csv").write_text("\n".join(rows) + "\n")
+    s = result.summary()
+    plot_visit_heatmap(result.visits, result.reachable, result.queue_goals, out / "visits.png",
+                       f"{s['method']} on {s['env']}, seed {s['seed']}: entropy {s['entropy']:.3f} "
+                       f"of {s['max_entropy']:.3f}")
+
+
+def load_summary(path: str | Path) -> dict:
+    return json.loads(Path(path).read_text())

@@ -1,0 +1,79 @@
+"""Rewards of the goal-conditioned exploration policy pi_g (Section 4.2) and HER relabelling.
+
+The achieved goal ag of a maze state is its (x, y) cell; the desired goal g is a cell too.
+Success is d(ag, g) < epsilon; on a grid with epsilon = 1 under the L1 or L2 distance that
+means reaching g's cell.
+
+Rewards for the transition s_t -> s_{t+1} (ag_t -> ag_{t+1}):
+- ``sparse``   Eq. 2: 1 if d(ag_{t+1}, g) < epsilon else 0;
+- ``shaping``  Eq. 3: d(ag_t, g) - d(ag_{t+1}, g), a potential difference, so an episode's
+  shaping rewards telescope to d(ag_1, g) - d(ag_{T+1}, g) and the optimal policy is that
+  of the sparse reward (A.1);
+- ``distance`` -d(ag_{t+1}, g), which the paper shows (Figure 3) can mislead;
+- ``her``      the sparse reward on goals relabelled with achieved ones (Andrychowicz et al.).
+Reaching the goal ends pi_g's episode for learning (no bootstrap past it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+GOAL_REWARDS = ("shaping", "her", "distance", "sparse")
+DISTANCES = ("l1", "l2")
+
+
+def goal_distance(a: np.ndarray, b: np.ndarray, metric: str = "l1") -> np.ndarray:
+    diff = np.asarray(a, np.float64) - np.asarray(b, np.float64)
+    if metric == "l1":
+        return np.abs(diff).sum(-1)
+    if metric == "l2":
+        return np.sqrt((diff**2).sum(-1))
+    raise ValueError(f"unknown goal distance {metric!r}; known: {', '.join(DISTANCES)}")
+
+
+def goal_rewards(
+    kind: str, achieved: np.ndarray, next_achieved: np.ndarray, goal: np.ndarray,
+    epsilon: float = 1.0, metric: str = "l1",
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(reward, reached)`` for transitions ag_t -> ag_{t+1} under goal g (any leading dims)."""
+    d_next = goal_distance(next_achieved, goal, metric)
+    reached = d_next < epsilon
+    if kind in ("sparse", "her"):
+        reward = reached.astype(np.float64)
+    elif kind == "shaping":
+        reward = goal_distance(achieved, goal, metric) - d_next
+    elif kind == "distance":
+        reward = -d_next
+    else:
+        raise ValueError(f"unknown goal reward {kind!r}; known: {', '.join(GOAL_REWARDS)}")
+    return reward, reached
+
+
+def her_relabel(
+    goals: np.ndarray, next_achieved: np.ndarray, episode_end: np.ndarray, valid: np.ndarray,
+    segment_length: int, relabel_prob: float, rng: np.random.Generator,
+) -> np.ndarray:
+    """HER's "future" strategy for ACER's trajectory segments.
+
+    ``next_achieved`` ``[N, L, d]`` and ``episode_end`` ``[N, L]`` are env ``n``'s timeline
+    from the segment's first step on (the segment is the first ``segment_length`` steps;
+    later ones, where ``valid``, let a future goal lie beyond the segment). Each episode
+    piece of a segment keeps one goal, so ACER's multi-step Retrace targets stay coherent;
+    with probability ``relabel_prob`` a piece's goal becomes ag_{k+1} for a step k drawn
+    uniformly from the piece's first step to its episode's last stored step. A goal never
+    comes from across an episode end. Returns the new goals ``[N, segment_length, d]``.
+    """
+    goals = goals.copy()
+    n, length = episode_end.shape
+    for i in range(n):
+        t = 0
+        while t < segment_length:
+            # this piece's episode runs from t to the first end at or after t (or the data's end)
+            ends = np.flatnonzero(episode_end[i, t:] & valid[i, t:])
+            last_valid = t + int(valid[i, t:].sum()) - 1
+            end = t + int(ends[0]) if len(ends) else last_valid
+            if rng.random() < relabel_prob:
+                k = int(rng.integers(t, end + 1))
+                goals[i, t:min(end + 1, segment_length)] = next_achieved[i, k]
+            t = end + 1
+    return goals

@@ -1,0 +1,125 @@
+"""Novelty estimators (Section 4.1): RND prediction error, and true visit counts (the oracle).
+
+Both score a batch of observations (dicts of NumPy arrays ``[B, ...]``, keys ``image`` and
+``position``): a larger score is a more novel state. ``update`` takes each fresh batch once
+(Algorithm 1, line 88: no past data is reused).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+import torch
+from torch import nn
+
+
+class NoveltyEstimator(Protocol):
+    def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray: ...
+
+    def update(self, obs: dict[str, np.ndarray]) -> None: ...
+
+
+class RunningMeanStd:
+    """Per-feature running mean and variance (Chan et al.'s parallel update, as RND uses)."""
+
+    def __init__(self, shape: tuple[int, ...]):
+        self.mean = np.zeros(shape, np.float64)
+        self.var = np.ones(shape, np.float64)
+        self.count = 1e-4
+
+    def update(self, x: np.ndarray) -> None:
+        batch_mean, batch_var, n = x.mean(0), x.var(0), x.shape[0]
+        delta = batch_mean - self.mean
+        total = self.count + n
+        self.mean = self.mean + delta * n / total
+        m2 = self.var * self.count + batch_var * n + delta**2 * self.count * n / total
+        self.var = m2 / total
+        self.count = total
+
+
+def _rnd_features(obs: dict[str, np.ndarray]) -> np.ndarray:
+    image = np.asarray(obs["image"], np.float32).reshape(len(obs["image"]), -1)
+    return np.concatenate([image, np.asarray(obs["position"], np.float32)], axis=1)
+
+
+class _RNDNet(nn.Module):
+    """A small CNN over the (normalised) 7x7x3 image joined with the coordinates (A.4: RND
+    uses a network like the policy's); ``extra_layers`` hidden layers on top for the
+    predictor, which RND gives more capacity than the target."""
+
+    def __init__(self, out_dim: int, extra_layers: int):
+        super().__init__()
+        self.cnn = nn.Sequential(
+            nn.Conv2d(3, 16, 2), nn.LeakyReLU(),
+            nn.Conv2d(16, 32, 2), nn.LeakyReLU(),
+            nn.Flatten(),
+        )
+        width = 32 * 5 * 5 + 2
+        layers: list[nn.Module] = []
+        for _ in range(extra_layers):
+            layers += [nn.Linear(width, 256), nn.ReLU()]
+            width = 256
+        self.head = nn.Sequential(*layers, nn.Linear(width, out_dim))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        image = x[:, :-2].reshape(-1, 7, 7, 3).permute(0, 3, 1, 2)
+        return self.head(torch.cat([self.cnn(image), x[:, -2:]], dim=1))
+
+
+class RND:
+    """Random network distillation (Burda et al.; Eq. 1): novelty is the squared error of a
+    trained predictor against a fixed random target, on observations normalised by running
+    statistics and clipped to [-5, 5] as RND does. Adam, lr 5e-4 (A.5)."""
+
+    def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64):
+        generator_state = torch.random.get_rng_state()
+        torch.manual_seed(seed)  # the estimator's own weights, independent of the policy's
+        self.target = _RNDNet(out_dim, extra_layers=0).requires_grad_(False)
+        self.predictor = _RNDNet(out_dim, extra_layers=2)
+        torch.random.set_rng_state(generator_state)
+        self.optimizer = torch.optim.Adam(self.predictor.parameters(), lr=learning_rate)
+        self.obs_stats: RunningMeanStd | None = None
+
+    def _normalised(self, obs: dict[str, np.ndarray]) -> torch.Tensor:
+        x = _rnd_features(obs)
+        if self.obs_stats is None:
+            self.obs_stats = RunningMeanStd(x.shape[1:])
+            self.obs_stats.update(x)
+        z = (x - self.obs_stats.mean) / np.sqrt(self.obs_stats.var + 1e-8)
+        return torch.from_numpy(np.clip(z, -5.0, 5.0).astype(np.float32))
+
+    def _errors(self, x: torch.Tensor) -> torch.Tensor:
+        return (self.predictor(x) - self.target(x)).pow(2).mean(-1)
+
+    @torch.no_grad()
+    def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self._errors(self._normalised(obs)).numpy().astype(np.float64)
+
+    def update(self, obs: dict[str, np.ndarray]) -> float:
+        """One Adam step on this batch; the normalisation statistics take it in first."""
+        x = _rnd_features(obs)
+        if self.obs_stats is None:
+            self.obs_stats = RunningMeanStd(x.shape[1:])
+        self.obs_stats.update(x)
+        loss = self._errors(self._normalised(obs)).mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        return float(loss.detach())
+
+
+class VisitCounts:
+    """True visit counts of (x, y) cells (the counts oracle of Section 5.1): novelty is
+    1/sqrt(n + 1), decreasing in the count n as a count-based bonus is."""
+
+    def __init__(self, width: int, height: int):
+        self.counts = np.zeros((height, width), np.int64)
+
+    def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        pos = np.asarray(obs["position"])
+        return 1.0 / np.sqrt(self.counts[pos[:, 1], pos[:, 0]] + 1.0)
+
+    def update(self, obs: dict[str, np.ndarray]) -> None:
+        pos = np.asarray(obs["position"])
+        np.add.at(self.counts, (pos[:, 1], pos[:, 0]), 1)
