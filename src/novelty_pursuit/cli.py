@@ -13,8 +13,9 @@ import time
 import typing
 
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.train import METHODS, TrainConfig
+from novelty_pursuit.train import TrainConfig
 
 
 class _Parser(argparse.ArgumentParser):
@@ -68,6 +69,35 @@ def _build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--seed", type=int, default=0, help="seed of the envs and action sampling (default: 0)")
     evaluate.add_argument("--greedy", action="store_true", help="take the most probable action instead of sampling")
 
+    explore = commands.add_parser(
+        "explore", help="run an exploration method and measure the entropy of visited states",
+        description="Run one exploration method (Section 5.1) and report the entropy of the (x, y) "
+                    "positions its exploring policy visits. With --out, writes config.json, result.json, "
+                    "visits.csv and visits.png (Figure 7's heatmap).")
+    run = explore.add_argument_group("run")
+    _add_dataclass_options(run, ExploreConfig)
+    run.add_argument("--out", help="output folder (created; must be empty unless --force)")
+    run.add_argument("--force", action="store_true", help="overwrite the results of an earlier run in --out")
+    run.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
+    run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_dataclass_options(explore.add_argument_group("novelty-pursuit (A.5; docs/exploration.md)"),
+                           NoveltyPursuitConfig)
+    _add_dataclass_options(explore.add_argument_group("ACER (Table 3)"), ACERConfig)
+
+    reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")
+    targets = reproduce.add_subparsers(dest="target", required=True, metavar="TARGET")
+    table1 = targets.add_parser(
+        "table1", help="Table 1 (entropy of visited states) and Figure 7",
+        description="Run the six exploration variants for several seeds in parallel processes, print "
+                    "Table 1 beside the paper's numbers and write table1.csv, table1.md and figure7.png. "
+                    "Finished runs in --out are reused.")
+    table1.add_argument("--seeds", type=int, default=5, help="seeds per variant (default: 5, as the paper)")
+    table1.add_argument("--steps", type=int, default=None, help="steps per run (default: Table 3's, 200K)")
+    table1.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
+    table1.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    table1.add_argument("--out", default="runs/table1", help="output folder (default: runs/table1)")
+    table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
     commands.add_parser("envs", help="list the environments with their sizes and step limits")
     return parser
 
@@ -95,6 +125,34 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
           f"({policy} policy, checkpoint at step {result.checkpoint_step})")
 
 
+def _cmd_explore(args: argparse.Namespace) -> None:
+    import json
+
+    from novelty_pursuit.exploration import explore
+
+    config = _dataclass_from_args(ExploreConfig, args)
+    config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
+    config.acer = _dataclass_from_args(ACERConfig, args)
+    result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    s = result.summary()
+    if args.json:
+        print(json.dumps(s, sort_keys=True))
+    else:
+        print(f"{s['method']} on {s['env']} (seed {s['seed']}, {s['steps']} steps): entropy {s['entropy']:.3f} "
+              f"of max {s['max_entropy']:.3f}; {s['visited_cells']}/{s['reachable_cells']} cells visited"
+              + (f"; goals reached {s['goal_successes']}/{s['goal_attempts']}" if s["goal_attempts"] else "")
+              + (f"; results in {args.out}" if args.out else ""))
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> None:
+    from novelty_pursuit.reproduce import format_table1, reproduce_table1
+
+    rows = reproduce_table1(args.out, seeds=args.seeds, steps=args.steps, workers=args.workers, env=args.env,
+                            progress=not args.no_progress)
+    print(format_table1(rows))
+    print(f"written: {args.out}/table1.csv, table1.md, figure7.png")
+
+
 def _cmd_envs(args: argparse.Namespace) -> None:
     from novelty_pursuit.envs import describe_envs
 
@@ -108,7 +166,8 @@ def _cmd_envs(args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
-    handlers = {"train": _cmd_train, "evaluate": _cmd_evaluate, "envs": _cmd_envs}
+    handlers = {"train": _cmd_train, "evaluate": _cmd_evaluate, "explore": _cmd_explore,
+                "reproduce": _cmd_reproduce, "envs": _cmd_envs}
     try:
         handlers[args.command](args)
     except NoveltyPursuitError as exc:

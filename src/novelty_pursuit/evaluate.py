@@ -12,7 +12,8 @@ from novelty_pursuit.buffers import sample_categorical
 from novelty_pursuit.checkpoint import load_checkpoint
 from novelty_pursuit.envs import make_env
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.train import TrainConfig, build_model, obs_to_torch
+from novelty_pursuit.networks import build_model, obs_to_torch
+from novelty_pursuit.train import TrainConfig
 
 
 @dataclass
@@ -34,7 +35,7 @@ class EvaluationResult:
 def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, int]:
     state = load_checkpoint(checkpoint)
     config = TrainConfig.from_dict(state["config"])
-    model = build_model(make_env(config.env, config.max_episode_steps))
+    model = build_model(make_env(config.env, config.max_episode_steps), config.acer.observe_direction)
     try:
         model.load_state_dict(state["model"])
     except (RuntimeError, TypeError, AttributeError):

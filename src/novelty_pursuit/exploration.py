@@ -33,7 +33,7 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import DISTANCES, GOAL_REWARDS, goal_distance, goal_rewards, her_relabel
 from novelty_pursuit.learners.acer import ACER, ACERConfig
 from novelty_pursuit.measure import max_entropy, plot_visit_heatmap, visit_entropy
-from novelty_pursuit.networks import MazeNet
+from novelty_pursuit.networks import build_model, obs_to_torch
 from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import prepare_out_dir, write_json
@@ -188,10 +188,8 @@ class GoalConditionedLearner:
     rollouts and from replay with the goal reward plus the weighted environment reward."""
 
     def __init__(self, envs, config: ExploreConfig, rng: np.random.Generator):
-        obs_space = envs.single_observation_space
         self.cfg, self.p = config.acer, config.pursuit
-        self.acer = ACER(MazeNet(int(envs.single_action_space.n), float(obs_space["position"].high.max()),
-                                 goal_conditioned=True), config.acer)
+        self.acer = ACER(build_model(envs, config.acer.observe_direction, goal_conditioned=True), config.acer)
         self.rng = rng
         self.replay: TrajectoryReplay | None = None
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
@@ -199,8 +197,7 @@ class GoalConditionedLearner:
         self.future_rollouts = math.ceil(limit / config.acer.rollout_length)
 
     def policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
-        batch = {k: torch.as_tensor(v) for k, v in obs.items()}
-        batch["goal"] = torch.as_tensor(goals)
+        batch = obs_to_torch({**obs, "goal": goals})
         return self.acer.action_probs(batch).numpy()
 
     def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
@@ -210,9 +207,8 @@ class GoalConditionedLearner:
         reward, reached = goal_rewards(self.p.goal_reward, achieved, next_values(rollout, "position"), goals,
                                        self.p.goal_epsilon, self.p.goal_distance)
         batch = {
-            "obs/image": rollout["obs/image"], "obs/position": rollout["obs/position"],
+            **{k: v for k, v in rollout.items() if k.startswith(("obs/", "final_obs/"))},
             "obs/goal": np.concatenate([goals, goals[:, -1:]], axis=1),
-            "final_obs/image": rollout["final_obs/image"], "final_obs/position": rollout["final_obs/position"],
             "final_obs/goal": goals,
             "actions": rollout["actions"], "behaviour_probs": rollout["behaviour_probs"],
             "rewards": (reward + self.p.env_reward_weight * rollout["rewards"]).astype(np.float32),
@@ -320,9 +316,7 @@ def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: boo
         act = lambda obs: (sample_categorical(uniform, act_rng), uniform)  # noqa: E731
         after_step = None
     elif method == "bonus":
-        from novelty_pursuit.train import build_model, obs_to_torch
-
-        acer = ACER(build_model(envs), cfg)
+        acer = ACER(build_model(envs, cfg.observe_direction), cfg)
         bonus_norm = IntrinsicRewardNormaliser(cfg.num_envs, cfg.gamma)
         replay: TrajectoryReplay | None = None
 

@@ -4,10 +4,16 @@ The paper follows OpenAI baselines' ACER: one torso shared by the policy head an
 head. For the mazes the torso is a small CNN over minigrid's 7x7x3 egocentric image (the
 Nature CNN of baselines does not fit a 7x7 input), joined with the agent's coordinates and,
 for the goal-conditioned policy pi_g(s, g) of Section 4.2, the goal's coordinates.
+
+With ``observe_direction`` the torso also gets the facing direction, one-hot. The paper
+feeds only the image and coordinates (A.3), but minigrid's egocentric 7x7 view does not
+show which way the agent faces where no wall is in sight (most of an open 17x17 room), and
+without it pi_g barely learns to reach goals (docs/environments.md gives the measurement).
 """
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -28,10 +34,12 @@ class MazeNet(nn.Module):
         n_actions: int,
         coordinate_scale: float,
         goal_conditioned: bool = False,
+        observe_direction: bool = True,
         hidden: int = 256,
     ):
         super().__init__()
         self.goal_conditioned = goal_conditioned
+        self.observe_direction = observe_direction
         self.register_buffer("image_scale", torch.tensor(_IMAGE_SCALE), persistent=False)
         self.coordinate_scale = float(coordinate_scale)
         # 7x7 -> 6x6 -> 3x3 -> 2x2 -> 1x1, as in the minigrid starter models.
@@ -41,7 +49,7 @@ class MazeNet(nn.Module):
             nn.Conv2d(32, 64, 2), nn.ReLU(),
             nn.Flatten(),
         )
-        extra = 4 if goal_conditioned else 2
+        extra = 2 + (2 if goal_conditioned else 0) + (4 if observe_direction else 0)
         self.torso = nn.Sequential(nn.Linear(64 + extra, hidden), nn.ReLU())
         self.policy_head = nn.Linear(hidden, n_actions)
         self.q_head = nn.Linear(hidden, n_actions)
@@ -51,5 +59,18 @@ class MazeNet(nn.Module):
         features = [self.cnn(image.permute(0, 3, 1, 2)), obs["position"].float() / self.coordinate_scale]
         if self.goal_conditioned:
             features.append(obs["goal"].float() / self.coordinate_scale)
+        if self.observe_direction:
+            features.append(nn.functional.one_hot(obs["direction"].long(), 4).float())
         hidden = self.torso(torch.cat(features, dim=-1))
         return self.policy_head(hidden), self.q_head(hidden)
+
+
+def build_model(envs_or_env, observe_direction: bool = True, goal_conditioned: bool = False) -> MazeNet:
+    """A MazeNet sized for a (vector) maze env's spaces."""
+    obs_space = getattr(envs_or_env, "single_observation_space", envs_or_env.observation_space)
+    act_space = getattr(envs_or_env, "single_action_space", envs_or_env.action_space)
+    return MazeNet(int(act_space.n), float(obs_space["position"].high.max()), goal_conditioned, observe_direction)
+
+
+def obs_to_torch(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
+    return {k: torch.as_tensor(v) for k, v in obs.items()}

@@ -23,7 +23,7 @@ from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.envs import make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.learners.acer import ACER, ACERConfig
-from novelty_pursuit.networks import MazeNet
+from novelty_pursuit.networks import build_model, obs_to_torch
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.run_dir import MetricsWriter, prepare_out_dir, read_metrics, write_json
 
@@ -91,16 +91,6 @@ class TrainResult:
         return float(np.mean(tail)) if tail else math.nan
 
 
-def build_model(envs_or_env, goal_conditioned: bool = False) -> MazeNet:
-    obs_space = getattr(envs_or_env, "single_observation_space", envs_or_env.observation_space)
-    act_space = getattr(envs_or_env, "single_action_space", envs_or_env.action_space)
-    return MazeNet(int(act_space.n), float(obs_space["position"].high.max()), goal_conditioned)
-
-
-def obs_to_torch(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
-    return {k: torch.as_tensor(v) for k, v in obs.items()}
-
-
 def train(
     config: TrainConfig,
     out_dir: str | Path | None = None,
@@ -123,7 +113,7 @@ def train(
     replay_rng = np.random.default_rng([config.seed, 2])
 
     envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
-    learner = ACER(build_model(envs), cfg)
+    learner = ACER(build_model(envs, cfg.observe_direction), cfg)
     collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
     replay: TrajectoryReplay | None = None
 

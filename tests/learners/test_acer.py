@@ -99,6 +99,8 @@ def _bandit_batch(n=4, steps=5, rewarded_action=2):
         "obs/position": np.ones((n, steps + 1, 2), np.int64),
         "final_obs/image": np.zeros((n, steps, 7, 7, 3), np.uint8),
         "final_obs/position": np.zeros((n, steps, 2), np.int64),
+        "obs/direction": np.zeros((n, steps + 1), np.int64),
+        "final_obs/direction": np.zeros((n, steps), np.int64),
         "actions": actions,
         "rewards": (actions == rewarded_action).astype(np.float32),
         "behaviour_probs": np.full((n, steps, 4), 0.25, np.float32),

@@ -57,6 +57,9 @@ class ACERConfig:
     max_grad_norm: float = field(default=10.0, metadata={"help": "gradient norm clip (baselines)"})
     rmsprop_alpha: float = field(default=0.99, metadata={"help": "RMSProp smoothing constant (baselines)"})
     rmsprop_eps: float = field(default=1e-5, metadata={"help": "RMSProp epsilon (baselines)"})
+    observe_direction: bool = field(
+        default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
+    )
     bootstrap_truncated: bool = field(
         default=True,
         metadata={"help": "bootstrap Q_ret from V(final obs) at a time-limit truncation (baselines cuts it)"},

@@ -1,0 +1,81 @@
+import json
+
+import numpy as np
+import pytest
+
+from novelty_pursuit.envs import make_vector_env
+from novelty_pursuit.buffers import RolloutCollector
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.exploration import ExploreConfig, GoalPursuit, NoveltyPursuitConfig, explore
+from novelty_pursuit.goal_queue import NoveltyQueue
+
+
+def test_random_actions_after_success_carry_uniform_behaviour_probabilities(corridor):
+    envs = make_vector_env(corridor, 2, max_steps=30)
+    queue = NoveltyQueue(capacity=4)
+    queue.push(np.array([[2, 1]]), np.array([1.0]), {"position": np.array([[2, 1]])})
+    forward = np.array([0.0, 0.0, 1.0, 0.0])  # a reacher that always moves forward (east)
+    pursuit = GoalPursuit(2, 4, queue, lambda obs, goals: np.tile(forward, (len(goals), 1)), 1.0, "l1",
+                          np.random.default_rng(0))
+    pursuit.new_goal(0)
+    pursuit.new_goal(1)
+    rollout, _ = RolloutCollector(envs, 6, seed=0).collect(pursuit.act, pursuit.after_step)
+    # step 0 moves (1,1) -> (2,1), the goal: pursuing until then, uniform afterwards
+    assert rollout["pursuing"][:, 0].all() and not rollout["pursuing"][:, 1:].any()
+    np.testing.assert_array_equal(rollout["behaviour_probs"][:, 0], np.tile(forward, (2, 1)))
+    np.testing.assert_allclose(rollout["behaviour_probs"][:, 1:], 0.25)
+    assert pursuit.successes == 2 and pursuit.attempts == 2
+    assert (rollout["goal"] == [2, 1]).all()
+
+
+def small(env, method, steps=2400, seed=0, **pursuit):
+    acer = {"replay_start": 400}
+    from novelty_pursuit.learners.acer import ACERConfig
+
+    return ExploreConfig(env=env, method=method, steps=steps, seed=seed, pursuit=NoveltyPursuitConfig(**pursuit),
+                         acer=ACERConfig(**acer))
+
+
+@pytest.mark.parametrize("method", ["novelty-pursuit", "bonus", "novelty-pursuit-counts-oracle"])
+def test_same_seed_same_visits(method):
+    a = explore(small("empty-room", method, steps=1600, seed=5), progress=False)
+    b = explore(small("empty-room", method, steps=1600, seed=5), progress=False)
+    c = explore(small("empty-room", method, steps=1600, seed=6), progress=False)
+    assert np.array_equal(a.visits, b.visits)
+    assert not np.array_equal(a.visits, c.visits)
+    assert a.visits.sum() == 1600
+
+
+def test_her_runs_and_differs_from_shaping():
+    her = explore(small("empty-room", "novelty-pursuit", goal_reward="her"), progress=False)
+    shaping = explore(small("empty-room", "novelty-pursuit", goal_reward="shaping"), progress=False)
+    assert her.goal_attempts > 0 and not np.array_equal(her.visits, shaping.visits)
+
+
+def test_oracles_spread_visits_far_more_than_random_walks():
+    random = explore(small("four-rooms", "random", steps=8000), progress=False)
+    oracles = explore(small("four-rooms", "novelty-pursuit-oracles", steps=8000), progress=False)
+    assert oracles.goal_successes >= oracles.goal_attempts - 4 > 0  # all but the unfinished episodes
+    assert oracles.entropy > random.entropy + 0.5
+    assert oracles.summary()["reachable_cells"] == 260
+    assert oracles.summary()["visited_cells"] > max(0.95 * 260, random.summary()["visited_cells"])
+
+
+def test_explore_writes_results_and_heatmap(tmp_path, corridor):
+    out = tmp_path / "run"
+    result = explore(small(corridor, "novelty-pursuit-planning-oracle", steps=800), out, progress=False)
+    summary = json.loads((out / "result.json").read_text())
+    assert summary["entropy"] == pytest.approx(result.entropy)
+    assert summary["reachable_cells"] == 6 and summary["steps"] == 800
+    assert (out / "visits.png").stat().st_size > 1000
+    rows = (out / "visits.csv").read_text().splitlines()
+    assert rows[0] == "x,y,visits" and sum(int(r.split(",")[2]) for r in rows[1:]) == 800
+
+
+def test_bad_exploration_config():
+    for config in (ExploreConfig(method="greedy"), ExploreConfig(steps=-1),
+                   ExploreConfig(pursuit=NoveltyPursuitConfig(goal_reward="magic")),
+                   ExploreConfig(pursuit=NoveltyPursuitConfig(temperature=0)),
+                   ExploreConfig(pursuit=NoveltyPursuitConfig(queue_size=0))):
+        with pytest.raises(NoveltyPursuitError):
+            explore(config, progress=False)

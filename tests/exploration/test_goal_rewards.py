@@ -1,0 +1,74 @@
+import numpy as np
+import pytest
+
+from novelty_pursuit.goal_rewards import goal_distance, goal_rewards, her_relabel
+
+
+def test_distances():
+    assert goal_distance(np.array([1, 1]), np.array([4, 5]), "l1") == 7
+    assert goal_distance(np.array([1, 1]), np.array([4, 5]), "l2") == pytest.approx(5.0)
+
+
+@pytest.mark.parametrize("metric", ["l1", "l2"])
+def test_shaping_rewards_telescope(metric):
+    # A.1: sum_t d(ag_t, g) - d(ag_{t+1}, g) = d(ag_1, g) - d(ag_{T+1}, g)
+    rng = np.random.default_rng(0)
+    path = np.cumsum(rng.integers(-1, 2, size=(40, 2)), axis=0) + 9
+    goal = np.array([3, 14])
+    reward, _ = goal_rewards("shaping", path[:-1], path[1:], np.broadcast_to(goal, path[:-1].shape), metric=metric)
+    assert reward.sum() == pytest.approx(goal_distance(path[0], goal, metric) - goal_distance(path[-1], goal, metric))
+
+
+def test_sparse_distance_and_reached():
+    achieved = np.array([[1, 1], [2, 1]])
+    nxt = np.array([[2, 1], [3, 1]])
+    goal = np.array([[2, 1], [2, 1]])
+    reward, reached = goal_rewards("sparse", achieved, nxt, goal)
+    assert reward.tolist() == [1.0, 0.0] and reached.tolist() == [True, False]
+    reward, _ = goal_rewards("distance", achieved, nxt, goal)
+    assert reward.tolist() == [0.0, -1.0]
+    reward, _ = goal_rewards("shaping", achieved, nxt, goal)
+    assert reward.tolist() == [1.0, -1.0]
+    with pytest.raises(ValueError):
+        goal_rewards("magic", achieved, nxt, goal)
+
+
+def timeline(ends, length):
+    positions = np.stack([np.arange(length) + 100, np.zeros(length, int)], axis=1)[None]  # unique per step
+    episode_end = np.zeros((1, length), bool)
+    episode_end[0, ends] = True
+    return positions, episode_end
+
+
+def test_her_never_takes_a_goal_from_another_episode():
+    length, segment = 30, 10
+    positions, episode_end = timeline([3, 17], length)  # episodes: 0-3, 4-17, 18-29(ongoing)
+    valid = np.ones((1, length), bool)
+    goals = np.full((1, segment, 2), -1)
+    rng = np.random.default_rng(0)
+    seen_first, seen_second = set(), set()
+    for _ in range(300):
+        new = her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng)[0]
+        first, second = new[:4, 0], new[4:, 0]
+        assert len(set(first)) == 1 and len(set(second)) == 1  # one goal per episode piece
+        assert 100 <= first[0] <= 103  # ag_{k+1} for k in the first episode (steps 0-3)
+        assert 104 <= second[0] <= 117  # from the second episode, possibly beyond the segment
+        seen_first.add(first[0])
+        seen_second.add(second[0])
+    assert seen_first == {100, 101, 102, 103}  # the last step's achieved goal is a candidate
+    assert seen_second == set(range(104, 118))
+
+
+def test_her_stops_at_the_newest_stored_step_and_respects_the_probability():
+    length, segment = 20, 10
+    positions, episode_end = timeline([], length)
+    valid = np.zeros((1, length), bool)
+    valid[0, :12] = True  # only two steps stored beyond the segment
+    goals = np.full((1, segment, 2), -1)
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        new = her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng)[0]
+        assert 100 <= new[0, 0] <= 111
+    kept = sum((her_relabel(goals, positions, episode_end, valid, segment, 0.25, rng) == -1).all()
+               for _ in range(2000))
+    assert 0.70 < kept / 2000 < 0.80

@@ -1,0 +1,43 @@
+import numpy as np
+
+from novelty_pursuit.envs import make_env
+from novelty_pursuit.novelty import RND, VisitCounts
+
+
+def observations(cells):
+    env = make_env("empty-room")
+    env.reset(seed=0)
+    images, positions = [], []
+    for x, y in cells:
+        env.agent_pos, env.agent_dir = np.array((x, y)), 0
+        obs = env.gen_obs()
+        images.append(obs["image"])
+        positions.append(obs["position"])
+    return {"image": np.stack(images), "position": np.stack(positions)}
+
+
+def test_rnd_error_of_a_familiar_state_falls_below_unseen_states():
+    rnd = RND(seed=0)
+    familiar = observations([(2, 2), (3, 2), (2, 3)] * 27)  # 81 states, like one rollout
+    unseen = observations([(15, 15), (16, 12), (12, 16), (9, 14), (14, 9)])
+    before = rnd.novelty({k: v[:3] for k, v in familiar.items()}).mean()
+    for _ in range(200):
+        rnd.update(familiar)
+    seen_error = rnd.novelty({k: v[:3] for k, v in familiar.items()}).max()
+    assert seen_error < 0.2 * before
+    assert seen_error < rnd.novelty(unseen).min()
+
+
+def test_rnd_is_seeded():
+    obs = observations([(5, 5), (6, 6)])
+    assert np.array_equal(RND(seed=3).novelty(obs), RND(seed=3).novelty(obs))
+    assert not np.array_equal(RND(seed=3).novelty(obs), RND(seed=4).novelty(obs))
+
+
+def test_counts_novelty_decreases_with_visits():
+    counts = VisitCounts(width=5, height=5)
+    obs = {"position": np.array([[1, 1], [1, 1], [1, 1], [2, 3]])}
+    counts.update(obs)
+    assert counts.counts[1, 1] == 3 and counts.counts[3, 2] == 1
+    novelty = counts.novelty({"position": np.array([[1, 1], [2, 3], [4, 4]])})
+    np.testing.assert_allclose(novelty, [1 / 2, 1 / np.sqrt(2), 1.0])

@@ -1,0 +1,48 @@
+from collections import deque
+
+import numpy as np
+import pytest
+
+from novelty_pursuit.envs import make_env, resolve_maze
+from novelty_pursuit.planner import ShortestPathPlanner
+
+
+def env_bfs(env_name):
+    """Shortest step counts from the start state to every cell, found by stepping the real env."""
+    env = make_env(env_name)
+    env.reset(seed=0)
+    start = (tuple(int(v) for v in env.agent_pos), int(env.agent_dir))
+    best = {start[0]: 0}
+    seen = {start: 0}
+    frontier = deque([start])
+    while frontier:
+        (pos, d) = state = frontier.popleft()
+        for action in range(4):
+            env.agent_pos, env.agent_dir = np.array(pos), d
+            env.step_count = 0
+            env.step(action)
+            nxt = (tuple(int(v) for v in env.agent_pos), int(env.agent_dir))
+            if nxt not in seen:
+                seen[nxt] = seen[state] + 1
+                best.setdefault(nxt[0], seen[nxt])
+                frontier.append(nxt)
+    return best
+
+
+@pytest.mark.parametrize("name", ["empty-room", "four-rooms"])
+def test_planner_reaches_every_cell_in_the_fewest_steps(name):
+    layout, _ = resolve_maze(name)
+    planner = ShortestPathPlanner(layout)
+    shortest = env_bfs(name)
+    assert set(shortest) == set(layout.reachable_cells())
+    env = make_env(name, max_steps=10_000)
+    for goal, steps in shortest.items():
+        obs, _ = env.reset(seed=0)
+        assert planner.steps_to(obs["position"], obs["direction"], goal) == steps
+        taken = 0
+        while tuple(obs["position"]) != goal:
+            action = planner.actions(obs["position"][None], np.array([obs["direction"]]), np.array([goal]))[0]
+            obs, *_ = env.step(int(action))
+            taken += 1
+            assert taken <= steps
+        assert taken == steps
