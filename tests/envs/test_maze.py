@@ -131,3 +131,18 @@ def test_vector_env_autoresets_and_keeps_final_observation(corridor):
     assert obs["position"].tolist() == [[1, 1], [1, 1]]
     assert tuple(info["final_obs"][0]["position"]) == (6, 1)
     assert tuple(info["final_obs"][1]["position"]) == (1, 1)
+
+
+@pytest.mark.parametrize("name", ["empty-room", "four-rooms"])
+def test_memoised_view_equals_minigrids_own_for_every_state(name):
+    from novelty_pursuit.envs import make_env, resolve_maze
+
+    env = make_env(name)
+    env.reset(seed=0)
+    layout, _ = resolve_maze(name)
+    for x, y in layout.reachable_cells():
+        for direction in range(4):
+            env.agent_pos, env.agent_dir = (x, y), direction
+            for _ in range(2):  # first computed, then from the cache
+                grid, vis_mask = env.gen_obs_grid()
+                np.testing.assert_array_equal(env.gen_obs()["image"], grid.encode(vis_mask))

@@ -28,6 +28,10 @@ from novelty_pursuit.envs.layout import Layout, load_layout
 _DIR_TO_VEC = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)], dtype=np.int64)
 
 
+# Egocentric views per maze layout, keyed by (x, y, direction); see MazeEnv.egocentric_view.
+_VIEW_CACHE: dict[tuple, dict[tuple[int, int, int], np.ndarray]] = {}
+
+
 class MazeAction(IntEnum):
     turn_left = 0
     turn_right = 1
@@ -68,6 +72,7 @@ class MazeEnv(MiniGridEnv):
             }
         )
         self.time_penalty = 1.0 / self.max_steps
+        self._layout_key = (self.layout.walls.tobytes(), self.layout.walls.shape, self.layout.exit, agent_view_size)
 
     def _gen_grid(self, width: int, height: int) -> None:
         self.grid = Grid(width, height)
@@ -78,10 +83,22 @@ class MazeEnv(MiniGridEnv):
         self.agent_dir = 0
         self.mission = "reach the exit"
 
+    def egocentric_view(self) -> np.ndarray:
+        """minigrid's partial view (``gen_obs_grid`` + ``encode``), memoised: the maze never
+        changes, so the view is a function of (x, y, direction) alone, and minigrid's
+        Python-level rotation and occlusion were most of the cost of a step."""
+        key = (int(self.agent_pos[0]), int(self.agent_pos[1]), int(self.agent_dir))
+        cache = _VIEW_CACHE.setdefault(self._layout_key, {})
+        view = cache.get(key)
+        if view is None:
+            grid, vis_mask = self.gen_obs_grid()
+            view = cache[key] = grid.encode(vis_mask)
+            view.flags.writeable = False
+        return view
+
     def gen_obs(self) -> dict[str, Any]:
-        grid, vis_mask = self.gen_obs_grid()
         return {
-            "image": grid.encode(vis_mask),
+            "image": self.egocentric_view().copy(),
             "direction": int(self.agent_dir),
             "position": np.asarray(self.agent_pos, dtype=np.int64),
         }
