@@ -1,0 +1,76 @@
+import json
+
+import pytest
+
+from novelty_pursuit.cli import main
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.exploration import EXPLORE_METHODS
+from novelty_pursuit.reproduce import PAPER_TABLE1, reproduce_table1
+
+
+def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
+    out = tmp_path / "t1"
+    rows = reproduce_table1(out, seeds=2, steps=320, workers=2, env=corridor, progress=False)
+    assert [r["method"] for r in rows] == list(EXPLORE_METHODS)
+    assert all(r["seeds"] == 2 for r in rows)
+    assert rows[0]["gap_closed"] == pytest.approx(0.0)  # random closes none of its own gap
+    assert rows[0]["paper_mean"] == PAPER_TABLE1["random"][0]
+    for name in ("table1.csv", "table1.md", "table1.json", "figure7.png"):
+        assert (out / name).exists(), name
+    results = sorted(out.glob("runs/*/seed-*/result.json"))
+    assert len(results) == 12
+    stamps = {p: p.stat().st_mtime_ns for p in results}
+
+    # an interrupted reproduction: one run lost its result; only it runs again
+    lost = out / "runs" / "novelty-pursuit" / "seed-1" / "result.json"
+    lost.unlink()
+    again = reproduce_table1(out, seeds=2, steps=320, workers=1, env=corridor, progress=False)
+    assert lost.exists()
+    assert all(p.stat().st_mtime_ns == t for p, t in stamps.items() if p != lost)
+    assert again == rows  # same seeds, same numbers
+
+    # different settings are not mistaken for finished runs
+    reproduce_table1(out, seeds=1, steps=400, workers=2, env=corridor, progress=False)
+    assert json.loads((out / "runs" / "random" / "seed-0" / "result.json").read_text())["steps"] == 400
+
+
+def test_table1_bad_input(tmp_path):
+    with pytest.raises(NoveltyPursuitError, match="seeds"):
+        reproduce_table1(tmp_path / "x", seeds=0)
+    with pytest.raises(NoveltyPursuitError, match="unknown environment"):
+        reproduce_table1(tmp_path / "x", env="nowhere")
+    blocker = tmp_path / "file"
+    blocker.write_text("keep")
+    with pytest.raises(NoveltyPursuitError, match="not a folder"):
+        reproduce_table1(blocker, seeds=1)
+    assert blocker.read_text() == "keep"
+
+
+def test_explore_cli_json(capsys, corridor):
+    assert main(["explore", "--env", corridor, "--method", "random", "--steps", "400", "--seed", "1", "--json",
+                 "--no-progress"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    for key in ("entropy", "max_entropy", "visited_cells", "reachable_cells", "steps", "method", "env", "seed"):
+        assert key in summary
+    assert summary["steps"] == 400 and summary["reachable_cells"] == 6 and summary["seed"] == 1
+
+
+@pytest.mark.parametrize(("args", "words"), [
+    (("--method", "greedy"), "unknown method"),
+    (("--goal-reward", "magic"), "unknown goal reward"),
+    (("--temperature", "0"), "temperature must be positive"),
+    (("--queue-size", "-1"), "queue-size must be positive"),
+    (("--steps", "0"), "steps must be positive"),
+])
+def test_explore_cli_bad_input(capsys, args, words):
+    assert main(["explore", "--no-progress", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0]
+
+
+def test_explore_cli_refuses_a_non_empty_out(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "result.json").write_text("mine")
+    assert main(["explore", "--steps", "80", "--out", str(out), "--no-progress"]) == 2
+    assert (out / "result.json").read_text() == "mine"
