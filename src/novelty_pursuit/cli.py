@@ -11,6 +11,7 @@ import dataclasses
 import sys
 import time
 import typing
+from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig
@@ -60,6 +61,8 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="output folder (created; must be empty unless --force)")
     run.add_argument("--force", action="store_true", help="overwrite the results of an earlier run in --out")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_dataclass_options(train.add_argument_group("novelty-pursuit and bonus (A.5; docs/exploration.md)"),
+                           NoveltyPursuitConfig)
     _add_dataclass_options(train.add_argument_group("ACER (Table 3; baselines' ACER where the paper is silent)"),
                            ACERConfig)
 
@@ -98,6 +101,31 @@ def _build_parser() -> argparse.ArgumentParser:
     table1.add_argument("--out", default="runs/table1", help="output folder (default: runs/table1)")
     table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
+    fig3 = targets.add_parser(
+        "fig3", help="Figure 3: HER, shaping, distance and sparse goal rewards (pi_e's curves)",
+        description="Train novelty-pursuit on Empty Room with each goal reward for several seeds in parallel "
+                    "and plot pi_e's evaluation return (mean ± std over seeds). Finished runs in --out are reused.")
+    fig4 = targets.add_parser(
+        "fig4", help="Figure 4: vanilla vs bonus vs novelty-pursuit on a maze",
+        description="Train vanilla, bonus and novelty-pursuit with the same budget for several seeds in "
+                    "parallel, plot their evaluation returns and write the final returns as CSV. Finished runs "
+                    "in --out are reused.")
+    for target, default_out in ((fig3, "runs/fig3"), (fig4, "runs/fig4")):
+        target.add_argument("--env", default="empty-room", help="empty-room (default), four-rooms or maze:PATH")
+        target.add_argument("--seeds", type=int, default=5, help="seeds per curve (default: 5)")
+        target.add_argument("--steps", type=int, default=None, help="steps per run (default: Table 3's)")
+        target.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+        target.add_argument("--out", default=default_out, help=f"output folder (default: {default_out})")
+        target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
+    plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
+    plot.add_argument("--out", default="curves.png", help="PNG to write, with a CSV beside it (default: curves.png)")
+    plot.add_argument("--group-by", choices=("method", "goal_reward"), default="method",
+                      help="what makes a curve (default: method)")
+    plot.add_argument("--title", default="evaluation return", help="figure title")
+    plot.add_argument("--force", action="store_true", help="overwrite an existing --out")
+
     commands.add_parser("envs", help="list the environments with their sizes and step limits")
     return parser
 
@@ -106,14 +134,18 @@ def _cmd_train(args: argparse.Namespace) -> None:
     from novelty_pursuit.train import train
 
     config = _dataclass_from_args(TrainConfig, args)
+    config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
     config.acer = _dataclass_from_args(ACERConfig, args)
     start = time.perf_counter()
     result = train(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     wall = time.perf_counter() - start
     reached = sum(e.episode_return > 0 for e in result.episodes)
+    final = result.evaluations[-1]
     print(f"{result.config.method} on {result.config.env}: {result.steps} steps in {wall:.0f} s "
-          f"({result.steps / wall:.0f} steps/s); {len(result.episodes)} episodes, {reached} reached the exit; "
-          f"mean return of the last 20: {result.final_return():+.3f}; results in {result.out_dir}")
+          f"({result.steps / wall:.0f} steps/s); reported policy: {len(result.episodes)} training episodes, "
+          f"{reached} reached the exit, mean return of the last 20 {result.final_return():+.3f}; "
+          f"final evaluation {final.mean:+.3f} over {len(final.returns)} episodes "
+          f"(exit in {final.exit_rate:.0%}); results in {result.out_dir}")
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> None:
@@ -145,12 +177,36 @@ def _cmd_explore(args: argparse.Namespace) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> None:
-    from novelty_pursuit.reproduce import format_table1, reproduce_table1
+    from novelty_pursuit import reproduce as rp
 
-    rows = reproduce_table1(args.out, seeds=args.seeds, steps=args.steps, workers=args.workers, env=args.env,
-                            progress=not args.no_progress)
-    print(format_table1(rows))
-    print(f"written: {args.out}/table1.csv, table1.md, figure7.png")
+    common = {"seeds": args.seeds, "steps": args.steps, "workers": args.workers, "env": args.env,
+              "progress": not args.no_progress}
+    if args.target == "table1":
+        print(rp.format_table1(rp.reproduce_table1(args.out, **common)))
+        print(f"written: {args.out}/table1.csv, table1.md, figure7.png")
+    elif args.target == "fig3":
+        print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
+        print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
+    else:
+        print(rp.format_final_returns(rp.reproduce_fig4(args.out, **common)))
+        print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
+
+
+def _cmd_plot(args: argparse.Namespace) -> None:
+    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise NoveltyPursuitError(f"--out must name a .png file, got {out}")
+    if not args.force and (out.exists() or out.with_suffix(".csv").exists()):
+        raise NoveltyPursuitError(f"{out} or its CSV exists; pass --force to overwrite")
+    if not out.parent.is_dir():
+        raise NoveltyPursuitError(f"folder {out.parent} does not exist")
+    curves = grouped_curves(args.runs, args.group_by)
+    plot_grouped_curves(curves, out, args.title)
+    for label, c in curves.items():
+        print(f"{label}: {len(c['runs'])} runs, final evaluation return {c['mean'][-1]:+.3f} ± {c['std'][-1]:.3f}")
+    print(f"written: {out}, {out.with_suffix('.csv')}")
 
 
 def _cmd_envs(args: argparse.Namespace) -> None:
@@ -167,7 +223,7 @@ def _cmd_envs(args: argparse.Namespace) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
     handlers = {"train": _cmd_train, "evaluate": _cmd_evaluate, "explore": _cmd_explore,
-                "reproduce": _cmd_reproduce, "envs": _cmd_envs}
+                "reproduce": _cmd_reproduce, "plot": _cmd_plot, "envs": _cmd_envs}
     try:
         handlers[args.command](args)
     except NoveltyPursuitError as exc:

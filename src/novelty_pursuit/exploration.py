@@ -26,14 +26,15 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from novelty_pursuit.buffers import RolloutCollector, TrajectoryReplay, next_values, rollout_to_torch, sample_categorical
+from novelty_pursuit.agents import ReplayACER
+from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
 from novelty_pursuit.envs import make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import DISTANCES, GOAL_REWARDS, goal_distance, goal_rewards, her_relabel
-from novelty_pursuit.learners.acer import ACER, ACERConfig
+from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import max_entropy, plot_visit_heatmap, visit_entropy
-from novelty_pursuit.networks import build_model, obs_to_torch
+from novelty_pursuit.networks import build_model
 from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import prepare_out_dir, write_json
@@ -183,22 +184,20 @@ class GoalPursuit:
             self.new_goal(i)
 
 
-class GoalConditionedLearner:
+class GoalConditionedLearner(ReplayACER):
     """pi_g(s, g): ACER with the goal as an extra input (Section 4.2), learning from its
     rollouts and from replay with the goal reward plus the weighted environment reward."""
 
-    def __init__(self, envs, config: ExploreConfig, rng: np.random.Generator):
-        self.cfg, self.p = config.acer, config.pursuit
-        self.acer = ACER(build_model(envs, config.acer.observe_direction, goal_conditioned=True), config.acer)
-        self.rng = rng
-        self.replay: TrajectoryReplay | None = None
+    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator):
+        self.p = config.pursuit
+        model = build_model(envs, config.acer.observe_direction, goal_conditioned=True)
+        super().__init__(model, config.acer, replay_rng, to_batch=lambda r: self.goal_batch(r, r["goal"]))
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
         limit = resolve_maze(config.env, config.max_episode_steps)[1]
         self.future_rollouts = math.ceil(limit / config.acer.rollout_length)
 
-    def policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
-        batch = obs_to_torch({**obs, "goal": goals})
-        return self.acer.action_probs(batch).numpy()
+    def goal_policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
+        return self.policy({**obs, "goal": goals})
 
     def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
         """ACER's batch for pi_g under ``goals`` ``[N, T, 2]``: rewards recomputed from the
@@ -217,27 +216,19 @@ class GoalConditionedLearner:
         }
         return rollout_to_torch(batch)
 
-    def learn(self, rollout: dict[str, np.ndarray], lr: float, replay_rng: np.random.Generator) -> dict:
-        rollout = {**rollout, "next_position": next_values(rollout, "position")}  # HER reads it from replay
-        stats = self.acer.update(self.goal_batch(rollout, rollout["goal"]), lr)
-        if self.replay is None:
-            self.replay = TrajectoryReplay(self.cfg.buffer_size, rollout)
-        self.replay.add(rollout)
-        if self.cfg.replay_ratio > 0 and self.replay.num_transitions >= self.cfg.replay_start:
-            for _ in range(replay_rng.poisson(self.cfg.replay_ratio)):
-                self.acer.update(self.goal_batch(*self._replayed(replay_rng)), lr)
-        return stats
+    def learn(self, rollout: dict[str, np.ndarray], progress: float) -> dict:
+        # HER reads each step's next position from replay, beyond the segment too
+        return super().learn({**rollout, "next_position": next_values(rollout, "position")}, progress)
 
-    def _replayed(self, rng: np.random.Generator) -> tuple[dict, np.ndarray]:
+    def sample_replay(self) -> dict:
         if self.p.goal_reward != "her":
-            sample = self.replay.sample(rng)
-            return sample, sample["goal"]
+            return super().sample_replay()
         sample, timeline, valid = self.replay.sample_timeline(
-            rng, ("next_position", "terminated", "truncated"), self.future_rollouts)
+            self.replay_rng, ("next_position", "terminated", "truncated"), self.future_rollouts)
         ended = timeline["terminated"] | timeline["truncated"]
         goals = her_relabel(sample["goal"], timeline["next_position"], ended, valid, sample["actions"].shape[1],
-                            self.p.her_relabel_prob, rng)
-        return sample, goals
+                            self.p.her_relabel_prob, self.replay_rng)
+        return self.goal_batch(sample, goals)
 
 
 class ShortestPathReacher:
@@ -271,13 +262,130 @@ class IntrinsicRewardNormaliser:
         return bonus / np.sqrt(self.stats.var + 1e-8)
 
 
+class NoveltyTracker:
+    """Algorithm 1, lines 84-88, once per rollout: score the fresh states, queue the novel
+    ones, then train the estimator on them (once). Queued errors are refreshed first, so
+    old and new errors come from the same predictor."""
+
+    def __init__(self, estimator, queue: NoveltyQueue):
+        self.estimator, self.queue = estimator, queue
+
+    def observe(self, rollout: dict[str, np.ndarray]) -> None:
+        states = {k[len("obs/"):]: v[:, :-1].reshape(-1, *v.shape[2:]) for k, v in rollout.items()
+                  if k in ("obs/image", "obs/position")}
+        self.queue.refresh(self.estimator.novelty)
+        self.queue.push(states["position"], self.estimator.novelty(states), states)
+        self.estimator.update(states)
+
+
+class BonusReward:
+    """The bonus baseline's reward: r + beta * b / sigma, b the RND error of the next state."""
+
+    def __init__(self, rnd: RND, beta: float, num_envs: int, gamma: float):
+        self.rnd, self.beta = rnd, beta
+        self.normalise = IntrinsicRewardNormaliser(num_envs, gamma)
+
+    def __call__(self, rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        nxt = {k: next_values(rollout, k).reshape(-1, *rollout[f"obs/{k}"].shape[2:]) for k in ("image", "position")}
+        bonus = self.rnd.novelty(nxt).reshape(rollout["rewards"].shape)
+        self.rnd.update(nxt)
+        rewards = rollout["rewards"] + self.beta * self.normalise(bonus)
+        return {**rollout, "rewards": rewards.astype(np.float32)}
+
+
+class Explorer:
+    """What a method does in the environment: ``act`` (and ``after_step``) while collecting,
+    ``observe`` on each finished rollout. ``policy_learner`` is the ACER agent whose
+    behaviour is the method's own (vanilla, bonus), else None."""
+
+    after_step = None
+    queue: NoveltyQueue | None = None
+    policy_learner: ReplayACER | None = None
+    attempts = successes = 0
+
+    def act(self, obs):
+        raise NotImplementedError
+
+    def observe(self, rollout: dict[str, np.ndarray], progress: float) -> None:
+        raise NotImplementedError
+
+
+class RandomExplorer(Explorer):
+    def __init__(self, num_envs: int, n_actions: int, rng: np.random.Generator, tracker: NoveltyTracker | None):
+        self.uniform = np.full((num_envs, n_actions), 1.0 / n_actions)
+        self.rng, self.tracker = rng, tracker
+        self.queue = tracker.queue if tracker else None
+
+    def act(self, obs):
+        return sample_categorical(self.uniform, self.rng), self.uniform
+
+    def observe(self, rollout, progress):
+        if self.tracker is not None:  # passive: for Figure 7, as the paper drew it from random data
+            self.tracker.observe(rollout)
+
+
+class ACERExplorer(Explorer):
+    """vanilla ACER (entropy regularisation only), or with ``bonus`` the bonus baseline."""
+
+    def __init__(self, learner: ReplayACER, rng: np.random.Generator, bonus: BonusReward | None = None):
+        self.policy_learner, self.rng, self.bonus = learner, rng, bonus
+
+    def act(self, obs):
+        probs = self.policy_learner.policy(obs)
+        return sample_categorical(probs, self.rng), probs
+
+    def observe(self, rollout, progress):
+        self.policy_learner.learn(self.bonus(rollout) if self.bonus else rollout, progress)
+
+
+class NoveltyPursuitExplorer(Explorer):
+    def __init__(self, tracker: NoveltyTracker, pursuit: GoalPursuit, learner: GoalConditionedLearner | None):
+        self.tracker, self.pursuit, self.learner = tracker, pursuit, learner
+        self.queue = tracker.queue
+        self.act, self.after_step = pursuit.act, pursuit.after_step
+
+    @property
+    def attempts(self):
+        return self.pursuit.attempts
+
+    @property
+    def successes(self):
+        return self.pursuit.successes
+
+    def observe(self, rollout, progress):
+        self.tracker.observe(rollout)
+        if self.pursuit.attempts == 0:
+            for i in range(len(self.pursuit.goals)):  # the first goals, once the queue holds random states
+                self.pursuit.new_goal(i)
+        if self.learner is not None and rollout["pursuing"].any():
+            self.learner.learn(rollout, progress)
+
+
+def make_explorer(config: ExploreConfig, envs, layout, act_rng: np.random.Generator,
+                  replay_rng: np.random.Generator) -> Explorer:
+    """The parts of ``config.method``, composed (see the module docstring)."""
+    cfg, p, method = config.acer, config.pursuit, config.method
+    n_actions = int(envs.single_action_space.n)
+    if method in ("vanilla", "bonus"):
+        learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng)
+        bonus = BonusReward(RND(config.seed, p.rnd_learning_rate), p.bonus_coef, cfg.num_envs, cfg.gamma) \
+            if method == "bonus" else None
+        return ACERExplorer(learner, act_rng, bonus)
+    counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
+    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else RND(config.seed, p.rnd_learning_rate)
+    tracker = NoveltyTracker(estimator, NoveltyQueue(p.queue_size, p.temperature))
+    if method == "random":
+        return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
+    if method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles"):
+        learner, reach = None, ShortestPathReacher(layout, n_actions)
+    else:
+        learner = GoalConditionedLearner(envs, config, replay_rng)
+        reach = learner.goal_policy
+    pursuit = GoalPursuit(cfg.num_envs, n_actions, tracker.queue, reach, p.goal_epsilon, p.goal_distance, act_rng)
+    return NoveltyPursuitExplorer(tracker, pursuit, learner)
+
+
 # --- the run -------------------------------------------------------------------------------
-
-
-def _flat_states(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The states s_t of a rollout (not the bootstrap one), flattened to ``[N*T, ...]``."""
-    return {k[len("obs/"):]: v[:, :-1].reshape(-1, *v.shape[2:]) for k, v in rollout.items()
-            if k.startswith("obs/") and k != "obs/direction"}
 
 
 def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: bool = False,
@@ -289,7 +397,6 @@ def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: boo
     """
     config = config.resolved()
     out = prepare_out_dir(out_dir, force, EXPLORE_ARTIFACTS) if out_dir is not None else None
-    cfg, p, method = config.acer, config.pursuit, config.method
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
     act_rng = np.random.default_rng([config.seed, 1])
@@ -297,81 +404,20 @@ def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: boo
     start = time.perf_counter()
 
     layout, _ = resolve_maze(config.env, config.max_episode_steps)
-    envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
-    n_actions = int(envs.single_action_space.n)
-    collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
+    envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
+    collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
+    explorer = make_explorer(config, envs, layout, act_rng, replay_rng)
     visits = np.zeros(layout.walls.shape, np.int64)
-
-    counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
-    planning_oracle = method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles")
-    uses_queue = method not in ("bonus",)
-    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else RND(config.seed, p.rnd_learning_rate)
-    queue = NoveltyQueue(p.queue_size, p.temperature) if uses_queue else None
-
-    learner = acer = None
-    bonus_norm = None
-    pursuit: GoalPursuit | None = None
-    if method == "random":
-        uniform = np.full((cfg.num_envs, n_actions), 1.0 / n_actions)
-        act = lambda obs: (sample_categorical(uniform, act_rng), uniform)  # noqa: E731
-        after_step = None
-    elif method == "bonus":
-        acer = ACER(build_model(envs, cfg.observe_direction), cfg)
-        bonus_norm = IntrinsicRewardNormaliser(cfg.num_envs, cfg.gamma)
-        replay: TrajectoryReplay | None = None
-
-        def act(obs):
-            probs = acer.action_probs(obs_to_torch(obs)).numpy()
-            return sample_categorical(probs, act_rng), probs
-
-        after_step = None
-    else:
-        if planning_oracle:
-            reach = ShortestPathReacher(layout, n_actions)
-        else:
-            learner = GoalConditionedLearner(envs, config, replay_rng)
-            reach = learner.policy
-        pursuit = GoalPursuit(cfg.num_envs, n_actions, queue, reach, p.goal_epsilon, p.goal_distance, act_rng)
-        act, after_step = pursuit.act, pursuit.after_step
 
     recent = deque(maxlen=20)
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
-               desc=f"{method} {config.env}")
+               desc=f"{config.method} {config.env}")
     try:
         while collector.env_steps < config.steps:
-            rollout, finished = collector.collect(act, after_step)
+            rollout, finished = collector.collect(explorer.act, explorer.after_step)
             positions = rollout["obs/position"][:, :-1].reshape(-1, 2)
             np.add.at(visits, (positions[:, 1], positions[:, 0]), 1)
-            lr_progress = collector.env_steps / config.steps
-
-            if method == "bonus":
-                nxt = {k: next_values(rollout, k).reshape(-1, *rollout[f"obs/{k}"].shape[2:])
-                       for k in ("image", "position")}
-                bonus = estimator.novelty(nxt).reshape(rollout["rewards"].shape)
-                estimator.update(nxt)
-                rollout["rewards"] = (rollout["rewards"] + p.bonus_coef * bonus_norm(bonus)).astype(np.float32)
-                lr = acer.learning_rate_at(lr_progress)
-                acer.update(rollout_to_torch(rollout), lr)
-                if replay is None:
-                    replay = TrajectoryReplay(cfg.buffer_size, rollout)
-                replay.add(rollout)
-                if cfg.replay_ratio > 0 and replay.num_transitions >= cfg.replay_start:
-                    for _ in range(replay_rng.poisson(cfg.replay_ratio)):
-                        acer.update(rollout_to_torch(replay.sample(replay_rng)), lr)
-            else:
-                # Algorithm 1, lines 84-88: score the fresh states, queue the novel ones,
-                # then train the predictor on them (once). Queued errors are refreshed first
-                # so that old and new errors come from the same predictor.
-                states = _flat_states(rollout)
-                queue.refresh(estimator.novelty)
-                queue.push(states["position"], estimator.novelty(states), states)
-                estimator.update(states)
-                if pursuit is not None and pursuit.attempts == 0:
-                    for i in range(cfg.num_envs):  # the first goals, once the queue holds random states
-                        pursuit.new_goal(i)
-                if learner is not None and rollout["pursuing"].any():
-                    learner.learn(rollout, learner.acer.learning_rate_at(lr_progress), replay_rng)
-
+            explorer.observe(rollout, collector.env_steps / config.steps)
             recent.extend(e.episode_return for e in finished)
             bar.update(collector.env_steps - bar.n)
             bar.set_postfix(entropy=f"{visit_entropy(visits):.3f}",
@@ -383,10 +429,9 @@ def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: boo
     reachable = np.zeros(layout.walls.shape, bool)
     for x, y in layout.reachable_cells():
         reachable[y, x] = True
-    result = ExplorationResult(
-        config, visits, reachable, queue.goals if queue is not None else None,
-        pursuit.attempts if pursuit else 0, pursuit.successes if pursuit else 0, time.perf_counter() - start,
-    )
+    queue = explorer.queue
+    result = ExplorationResult(config, visits, reachable, queue.goals if queue is not None else None,
+                               explorer.attempts, explorer.successes, time.perf_counter() - start)
     if out is not None:
         write_exploration(result, out)
     return result

@@ -22,19 +22,83 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (sums[idx] - sums[lo]) / (idx - lo)
 
 
-def plot_learning_curve(metrics: dict[str, list[float]], path: Path, title: str, window: int = 20) -> None:
-    """Episode return against environment steps: each episode, and a moving average."""
-    steps = np.asarray(metrics["step"])
-    returns = np.asarray(metrics["episode_return"])
+def plot_learning_curve(rows: list[dict], path: Path, title: str, window: int = 20) -> None:
+    """A run's returns against environment steps: its training episodes (per policy, with a
+    moving average) and the evaluations of the reported policy."""
+    from novelty_pursuit.run_dir import evaluation_curve
+
     fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
-    ax.scatter(steps, returns, s=3, alpha=0.25, color="tab:blue", label="episode")
-    if returns.size:
-        ax.plot(steps, moving_average(returns, window), color="tab:blue", label=f"mean of last {window}")
+    policies = sorted({r["policy"] for r in rows if r["phase"] == "train"})
+    for colour, policy in zip(("tab:blue", "tab:orange", "tab:green"), policies):
+        steps = np.array([r["step"] for r in rows if r["phase"] == "train" and r["policy"] == policy])
+        returns = np.array([r["episode_return"] for r in rows if r["phase"] == "train" and r["policy"] == policy])
+        ax.scatter(steps, returns, s=3, alpha=0.2, color=colour)
+        ax.plot(steps, moving_average(returns, window), color=colour, label=f"{policy} training (last {window})")
+    eval_steps, eval_means = evaluation_curve(rows)
+    if eval_steps.size:
+        ax.plot(eval_steps, eval_means, "o-", color="black", ms=3, label="evaluation (mean)")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("episode return")
+    ax.set_ylim(-1.05, 1.05)
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
+    ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def run_label(config: dict, group_by: str) -> str:
+    """A run's group: its method, or for ``goal_reward`` novelty-pursuit's goal reward."""
+    if group_by == "goal_reward":
+        return f"{config['method']} ({config['pursuit']['goal_reward']})"
+    return config["method"]
+
+
+def grouped_curves(run_dirs, group_by: str = "method") -> dict[str, dict]:
+    """Evaluation curves of run folders grouped by label: for each group the common
+    evaluation steps, the per-seed curves ``[seeds, steps]``, mean and std across seeds."""
+    import json
+
+    from novelty_pursuit.errors import NoveltyPursuitError
+    from novelty_pursuit.run_dir import evaluation_curve, read_metrics
+
+    groups: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for run in map(Path, run_dirs):
+        try:
+            config = json.loads((run / "config.json").read_text())
+            steps, means = evaluation_curve(read_metrics(run / "metrics.csv"))
+        except (OSError, ValueError, KeyError) as exc:
+            raise NoveltyPursuitError(f"{run} is not a finished training run folder ({type(exc).__name__})") from None
+        if not steps.size:
+            raise NoveltyPursuitError(f"{run} has no evaluation rows in metrics.csv")
+        groups.setdefault(run_label(config, group_by), []).append((steps, means))
+    curves = {}
+    for label, runs in groups.items():
+        common = runs[0][0]
+        for steps, _ in runs[1:]:
+            common = np.intersect1d(common, steps)
+        stacked = np.stack([means[np.searchsorted(steps, common)] for steps, means in runs])
+        curves[label] = {"steps": common, "runs": stacked, "mean": stacked.mean(0), "std": stacked.std(0)}
+    return curves
+
+
+def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str) -> None:
+    """Mean evaluation return with a ± std band over seeds per group; a CSV beside it."""
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+    rows = ["group,step,mean,std,seeds"]
+    for label, c in curves.items():
+        ax.plot(c["steps"], c["mean"], label=f"{label} ({len(c['runs'])} seeds)")
+        ax.fill_between(c["steps"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.2)
+        rows += [f"{label},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("evaluation return")
+    ax.set_ylim(-1.05, 1.05)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    path.with_suffix(".csv").write_text("\n".join(rows) + "\n")

@@ -1,7 +1,7 @@
-"""``reproduce table1``: Table 1 (entropy of visited states, Section 5.1) and Figure 7.
+"""``reproduce``: Table 1 and Figure 7 (Section 5.1), Figure 3 (5.2), Figure 4 (5.3).
 
 Every (variant, seed) run writes its own folder ``OUT/runs/VARIANT/seed-S``; a folder that
-already holds a ``result.json`` from the same settings is reused, so an interrupted
+already holds the finished results of the same settings is reused, so an interrupted
 reproduction continues where it stopped. Runs go to a pool of worker processes.
 """
 
@@ -34,24 +34,74 @@ PAPER_TABLE1 = {
 PAPER_MAX_ENTROPY = 5.666
 
 
-def _run_one(config_dict: dict, run_dir: str) -> dict:
-    from novelty_pursuit.learners.acer import ACERConfig
+def _run_explore(config_dict: dict, run_dir: str) -> dict:
     from novelty_pursuit.exploration import NoveltyPursuitConfig
+    from novelty_pursuit.learners.acer import ACERConfig
 
     config = ExploreConfig(**{**config_dict, "acer": ACERConfig(**config_dict["acer"]),
                               "pursuit": NoveltyPursuitConfig(**config_dict["pursuit"])})
-    result = explore(config, run_dir, force=True, progress=False)
-    return result.summary()
+    return explore(config, run_dir, force=True, progress=False).summary()
 
 
-def _finished(run_dir: Path, config: ExploreConfig) -> dict | None:
+def _run_train(config_dict: dict, run_dir: str) -> dict:
+    from novelty_pursuit.train import TrainConfig, train
+
+    result = train(TrainConfig.from_dict(config_dict), run_dir, force=True, progress=False)
+    final = result.evaluations[-1]
+    summary = {"method": result.config.method, "seed": result.config.seed, "steps": result.steps,
+               "final_return": final.mean, "final_exit_rate": final.exit_rate,
+               "reached_exit": any(e.exit_rate > 0 for e in result.evaluations)}
+    write_json(Path(run_dir) / "summary.json", summary)
+    return summary
+
+
+def _finished(run_dir: Path, config, marker: str) -> dict | None:
     """The summary of a finished run with the same settings, else None."""
     try:
-        summary = json.loads((run_dir / "result.json").read_text())
+        summary = json.loads((run_dir / marker).read_text())
         saved = json.loads((run_dir / "config.json").read_text())
     except (OSError, ValueError):
         return None
     return summary if saved == json.loads(json.dumps(config.resolved().to_dict())) else None
+
+
+def _prepare(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
+    try:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
+
+
+def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
+            slow_first=lambda key: 0) -> dict:
+    """Run ``configs`` ({(label, seed): config}) in worker processes, reusing finished run
+    folders ``out/runs/LABEL/seed-S``; returns {(label, seed): summary}."""
+    if workers is not None and workers <= 0:
+        raise NoveltyPursuitError(f"workers must be positive, got {workers}")
+    _prepare(out)
+    summaries, todo = {}, []
+    for key, config in configs.items():
+        run_dir = out / "runs" / key[0] / f"seed-{key[1]}"
+        done = _finished(run_dir, config, marker)
+        if done is not None:
+            summaries[key] = done
+        else:
+            todo.append((key, config, run_dir))
+    todo.sort(key=lambda item: slow_first(item[0]))  # the pool finishes together
+    workers = workers or max(1, min(len(todo), os.cpu_count() or 1))
+    bar = tqdm(total=len(configs), initial=len(summaries), unit="run", disable=not progress, desc=desc)
+    try:
+        if todo:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = {pool.submit(runner, c.to_dict(), str(d)): key for key, c, d in todo}
+                for future in as_completed(futures):
+                    summaries[futures[future]] = future.result()
+                    bar.update(1)
+    finally:
+        bar.close()
+    return summaries
 
 
 def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
@@ -61,46 +111,17 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     ``table1.csv``, ``table1.md`` and ``figure7.png`` into ``out_dir``. Returns the rows."""
     if seeds <= 0:
         raise NoveltyPursuitError(f"seeds must be positive, got {seeds}")
-    if workers is not None and workers <= 0:
-        raise NoveltyPursuitError(f"workers must be positive, got {workers}")
     base = base or ExploreConfig()
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
     configs = {}
     for method in methods:
         for seed in range(seeds):
             config = dataclasses.replace(base, env=env, method=method, seed=seed, steps=steps)
             config.validate()
             configs[(method, seed)] = config
-    try:
-        (out / "runs").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
-
-    summaries: dict[tuple[str, int], dict] = {}
-    todo = []
-    for key, config in configs.items():
-        run_dir = out / "runs" / key[0] / f"seed-{key[1]}"
-        done = _finished(run_dir, config)
-        if done is not None:
-            summaries[key] = done
-        else:
-            todo.append((key, config, run_dir))
-    workers = workers or max(1, min(len(todo), os.cpu_count() or 1))
-    bar = tqdm(total=len(configs), initial=len(summaries), unit="run", disable=not progress, desc="table1")
-    # Longest runs first so the pool finishes together (learned pi_g and bonus are slowest).
-    todo.sort(key=lambda item: item[0][0] in ("random", "novelty-pursuit-oracles",
-                                              "novelty-pursuit-planning-oracle"))
-    try:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(_run_one, config.to_dict(), str(run_dir)): key for key, config, run_dir in todo}
-            for future in as_completed(futures):
-                summaries[futures[future]] = future.result()
-                bar.update(1)
-    finally:
-        bar.close()
-
+    fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
+    summaries = run_all(out, configs, _run_explore, "result.json", workers, progress, "table1",
+                        slow_first=lambda key: key[0] in fast)
     rows = table1_rows(summaries, methods)
     write_table1(rows, out)
     random0 = out / "runs" / "random" / "seed-0"
@@ -164,3 +185,74 @@ def figure7(run_dir: Path, path: Path) -> None:
     plot_visit_heatmap(counts, reachable, goals, path,
                        f"Figure 7: {summary['method']} data on {summary['env']}, {summary['steps']} steps, "
                        f"seed {summary['seed']}")
+
+
+def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None) -> dict:
+    if seeds <= 0:
+        raise NoveltyPursuitError(f"seeds must be positive, got {seeds}")
+    configs = {}
+    for label, config in labels_and_configs:
+        for seed in range(seeds):
+            run = dataclasses.replace(config, env=env, seed=seed, steps=steps)
+            run.validate()
+            configs[(label, seed)] = run
+    return configs
+
+
+def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
+                   env: str = "empty-room", goal_rewards: tuple[str, ...] = ("her", "shaping", "distance", "sparse"),
+                   progress: bool = True) -> list[dict]:
+    """Figure 3: novelty-pursuit's pi_e on Empty Room with each way of training pi_g."""
+    from novelty_pursuit.exploration import NoveltyPursuitConfig
+    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+    from novelty_pursuit.train import TrainConfig
+
+    out = Path(out_dir)
+    configs = _train_configs(env, [(g, TrainConfig(method="novelty-pursuit",
+                                                   pursuit=NoveltyPursuitConfig(goal_reward=g)))
+                                   for g in goal_rewards], seeds, steps)
+    summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig3")
+    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "goal_reward")
+    plot_grouped_curves(curves, out / "figure3.png", f"Figure 3: training pi_g on {env} (pi_e evaluated)")
+    return write_final_returns(summaries, out / "figure3_final.csv")
+
+
+def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
+                   workers: int | None = None, methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"),
+                   progress: bool = True) -> list[dict]:
+    """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget."""
+    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+    from novelty_pursuit.train import TrainConfig
+
+    out = Path(out_dir)
+    configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps)
+    summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
+                        slow_first=lambda key: key[0] != "novelty-pursuit")
+    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "method")
+    plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env}")
+    return write_final_returns(summaries, out / "figure4_final.csv")
+
+
+def write_final_returns(summaries: dict, path: Path) -> list[dict]:
+    """Per label: final evaluation return mean ± std over seeds, and the fraction of seeds
+    whose reported policy reached the exit in an evaluation (ever, and at the end)."""
+    rows = []
+    for label in dict.fromkeys(k[0] for k in sorted(summaries, key=lambda k: (k[0], k[1]))):
+        runs = [s for k, s in summaries.items() if k[0] == label]
+        finals = np.array([s["final_return"] for s in runs])
+        rows.append({"label": label, "seeds": len(runs), "final_return_mean": float(finals.mean()),
+                     "final_return_std": float(finals.std()),
+                     "seeds_reached_exit": float(np.mean([s["reached_exit"] for s in runs])),
+                     "seeds_exit_at_end": float(np.mean([s["final_exit_rate"] > 0 for s in runs]))})
+    fields = list(rows[0])
+    lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
+                                  for r in rows]
+    path.write_text("\n".join(lines) + "\n")
+    return rows
+
+
+def format_final_returns(rows: list[dict]) -> str:
+    lines = ["| run | seeds | final return | seeds that reached the exit | exit at the end |", "|---|---|---|---|---|"]
+    lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
+              f"{r['seeds_reached_exit']:.0%} | {r['seeds_exit_at_end']:.0%} |" for r in rows]
+    return "\n".join(lines)

@@ -9,11 +9,13 @@ import os
 import shutil
 from pathlib import Path
 
+import numpy as np
+
 from novelty_pursuit.errors import NoveltyPursuitError
 
 # Everything a training run writes; ``force`` removes exactly these and nothing else.
 RUN_ARTIFACTS = ("config.json", "metrics.csv", "learning_curve.png", "checkpoints", "tensorboard")
-METRIC_FIELDS = ("step", "episode_return", "episode_length")
+METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length")
 
 
 def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str, ...] = RUN_ARTIFACTS) -> Path:
@@ -53,7 +55,8 @@ def write_json(path: Path, data: dict) -> None:
 
 
 class MetricsWriter:
-    """``metrics.csv`` (one row per finished episode) plus TensorBoard scalars."""
+    """``metrics.csv`` (one row per finished training episode, phase ``train``, and per
+    evaluation episode, phase ``eval``) plus TensorBoard scalars."""
 
     def __init__(self, out_dir: Path):
         from torch.utils.tensorboard import SummaryWriter  # imported late: slow, and only runs write
@@ -63,10 +66,16 @@ class MetricsWriter:
         self._csv.writerow(METRIC_FIELDS)
         self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"))
 
-    def episode(self, step: int, episode_return: float, episode_length: int) -> None:
-        self._csv.writerow((step, f"{episode_return:.6f}", episode_length))
-        self.tensorboard.add_scalar("charts/episode_return", episode_return, step)
-        self.tensorboard.add_scalar("charts/episode_length", episode_length, step)
+    def episode(self, step: int, episode_return: float, episode_length: int, policy: str = "policy") -> None:
+        self._csv.writerow((step, "train", policy, f"{episode_return:.6f}", episode_length))
+        self.tensorboard.add_scalar(f"train/{policy}/episode_return", episode_return, step)
+        self.tensorboard.add_scalar(f"train/{policy}/episode_length", episode_length, step)
+
+    def evaluation(self, step: int, returns: list[float], policy: str) -> None:
+        for r in returns:
+            self._csv.writerow((step, "eval", policy, f"{r:.6f}", ""))
+        self.tensorboard.add_scalar(f"eval/{policy}/mean_return", sum(returns) / len(returns), step)
+        self.tensorboard.add_scalar(f"eval/{policy}/exit_rate", sum(r > 0 for r in returns) / len(returns), step)
 
     def scalars(self, step: int, values: dict[str, float], prefix: str) -> None:
         for key, value in values.items():
@@ -81,7 +90,21 @@ class MetricsWriter:
         self.tensorboard.close()
 
 
-def read_metrics(path: str | Path) -> dict[str, list[float]]:
+def read_metrics(path: str | Path) -> list[dict]:
+    """The rows of a ``metrics.csv``: step (int), phase, policy, episode_return (float),
+    episode_length (int, or None for evaluation rows)."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
-    return {name: [float(row[name]) for row in rows] for name in METRIC_FIELDS}
+    return [{"step": int(r["step"]), "phase": r["phase"], "policy": r["policy"],
+             "episode_return": float(r["episode_return"]),
+             "episode_length": int(r["episode_length"]) if r["episode_length"] else None} for r in rows]
+
+
+def evaluation_curve(rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """(steps, mean evaluation return at each step) from ``read_metrics`` rows."""
+    by_step: dict[int, list[float]] = {}
+    for r in rows:
+        if r["phase"] == "eval":
+            by_step.setdefault(r["step"], []).append(r["episode_return"])
+    steps = np.array(sorted(by_step), dtype=np.int64)
+    return steps, np.array([np.mean(by_step[s]) for s in steps])

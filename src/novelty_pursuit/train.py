@@ -1,9 +1,18 @@
-"""Training runs: a config (data, the paper's values as defaults) and the loop that composes
-an environment, a rollout collector, a learner and a replay buffer.
+"""Training runs (Sections 4.3, 5.2, 5.3): a config (the paper's values as defaults) and the
+loop that composes environments, an explorer (``exploration.py``) and, for novelty-pursuit,
+the exploitation policy pi_e.
 
-The loop is ACER's (Wang et al. Algorithm 1 as baselines runs it): collect T steps in N
-envs, one on-policy update, store the rollout, then Poisson(replay_ratio) updates on replayed
-rollouts once ``replay_start`` transitions are stored.
+- ``vanilla``: ACER with entropy regularisation; ``bonus``: ACER on r + beta * RND bonus.
+  The reported policy is the one that acts.
+- ``novelty-pursuit``: pi_g explores (Algorithm 1) in one set of N envs while pi_e, an ACER
+  policy without goal input, acts in another set of N; rollouts alternate, so exactly half
+  of all environment steps are pi_e's (A.5). pi_e learns off-policy from every rollout of
+  both, with environment rewards only; pi_g learns from its own with goal plus environment
+  rewards. The reported policy is pi_e (Section 5.3).
+
+Every method takes one ACER iteration of its reported policy per rollout of T x N steps
+(one update on the rollout, Poisson(replay_ratio) on replay), so budgets of samples and of
+policy updates are the same across methods, as the paper requires.
 """
 
 from __future__ import annotations
@@ -18,25 +27,26 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from novelty_pursuit.buffers import Episode, RolloutCollector, TrajectoryReplay, rollout_to_torch, sample_categorical
+from novelty_pursuit.agents import ReplayACER
+from novelty_pursuit.buffers import Episode, RolloutCollector, sample_categorical
 from novelty_pursuit.checkpoint import save_checkpoint
-from novelty_pursuit.envs import make_vector_env, resolve_maze
+from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.learners.acer import ACER, ACERConfig
+from novelty_pursuit.exploration import PAPER_STEPS, DEFAULT_STEPS, ExploreConfig, NoveltyPursuitConfig, make_explorer
+from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.networks import build_model, obs_to_torch
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.run_dir import MetricsWriter, prepare_out_dir, read_metrics, write_json
 
-METHODS = ("vanilla",)
-# Table 3: total training steps. A custom maze gets Empty Room's budget.
-PAPER_STEPS = {"empty-room": 200_000, "four-rooms": 500_000}
-DEFAULT_STEPS = 200_000
+METHODS = ("vanilla", "bonus", "novelty-pursuit")
+# The fields ACER reads from a rollout; pi_e learns from pi_g's rollouts through these only.
+_ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated")
 
 
 @dataclass
 class TrainConfig:
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
-    method: str = field(default="vanilla", metadata={"help": "exploration method: " + ", ".join(METHODS)})
+    method: str = field(default="vanilla", metadata={"help": ", ".join(METHODS)})
     steps: int | None = field(
         default=None, metadata={"help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms)"}
     )
@@ -46,6 +56,11 @@ class TrainConfig:
     )
     torch_threads: int = field(default=1, metadata={"help": "PyTorch CPU threads (small nets run best on 1)"})
     checkpoint_interval: int = field(default=50_000, metadata={"help": "environment steps between checkpoints"})
+    eval_interval: int = field(default=10_000, metadata={"help": "environment steps between evaluations"})
+    eval_episodes: int = field(default=5, metadata={"help": "episodes per evaluation of the reported policy"})
+    eval_greedy: bool = field(default=False, metadata={
+        "help": "evaluate the most probable action instead of sampling from the policy"})
+    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
     def resolved(self) -> TrainConfig:
@@ -60,10 +75,10 @@ class TrainConfig:
         resolve_maze(self.env, self.max_episode_steps)  # unknown env or malformed layout
         if self.steps is not None and self.steps <= 0:
             raise NoveltyPursuitError(f"steps must be positive, got {self.steps}")
-        if self.torch_threads <= 0:
-            raise NoveltyPursuitError(f"torch-threads must be positive, got {self.torch_threads}")
-        if self.checkpoint_interval <= 0:
-            raise NoveltyPursuitError(f"checkpoint-interval must be positive, got {self.checkpoint_interval}")
+        for name in ("torch_threads", "checkpoint_interval", "eval_interval", "eval_episodes"):
+            if getattr(self, name) <= 0:
+                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
+        self.pursuit.validate()
         self.acer.validate()
 
     def to_dict(self) -> dict:
@@ -72,23 +87,75 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, data: dict) -> TrainConfig:
         try:
-            acer = ACERConfig(**data.get("acer", {}))
-            return cls(**{**data, "acer": acer})
+            return cls(**{**data, "acer": ACERConfig(**data.get("acer", {})),
+                          "pursuit": NoveltyPursuitConfig(**data.get("pursuit", {}))})
         except TypeError as exc:
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
+    def explore_config(self) -> ExploreConfig:
+        method = "novelty-pursuit" if self.method == "novelty-pursuit" else self.method
+        return ExploreConfig(self.env, method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
+                             self.pursuit, self.acer)
+
+
+@dataclass
+class Evaluation:
+    step: int
+    returns: list[float]
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.returns))
+
+    @property
+    def exit_rate(self) -> float:
+        return float(np.mean([r > 0 for r in self.returns]))  # a return > 0 needs the exit's +1
 
 
 @dataclass
 class TrainResult:
     config: TrainConfig
-    episodes: list[Episode]
+    episodes: list[Episode]  # training episodes of the reported policy
+    evaluations: list[Evaluation]
     steps: int
     out_dir: Path | None
+    agents: dict[str, ReplayACER]  # "reported" and, for novelty-pursuit, "pi_g"
+    steps_by_policy: dict[str, int]
 
     def final_return(self, last: int = 20) -> float:
-        """Mean return of the last ``last`` episodes (NaN before any episode ended)."""
+        """Mean return of the reported policy's last ``last`` training episodes."""
         tail = [e.episode_return for e in self.episodes[-last:]]
         return float(np.mean(tail)) if tail else math.nan
+
+
+class Evaluator:
+    """Runs the reported policy for a few episodes in its own env, with its own random
+    stream, under no_grad: training state and training random streams are untouched."""
+
+    def __init__(self, config: TrainConfig):
+        self.env = make_env(config.env, config.max_episode_steps)
+        self.rng = np.random.default_rng([config.seed, 3])
+        self.episodes, self.greedy, self.seed = config.eval_episodes, config.eval_greedy, config.seed
+
+    @torch.no_grad()
+    def __call__(self, model: torch.nn.Module, step: int) -> Evaluation:
+        returns = []
+        for k in range(self.episodes):
+            obs, _ = self.env.reset(seed=self.seed * 1000 + k)
+            total, done = 0.0, False
+            while not done:
+                batch = obs_to_torch({key: np.asarray(value)[None] for key, value in obs.items()})
+                probs = torch.softmax(model(batch)[0], -1).numpy()
+                action = int(probs.argmax()) if self.greedy else int(sample_categorical(probs, self.rng)[0])
+                obs, reward, terminated, truncated, _ = self.env.step(action)
+                total += float(reward)
+                done = terminated or truncated
+            returns.append(total)
+        return Evaluation(step, returns)
+
+
+def _acer_fields(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {k: v for k, v in rollout.items() if k in _ACER_KEYS or k.startswith(("obs/", "final_obs/"))}
 
 
 def train(
@@ -99,10 +166,10 @@ def train(
 ) -> TrainResult:
     """Train ``config.method`` on ``config.env``; with ``out_dir``, write the run's files.
 
-    ``out_dir`` gets ``config.json``, ``metrics.csv`` (step, episode_return,
-    episode_length per finished episode), ``tensorboard/``, ``checkpoints/`` and
-    ``learning_curve.png``. Bad input raises :class:`NoveltyPursuitError` before anything
-    is written.
+    ``out_dir`` gets ``config.json``, ``metrics.csv`` (step, phase, policy, episode_return,
+    episode_length per finished training episode and per evaluation episode),
+    ``tensorboard/``, ``checkpoints/`` and ``learning_curve.png``. Bad input raises
+    :class:`NoveltyPursuitError` before anything is written.
     """
     config = config.resolved()
     out = prepare_out_dir(out_dir, force) if out_dir is not None else None
@@ -111,15 +178,26 @@ def train(
     torch.manual_seed(config.seed)
     act_rng = np.random.default_rng([config.seed, 1])
     replay_rng = np.random.default_rng([config.seed, 2])
+    layout, _ = resolve_maze(config.env, config.max_episode_steps)
 
     envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
-    learner = ACER(build_model(envs, cfg.observe_direction), cfg)
     collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
-    replay: TrajectoryReplay | None = None
+    explorer = make_explorer(config.explore_config(), envs, layout, act_rng, replay_rng)
+    pursuit = config.method == "novelty-pursuit"
+    if pursuit:  # pi_e: its own envs (seeded apart from pi_g's), network, replay and streams
+        exploit_envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
+        exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
+        exploit_rng = np.random.default_rng([config.seed, 4])
+        pi_e = ReplayACER(build_model(envs, cfg.observe_direction), cfg, np.random.default_rng([config.seed, 5]))
 
-    def act(obs: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        probs = learner.action_probs(obs_to_torch(obs)).numpy()
-        return sample_categorical(probs, act_rng), probs
+        def exploit_act(obs):
+            probs = pi_e.policy(obs)
+            return sample_categorical(probs, exploit_rng), probs
+
+        reported = pi_e
+    else:
+        reported = explorer.policy_learner
+    evaluator = Evaluator(config)
 
     writer = None
     if out is not None:
@@ -127,46 +205,72 @@ def train(
         (out / "checkpoints").mkdir(exist_ok=True)
         writer = MetricsWriter(out)
     episodes: list[Episode] = []
+    evaluations: list[Evaluation] = []
     recent = deque(maxlen=20)
-    next_checkpoint = config.checkpoint_interval
+    next_checkpoint, next_eval = config.checkpoint_interval, 0
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{config.method} {config.env}")
+
+    def total_steps() -> int:
+        return collector.env_steps + (exploit_collector.env_steps if pursuit else 0)
+
+    def checkpoint(name: str) -> None:
+        extra = {"pi_g_model": explorer.learner.acer.model.state_dict()} if pursuit and explorer.learner else {}
+        save_checkpoint(out / "checkpoints" / name, config.to_dict(), total_steps(),
+                        {**reported.state_dict(), **extra})
+
     try:
         iteration = 0
-        while collector.env_steps < config.steps:
-            rollout, finished = collector.collect(act)
-            lr = learner.learning_rate_at(collector.env_steps / config.steps)
-            stats = learner.update(rollout_to_torch(rollout), lr)
+        while total_steps() < config.steps:
+            if total_steps() >= next_eval:
+                evaluation = evaluator(reported.acer.model, total_steps())
+                evaluations.append(evaluation)
+                if writer is not None:
+                    writer.evaluation(evaluation.step, evaluation.returns, "pi_e" if pursuit else config.method)
+                next_eval += config.eval_interval
+            # pi_g's turn and pi_e's turn alternate (A.5: half of the interactions each)
+            own_turn = pursuit and iteration % 2 == 1
+            if own_turn:
+                rollout, finished = exploit_collector.collect(exploit_act)
+                pi_e.learn(rollout, total_steps() / config.steps)
+            else:
+                rollout, finished = collector.collect(explorer.act, explorer.after_step)
+                explorer.observe(rollout, total_steps() / config.steps)
+                if pursuit:
+                    pi_e.learn(_acer_fields(rollout), total_steps() / config.steps)
             iteration += 1
-            if replay is None:
-                replay = TrajectoryReplay(cfg.buffer_size, rollout)
-            replay.add(rollout)
-            if cfg.replay_ratio > 0 and replay.num_transitions >= cfg.replay_start:
-                for _ in range(replay_rng.poisson(cfg.replay_ratio)):
-                    learner.update(rollout_to_torch(replay.sample(replay_rng)), lr)
-
-            episodes.extend(finished)
-            recent.extend(e.episode_return for e in finished)
-            bar.update(collector.env_steps - bar.n)
+            reported_episodes = own_turn or not pursuit
+            if reported_episodes:
+                episodes.extend(finished)
+                recent.extend(e.episode_return for e in finished)
+            bar.update(total_steps() - bar.n)
             if recent:
                 bar.set_postfix(recent_return=f"{np.mean(recent):+.3f}", refresh=False)
             if writer is not None:
+                policy = ("pi_e" if own_turn else "pi_g") if pursuit else config.method
                 for e in finished:
-                    writer.episode(e.step, e.episode_return, e.episode_length)
-                if iteration % 10 == 0:  # on-policy update stats
-                    writer.scalars(collector.env_steps, {**stats, "learning_rate": lr}, "acer")
-                if collector.env_steps >= next_checkpoint:
-                    save_checkpoint(out / "checkpoints" / f"step_{collector.env_steps:08d}.pt",
-                                    config.to_dict(), collector.env_steps, learner.state_dict())
+                    writer.episode(total_steps() if pursuit else e.step, e.episode_return, e.episode_length, policy)
+                if total_steps() >= next_checkpoint:
+                    checkpoint(f"step_{total_steps():08d}.pt")
                     next_checkpoint += config.checkpoint_interval
                     writer.flush()
+        evaluation = evaluator(reported.acer.model, total_steps())
+        evaluations.append(evaluation)
+        if writer is not None:
+            writer.evaluation(evaluation.step, evaluation.returns, "pi_e" if pursuit else config.method)
     finally:
         bar.close()
         envs.close()
+        if pursuit:
+            exploit_envs.close()
         if writer is not None:
             writer.close()
-            save_checkpoint(out / "checkpoints" / "final.pt", config.to_dict(), collector.env_steps,
-                            learner.state_dict())
+            checkpoint("final.pt")
             plot_learning_curve(read_metrics(out / "metrics.csv"), out / "learning_curve.png",
-                                f"{config.method} ACER on {config.env}, seed {config.seed}")
-    return TrainResult(config, episodes, collector.env_steps, out)
+                                f"{config.method} on {config.env}, seed {config.seed}")
+    agents = {"reported": reported}
+    steps_by_policy = {config.method: collector.env_steps}
+    if pursuit:
+        agents["pi_g"] = explorer.learner
+        steps_by_policy = {"pi_g": collector.env_steps, "pi_e": exploit_collector.env_steps}
+    return TrainResult(config, episodes, evaluations, total_steps(), out, agents, steps_by_policy)
