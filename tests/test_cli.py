@@ -80,7 +80,7 @@ def test_non_empty_out_needs_force_and_force_keeps_foreign_files(tmp_path, corri
     assert tree(out) == before
     assert main(["train", "--env", corridor, "--out", str(out), "--force", *TINY]) == 0
     assert (out / "notes.txt").read_text() == "mine"
-    assert (out / "metrics.csv").read_text().startswith("step,episode_return,episode_length")
+    assert (out / "metrics.csv").read_text().startswith("step,phase,policy,episode_return,episode_length")
 
 
 def test_train_then_evaluate(tmp_path, corridor, capsys):
@@ -127,7 +127,7 @@ def test_envs_lists_the_paper_mazes(capsys):
     assert "four-rooms" in out and "500" in out and "maze:PATH" in out
 
 
-@pytest.mark.parametrize("command", ["train", "evaluate", "envs"])
+@pytest.mark.parametrize("command", ["train", "evaluate", "explore", "reproduce", "plot", "envs"])
 def test_help(command):
     proc = run_cli(command, "--help")
     assert proc.returncode == 0 and "usage" in proc.stdout
@@ -137,3 +137,30 @@ def test_train_help_shows_paper_defaults():
     text = run_cli("train", "--help").stdout
     for default in ("0.0007", "0.95", "0.1", "(default: 20)", "(default: 4)"):
         assert default in text, default
+
+
+def test_train_goal_reward_option_and_novelty_pursuit(tmp_path, corridor, capsys):
+    out = tmp_path / "np"
+    assert main(["train", "--env", corridor, "--method", "novelty-pursuit", "--goal-reward", "her", "--out", str(out),
+                 "--eval-interval", "80", *TINY]) == 0
+    import json
+
+    config = json.loads((out / "config.json").read_text())
+    assert config["method"] == "novelty-pursuit" and config["pursuit"]["goal_reward"] == "her"
+    assert "final evaluation" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("args", "words"), [
+    (("--goal-reward", "magic"), "unknown goal reward"),
+    (("--eval-interval", "0"), "eval-interval must be positive"),
+    (("--eval-episodes", "-2"), "eval-episodes must be positive"),
+])
+def test_train_bad_pursuit_options(tmp_path, args, words):
+    out = tmp_path / "o"
+    assert_one_line_error(run_cli("train", "--out", str(out), *args), words)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("target", ["table1", "fig3", "fig4"])
+def test_reproduce_bad_seeds(tmp_path, target):
+    assert_one_line_error(run_cli("reproduce", target, "--seeds", "0", "--out", str(tmp_path / "r")), "seeds")

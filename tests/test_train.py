@@ -7,10 +7,12 @@ from novelty_pursuit import ACERConfig, TrainConfig, evaluate, train
 from novelty_pursuit.errors import NoveltyPursuitError
 
 
-def tiny(env: str, steps: int = 800, seed: int = 0, checkpoint_interval: int = 50_000, **acer) -> TrainConfig:
+def tiny(env: str, steps: int = 800, seed: int = 0, checkpoint_interval: int = 50_000, method: str = "vanilla",
+         eval_interval: int = 400, **acer) -> TrainConfig:
     acer.setdefault("replay_start", 160)
-    return TrainConfig(env=env, steps=steps, seed=seed, max_episode_steps=30,
-                       checkpoint_interval=checkpoint_interval, acer=ACERConfig(**acer))
+    return TrainConfig(env=env, method=method, steps=steps, seed=seed, max_episode_steps=30,
+                       checkpoint_interval=checkpoint_interval, eval_interval=eval_interval, eval_episodes=2,
+                       acer=ACERConfig(**acer))
 
 
 def test_same_seed_gives_identical_metrics(corridor, tmp_path):
@@ -59,3 +61,66 @@ def test_bad_config_raises_before_writing(tmp_path):
 def test_paper_step_budgets():
     assert TrainConfig(env="empty-room").resolved().steps == 200_000
     assert TrainConfig(env="four-rooms").resolved().steps == 500_000
+
+
+def only_maze_rewards(rewards) -> bool:
+    allowed = np.array([-1 / 30, 1 - 1 / 30])
+    return bool((np.abs(np.asarray(rewards, np.float64)[..., None] - allowed).min(-1) < 1e-6).all())
+
+
+def test_pi_e_never_receives_goal_rewards(corridor):
+    result = train(tiny(corridor, steps=3200, method="novelty-pursuit"), progress=False)
+    replay = result.agents["reported"].replay
+    rewards = replay._storage["rewards"][: replay._size]
+    # only the maze's own rewards: -1/30 a step, +1 more at the exit (goal rewards are 0, +-1, -d)
+    assert only_maze_rewards(rewards)
+    pi_g_rewards = result.agents["pi_g"].replay._storage["rewards"][: result.agents["pi_g"].replay._size]
+    assert only_maze_rewards(pi_g_rewards)  # stored raw, too
+    # ... while pi_g's batches do carry the goal reward
+    batch = result.agents["pi_g"].sample_replay()
+    assert not only_maze_rewards(batch["rewards"].numpy())
+
+
+def test_interaction_split_is_half_and_half_and_budgets_are_equal(corridor):
+    results = {m: train(tiny(corridor, steps=1600, method=m), progress=False) for m in ("vanilla", "bonus",
+                                                                                         "novelty-pursuit")}
+    assert results["novelty-pursuit"].steps_by_policy == {"pi_g": 800, "pi_e": 800}
+    for result in results.values():
+        assert result.steps == 1600
+        assert result.agents["reported"].iterations == 1600 // 80  # one ACER iteration per rollout of T x N
+    # pi_e learns from pi_g's rollouts as well as its own
+    assert results["novelty-pursuit"].agents["reported"].replay.num_transitions == 1600
+
+
+def test_evaluation_changes_neither_training_state_nor_random_streams(corridor, tmp_path):
+    import torch
+
+    from novelty_pursuit.run_dir import read_metrics
+
+    for method in ("vanilla", "novelty-pursuit"):
+        often = train(tiny(corridor, steps=1600, method=method, eval_interval=160), tmp_path / f"{method}-a",
+                      progress=False)
+        rarely = train(tiny(corridor, steps=1600, method=method, eval_interval=10**9), tmp_path / f"{method}-b",
+                       progress=False)
+        assert len(often.evaluations) == 11 and len(rarely.evaluations) == 2  # step 0 ... and the end
+        rows = [[r for r in read_metrics(tmp_path / f"{method}-{x}" / "metrics.csv") if r["phase"] == "train"]
+                for x in "ab"]
+        assert rows[0] == rows[1] and rows[0]
+        for a, b in zip(often.agents["reported"].acer.model.parameters(),
+                        rarely.agents["reported"].acer.model.parameters()):
+            assert torch.equal(a, b)
+        assert often.evaluations[-1].returns == rarely.evaluations[-1].returns
+
+
+def test_novelty_pursuit_metrics_and_checkpoint(corridor, tmp_path):
+    from novelty_pursuit.run_dir import read_metrics
+
+    out = tmp_path / "np"
+    result = train(tiny(corridor, steps=1600, method="novelty-pursuit"), out, progress=False)
+    rows = read_metrics(out / "metrics.csv")
+    assert {r["policy"] for r in rows if r["phase"] == "train"} == {"pi_g", "pi_e"}
+    assert {r["policy"] for r in rows if r["phase"] == "eval"} == {"pi_e"}
+    assert sorted({r["step"] for r in rows if r["phase"] == "eval"}) == [0, 400, 800, 1200, 1600]
+    assert len(result.episodes) == sum(r["phase"] == "train" and r["policy"] == "pi_e" for r in rows)
+    evaluated = evaluate(out / "checkpoints" / "final.pt", episodes=2)
+    assert evaluated.checkpoint_step == 1600

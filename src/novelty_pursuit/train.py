@@ -130,23 +130,24 @@ class TrainResult:
 
 class Evaluator:
     """Runs the reported policy for a few episodes in its own env, with its own random
-    stream, under no_grad: training state and training random streams are untouched."""
+    stream, under no_grad: training state and training random streams are untouched. The
+    stream is seeded by (seed, step), so an evaluation does not depend on earlier ones."""
 
     def __init__(self, config: TrainConfig):
         self.env = make_env(config.env, config.max_episode_steps)
-        self.rng = np.random.default_rng([config.seed, 3])
         self.episodes, self.greedy, self.seed = config.eval_episodes, config.eval_greedy, config.seed
 
     @torch.no_grad()
     def __call__(self, model: torch.nn.Module, step: int) -> Evaluation:
         returns = []
+        rng = np.random.default_rng([self.seed, 3, step])
         for k in range(self.episodes):
             obs, _ = self.env.reset(seed=self.seed * 1000 + k)
             total, done = 0.0, False
             while not done:
                 batch = obs_to_torch({key: np.asarray(value)[None] for key, value in obs.items()})
                 probs = torch.softmax(model(batch)[0], -1).numpy()
-                action = int(probs.argmax()) if self.greedy else int(sample_categorical(probs, self.rng)[0])
+                action = int(probs.argmax()) if self.greedy else int(sample_categorical(probs, rng)[0])
                 obs, reward, terminated, truncated, _ = self.env.step(action)
                 total += float(reward)
                 done = terminated or truncated
