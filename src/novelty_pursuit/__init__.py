@@ -7,12 +7,13 @@ Importing the package registers the mazes with gymnasium
 from novelty_pursuit.envs import make_env, make_vector_env
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.evaluate import evaluate
+from novelty_pursuit.exploration import ExploreConfig, ExplorationResult, NoveltyPursuitConfig, explore
 from novelty_pursuit.learners import ACER, ACERConfig
 from novelty_pursuit.train import TrainConfig, TrainResult, train
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ACER", "ACERConfig", "NoveltyPursuitError", "TrainConfig", "TrainResult",
-    "evaluate", "make_env", "make_vector_env", "train",
+    "ACER", "ACERConfig", "ExplorationResult", "ExploreConfig", "NoveltyPursuitConfig", "NoveltyPursuitError",
+    "TrainConfig", "TrainResult", "evaluate", "explore", "make_env", "make_vector_env", "train",
 ]
