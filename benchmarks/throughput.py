@@ -1,0 +1,310 @@
+"""Throughput of novelty-pursuit's training against Stable-Baselines3 and against the
+compute floor, measured side by side in one run on one machine.
+
+    .venv/bin/pip install -e ".[bench]"        # stable-baselines3, pyinstrument
+    .venv/bin/python benchmarks/throughput.py [--steps 20000] [--out benchmarks/results]
+
+Every measurement runs in a fresh subprocess (clean peak memory, no shared caches), on
+Empty Room, 4 envs, rollouts of 20 steps, 1 PyTorch thread. Rows:
+
+- env (single) / env (4, vector): random actions, the observation touched.
+- ours A2C-equivalent: vanilla ACER with replay off (``--replay-ratio 0``).
+- ours ACER: vanilla ACER with replay (Table 3).
+- ours novelty-pursuit: pi_g + pi_e + RND + queue.
+- SB3 A2C: Stable-Baselines3's A2C, the same network (CNN torso, coordinates and
+  direction, 256 hidden units, policy and value heads), 4 envs, n_steps 20, RMSProp.
+
+For each of our runs, the *compute floor* replays the same network calls at the same
+batch sizes (acting forward passes, ACER updates, RND scoring and updates) in a tight loop
+without environments or bookkeeping: we count calls per (kind, batch shape) during the run
+and time a sample of each kind afterwards. "env share" is the time inside the vector env's
+``step`` over the run's wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+RUNS = ("env-single", "env-vector", "ours-a2c", "ours-acer", "ours-novelty-pursuit", "sb3-a2c")
+
+
+def peak_rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+# --- environment stepping -----------------------------------------------------------------
+
+
+def bench_env_single(steps: int) -> dict:
+    import numpy as np
+
+    from novelty_pursuit.envs import make_env
+
+    env = make_env("empty-room")
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    touched = 0
+    start = time.perf_counter()
+    for action in rng.integers(0, 4, size=steps):
+        obs, _, terminated, truncated, _ = env.step(int(action))
+        touched += int(obs["image"][3, 3, 0]) + int(obs["position"][0])
+        if terminated or truncated:
+            env.reset()
+    wall = time.perf_counter() - start
+    return {"steps": steps, "wall_s": wall, "env_s": wall}
+
+
+def bench_env_vector(steps: int) -> dict:
+    import numpy as np
+
+    from novelty_pursuit.envs import make_vector_env
+
+    envs = make_vector_env("empty-room", 4)
+    rng = np.random.default_rng(0)
+    envs.reset(seed=0)
+    start = time.perf_counter()
+    for _ in range(steps // 4):
+        obs, *_ = envs.step(rng.integers(0, 4, size=4))
+        _ = obs["image"].sum() + obs["position"].sum()
+    wall = time.perf_counter() - start
+    return {"steps": steps // 4 * 4, "wall_s": wall, "env_s": wall}
+
+
+# --- our training runs, instrumented --------------------------------------------------------
+
+
+class CallRecorder:
+    """Counts network calls per (kind, input shapes) and keeps one example of each, so the
+    compute floor can replay them."""
+
+    def __init__(self):
+        self.counts: dict[tuple, int] = defaultdict(int)
+        self.examples: dict[tuple, tuple] = {}
+        self.env_time = 0.0
+
+    def wrap(self, owner, name: str, kind: str):
+        original = getattr(owner, name)
+        recorder = self
+
+        def wrapper(self_, *args, **kwargs):
+            key = (kind, _shape_signature(args))
+            recorder.counts[key] += 1
+            if key not in recorder.examples:
+                recorder.examples[key] = (self_, original, _copy(args), kwargs)
+            return original(self_, *args, **kwargs)
+
+        setattr(owner, name, wrapper)
+
+    def wrap_env_step(self, owner):
+        original = owner.step
+        recorder = self
+
+        def step(self_, actions):
+            start = time.perf_counter()
+            out = original(self_, actions)
+            recorder.env_time += time.perf_counter() - start
+            return out
+
+        owner.step = step
+
+    def floor_seconds(self, min_time: float = 0.2) -> dict[str, float]:
+        """Estimated time of all recorded calls in a tight loop, per kind."""
+        per_kind: dict[str, float] = defaultdict(float)
+        for key, (instance, fn, args, kwargs) in self.examples.items():
+            reps, elapsed = 0, 0.0
+            start = time.perf_counter()
+            while elapsed < min_time or reps < 3:  # the calls do not modify their inputs
+                fn(instance, *args, **kwargs)
+                reps += 1
+                elapsed = time.perf_counter() - start
+            per_kind[key[0]] += elapsed / reps * self.counts[key]
+        return dict(per_kind)
+
+
+def _shape_signature(args) -> tuple:
+    import numpy as np
+    import torch
+
+    def sig(x):
+        if isinstance(x, (np.ndarray, torch.Tensor)):
+            return tuple(x.shape)
+        if isinstance(x, dict):
+            return tuple(sorted((k, sig(v)) for k, v in x.items()))
+        return type(x).__name__
+
+    return tuple(sig(a) for a in args)
+
+
+def _copy(args):
+    import copy
+
+    return copy.deepcopy(args)
+
+
+def bench_ours(method: str, steps: int) -> dict:
+    import gymnasium
+
+    from novelty_pursuit.learners.acer import ACER, ACERConfig
+    from novelty_pursuit.novelty import RND
+    from novelty_pursuit.train import TrainConfig, train
+
+    recorder = CallRecorder()
+    recorder.wrap(ACER, "update", "acer update")
+    recorder.wrap(ACER, "action_probs", "acting forward")
+    recorder.wrap(RND, "novelty", "rnd forward")
+    recorder.wrap(RND, "update", "rnd update")
+    recorder.wrap_env_step(gymnasium.vector.SyncVectorEnv)
+    acer = ACERConfig(replay_ratio=0.0) if method == "a2c" else ACERConfig()
+    config = TrainConfig(method="vanilla" if method in ("a2c", "acer") else method, steps=steps, seed=0,
+                         eval_interval=10**9, acer=acer)
+    start = time.perf_counter()
+    result = train(config, progress=False)
+    wall = time.perf_counter() - start
+    rss = peak_rss_mib()
+    floor = recorder.floor_seconds()
+    return {"steps": result.steps, "wall_s": wall, "env_s": recorder.env_time, "floor_s": sum(floor.values()),
+            "floor_parts": floor, "peak_rss_mib": rss}
+
+
+# --- Stable-Baselines3 ----------------------------------------------------------------------
+
+
+def bench_sb3_a2c(steps: int) -> dict:
+    import gymnasium
+    import torch
+    from stable_baselines3 import A2C
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+    from torch import nn
+
+    from novelty_pursuit.envs import make_env
+
+    torch.set_num_threads(1)
+
+    class MazeTorso(BaseFeaturesExtractor):
+        """MazeNet's torso: the same CNN over the 7x7x3 image, coordinates and one-hot
+        direction, one 256-unit layer; SB3 adds the policy and value heads on top."""
+
+        def __init__(self, observation_space):
+            super().__init__(observation_space, features_dim=256)
+            self.cnn = nn.Sequential(nn.Conv2d(3, 16, 2), nn.ReLU(), nn.MaxPool2d(2), nn.Conv2d(16, 32, 2), nn.ReLU(),
+                                     nn.Conv2d(32, 64, 2), nn.ReLU(), nn.Flatten())
+            self.torso = nn.Sequential(nn.Linear(64 + 2 + 4, 256), nn.ReLU())
+
+        def forward(self, obs):
+            image = obs["image"]
+            if image.shape[1] != 3:  # SB3 may or may not have transposed to channels first
+                image = image.permute(0, 3, 1, 2)
+            direction = obs["direction"].reshape(len(image), -1)  # one-hot from SB3's preprocessing
+            return self.torso(torch.cat([self.cnn(image), obs["position"] / 18.0, direction], dim=1))
+
+    env_time = [0.0]
+    original = DummyVecEnv.step_wait
+
+    def timed(self):
+        start = time.perf_counter()
+        out = original(self)
+        env_time[0] += time.perf_counter() - start
+        return out
+
+    DummyVecEnv.step_wait = timed
+    vec = DummyVecEnv([lambda: make_env("empty-room") for _ in range(4)])
+    model = A2C("MultiInputPolicy", vec, n_steps=20, gamma=0.95, ent_coef=0.10, learning_rate=7e-4,
+                policy_kwargs={"features_extractor_class": MazeTorso, "net_arch": []}, seed=0, device="cpu",
+                verbose=0)
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    wall = time.perf_counter() - start
+    del gymnasium
+    return {"steps": steps, "wall_s": wall, "env_s": env_time[0], "peak_rss_mib": peak_rss_mib()}
+
+
+def run_one(name: str, steps: int) -> dict:
+    import torch
+
+    torch.set_num_threads(1)
+    if name == "env-single":
+        return bench_env_single(steps)
+    if name == "env-vector":
+        return bench_env_vector(steps)
+    if name == "sb3-a2c":
+        return bench_sb3_a2c(steps)
+    return bench_ours(name[len("ours-"):], steps)
+
+
+# --- the table --------------------------------------------------------------------------------
+
+
+LABELS = {
+    "env-single": "env (single)", "env-vector": "env (4, vector)", "ours-a2c": "ours A2C-equivalent",
+    "ours-acer": "ours ACER", "ours-novelty-pursuit": "ours novelty-pursuit", "sb3-a2c": "SB3 A2C",
+}
+
+
+def format_table(results: dict[str, dict], steps: int) -> str:
+    lines = [
+        "| run | steps/s | wall s | env share | compute floor s | wall / floor | peak RSS MiB |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, r in results.items():
+        sps = r["steps"] / r["wall_s"]
+        floor = r.get("floor_s")
+        lines.append(
+            f"| {LABELS[name]} | {sps:,.0f} | {r['wall_s']:.1f} | {r['env_s'] / r['wall_s']:.0%} | "
+            + (f"{floor:.1f} | {r['wall_s'] / floor:.2f}x" if floor else "– | –")
+            + f" | {r.get('peak_rss_mib', float('nan')):.0f} |"
+        )
+    if "ours-a2c" in results and "sb3-a2c" in results:
+        ours = results["ours-a2c"]["steps"] / results["ours-a2c"]["wall_s"]
+        sb3 = results["sb3-a2c"]["steps"] / results["sb3-a2c"]["wall_s"]
+        lines.append(f"\nours A2C-equivalent / SB3 A2C: {ours / sb3:.2f}x steps/s")
+    for name in ("ours-a2c", "ours-acer", "ours-novelty-pursuit"):
+        if name in results:
+            parts = ", ".join(f"{k} {v:.1f} s" for k, v in sorted(results[name]["floor_parts"].items()))
+            lines.append(f"{LABELS[name]} floor: {parts}")
+    lines.append(f"\n{steps} steps per run; {platform.processor() or platform.machine()}, "
+                 f"{os.cpu_count()} cores, Python {platform.python_version()}")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--steps", type=int, default=20_000, help="environment steps per run (default 20000)")
+    parser.add_argument("--runs", default=",".join(RUNS), help="comma-separated subset of " + ", ".join(RUNS))
+    parser.add_argument("--out", default=None, help="folder for throughput.json and throughput.md")
+    parser.add_argument("--one", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.one:
+        print(json.dumps(run_one(args.one, args.steps)))
+        return
+    results = {}
+    for name in args.runs.split(","):
+        if name not in RUNS:
+            parser.error(f"unknown run {name!r}; known: {', '.join(RUNS)}")
+        proc = subprocess.run([sys.executable, __file__, "--one", name, "--steps", str(args.steps)],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            sys.exit(f"throughput: {name} failed:\n{proc.stderr[-2000:]}")
+        results[name] = json.loads(proc.stdout.strip().splitlines()[-1])
+        print(f"{LABELS[name]}: {results[name]['steps'] / results[name]['wall_s']:,.0f} steps/s", file=sys.stderr)
+    table = format_table(results, args.steps)
+    print(table)
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "throughput.json").write_text(json.dumps(results, indent=2) + "\n")
+        (out / "throughput.md").write_text(table + "\n")
+
+
+if __name__ == "__main__":
+    main()
