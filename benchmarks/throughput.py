@@ -158,6 +158,9 @@ def bench_ours(method: str, steps: int) -> dict:
     from novelty_pursuit.novelty import RND
     from novelty_pursuit.train import TrainConfig, train
 
+    # warm-up: first-use costs (torch.optim's lazy imports, the view cache) are not throughput
+    train(TrainConfig(method="vanilla" if method in ("a2c", "acer") else method, steps=160, seed=1,
+                      eval_episodes=1), progress=False)
     recorder = CallRecorder()
     recorder.wrap(ACER, "update", "acer update")
     recorder.wrap(ACER, "action_probs", "acting forward")
@@ -165,8 +168,9 @@ def bench_ours(method: str, steps: int) -> dict:
     recorder.wrap(RND, "update", "rnd update")
     recorder.wrap_env_step(gymnasium.vector.SyncVectorEnv)
     acer = ACERConfig(replay_ratio=0.0) if method == "a2c" else ACERConfig()
+    # evaluation episodes are not training throughput: one episode at the start and the end
     config = TrainConfig(method="vanilla" if method in ("a2c", "acer") else method, steps=steps, seed=0,
-                         eval_interval=10**9, acer=acer)
+                         eval_interval=10**9, eval_episodes=1, acer=acer)
     start = time.perf_counter()
     result = train(config, progress=False)
     wall = time.perf_counter() - start
@@ -222,8 +226,10 @@ def bench_sb3_a2c(steps: int) -> dict:
     model = A2C("MultiInputPolicy", vec, n_steps=20, gamma=0.95, ent_coef=0.10, learning_rate=7e-4,
                 policy_kwargs={"features_extractor_class": MazeTorso, "net_arch": []}, seed=0, device="cpu",
                 verbose=0)
+    model.learn(total_timesteps=160)  # warm-up, as for ours
+    env_time[0] = 0.0
     start = time.perf_counter()
-    model.learn(total_timesteps=steps)
+    model.learn(total_timesteps=steps, reset_num_timesteps=False)
     wall = time.perf_counter() - start
     del gymnasium
     return {"steps": steps, "wall_s": wall, "env_s": env_time[0], "peak_rss_mib": peak_rss_mib()}

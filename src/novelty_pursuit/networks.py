@@ -55,14 +55,21 @@ class MazeNet(nn.Module):
         self.q_head = nn.Linear(hidden, n_actions)
 
     def forward(self, obs: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
+        hidden = self._hidden(obs)
+        return self.policy_head(hidden), self.q_head(hidden)
+
+    def policy_logits(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """The policy head alone: acting needs no Q values."""
+        return self.policy_head(self._hidden(obs))
+
+    def _hidden(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         image = obs["image"].float() / self.image_scale
         features = [self.cnn(image.permute(0, 3, 1, 2)), obs["position"].float() / self.coordinate_scale]
         if self.goal_conditioned:
             features.append(obs["goal"].float() / self.coordinate_scale)
         if self.observe_direction:
             features.append(nn.functional.one_hot(obs["direction"].long(), 4).float())
-        hidden = self.torso(torch.cat(features, dim=-1))
-        return self.policy_head(hidden), self.q_head(hidden)
+        return self.torso(torch.cat(features, dim=-1))
 
 
 def build_model(envs_or_env, observe_direction: bool = True, goal_conditioned: bool = False) -> MazeNet:

@@ -163,9 +163,10 @@ class ACER:
             model.parameters(), lr=config.learning_rate, alpha=config.rmsprop_alpha, eps=config.rmsprop_eps
         )
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def action_probs(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
-        logits, _ = self.model(obs)
+        policy_logits = getattr(self.model, "policy_logits", None)  # skips the Q head where the net can
+        logits = policy_logits(obs) if policy_logits is not None else self.model(obs)[0]
         return torch.softmax(logits, dim=-1)
 
     def learning_rate_at(self, progress: float) -> float:
