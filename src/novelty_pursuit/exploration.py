@@ -31,7 +31,7 @@ from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_to
 from novelty_pursuit.envs import make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.goal_rewards import DISTANCES, GOAL_REWARDS, goal_distance, goal_rewards, her_relabel
+from novelty_pursuit.goal_rewards import DISTANCES, GOAL_REWARDS, HER_FUTURES, goal_distance, goal_rewards, her_relabel
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import max_entropy, plot_visit_heatmap, visit_entropy
 from novelty_pursuit.networks import build_model
@@ -61,6 +61,8 @@ class NoveltyPursuitConfig:
     goal_epsilon: float = field(default=1.0, metadata={"help": "success when d(ag, g) < epsilon (a cell)"})
     goal_distance: str = field(default="l1", metadata={"help": "d(ag, g): " + ", ".join(DISTANCES)})
     env_reward_weight: float = field(default=1.0, metadata={"help": "weight of env reward in pi_g's reward (A.5)"})
+    her_future: str = field(default="episode", metadata={
+        "help": "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'"})
     her_relabel_prob: float = field(default=0.8, metadata={
         "help": "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)"})
     rnd_learning_rate: float = field(default=5e-4, metadata={"help": "RND predictor Adam learning rate (A.5)"})
@@ -74,6 +76,8 @@ class NoveltyPursuitConfig:
         for name in ("queue_size", "temperature", "goal_epsilon", "rnd_learning_rate"):
             if not getattr(self, name) > 0:
                 raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
+        if self.her_future not in HER_FUTURES:
+            raise NoveltyPursuitError(f"unknown her-future {self.her_future!r}; known: {', '.join(HER_FUTURES)}")
         if not 0 <= self.her_relabel_prob <= 1:
             raise NoveltyPursuitError(f"her-relabel-prob must lie in [0, 1], got {self.her_relabel_prob}")
         for name in ("env_reward_weight", "bonus_coef"):
@@ -227,7 +231,7 @@ class GoalConditionedLearner(ReplayACER):
             self.replay_rng, ("next_position", "terminated", "truncated"), self.future_rollouts)
         ended = timeline["terminated"] | timeline["truncated"]
         goals = her_relabel(sample["goal"], timeline["next_position"], ended, valid, sample["actions"].shape[1],
-                            self.p.her_relabel_prob, self.replay_rng)
+                            self.p.her_relabel_prob, self.replay_rng, self.p.her_future)
         return self.goal_batch(sample, goals)
 
 

@@ -49,9 +49,12 @@ def goal_rewards(
     return reward, reached
 
 
+HER_FUTURES = ("segment", "episode")
+
+
 def her_relabel(
     goals: np.ndarray, next_achieved: np.ndarray, episode_end: np.ndarray, valid: np.ndarray,
-    segment_length: int, relabel_prob: float, rng: np.random.Generator,
+    segment_length: int, relabel_prob: float, rng: np.random.Generator, future: str = "episode",
 ) -> np.ndarray:
     """HER's "future" strategy for ACER's trajectory segments.
 
@@ -60,9 +63,13 @@ def her_relabel(
     later ones, where ``valid``, let a future goal lie beyond the segment). Each episode
     piece of a segment keeps one goal, so ACER's multi-step Retrace targets stay coherent;
     with probability ``relabel_prob`` a piece's goal becomes ag_{k+1} for a step k drawn
-    uniformly from the piece's first step to its episode's last stored step. A goal never
+    uniformly from the piece's first step to its episode's last stored step (``future=
+    "episode"``), or to the piece's last step within the segment (``"segment"``: the
+    relabelled goal is then reached inside the trajectory ACER learns from). A goal never
     comes from across an episode end. Returns the new goals ``[N, segment_length, d]``.
     """
+    if future not in HER_FUTURES:
+        raise ValueError(f"unknown HER future {future!r}; known: {', '.join(HER_FUTURES)}")
     goals = goals.copy()
     n, length = episode_end.shape
     for i in range(n):
@@ -73,7 +80,8 @@ def her_relabel(
             last_valid = t + int(valid[i, t:].sum()) - 1
             end = t + int(ends[0]) if len(ends) else last_valid
             if rng.random() < relabel_prob:
-                k = int(rng.integers(t, end + 1))
+                last = end if future == "episode" else min(end, segment_length - 1)
+                k = int(rng.integers(t, last + 1))
                 goals[i, t:min(end + 1, segment_length)] = next_achieved[i, k]
             t = end + 1
     return goals

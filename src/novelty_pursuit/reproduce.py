@@ -55,6 +55,16 @@ def _run_train(config_dict: dict, run_dir: str) -> dict:
     return summary
 
 
+def _with_defaults(saved: dict, defaults: dict) -> dict:
+    """``saved`` with the settings it lacks (added to the library after it was written)
+    taken at their defaults, nested dicts included."""
+    merged = dict(defaults)
+    for key, value in saved.items():
+        merged[key] = _with_defaults(value, defaults[key]) if isinstance(value, dict) and isinstance(
+            defaults.get(key), dict) else value
+    return merged
+
+
 def _finished(run_dir: Path, config, marker: str) -> dict | None:
     """The summary of a finished run with the same settings, else None."""
     try:
@@ -62,7 +72,9 @@ def _finished(run_dir: Path, config, marker: str) -> dict | None:
         saved = json.loads((run_dir / "config.json").read_text())
     except (OSError, ValueError):
         return None
-    return summary if saved == json.loads(json.dumps(config.resolved().to_dict())) else None
+    defaults = json.loads(json.dumps(type(config)().to_dict()))
+    wanted = json.loads(json.dumps(config.resolved().to_dict()))
+    return summary if _with_defaults(saved, defaults) == wanted else None
 
 
 def _prepare(out: Path) -> None:

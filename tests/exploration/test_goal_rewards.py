@@ -72,3 +72,16 @@ def test_her_stops_at_the_newest_stored_step_and_respects_the_probability():
     kept = sum((her_relabel(goals, positions, episode_end, valid, segment, 0.25, rng) == -1).all()
                for _ in range(2000))
     assert 0.70 < kept / 2000 < 0.80
+
+
+def test_her_segment_future_stays_inside_the_segment():
+    length, segment = 30, 10
+    positions, episode_end = timeline([17], length)  # the first episode runs past the segment
+    valid = np.ones((1, length), bool)
+    goals = np.full((1, segment, 2), -1)
+    rng = np.random.default_rng(2)
+    seen = {int(her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, "segment")[0, 0, 0])
+            for _ in range(300)}
+    assert seen == set(range(100, 110))  # ag_{k+1} for k in the segment's 10 steps, never later
+    with pytest.raises(ValueError):
+        her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, "forever")

@@ -74,3 +74,15 @@ def test_explore_cli_refuses_a_non_empty_out(tmp_path, capsys):
     (out / "result.json").write_text("mine")
     assert main(["explore", "--steps", "80", "--out", str(out), "--no-progress"]) == 2
     assert (out / "result.json").read_text() == "mine"
+
+
+def test_a_run_written_before_a_setting_existed_still_counts_as_finished(tmp_path, corridor):
+    out = tmp_path / "t1"
+    reproduce_table1(out, seeds=1, steps=160, workers=1, env=corridor, methods=("random",), progress=False)
+    config_path = out / "runs" / "random" / "seed-0" / "config.json"
+    saved = json.loads(config_path.read_text())
+    del saved["pursuit"]["her_future"]  # as an older version wrote it
+    config_path.write_text(json.dumps(saved))
+    stamp = (out / "runs" / "random" / "seed-0" / "result.json").stat().st_mtime_ns
+    reproduce_table1(out, seeds=1, steps=160, workers=1, env=corridor, methods=("random",), progress=False)
+    assert (out / "runs" / "random" / "seed-0" / "result.json").stat().st_mtime_ns == stamp
