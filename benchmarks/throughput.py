@@ -268,7 +268,7 @@ def format_table(results: dict[str, dict], steps: int) -> str:
         lines.append(
             f"| {LABELS[name]} | {sps:,.0f} | {r['wall_s']:.1f} | {r['env_s'] / r['wall_s']:.0%} | "
             + (f"{floor:.1f} | {r['wall_s'] / floor:.2f}x" if floor else "– | –")
-            + f" | {r.get('peak_rss_mib', float('nan')):.0f} |"
+            + (f" | {r['peak_rss_mib']:.0f} |" if "peak_rss_mib" in r else " | – |")
         )
     if "ours-a2c" in results and "sb3-a2c" in results:
         ours = results["ours-a2c"]["steps"] / results["ours-a2c"]["wall_s"]
