@@ -85,8 +85,36 @@ class NoveltyPursuitConfig:
                 raise NoveltyPursuitError(f"{name.replace('_', '-')} must be non-negative, got {getattr(self, name)}")
 
 
+class RunSettings:
+    """What explore and train configs share: the budget default and the checks of the env,
+    method, step counts and nested settings (``METHODS`` names the accepted methods)."""
+
+    METHODS: tuple[str, ...] = ()
+
+    def resolved(self):
+        """A validated copy with the env's default step budget (Table 3) filled in."""
+        self.validate()
+        steps = self.steps if self.steps is not None else PAPER_STEPS.get(self.env, DEFAULT_STEPS)
+        return dataclasses.replace(self, steps=steps)
+
+    def validate(self) -> None:
+        if self.method not in self.METHODS:
+            raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
+        resolve_maze(self.env, self.max_episode_steps)  # unknown env or malformed layout
+        if self.steps is not None and self.steps <= 0:
+            raise NoveltyPursuitError(f"steps must be positive, got {self.steps}")
+        for name in self.POSITIVE:
+            if getattr(self, name) <= 0:
+                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
+        self.pursuit.validate()
+        self.acer.validate()
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
 @dataclass
-class ExploreConfig:
+class ExploreConfig(RunSettings):
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
     steps: int | None = field(default=None, metadata={
@@ -98,24 +126,8 @@ class ExploreConfig:
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
-    def resolved(self) -> ExploreConfig:
-        self.validate()
-        steps = self.steps if self.steps is not None else PAPER_STEPS.get(self.env, DEFAULT_STEPS)
-        return dataclasses.replace(self, steps=steps)
-
-    def validate(self) -> None:
-        if self.method not in EXPLORE_METHODS:
-            raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(EXPLORE_METHODS)}")
-        resolve_maze(self.env, self.max_episode_steps)
-        if self.steps is not None and self.steps <= 0:
-            raise NoveltyPursuitError(f"steps must be positive, got {self.steps}")
-        if self.torch_threads <= 0:
-            raise NoveltyPursuitError(f"torch-threads must be positive, got {self.torch_threads}")
-        self.pursuit.validate()
-        self.acer.validate()
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+    METHODS = EXPLORE_METHODS
+    POSITIVE = ("torch_threads",)
 
 
 @dataclass

@@ -22,6 +22,19 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (sums[idx] - sums[lo]) / (idx - lo)
 
 
+def _save_return_axes(fig, ax, ylabel: str, title: str, legend_loc: str, path) -> None:
+    """Returns lie in [-1, 1] on every maze; label, save and close."""
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(-1.05, 1.05)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc=legend_loc, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def plot_learning_curve(rows: list[dict], path: Path, title: str, window: int = 20) -> None:
     """A run's returns against environment steps: its training episodes (per policy, with a
     moving average) and the evaluations of the reported policy."""
@@ -37,15 +50,7 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str, window: int = 
     eval_steps, eval_means = evaluation_curve(rows)
     if eval_steps.size:
         ax.plot(eval_steps, eval_means, "o-", color="black", ms=3, label="evaluation (mean)")
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("episode return")
-    ax.set_ylim(-1.05, 1.05)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save_return_axes(fig, ax, "episode return", title, "lower right", path)
 
 
 def run_label(config: dict, group_by: str) -> str:
@@ -92,13 +97,5 @@ def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str) -> None
         ax.plot(c["steps"], c["mean"], label=f"{label} ({len(c['runs'])} seeds)")
         ax.fill_between(c["steps"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.2)
         rows += [f"{label},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("evaluation return")
-    ax.set_ylim(-1.05, 1.05)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save_return_axes(fig, ax, "evaluation return", title, "upper left", path)
     path.with_suffix(".csv").write_text("\n".join(rows) + "\n")

@@ -17,7 +17,6 @@ policy updates are the same across methods, as the paper requires.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -32,7 +31,7 @@ from novelty_pursuit.buffers import Episode, RolloutCollector, sample_categorica
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.exploration import PAPER_STEPS, DEFAULT_STEPS, ExploreConfig, NoveltyPursuitConfig, make_explorer
+from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig, RunSettings, make_explorer
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.networks import build_model, obs_to_torch
 from novelty_pursuit.plotting import plot_learning_curve
@@ -44,7 +43,7 @@ _ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated"
 
 
 @dataclass
-class TrainConfig:
+class TrainConfig(RunSettings):
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="vanilla", metadata={"help": ", ".join(METHODS)})
     steps: int | None = field(
@@ -63,26 +62,8 @@ class TrainConfig:
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
-    def resolved(self) -> TrainConfig:
-        """A validated copy with the env's default step budget filled in."""
-        self.validate()
-        steps = self.steps if self.steps is not None else PAPER_STEPS.get(self.env, DEFAULT_STEPS)
-        return dataclasses.replace(self, steps=steps)
-
-    def validate(self) -> None:
-        if self.method not in METHODS:
-            raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(METHODS)}")
-        resolve_maze(self.env, self.max_episode_steps)  # unknown env or malformed layout
-        if self.steps is not None and self.steps <= 0:
-            raise NoveltyPursuitError(f"steps must be positive, got {self.steps}")
-        for name in ("torch_threads", "checkpoint_interval", "eval_interval", "eval_episodes"):
-            if getattr(self, name) <= 0:
-                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
-        self.pursuit.validate()
-        self.acer.validate()
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+    METHODS = METHODS
+    POSITIVE = ("torch_threads", "checkpoint_interval", "eval_interval", "eval_episodes")
 
     @classmethod
     def from_dict(cls, data: dict) -> TrainConfig:
