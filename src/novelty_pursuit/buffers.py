@@ -144,8 +144,9 @@ class TrajectoryReplay:
                         future_rollouts: int) -> tuple[Rollout, dict[str, np.ndarray], np.ndarray]:
         """A replay sample plus, for each env, the ``keys`` of the rollouts stored after it
         (up to ``future_rollouts`` of them) joined into one timeline ``[N, (1 + F) * T, ...]``,
-        and a mask of which timeline steps exist (the newest stored rollout ends it). Rollouts of one env index in consecutive ring
-        slots are consecutive in time, so the future of a segment is the next slots'."""
+        and a mask of which timeline steps exist (the newest stored rollout ends it). Rollouts
+        of one env index in consecutive ring slots are consecutive in time, so the future of
+        a segment is the next slots'."""
         slots = self._draw_slots(rng)
         newest = (self._next - 1) % self.capacity
         ahead = (newest - slots) % self.capacity  # how many stored rollouts follow each slot

@@ -217,9 +217,10 @@ class GoalConditionedLearner(ReplayACER):
 
     def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
         """ACER's batch for pi_g under ``goals`` ``[N, T, 2]``: rewards recomputed from the
-        stored positions, and reaching the goal ends pi_g's episode."""
+        stored positions (``learn`` adds ``next_position`` to every rollout it stores), and
+        reaching the goal ends pi_g's episode."""
         achieved = rollout["obs/position"][:, :-1]
-        reward, reached = goal_rewards(self.p.goal_reward, achieved, next_values(rollout, "position"), goals,
+        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_position"], goals,
                                        self.p.goal_epsilon, self.p.goal_distance)
         batch = {
             **{k: v for k, v in rollout.items() if k.startswith(("obs/", "final_obs/"))},

@@ -31,9 +31,10 @@ from novelty_pursuit.buffers import Episode, RolloutCollector, sample_categorica
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig, RunSettings, make_explorer
 from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.networks import build_model, obs_to_torch
+from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.run_dir import MetricsWriter, prepare_out_dir, read_metrics, write_json
 
@@ -74,8 +75,7 @@ class TrainConfig(RunSettings):
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
 
     def explore_config(self) -> ExploreConfig:
-        method = "novelty-pursuit" if self.method == "novelty-pursuit" else self.method
-        return ExploreConfig(self.env, method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
+        return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
                              self.pursuit, self.acer)
 
 
@@ -118,21 +118,9 @@ class Evaluator:
         self.env = make_env(config.env, config.max_episode_steps)
         self.episodes, self.greedy, self.seed = config.eval_episodes, config.eval_greedy, config.seed
 
-    @torch.no_grad()
     def __call__(self, model: torch.nn.Module, step: int) -> Evaluation:
-        returns = []
-        rng = np.random.default_rng([self.seed, 3, step])
-        for k in range(self.episodes):
-            obs, _ = self.env.reset(seed=self.seed * 1000 + k)
-            total, done = 0.0, False
-            while not done:
-                batch = obs_to_torch({key: np.asarray(value)[None] for key, value in obs.items()})
-                probs = torch.softmax(model(batch)[0], -1).numpy()
-                action = int(probs.argmax()) if self.greedy else int(sample_categorical(probs, rng)[0])
-                obs, reward, terminated, truncated, _ = self.env.step(action)
-                total += float(reward)
-                done = terminated or truncated
-            returns.append(total)
+        returns, _ = play_episodes(model, self.env, [self.seed * 1000 + k for k in range(self.episodes)],
+                                   np.random.default_rng([self.seed, 3, step]), self.greedy)
         return Evaluation(step, returns)
 
 
@@ -201,14 +189,16 @@ def train(
         save_checkpoint(out / "checkpoints" / name, config.to_dict(), total_steps(),
                         {**reported.state_dict(), **extra})
 
+    def evaluate_now() -> None:
+        evaluations.append(evaluator(reported.acer.model, total_steps()))
+        if writer is not None:
+            writer.evaluation(evaluations[-1].step, evaluations[-1].returns, "pi_e" if pursuit else config.method)
+
     try:
         iteration = 0
         while total_steps() < config.steps:
             if total_steps() >= next_eval:
-                evaluation = evaluator(reported.acer.model, total_steps())
-                evaluations.append(evaluation)
-                if writer is not None:
-                    writer.evaluation(evaluation.step, evaluation.returns, "pi_e" if pursuit else config.method)
+                evaluate_now()
                 next_eval += config.eval_interval
             # pi_g's turn and pi_e's turn alternate (A.5: half of the interactions each)
             own_turn = pursuit and iteration % 2 == 1
@@ -236,10 +226,7 @@ def train(
                     checkpoint(f"step_{total_steps():08d}.pt")
                     next_checkpoint += config.checkpoint_interval
                     writer.flush()
-        evaluation = evaluator(reported.acer.model, total_steps())
-        evaluations.append(evaluation)
-        if writer is not None:
-            writer.evaluation(evaluation.step, evaluation.returns, "pi_e" if pursuit else config.method)
+        evaluate_now()
     finally:
         bar.close()
         envs.close()
