@@ -11,7 +11,7 @@ from novelty_pursuit.exploration import ExploreConfig, ExplorationResult, Novelt
 from novelty_pursuit.learners import ACER, ACERConfig
 from novelty_pursuit.train import TrainConfig, TrainResult, train
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ACER", "ACERConfig", "ExplorationResult", "ExploreConfig", "NoveltyPursuitConfig", "NoveltyPursuitError",

@@ -100,6 +100,7 @@ def _build_parser() -> argparse.ArgumentParser:
     table1.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
     table1.add_argument("--out", default="runs/table1", help="output folder (default: runs/table1)")
     table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_dataclass_options(table1.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
 
     fig3 = targets.add_parser(
         "fig3", help="Figure 3: HER, shaping, distance and sparse goal rewards (pi_e's curves)",
@@ -117,6 +118,7 @@ def _build_parser() -> argparse.ArgumentParser:
         target.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
         target.add_argument("--out", default=default_out, help=f"output folder (default: {default_out})")
         target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+        _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
@@ -180,7 +182,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
     from novelty_pursuit import reproduce as rp
 
     common = {"seeds": args.seeds, "steps": args.steps, "workers": args.workers, "env": args.env,
-              "progress": not args.no_progress}
+              "progress": not args.no_progress, "acer": _dataclass_from_args(ACERConfig, args)}
     if args.target == "table1":
         print(rp.format_table1(rp.reproduce_table1(args.out, **common)))
         print(f"written: {args.out}/table1.csv, table1.md, figure7.png")

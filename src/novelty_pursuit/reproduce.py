@@ -19,6 +19,7 @@ from tqdm.auto import tqdm
 
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, explore
+from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import plot_visit_heatmap
 from novelty_pursuit.run_dir import write_json
 
@@ -36,7 +37,6 @@ PAPER_MAX_ENTROPY = 5.666
 
 def _run_explore(config_dict: dict, run_dir: str) -> dict:
     from novelty_pursuit.exploration import NoveltyPursuitConfig
-    from novelty_pursuit.learners.acer import ACERConfig
 
     config = ExploreConfig(**{**config_dict, "acer": ACERConfig(**config_dict["acer"]),
                               "pursuit": NoveltyPursuitConfig(**config_dict["pursuit"])})
@@ -53,6 +53,17 @@ def _run_train(config_dict: dict, run_dir: str) -> dict:
                "reached_exit": any(e.exit_rate > 0 for e in result.evaluations)}
     write_json(Path(run_dir) / "summary.json", summary)
     return summary
+
+
+def _defaults_of_older_runs(config) -> dict:
+    """A config class's defaults as a run written before a setting existed had them: a
+    field's ``metadata["before"]`` where the new default changed behaviour."""
+    out = {}
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        out[f.name] = _defaults_of_older_runs(value) if dataclasses.is_dataclass(value) else f.metadata.get(
+            "before", value)
+    return json.loads(json.dumps(out))
 
 
 def _with_defaults(saved: dict, defaults: dict) -> dict:
@@ -72,7 +83,7 @@ def _finished(run_dir: Path, config, marker: str) -> dict | None:
         saved = json.loads((run_dir / "config.json").read_text())
     except (OSError, ValueError):
         return None
-    defaults = json.loads(json.dumps(type(config)().to_dict()))
+    defaults = _defaults_of_older_runs(type(config)())
     wanted = json.loads(json.dumps(config.resolved().to_dict()))
     return summary if _with_defaults(saved, defaults) == wanted else None
 
@@ -118,12 +129,16 @@ def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, 
 
 def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                      env: str = "empty-room", base: ExploreConfig | None = None,
-                     methods: tuple[str, ...] = EXPLORE_METHODS, progress: bool = True) -> list[dict]:
+                     methods: tuple[str, ...] = EXPLORE_METHODS, progress: bool = True,
+                     acer: ACERConfig | None = None) -> list[dict]:
     """Run every variant for ``seeds`` seeds (reusing finished runs) and write
-    ``table1.csv``, ``table1.md`` and ``figure7.png`` into ``out_dir``. Returns the rows."""
+    ``table1.csv``, ``table1.md`` and ``figure7.png`` into ``out_dir``. Returns the rows.
+    ``acer`` replaces ``base``'s ACER settings."""
     if seeds <= 0:
         raise NoveltyPursuitError(f"seeds must be positive, got {seeds}")
     base = base or ExploreConfig()
+    if acer is not None:
+        base = dataclasses.replace(base, acer=acer)
     out = Path(out_dir)
     configs = {}
     for method in methods:
@@ -199,13 +214,13 @@ def figure7(run_dir: Path, path: Path) -> None:
                        f"seed {summary['seed']}")
 
 
-def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None) -> dict:
+def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, acer: ACERConfig | None) -> dict:
     if seeds <= 0:
         raise NoveltyPursuitError(f"seeds must be positive, got {seeds}")
     configs = {}
     for label, config in labels_and_configs:
         for seed in range(seeds):
-            run = dataclasses.replace(config, env=env, seed=seed, steps=steps)
+            run = dataclasses.replace(config, env=env, seed=seed, steps=steps, acer=acer or config.acer)
             run.validate()
             configs[(label, seed)] = run
     return configs
@@ -213,8 +228,9 @@ def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None) 
 
 def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                    env: str = "empty-room", goal_rewards: tuple[str, ...] = ("her", "shaping", "distance", "sparse"),
-                   progress: bool = True) -> list[dict]:
-    """Figure 3: novelty-pursuit's pi_e on Empty Room with each way of training pi_g."""
+                   progress: bool = True, acer: ACERConfig | None = None) -> list[dict]:
+    """Figure 3: novelty-pursuit's pi_e on Empty Room with each way of training pi_g; ``acer``
+    replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.exploration import NoveltyPursuitConfig
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
     from novelty_pursuit.train import TrainConfig
@@ -222,7 +238,7 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
     out = Path(out_dir)
     configs = _train_configs(env, [(g, TrainConfig(method="novelty-pursuit",
                                                    pursuit=NoveltyPursuitConfig(goal_reward=g)))
-                                   for g in goal_rewards], seeds, steps)
+                                   for g in goal_rewards], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig3")
     curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "goal_reward")
     plot_grouped_curves(curves, out / "figure3.png", f"Figure 3: training pi_g on {env} (pi_e evaluated)")
@@ -231,13 +247,14 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
 
 def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
                    workers: int | None = None, methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"),
-                   progress: bool = True) -> list[dict]:
-    """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget."""
+                   progress: bool = True, acer: ACERConfig | None = None) -> list[dict]:
+    """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
+    replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
     from novelty_pursuit.train import TrainConfig
 
     out = Path(out_dir)
-    configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps)
+    configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit")
     curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "method")

@@ -81,11 +81,14 @@ def make_vector_env(env: str, num_envs: int, max_steps: int | None = None) -> Sy
 
     SAME_STEP autoreset: a finished env is reset inside ``step``; its last observation is in
     ``info["final_obs"]``, which ACER needs to bootstrap through a time-limit truncation.
+    The returned observation arrays are reused by the next ``step`` (``copy=False``): the
+    rollout collector copies each one into its rollout; copy what you keep.
     """
     layout, limit = resolve_maze(env, max_steps)
     return SyncVectorEnv(
         [lambda: MazeEnv(layout, max_steps=limit) for _ in range(num_envs)],
         autoreset_mode=AutoresetMode.SAME_STEP,
+        copy=False,  # the collector copies each observation into its rollout before the next step
     )
 
 

@@ -25,7 +25,7 @@ from minigrid.minigrid_env import MiniGridEnv
 from novelty_pursuit.envs.layout import Layout, load_layout
 
 # minigrid's DIR_TO_VEC: 0 east, 1 south, 2 west, 3 north.
-_DIR_TO_VEC = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)], dtype=np.int64)
+_DIR_TO_VEC = ((1, 0), (0, 1), (-1, 0), (0, -1))
 
 
 # Egocentric views per maze layout, keyed by (x, y, direction); see MazeEnv.egocentric_view.
@@ -72,6 +72,7 @@ class MazeEnv(MiniGridEnv):
             }
         )
         self.time_penalty = 1.0 / self.max_steps
+        self._walls = self.layout.walls.tolist()  # [y][x] -> bool, for step's lookups
         self._layout_key = (self.layout.walls.tobytes(), self.layout.walls.shape, self.layout.exit, agent_view_size)
 
     def _gen_grid(self, width: int, height: int) -> None:
@@ -104,6 +105,9 @@ class MazeEnv(MiniGridEnv):
         }
 
     def step(self, action):
+        # Plain-int arithmetic and a wall lookup in the layout (the grid holds only walls and
+        # the exit, which can be entered): the same moves as minigrid's grid query, without
+        # its per-step NumPy temporaries.
         self.step_count += 1
         action = int(action)
         if action == MazeAction.turn_left:
@@ -112,9 +116,9 @@ class MazeEnv(MiniGridEnv):
             self.agent_dir = (self.agent_dir + 1) % 4
         elif action in (MazeAction.forward, MazeAction.backward):
             sign = 1 if action == MazeAction.forward else -1
-            target = tuple(int(v) for v in np.asarray(self.agent_pos) + sign * _DIR_TO_VEC[self.agent_dir])
-            cell = self.grid.get(*target)
-            if cell is None or cell.can_overlap():
+            dx, dy = _DIR_TO_VEC[self.agent_dir]
+            target = (int(self.agent_pos[0]) + sign * dx, int(self.agent_pos[1]) + sign * dy)
+            if not self._walls[target[1]][target[0]]:
                 self.agent_pos = target
         else:
             raise ValueError(f"unknown maze action {action!r}; expected 0..3")

@@ -16,6 +16,7 @@ A rollout batch is a dict of tensors with leading dims ``[N envs, T steps]``; se
 
 from __future__ import annotations
 
+import contextlib
 import copy
 from dataclasses import dataclass, field
 
@@ -60,6 +61,12 @@ class ACERConfig:
     observe_direction: bool = field(
         default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
     )
+    acting_onednn: bool = field(
+        default=False,
+        metadata={"help": "run acting's small-batch forward passes through oneDNN (slower on CPU; "
+                          "the default before 0.2.0, and what the docs' earlier figures used)",
+                  "before": True},
+    )
     bootstrap_truncated: bool = field(
         default=True,
         metadata={"help": "bootstrap Q_ret from V(final obs) at a time-limit truncation (baselines cuts it)"},
@@ -81,6 +88,18 @@ class ACERConfig:
             raise NoveltyPursuitError(f"lr-schedule must be 'linear' or 'constant', got {self.lr_schedule!r}")
         if self.buffer_size < self.rollout_length * self.num_envs:
             raise NoveltyPursuitError("buffer-size must hold at least one rollout (rollout-length x num-envs)")
+
+
+@contextlib.contextmanager
+def onednn(enabled: bool):
+    """Switch PyTorch's oneDNN (MKL-DNN) CPU kernels on or off inside the block; numbers
+    differ between the two only in the last bits."""
+    before = torch.backends.mkldnn.enabled
+    torch.backends.mkldnn.enabled = enabled
+    try:
+        yield
+    finally:
+        torch.backends.mkldnn.enabled = before
 
 
 def retrace_targets(
@@ -166,7 +185,10 @@ class ACER:
     @torch.inference_mode()
     def action_probs(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         policy_logits = getattr(self.model, "policy_logits", None)  # skips the Q head where the net can
-        logits = policy_logits(obs) if policy_logits is not None else self.model(obs)[0]
+        # oneDNN's per-call set-up is most of a forward pass on 4 observations (~2x slower than
+        # PyTorch's own kernels here, docs/performance.md); training's large batches keep it.
+        with onednn(self.config.acting_onednn):
+            logits = policy_logits(obs) if policy_logits is not None else self.model(obs)[0]
         return torch.softmax(logits, dim=-1)
 
     def learning_rate_at(self, progress: float) -> float:
