@@ -146,3 +146,24 @@ def test_memoised_view_equals_minigrids_own_for_every_state(name):
             for _ in range(2):  # first computed, then from the cache
                 grid, vis_mask = env.gen_obs_grid()
                 np.testing.assert_array_equal(env.gen_obs()["image"], grid.encode(vis_mask))
+
+
+@pytest.mark.parametrize("name", ["empty-room", "four-rooms"])
+def test_moves_agree_with_minigrids_grid_in_every_state(name):
+    """``step`` looks walls up in the layout; minigrid's grid must agree for every move."""
+    from novelty_pursuit.envs import resolve_maze
+
+    env = make_env(name)
+    env.reset(seed=0)
+    layout, _ = resolve_maze(name)
+    vectors = [(1, 0), (0, 1), (-1, 0), (0, -1)]
+    for x, y in layout.reachable_cells():
+        for direction in range(4):
+            for action, sign in ((A.forward, 1), (A.backward, -1)):
+                target = (x + sign * vectors[direction][0], y + sign * vectors[direction][1])
+                cell = env.grid.get(*target)
+                expected = target if cell is None or cell.can_overlap() else (x, y)
+                env.agent_pos, env.agent_dir, env.step_count = (x, y), direction, 0
+                obs, *_ = env.step(action)
+                assert tuple(obs["position"]) == expected, ((x, y), direction, action)
+                assert obs["direction"] == direction

@@ -86,3 +86,37 @@ def test_a_run_written_before_a_setting_existed_still_counts_as_finished(tmp_pat
     stamp = (out / "runs" / "random" / "seed-0" / "result.json").stat().st_mtime_ns
     reproduce_table1(out, seeds=1, steps=160, workers=1, env=corridor, methods=("random",), progress=False)
     assert (out / "runs" / "random" / "seed-0" / "result.json").stat().st_mtime_ns == stamp
+
+
+def test_a_run_from_before_a_changed_default_counts_only_for_the_old_behaviour(tmp_path, corridor):
+    """Runs written before ``acting_onednn`` existed acted through oneDNN: they stand for
+    ``acting_onednn=True``, not for the new default."""
+    from novelty_pursuit.learners.acer import ACERConfig
+
+    out, run = tmp_path / "t1", tmp_path / "t1" / "runs" / "random" / "seed-0"
+    kwargs = dict(seeds=1, steps=160, workers=1, env=corridor, methods=("random",), progress=False)
+    reproduce_table1(out, acer=ACERConfig(acting_onednn=True), **kwargs)
+    saved = json.loads((run / "config.json").read_text())
+    del saved["acer"]["acting_onednn"]  # as version 0.1.0 wrote it
+    (run / "config.json").write_text(json.dumps(saved))
+    stamp = (run / "result.json").stat().st_mtime_ns
+    reproduce_table1(out, acer=ACERConfig(acting_onednn=True), **kwargs)
+    assert (run / "result.json").stat().st_mtime_ns == stamp
+    reproduce_table1(out, **kwargs)  # today's default: a different setting, so run again
+    assert (run / "result.json").stat().st_mtime_ns != stamp
+    assert json.loads((run / "config.json").read_text())["acer"]["acting_onednn"] is False
+
+
+def test_fig4_passes_acer_options_to_every_run_and_resumes(tmp_path, corridor, capsys):
+    out = tmp_path / "f4"
+    args = ["reproduce", "fig4", "--env", corridor, "--seeds", "1", "--steps", "320", "--workers", "1",
+            "--out", str(out), "--no-progress", "--entropy-coef", "0.01"]
+    assert main(args) == 0
+    configs = {m: json.loads((out / "runs" / m / "seed-0" / "config.json").read_text())
+               for m in ("vanilla", "bonus", "novelty-pursuit")}
+    assert {m: c["acer"]["entropy_coef"] for m, c in configs.items()} == dict.fromkeys(configs, 0.01)
+    assert (out / "figure4.png").exists() and (out / "figure4_final.csv").exists()
+    stamps = {m: (out / "runs" / m / "seed-0" / "summary.json").stat().st_mtime_ns for m in configs}
+    assert main(args) == 0
+    assert {m: (out / "runs" / m / "seed-0" / "summary.json").stat().st_mtime_ns for m in configs} == stamps
+    assert "novelty-pursuit" in capsys.readouterr().out

@@ -140,3 +140,22 @@ def test_config_rejects_bad_numbers():
                 {"replay_ratio": -1.0}):
         with pytest.raises(NoveltyPursuitError):
             ACERConfig(**bad).validate()
+
+
+@pytest.mark.parametrize("acting_onednn", [False, True])
+def test_acting_switches_onednn_only_inside_and_computes_the_same_policy(acting_onednn):
+    model = MazeNet(4, 16.0)
+    acer = ACER(model, ACERConfig(acting_onednn=acting_onednn))
+    seen = []
+    original = model.policy_logits
+    model.policy_logits = lambda obs: (seen.append(torch.backends.mkldnn.enabled), original(obs))[1]
+    rng = np.random.default_rng(0)
+    obs = {"image": torch.as_tensor(rng.integers(0, 6, (4, 7, 7, 3), dtype=np.uint8)),
+           "position": torch.as_tensor(rng.integers(1, 16, (4, 2))),
+           "direction": torch.as_tensor(rng.integers(0, 4, (4,)))}
+    probs = acer.action_probs(obs)
+    assert seen == [acting_onednn]
+    assert torch.backends.mkldnn.enabled  # training's large batches keep oneDNN
+    with torch.no_grad():
+        reference = torch.softmax(original(obs), -1)  # oneDNN on
+    torch.testing.assert_close(probs, reference, rtol=0, atol=1e-6)
