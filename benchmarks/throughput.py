@@ -9,6 +9,8 @@ Empty Room, 4 envs, rollouts of 20 steps, 1 PyTorch thread. Rows:
 
 - env (single) / env (4, vector): random actions, the observation touched.
 - ours A2C-equivalent: vanilla ACER with replay off (``--replay-ratio 0``).
+- ours A2C-equivalent, oneDNN acting: the same with ``--acting-onednn`` (0.1.0's acting
+  path), the baseline for the acting change in docs/performance.md.
 - ours ACER: vanilla ACER with replay (Table 3).
 - ours novelty-pursuit: pi_g + pi_e + RND + queue.
 - SB3 A2C: Stable-Baselines3's A2C, the same network (CNN torso, coordinates and
@@ -35,7 +37,8 @@ from collections import defaultdict
 from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-RUNS = ("env-single", "env-vector", "ours-a2c", "ours-acer", "ours-novelty-pursuit", "sb3-a2c")
+RUNS = ("env-single", "env-vector", "ours-a2c", "ours-a2c-onednn-acting", "ours-acer", "ours-novelty-pursuit",
+        "sb3-a2c")
 
 
 def peak_rss_mib() -> float:
@@ -151,7 +154,7 @@ def _copy(args):
     return copy.deepcopy(args)
 
 
-def bench_ours(method: str, steps: int) -> dict:
+def bench_ours(method: str, steps: int, acting_onednn: bool = False) -> dict:
     import gymnasium
 
     from novelty_pursuit.learners.acer import ACER, ACERConfig
@@ -167,7 +170,9 @@ def bench_ours(method: str, steps: int) -> dict:
     recorder.wrap(RND, "novelty", "rnd forward")
     recorder.wrap(RND, "update", "rnd update")
     recorder.wrap_env_step(gymnasium.vector.SyncVectorEnv)
-    acer = ACERConfig(replay_ratio=0.0) if method == "a2c" else ACERConfig()
+    acer = ACERConfig(acting_onednn=acting_onednn)
+    if method == "a2c":
+        acer.replay_ratio = 0.0
     # evaluation episodes are not training throughput: one episode at the start and the end
     config = TrainConfig(method="vanilla" if method in ("a2c", "acer") else method, steps=steps, seed=0,
                          eval_interval=10**9, eval_episodes=1, acer=acer)
@@ -245,6 +250,8 @@ def run_one(name: str, steps: int) -> dict:
         return bench_env_vector(steps)
     if name == "sb3-a2c":
         return bench_sb3_a2c(steps)
+    if name == "ours-a2c-onednn-acting":
+        return bench_ours("a2c", steps, acting_onednn=True)
     return bench_ours(name[len("ours-"):], steps)
 
 
@@ -253,6 +260,7 @@ def run_one(name: str, steps: int) -> dict:
 
 LABELS = {
     "env-single": "env (single)", "env-vector": "env (4, vector)", "ours-a2c": "ours A2C-equivalent",
+    "ours-a2c-onednn-acting": "ours A2C-equivalent, oneDNN acting",
     "ours-acer": "ours ACER", "ours-novelty-pursuit": "ours novelty-pursuit", "sb3-a2c": "SB3 A2C",
 }
 
@@ -274,7 +282,12 @@ def format_table(results: dict[str, dict], steps: int) -> str:
         ours = results["ours-a2c"]["steps"] / results["ours-a2c"]["wall_s"]
         sb3 = results["sb3-a2c"]["steps"] / results["sb3-a2c"]["wall_s"]
         lines.append(f"\nours A2C-equivalent / SB3 A2C: {ours / sb3:.2f}x steps/s")
-    for name in ("ours-a2c", "ours-acer", "ours-novelty-pursuit"):
+        if "ours-a2c-onednn-acting" in results:
+            old = results["ours-a2c-onednn-acting"]
+            old_sps = old["steps"] / old["wall_s"]
+            lines.append(f"ours A2C-equivalent / the same with oneDNN acting: {ours / old_sps:.2f}x steps/s "
+                         f"(oneDNN acting / SB3 A2C: {old_sps / sb3:.2f}x)")
+    for name in ("ours-a2c", "ours-a2c-onednn-acting", "ours-acer", "ours-novelty-pursuit"):
         if name in results:
             parts = ", ".join(f"{k} {v:.1f} s" for k, v in sorted(results[name]["floor_parts"].items()))
             lines.append(f"{LABELS[name]} floor: {parts}")
