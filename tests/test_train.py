@@ -124,3 +124,12 @@ def test_novelty_pursuit_metrics_and_checkpoint(corridor, tmp_path):
     assert len(result.episodes) == sum(r["phase"] == "train" and r["policy"] == "pi_e" for r in rows)
     evaluated = evaluate(out / "checkpoints" / "final.pt", episodes=2)
     assert evaluated.checkpoint_step == 1600
+    # TensorBoard also holds each learner's ACER statistics; the learning rate decays linearly
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(out / "tensorboard"))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"acer/pi_e/grad_norm", "acer/pi_g/loss_q", "eval/pi_e/mean_return"} <= tags
+    rates = [e.value for e in events.Scalars("acer/pi_e/learning_rate")]
+    assert rates == pytest.approx([7e-4 * (1 - 800 / 1600), 0.0])  # iterations 10 and 20 of 20

@@ -28,6 +28,7 @@ class ReplayACER:
         self.replay: TrajectoryReplay | None = None
         self.iterations = 0  # learn calls: one per rollout learnt from
         self.updates = 0  # gradient steps, replayed ones included
+        self.last_stats: dict[str, float] = {}  # of the newest on-policy update, for logging
 
     def policy(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         return self.acer.action_probs(obs_to_torch(obs)).numpy()
@@ -49,7 +50,8 @@ class ReplayACER:
             for _ in range(self.replay_rng.poisson(self.config.replay_ratio)):
                 self.acer.update(self.sample_replay(), lr)
                 self.updates += 1
-        return {**stats, "learning_rate": lr}
+        self.last_stats = {**stats, "learning_rate": lr}
+        return self.last_stats
 
     def state_dict(self) -> dict:
         return self.acer.state_dict()

@@ -41,6 +41,8 @@ from novelty_pursuit.run_dir import MetricsWriter, prepare_out_dir, read_metrics
 METHODS = ("vanilla", "bonus", "novelty-pursuit")
 # The fields ACER reads from a rollout; pi_e learns from pi_g's rollouts through these only.
 _ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated")
+# Iterations between TensorBoard rows of each learner's ACER statistics (loss parts, grad norm, lr).
+_STATS_EVERY = 10
 
 
 @dataclass
@@ -168,6 +170,7 @@ def train(
     else:
         reported = explorer.policy_learner
     evaluator = Evaluator(config)
+    learners = {"pi_e": pi_e, "pi_g": explorer.learner} if pursuit else {config.method: reported}
 
     writer = None
     if out is not None:
@@ -222,6 +225,10 @@ def train(
                 policy = ("pi_e" if own_turn else "pi_g") if pursuit else config.method
                 for e in finished:
                     writer.episode(total_steps() if pursuit else e.step, e.episode_return, e.episode_length, policy)
+                if iteration % _STATS_EVERY == 0:
+                    for name, learner in learners.items():
+                        if learner is not None and learner.last_stats:
+                            writer.scalars(total_steps(), learner.last_stats, f"acer/{name}")
                 if total_steps() >= next_checkpoint:
                     checkpoint(f"step_{total_steps():08d}.pt")
                     next_checkpoint += config.checkpoint_interval
