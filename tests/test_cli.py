@@ -164,3 +164,10 @@ def test_train_bad_pursuit_options(tmp_path, args, words):
 @pytest.mark.parametrize("target", ["table1", "fig3", "fig4"])
 def test_reproduce_bad_seeds(tmp_path, target):
     assert_one_line_error(run_cli("reproduce", target, "--seeds", "0", "--out", str(tmp_path / "r")), "seeds")
+
+
+@pytest.mark.parametrize("target", ["table1", "fig3", "fig4"])
+def test_reproduce_bad_acer_option(tmp_path, target):
+    out = tmp_path / "r"
+    assert_one_line_error(run_cli("reproduce", target, "--entropy-coef", "-1", "--out", str(out)), "entropy-coef")
+    assert not out.exists()
