@@ -227,8 +227,7 @@ def train(
                     writer.episode(total_steps() if pursuit else e.step, e.episode_return, e.episode_length, policy)
                 if iteration % _STATS_EVERY == 0:
                     for name, learner in learners.items():
-                        if learner is not None and learner.last_stats:
-                            writer.scalars(total_steps(), learner.last_stats, f"acer/{name}")
+                        writer.scalars(total_steps(), learner.last_stats, f"acer/{name}")
                 if total_steps() >= next_checkpoint:
                     checkpoint(f"step_{total_steps():08d}.pt")
                     next_checkpoint += config.checkpoint_interval
