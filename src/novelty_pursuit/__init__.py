@@ -10,8 +10,8 @@ from novelty_pursuit.evaluate import evaluate
 from novelty_pursuit.exploration import ExploreConfig, ExplorationResult, NoveltyPursuitConfig, explore
 from novelty_pursuit.learners import ACER, ACERConfig
 from novelty_pursuit.train import TrainConfig, TrainResult, train
+from novelty_pursuit.version import __version__
 
-__version__ = "0.2.0"
 
 __all__ = [
     "ACER", "ACERConfig", "ExplorationResult", "ExploreConfig", "NoveltyPursuitConfig", "NoveltyPursuitError",

@@ -36,6 +36,13 @@ class ReplayACER:
     def sample_replay(self) -> dict:
         return self.to_batch(self.replay.sample(self.replay_rng))
 
+    def remember(self, rollout: Rollout) -> None:
+        """Store ``rollout`` in replay without an update. The ring keeps every rollout of a
+        run in time order, which HER's future goals rely on (``sample_timeline``)."""
+        if self.replay is None:
+            self.replay = TrajectoryReplay(self.config.buffer_size, rollout)
+        self.replay.add(rollout)
+
     def learn(self, rollout: Rollout, progress: float) -> dict[str, float]:
         """One ACER iteration on ``rollout``; ``progress`` (fraction of the budget used)
         sets the linearly decayed learning rate."""
@@ -43,9 +50,7 @@ class ReplayACER:
         self.iterations += 1
         stats = self.acer.update(self.to_batch(rollout), lr)
         self.updates += 1
-        if self.replay is None:
-            self.replay = TrajectoryReplay(self.config.buffer_size, rollout)
-        self.replay.add(rollout)
+        self.remember(rollout)
         if self.config.replay_ratio > 0 and self.replay.num_transitions >= self.config.replay_start:
             for _ in range(self.replay_rng.poisson(self.config.replay_ratio)):
                 self.acer.update(self.sample_replay(), lr)

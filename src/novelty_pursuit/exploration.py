@@ -28,24 +28,23 @@ from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
-from novelty_pursuit.envs import make_vector_env, resolve_maze
+from novelty_pursuit.envs import default_steps, make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.goal_distance import DISTANCES, make_distance
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.goal_rewards import DISTANCES, GOAL_REWARDS, HER_FUTURES, goal_distance, goal_rewards, her_relabel
+from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, goal_rewards, her_relabel
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import max_entropy, plot_visit_heatmap, visit_entropy
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import prepare_out_dir, write_json
+from novelty_pursuit.version import __version__
 
 EXPLORE_METHODS = (
     "random", "bonus", "novelty-pursuit", "novelty-pursuit-planning-oracle",
     "novelty-pursuit-counts-oracle", "novelty-pursuit-oracles",
 )
-# Table 3: total steps. A custom maze gets Empty Room's budget.
-PAPER_STEPS = {"empty-room": 200_000, "four-rooms": 500_000}
-DEFAULT_STEPS = 200_000
 EXPLORE_ARTIFACTS = ("result.json", "visits.csv", "visits.png", "config.json")
 
 
@@ -94,8 +93,9 @@ class RunSettings:
     def resolved(self):
         """A validated copy with the env's default step budget (Table 3) filled in."""
         self.validate()
-        steps = self.steps if self.steps is not None else PAPER_STEPS.get(self.env, DEFAULT_STEPS)
-        return dataclasses.replace(self, steps=steps)
+        steps = self.steps if self.steps is not None else default_steps(self.env)
+        limit = resolve_maze(self.env, self.max_episode_steps)[1]
+        return dataclasses.replace(self, steps=steps, max_episode_steps=limit)
 
     def validate(self) -> None:
         if self.method not in self.METHODS:
@@ -110,7 +110,8 @@ class RunSettings:
         self.acer.validate()
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """The settings, and the version that ran them (``reproduce`` reuses only its own)."""
+        return {**dataclasses.asdict(self), "version": __version__}
 
 
 @dataclass
@@ -118,10 +119,12 @@ class ExploreConfig(RunSettings):
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
     steps: int | None = field(default=None, metadata={
-        "help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms)"})
+        "help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 "
+                "episodes on a custom maze"})
     seed: int = field(default=0, metadata={"help": "seed of networks, sampling and envs"})
     max_episode_steps: int | None = field(default=None, metadata={
-        "help": "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms)"})
+        "help": "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its "
+                "size (docs/environments.md)"})
     torch_threads: int = field(default=1, metadata={"help": "PyTorch CPU threads"})
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
@@ -161,26 +164,39 @@ class ExplorationResult:
 # --- parts ---------------------------------------------------------------------------------
 
 
+@dataclass
+class GoalOutcome:
+    """How one episode's pursuit of its goal ended (pi_g's diagnostics)."""
+
+    reached: bool
+    distance_left: float  # d(ag, g) when the episode ended; 0 if the goal was reached
+    queue_novelty: float  # mean novelty of the queue's entries at the episode's end
+
+
 class GoalPursuit:
     """Per-env goal state of Algorithm 1: pursue the episode's goal with ``reach``, then act
     uniformly at random once it is reached (or while there is no goal yet)."""
 
-    def __init__(self, num_envs: int, n_actions: int, queue: NoveltyQueue, reach, epsilon: float, metric: str,
+    def __init__(self, num_envs: int, n_actions: int, queue: NoveltyQueue, reach, epsilon: float, distance,
                  rng: np.random.Generator):
         self.queue, self.reach, self.rng = queue, reach, rng
-        self.epsilon, self.metric, self.n_actions = epsilon, metric, n_actions
+        self.epsilon, self.distance, self.n_actions = epsilon, distance, n_actions
         self.goals = np.zeros((num_envs, 2), np.int64)
         self.pursuing = np.zeros(num_envs, bool)
+        self.has_goal = np.zeros(num_envs, bool)  # this episode was given a goal
+        self.reached = np.zeros(num_envs, bool)
         self.attempts = 0
         self.successes = 0
+        self.outcomes: list[GoalOutcome | None] = []  # per ended episode, in the collector's order
 
     def new_goal(self, i: int) -> None:
+        self.reached[i] = False
         if len(self.queue):
             self.goals[i] = self.queue.sample(self.rng)
-            self.pursuing[i] = True
+            self.pursuing[i] = self.has_goal[i] = True
             self.attempts += 1
         else:
-            self.pursuing[i] = False
+            self.pursuing[i] = self.has_goal[i] = False
 
     def act(self, obs: dict[str, np.ndarray]):
         probs = np.full((len(self.goals), self.n_actions), 1.0 / self.n_actions)
@@ -193,19 +209,29 @@ class GoalPursuit:
     def after_step(self, obs, terminated, truncated, final_obs) -> None:
         ended = terminated | truncated
         position = np.where(ended[:, None], final_obs["position"], obs["position"])
-        reached = self.pursuing & (goal_distance(position, self.goals, self.metric) < self.epsilon)
+        distance = self.distance(position, self.goals)
+        reached = self.pursuing & (distance < self.epsilon)
         self.successes += int(reached.sum())
+        self.reached |= reached
         self.pursuing &= ~reached
-        for i in np.flatnonzero(ended):
-            self.new_goal(i)
+        if ended.any():
+            novelty = float(self.queue.errors.mean()) if len(self.queue) else math.nan
+            for i in np.flatnonzero(ended):
+                self.outcomes.append(GoalOutcome(bool(self.reached[i]), 0.0 if self.reached[i] else float(distance[i]),
+                                                 novelty) if self.has_goal[i] else None)
+                self.new_goal(i)
+
+    def drain_outcomes(self) -> list[GoalOutcome | None]:
+        outcomes, self.outcomes = self.outcomes, []
+        return outcomes
 
 
 class GoalConditionedLearner(ReplayACER):
     """pi_g(s, g): ACER with the goal as an extra input (Section 4.2), learning from its
     rollouts and from replay with the goal reward plus the weighted environment reward."""
 
-    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator):
-        self.p = config.pursuit
+    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance):
+        self.p, self.distance = config.pursuit, distance
         model = build_model(envs, config.acer.observe_direction, goal_conditioned=True)
         super().__init__(model, config.acer, replay_rng, to_batch=lambda r: self.goal_batch(r, r["goal"]))
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
@@ -217,11 +243,11 @@ class GoalConditionedLearner(ReplayACER):
 
     def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
         """ACER's batch for pi_g under ``goals`` ``[N, T, 2]``: rewards recomputed from the
-        stored positions (``learn`` adds ``next_position`` to every rollout it stores), and
+        stored positions (``observe`` adds ``next_position`` to every rollout it stores), and
         reaching the goal ends pi_g's episode."""
         achieved = rollout["obs/position"][:, :-1]
-        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_position"], goals,
-                                       self.p.goal_epsilon, self.p.goal_distance)
+        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_position"], goals, self.distance,
+                                       self.p.goal_epsilon, self.config.gamma)
         batch = {
             **{k: v for k, v in rollout.items() if k.startswith(("obs/", "final_obs/"))},
             "obs/goal": np.concatenate([goals, goals[:, -1:]], axis=1),
@@ -233,9 +259,15 @@ class GoalConditionedLearner(ReplayACER):
         }
         return rollout_to_torch(batch)
 
-    def learn(self, rollout: dict[str, np.ndarray], progress: float) -> dict:
+    def observe(self, rollout: dict[str, np.ndarray], progress: float) -> None:
+        """Store every rollout (HER's future goals need the replay's true timeline), and take
+        an ACER iteration on those in which some env pursued a goal."""
         # HER reads each step's next position from replay, beyond the segment too
-        return super().learn({**rollout, "next_position": next_values(rollout, "position")}, progress)
+        rollout = {**rollout, "next_position": next_values(rollout, "position")}
+        if rollout["pursuing"].any():
+            self.learn(rollout, progress)
+        else:
+            self.remember(rollout)
 
     def sample_replay(self) -> dict:
         if self.p.goal_reward != "her":
@@ -280,8 +312,8 @@ class IntrinsicRewardNormaliser:
 
 
 class NoveltyTracker:
-    """Algorithm 1, lines 84-88, once per rollout: score the fresh states, queue the novel
-    ones, then train the estimator on them (once). Queued errors are refreshed first, so
+    """Algorithm 1's "store new states and update the predictor network", once per rollout:
+    score the fresh states, queue the novel ones, then train the estimator on them (once). Queued errors are refreshed first, so
     old and new errors come from the same predictor."""
 
     def __init__(self, estimator, queue: NoveltyQueue):
@@ -371,11 +403,12 @@ class NoveltyPursuitExplorer(Explorer):
 
     def observe(self, rollout, progress):
         self.tracker.observe(rollout)
+        self.pursuit.distance.observe(rollout["obs/position"][:, :-1], next_values(rollout, "position"))
         if self.pursuit.attempts == 0:
             for i in range(len(self.pursuit.goals)):  # the first goals, once the queue holds random states
                 self.pursuit.new_goal(i)
-        if self.learner is not None and rollout["pursuing"].any():
-            self.learner.learn(rollout, progress)
+        if self.learner is not None:
+            self.learner.observe(rollout, progress)
 
 
 def make_explorer(config: ExploreConfig, envs, layout, act_rng: np.random.Generator,
@@ -393,12 +426,13 @@ def make_explorer(config: ExploreConfig, envs, layout, act_rng: np.random.Genera
     tracker = NoveltyTracker(estimator, NoveltyQueue(p.queue_size, p.temperature))
     if method == "random":
         return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
+    distance = make_distance(p.goal_distance)
     if method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles"):
         learner, reach = None, ShortestPathReacher(layout, n_actions)
     else:
-        learner = GoalConditionedLearner(envs, config, replay_rng)
+        learner = GoalConditionedLearner(envs, config, replay_rng, distance)
         reach = learner.goal_policy
-    pursuit = GoalPursuit(cfg.num_envs, n_actions, tracker.queue, reach, p.goal_epsilon, p.goal_distance, act_rng)
+    pursuit = GoalPursuit(cfg.num_envs, n_actions, tracker.queue, reach, p.goal_epsilon, distance, act_rng)
     return NoveltyPursuitExplorer(tracker, pursuit, learner)
 
 

@@ -1,7 +1,8 @@
 """The bounded priority queue of novel states and goal selection from it (Section 4.1).
 
-Entries are keyed by the state's achieved goal (its (x, y) cell on a maze): a state whose
-cell is already queued replaces that entry, so the queue holds up to ``capacity`` distinct
+Entries are keyed by the state's achieved goal (its (x, y) cell on a maze): within a batch
+only the most novel sample of a cell is offered, and a state whose cell is already queued
+replaces that entry (its error is fresh, the queue having just been refreshed), so the queue holds up to ``capacity`` distinct
 goals rather than many copies of one cell. When full, a newcomer enters only if it is more
 novel than the least novel entry, which it evicts.
 
@@ -43,8 +44,12 @@ class NoveltyQueue:
         """Offer a batch of states (their achieved goals ``[B, d]``, novelty ``[B]`` and
         observations) to the queue."""
         outclassed = False  # once one newcomer fails to enter, the less novel rest cannot either
+        offered: set[tuple] = set()
         for i in np.argsort(-errors, kind="stable"):  # most novel first
             key = tuple(int(v) for v in goals[i])
+            if key in offered:  # a less novel sample of a cell this batch already offered
+                continue
+            offered.add(key)
             error = float(errors[i])
             if key in self._entries or len(self._entries) < self.capacity:
                 self._entries[key] = (error, {k: v[i] for k, v in states.items()})

@@ -1,47 +1,48 @@
 """Rewards of the goal-conditioned exploration policy pi_g (Section 4.2) and HER relabelling.
 
 The achieved goal ag of a maze state is its (x, y) cell; the desired goal g is a cell too.
-Success is d(ag, g) < epsilon; on a grid with epsilon = 1 under the L1 or L2 distance that
+Success is d(ag, g) < epsilon, d from ``goal_distance.py``; on a grid with epsilon = 1 that
 means reaching g's cell.
 
 Rewards for the transition s_t -> s_{t+1} (ag_t -> ag_{t+1}):
-- ``sparse``   Eq. 2: 1 if d(ag_{t+1}, g) < epsilon else 0;
-- ``shaping``  Eq. 3: d(ag_t, g) - d(ag_{t+1}, g), a potential difference, so an episode's
-  shaping rewards telescope to d(ag_1, g) - d(ag_{T+1}, g) and the optimal policy is that
-  of the sparse reward (A.1);
-- ``distance`` -d(ag_{t+1}, g), which the paper shows (Figure 3) can mislead;
-- ``her``      the sparse reward on goals relabelled with achieved ones (Andrychowicz et al.).
+- ``shaping``   Eq. 3 as printed: d(ag_t, g) - d(ag_{t+1}, g). Undiscounted, its episode sum
+  telescopes to d(ag_1, g) - d(ag_{T+1}, g) (A.1); but pi_g discounts with gamma < 1, and
+  then a detour that first moves away from g costs more now than it returns later, so the
+  optimal policy is no longer the sparse reward's wherever d disagrees with path length;
+- ``potential`` Ng et al.'s potential-based shaping, which keeps the optimal policy under
+  discounting: gamma * Phi(s_{t+1}) - Phi(s_t) with Phi = -d(ag, g), plus Eq. 2's success
+  reward, which makes reaching g worth more than hovering near it (Phi(goal) = 0 and
+  reaching g ends pi_g's episode, so the shaped and the sparse returns differ by Phi(s_0));
+- ``distance``  -d(ag_{t+1}, g), which the paper shows (Figure 3) can mislead;
+- ``sparse``    Eq. 2: 1 if d(ag_{t+1}, g) < epsilon else 0;
+- ``her``       the sparse reward on goals relabelled with achieved ones (Andrychowicz et al.).
 Reaching the goal ends pi_g's episode for learning (no bootstrap past it).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-GOAL_REWARDS = ("shaping", "her", "distance", "sparse")
-DISTANCES = ("l1", "l2")
-
-
-def goal_distance(a: np.ndarray, b: np.ndarray, metric: str = "l1") -> np.ndarray:
-    diff = np.asarray(a, np.float64) - np.asarray(b, np.float64)
-    if metric == "l1":
-        return np.abs(diff).sum(-1)
-    if metric == "l2":
-        return np.sqrt((diff**2).sum(-1))
-    raise ValueError(f"unknown goal distance {metric!r}; known: {', '.join(DISTANCES)}")
+GOAL_REWARDS = ("shaping", "potential", "her", "distance", "sparse")
+Distance = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 def goal_rewards(
     kind: str, achieved: np.ndarray, next_achieved: np.ndarray, goal: np.ndarray,
-    epsilon: float = 1.0, metric: str = "l1",
+    distance: Distance, epsilon: float = 1.0, gamma: float = 0.95,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(reward, reached)`` for transitions ag_t -> ag_{t+1} under goal g (any leading dims)."""
-    d_next = goal_distance(next_achieved, goal, metric)
+    """``(reward, reached)`` for transitions ag_t -> ag_{t+1} under goal g (any leading dims);
+    ``gamma`` is pi_g's discount, which ``potential`` needs."""
+    d_next = distance(next_achieved, goal)
     reached = d_next < epsilon
     if kind in ("sparse", "her"):
         reward = reached.astype(np.float64)
     elif kind == "shaping":
-        reward = goal_distance(achieved, goal, metric) - d_next
+        reward = distance(achieved, goal) - d_next
+    elif kind == "potential":
+        reward = distance(achieved, goal) - gamma * np.where(reached, 0.0, d_next) + reached
     elif kind == "distance":
         reward = -d_next
     else:

@@ -13,6 +13,8 @@ import numpy as np
 import torch
 from torch import nn
 
+_RND_STREAM = 6  # RND's entry in the run's seed sequence (the run's streams use [seed, 1..5])
+
 
 class NoveltyEstimator(Protocol):
     def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray: ...
@@ -27,6 +29,12 @@ class RunningMeanStd:
         self.mean = np.zeros(shape, np.float64)
         self.var = np.ones(shape, np.float64)
         self.count = 1e-4
+
+    @classmethod
+    def of(cls, x: np.ndarray) -> RunningMeanStd:
+        stats = cls(x.shape[1:])
+        stats.update(x)
+        return stats
 
     def update(self, x: np.ndarray) -> None:
         batch_mean, batch_var, n = x.mean(0), x.var(0), x.shape[0]
@@ -74,7 +82,9 @@ class RND:
 
     def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64):
         generator_state = torch.random.get_rng_state()
-        torch.manual_seed(seed)  # the estimator's own weights, independent of the policy's
+        # The estimator's own stream: seeding torch with the run's seed itself would give the
+        # target the very first convolution of the policy network built after it.
+        torch.manual_seed(int(np.random.SeedSequence([seed, _RND_STREAM]).generate_state(1)[0]))
         self.target = _RNDNet(out_dim, extra_layers=0).requires_grad_(False)
         self.predictor = _RNDNet(out_dim, extra_layers=2)
         torch.random.set_rng_state(generator_state)
@@ -83,10 +93,10 @@ class RND:
 
     def _normalised(self, obs: dict[str, np.ndarray]) -> torch.Tensor:
         x = _rnd_features(obs)
-        if self.obs_stats is None:
-            self.obs_stats = RunningMeanStd(x.shape[1:])
-            self.obs_stats.update(x)
-        z = (x - self.obs_stats.mean) / np.sqrt(self.obs_stats.var + 1e-8)
+        # Before the first update there are no statistics yet: the batch normalises itself
+        # (without being counted; ``update`` counts every batch exactly once).
+        stats = self.obs_stats or RunningMeanStd.of(x)
+        z = (x - stats.mean) / np.sqrt(stats.var + 1e-8)
         return torch.from_numpy(np.clip(z, -5.0, 5.0).astype(np.float32))
 
     def _errors(self, x: torch.Tensor) -> torch.Tensor:

@@ -22,12 +22,13 @@ from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, explore
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import plot_visit_heatmap
 from novelty_pursuit.run_dir import write_json
+from novelty_pursuit.version import __version__
 
 # Table 1 of the paper: Empty Room, 5 seeds, mean and standard deviation.
 PAPER_TABLE1 = {
-    "random": (5.129, 0.000),
-    "bonus": (5.138, 0.038),
-    "novelty-pursuit": (5.285, 0.070),
+    "random": (5.129, 0.021),
+    "bonus": (5.138, 0.085),
+    "novelty-pursuit": (5.285, 0.073),
     "novelty-pursuit-planning-oracle": (5.513, 0.077),
     "novelty-pursuit-counts-oracle": (5.409, 0.059),
     "novelty-pursuit-oracles": (5.627, 0.001),
@@ -38,6 +39,7 @@ PAPER_MAX_ENTROPY = 5.666
 def _run_explore(config_dict: dict, run_dir: str) -> dict:
     from novelty_pursuit.exploration import NoveltyPursuitConfig
 
+    config_dict = {k: v for k, v in config_dict.items() if k != "version"}
     config = ExploreConfig(**{**config_dict, "acer": ACERConfig(**config_dict["acer"]),
                               "pursuit": NoveltyPursuitConfig(**config_dict["pursuit"])})
     return explore(config, run_dir, force=True, progress=False).summary()
@@ -55,37 +57,17 @@ def _run_train(config_dict: dict, run_dir: str) -> dict:
     return summary
 
 
-def _defaults_of_older_runs(config) -> dict:
-    """A config class's defaults as a run written before a setting existed had them: a
-    field's ``metadata["before"]`` where the new default changed behaviour."""
-    out = {}
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        out[f.name] = _defaults_of_older_runs(value) if dataclasses.is_dataclass(value) else f.metadata.get(
-            "before", value)
-    return json.loads(json.dumps(out))
-
-
-def _with_defaults(saved: dict, defaults: dict) -> dict:
-    """``saved`` with the settings it lacks (added to the library after it was written)
-    taken at their defaults, nested dicts included."""
-    merged = dict(defaults)
-    for key, value in saved.items():
-        merged[key] = _with_defaults(value, defaults[key]) if isinstance(value, dict) and isinstance(
-            defaults.get(key), dict) else value
-    return merged
-
-
 def _finished(run_dir: Path, config, marker: str) -> dict | None:
-    """The summary of a finished run with the same settings, else None."""
+    """The summary of a finished run with the same settings, written by this version, else None."""
     try:
         summary = json.loads((run_dir / marker).read_text())
         saved = json.loads((run_dir / "config.json").read_text())
     except (OSError, ValueError):
         return None
-    defaults = _defaults_of_older_runs(type(config)())
+    if saved.get("version") != __version__:  # numbers change between versions
+        return None
     wanted = json.loads(json.dumps(config.resolved().to_dict()))
-    return summary if _with_defaults(saved, defaults) == wanted else None
+    return summary if saved == wanted else None
 
 
 def _prepare(out: Path) -> None:

@@ -50,11 +50,13 @@ class TrainConfig(RunSettings):
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="vanilla", metadata={"help": ", ".join(METHODS)})
     steps: int | None = field(
-        default=None, metadata={"help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms)"}
+        default=None, metadata={"help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), "
+                                         "or about 1,000 episodes on a custom maze"}
     )
     seed: int = field(default=0, metadata={"help": "seed of networks, action sampling, replay and envs"})
     max_episode_steps: int | None = field(
-        default=None, metadata={"help": "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms)"}
+        default=None, metadata={"help": "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), "
+                                         "or a custom maze's by its size (docs/environments.md)"}
     )
     torch_threads: int = field(default=1, metadata={"help": "PyTorch CPU threads (small nets run best on 1)"})
     checkpoint_interval: int = field(default=50_000, metadata={"help": "environment steps between checkpoints"})
@@ -70,6 +72,7 @@ class TrainConfig(RunSettings):
 
     @classmethod
     def from_dict(cls, data: dict) -> TrainConfig:
+        data = {k: v for k, v in data.items() if k != "version"}
         try:
             return cls(**{**data, "acer": ACERConfig(**data.get("acer", {})),
                           "pursuit": NoveltyPursuitConfig(**data.get("pursuit", {}))})

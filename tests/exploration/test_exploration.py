@@ -7,6 +7,7 @@ from novelty_pursuit.envs import make_vector_env
 from novelty_pursuit.buffers import RolloutCollector
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.exploration import ExploreConfig, GoalPursuit, NoveltyPursuitConfig, explore
+from novelty_pursuit.goal_distance import MetricDistance
 from novelty_pursuit.goal_queue import NoveltyQueue
 
 
@@ -15,7 +16,7 @@ def test_random_actions_after_success_carry_uniform_behaviour_probabilities(corr
     queue = NoveltyQueue(capacity=4)
     queue.push(np.array([[2, 1]]), np.array([1.0]), {"position": np.array([[2, 1]])})
     forward = np.array([0.0, 0.0, 1.0, 0.0])  # a reacher that always moves forward (east)
-    pursuit = GoalPursuit(2, 4, queue, lambda obs, goals: np.tile(forward, (len(goals), 1)), 1.0, "l1",
+    pursuit = GoalPursuit(2, 4, queue, lambda obs, goals: np.tile(forward, (len(goals), 1)), 1.0, MetricDistance("l1"),
                           np.random.default_rng(0))
     pursuit.new_goal(0)
     pursuit.new_goal(1)
@@ -79,3 +80,25 @@ def test_bad_exploration_config():
                    ExploreConfig(pursuit=NoveltyPursuitConfig(queue_size=0))):
         with pytest.raises(NoveltyPursuitError):
             explore(config, progress=False)
+
+
+def test_pi_g_replay_keeps_every_rollout_in_time_order():
+    """HER's future goals read the next ring slots as the next rollouts: pi_g stores every
+    rollout, those in which no env pursued a goal included."""
+    from novelty_pursuit.envs import resolve_maze
+    from novelty_pursuit.exploration import make_explorer
+
+    config = small("empty-room", "novelty-pursuit", goal_reward="her").resolved()
+    envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
+    collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
+    explorer = make_explorer(config, envs, resolve_maze(config.env)[0], np.random.default_rng(0),
+                             np.random.default_rng(1))
+    idle = 0
+    for _ in range(30):
+        rollout, _ = collector.collect(explorer.act, explorer.after_step)
+        idle += not rollout["pursuing"].any()
+        explorer.observe(rollout, 0.0)
+    replay = explorer.learner.replay
+    assert idle >= 1 and replay._size == 30  # the first rollout (no goal yet) is stored too
+    positions = replay._storage["obs/position"][:30]  # [rollouts, N, T + 1, 2]
+    np.testing.assert_array_equal(positions[1:, :, 0], positions[:-1, :, -1])  # each continues the last

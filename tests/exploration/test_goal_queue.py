@@ -30,9 +30,20 @@ def test_a_queued_cell_is_updated_not_duplicated():
     offer(queue, [(1, 1), (1, 1), (2, 2)], [0.5, 0.7, 0.2])
     assert len(queue) == 2
     goals = [tuple(g) for g in queue.goals]
-    assert queue.errors[goals.index((1, 1))] == pytest.approx(0.5)  # the last offer of the cell wins
+    assert queue.errors[goals.index((1, 1))] == pytest.approx(0.7)  # the batch's most novel sample of the cell
     offer(queue, [(2, 2)], [0.01])  # a full-queue update of a queued cell is still taken
     assert queue.errors[[tuple(g) for g in queue.goals].index((2, 2))] == pytest.approx(0.01)
+
+
+def test_the_most_novel_duplicate_of_a_batch_is_kept_whatever_the_order():
+    for order in ([5.0, 0.1], [0.1, 5.0]):
+        queue = NoveltyQueue(capacity=3)
+        positions = [(1, 1), (1, 1)]
+        images = np.zeros((2, 7, 7, 3), np.uint8)
+        images[int(np.argmax(order)), 0, 0, 0] = 9  # mark the more novel sample's observation
+        queue.push(np.asarray(positions), np.asarray(order), {"position": np.asarray(positions), "image": images})
+        assert queue.errors.tolist() == [5.0]
+        assert next(iter(queue._entries.values()))[1]["image"][0, 0, 0] == 9
 
 
 def test_refresh_recomputes_errors_with_the_estimator():

@@ -1,12 +1,15 @@
 import numpy as np
 import pytest
 
-from novelty_pursuit.goal_rewards import goal_distance, goal_rewards, her_relabel
+from novelty_pursuit.goal_distance import MetricDistance, metric_distance
+from novelty_pursuit.goal_rewards import goal_rewards, her_relabel
+
+L1 = MetricDistance("l1")
 
 
 def test_distances():
-    assert goal_distance(np.array([1, 1]), np.array([4, 5]), "l1") == 7
-    assert goal_distance(np.array([1, 1]), np.array([4, 5]), "l2") == pytest.approx(5.0)
+    assert metric_distance(np.array([1, 1]), np.array([4, 5]), "l1") == 7
+    assert metric_distance(np.array([1, 1]), np.array([4, 5]), "l2") == pytest.approx(5.0)
 
 
 @pytest.mark.parametrize("metric", ["l1", "l2"])
@@ -15,22 +18,73 @@ def test_shaping_rewards_telescope(metric):
     rng = np.random.default_rng(0)
     path = np.cumsum(rng.integers(-1, 2, size=(40, 2)), axis=0) + 9
     goal = np.array([3, 14])
-    reward, _ = goal_rewards("shaping", path[:-1], path[1:], np.broadcast_to(goal, path[:-1].shape), metric=metric)
-    assert reward.sum() == pytest.approx(goal_distance(path[0], goal, metric) - goal_distance(path[-1], goal, metric))
+    reward, _ = goal_rewards("shaping", path[:-1], path[1:], np.broadcast_to(goal, path[:-1].shape),
+                             MetricDistance(metric))
+    assert reward.sum() == pytest.approx(metric_distance(path[0], goal, metric) - metric_distance(path[-1], goal, metric))
+
+
+def discounted(rewards, gamma):
+    return float(sum(gamma**t * r for t, r in enumerate(rewards)))
+
+
+def walk(*cells):
+    cells = np.array(cells)
+    return cells[:-1], cells[1:]
+
+
+def test_potential_shaping_is_the_sparse_return_plus_the_start_potential():
+    """Ng et al.: with gamma * Phi(s') - Phi(s), Phi = -d, a path's discounted return is the
+    sparse reward's plus d(ag_0, g) minus gamma^T d(ag_T, g): on paths that reach the goal,
+    both rank alike (shorter first)."""
+    gamma, goal = 0.95, np.array([5, 1])
+    paths = {
+        "direct": walk((1, 1), (2, 1), (3, 1), (4, 1), (5, 1)),
+        "detour": walk((1, 1), (1, 2), (2, 2), (3, 2), (4, 2), (5, 2), (5, 1)),
+        "hover": walk((1, 1), (2, 1), (3, 1), (4, 1), (4, 2), (4, 1), (4, 2)),
+    }
+    returns = {}
+    for name, (a, b) in paths.items():
+        g = np.broadcast_to(goal, a.shape)
+        shaped, _ = goal_rewards("potential", a, b, g, L1, gamma=gamma)
+        sparse, reached = goal_rewards("sparse", a, b, g, L1, gamma=gamma)
+        left = 0.0 if reached.any() else gamma ** len(a) * float(L1(b[-1], goal))
+        assert discounted(shaped, gamma) == pytest.approx(discounted(sparse, gamma) + 4 - left)
+        returns[name] = discounted(shaped, gamma)
+    assert returns["direct"] > returns["detour"] > returns["hover"]
+
+
+def test_eq3_under_discounting_prefers_staying_by_a_wall_to_the_detour_around_it():
+    """Why Eq. 3 as printed traps pi_g: the goal is 2 cells away through a wall, the path 22
+    moves (10 away from it first). Discounted, Eq. 3 values the detour below standing still;
+    the potential form values the detour, which reaches the goal, above it."""
+    gamma, goal = 0.95, np.array([3, 1])
+    down = [(1, y) for y in range(1, 12)]
+    detour = walk(*down, (2, 11), *[(3, y) for y in range(11, 0, -1)])
+    stay = walk(*[(1, 1)] * (len(detour[0]) + 1))
+    ret = {}
+    for kind in ("shaping", "potential"):
+        for name, (a, b) in (("detour", detour), ("stay", stay)):
+            rewards, _ = goal_rewards(kind, a, b, np.broadcast_to(goal, a.shape), L1, gamma=gamma)
+            ret[kind, name] = discounted(rewards, gamma)
+    assert len(detour[0]) == 22
+    assert ret["shaping", "detour"] < ret["shaping", "stay"] == 0.0
+    assert ret["potential", "detour"] > ret["potential", "stay"]
 
 
 def test_sparse_distance_and_reached():
     achieved = np.array([[1, 1], [2, 1]])
     nxt = np.array([[2, 1], [3, 1]])
     goal = np.array([[2, 1], [2, 1]])
-    reward, reached = goal_rewards("sparse", achieved, nxt, goal)
+    reward, reached = goal_rewards("sparse", achieved, nxt, goal, L1)
     assert reward.tolist() == [1.0, 0.0] and reached.tolist() == [True, False]
-    reward, _ = goal_rewards("distance", achieved, nxt, goal)
+    reward, _ = goal_rewards("distance", achieved, nxt, goal, L1)
     assert reward.tolist() == [0.0, -1.0]
-    reward, _ = goal_rewards("shaping", achieved, nxt, goal)
+    reward, _ = goal_rewards("shaping", achieved, nxt, goal, L1)
     assert reward.tolist() == [1.0, -1.0]
+    reward, _ = goal_rewards("potential", achieved, nxt, goal, L1, gamma=0.9)
+    assert reward.tolist() == pytest.approx([1.0 + 1.0, 0.0 - 0.9 * 1.0])  # reaching: Phi(goal) = 0, +1 success
     with pytest.raises(ValueError):
-        goal_rewards("magic", achieved, nxt, goal)
+        goal_rewards("magic", achieved, nxt, goal, L1)
 
 
 def timeline(ends, length):

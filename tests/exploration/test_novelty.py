@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from novelty_pursuit.envs import make_env
 from novelty_pursuit.novelty import RND, VisitCounts
@@ -41,3 +42,26 @@ def test_counts_novelty_decreases_with_visits():
     assert counts.counts[1, 1] == 3 and counts.counts[3, 2] == 1
     novelty = counts.novelty({"position": np.array([[1, 1], [2, 3], [4, 4]])})
     np.testing.assert_allclose(novelty, [1 / 2, 1 / np.sqrt(2), 1.0])
+
+
+def test_rnd_statistics_count_each_batch_once():
+    rnd = RND(seed=0)
+    batch = observations([(2, 2), (3, 2), (2, 3), (4, 4)] * 20)  # 80 states, one rollout
+    rnd.novelty(batch)  # scoring before the first update does not count the batch
+    rnd.update(batch)
+    assert rnd.obs_stats.count == pytest.approx(80, abs=1e-3)
+    rnd.update(batch)
+    assert rnd.obs_stats.count == pytest.approx(160, abs=1e-3)
+
+
+def test_rnd_weights_are_not_the_policy_networks_under_the_same_seed():
+    import torch
+
+    from novelty_pursuit.networks import build_model
+
+    torch.manual_seed(0)
+    rnd = RND(seed=0)
+    torch.manual_seed(0)
+    policy = build_model(make_env("empty-room"))
+    assert rnd.target.cnn[0].weight.shape == policy.cnn[0].weight.shape
+    assert not torch.equal(rnd.target.cnn[0].weight, policy.cnn[0].weight)

@@ -76,35 +76,26 @@ def test_explore_cli_refuses_a_non_empty_out(tmp_path, capsys):
     assert (out / "result.json").read_text() == "mine"
 
 
-def test_a_run_written_before_a_setting_existed_still_counts_as_finished(tmp_path, corridor):
-    out = tmp_path / "t1"
-    reproduce_table1(out, seeds=1, steps=160, workers=1, env=corridor, methods=("random",), progress=False)
-    config_path = out / "runs" / "random" / "seed-0" / "config.json"
-    saved = json.loads(config_path.read_text())
-    del saved["pursuit"]["her_future"]  # as an older version wrote it
-    config_path.write_text(json.dumps(saved))
-    stamp = (out / "runs" / "random" / "seed-0" / "result.json").stat().st_mtime_ns
-    reproduce_table1(out, seeds=1, steps=160, workers=1, env=corridor, methods=("random",), progress=False)
-    assert (out / "runs" / "random" / "seed-0" / "result.json").stat().st_mtime_ns == stamp
-
-
-def test_a_run_from_before_a_changed_default_counts_only_for_the_old_behaviour(tmp_path, corridor):
-    """Runs written before ``acting_onednn`` existed acted through oneDNN: they stand for
-    ``acting_onednn=True``, not for the new default."""
-    from novelty_pursuit.learners.acer import ACERConfig
+@pytest.mark.parametrize("version", [None, "0.2.0"])
+def test_a_run_written_by_another_version_is_run_again(tmp_path, corridor, version):
+    from novelty_pursuit import __version__
 
     out, run = tmp_path / "t1", tmp_path / "t1" / "runs" / "random" / "seed-0"
     kwargs = dict(seeds=1, steps=160, workers=1, env=corridor, methods=("random",), progress=False)
-    reproduce_table1(out, acer=ACERConfig(acting_onednn=True), **kwargs)
+    reproduce_table1(out, **kwargs)
     saved = json.loads((run / "config.json").read_text())
-    del saved["acer"]["acting_onednn"]  # as version 0.1.0 wrote it
-    (run / "config.json").write_text(json.dumps(saved))
+    assert saved["version"] == __version__
     stamp = (run / "result.json").stat().st_mtime_ns
-    reproduce_table1(out, acer=ACERConfig(acting_onednn=True), **kwargs)
-    assert (run / "result.json").stat().st_mtime_ns == stamp
-    reproduce_table1(out, **kwargs)  # today's default: a different setting, so run again
+    reproduce_table1(out, **kwargs)
+    assert (run / "result.json").stat().st_mtime_ns == stamp  # this version's run is reused
+    if version is None:
+        del saved["version"]  # as versions before 0.3.0 wrote it
+    else:
+        saved["version"] = version
+    (run / "config.json").write_text(json.dumps(saved))
+    reproduce_table1(out, **kwargs)
     assert (run / "result.json").stat().st_mtime_ns != stamp
-    assert json.loads((run / "config.json").read_text())["acer"]["acting_onednn"] is False
+    assert json.loads((run / "config.json").read_text())["version"] == __version__
 
 
 def test_fig4_passes_acer_options_to_every_run_and_resumes(tmp_path, corridor, capsys):

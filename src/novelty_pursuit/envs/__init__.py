@@ -12,12 +12,11 @@ from dataclasses import dataclass
 import gymnasium as gym
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
-from novelty_pursuit.envs.layout import LAYOUT_DIR, Layout, LayoutError, load_layout, parse_layout
+from novelty_pursuit.envs.layout import (LAYOUT_DIR, Layout, LayoutError, default_episode_limit, default_step_budget,
+                                         load_layout, parse_layout)
 from novelty_pursuit.envs.maze import MazeAction, MazeEnv
 from novelty_pursuit.errors import NoveltyPursuitError
 
-# A custom maze has no step limit in the paper; 500 is Four Rooms' (A.3).
-DEFAULT_MAZE_MAX_STEPS = 500
 
 
 @dataclass(frozen=True)
@@ -26,16 +25,17 @@ class MazeSpec:
     gym_id: str
     layout_file: str
     max_steps: int  # A.3: 190 for Empty Room, 500 for Four Rooms
+    steps: int  # Table 3: total training steps, 200K and 500K
     summary: str
 
 
 PAPER_MAZES = {
     "empty-room": MazeSpec(
-        "empty-room", "NoveltyPursuit/EmptyRoom-v0", "empty-room.txt", 190,
+        "empty-room", "NoveltyPursuit/EmptyRoom-v0", "empty-room.txt", 190, 200_000,
         "17x17 open room, start top-left, exit bottom-right (Section 5, A.3)",
     ),
     "four-rooms": MazeSpec(
-        "four-rooms", "NoveltyPursuit/FourRooms-v0", "four-rooms.txt", 500,
+        "four-rooms", "NoveltyPursuit/FourRooms-v0", "four-rooms.txt", 500, 500_000,
         "17x17 four rooms joined by four doors, start top-left, exit bottom-right (A.3)",
     ),
 }
@@ -59,7 +59,7 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
         limit = spec.max_steps
     elif env.startswith("maze:"):
         layout = load_layout(env[len("maze:"):])
-        limit = DEFAULT_MAZE_MAX_STEPS
+        limit = default_episode_limit(layout)
     else:
         known = ", ".join([*PAPER_MAZES, "maze:PATH"])
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known}")
@@ -68,6 +68,15 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
             raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
         limit = max_steps
     return layout, limit
+
+
+def default_steps(env: str) -> int:
+    """An env's default step budget: Table 3's for the paper's mazes, else the rule of
+    ``layout.default_step_budget`` (about 1,000 episodes, as the paper's budgets are)."""
+    if env in PAPER_MAZES:
+        return PAPER_MAZES[env].steps
+    layout, limit = resolve_maze(env)
+    return default_step_budget(limit)
 
 
 def make_env(env: str, max_steps: int | None = None, render_mode: str | None = None) -> MazeEnv:
@@ -113,6 +122,6 @@ def describe_envs() -> list[dict]:
 
 
 __all__ = [
-    "PAPER_MAZES", "Layout", "LayoutError", "MazeAction", "MazeEnv", "describe_envs",
+    "PAPER_MAZES", "Layout", "LayoutError", "MazeAction", "MazeEnv", "default_steps", "describe_envs",
     "load_layout", "make_env", "make_vector_env", "parse_layout", "resolve_maze",
 ]

@@ -7,6 +7,7 @@ counted from the top-left corner of the file, walls included.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +42,21 @@ class Layout:
     def reachable_cells(self) -> list[tuple[int, int]]:
         """Every floor cell reachable from the start (4-connected: the agent turns in place)."""
         return list(shortest_distances(self.walls, self.start))
+
+
+def default_episode_limit(layout: Layout) -> int:
+    """A custom maze's episode step limit: 5 steps per move of the longest shortest path
+    from the start (a turn costs a step; 5 leaves room for a walk that errs), at least Empty
+    Room's 190 (A.3), rounded up to a multiple of 10. 190 for both paper mazes' shapes, 390
+    for the shipped serpentine, 550 for the spiral (docs/environments.md)."""
+    farthest = max(shortest_distances(layout.walls, layout.start).values())
+    return max(190, 10 * math.ceil(5 * farthest / 10))
+
+
+def default_step_budget(episode_limit: int) -> int:
+    """A custom maze's default step budget: about 1,000 episodes, as Table 3's budgets are
+    (200K steps of 190, 500K of 500), rounded up to a multiple of 50K."""
+    return 50_000 * math.ceil(1000 * episode_limit / 50_000)
 
 
 def shortest_distances(walls: np.ndarray, source: tuple[int, int]) -> dict[tuple[int, int], int]:
