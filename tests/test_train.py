@@ -12,6 +12,7 @@ def tiny(env: str, steps: int = 800, seed: int = 0, checkpoint_interval: int = 5
     acer.setdefault("replay_start", 160)
     return TrainConfig(env=env, method=method, steps=steps, seed=seed, max_episode_steps=30,
                        checkpoint_interval=checkpoint_interval, eval_interval=eval_interval, eval_episodes=2,
+                       final_eval_episodes=2,
                        acer=ACERConfig(**acer))
 
 
@@ -27,8 +28,10 @@ def test_same_seed_gives_identical_metrics(corridor, tmp_path):
 
 def test_vanilla_acer_learns_the_corridor(corridor):
     # A random policy needs ~85% of the 30-step limit on average (return about -0.85); the
-    # 5-step path gives +0.83. lr 2e-3 lets 8K steps suffice (about 4 s).
-    result = train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800), progress=False)
+    # 5-step path gives +0.83. lr 2e-3 lets 8K steps suffice (about 4 s) with torch's RMSprop;
+    # TF1's (the default) damps the first few hundred updates, too many for a test this short.
+    result = train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800, rmsprop_form="torch"),
+                   progress=False)
     first = np.mean([e.episode_return for e in result.episodes[:20]])
     assert first < -0.5
     assert result.final_return() > 0.3

@@ -14,7 +14,7 @@ import typing
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig
+from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.train import TrainConfig
 
@@ -35,7 +35,7 @@ def _add_dataclass_options(group, cls, skip: tuple[str, ...] = ()) -> None:
         flag = "--" + f.name.replace("_", "-")
         kind = hints[f.name]
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-        help_text = f"{f.metadata.get('help', '')} (default: {default})"
+        help_text = f"{f.metadata.get('help', '')} (default: {default})".replace("%", "%%")  # argparse formats help
         if kind is bool:
             group.add_argument(flag, action=argparse.BooleanOptionalAction, default=default, help=help_text)
         else:
@@ -99,8 +99,23 @@ def _build_parser() -> argparse.ArgumentParser:
     table1.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
     table1.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
     table1.add_argument("--out", default="runs/table1", help="output folder (default: runs/table1)")
+    table1.add_argument("--methods", default=",".join(EXPLORE_METHODS),
+                        help="comma-separated variants to run (default: all six)")
     table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     _add_dataclass_options(table1.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
+
+    fig7 = targets.add_parser(
+        "fig7", help="Figure 7: the queue against the true exploration boundary, from random data",
+        description="Run the random policy with RND and the queue alongside for several seeds, draw Figure 7 "
+                    "and report how well the queue matches the true boundary (A.2): the share of the queue's k "
+                    "most novel cells inside it, queued cells among the 10%% most visited, and the rank "
+                    "correlation of RND error and visit count. Finished runs in --out are reused.")
+    fig7.add_argument("--seeds", type=int, default=5, help="seeds (default: 5)")
+    fig7.add_argument("--steps", type=int, default=100_000, help="random steps per run (default: 100000)")
+    fig7.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
+    fig7.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    fig7.add_argument("--out", default="runs/fig7", help="output folder (default: runs/fig7)")
+    fig7.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     fig3 = targets.add_parser(
         "fig3", help="Figure 3: HER, shaping, distance and sparse goal rewards (pi_e's curves)",
@@ -146,7 +161,8 @@ def _cmd_train(args: argparse.Namespace) -> None:
     print(f"{result.config.method} on {result.config.env}: {result.steps} steps in {wall:.0f} s "
           f"({result.steps / wall:.0f} steps/s); reported policy: {len(result.episodes)} training episodes, "
           f"{reached} reached the exit, mean return of the last 20 {result.final_return():+.3f}; "
-          f"final evaluation {final.mean:+.3f} over {len(final.returns)} episodes "
+          f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
+          f"over {len(final.returns)} episodes "
           f"(exit in {final.exit_rate:.0%}); results in {result.out_dir}")
 
 
@@ -182,10 +198,21 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
     from novelty_pursuit import reproduce as rp
 
     common = {"seeds": args.seeds, "steps": args.steps, "workers": args.workers, "env": args.env,
-              "progress": not args.no_progress, "acer": _dataclass_from_args(ACERConfig, args)}
+              "progress": not args.no_progress}
+    if args.target == "fig7":
+        numbers = rp.reproduce_table1(args.out, methods=("random",), figure7_only=True, **common)
+        print(rp.format_figure7(numbers))
+        print(f"written: {args.out}/figure7.png, figure7.csv")
+        return
+    common["acer"] = _dataclass_from_args(ACERConfig, args)
     if args.target == "table1":
-        print(rp.format_table1(rp.reproduce_table1(args.out, **common)))
-        print(f"written: {args.out}/table1.csv, table1.md, figure7.png")
+        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+        unknown = [m for m in methods if m not in EXPLORE_METHODS]
+        if unknown or not methods:
+            raise NoveltyPursuitError(f"unknown method(s) {', '.join(unknown) or '(none)'}; known: "
+                                      f"{', '.join(EXPLORE_METHODS)}")
+        print(rp.format_table1(rp.reproduce_table1(args.out, methods=methods, **common)))
+        print(f"written: {args.out}/table1.csv, table1.md" + (", figure7.png" if "random" in methods else ""))
     elif args.target == "fig3":
         print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")

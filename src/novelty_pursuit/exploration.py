@@ -28,15 +28,15 @@ from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
-from novelty_pursuit.envs import default_steps, make_vector_env, resolve_maze
+from novelty_pursuit.envs import default_steps, make_env, make_vector_env, resolve_maze
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES, make_distance
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, goal_rewards, her_relabel
 from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.measure import max_entropy, plot_visit_heatmap, visit_entropy
+from novelty_pursuit.measure import boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy
 from novelty_pursuit.networks import build_model
-from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
+from novelty_pursuit.novelty import RND, RND_INPUTS, RunningMeanStd, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import prepare_out_dir, write_json
 from novelty_pursuit.version import __version__
@@ -65,11 +65,16 @@ class NoveltyPursuitConfig:
     her_relabel_prob: float = field(default=0.8, metadata={
         "help": "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)"})
     rnd_learning_rate: float = field(default=5e-4, metadata={"help": "RND predictor Adam learning rate (A.5)"})
+    rnd_inputs: str = field(default="image+position", metadata={
+        "help": "what RND scores: " + ", ".join(RND_INPUTS) + " ('image+position' as the policy sees, A.4; "
+                "'position', the achieved goal alone: docs/exploration.md, Figure 7)"})
     bonus_coef: float = field(default=0.1, metadata={"help": "bonus method: weight beta of the RND bonus (A.5)"})
 
     def validate(self) -> None:
         if self.goal_reward not in GOAL_REWARDS:
             raise NoveltyPursuitError(f"unknown goal reward {self.goal_reward!r}; known: {', '.join(GOAL_REWARDS)}")
+        if self.rnd_inputs not in RND_INPUTS:
+            raise NoveltyPursuitError(f"unknown rnd-inputs {self.rnd_inputs!r}; known: {', '.join(RND_INPUTS)}")
         if self.goal_distance not in DISTANCES:
             raise NoveltyPursuitError(f"unknown goal distance {self.goal_distance!r}; known: {', '.join(DISTANCES)}")
         for name in ("queue_size", "temperature", "goal_epsilon", "rnd_learning_rate"):
@@ -142,6 +147,8 @@ class ExplorationResult:
     goal_attempts: int
     goal_successes: int
     wall_time: float
+    queue_errors: np.ndarray | None = None  # their novelty, aligned with queue_goals
+    cell_novelty: np.ndarray | None = None  # [height, width] the estimator's novelty of each cell at the end
 
     @property
     def entropy(self) -> float:
@@ -151,13 +158,20 @@ class ExplorationResult:
     def max_entropy(self) -> float:
         return max_entropy(int(self.reachable.sum()))
 
+    @property
+    def boundary(self) -> dict:
+        """Figure 7's numbers: how well the queue approximates the true boundary."""
+        return boundary_agreement(self.visits, self.reachable, self.queue_goals, self.queue_errors,
+                                  self.cell_novelty)
+
     def summary(self) -> dict:
         return {
             "env": self.config.env, "method": self.config.method, "seed": self.config.seed,
             "steps": int(self.visits.sum()), "entropy": self.entropy, "max_entropy": self.max_entropy,
             "visited_cells": int((self.visits > 0).sum()), "reachable_cells": int(self.reachable.sum()),
             "goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes,
-            "wall_time_s": round(self.wall_time, 2),
+            "max_episode_steps": self.config.max_episode_steps,
+            "wall_time_s": round(self.wall_time, 2), "boundary": self.boundary,
         }
 
 
@@ -358,6 +372,10 @@ class Explorer:
     def observe(self, rollout: dict[str, np.ndarray], progress: float) -> None:
         raise NotImplementedError
 
+    def goal_outcomes(self) -> list[GoalOutcome | None] | None:
+        """How each episode ended since the last call, for methods that pursue goals."""
+        return None
+
 
 class RandomExplorer(Explorer):
     def __init__(self, num_envs: int, n_actions: int, rng: np.random.Generator, tracker: NoveltyTracker | None):
@@ -401,6 +419,9 @@ class NoveltyPursuitExplorer(Explorer):
     def successes(self):
         return self.pursuit.successes
 
+    def goal_outcomes(self):
+        return self.pursuit.drain_outcomes()
+
     def observe(self, rollout, progress):
         self.tracker.observe(rollout)
         self.pursuit.distance.observe(rollout["obs/position"][:, :-1], next_values(rollout, "position"))
@@ -418,11 +439,12 @@ def make_explorer(config: ExploreConfig, envs, layout, act_rng: np.random.Genera
     n_actions = int(envs.single_action_space.n)
     if method in ("vanilla", "bonus"):
         learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng)
-        bonus = BonusReward(RND(config.seed, p.rnd_learning_rate), p.bonus_coef, cfg.num_envs, cfg.gamma) \
+        bonus = BonusReward(RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs), p.bonus_coef, cfg.num_envs, cfg.gamma) \
             if method == "bonus" else None
         return ACERExplorer(learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
-    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else RND(config.seed, p.rnd_learning_rate)
+    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else RND(
+        config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs)
     tracker = NoveltyTracker(estimator, NoveltyQueue(p.queue_size, p.temperature))
     if method == "random":
         return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
@@ -481,17 +503,39 @@ def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: boo
     for x, y in layout.reachable_cells():
         reachable[y, x] = True
     queue = explorer.queue
+    tracker = getattr(explorer, "tracker", None)
     result = ExplorationResult(config, visits, reachable, queue.goals if queue is not None else None,
-                               explorer.attempts, explorer.successes, time.perf_counter() - start)
+                               explorer.attempts, explorer.successes, time.perf_counter() - start,
+                               queue.errors if queue is not None else None,
+                               cell_novelty(tracker.estimator, config.env, reachable) if tracker else None)
     if out is not None:
         write_exploration(result, out)
     return result
 
 
+def cell_novelty(estimator, env: str, reachable: np.ndarray) -> np.ndarray:
+    """The estimator's novelty of every reachable cell, the mean over its four facing
+    directions' observations (the boundary is a set of cells; RND scores observations)."""
+    maze = make_env(env)
+    maze.reset(seed=0)
+    ys, xs = np.nonzero(reachable)
+    observations = []
+    for x, y in zip(xs, ys):
+        for direction in range(4):
+            maze.agent_pos, maze.agent_dir = (int(x), int(y)), direction
+            observations.append(maze.gen_obs())
+    maze.close()
+    batch = {k: np.stack([o[k] for o in observations]) for k in ("image", "position", "direction")}
+    novelty = np.full(reachable.shape, np.nan)
+    novelty[ys, xs] = estimator.novelty(batch).reshape(-1, 4).mean(axis=1)
+    return novelty
+
+
 def write_exploration(result: ExplorationResult, out: Path) -> None:
     write_json(out / "config.json", result.config.to_dict())
     write_json(out / "result.json", {**result.summary(),
-                                     "queue_goals": None if result.queue_goals is None else result.queue_goals.tolist()})
+                                     "queue_goals": None if result.queue_goals is None else result.queue_goals.tolist(),
+                                     "queue_errors": None if result.queue_errors is None else result.queue_errors.tolist()})
     ys, xs = np.nonzero(result.reachable)
     rows = ["x,y,visits"] + [f"{x},{y},{result.visits[y, x]}" for x, y in zip(xs, ys)]
     (out / "visits.csv").write_text("\n".join(rows) + "\n")

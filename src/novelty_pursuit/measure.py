@@ -24,17 +24,64 @@ def max_entropy(reachable_cells: int) -> float:
 
 
 def true_boundary(counts: np.ndarray, reachable: np.ndarray, fraction: float = 0.10) -> np.ndarray:
-    """The paper's true exploration boundary (A.6): the ``fraction`` of reachable cells with
-    the fewest visits; a bool mask like ``counts``. Ties at the threshold are all included."""
-    values = counts[reachable]
+    """The paper's true exploration boundary (A.2, Figure 7): the ``fraction`` of visited
+    cells with the fewest visits, a bool mask like ``counts``. Counted among the visited
+    cells, since the queue can only hold states that were seen. Ties at the threshold are
+    all included."""
+    visited = reachable & (counts > 0)
+    values = counts[visited]
+    if values.size == 0:
+        return visited
     k = max(1, int(round(fraction * values.size)))
     threshold = np.sort(values)[k - 1]
-    return reachable & (counts <= threshold)
+    return visited & (counts <= threshold)
+
+
+def _ranks(x: np.ndarray) -> np.ndarray:
+    """Ranks 0..n-1, ties given their mean rank (as Spearman's coefficient needs)."""
+    order = np.argsort(x, kind="stable")
+    ranks = np.empty(len(x))
+    ranks[order] = np.arange(len(x))
+    for value in np.unique(x):
+        tied = x == value
+        ranks[tied] = ranks[tied].mean()
+    return ranks
+
+
+def boundary_agreement(counts: np.ndarray, reachable: np.ndarray, queue_goals: np.ndarray | None,
+                       queue_errors: np.ndarray | None, cell_novelty: np.ndarray | None,
+                       fraction: float = 0.10) -> dict:
+    """How well the queue approximates the true boundary (A.2's claim), in three numbers:
+
+    - ``top_k_in_boundary``: of the queue's k most novel cells, k the size of the true
+      boundary, the share inside it;
+    - ``queued_in_most_visited``: queued cells among the ``fraction`` most visited cells;
+    - ``rank_correlation``: Spearman's coefficient over visited cells between the novelty
+      estimate of a cell (``cell_novelty``) and its visit count; -1 is a perfect inverse
+      ranking, what a count-like estimator should give.
+    """
+    out = {"top_k_in_boundary": math.nan, "queued_in_most_visited": None, "rank_correlation": math.nan,
+           "boundary_size": 0}
+    visited = reachable & (counts > 0)
+    boundary = true_boundary(counts, reachable, fraction)
+    k = max(1, int(round(fraction * visited.sum())))
+    out["boundary_size"] = k
+    if queue_goals is not None and len(queue_goals):
+        top = queue_goals[np.argsort(-np.asarray(queue_errors), kind="stable")[:k]]
+        out["top_k_in_boundary"] = float(np.mean(boundary[top[:, 1], top[:, 0]]))
+        busiest = visited & (counts >= np.sort(counts[visited])[::-1][k - 1])
+        out["queued_in_most_visited"] = int(busiest[queue_goals[:, 1], queue_goals[:, 0]].sum())
+    if cell_novelty is not None:
+        known = visited & np.isfinite(cell_novelty)
+        if known.sum() > 2:
+            a, b = _ranks(cell_novelty[known]), _ranks(counts[known].astype(np.float64))
+            out["rank_correlation"] = float(np.corrcoef(a, b)[0, 1])
+    return out
 
 
 def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: np.ndarray | None,
                        path: str | Path, title: str) -> None:
-    """Figure 7: log visit counts, true boundary (10% least visited) hatched in outline,
+    """Figure 7: log visit counts, true boundary (10% least visited) in outline,
     the queue's states (estimated boundary) as dots."""
     import matplotlib
 
@@ -52,7 +99,7 @@ def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
     if queue_goals is not None and len(queue_goals):
         ax.scatter(queue_goals[:, 0], queue_goals[:, 1], marker="o", s=12, color="white", edgecolors="black",
                    linewidths=0.5, label="estimated boundary (queue)")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=8 if "\n" in title else 10)
     ax.set_xticks([])
     ax.set_yticks([])
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), fontsize=8, ncol=1, frameon=False)

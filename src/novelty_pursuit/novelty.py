@@ -46,9 +46,15 @@ class RunningMeanStd:
         self.count = total
 
 
-def _rnd_features(obs: dict[str, np.ndarray]) -> np.ndarray:
+RND_INPUTS = ("image+position", "position")
+
+
+def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position") -> np.ndarray:
+    position = np.asarray(obs["position"], np.float32)
+    if inputs == "position":
+        return position
     image = np.asarray(obs["image"], np.float32).reshape(len(obs["image"]), -1)
-    return np.concatenate([image, np.asarray(obs["position"], np.float32)], axis=1)
+    return np.concatenate([image, position], axis=1)
 
 
 class _RNDNet(nn.Module):
@@ -75,24 +81,44 @@ class _RNDNet(nn.Module):
         return self.head(torch.cat([self.cnn(image), x[:, -2:]], dim=1))
 
 
+class _CoordinateRNDNet(nn.Module):
+    """RND on the coordinates alone: a random MLP target (one hidden layer, leaky ReLU, so
+    it is not a linear map the predictor could fit everywhere at once), the predictor with
+    ``extra_layers`` more."""
+
+    def __init__(self, out_dim: int, extra_layers: int, width: int = 256):
+        super().__init__()
+        layers: list[nn.Module] = [nn.Linear(2, width), nn.LeakyReLU()]
+        for _ in range(extra_layers):
+            layers += [nn.Linear(width, width), nn.ReLU()]
+        self.net = nn.Sequential(*layers, nn.Linear(width, out_dim))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+
 class RND:
     """Random network distillation (Burda et al.; Eq. 1): novelty is the squared error of a
     trained predictor against a fixed random target, on observations normalised by running
     statistics and clipped to [-5, 5] as RND does. Adam, lr 5e-4 (A.5)."""
 
-    def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64):
+    def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position"):
+        if inputs not in RND_INPUTS:
+            raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
+        self.inputs = inputs
+        net = _RNDNet if inputs == "image+position" else _CoordinateRNDNet
         generator_state = torch.random.get_rng_state()
         # The estimator's own stream: seeding torch with the run's seed itself would give the
         # target the very first convolution of the policy network built after it.
         torch.manual_seed(int(np.random.SeedSequence([seed, _RND_STREAM]).generate_state(1)[0]))
-        self.target = _RNDNet(out_dim, extra_layers=0).requires_grad_(False)
-        self.predictor = _RNDNet(out_dim, extra_layers=2)
+        self.target = net(out_dim, extra_layers=0).requires_grad_(False)
+        self.predictor = net(out_dim, extra_layers=2)
         torch.random.set_rng_state(generator_state)
         self.optimizer = torch.optim.Adam(self.predictor.parameters(), lr=learning_rate)
         self.obs_stats: RunningMeanStd | None = None
 
     def _normalised(self, obs: dict[str, np.ndarray]) -> torch.Tensor:
-        x = _rnd_features(obs)
+        x = _rnd_features(obs, self.inputs)
         # Before the first update there are no statistics yet: the batch normalises itself
         # (without being counted; ``update`` counts every batch exactly once).
         stats = self.obs_stats or RunningMeanStd.of(x)
@@ -108,7 +134,7 @@ class RND:
 
     def update(self, obs: dict[str, np.ndarray]) -> float:
         """One Adam step on this batch; the normalisation statistics take it in first."""
-        x = _rnd_features(obs)
+        x = _rnd_features(obs, self.inputs)
         if self.obs_stats is None:
             self.obs_stats = RunningMeanStd(x.shape[1:])
         self.obs_stats.update(x)

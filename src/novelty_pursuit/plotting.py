@@ -55,6 +55,8 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str, window: int = 
 
 def run_label(config: dict, group_by: str) -> str:
     """A run's group: its method, or for ``goal_reward`` novelty-pursuit's goal reward."""
+    if config.get("peer"):  # a Stable-Baselines3 run of benchmarks/peers.py
+        return f"{config['method']} (peer)"
     if group_by == "goal_reward":
         return f"{config['method']} ({config['pursuit']['goal_reward']})"
     return config["method"]
@@ -94,7 +96,8 @@ def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str) -> None
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
     rows = ["group,step,mean,std,seeds"]
     for label, c in curves.items():
-        ax.plot(c["steps"], c["mean"], label=f"{label} ({len(c['runs'])} seeds)")
+        ax.plot(c["steps"], c["mean"], "--" if label.endswith("(peer)") else "-",
+                label=f"{label} ({len(c['runs'])} seeds)")
         ax.fill_between(c["steps"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.2)
         rows += [f"{label},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
     _save_return_axes(fig, ax, "evaluation return", title, "upper left", path)

@@ -22,6 +22,7 @@ from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, explore
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import plot_visit_heatmap
 from novelty_pursuit.run_dir import write_json
+from novelty_pursuit.train import bootstrap_interval
 from novelty_pursuit.version import __version__
 
 # Table 1 of the paper: Empty Room, 5 seeds, mean and standard deviation.
@@ -51,7 +52,8 @@ def _run_train(config_dict: dict, run_dir: str) -> dict:
     result = train(TrainConfig.from_dict(config_dict), run_dir, force=True, progress=False)
     final = result.evaluations[-1]
     summary = {"method": result.config.method, "seed": result.config.seed, "steps": result.steps,
-               "final_return": final.mean, "final_exit_rate": final.exit_rate,
+               "final_return": final.mean, "final_return_ci": list(final.interval),
+               "final_episodes": len(final.returns), "final_exit_rate": final.exit_rate,
                "reached_exit": any(e.exit_rate > 0 for e in result.evaluations)}
     write_json(Path(run_dir) / "summary.json", summary)
     return summary
@@ -112,10 +114,11 @@ def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, 
 def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                      env: str = "empty-room", base: ExploreConfig | None = None,
                      methods: tuple[str, ...] = EXPLORE_METHODS, progress: bool = True,
-                     acer: ACERConfig | None = None) -> list[dict]:
+                     acer: ACERConfig | None = None, figure7_only: bool = False):
     """Run every variant for ``seeds`` seeds (reusing finished runs) and write
     ``table1.csv``, ``table1.md`` and ``figure7.png`` into ``out_dir``. Returns the rows.
-    ``acer`` replaces ``base``'s ACER settings."""
+    ``acer`` replaces ``base``'s ACER settings. ``figure7_only``: write Figure 7 from the
+    random runs alone and return its numbers (``reproduce fig7``)."""
     if seeds <= 0:
         raise NoveltyPursuitError(f"seeds must be positive, got {seeds}")
     base = base or ExploreConfig()
@@ -131,11 +134,12 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
     summaries = run_all(out, configs, _run_explore, "result.json", workers, progress, "table1",
                         slow_first=lambda key: key[0] in fast)
+    randoms = [out / "runs" / "random" / f"seed-{s}" for s in range(seeds)]
+    numbers = figure7(randoms, out / "figure7.png") if "random" in methods else None
+    if figure7_only:
+        return numbers
     rows = table1_rows(summaries, methods)
     write_table1(rows, out)
-    random0 = out / "runs" / "random" / "seed-0"
-    if (random0 / "result.json").exists():
-        figure7(random0, out / "figure7.png")
     return rows
 
 
@@ -180,20 +184,40 @@ def format_table1(rows: list[dict]) -> str:
     return "\n".join([head, *body]) + foot
 
 
-def figure7(run_dir: Path, path: Path) -> None:
-    """Figure 7 from one run folder: its visit counts, true boundary and queue."""
-    summary = json.loads((run_dir / "result.json").read_text())
-    rows = (run_dir / "visits.csv").read_text().splitlines()[1:]
+def figure7(run_dirs: list[Path], path: Path) -> dict:
+    """Figure 7 from the random runs: the first run's visit counts, true boundary and queue,
+    and, over all runs, how well the queue matches the boundary (``measure.boundary_agreement``).
+    Writes ``path`` and ``figure7.csv`` beside it; returns the means over runs."""
+    summaries = [json.loads((d / "result.json").read_text()) for d in run_dirs]
+    rows = (run_dirs[0] / "visits.csv").read_text().splitlines()[1:]
     cells = np.array([[int(v) for v in row.split(",")] for row in rows])
     shape = (cells[:, 1].max() + 2, cells[:, 0].max() + 2)
     counts = np.zeros(shape, np.int64)
     reachable = np.zeros(shape, bool)
     counts[cells[:, 1], cells[:, 0]] = cells[:, 2]
     reachable[cells[:, 1], cells[:, 0]] = True
-    goals = np.array(summary["queue_goals"]) if summary.get("queue_goals") else None
+    first = summaries[0]
+    goals = np.array(first["queue_goals"]) if first.get("queue_goals") else None
+    keys = ("top_k_in_boundary", "queued_in_most_visited", "rank_correlation")
+    per_run = [{"seed": s["seed"], **{k: s.get("boundary", {}).get(k) for k in (*keys, "boundary_size")}}
+               for s in summaries]
+    means = {k: float(np.mean([r[k] for r in per_run if r[k] is not None] or [math.nan])) for k in keys}
+    lines = ["seed,boundary_size," + ",".join(keys)]
+    lines += [f"{r['seed']},{r['boundary_size']}," + ",".join(str(r[k]) for k in keys) for r in per_run]
+    path.with_suffix(".csv").write_text("\n".join(lines) + "\n")
     plot_visit_heatmap(counts, reachable, goals, path,
-                       f"Figure 7: {summary['method']} data on {summary['env']}, {summary['steps']} steps, "
-                       f"seed {summary['seed']}")
+                       f"Figure 7: {first['method']} data on {first['env']}, {first['steps']} steps, "
+                       f"seed {first['seed']}\nmean of {len(per_run)} seed(s): {means['top_k_in_boundary']:.0%} of the "
+                       f"queue's k most novel in the true boundary,\n{means['queued_in_most_visited']:.1f} queued among "
+                       f"the 10% most visited, rank corr. (novelty, visits) {means['rank_correlation']:+.2f}")
+    return {**means, "seeds": len(per_run)}
+
+
+def format_figure7(numbers: dict) -> str:
+    return (f"Figure 7 over {numbers['seeds']} seed(s): {numbers['top_k_in_boundary']:.0%} of the queue's k most "
+            f"novel cells lie in the true boundary (k its size); {numbers['queued_in_most_visited']:.1f} queued cells "
+            f"among the 10% most visited; rank correlation of novelty and visit count "
+            f"{numbers['rank_correlation']:+.2f}")
 
 
 def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, acer: ACERConfig | None) -> dict:
@@ -239,9 +263,28 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit")
-    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "method")
+    peers = _peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
+    for run_dir, summary in peers.items():
+        summaries[(f"{summary['method']} (peer)", summary["seed"])] = summary
+    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)] + list(peers), "method")
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env}")
     return write_final_returns(summaries, out / "figure4_final.csv")
+
+
+def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
+    """Finished runs of Stable-Baselines3's algorithms that ``benchmarks/peers.py`` wrote into
+    ``out`` for this env, budget, version and seed range: {run folder: summary}."""
+    peers = {}
+    for run_dir in sorted(out.glob("runs/sb3-*/seed-*")):
+        try:
+            config = json.loads((run_dir / "config.json").read_text())
+            summary = json.loads((run_dir / "summary.json").read_text())
+        except (OSError, ValueError):
+            continue
+        if (config.get("env"), config.get("steps"), config.get("version")) == (env, steps, __version__) \
+                and config.get("seed", seeds) < seeds:
+            peers[run_dir] = summary
+    return peers
 
 
 def write_final_returns(summaries: dict, path: Path) -> list[dict]:
@@ -251,8 +294,11 @@ def write_final_returns(summaries: dict, path: Path) -> list[dict]:
     for label in dict.fromkeys(k[0] for k in sorted(summaries, key=lambda k: (k[0], k[1]))):
         runs = [s for k, s in summaries.items() if k[0] == label]
         finals = np.array([s["final_return"] for s in runs])
+        low, high = bootstrap_interval(finals)
         rows.append({"label": label, "seeds": len(runs), "final_return_mean": float(finals.mean()),
                      "final_return_std": float(finals.std()),
+                     "final_return_ci_low": low, "final_return_ci_high": high,
+                     "final_episodes": int(min(s.get("final_episodes", 0) for s in runs)),
                      "seeds_reached_exit": float(np.mean([s["reached_exit"] for s in runs])),
                      "seeds_exit_at_end": float(np.mean([s["final_exit_rate"] > 0 for s in runs]))})
     fields = list(rows[0])
@@ -263,7 +309,11 @@ def write_final_returns(summaries: dict, path: Path) -> list[dict]:
 
 
 def format_final_returns(rows: list[dict]) -> str:
-    lines = ["| run | seeds | final return | seeds that reached the exit | exit at the end |", "|---|---|---|---|---|"]
+    lines = ["| run | seeds | final return, mean ± std over seeds | 95% CI over seeds | seeds that reached the exit "
+             "| exit at the end |", "|---|---|---|---|---|---|"]
     lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
+              f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | "
               f"{r['seeds_reached_exit']:.0%} | {r['seeds_exit_at_end']:.0%} |" for r in rows]
+    lines.append(f"final evaluation: {rows[0]['final_episodes']} episodes per seed; CI: percentile bootstrap of "
+                 "the mean over seeds")
     return "\n".join(lines)

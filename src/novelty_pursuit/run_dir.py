@@ -15,7 +15,10 @@ from novelty_pursuit.errors import NoveltyPursuitError
 
 # Everything a training run writes; ``force`` removes exactly these and nothing else.
 RUN_ARTIFACTS = ("config.json", "metrics.csv", "learning_curve.png", "checkpoints", "tensorboard")
-METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length")
+METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length",
+                 # pi_g's training episodes only: did it reach its goal, d(ag, g) left at the end,
+                 # the queue's mean novelty then (docs/training.md, "pi_g's diagnostics")
+                 "goal_reached", "goal_distance_left", "queue_novelty")
 
 
 def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str, ...] = RUN_ARTIFACTS) -> Path:
@@ -66,14 +69,22 @@ class MetricsWriter:
         self._csv.writerow(METRIC_FIELDS)
         self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"))
 
-    def episode(self, step: int, episode_return: float, episode_length: int, policy: str = "policy") -> None:
-        self._csv.writerow((step, "train", policy, f"{episode_return:.6f}", episode_length))
+    def episode(self, step: int, episode_return: float, episode_length: int, policy: str = "policy",
+                goal=None) -> None:
+        """One training episode; ``goal`` is pi_g's ``GoalOutcome`` for it, if it had a goal."""
+        extra = ("", "", "")
+        if goal is not None:
+            extra = (int(goal.reached), f"{goal.distance_left:g}", f"{goal.queue_novelty:.6g}")
+            self.tensorboard.add_scalar(f"train/{policy}/goal_reached", float(goal.reached), step)
+            self.tensorboard.add_scalar(f"train/{policy}/goal_distance_left", goal.distance_left, step)
+            self.tensorboard.add_scalar(f"train/{policy}/queue_novelty", goal.queue_novelty, step)
+        self._csv.writerow((step, "train", policy, f"{episode_return:.6f}", episode_length, *extra))
         self.tensorboard.add_scalar(f"train/{policy}/episode_return", episode_return, step)
         self.tensorboard.add_scalar(f"train/{policy}/episode_length", episode_length, step)
 
-    def evaluation(self, step: int, returns: list[float], policy: str) -> None:
-        for r in returns:
-            self._csv.writerow((step, "eval", policy, f"{r:.6f}", ""))
+    def evaluation(self, step: int, returns: list[float], lengths: list[int], policy: str) -> None:
+        for r, n in zip(returns, lengths):
+            self._csv.writerow((step, "eval", policy, f"{r:.6f}", n, "", "", ""))
         self.tensorboard.add_scalar(f"eval/{policy}/mean_return", sum(returns) / len(returns), step)
         self.tensorboard.add_scalar(f"eval/{policy}/exit_rate", sum(r > 0 for r in returns) / len(returns), step)
 
@@ -92,12 +103,20 @@ class MetricsWriter:
 
 def read_metrics(path: str | Path) -> list[dict]:
     """The rows of a ``metrics.csv``: step (int), phase, policy, episode_return (float),
-    episode_length (int, or None for evaluation rows)."""
+    episode_length (int; None in evaluation rows before 0.3.0), and for pi_g's episodes
+    goal_reached (bool), goal_distance_left and queue_novelty (float), else None."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
+
+    def number(value, kind):
+        return kind(value) if value not in (None, "") else None
+
     return [{"step": int(r["step"]), "phase": r["phase"], "policy": r["policy"],
              "episode_return": float(r["episode_return"]),
-             "episode_length": int(r["episode_length"]) if r["episode_length"] else None} for r in rows]
+             "episode_length": number(r["episode_length"], int),
+             "goal_reached": None if number(r.get("goal_reached"), int) is None else bool(int(r["goal_reached"])),
+             "goal_distance_left": number(r.get("goal_distance_left"), float),
+             "queue_novelty": number(r.get("queue_novelty"), float)} for r in rows]
 
 
 def evaluation_curve(rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:

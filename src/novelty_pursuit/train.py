@@ -61,14 +61,16 @@ class TrainConfig(RunSettings):
     torch_threads: int = field(default=1, metadata={"help": "PyTorch CPU threads (small nets run best on 1)"})
     checkpoint_interval: int = field(default=50_000, metadata={"help": "environment steps between checkpoints"})
     eval_interval: int = field(default=10_000, metadata={"help": "environment steps between evaluations"})
-    eval_episodes: int = field(default=5, metadata={"help": "episodes per evaluation of the reported policy"})
+    eval_episodes: int = field(default=5, metadata={"help": "episodes per periodic evaluation of the reported policy"})
+    final_eval_episodes: int = field(default=20, metadata={
+        "help": "episodes of the final evaluation, reported with a 95% bootstrap confidence interval"})
     eval_greedy: bool = field(default=False, metadata={
         "help": "evaluate the most probable action instead of sampling from the policy"})
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
     METHODS = METHODS
-    POSITIVE = ("torch_threads", "checkpoint_interval", "eval_interval", "eval_episodes")
+    POSITIVE = ("torch_threads", "checkpoint_interval", "eval_interval", "eval_episodes", "final_eval_episodes")
 
     @classmethod
     def from_dict(cls, data: dict) -> TrainConfig:
@@ -84,14 +86,33 @@ class TrainConfig(RunSettings):
                              self.pursuit, self.acer)
 
 
+def bootstrap_interval(values, level: float = 0.95, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
+    """A percentile bootstrap confidence interval for the mean of ``values`` (returns are
+    bounded and often two-valued, exit or not, so no normal approximation); seeded, so the
+    same values give the same interval."""
+    values = np.asarray(values, np.float64)
+    if values.size < 2:
+        return float(values.mean()), float(values.mean())
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, values.size, size=(resamples, values.size))].mean(axis=1)
+    low, high = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return float(low), float(high)
+
+
 @dataclass
 class Evaluation:
     step: int
     returns: list[float]
+    lengths: list[int] = field(default_factory=list)
 
     @property
     def mean(self) -> float:
         return float(np.mean(self.returns))
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """95% bootstrap confidence interval of the mean return."""
+        return bootstrap_interval(self.returns)
 
     @property
     def exit_rate(self) -> float:
@@ -121,12 +142,12 @@ class Evaluator:
 
     def __init__(self, config: TrainConfig):
         self.env = make_env(config.env, config.max_episode_steps)
-        self.episodes, self.greedy, self.seed = config.eval_episodes, config.eval_greedy, config.seed
+        self.greedy, self.seed = config.eval_greedy, config.seed
 
-    def __call__(self, model: torch.nn.Module, step: int) -> Evaluation:
-        returns, _ = play_episodes(model, self.env, [self.seed * 1000 + k for k in range(self.episodes)],
-                                   np.random.default_rng([self.seed, 3, step]), self.greedy)
-        return Evaluation(step, returns)
+    def __call__(self, model: torch.nn.Module, step: int, episodes: int) -> Evaluation:
+        returns, lengths = play_episodes(model, self.env, [self.seed * 1000 + k for k in range(episodes)],
+                                         np.random.default_rng([self.seed, 3, step]), self.greedy)
+        return Evaluation(step, returns, lengths)
 
 
 def _acer_fields(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -195,16 +216,17 @@ def train(
         save_checkpoint(out / "checkpoints" / name, config.to_dict(), total_steps(),
                         {**reported.state_dict(), **extra})
 
-    def evaluate_now() -> None:
-        evaluations.append(evaluator(reported.acer.model, total_steps()))
+    def evaluate_now(episodes: int) -> None:
+        evaluations.append(evaluator(reported.acer.model, total_steps(), episodes))
         if writer is not None:
-            writer.evaluation(evaluations[-1].step, evaluations[-1].returns, "pi_e" if pursuit else config.method)
+            e = evaluations[-1]
+            writer.evaluation(e.step, e.returns, e.lengths, "pi_e" if pursuit else config.method)
 
     try:
         iteration = 0
         while total_steps() < config.steps:
             if total_steps() >= next_eval:
-                evaluate_now()
+                evaluate_now(config.eval_episodes)
                 next_eval += config.eval_interval
             # pi_g's turn and pi_e's turn alternate (A.5: half of the interactions each)
             own_turn = pursuit and iteration % 2 == 1
@@ -224,10 +246,12 @@ def train(
             bar.update(total_steps() - bar.n)
             if recent:
                 bar.set_postfix(recent_return=f"{np.mean(recent):+.3f}", refresh=False)
+            outcomes = explorer.goal_outcomes() if not own_turn else None
             if writer is not None:
                 policy = ("pi_e" if own_turn else "pi_g") if pursuit else config.method
-                for e in finished:
-                    writer.episode(total_steps() if pursuit else e.step, e.episode_return, e.episode_length, policy)
+                for k, e in enumerate(finished):
+                    writer.episode(total_steps() if pursuit else e.step, e.episode_return, e.episode_length, policy,
+                                   outcomes[k] if outcomes else None)
                 if iteration % _STATS_EVERY == 0:
                     for name, learner in learners.items():
                         writer.scalars(total_steps(), learner.last_stats, f"acer/{name}")
@@ -235,7 +259,7 @@ def train(
                     checkpoint(f"step_{total_steps():08d}.pt")
                     next_checkpoint += config.checkpoint_interval
                     writer.flush()
-        evaluate_now()
+        evaluate_now(config.final_eval_episodes)
     finally:
         bar.close()
         envs.close()

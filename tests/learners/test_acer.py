@@ -112,7 +112,9 @@ def _bandit_batch(n=4, steps=5, rewarded_action=2):
 @pytest.mark.parametrize("trust_region", [True, False])
 def test_updates_move_the_policy_and_q_towards_the_rewarded_action(trust_region):
     torch.manual_seed(0)
-    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(entropy_coef=0.01, trust_region=trust_region))
+    # torch's RMSprop: TF1's is damped for the first few hundred updates (see TF1RMSprop)
+    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(entropy_coef=0.01, trust_region=trust_region,
+                                                            rmsprop_form="torch"))
     batch = rollout_to_torch(_bandit_batch())
     obs = {k: v[:1, 0] for k, v in batch["obs"].items()}
     before = acer.action_probs(obs)[0, 2].item()
@@ -159,3 +161,32 @@ def test_acting_switches_onednn_only_inside_and_computes_the_same_policy(acting_
     with torch.no_grad():
         reference = torch.softmax(original(obs), -1)  # oneDNN on
     torch.testing.assert_close(probs, reference, rtol=0, atol=1e-6)
+
+
+def test_tf1_rmsprop_matches_tensorflow_1s_update_rule():
+    """TF1: ms starts at 1, ms <- a ms + (1 - a) g^2, w <- w - lr g / sqrt(ms + eps); torch's
+    first step is a sign step of about 10 lr where TF1's is about lr g."""
+    import torch
+
+    from novelty_pursuit.learners.acer import TF1RMSprop
+
+    lr, alpha, eps = 7e-4, 0.99, 1e-5
+    w = torch.nn.Parameter(torch.tensor([1.0, -2.0]))
+    opt = TF1RMSprop([w], lr=lr, alpha=alpha, eps=eps)
+    ms, expected = torch.ones(2), torch.tensor([1.0, -2.0])
+    for g in (torch.tensor([1e-3, -0.5]), torch.tensor([2e-3, 0.25])):
+        w.grad = g.clone()
+        opt.step()
+        ms = alpha * ms + (1 - alpha) * g**2
+        expected = expected - lr * g / torch.sqrt(ms + eps)
+    torch.testing.assert_close(w.detach(), expected)
+
+    v = torch.nn.Parameter(torch.tensor([1.0]))
+    torch_opt = torch.optim.RMSprop([v], lr=lr, alpha=alpha, eps=eps)
+    v.grad = torch.tensor([0.1])
+    torch_opt.step()
+    assert abs(1.0 - float(v)) == pytest.approx(10 * lr, rel=0.01)  # a sign step of 10 lr ...
+    u = torch.nn.Parameter(torch.tensor([1.0]))
+    u.grad = torch.tensor([0.1])
+    TF1RMSprop([u], lr=lr, alpha=alpha, eps=eps).step()
+    assert abs(1.0 - float(u)) == pytest.approx(0.1 * lr, rel=0.01)  # ... where TF1 takes lr g

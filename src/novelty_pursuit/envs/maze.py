@@ -22,7 +22,7 @@ from minigrid.core.mission import MissionSpace
 from minigrid.core.world_object import Goal, Wall
 from minigrid.minigrid_env import MiniGridEnv
 
-from novelty_pursuit.envs.layout import Layout, load_layout
+from novelty_pursuit.envs.layout import Layout, default_episode_limit, load_layout
 
 # minigrid's DIR_TO_VEC: 0 east, 1 south, 2 west, 3 north.
 _DIR_TO_VEC = ((1, 0), (0, 1), (-1, 0), (0, -1))
@@ -47,11 +47,13 @@ class MazeEnv(MiniGridEnv):
     def __init__(
         self,
         layout: Layout | str | Path,
-        max_steps: int,
+        max_steps: int | None = None,
         render_mode: str | None = None,
         agent_view_size: int = 7,
     ):
         self.layout = layout if isinstance(layout, Layout) else load_layout(layout)
+        if max_steps is None:
+            max_steps = default_episode_limit(self.layout)
         super().__init__(
             mission_space=MissionSpace(mission_func=lambda: "reach the exit"),
             width=self.layout.width,

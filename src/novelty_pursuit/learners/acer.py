@@ -27,6 +27,34 @@ from torch import nn
 from novelty_pursuit.errors import NoveltyPursuitError
 
 _EPS = 1e-6  # baselines ACER's eps inside logs and divisions
+RMSPROP_FORMS = ("tf1", "torch")
+
+
+class TF1RMSprop(torch.optim.Optimizer):
+    """RMSProp as TensorFlow 1's ``tf.train.RMSPropOptimizer`` computes it, which baselines'
+    ACER (and so the paper, A.5) used: the mean square starts at 1, not 0, and epsilon sits
+    inside the square root. ms <- alpha ms + (1 - alpha) g^2; w <- w - lr g / sqrt(ms + eps).
+
+    torch's RMSprop starts at 0, so its first step is about lr * g / |g| * 10 (a sign step
+    ten times the learning rate) where TF1's is about lr * g, and TF1's stays damped for the
+    first few hundred updates while the mean square decays from 1 towards g^2."""
+
+    def __init__(self, params, lr: float, alpha: float = 0.99, eps: float = 1e-5):
+        super().__init__(params, {"lr": lr, "alpha": alpha, "eps": eps})
+
+    @torch.no_grad()
+    def step(self, closure=None):
+        for group in self.param_groups:
+            for p in group["params"]:
+                if p.grad is None:
+                    continue
+                state = self.state[p]
+                if not state:
+                    state["square_avg"] = torch.ones_like(p, memory_format=torch.preserve_format)
+                square_avg = state["square_avg"]
+                square_avg.mul_(group["alpha"]).addcmul_(p.grad, p.grad, value=1 - group["alpha"])
+                p.addcdiv_(p.grad, square_avg.add(group["eps"]).sqrt_(), value=-group["lr"])
+        return None
 
 
 @dataclass
@@ -58,6 +86,9 @@ class ACERConfig:
     max_grad_norm: float = field(default=10.0, metadata={"help": "gradient norm clip (baselines)"})
     rmsprop_alpha: float = field(default=0.99, metadata={"help": "RMSProp smoothing constant (baselines)"})
     rmsprop_eps: float = field(default=1e-5, metadata={"help": "RMSProp epsilon (baselines)"})
+    rmsprop_form: str = field(default="tf1", metadata={
+        "help": "'tf1': TensorFlow 1's RMSProp as baselines' ACER ran it (mean square starts at 1, epsilon "
+                "inside the root); 'torch': torch.optim.RMSprop (starts at 0, epsilon outside; before 0.3.0)"})
     observe_direction: bool = field(
         default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
     )
@@ -84,6 +115,8 @@ class ACERConfig:
         for name in ("gamma", "average_decay", "rmsprop_alpha"):
             if not 0 <= getattr(self, name) < 1:
                 raise NoveltyPursuitError(f"{name.replace('_', '-')} must lie in [0, 1), got {getattr(self, name)}")
+        if self.rmsprop_form not in RMSPROP_FORMS:
+            raise NoveltyPursuitError(f"rmsprop-form must be one of {', '.join(RMSPROP_FORMS)}, got {self.rmsprop_form!r}")
         if self.lr_schedule not in ("linear", "constant"):
             raise NoveltyPursuitError(f"lr-schedule must be 'linear' or 'constant', got {self.lr_schedule!r}")
         if self.buffer_size < self.rollout_length * self.num_envs:
@@ -178,9 +211,9 @@ class ACER:
         self.config = config
         self.model = model
         self.average_model = copy.deepcopy(model).requires_grad_(False)
-        self.optimizer = torch.optim.RMSprop(
-            model.parameters(), lr=config.learning_rate, alpha=config.rmsprop_alpha, eps=config.rmsprop_eps
-        )
+        rmsprop = TF1RMSprop if config.rmsprop_form == "tf1" else torch.optim.RMSprop
+        self.optimizer = rmsprop(model.parameters(), lr=config.learning_rate, alpha=config.rmsprop_alpha,
+                                 eps=config.rmsprop_eps)
 
     @torch.inference_mode()
     def action_probs(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
