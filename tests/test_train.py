@@ -28,10 +28,8 @@ def test_same_seed_gives_identical_metrics(corridor, tmp_path):
 
 def test_vanilla_acer_learns_the_corridor(corridor):
     # A random policy needs ~85% of the 30-step limit on average (return about -0.85); the
-    # 5-step path gives +0.83. lr 2e-3 lets 8K steps suffice (about 4 s) with torch's RMSprop;
-    # TF1's (the default) damps the first few hundred updates, too many for a test this short.
-    result = train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800, rmsprop_form="torch"),
-                   progress=False)
+    # 5-step path gives +0.83. lr 2e-3 lets 8K steps suffice (about 4 s).
+    result = train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800), progress=False)
     first = np.mean([e.episode_return for e in result.episodes[:20]])
     assert first < -0.5
     assert result.final_return() > 0.3
@@ -136,3 +134,32 @@ def test_novelty_pursuit_metrics_and_checkpoint(corridor, tmp_path):
     assert {"acer/pi_e/grad_norm", "acer/pi_g/loss_q", "eval/pi_e/mean_return"} <= tags
     rates = [e.value for e in events.Scalars("acer/pi_e/learning_rate")]
     assert rates == pytest.approx([7e-4 * (1 - 800 / 1600), 0.0])  # iterations 10 and 20 of 20
+
+
+def test_pi_g_diagnostics_in_metrics_and_a_final_evaluation_with_a_confidence_interval(corridor, tmp_path):
+    from novelty_pursuit.run_dir import read_metrics
+
+    config = tiny(corridor, steps=3200, method="novelty-pursuit")
+    config.final_eval_episodes = 6
+    result = train(config, tmp_path / "run", progress=False)
+    rows = read_metrics(tmp_path / "run" / "metrics.csv")
+    pi_g = [r for r in rows if r["phase"] == "train" and r["policy"] == "pi_g" and r["goal_reached"] is not None]
+    assert len(pi_g) > 10
+    for r in pi_g:  # the distance left is 0 exactly when the goal was reached
+        assert (r["goal_distance_left"] == 0) == r["goal_reached"]
+        assert r["queue_novelty"] > 0
+    assert any(r["goal_reached"] for r in pi_g) and not all(r["goal_reached"] for r in pi_g)
+    assert all(r["goal_reached"] is None for r in rows if r["policy"] == "pi_e")
+    final = result.evaluations[-1]
+    assert len(final.returns) == 6 and all(r["episode_length"] for r in rows if r["phase"] == "eval")
+    low, high = final.interval
+    assert low <= final.mean <= high and min(final.returns) <= low and high <= max(final.returns)
+
+
+def test_tf1_rmsprop_learns_the_corridor_far_slower_than_torchs(corridor):
+    """Why the default is torch's RMSprop (docs/acer.md): TF1's epsilon inside the root
+    floors the step's denominator at sqrt(1e-5), which damps the small gradients of the
+    mazes' -1/limit rewards; on the same budget only torch's form finds the exit."""
+    returns = {form: train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800, rmsprop_form=form),
+                           progress=False).final_return() for form in ("torch", "tf1")}
+    assert returns["torch"] > 0.3 > -0.5 > returns["tf1"]

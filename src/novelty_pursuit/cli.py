@@ -134,6 +134,8 @@ def _build_parser() -> argparse.ArgumentParser:
         target.add_argument("--out", default=default_out, help=f"output folder (default: {default_out})")
         target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
+    fig4.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
+                      help="comma-separated methods to train (default: all three)")
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
@@ -217,7 +219,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
     else:
-        print(rp.format_final_returns(rp.reproduce_fig4(args.out, **common)))
+        from novelty_pursuit.train import METHODS
+
+        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+        if not methods or any(m not in METHODS for m in methods):
+            raise NoveltyPursuitError(f"--methods takes some of {', '.join(METHODS)}, got {args.methods!r}")
+        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=methods, **common)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
 
 

@@ -35,7 +35,7 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, goal_rewards, her_relabel
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy
-from novelty_pursuit.networks import build_model
+from novelty_pursuit.networks import GOAL_INPUTS, build_model
 from novelty_pursuit.novelty import RND, RND_INPUTS, RunningMeanStd, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import prepare_out_dir, write_json
@@ -58,21 +58,31 @@ class NoveltyPursuitConfig:
     temperature: float = field(default=0.5, metadata={
         "help": "softmax temperature over the queue's standardised novelty (footnote 4)"})
     goal_epsilon: float = field(default=1.0, metadata={"help": "success when d(ag, g) < epsilon (a cell)"})
-    goal_distance: str = field(default="l1", metadata={"help": "d(ag, g): " + ", ".join(DISTANCES)})
+    goal_distance: str = field(default="experience", metadata={
+        "help": "d(ag, g): " + ", ".join(DISTANCES) + " ('experience': shortest path over the experienced "
+                "transitions, docs/exploration.md; the paper's example is l2)"})
+    goal_input: str = field(default="both", metadata={
+        "help": "how pi_g's network sees g: " + ", ".join(GOAL_INPUTS) + " ('absolute' its coordinates, "
+                "'relative' g - ag, 'both')"})
+    goal_entropy_coef: float = field(default=0.10, metadata={
+        "help": "pi_g's entropy weight (Table 3), apart from ACER's --entropy-coef: pi_g's shaping rewards are "
+                "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/training.md)"})
     env_reward_weight: float = field(default=1.0, metadata={"help": "weight of env reward in pi_g's reward (A.5)"})
     her_future: str = field(default="episode", metadata={
         "help": "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'"})
     her_relabel_prob: float = field(default=0.8, metadata={
         "help": "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)"})
     rnd_learning_rate: float = field(default=5e-4, metadata={"help": "RND predictor Adam learning rate (A.5)"})
-    rnd_inputs: str = field(default="image+position", metadata={
-        "help": "what RND scores: " + ", ".join(RND_INPUTS) + " ('image+position' as the policy sees, A.4; "
-                "'position', the achieved goal alone: docs/exploration.md, Figure 7)"})
+    rnd_inputs: str = field(default="position", metadata={
+        "help": "what RND scores: " + ", ".join(RND_INPUTS) + " ('position': the achieved goal alone, "
+                "docs/exploration.md, Figure 7; 'image+position': what the policy sees, as A.4)"})
     bonus_coef: float = field(default=0.1, metadata={"help": "bonus method: weight beta of the RND bonus (A.5)"})
 
     def validate(self) -> None:
         if self.goal_reward not in GOAL_REWARDS:
             raise NoveltyPursuitError(f"unknown goal reward {self.goal_reward!r}; known: {', '.join(GOAL_REWARDS)}")
+        if self.goal_input not in GOAL_INPUTS:
+            raise NoveltyPursuitError(f"unknown goal-input {self.goal_input!r}; known: {', '.join(GOAL_INPUTS)}")
         if self.rnd_inputs not in RND_INPUTS:
             raise NoveltyPursuitError(f"unknown rnd-inputs {self.rnd_inputs!r}; known: {', '.join(RND_INPUTS)}")
         if self.goal_distance not in DISTANCES:
@@ -84,7 +94,7 @@ class NoveltyPursuitConfig:
             raise NoveltyPursuitError(f"unknown her-future {self.her_future!r}; known: {', '.join(HER_FUTURES)}")
         if not 0 <= self.her_relabel_prob <= 1:
             raise NoveltyPursuitError(f"her-relabel-prob must lie in [0, 1], got {self.her_relabel_prob}")
-        for name in ("env_reward_weight", "bonus_coef"):
+        for name in ("env_reward_weight", "bonus_coef", "goal_entropy_coef"):
             if getattr(self, name) < 0:
                 raise NoveltyPursuitError(f"{name.replace('_', '-')} must be non-negative, got {getattr(self, name)}")
 
@@ -246,8 +256,9 @@ class GoalConditionedLearner(ReplayACER):
 
     def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance):
         self.p, self.distance = config.pursuit, distance
-        model = build_model(envs, config.acer.observe_direction, goal_conditioned=True)
-        super().__init__(model, config.acer, replay_rng, to_batch=lambda r: self.goal_batch(r, r["goal"]))
+        model = build_model(envs, config.acer.observe_direction, goal_conditioned=True, goal_input=self.p.goal_input)
+        acer = dataclasses.replace(config.acer, entropy_coef=self.p.goal_entropy_coef)
+        super().__init__(model, acer, replay_rng, to_batch=lambda r: self.goal_batch(r, r["goal"]))
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
         limit = resolve_maze(config.env, config.max_episode_steps)[1]
         self.future_rollouts = math.ceil(limit / config.acer.rollout_length)

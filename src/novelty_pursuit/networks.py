@@ -17,6 +17,8 @@ import numpy as np
 import torch
 from torch import nn
 
+# How pi_g's network sees the desired goal: its coordinates, g - ag, or both.
+GOAL_INPUTS = ("absolute", "relative", "both")
 # Largest values of minigrid's (object, colour, state) encoding; scales the image to [0, 1].
 _IMAGE_SCALE = (10.0, 5.0, 2.0)
 
@@ -36,9 +38,13 @@ class MazeNet(nn.Module):
         goal_conditioned: bool = False,
         observe_direction: bool = True,
         hidden: int = 256,
+        goal_input: str = "absolute",
     ):
         super().__init__()
+        if goal_input not in GOAL_INPUTS:
+            raise ValueError(f"unknown goal input {goal_input!r}; known: {', '.join(GOAL_INPUTS)}")
         self.goal_conditioned = goal_conditioned
+        self.goal_input = goal_input
         self.observe_direction = observe_direction
         self.register_buffer("image_scale", torch.tensor(_IMAGE_SCALE), persistent=False)
         self.coordinate_scale = float(coordinate_scale)
@@ -54,7 +60,8 @@ class MazeNet(nn.Module):
         # faster for the tiny acting batches).
         self.cnn.to(memory_format=torch.channels_last)
         self.register_buffer("direction_codes", torch.eye(4), persistent=False)  # one-hot rows
-        extra = 2 + (2 if goal_conditioned else 0) + (4 if observe_direction else 0)
+        goal_width = (4 if goal_input == "both" else 2) if goal_conditioned else 0
+        extra = 2 + goal_width + (4 if observe_direction else 0)
         self.torso = nn.Sequential(nn.Linear(64 + extra, hidden), nn.ReLU())
         self.policy_head = nn.Linear(hidden, n_actions)
         self.q_head = nn.Linear(hidden, n_actions)
@@ -69,19 +76,26 @@ class MazeNet(nn.Module):
 
     def _hidden(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         image = obs["image"].float() / self.image_scale
-        features = [self.cnn(image.permute(0, 3, 1, 2)), obs["position"].float() / self.coordinate_scale]
+        position = obs["position"].float() / self.coordinate_scale
+        features = [self.cnn(image.permute(0, 3, 1, 2)), position]
         if self.goal_conditioned:
-            features.append(obs["goal"].float() / self.coordinate_scale)
+            goal = obs["goal"].float() / self.coordinate_scale
+            if self.goal_input in ("absolute", "both"):
+                features.append(goal)
+            if self.goal_input in ("relative", "both"):
+                features.append(goal - position)  # g - ag: "the goal lies that way", the same in every room
         if self.observe_direction:
             features.append(self.direction_codes[obs["direction"].long()])
         return self.torso(torch.cat(features, dim=-1))
 
 
-def build_model(envs_or_env, observe_direction: bool = True, goal_conditioned: bool = False) -> MazeNet:
+def build_model(envs_or_env, observe_direction: bool = True, goal_conditioned: bool = False,
+                goal_input: str = "absolute") -> MazeNet:
     """A MazeNet sized for a (vector) maze env's spaces."""
     obs_space = getattr(envs_or_env, "single_observation_space", envs_or_env.observation_space)
     act_space = getattr(envs_or_env, "single_action_space", envs_or_env.action_space)
-    return MazeNet(int(act_space.n), float(obs_space["position"].high.max()), goal_conditioned, observe_direction)
+    return MazeNet(int(act_space.n), float(obs_space["position"].high.max()), goal_conditioned, observe_direction,
+                   goal_input=goal_input)
 
 
 def obs_to_torch(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:

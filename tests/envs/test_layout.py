@@ -62,3 +62,24 @@ def test_missing_layout_file(tmp_path):
 def test_every_paper_maze_parses():
     for spec in PAPER_MAZES.values():
         assert load_layout(LAYOUT_DIR / spec.layout_file).name == spec.name
+
+
+def test_a_custom_mazes_step_limit_and_budget_follow_its_size(tmp_path):
+    import gymnasium as gym
+
+    import novelty_pursuit  # noqa: F401  (registers the ids)
+    from novelty_pursuit.envs import default_steps, resolve_maze
+    from novelty_pursuit.envs.layout import LAYOUT_DIR, shortest_distances
+
+    limits = {}
+    for name in ("serpentine", "spiral", "comb", "corridor-rooms"):
+        env = f"maze:{LAYOUT_DIR / (name + '.txt')}"
+        layout, limit = resolve_maze(env)
+        farthest = max(shortest_distances(layout.walls, layout.start).values())
+        assert limit >= max(190, 5 * farthest) and limit % 10 == 0 and limit - 10 < max(190, 5 * farthest)
+        assert default_steps(env) >= 1000 * limit and default_steps(env) % 50_000 == 0
+        limits[name] = limit
+    assert limits["spiral"] > limits["serpentine"] > limits["comb"] == 190  # longer paths, longer episodes
+    assert default_steps("empty-room") == 200_000 and resolve_maze("four-rooms")[1] == 500  # the paper's stay
+    env = gym.make("NoveltyPursuit/Maze-v0", layout=str(LAYOUT_DIR / "spiral.txt"))  # no max_steps needed
+    assert env.unwrapped.max_steps == limits["spiral"]

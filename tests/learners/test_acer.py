@@ -112,9 +112,7 @@ def _bandit_batch(n=4, steps=5, rewarded_action=2):
 @pytest.mark.parametrize("trust_region", [True, False])
 def test_updates_move_the_policy_and_q_towards_the_rewarded_action(trust_region):
     torch.manual_seed(0)
-    # torch's RMSprop: TF1's is damped for the first few hundred updates (see TF1RMSprop)
-    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(entropy_coef=0.01, trust_region=trust_region,
-                                                            rmsprop_form="torch"))
+    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(entropy_coef=0.01, trust_region=trust_region))
     batch = rollout_to_torch(_bandit_batch())
     obs = {k: v[:1, 0] for k, v in batch["obs"].items()}
     before = acer.action_probs(obs)[0, 2].item()
@@ -185,8 +183,8 @@ def test_tf1_rmsprop_matches_tensorflow_1s_update_rule():
     torch_opt = torch.optim.RMSprop([v], lr=lr, alpha=alpha, eps=eps)
     v.grad = torch.tensor([0.1])
     torch_opt.step()
-    assert abs(1.0 - float(v)) == pytest.approx(10 * lr, rel=0.01)  # a sign step of 10 lr ...
+    assert abs(1.0 - float(v.detach())) == pytest.approx(10 * lr, rel=0.01)  # a sign step of 10 lr ...
     u = torch.nn.Parameter(torch.tensor([1.0]))
     u.grad = torch.tensor([0.1])
     TF1RMSprop([u], lr=lr, alpha=alpha, eps=eps).step()
-    assert abs(1.0 - float(u)) == pytest.approx(0.1 * lr, rel=0.01)  # ... where TF1 takes lr g
+    assert abs(1.0 - float(u.detach())) == pytest.approx(0.1 * lr, rel=0.01)  # ... where TF1 takes lr g

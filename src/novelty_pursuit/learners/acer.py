@@ -68,7 +68,9 @@ class ACERConfig:
         default="linear", metadata={"help": "'linear' decay to 0 over the run, or 'constant' (Table 3)"}
     )
     gamma: float = field(default=0.95, metadata={"help": "discount factor (Table 3)"})
-    entropy_coef: float = field(default=0.10, metadata={"help": "entropy bonus weight (Table 3)"})
+    entropy_coef: float = field(default=0.01, metadata={
+        "help": "entropy bonus weight of pi_e and the baselines (Table 3 prints 0.10, which keeps them near "
+                "uniform under the mazes' -1/limit rewards: docs/training.md); pi_g has its own"})
     q_coef: float = field(default=0.5, metadata={"help": "weight of the Q regression loss (baselines)"})
     truncation_c: float = field(default=10.0, metadata={"help": "importance weight truncation c (baselines)"})
     trust_region: bool = field(default=True, metadata={"help": "use the efficient trust-region update"})
@@ -79,16 +81,19 @@ class ACERConfig:
     replay_ratio: float = field(
         default=4.0, metadata={"help": "mean number of replay updates per on-policy update, Poisson (baselines)"}
     )
-    buffer_size: int = field(default=50_000, metadata={"help": "replay capacity in transitions (baselines)"})
-    replay_start: int = field(
-        default=10_000, metadata={"help": "transitions stored before replay updates begin (baselines)"}
-    )
+    buffer_size: int = field(default=50_000, metadata={
+        "help": "replay capacity in transitions, all envs together (baselines' 50,000 counts per env: "
+                "200,000 at 4 envs; docs/acer.md)"})
+    replay_start: int = field(default=10_000, metadata={
+        "help": "transitions stored, all envs together, before replay updates begin (baselines' 10,000 counts "
+                "per env: 40,000 at 4 envs)"})
     max_grad_norm: float = field(default=10.0, metadata={"help": "gradient norm clip (baselines)"})
     rmsprop_alpha: float = field(default=0.99, metadata={"help": "RMSProp smoothing constant (baselines)"})
     rmsprop_eps: float = field(default=1e-5, metadata={"help": "RMSProp epsilon (baselines)"})
-    rmsprop_form: str = field(default="tf1", metadata={
-        "help": "'tf1': TensorFlow 1's RMSProp as baselines' ACER ran it (mean square starts at 1, epsilon "
-                "inside the root); 'torch': torch.optim.RMSprop (starts at 0, epsilon outside; before 0.3.0)"})
+    rmsprop_form: str = field(default="torch", metadata={
+        "help": "'torch': torch.optim.RMSprop (mean square starts at 0, epsilon outside the root); 'tf1': "
+                "TensorFlow 1's, as baselines' ACER ran it (starts at 1, epsilon inside the root), which learns "
+                "too slowly on the mazes' small gradients (docs/acer.md)"})
     observe_direction: bool = field(
         default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
     )
