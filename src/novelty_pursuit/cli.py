@@ -160,7 +160,8 @@ def _cmd_train(args: argparse.Namespace) -> None:
     wall = time.perf_counter() - start
     reached = sum(e.episode_return > 0 for e in result.episodes)
     final = result.evaluations[-1]
-    print(f"{result.config.method} on {result.config.env}: {result.steps} steps in {wall:.0f} s "
+    print(f"{result.config.method} on {result.config.env}: {result.steps} steps (episodes of at most "
+          f"{result.config.max_episode_steps}) in {wall:.0f} s "
           f"({result.steps / wall:.0f} steps/s); reported policy: {len(result.episodes)} training episodes, "
           f"{reached} reached the exit, mean return of the last 20 {result.final_return():+.3f}; "
           f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
@@ -190,7 +191,8 @@ def _cmd_explore(args: argparse.Namespace) -> None:
     if args.json:
         print(json.dumps(s, sort_keys=True))
     else:
-        print(f"{s['method']} on {s['env']} (seed {s['seed']}, {s['steps']} steps): entropy {s['entropy']:.3f} "
+        print(f"{s['method']} on {s['env']} (seed {s['seed']}, {s['steps']} steps, episodes of at most "
+              f"{s['max_episode_steps']}): entropy {s['entropy']:.3f} "
               f"of max {s['max_entropy']:.3f}; {s['visited_cells']}/{s['reachable_cells']} cells visited"
               + (f"; goals reached {s['goal_successes']}/{s['goal_attempts']}" if s["goal_attempts"] else "")
               + (f"; results in {args.out}" if args.out else ""))

@@ -65,3 +65,14 @@ def test_rnd_weights_are_not_the_policy_networks_under_the_same_seed():
     policy = build_model(make_env("empty-room"))
     assert rnd.target.cnn[0].weight.shape == policy.cnn[0].weight.shape
     assert not torch.equal(rnd.target.cnn[0].weight, policy.cnn[0].weight)
+
+
+def test_position_rnd_also_learns_familiar_cells_and_ignores_the_view():
+    rnd = RND(seed=0, inputs="position")
+    familiar = observations([(2, 2), (3, 2), (2, 3)] * 27)
+    unseen = observations([(15, 15), (16, 12), (12, 16), (9, 14), (14, 9)])
+    for _ in range(200):
+        rnd.update(familiar)
+    assert rnd.novelty({k: v[:3] for k, v in familiar.items()}).max() < rnd.novelty(unseen).min()
+    turned = {**familiar, "image": familiar["image"][::-1].copy()}  # other views of the same cells
+    np.testing.assert_array_equal(rnd.novelty(turned), rnd.novelty(familiar))
