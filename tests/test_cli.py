@@ -161,7 +161,7 @@ def test_train_bad_pursuit_options(tmp_path, args, words):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("target", ["table1", "fig3", "fig4"])
+@pytest.mark.parametrize("target", ["table1", "fig3", "fig4", "fig7"])
 def test_reproduce_bad_seeds(tmp_path, target):
     assert_one_line_error(run_cli("reproduce", target, "--seeds", "0", "--out", str(tmp_path / "r")), "seeds")
 
@@ -170,4 +170,14 @@ def test_reproduce_bad_seeds(tmp_path, target):
 def test_reproduce_bad_acer_option(tmp_path, target):
     out = tmp_path / "r"
     assert_one_line_error(run_cli("reproduce", target, "--entropy-coef", "-1", "--out", str(out)), "entropy-coef")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("target", "args", "words"), [
+    ("table1", ("--methods", "random,magic"), "unknown method"),
+    ("fig4", ("--methods", "vanilla,magic"), "--methods takes some of"),
+])
+def test_reproduce_bad_methods(tmp_path, target, args, words):
+    out = tmp_path / "r"
+    assert_one_line_error(run_cli("reproduce", target, *args, "--out", str(out)), words)
     assert not out.exists()

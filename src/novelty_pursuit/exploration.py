@@ -79,19 +79,15 @@ class NoveltyPursuitConfig:
     bonus_coef: float = field(default=0.1, metadata={"help": "bonus method: weight beta of the RND bonus (A.5)"})
 
     def validate(self) -> None:
-        if self.goal_reward not in GOAL_REWARDS:
-            raise NoveltyPursuitError(f"unknown goal reward {self.goal_reward!r}; known: {', '.join(GOAL_REWARDS)}")
-        if self.goal_input not in GOAL_INPUTS:
-            raise NoveltyPursuitError(f"unknown goal-input {self.goal_input!r}; known: {', '.join(GOAL_INPUTS)}")
-        if self.rnd_inputs not in RND_INPUTS:
-            raise NoveltyPursuitError(f"unknown rnd-inputs {self.rnd_inputs!r}; known: {', '.join(RND_INPUTS)}")
-        if self.goal_distance not in DISTANCES:
-            raise NoveltyPursuitError(f"unknown goal distance {self.goal_distance!r}; known: {', '.join(DISTANCES)}")
+        choices = {"goal_reward": GOAL_REWARDS, "goal_distance": DISTANCES, "goal_input": GOAL_INPUTS,
+                   "rnd_inputs": RND_INPUTS, "her_future": HER_FUTURES}
+        for name, known in choices.items():
+            if getattr(self, name) not in known:
+                raise NoveltyPursuitError(f"unknown {name.replace('_', ' ')} {getattr(self, name)!r}; "
+                                          f"known: {', '.join(known)}")
         for name in ("queue_size", "temperature", "goal_epsilon", "rnd_learning_rate"):
             if not getattr(self, name) > 0:
                 raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
-        if self.her_future not in HER_FUTURES:
-            raise NoveltyPursuitError(f"unknown her-future {self.her_future!r}; known: {', '.join(HER_FUTURES)}")
         if not 0 <= self.her_relabel_prob <= 1:
             raise NoveltyPursuitError(f"her-relabel-prob must lie in [0, 1], got {self.her_relabel_prob}")
         for name in ("env_reward_weight", "bonus_coef", "goal_entropy_coef"):

@@ -61,6 +61,11 @@ def test_explore_cli_json(capsys, corridor):
     (("--temperature", "0"), "temperature must be positive"),
     (("--queue-size", "-1"), "queue-size must be positive"),
     (("--steps", "0"), "steps must be positive"),
+    (("--goal-distance", "manhattan"), "unknown goal distance"),
+    (("--goal-input", "sideways"), "unknown goal input"),
+    (("--rnd-inputs", "pixels"), "unknown rnd inputs"),
+    (("--goal-entropy-coef", "-1"), "goal-entropy-coef must be non-negative"),
+    (("--rmsprop-form", "adam"), "rmsprop-form must be one of"),
 ])
 def test_explore_cli_bad_input(capsys, args, words):
     assert main(["explore", "--no-progress", *args]) == 2
@@ -111,3 +116,11 @@ def test_fig4_passes_acer_options_to_every_run_and_resumes(tmp_path, corridor, c
     assert main(args) == 0
     assert {m: (out / "runs" / m / "seed-0" / "summary.json").stat().st_mtime_ns for m in configs} == stamps
     assert "novelty-pursuit" in capsys.readouterr().out
+
+
+def test_paper_table1_is_quoted_as_printed():
+    # Table 1 of the paper, mean ± std over 5 seeds
+    printed = {"random": (5.129, 0.021), "bonus": (5.138, 0.085), "novelty-pursuit": (5.285, 0.073),
+               "novelty-pursuit-planning-oracle": (5.513, 0.077), "novelty-pursuit-counts-oracle": (5.409, 0.059),
+               "novelty-pursuit-oracles": (5.627, 0.001)}
+    assert PAPER_TABLE1 == printed
