@@ -41,7 +41,7 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
 
     from novelty_pursuit.envs import make_env
     from novelty_pursuit.run_dir import MetricsWriter, write_json
-    from novelty_pursuit.train import bootstrap_interval
+    from novelty_pursuit.measure import bootstrap_interval
     from novelty_pursuit.version import __version__
 
     torch.set_num_threads(1)

@@ -15,5 +15,5 @@ from novelty_pursuit.version import __version__
 
 __all__ = [
     "ACER", "ACERConfig", "ExplorationResult", "ExploreConfig", "NoveltyPursuitConfig", "NoveltyPursuitError",
-    "TrainConfig", "TrainResult", "evaluate", "explore", "make_env", "make_vector_env", "train",
+    "TrainConfig", "TrainResult", "__version__", "evaluate", "explore", "make_env", "make_vector_env", "train",
 ]

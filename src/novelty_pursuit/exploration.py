@@ -124,6 +124,16 @@ class RunSettings:
         """The settings, and the version that ran them (``reproduce`` reuses only its own)."""
         return {**dataclasses.asdict(self), "version": __version__}
 
+    @classmethod
+    def from_dict(cls, data: dict):
+        """The config ``to_dict`` wrote (the version it names is not a setting)."""
+        data = {k: v for k, v in data.items() if k != "version"}
+        try:
+            return cls(**{**data, "acer": ACERConfig(**data.get("acer", {})),
+                          "pursuit": NoveltyPursuitConfig(**data.get("pursuit", {}))})
+        except TypeError as exc:
+            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
 
 @dataclass
 class ExploreConfig(RunSettings):

@@ -1,5 +1,6 @@
 """Section 5.1's measurement: the entropy of the visited-position distribution, and
-Figure 7's heatmap of true visit counts with the true and estimated exploration boundary."""
+Figure 7's heatmap of true visit counts with the true and estimated exploration boundary;
+the confidence interval reported with final evaluation returns."""
 
 from __future__ import annotations
 
@@ -17,6 +18,19 @@ def visit_entropy(counts: np.ndarray) -> float:
         return 0.0
     p = counts[counts > 0] / total
     return float(-(p * np.log(p)).sum())
+
+
+def bootstrap_interval(values, level: float = 0.95, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
+    """A percentile bootstrap confidence interval for the mean of ``values`` (returns are
+    bounded and often two-valued, exit or not, so no normal approximation); seeded, so the
+    same values give the same interval."""
+    values = np.asarray(values, np.float64)
+    if values.size < 2:
+        return float(values.mean()), float(values.mean())
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, values.size, size=(resamples, values.size))].mean(axis=1)
+    low, high = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return float(low), float(high)
 
 
 def max_entropy(reachable_cells: int) -> float:

@@ -20,9 +20,8 @@ from tqdm.auto import tqdm
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, explore
 from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.measure import plot_visit_heatmap
+from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap
 from novelty_pursuit.run_dir import write_json
-from novelty_pursuit.train import bootstrap_interval
 from novelty_pursuit.version import __version__
 
 # Table 1 of the paper: Empty Room, 5 seeds, mean and standard deviation.
@@ -38,12 +37,7 @@ PAPER_MAX_ENTROPY = 5.666
 
 
 def _run_explore(config_dict: dict, run_dir: str) -> dict:
-    from novelty_pursuit.exploration import NoveltyPursuitConfig
-
-    config_dict = {k: v for k, v in config_dict.items() if k != "version"}
-    config = ExploreConfig(**{**config_dict, "acer": ACERConfig(**config_dict["acer"]),
-                              "pursuit": NoveltyPursuitConfig(**config_dict["pursuit"])})
-    return explore(config, run_dir, force=True, progress=False).summary()
+    return explore(ExploreConfig.from_dict(config_dict), run_dir, force=True, progress=False).summary()
 
 
 def _run_train(config_dict: dict, run_dir: str) -> dict:

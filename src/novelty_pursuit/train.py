@@ -30,10 +30,10 @@ from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import Episode, RolloutCollector, sample_categorical
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
-from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig, RunSettings, make_explorer
 from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.measure import bootstrap_interval
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.run_dir import MetricsWriter, prepare_out_dir, read_metrics, write_json
@@ -72,31 +72,9 @@ class TrainConfig(RunSettings):
     METHODS = METHODS
     POSITIVE = ("torch_threads", "checkpoint_interval", "eval_interval", "eval_episodes", "final_eval_episodes")
 
-    @classmethod
-    def from_dict(cls, data: dict) -> TrainConfig:
-        data = {k: v for k, v in data.items() if k != "version"}
-        try:
-            return cls(**{**data, "acer": ACERConfig(**data.get("acer", {})),
-                          "pursuit": NoveltyPursuitConfig(**data.get("pursuit", {}))})
-        except TypeError as exc:
-            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
-
     def explore_config(self) -> ExploreConfig:
         return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
                              self.pursuit, self.acer)
-
-
-def bootstrap_interval(values, level: float = 0.95, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
-    """A percentile bootstrap confidence interval for the mean of ``values`` (returns are
-    bounded and often two-valued, exit or not, so no normal approximation); seeded, so the
-    same values give the same interval."""
-    values = np.asarray(values, np.float64)
-    if values.size < 2:
-        return float(values.mean()), float(values.mean())
-    rng = np.random.default_rng(seed)
-    means = values[rng.integers(0, values.size, size=(resamples, values.size))].mean(axis=1)
-    low, high = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
-    return float(low), float(high)
 
 
 @dataclass
