@@ -132,19 +132,20 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     numbers = figure7(randoms, out / "figure7.png") if "random" in methods else None
     if figure7_only:
         return numbers
-    rows = table1_rows(summaries, methods)
+    rows = table1_rows(summaries, methods, paper=env == "empty-room")
     write_table1(rows, out)
     return rows
 
 
-def table1_rows(summaries: dict[tuple[str, int], dict], methods) -> list[dict]:
+def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = True) -> list[dict]:
+    """Table 1's rows; the paper's numbers beside them only for its maze (``paper``)."""
     h_max = next(iter(summaries.values()))["max_entropy"]
     random_mean = np.mean([s["entropy"] for (m, _), s in summaries.items() if m == "random"] or [math.nan])
     rows = []
     for method in methods:
         values = np.array([s["entropy"] for (m, _), s in sorted(summaries.items()) if m == method])
         mean = float(values.mean())
-        paper_mean, paper_std = PAPER_TABLE1.get(method, (math.nan, math.nan))
+        paper_mean, paper_std = PAPER_TABLE1.get(method, (math.nan, math.nan)) if paper else (math.nan, math.nan)
         paper_random = PAPER_TABLE1["random"][0]
         rows.append({
             "method": method, "seeds": len(values), "entropy_mean": mean, "entropy_std": float(values.std()),
@@ -170,10 +171,12 @@ def format_table1(rows: list[dict]) -> str:
     head = ("| method | entropy (ours) | gap closed | entropy (paper) | gap closed (paper) | cells visited |\n"
             "|---|---|---|---|---|---|")
     body = [f"| {r['method']} | {r['entropy_mean']:.3f} ± {r['entropy_std']:.3f} | {100 * r['gap_closed']:.0f}% | "
-            f"{r['paper_mean']:.3f} ± {r['paper_std']:.3f} | {100 * r['paper_gap_closed']:.0f}% | "
-            f"{r['visited_cells']:.0f} |" for r in rows]
+            + (f"{r['paper_mean']:.3f} ± {r['paper_std']:.3f} | {100 * r['paper_gap_closed']:.0f}% | "
+               if math.isfinite(r["paper_mean"]) else "— | — | ")
+            + f"{r['visited_cells']:.0f} |" for r in rows]
     seeds = rows[0]["seeds"]
-    foot = (f"\nmaximum entropy ln(reachable cells) = {rows[0]['max_entropy']:.3f} (paper {PAPER_MAX_ENTROPY}); "
+    paper = f" (paper {PAPER_MAX_ENTROPY})" if math.isfinite(rows[0]["paper_mean"]) else ""
+    foot = (f"\nmaximum entropy ln(reachable cells) = {rows[0]['max_entropy']:.3f}{paper}; "
             f"{seeds} seed(s); gap closed = (H - H_random) / (H_max - H_random)")
     return "\n".join([head, *body]) + foot
 

@@ -124,3 +124,10 @@ def test_paper_table1_is_quoted_as_printed():
                "novelty-pursuit-planning-oracle": (5.513, 0.077), "novelty-pursuit-counts-oracle": (5.409, 0.059),
                "novelty-pursuit-oracles": (5.627, 0.001)}
     assert PAPER_TABLE1 == printed
+
+
+def test_the_papers_numbers_stand_only_beside_its_own_maze(tmp_path, corridor):
+    rows = reproduce_table1(tmp_path / "t", seeds=1, steps=160, workers=1, env=corridor, methods=("random",),
+                            progress=False)
+    assert all(r["paper_mean"] != r["paper_mean"] for r in rows)  # NaN: the paper has no corridor
+    assert "5.129" not in (tmp_path / "t" / "table1.md").read_text()
