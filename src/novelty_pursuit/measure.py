@@ -102,7 +102,8 @@ def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5.6, 5))
+    lines = title.count("\n") + 1
+    fig, ax = plt.subplots(figsize=(5.6, 4.8 + 0.2 * lines))
     shown = np.where(reachable, np.log10(counts + 1.0), np.nan)
     image = ax.imshow(shown, cmap="viridis", origin="upper")
     fig.colorbar(image, ax=ax, label="log10(visits + 1)")
@@ -113,7 +114,7 @@ def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
     if queue_goals is not None and len(queue_goals):
         ax.scatter(queue_goals[:, 0], queue_goals[:, 1], marker="o", s=12, color="white", edgecolors="black",
                    linewidths=0.5, label="estimated boundary (queue)")
-    ax.set_title(title, fontsize=8 if "\n" in title else 10)
+    ax.set_title(title, fontsize=8 if lines > 1 else 10)
     ax.set_xticks([])
     ax.set_yticks([])
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), fontsize=8, ncol=1, frameon=False)
