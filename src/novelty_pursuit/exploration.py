@@ -213,14 +213,12 @@ class GoalPursuit:
         self.epsilon, self.distance, self.n_actions = epsilon, distance, n_actions
         self.goals = np.zeros((num_envs, 2), np.int64)
         self.pursuing = np.zeros(num_envs, bool)
-        self.has_goal = np.zeros(num_envs, bool)  # this episode was given a goal
-        self.reached = np.zeros(num_envs, bool)
+        self.has_goal = np.zeros(num_envs, bool)  # this episode was given a goal (reached: has_goal & ~pursuing)
         self.attempts = 0
         self.successes = 0
         self.outcomes: list[GoalOutcome | None] = []  # per ended episode, in the collector's order
 
     def new_goal(self, i: int) -> None:
-        self.reached[i] = False
         if len(self.queue):
             self.goals[i] = self.queue.sample(self.rng)
             self.pursuing[i] = self.has_goal[i] = True
@@ -242,13 +240,13 @@ class GoalPursuit:
         distance = self.distance(position, self.goals)
         reached = self.pursuing & (distance < self.epsilon)
         self.successes += int(reached.sum())
-        self.reached |= reached
         self.pursuing &= ~reached
         if ended.any():
             novelty = float(self.queue.errors.mean()) if len(self.queue) else math.nan
             for i in np.flatnonzero(ended):
-                self.outcomes.append(GoalOutcome(bool(self.reached[i]), 0.0 if self.reached[i] else float(distance[i]),
-                                                 novelty) if self.has_goal[i] else None)
+                done = not self.pursuing[i]
+                self.outcomes.append(GoalOutcome(done, 0.0 if done else float(distance[i]), novelty)
+                                     if self.has_goal[i] else None)
                 self.new_goal(i)
 
     def drain_outcomes(self) -> list[GoalOutcome | None]:
@@ -344,8 +342,8 @@ class IntrinsicRewardNormaliser:
 
 class NoveltyTracker:
     """Algorithm 1's "store new states and update the predictor network", once per rollout:
-    score the fresh states, queue the novel ones, then train the estimator on them (once). Queued errors are refreshed first, so
-    old and new errors come from the same predictor."""
+    score the fresh states, queue the novel ones, then train the estimator on them (once).
+    Queued errors are refreshed first, so old and new errors come from the same predictor."""
 
     def __init__(self, estimator, queue: NoveltyQueue):
         self.estimator, self.queue = estimator, queue
@@ -454,14 +452,16 @@ def make_explorer(config: ExploreConfig, envs, layout, act_rng: np.random.Genera
     """The parts of ``config.method``, composed (see the module docstring)."""
     cfg, p, method = config.acer, config.pursuit, config.method
     n_actions = int(envs.single_action_space.n)
+
+    def rnd() -> RND:
+        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs)
+
     if method in ("vanilla", "bonus"):
         learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng)
-        bonus = BonusReward(RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs), p.bonus_coef, cfg.num_envs, cfg.gamma) \
-            if method == "bonus" else None
+        bonus = BonusReward(rnd(), p.bonus_coef, cfg.num_envs, cfg.gamma) if method == "bonus" else None
         return ACERExplorer(learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
-    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else RND(
-        config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs)
+    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else rnd()
     tracker = NoveltyTracker(estimator, NoveltyQueue(p.queue_size, p.temperature))
     if method == "random":
         return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
