@@ -131,3 +131,29 @@ def test_the_papers_numbers_stand_only_beside_its_own_maze(tmp_path, corridor):
                             progress=False)
     assert all(r["paper_mean"] != r["paper_mean"] for r in rows)  # NaN: the paper has no corridor
     assert "5.129" not in (tmp_path / "t" / "table1.md").read_text()
+
+
+def test_fig4_draws_and_lists_peer_runs_of_the_same_env_budget_and_version(tmp_path, corridor):
+    """A folder as benchmarks/peers.py writes it (SB3 is a bench extra, absent in CI) joins
+    Figure 4 as "(peer)"; one of another budget does not."""
+    from novelty_pursuit import __version__
+    from novelty_pursuit.reproduce import reproduce_fig4
+    from novelty_pursuit.run_dir import MetricsWriter, write_json
+
+    out = tmp_path / "f4"
+    for seed, steps, final in ((0, 320, 0.5), (1, 999, -1.0)):
+        run = out / "runs" / "sb3-ppo" / f"seed-{seed}"
+        run.mkdir(parents=True)
+        write_json(run / "config.json", {"method": "sb3-ppo", "env": corridor, "seed": seed, "steps": steps,
+                                         "peer": True, "version": __version__})
+        writer = MetricsWriter(run)
+        writer.evaluation(0, [-1.0, -1.0], [30, 30], "sb3-ppo")
+        writer.evaluation(320, [final, final], [10, 10], "sb3-ppo")
+        writer.close()
+        write_json(run / "summary.json", {"method": "sb3-ppo", "seed": seed, "final_return": final,
+                                          "final_exit_rate": float(final > 0), "reached_exit": final > 0,
+                                          "final_episodes": 2, "peer": True})
+    rows = reproduce_fig4(out, env=corridor, seeds=2, steps=320, workers=2, methods=("vanilla",), progress=False)
+    peer = next(r for r in rows if r["label"] == "sb3-ppo (peer)")
+    assert peer["seeds"] == 1 and peer["final_return_mean"] == 0.5  # the 999-step run is not this budget
+    assert "sb3-ppo (peer)" in (out / "figure4.csv").read_text()
