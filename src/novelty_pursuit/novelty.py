@@ -117,8 +117,8 @@ class RND:
         self.optimizer = torch.optim.Adam(self.predictor.parameters(), lr=learning_rate)
         self.obs_stats: RunningMeanStd | None = None
 
-    def _normalised(self, obs: dict[str, np.ndarray]) -> torch.Tensor:
-        x = _rnd_features(obs, self.inputs)
+    def _normalised(self, x: np.ndarray) -> torch.Tensor:
+        """RND's input from its features ``x`` (``_rnd_features``), normalised and clipped."""
         # Before the first update there are no statistics yet: the batch normalises itself
         # (without being counted; ``update`` counts every batch exactly once).
         stats = self.obs_stats or RunningMeanStd.of(x)
@@ -130,7 +130,7 @@ class RND:
 
     @torch.no_grad()
     def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        return self._errors(self._normalised(obs)).numpy().astype(np.float64)
+        return self._errors(self._normalised(_rnd_features(obs, self.inputs))).numpy().astype(np.float64)
 
     def update(self, obs: dict[str, np.ndarray]) -> float:
         """One Adam step on this batch; the normalisation statistics take it in first."""
@@ -138,7 +138,7 @@ class RND:
         if self.obs_stats is None:
             self.obs_stats = RunningMeanStd(x.shape[1:])
         self.obs_stats.update(x)
-        loss = self._errors(self._normalised(obs)).mean()
+        loss = self._errors(self._normalised(x)).mean()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
