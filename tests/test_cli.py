@@ -36,8 +36,8 @@ TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "
     [
         (("--env", "nowhere"), ("unknown environment", "nowhere")),
         (("--method", "magic"), ("unknown method", "magic")),
-        (("--steps", "0"), ("steps must be positive",)),
-        (("--steps", "-5"), ("steps must be positive",)),
+        (("--steps", "0"), ("--steps must be in [1,",)),
+        (("--steps", "-5"), ("--steps must be in [1,",)),
         (("--steps", "ten"), ("invalid int value",)),
         (("--gamma", "1.5"), ("gamma",)),
         (("--env", "maze:/no/such/file.txt"), ("/no/such/file.txt",)),
@@ -117,7 +117,7 @@ def test_missing_checkpoint(tmp_path):
 
 def test_evaluate_bad_episodes(tmp_path):
     assert_one_line_error(run_cli("evaluate", "--checkpoint", str(tmp_path / "x.pt"), "--episodes", "0"),
-                          "episodes must be positive")
+                          "--episodes must be in [1,")
 
 
 def test_envs_lists_the_paper_mazes(capsys):
@@ -152,8 +152,8 @@ def test_train_goal_reward_option_and_novelty_pursuit(tmp_path, corridor, capsys
 
 @pytest.mark.parametrize(("args", "words"), [
     (("--goal-reward", "magic"), "unknown goal reward"),
-    (("--eval-interval", "0"), "eval-interval must be positive"),
-    (("--eval-episodes", "-2"), "eval-episodes must be positive"),
+    (("--eval-interval", "0"), "--eval-interval must be in [1,"),
+    (("--eval-episodes", "-2"), "--eval-episodes must be in [1,"),
 ])
 def test_train_bad_pursuit_options(tmp_path, args, words):
     out = tmp_path / "o"

@@ -13,7 +13,7 @@ import time
 import typing
 from pathlib import Path
 
-from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.train import TrainConfig
@@ -60,7 +60,10 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(run, TrainConfig)
     run.add_argument("--out", required=True, help="output folder (created; must be empty unless --force)")
     run.add_argument("--force", action="store_true", help="overwrite the results of an earlier run in --out")
+    run.add_argument("--resume", action="store_true",
+                     help="continue the interrupted run in --out from its last checkpoint, with its own settings")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    train.set_defaults(parser=train)
     _add_dataclass_options(train.add_argument_group("novelty-pursuit and bonus (A.5; docs/exploration.md)"),
                            NoveltyPursuitConfig)
     _add_dataclass_options(train.add_argument_group("ACER (Table 3; baselines' ACER where the paper is silent)"),
@@ -150,13 +153,25 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_train(args: argparse.Namespace) -> None:
-    from novelty_pursuit.train import train
+    from novelty_pursuit.train import resume_config, train
 
-    config = _dataclass_from_args(TrainConfig, args)
-    config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
-    config.acer = _dataclass_from_args(ACERConfig, args)
+    if args.resume:
+        given = [k for k, v in vars(args).items()
+                 if k not in ("out", "resume", "no_progress", "parser", "command") and v != args.parser.get_default(k)]
+        if given:
+            raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
+                                      + ", ".join("--" + k.replace("_", "-") for k in given))
+        config = resume_config(args.out)
+    else:
+        config = _dataclass_from_args(TrainConfig, args)
+        config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
+        config.acer = _dataclass_from_args(ACERConfig, args)
     start = time.perf_counter()
-    result = train(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    try:
+        result = train(config, out_dir=args.out, force=args.force, progress=not args.no_progress,
+                       resume=args.resume)
+    except KeyboardInterrupt:
+        raise NoveltyPursuitInterrupted(_interrupted_train(args.out)) from None
     wall = time.perf_counter() - start
     reached = sum(e.episode_return > 0 for e in result.episodes)
     final = result.evaluations[-1]
@@ -167,6 +182,14 @@ def _cmd_train(args: argparse.Namespace) -> None:
           f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
           f"over {len(final.returns)} episodes "
           f"(exit in {final.exit_rate:.0%}); results in {result.out_dir}")
+
+
+def _interrupted_train(out: str) -> str:
+    resume = Path(out) / "checkpoints" / "resume.pt"
+    if resume.is_file():
+        return (f"interrupted; {out} keeps the run up to its last checkpoint: continue it with "
+                f"'novelty-pursuit train --resume --out {out}'")
+    return f"interrupted before the first checkpoint; {out} holds no finished or resumable run"
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> None:
@@ -267,6 +290,9 @@ def main(argv: list[str] | None = None) -> int:
     except NoveltyPursuitError as exc:
         print(f"novelty-pursuit: error: {exc}", file=sys.stderr)
         return 2
+    except NoveltyPursuitInterrupted as exc:
+        print(f"novelty-pursuit: {exc}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print("novelty-pursuit: interrupted", file=sys.stderr)
         return 130

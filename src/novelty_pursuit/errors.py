@@ -7,3 +7,7 @@ class NoveltyPursuitError(Exception):
     The CLI prints ``novelty-pursuit: error: <message>`` and exits non-zero; library
     users catch it like any other exception.
     """
+
+
+class NoveltyPursuitInterrupted(Exception):
+    """Ctrl-C, caught: the message says what was kept; the CLI prints it and exits 130."""

@@ -12,8 +12,11 @@ import torch
 from novelty_pursuit.buffers import sample_categorical
 from novelty_pursuit.checkpoint import load_checkpoint
 from novelty_pursuit.envs import make_env
+from novelty_pursuit.envs.layout import parse_layout
+from novelty_pursuit.envs.maze import MazeEnv
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.networks import build_model, obs_to_torch
+from novelty_pursuit.options import SEED_MAX, check_number
 
 if TYPE_CHECKING:
     from novelty_pursuit.train import TrainConfig
@@ -35,17 +38,35 @@ class EvaluationResult:
         return float(np.std(self.returns))
 
 
-def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, int]:
+def checkpoint_env(config: TrainConfig, state: dict) -> MazeEnv:
+    """The env a checkpoint's policy was trained on: a custom maze from the layout text the
+    checkpoint stores (not from its file, which may have changed or be elsewhere)."""
+    if config.env.startswith("maze:") and "layout_text" in state:
+        return MazeEnv(parse_layout(state["layout_text"], source=config.env[len("maze:"):]),
+                       max_steps=config.max_episode_steps)
+    return make_env(config.env, config.max_episode_steps)
+
+
+def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
+    """A checkpoint's settings, policy network, step and env (``checkpoint_env``)."""
     from novelty_pursuit.train import TrainConfig  # train imports this module
 
-    state = load_checkpoint(checkpoint)
+    path = Path(checkpoint)
+    if path.is_dir():
+        final = path / "checkpoints" / "final.pt"
+        if not final.is_file():
+            raise NoveltyPursuitError(f"{path} is a folder, not a checkpoint; give a .pt file such as "
+                                      f"{path}/checkpoints/final.pt")
+        path = final
+    state = load_checkpoint(path)
     config = TrainConfig.from_dict(state["config"])
-    model = build_model(make_env(config.env, config.max_episode_steps), config.acer.observe_direction)
+    env = checkpoint_env(config, state)
+    model = build_model(env, config.acer.observe_direction)
     try:
         model.load_state_dict(state["model"])
     except (RuntimeError, TypeError, AttributeError):
         raise NoveltyPursuitError(f"checkpoint {checkpoint} holds weights that do not fit its network") from None
-    return config, model.eval(), int(state["step"])
+    return config, model.eval(), int(state["step"]), env
 
 
 @torch.no_grad()
@@ -74,10 +95,9 @@ def play_episodes(model: torch.nn.Module, env, reset_seeds, rng: np.random.Gener
 def evaluate(checkpoint: str | Path, episodes: int = 10, seed: int = 0, greedy: bool = False) -> EvaluationResult:
     """Mean episode return of the checkpoint's policy: sampled from pi (as it was trained),
     or ``greedy`` (argmax)."""
-    if episodes <= 0:
-        raise NoveltyPursuitError(f"episodes must be positive, got {episodes}")
-    config, model, step = load_policy(checkpoint)
-    env = make_env(config.env, config.max_episode_steps)
+    check_number("episodes", episodes, 1, 10**6, integer=True)
+    check_number("seed", seed, 0, SEED_MAX, integer=True)
+    config, model, step, env = load_policy(checkpoint)
     returns, lengths = play_episodes(model, env, [seed + k for k in range(episodes)], np.random.default_rng(seed),
                                      greedy)
     env.close()

@@ -37,6 +37,7 @@ from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy
 from novelty_pursuit.networks import GOAL_INPUTS, build_model
 from novelty_pursuit.novelty import RND, RND_INPUTS, RunningMeanStd, VisitCounts
+from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import prepare_out_dir, write_json
 from novelty_pursuit.version import __version__
@@ -52,47 +53,37 @@ EXPLORE_ARTIFACTS = ("result.json", "visits.csv", "visits.png", "config.json")
 class NoveltyPursuitConfig:
     """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/exploration.md)."""
 
-    goal_reward: str = field(default="shaping", metadata={
-        "help": "pi_g's goal reward: " + ", ".join(GOAL_REWARDS) + " (A.5 uses shaping, Eq. 3)"})
-    queue_size: int = field(default=100, metadata={"help": "priority queue capacity (Table 3)"})
-    temperature: float = field(default=0.5, metadata={
-        "help": "softmax temperature over the queue's standardised novelty (footnote 4)"})
-    goal_epsilon: float = field(default=1.0, metadata={"help": "success when d(ag, g) < epsilon (a cell)"})
-    goal_distance: str = field(default="experience", metadata={
-        "help": "d(ag, g): " + ", ".join(DISTANCES) + " ('experience': shortest path over the experienced "
-                "transitions, docs/exploration.md; the paper's example is l2)"})
-    goal_input: str = field(default="both", metadata={
-        "help": "how pi_g's network sees g: " + ", ".join(GOAL_INPUTS) + " ('absolute' its coordinates, "
-                "'relative' g - ag, 'both')"})
-    goal_entropy_coef: float = field(default=0.10, metadata={
-        "help": "pi_g's entropy weight (Table 3), apart from ACER's --entropy-coef: pi_g's shaping rewards are "
-                "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/training.md)"})
-    env_reward_weight: float = field(default=1.0, metadata={"help": "weight of env reward in pi_g's reward (A.5)"})
-    her_future: str = field(default="episode", metadata={
-        "help": "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'"})
-    her_relabel_prob: float = field(default=0.8, metadata={
-        "help": "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)"})
-    rnd_learning_rate: float = field(default=5e-4, metadata={"help": "RND predictor Adam learning rate (A.5)"})
-    rnd_inputs: str = field(default="position", metadata={
-        "help": "what RND scores: " + ", ".join(RND_INPUTS) + " ('position': the achieved goal alone, "
-                "docs/exploration.md, Figure 7; 'image+position': what the policy sees, as A.4)"})
-    bonus_coef: float = field(default=0.1, metadata={"help": "bonus method: weight beta of the RND bonus (A.5)"})
+    goal_reward: str = field(default="shaping", metadata=choice(
+        "pi_g's goal reward: " + ", ".join(GOAL_REWARDS) + " (A.5 uses shaping, Eq. 3)", GOAL_REWARDS))
+    queue_size: int = field(default=100, metadata=number("priority queue capacity (Table 3)", 1, 10**6))
+    temperature: float = field(default=0.5, metadata=number(
+        "softmax temperature over the queue's standardised novelty (footnote 4)", 0, None, lo_open=True))
+    goal_epsilon: float = field(default=1.0, metadata=number(
+        "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
+    goal_distance: str = field(default="experience", metadata=choice(
+        "d(ag, g): " + ", ".join(DISTANCES) + " ('experience': shortest path over the experienced "
+        "transitions, docs/exploration.md; the paper's example is l2)", DISTANCES))
+    goal_input: str = field(default="both", metadata=choice(
+        "how pi_g's network sees g: " + ", ".join(GOAL_INPUTS) + " ('absolute' its coordinates, "
+        "'relative' g - ag, 'both')", GOAL_INPUTS))
+    goal_entropy_coef: float = field(default=0.10, metadata=number(
+        "pi_g's entropy weight (Table 3), apart from ACER's --entropy-coef: pi_g's shaping rewards are "
+        "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/training.md)", 0))
+    env_reward_weight: float = field(default=1.0, metadata=number(
+        "weight of env reward in pi_g's reward (A.5)", 0))
+    her_future: str = field(default="episode", metadata=choice(
+        "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'", HER_FUTURES))
+    her_relabel_prob: float = field(default=0.8, metadata=number(
+        "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
+    rnd_learning_rate: float = field(default=5e-4, metadata=number(
+        "RND predictor Adam learning rate (A.5)", 0, None, lo_open=True))
+    rnd_inputs: str = field(default="position", metadata=choice(
+        "what RND scores: " + ", ".join(RND_INPUTS) + " ('position': the achieved goal alone, "
+        "docs/exploration.md, Figure 7; 'image+position': what the policy sees, as A.4)", RND_INPUTS))
+    bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
 
     def validate(self) -> None:
-        choices = {"goal_reward": GOAL_REWARDS, "goal_distance": DISTANCES, "goal_input": GOAL_INPUTS,
-                   "rnd_inputs": RND_INPUTS, "her_future": HER_FUTURES}
-        for name, known in choices.items():
-            if getattr(self, name) not in known:
-                raise NoveltyPursuitError(f"unknown {name.replace('_', ' ')} {getattr(self, name)!r}; "
-                                          f"known: {', '.join(known)}")
-        for name in ("queue_size", "temperature", "goal_epsilon", "rnd_learning_rate"):
-            if not getattr(self, name) > 0:
-                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
-        if not 0 <= self.her_relabel_prob <= 1:
-            raise NoveltyPursuitError(f"her-relabel-prob must lie in [0, 1], got {self.her_relabel_prob}")
-        for name in ("env_reward_weight", "bonus_coef", "goal_entropy_coef"):
-            if getattr(self, name) < 0:
-                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be non-negative, got {getattr(self, name)}")
+        check(self)
 
 
 class RunSettings:
@@ -111,12 +102,8 @@ class RunSettings:
     def validate(self) -> None:
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
+        check(self)
         resolve_maze(self.env, self.max_episode_steps)  # unknown env or malformed layout
-        if self.steps is not None and self.steps <= 0:
-            raise NoveltyPursuitError(f"steps must be positive, got {self.steps}")
-        for name in self.POSITIVE:
-            if getattr(self, name) <= 0:
-                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
         self.pursuit.validate()
         self.acer.validate()
 
@@ -139,19 +126,18 @@ class RunSettings:
 class ExploreConfig(RunSettings):
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
-    steps: int | None = field(default=None, metadata={
-        "help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 "
-                "episodes on a custom maze"})
-    seed: int = field(default=0, metadata={"help": "seed of networks, sampling and envs"})
-    max_episode_steps: int | None = field(default=None, metadata={
-        "help": "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its "
-                "size (docs/environments.md)"})
-    torch_threads: int = field(default=1, metadata={"help": "PyTorch CPU threads"})
+    steps: int | None = field(default=None, metadata=number(
+        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 "
+        "episodes on a custom maze", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of networks, sampling and envs", 0, SEED_MAX))
+    max_episode_steps: int | None = field(default=None, metadata=number(
+        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its "
+        "size (docs/environments.md)", 1, 10**7))
+    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads", 1, 1024))
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
     METHODS = EXPLORE_METHODS
-    POSITIVE = ("torch_threads",)
 
 
 @dataclass
@@ -262,13 +248,18 @@ class GoalConditionedLearner(ReplayACER):
         self.p, self.distance = config.pursuit, distance
         model = build_model(envs, config.acer.observe_direction, goal_conditioned=True, goal_input=self.p.goal_input)
         acer = dataclasses.replace(config.acer, entropy_coef=self.p.goal_entropy_coef)
-        super().__init__(model, acer, replay_rng, to_batch=lambda r: self.goal_batch(r, r["goal"]))
+        super().__init__(model, acer, replay_rng, to_batch=self.stored_goal_batch)
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
         limit = resolve_maze(config.env, config.max_episode_steps)[1]
         self.future_rollouts = math.ceil(limit / config.acer.rollout_length)
 
     def goal_policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
         return self.policy({**obs, "goal": goals})
+
+    def stored_goal_batch(self, rollout: dict[str, np.ndarray]) -> dict:
+        """The batch under the goals the rollout was collected with (a method, not a lambda:
+        ``train --resume`` pickles the learner)."""
+        return self.goal_batch(rollout, rollout["goal"])
 
     def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
         """ACER's batch for pi_g under ``goals`` ``[N, T, 2]``: rewards recomputed from the

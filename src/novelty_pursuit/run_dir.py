@@ -7,33 +7,104 @@ import csv
 import json
 import os
 import shutil
+import socket
 from pathlib import Path
 
 import numpy as np
 
 from novelty_pursuit.errors import NoveltyPursuitError
 
-# Everything a training run writes; ``force`` removes exactly these and nothing else.
-RUN_ARTIFACTS = ("config.json", "metrics.csv", "learning_curve.png", "checkpoints", "tensorboard")
+# Everything a training run writes, as glob patterns; ``force`` removes exactly these (a
+# user's own file in the folder, even in checkpoints/, is never touched).
+RUN_ARTIFACTS = ("config.json", "metrics.csv", "learning_curve.png", "checkpoints/step_*.pt",
+                 "checkpoints/final.pt", "checkpoints/resume.pt", "checkpoints/*.tmp",
+                 "tensorboard/events.out.tfevents.*")
 METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length",
                  # pi_g's training episodes only: did it reach its goal, d(ag, g) left at the end,
                  # the queue's mean novelty then (docs/training.md, "pi_g's diagnostics")
                  "goal_reached", "goal_distance_left", "queue_novelty")
+LOCK = ".lock"
 
 
-def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str, ...] = RUN_ARTIFACTS) -> Path:
+class RunLock:
+    """One writer per folder: ``LOCK`` is created exclusively and names the process that
+    holds it. A lock whose process is gone (same host, pid not alive) is stale and taken
+    over, so a crashed run does not block its folder forever."""
+
+    def __init__(self, folder: Path):
+        self.path = Path(folder) / LOCK
+        self.held = False
+
+    def acquire(self) -> RunLock:
+        me = {"pid": os.getpid(), "host": socket.gethostname()}
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                holder = self._holder()
+                if holder is not None and not self._stale(holder):
+                    raise NoveltyPursuitError(
+                        f"output folder {self.path.parent} is in use by process {holder.get('pid')} on "
+                        f"{holder.get('host')}; wait for it, or delete {self.path} if that run is gone") from None
+                self.path.unlink(missing_ok=True)  # stale or unreadable: the writer died
+                continue
+            except OSError as exc:
+                raise NoveltyPursuitError(f"cannot write to output folder {self.path.parent}: "
+                                          f"{exc.strerror or exc}") from None
+            with os.fdopen(fd, "w") as f:
+                json.dump(me, f)
+            self.held = True
+            return self
+        raise NoveltyPursuitError(f"cannot take the lock {self.path}")
+
+    def _holder(self) -> dict | None:
+        try:
+            return json.loads(self.path.read_text())
+        except (OSError, ValueError):
+            return None
+
+    @staticmethod
+    def _stale(holder: dict) -> bool:
+        if holder.get("host") != socket.gethostname():
+            return False  # another host's process: cannot tell, so never steal it
+        try:
+            os.kill(int(holder["pid"]), 0)
+        except ProcessLookupError:
+            return True
+        except (PermissionError, KeyError, ValueError, TypeError):
+            return False
+        return False
+
+    def release(self) -> None:
+        if self.held:
+            self.path.unlink(missing_ok=True)
+            self.held = False
+
+    def __enter__(self) -> RunLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def _ours(path: Path, artifacts: tuple[str, ...]) -> list[Path]:
+    return sorted({p for pattern in artifacts for p in path.glob(pattern)})
+
+
+def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str, ...] = RUN_ARTIFACTS,
+                    lock: RunLock | None = None) -> Path:
     """Create ``path`` or accept it if empty; a non-empty one needs ``force``, which removes
-    exactly the ``artifacts`` a run writes there and nothing else.
+    exactly the ``artifacts`` (glob patterns) a run writes there and nothing else. With
+    ``lock``, the folder's lock is taken first (and the lock file does not count as content).
 
     Raises :class:`NoveltyPursuitError` (nothing on disk changed) if the folder cannot be
-    created or written, or holds files and ``force`` is off.
+    created or written, is in use, or holds files and ``force`` is off.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise NoveltyPursuitError(f"output path {path} exists and is not a folder")
-    if path.is_dir() and any(path.iterdir()):
-        if not force:
-            raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
+    if path.is_dir() and not force and any(p.name != LOCK for p in path.iterdir()):
+        raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
     try:
         path.mkdir(parents=True, exist_ok=True)
         probe = path / ".write-test"
@@ -41,12 +112,16 @@ def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str,
         probe.unlink()
     except OSError as exc:
         raise NoveltyPursuitError(f"cannot write to output folder {path}: {exc.strerror or exc}") from None
+    if lock is not None:
+        lock.acquire()
+        if not force and any(p.name != LOCK for p in path.iterdir()):  # another run got in first
+            lock.release()
+            raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
     if force:
-        for name in artifacts:
-            target = path / name
+        for target in _ours(path, artifacts):
             if target.is_dir():
                 shutil.rmtree(target)
-            elif target.exists():
+            else:
                 target.unlink()
     return path
 
@@ -61,13 +136,27 @@ class MetricsWriter:
     """``metrics.csv`` (one row per finished training episode, phase ``train``, and per
     evaluation episode, phase ``eval``) plus TensorBoard scalars."""
 
-    def __init__(self, out_dir: Path):
+    def __init__(self, out_dir: Path, resume_at: tuple[int, int] | None = None):
+        """``resume_at`` = (bytes, step): continue a run's files from its checkpoint, dropping
+        the rows and TensorBoard events written after it (they are written again)."""
         from torch.utils.tensorboard import SummaryWriter  # imported late: slow, and only runs write
 
-        self._file = open(out_dir / "metrics.csv", "w", newline="")
-        self._csv = csv.writer(self._file)
-        self._csv.writerow(METRIC_FIELDS)
-        self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"))
+        if resume_at is None:
+            self._file = open(out_dir / "metrics.csv", "w", newline="")
+            self._csv = csv.writer(self._file)
+            self._csv.writerow(METRIC_FIELDS)
+            self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"))
+        else:
+            size, step = resume_at
+            self._file = open(out_dir / "metrics.csv", "r+", newline="")
+            self._file.truncate(size)
+            self._file.seek(size)
+            self._csv = csv.writer(self._file)
+            self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"), purge_step=step)
+
+    def tell(self) -> int:
+        """Bytes of ``metrics.csv`` written so far (after ``flush``)."""
+        return self._file.tell()
 
     def episode(self, step: int, episode_return: float, episode_length: int, policy: str = "policy",
                 goal=None) -> None:

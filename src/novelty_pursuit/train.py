@@ -17,7 +17,9 @@ policy updates are the same across methods, as the paper requires.
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,8 +37,11 @@ from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig, Run
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import bootstrap_interval
 from novelty_pursuit.networks import build_model
+from novelty_pursuit.options import SEED_MAX, STEPS_MAX, number
 from novelty_pursuit.plotting import plot_learning_curve
-from novelty_pursuit.run_dir import MetricsWriter, prepare_out_dir, read_metrics, write_json
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.run_dir import MetricsWriter, RunLock, prepare_out_dir, read_metrics, write_json
+from novelty_pursuit.version import __version__
 
 METHODS = ("vanilla", "bonus", "novelty-pursuit")
 # The fields ACER reads from a rollout; pi_e learns from pi_g's rollouts through these only.
@@ -49,28 +54,28 @@ _STATS_EVERY = 10
 class TrainConfig(RunSettings):
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="vanilla", metadata={"help": ", ".join(METHODS)})
-    steps: int | None = field(
-        default=None, metadata={"help": "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), "
-                                         "or about 1,000 episodes on a custom maze"}
-    )
-    seed: int = field(default=0, metadata={"help": "seed of networks, action sampling, replay and envs"})
-    max_episode_steps: int | None = field(
-        default=None, metadata={"help": "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), "
-                                         "or a custom maze's by its size (docs/environments.md)"}
-    )
-    torch_threads: int = field(default=1, metadata={"help": "PyTorch CPU threads (small nets run best on 1)"})
-    checkpoint_interval: int = field(default=50_000, metadata={"help": "environment steps between checkpoints"})
-    eval_interval: int = field(default=10_000, metadata={"help": "environment steps between evaluations"})
-    eval_episodes: int = field(default=5, metadata={"help": "episodes per periodic evaluation of the reported policy"})
-    final_eval_episodes: int = field(default=20, metadata={
-        "help": "episodes of the final evaluation, reported with a 95% bootstrap confidence interval"})
+    steps: int | None = field(default=None, metadata=number(
+        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 episodes on a "
+        "custom maze", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of networks, action sampling, replay and envs", 0, SEED_MAX))
+    max_episode_steps: int | None = field(default=None, metadata=number(
+        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
+        "(docs/environments.md)", 1, 10**7))
+    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
+    checkpoint_interval: int = field(default=50_000, metadata=number(
+        "environment steps between checkpoints (each also a point --resume continues from)", 1, STEPS_MAX))
+    eval_interval: int = field(default=10_000, metadata=number(
+        "environment steps between evaluations", 1, STEPS_MAX))
+    eval_episodes: int = field(default=5, metadata=number(
+        "episodes per periodic evaluation of the reported policy", 1, 10**6))
+    final_eval_episodes: int = field(default=20, metadata=number(
+        "episodes of the final evaluation, reported with a 95% bootstrap confidence interval", 1, 10**6))
     eval_greedy: bool = field(default=False, metadata={
         "help": "evaluate the most probable action instead of sampling from the policy"})
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
     METHODS = METHODS
-    POSITIVE = ("torch_threads", "checkpoint_interval", "eval_interval", "eval_episodes", "final_eval_episodes")
 
     def explore_config(self) -> ExploreConfig:
         return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
@@ -132,125 +137,232 @@ def _acer_fields(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: v for k, v in rollout.items() if k in _ACER_KEYS or k.startswith(("obs/", "final_obs/"))}
 
 
+class _State:
+    """Everything a run changes as it goes (policies, optimisers, replays, RND, queue, the
+    vector envs, every random stream, counters, the episodes so far): pickled whole into
+    ``checkpoints/resume.pt`` so that ``--resume`` continues exactly where it was."""
+
+    def __init__(self, config: TrainConfig):
+        cfg = config.acer
+        torch.manual_seed(config.seed)
+        act_rng = np.random.default_rng([config.seed, 1])
+        replay_rng = np.random.default_rng([config.seed, 2])
+        layout, _ = resolve_maze(config.env, config.max_episode_steps)
+        self.pursuit = config.method == "novelty-pursuit"
+        envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
+        self.collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
+        self.explorer = make_explorer(config.explore_config(), envs, layout, act_rng, replay_rng)
+        self.exploit_collector = self.exploit_rng = self.pi_e = None
+        if self.pursuit:  # pi_e: its own envs (seeded apart from pi_g's), network, replay and streams
+            exploit_envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
+            self.exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
+            self.exploit_rng = np.random.default_rng([config.seed, 4])
+            self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction), cfg,
+                                   np.random.default_rng([config.seed, 5]))
+        self.episodes: list[Episode] = []
+        self.evaluations: list[Evaluation] = []
+        self.recent: deque = deque(maxlen=20)
+        self.iteration = 0
+        self.next_checkpoint, self.next_eval = config.checkpoint_interval, 0
+        self.metrics_bytes = 0  # metrics.csv's length at the checkpoint; rows after it are redone
+        self.torch_rng = torch.get_rng_state()
+
+    @property
+    def reported(self) -> ReplayACER:
+        return self.pi_e if self.pursuit else self.explorer.policy_learner
+
+    def total_steps(self) -> int:
+        return self.collector.env_steps + (self.exploit_collector.env_steps if self.pursuit else 0)
+
+    def exploit_act(self, obs):
+        probs = self.pi_e.policy(obs)
+        return sample_categorical(probs, self.exploit_rng), probs
+
+    def close(self) -> None:
+        self.collector.envs.close()
+        if self.pursuit:
+            self.exploit_collector.envs.close()
+
+
+def _save_state(path: Path, state: _State) -> None:
+    state.torch_rng = torch.get_rng_state()
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save({"format": "novelty-pursuit-resume", "version": __version__, "state": state}, tmp)
+    os.replace(tmp, path)
+
+
+def _load_state(path: Path) -> _State:
+    """The pickled state of ``_save_state``. Unlike a checkpoint (tensors only), it is a
+    pickle: load only resume files of your own runs."""
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # a truncated or foreign file raises many types
+        raise NoveltyPursuitError(f"resume state {path} is corrupted ({type(exc).__name__})") from None
+    if not isinstance(saved, dict) or saved.get("format") != "novelty-pursuit-resume" \
+            or not isinstance(saved.get("state"), _State):
+        raise NoveltyPursuitError(f"{path} is not a novelty-pursuit resume state")
+    if saved.get("version") != __version__:
+        raise NoveltyPursuitError(f"{path} was written by novelty-pursuit {saved.get('version')}, this is "
+                                  f"{__version__}: a run cannot continue under another version")
+    return saved["state"]
+
+
+def resume_config(out_dir: str | Path) -> TrainConfig:
+    """The settings of the interrupted run in ``out_dir`` (its ``config.json``)."""
+    out = Path(out_dir)
+    try:
+        data = json.loads((out / "config.json").read_text())
+    except OSError:
+        raise NoveltyPursuitError(f"{out} holds no run to resume (no config.json)") from None
+    except ValueError:
+        raise NoveltyPursuitError(f"{out}/config.json is corrupted") from None
+    if data.get("version") != __version__:
+        raise NoveltyPursuitError(f"{out} was written by novelty-pursuit {data.get('version')}, this is "
+                                  f"{__version__}: a run cannot continue under another version")
+    return TrainConfig.from_dict(data)
+
+
 def train(
     config: TrainConfig,
     out_dir: str | Path | None = None,
     force: bool = False,
     progress: bool = True,
+    resume: bool = False,
 ) -> TrainResult:
     """Train ``config.method`` on ``config.env``; with ``out_dir``, write the run's files.
 
     ``out_dir`` gets ``config.json``, ``metrics.csv`` (step, phase, policy, episode_return,
     episode_length per finished training episode and per evaluation episode),
-    ``tensorboard/``, ``checkpoints/`` and ``learning_curve.png``. Bad input raises
-    :class:`NoveltyPursuitError` before anything is written.
+    ``tensorboard/``, ``checkpoints/`` (``final.pt`` only once the run has finished) and
+    ``learning_curve.png``. Bad input raises :class:`NoveltyPursuitError` before anything is
+    written. ``resume``: continue the interrupted run in ``out_dir`` from its last
+    checkpoint (``config`` must be its settings, ``resume_config``); it ends as the
+    uninterrupted run would have, bit for bit.
     """
     config = config.resolved()
-    out = prepare_out_dir(out_dir, force) if out_dir is not None else None
-    cfg = config.acer
-    torch.set_num_threads(config.torch_threads)
-    torch.manual_seed(config.seed)
-    act_rng = np.random.default_rng([config.seed, 1])
-    replay_rng = np.random.default_rng([config.seed, 2])
-    layout, _ = resolve_maze(config.env, config.max_episode_steps)
-
-    envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
-    collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
-    explorer = make_explorer(config.explore_config(), envs, layout, act_rng, replay_rng)
-    pursuit = config.method == "novelty-pursuit"
-    if pursuit:  # pi_e: its own envs (seeded apart from pi_g's), network, replay and streams
-        exploit_envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
-        exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
-        exploit_rng = np.random.default_rng([config.seed, 4])
-        pi_e = ReplayACER(build_model(envs, cfg.observe_direction), cfg, np.random.default_rng([config.seed, 5]))
-
-        def exploit_act(obs):
-            probs = pi_e.policy(obs)
-            return sample_categorical(probs, exploit_rng), probs
-
-        reported = pi_e
+    lock = RunLock(Path(out_dir)) if out_dir is not None else None
+    if resume:
+        out = _open_for_resume(out_dir, config, lock)
     else:
-        reported = explorer.policy_learner
+        out = prepare_out_dir(out_dir, force, lock=lock) if out_dir is not None else None
+    try:
+        return _train(config, out, progress, resume)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _open_for_resume(out_dir, config: TrainConfig, lock: RunLock) -> Path:
+    if out_dir is None:
+        raise NoveltyPursuitError("--resume needs the --out folder of the run to continue")
+    out = Path(out_dir)
+    saved = resume_config(out)
+    if json.loads(json.dumps(saved.resolved().to_dict())) != json.loads(json.dumps(config.to_dict())):
+        raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
+                                  "that run with its own settings")
+    lock.acquire()
+    if (out / "checkpoints" / "final.pt").exists():
+        lock.release()
+        raise NoveltyPursuitError(f"the run in {out} has finished (checkpoints/final.pt); nothing to resume")
+    if not (out / "checkpoints" / "resume.pt").is_file():
+        lock.release()
+        raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
+                                  f"{config.checkpoint_interval}); start it again with --force")
+    return out
+
+
+def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) -> TrainResult:
+    torch.set_num_threads(config.torch_threads)
+    if resume:
+        state = _load_state(out / "checkpoints" / "resume.pt")
+        torch.set_rng_state(state.torch_rng)
+    else:
+        state = _State(config)
+    explorer, pursuit, reported = state.explorer, state.pursuit, state.reported
     evaluator = Evaluator(config)
-    learners = {"pi_e": pi_e, "pi_g": explorer.learner} if pursuit else {config.method: reported}
+    learners = {"pi_e": state.pi_e, "pi_g": explorer.learner} if pursuit else {config.method: reported}
 
     writer = None
     if out is not None:
-        write_json(out / "config.json", config.to_dict())
+        if not resume:
+            write_json(out / "config.json", config.to_dict())
         (out / "checkpoints").mkdir(exist_ok=True)
-        writer = MetricsWriter(out)
-    episodes: list[Episode] = []
-    evaluations: list[Evaluation] = []
-    recent = deque(maxlen=20)
-    next_checkpoint, next_eval = config.checkpoint_interval, 0
-    bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
-               desc=f"{config.method} {config.env}")
-
-    def total_steps() -> int:
-        return collector.env_steps + (exploit_collector.env_steps if pursuit else 0)
+        writer = MetricsWriter(out, resume_at=(state.metrics_bytes, state.total_steps()) if resume else None)
+    bar = tqdm(total=config.steps, initial=state.total_steps(), unit="step", unit_scale=True,
+               disable=not progress, dynamic_ncols=True, desc=f"{config.method} {config.env}")
 
     def checkpoint(name: str) -> None:
         extra = {"pi_g_model": explorer.learner.acer.model.state_dict()} if pursuit and explorer.learner else {}
-        save_checkpoint(out / "checkpoints" / name, config.to_dict(), total_steps(),
-                        {**reported.state_dict(), **extra})
+        save_checkpoint(out / "checkpoints" / name, config.to_dict(), state.total_steps(),
+                        {**reported.state_dict(), **extra, **_layout_record(config.env)})
 
     def evaluate_now(episodes: int) -> None:
-        evaluations.append(evaluator(reported.acer.model, total_steps(), episodes))
+        state.evaluations.append(evaluator(reported.acer.model, state.total_steps(), episodes))
         if writer is not None:
-            e = evaluations[-1]
+            e = state.evaluations[-1]
             writer.evaluation(e.step, e.returns, e.lengths, "pi_e" if pursuit else config.method)
 
+    finished_run = False
     try:
-        iteration = 0
-        while total_steps() < config.steps:
-            if total_steps() >= next_eval:
+        while state.total_steps() < config.steps:
+            if state.total_steps() >= state.next_eval:
                 evaluate_now(config.eval_episodes)
-                next_eval += config.eval_interval
+                state.next_eval += config.eval_interval
             # pi_g's turn and pi_e's turn alternate (A.5: half of the interactions each)
-            own_turn = pursuit and iteration % 2 == 1
+            own_turn = pursuit and state.iteration % 2 == 1
             if own_turn:
-                rollout, finished = exploit_collector.collect(exploit_act)
-                pi_e.learn(rollout, total_steps() / config.steps)
+                rollout, finished = state.exploit_collector.collect(state.exploit_act)
+                state.pi_e.learn(rollout, state.total_steps() / config.steps)
             else:
-                rollout, finished = collector.collect(explorer.act, explorer.after_step)
-                explorer.observe(rollout, total_steps() / config.steps)
+                rollout, finished = state.collector.collect(explorer.act, explorer.after_step)
+                explorer.observe(rollout, state.total_steps() / config.steps)
                 if pursuit:
-                    pi_e.learn(_acer_fields(rollout), total_steps() / config.steps)
-            iteration += 1
-            reported_episodes = own_turn or not pursuit
-            if reported_episodes:
-                episodes.extend(finished)
-                recent.extend(e.episode_return for e in finished)
-            bar.update(total_steps() - bar.n)
-            if recent:
-                bar.set_postfix(recent_return=f"{np.mean(recent):+.3f}", refresh=False)
+                    state.pi_e.learn(_acer_fields(rollout), state.total_steps() / config.steps)
+            state.iteration += 1
+            if own_turn or not pursuit:  # the reported policy's episodes
+                state.episodes.extend(finished)
+                state.recent.extend(e.episode_return for e in finished)
+            bar.update(state.total_steps() - bar.n)
+            if state.recent:
+                bar.set_postfix(recent_return=f"{np.mean(state.recent):+.3f}", refresh=False)
             outcomes = explorer.goal_outcomes() if not own_turn else None
             if writer is not None:
                 policy = ("pi_e" if own_turn else "pi_g") if pursuit else config.method
                 for k, e in enumerate(finished):
-                    writer.episode(total_steps() if pursuit else e.step, e.episode_return, e.episode_length, policy,
-                                   outcomes[k] if outcomes else None)
-                if iteration % _STATS_EVERY == 0:
+                    writer.episode(state.total_steps() if pursuit else e.step, e.episode_return, e.episode_length,
+                                   policy, outcomes[k] if outcomes else None)
+                if state.iteration % _STATS_EVERY == 0:
                     for name, learner in learners.items():
-                        writer.scalars(total_steps(), learner.last_stats, f"acer/{name}")
-                if total_steps() >= next_checkpoint:
-                    checkpoint(f"step_{total_steps():08d}.pt")
-                    next_checkpoint += config.checkpoint_interval
+                        writer.scalars(state.total_steps(), learner.last_stats, f"acer/{name}")
+                if state.total_steps() >= state.next_checkpoint:
+                    checkpoint(f"step_{state.total_steps():08d}.pt")
+                    state.next_checkpoint += config.checkpoint_interval
                     writer.flush()
+                    state.metrics_bytes = writer.tell()
+                    _save_state(out / "checkpoints" / "resume.pt", state)
         evaluate_now(config.final_eval_episodes)
+        finished_run = True
     finally:
         bar.close()
-        envs.close()
-        if pursuit:
-            exploit_envs.close()
+        state.close()
         if writer is not None:
             writer.close()
-            checkpoint("final.pt")
-            plot_learning_curve(read_metrics(out / "metrics.csv"), out / "learning_curve.png",
-                                f"{config.method} on {config.env}, seed {config.seed}")
+            if finished_run:  # only a finished run writes what reads as final
+                checkpoint("final.pt")
+                (out / "checkpoints" / "resume.pt").unlink(missing_ok=True)
+                plot_learning_curve(read_metrics(out / "metrics.csv"), out / "learning_curve.png",
+                                    f"{config.method} on {config.env}, seed {config.seed}")
     agents = {"reported": reported}
-    steps_by_policy = {config.method: collector.env_steps}
+    steps_by_policy = {config.method: state.collector.env_steps}
     if pursuit:
         agents["pi_g"] = explorer.learner
-        steps_by_policy = {"pi_g": collector.env_steps, "pi_e": exploit_collector.env_steps}
-    return TrainResult(config, episodes, evaluations, total_steps(), out, agents, steps_by_policy)
+        steps_by_policy = {"pi_g": state.collector.env_steps, "pi_e": state.exploit_collector.env_steps}
+    return TrainResult(config, state.episodes, state.evaluations, state.total_steps(), out, agents, steps_by_policy)
+
+
+def _layout_record(env: str) -> dict:
+    """A custom maze's layout text, stored in its checkpoints: ``evaluate`` then plays the
+    maze the policy was trained on, wherever it runs and whatever became of the file."""
+    if not env.startswith("maze:"):
+        return {}
+    return {"layout_text": Path(env[len("maze:"):]).read_text(encoding="utf-8")}

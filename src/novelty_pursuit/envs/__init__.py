@@ -6,6 +6,7 @@ Names the CLI accepts: the paper's mazes (``empty-room``, ``four-rooms``) and
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -95,7 +96,7 @@ def make_vector_env(env: str, num_envs: int, max_steps: int | None = None) -> Sy
     """
     layout, limit = resolve_maze(env, max_steps)
     return SyncVectorEnv(
-        [lambda: MazeEnv(layout, max_steps=limit) for _ in range(num_envs)],
+        [functools.partial(MazeEnv, layout, max_steps=limit)] * num_envs,  # picklable, for --resume
         autoreset_mode=AutoresetMode.SAME_STEP,
         copy=False,  # the collector copies each observation into its rollout before the next step
     )

@@ -25,6 +25,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.options import check, choice, number
 
 _EPS = 1e-6  # baselines ACER's eps inside logs and divisions
 RMSPROP_FORMS = ("tf1", "torch")
@@ -61,39 +62,41 @@ class TF1RMSprop(torch.optim.Optimizer):
 class ACERConfig:
     """ACER settings; Table 3 of the paper where it gives them, baselines' ACER otherwise."""
 
-    rollout_length: int = field(default=20, metadata={"help": "on-policy rollout length T (Table 3)"})
-    num_envs: int = field(default=4, metadata={"help": "parallel environments N (Table 3)"})
-    learning_rate: float = field(default=7e-4, metadata={"help": "RMSProp learning rate (Table 3)"})
-    lr_schedule: str = field(
-        default="linear", metadata={"help": "'linear' decay to 0 over the run, or 'constant' (Table 3)"}
-    )
-    gamma: float = field(default=0.95, metadata={"help": "discount factor (Table 3)"})
-    entropy_coef: float = field(default=0.01, metadata={
-        "help": "entropy bonus weight of pi_e and the baselines (Table 3 prints 0.10, which keeps them near "
-                "uniform under the mazes' -1/limit rewards: docs/training.md); pi_g has its own"})
-    q_coef: float = field(default=0.5, metadata={"help": "weight of the Q regression loss (baselines)"})
-    truncation_c: float = field(default=10.0, metadata={"help": "importance weight truncation c (baselines)"})
+    rollout_length: int = field(default=20, metadata=number("on-policy rollout length T (Table 3)", 1, 10**4))
+    num_envs: int = field(default=4, metadata=number("parallel environments N (Table 3)", 1, 1024))
+    learning_rate: float = field(default=7e-4, metadata=number("RMSProp learning rate (Table 3)", 0, None,
+                                                               lo_open=True))
+    lr_schedule: str = field(default="linear", metadata=choice(
+        "'linear' decay to 0 over the run, or 'constant' (Table 3)", ("linear", "constant")))
+    gamma: float = field(default=0.95, metadata=number("discount factor (Table 3)", 0, 1, hi_open=True))
+    entropy_coef: float = field(default=0.01, metadata=number(
+        "entropy bonus weight of pi_e and the baselines (Table 3 prints 0.10, which keeps them near "
+        "uniform under the mazes' -1/limit rewards: docs/training.md); pi_g has its own", 0))
+    q_coef: float = field(default=0.5, metadata=number("weight of the Q regression loss (baselines)", 0))
+    truncation_c: float = field(default=10.0, metadata=number(
+        "importance weight truncation c (baselines)", 0, None, lo_open=True))
     trust_region: bool = field(default=True, metadata={"help": "use the efficient trust-region update"})
-    trust_region_delta: float = field(default=1.0, metadata={"help": "trust-region bound delta (baselines)"})
-    average_decay: float = field(
-        default=0.99, metadata={"help": "Polyak decay of the average policy network (baselines)"}
-    )
-    replay_ratio: float = field(
-        default=4.0, metadata={"help": "mean number of replay updates per on-policy update, Poisson (baselines)"}
-    )
-    buffer_size: int = field(default=50_000, metadata={
-        "help": "replay capacity in transitions, all envs together (baselines' 50,000 counts per env: "
-                "200,000 at 4 envs; docs/acer.md)"})
-    replay_start: int = field(default=10_000, metadata={
-        "help": "transitions stored, all envs together, before replay updates begin (baselines' 10,000 counts "
-                "per env: 40,000 at 4 envs)"})
-    max_grad_norm: float = field(default=10.0, metadata={"help": "gradient norm clip (baselines)"})
-    rmsprop_alpha: float = field(default=0.99, metadata={"help": "RMSProp smoothing constant (baselines)"})
-    rmsprop_eps: float = field(default=1e-5, metadata={"help": "RMSProp epsilon (baselines)"})
-    rmsprop_form: str = field(default="torch", metadata={
-        "help": "'torch': torch.optim.RMSprop (mean square starts at 0, epsilon outside the root); 'tf1': "
-                "TensorFlow 1's, as baselines' ACER ran it (starts at 1, epsilon inside the root), which learns "
-                "too slowly on the mazes' small gradients (docs/acer.md)"})
+    trust_region_delta: float = field(default=1.0, metadata=number(
+        "trust-region bound delta (baselines)", 0, None, lo_open=True))
+    average_decay: float = field(default=0.99, metadata=number(
+        "Polyak decay of the average policy network (baselines)", 0, 1, hi_open=True))
+    replay_ratio: float = field(default=4.0, metadata=number(
+        "mean number of replay updates per on-policy update, Poisson (baselines)", 0, 1000))
+    buffer_size: int = field(default=50_000, metadata=number(
+        "replay capacity in transitions, all envs together (baselines' 50,000 counts per env: "
+        "200,000 at 4 envs; docs/acer.md)", 1, 10**7))
+    replay_start: int = field(default=10_000, metadata=number(
+        "transitions stored, all envs together, before replay updates begin (baselines' 10,000 counts "
+        "per env: 40,000 at 4 envs)", 0, 10**7))
+    max_grad_norm: float = field(default=10.0, metadata=number("gradient norm clip (baselines)", 0, None,
+                                                               lo_open=True))
+    rmsprop_alpha: float = field(default=0.99, metadata=number("RMSProp smoothing constant (baselines)", 0, 1,
+                                                               hi_open=True))
+    rmsprop_eps: float = field(default=1e-5, metadata=number("RMSProp epsilon (baselines)", 0, None, lo_open=True))
+    rmsprop_form: str = field(default="torch", metadata=choice(
+        "'torch': torch.optim.RMSprop (mean square starts at 0, epsilon outside the root); 'tf1': "
+        "TensorFlow 1's, as baselines' ACER ran it (starts at 1, epsilon inside the root), which learns "
+        "too slowly on the mazes' small gradients (docs/acer.md)", RMSPROP_FORMS))
     observe_direction: bool = field(
         default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
     )
@@ -109,21 +112,7 @@ class ACERConfig:
     )
 
     def validate(self) -> None:
-        positive = ("rollout_length", "num_envs", "learning_rate", "truncation_c", "trust_region_delta",
-                    "buffer_size", "max_grad_norm", "rmsprop_eps")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be positive, got {getattr(self, name)}")
-        for name in ("entropy_coef", "q_coef", "replay_ratio", "replay_start"):
-            if getattr(self, name) < 0:
-                raise NoveltyPursuitError(f"{name.replace('_', '-')} must be non-negative, got {getattr(self, name)}")
-        for name in ("gamma", "average_decay", "rmsprop_alpha"):
-            if not 0 <= getattr(self, name) < 1:
-                raise NoveltyPursuitError(f"{name.replace('_', '-')} must lie in [0, 1), got {getattr(self, name)}")
-        if self.rmsprop_form not in RMSPROP_FORMS:
-            raise NoveltyPursuitError(f"rmsprop-form must be one of {', '.join(RMSPROP_FORMS)}, got {self.rmsprop_form!r}")
-        if self.lr_schedule not in ("linear", "constant"):
-            raise NoveltyPursuitError(f"lr-schedule must be 'linear' or 'constant', got {self.lr_schedule!r}")
+        check(self)
         if self.buffer_size < self.rollout_length * self.num_envs:
             raise NoveltyPursuitError("buffer-size must hold at least one rollout (rollout-length x num-envs)")
 

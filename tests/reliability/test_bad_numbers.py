@@ -1,0 +1,53 @@
+"""Issue 10, rows 1-5: every numeric option is checked in one place (options.py)."""
+
+import dataclasses
+
+import pytest
+
+from novelty_pursuit.cli import main
+from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig
+from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.options import numeric_fields
+from novelty_pursuit.train import TrainConfig
+
+BAD = [
+    (("--seed", "-1"), "--seed must be in [0, 4294967295], got -1"),
+    (("--seed", "99999999999999999999999"), "--seed must be in [0, 4294967295]"),
+    (("--steps", "99999999999999999999999"), "--steps must be in [1, 1000000000000]"),
+    (("--learning-rate", "inf"), "--learning-rate must be a finite number, got inf"),
+    (("--entropy-coef", "nan"), "--entropy-coef must be a finite number, got nan"),
+    (("--rnd-learning-rate", "inf"), "--rnd-learning-rate must be a finite number"),
+    (("--bonus-coef", "inf"), "--bonus-coef must be a finite number"),
+    (("--temperature", "inf"), "--temperature must be a finite number"),
+    (("--temperature", "0"), "--temperature must be positive"),
+    (("--gamma", "1"), "--gamma must be in [0, 1)"),
+    (("--buffer-size", "100000000000"), "--buffer-size must be in [1, 10000000]"),
+]
+
+
+@pytest.mark.parametrize("command", ["train", "explore"])
+@pytest.mark.parametrize(("args", "message"), BAD)
+def test_bad_numbers_are_one_line_errors_and_write_nothing(tmp_path, capsys, command, args, message):
+    out = tmp_path / "out"
+    assert main([command, "--out", str(out), "--no-progress", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not out.exists()
+
+
+def test_evaluate_bad_seed(tmp_path, capsys):
+    assert main(["evaluate", "--checkpoint", str(tmp_path / "x.pt"), "--seed", "-1"]) == 2
+    assert "--seed must be in [0, 4294967295], got -1" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("cls", [TrainConfig, ExploreConfig, NoveltyPursuitConfig, ACERConfig])
+def test_every_numeric_option_declares_its_range(cls):
+    # a new option without a range fails here, so it cannot escape the checks
+    missing = [f.name for f, _ in numeric_fields(cls) if "range" not in f.metadata]
+    assert missing == []
+
+
+def test_defaults_pass_and_an_integer_field_refuses_a_fraction():
+    TrainConfig().validate()
+    with pytest.raises(Exception, match="--queue-size must be an integer"):
+        dataclasses.replace(NoveltyPursuitConfig(), queue_size=2.5).validate()
