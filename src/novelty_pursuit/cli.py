@@ -19,6 +19,10 @@ from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.train import TrainConfig
 
 
+FORCE_HELP = ("write into a folder that holds other files, and replace finished runs of other settings "
+              "(only reproduce's own files are replaced)")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line (argparse prints the usage block too)."""
 
@@ -105,6 +109,7 @@ def _build_parser() -> argparse.ArgumentParser:
     table1.add_argument("--methods", default=",".join(EXPLORE_METHODS),
                         help="comma-separated variants to run (default: all six)")
     table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    table1.add_argument("--force", action="store_true", help=FORCE_HELP)
     _add_dataclass_options(table1.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
 
     fig7 = targets.add_parser(
@@ -119,6 +124,7 @@ def _build_parser() -> argparse.ArgumentParser:
     fig7.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
     fig7.add_argument("--out", default="runs/fig7", help="output folder (default: runs/fig7)")
     fig7.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    fig7.add_argument("--force", action="store_true", help=FORCE_HELP)
 
     fig3 = targets.add_parser(
         "fig3", help="Figure 3: HER, shaping, distance and sparse goal rewards (pi_e's curves)",
@@ -136,6 +142,7 @@ def _build_parser() -> argparse.ArgumentParser:
         target.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
         target.add_argument("--out", default=default_out, help=f"output folder (default: {default_out})")
         target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+        target.add_argument("--force", action="store_true", help=FORCE_HELP)
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
     fig4.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
                       help="comma-separated methods to train (default: all three)")
@@ -225,7 +232,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
     from novelty_pursuit import reproduce as rp
 
     common = {"seeds": args.seeds, "steps": args.steps, "workers": args.workers, "env": args.env,
-              "progress": not args.no_progress}
+              "progress": not args.no_progress, "force": args.force}
     if args.target == "fig7":
         numbers = rp.reproduce_table1(args.out, methods=("random",), figure7_only=True, **common)
         print(rp.format_figure7(numbers))
@@ -264,7 +271,10 @@ def _cmd_plot(args: argparse.Namespace) -> None:
     if not out.parent.is_dir():
         raise NoveltyPursuitError(f"folder {out.parent} does not exist")
     curves = grouped_curves(args.runs, args.group_by)
-    plot_grouped_curves(curves, out, args.title)
+    try:
+        plot_grouped_curves(curves, out, args.title)
+    except OSError as exc:
+        raise NoveltyPursuitError(f"cannot write {out}: {exc.strerror or exc}") from None
     for label, c in curves.items():
         print(f"{label}: {len(c['runs'])} runs, final evaluation return {c['mean'][-1]:+.3f} ± {c['std'][-1]:.3f}")
     print(f"written: {out}, {out.with_suffix('.csv')}")
@@ -278,7 +288,7 @@ def _cmd_envs(args: argparse.Namespace) -> None:
         print(f"{row['name']:<12} {row['gym_id']:<30} {row['size']:<6} {row['reachable_cells']:>5} "
               f"{row['max_steps']:>9} {row['max_entropy']:>11.3f}  {row['summary']}")
     print("maze:PATH    NoveltyPursuit/Maze-v0         any ASCII layout file ('#' wall, '.' floor, 'S' start, "
-          "'G' exit); --max-episode-steps, default 500")
+          "'G' exit); step limit by its size (docs/environments.md)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -39,7 +39,7 @@ from novelty_pursuit.networks import GOAL_INPUTS, build_model
 from novelty_pursuit.novelty import RND, RND_INPUTS, RunningMeanStd, VisitCounts
 from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
 from novelty_pursuit.planner import ShortestPathPlanner
-from novelty_pursuit.run_dir import prepare_out_dir, write_json
+from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 from novelty_pursuit.version import __version__
 
 EXPLORE_METHODS = (
@@ -477,7 +477,16 @@ def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: boo
     and ``visits.png`` (Figure 7's heatmap).
     """
     config = config.resolved()
-    out = prepare_out_dir(out_dir, force, EXPLORE_ARTIFACTS) if out_dir is not None else None
+    lock = RunLock(Path(out_dir)) if out_dir is not None else None
+    out = prepare_out_dir(out_dir, force, EXPLORE_ARTIFACTS, lock=lock) if out_dir is not None else None
+    try:
+        return _explore(config, out, progress)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> ExplorationResult:
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
     act_rng = np.random.default_rng([config.seed, 1])

@@ -71,12 +71,16 @@ def grouped_curves(run_dirs, group_by: str = "method") -> dict[str, dict]:
     from novelty_pursuit.run_dir import evaluation_curve, read_metrics
 
     groups: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
-    for run in map(Path, run_dirs):
+    for run in dict.fromkeys(Path(r).resolve() for r in run_dirs):  # a folder named twice is one run
+        for name in ("config.json", "metrics.csv"):
+            if not (run / name).is_file():
+                raise NoveltyPursuitError(f"{run} is not a training run folder: it has no {name}")
         try:
             config = json.loads((run / "config.json").read_text())
             steps, means = evaluation_curve(read_metrics(run / "metrics.csv"))
         except (OSError, ValueError, KeyError) as exc:
-            raise NoveltyPursuitError(f"{run} is not a finished training run folder ({type(exc).__name__})") from None
+            raise NoveltyPursuitError(f"{run} holds an unreadable config.json or metrics.csv "
+                                      f"({type(exc).__name__})") from None
         if not steps.size:
             raise NoveltyPursuitError(f"{run} has no evaluation rows in metrics.csv")
         groups.setdefault(run_label(config, group_by), []).append((steps, means))

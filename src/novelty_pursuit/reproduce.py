@@ -11,16 +11,18 @@ import dataclasses
 import json
 import math
 import os
+import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
 from tqdm.auto import tqdm
 
-from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, explore
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap
+from novelty_pursuit.options import check_number
 from novelty_pursuit.run_dir import write_json
 from novelty_pursuit.version import __version__
 
@@ -43,7 +45,11 @@ def _run_explore(config_dict: dict, run_dir: str) -> dict:
 def _run_train(config_dict: dict, run_dir: str) -> dict:
     from novelty_pursuit.train import TrainConfig, train
 
-    result = train(TrainConfig.from_dict(config_dict), run_dir, force=True, progress=False)
+    config = TrainConfig.from_dict(config_dict)
+    try:  # a run interrupted after a checkpoint continues from it
+        result = train(config, run_dir, progress=False, resume=True)
+    except NoveltyPursuitError:
+        result = train(config, run_dir, force=True, progress=False)
     final = result.evaluations[-1]
     summary = {"method": result.config.method, "seed": result.config.seed, "steps": result.steps,
                "final_return": final.mean, "final_return_ci": list(final.interval),
@@ -53,68 +59,124 @@ def _run_train(config_dict: dict, run_dir: str) -> dict:
     return summary
 
 
-def _finished(run_dir: Path, config, marker: str) -> dict | None:
-    """The summary of a finished run with the same settings, written by this version, else None."""
+# Written into every reproduction folder: a folder with files but without it is the user's,
+# and reproduce writes into it only with --force.
+MARKER = "reproduction.json"
+
+
+def _saved_settings(run_dir: Path, marker: str) -> tuple[dict, dict] | None:
+    """(config, summary) of a finished run folder, or None if unfinished or unreadable."""
     try:
-        summary = json.loads((run_dir / marker).read_text())
-        saved = json.loads((run_dir / "config.json").read_text())
+        return json.loads((run_dir / "config.json").read_text()), json.loads((run_dir / marker).read_text())
     except (OSError, ValueError):
         return None
-    if saved.get("version") != __version__:  # numbers change between versions
+
+
+def _finished(run_dir: Path, config, marker: str) -> dict | None:
+    """The summary of a finished run with the same settings, written by this version, else None."""
+    saved = _saved_settings(run_dir, marker)
+    if saved is None or saved[0].get("version") != __version__:  # numbers change between versions
         return None
     wanted = json.loads(json.dumps(config.resolved().to_dict()))
-    return summary if saved == wanted else None
+    return saved[1] if saved[0] == wanted else None
 
 
-def _prepare(out: Path) -> None:
+def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
+    """The first setting in which two configs differ, as 'name saved -> wanted'."""
+    for key in sorted(set(saved) | set(wanted)):
+        a, b = saved.get(key), wanted.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            found = _difference(a, b, f"{prefix}{key}.")
+            if found:
+                return found
+        elif a != b:
+            return f"{prefix}{key} {a} (wanted {b})"
+    return ""
+
+
+def _prepare(out: Path, force: bool) -> None:
+    """Accept ``out`` if new, empty or a reproduction folder (``MARKER``); a folder holding
+    other files needs ``force`` (then only reproduce's own files in it are replaced)."""
     if out.exists() and not out.is_dir():
         raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
+    if out.is_dir() and not (out / MARKER).exists() and any(out.iterdir()) and not force:
+        raise NoveltyPursuitError(f"output folder {out} holds files that reproduce did not write; pass --force to "
+                                  "write into it (only reproduce's own tables, figures and runs get replaced)")
     try:
         (out / "runs").mkdir(parents=True, exist_ok=True)
+        if not (out / MARKER).exists():
+            write_json(out / MARKER, {"format": "novelty-pursuit-reproduction", "version": __version__})
     except OSError as exc:
         raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
 
 
+def _ignore_sigint() -> None:
+    # Workers leave Ctrl-C to the driver, which cancels the grid (run_all).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
-            slow_first=lambda key: 0) -> dict:
+            slow_first=lambda key: 0, force: bool = False) -> dict:
     """Run ``configs`` ({(label, seed): config}) in worker processes, reusing finished run
-    folders ``out/runs/LABEL/seed-S``; returns {(label, seed): summary}."""
-    if workers is not None and workers <= 0:
-        raise NoveltyPursuitError(f"workers must be positive, got {workers}")
-    _prepare(out)
+    folders ``out/runs/LABEL/seed-S``; returns {(label, seed): summary}.
+
+    A finished run of other settings in a run's folder is refused unless ``force``. Ctrl-C
+    cancels the queued runs, stops those in progress (they keep no result file, so they read
+    as unfinished and run again next time) and raises ``NoveltyPursuitInterrupted``."""
+    if workers is not None:
+        check_number("workers", workers, 1, 1024, integer=True)
+    _prepare(out, force)
     summaries, todo = {}, []
     for key, config in configs.items():
         run_dir = out / "runs" / key[0] / f"seed-{key[1]}"
         done = _finished(run_dir, config, marker)
         if done is not None:
             summaries[key] = done
-        else:
-            todo.append((key, config, run_dir))
+            continue
+        saved = _saved_settings(run_dir, marker)
+        if saved is not None and not force:
+            wanted = json.loads(json.dumps(config.resolved().to_dict()))
+            raise NoveltyPursuitError(
+                f"{run_dir} holds a finished run of other settings ({_difference(saved[0], wanted)}); pass --force "
+                "to replace such runs, or choose another --out")
+        todo.append((key, config, run_dir))
     todo.sort(key=lambda item: slow_first(item[0]))  # the pool finishes together
     workers = workers or max(1, min(len(todo), os.cpu_count() or 1))
     bar = tqdm(total=len(configs), initial=len(summaries), unit="run", disable=not progress, desc=desc)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint) if todo else None
     try:
-        if todo:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = {pool.submit(runner, c.to_dict(), str(d)): key for key, c, d in todo}
-                for future in as_completed(futures):
-                    summaries[futures[future]] = future.result()
-                    bar.update(1)
+        if pool is not None:
+            futures = {pool.submit(runner, c.to_dict(), str(d)): key for key, c, d in todo}
+            for future in as_completed(futures):
+                summaries[futures[future]] = future.result()
+                bar.update(1)
+    except KeyboardInterrupt:
+        workers_now = list((pool._processes or {}).values())  # shutdown forgets them
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in workers_now:  # runs in progress stop now
+            process.terminate()
+        for process in workers_now:
+            process.join(10)
+        kept = len(summaries)
+        raise NoveltyPursuitInterrupted(
+            f"interrupted; kept {kept} finished run(s) of {len(configs)} in {out / 'runs'}; the other "
+            f"{len(configs) - kept} are unfinished and run again when the same command is given") from None
     finally:
         bar.close()
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     return summaries
 
 
 def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                      env: str = "empty-room", base: ExploreConfig | None = None,
                      methods: tuple[str, ...] = EXPLORE_METHODS, progress: bool = True,
-                     acer: ACERConfig | None = None, figure7_only: bool = False):
+                     acer: ACERConfig | None = None, figure7_only: bool = False, force: bool = False):
     """Run every variant for ``seeds`` seeds (reusing finished runs) and write
     ``table1.csv``, ``table1.md`` and ``figure7.png`` into ``out_dir``. Returns the rows.
     ``acer`` replaces ``base``'s ACER settings. ``figure7_only``: write Figure 7 from the
     random runs alone and return its numbers (``reproduce fig7``)."""
-    if seeds <= 0:
-        raise NoveltyPursuitError(f"seeds must be positive, got {seeds}")
+    check_number("seeds", seeds, 1, 1000, integer=True)
     base = base or ExploreConfig()
     if acer is not None:
         base = dataclasses.replace(base, acer=acer)
@@ -127,7 +189,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
             configs[(method, seed)] = config
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
     summaries = run_all(out, configs, _run_explore, "result.json", workers, progress, "table1",
-                        slow_first=lambda key: key[0] in fast)
+                        slow_first=lambda key: key[0] in fast, force=force)
     randoms = [out / "runs" / "random" / f"seed-{s}" for s in range(seeds)]
     numbers = figure7(randoms, out / "figure7.png") if "random" in methods else None
     if figure7_only:
@@ -218,8 +280,7 @@ def format_figure7(numbers: dict) -> str:
 
 
 def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, acer: ACERConfig | None) -> dict:
-    if seeds <= 0:
-        raise NoveltyPursuitError(f"seeds must be positive, got {seeds}")
+    check_number("seeds", seeds, 1, 1000, integer=True)
     configs = {}
     for label, config in labels_and_configs:
         for seed in range(seeds):
@@ -231,7 +292,7 @@ def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, 
 
 def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                    env: str = "empty-room", goal_rewards: tuple[str, ...] = ("her", "shaping", "distance", "sparse"),
-                   progress: bool = True, acer: ACERConfig | None = None) -> list[dict]:
+                   progress: bool = True, acer: ACERConfig | None = None, force: bool = False) -> list[dict]:
     """Figure 3: novelty-pursuit's pi_e on Empty Room with each way of training pi_g; ``acer``
     replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.exploration import NoveltyPursuitConfig
@@ -242,7 +303,7 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
     configs = _train_configs(env, [(g, TrainConfig(method="novelty-pursuit",
                                                    pursuit=NoveltyPursuitConfig(goal_reward=g)))
                                    for g in goal_rewards], seeds, steps, acer)
-    summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig3")
+    summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig3", force=force)
     curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "goal_reward")
     plot_grouped_curves(curves, out / "figure3.png", f"Figure 3: training pi_g on {env} (pi_e evaluated)")
     return write_final_returns(summaries, out / "figure3_final.csv")
@@ -250,7 +311,7 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
 
 def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
                    workers: int | None = None, methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"),
-                   progress: bool = True, acer: ACERConfig | None = None) -> list[dict]:
+                   progress: bool = True, acer: ACERConfig | None = None, force: bool = False) -> list[dict]:
     """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
     replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
@@ -259,7 +320,7 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     out = Path(out_dir)
     configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
-                        slow_first=lambda key: key[0] != "novelty-pursuit")
+                        slow_first=lambda key: key[0] != "novelty-pursuit", force=force)
     peers = _peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
     for run_dir, summary in peers.items():
         summaries[(f"{summary['method']} (peer)", summary["seed"])] = summary

@@ -1,0 +1,191 @@
+"""Issue 10, rows 6-15: output folders, interruptions, concurrent runs, resuming a run."""
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from novelty_pursuit.checkpoint import load_checkpoint
+from novelty_pursuit.cli import main
+from novelty_pursuit.evaluate import evaluate, load_policy
+from novelty_pursuit.run_dir import LOCK, RunLock
+
+TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "--eval-interval", "80",
+        "--no-progress")
+ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
+
+
+def cli(*args, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "novelty_pursuit.cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=ENV, **kwargs)
+
+
+def one_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+@pytest.fixture
+def run(tmp_path, corridor):
+    out = tmp_path / "run"
+    assert main(["train", "--env", corridor, "--out", str(out), *TINY]) == 0
+    return out
+
+
+def test_plot_to_an_unwritable_place_is_one_line(run, capsys):
+    assert main(["plot", str(run), "--out", "/proc/x.png"]) == 2
+    assert "cannot write /proc/x.png" in one_line(capsys)
+
+
+def test_plot_names_a_folder_without_config_and_counts_a_folder_once(run, tmp_path, capsys):
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    (bare / "metrics.csv").write_text((run / "metrics.csv").read_text())
+    assert main(["plot", str(bare), "--out", str(tmp_path / "a.png")]) == 2
+    assert "has no config.json" in one_line(capsys)
+    assert main(["plot", str(run), str(run), "--out", str(tmp_path / "b.png")]) == 0
+    assert "1 runs" in capsys.readouterr().out
+
+
+def test_reproduce_refuses_a_folder_of_the_users_files(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "table1.csv").write_text("my numbers\n")
+    (out / "figure7.png").write_bytes(b"my picture")
+    args = ["reproduce", "table1", "--seeds", "1", "--steps", "160", "--methods", "random", "--workers", "1",
+            "--no-progress", "--out", str(out)]
+    assert main(args) == 2
+    assert "pass --force" in one_line(capsys)
+    assert (out / "table1.csv").read_text() == "my numbers\n" and sorted(p.name for p in out.iterdir()) == [
+        "figure7.png", "table1.csv"]
+    assert main([*args, "--force"]) == 0
+    assert (out / "table1.csv").read_text() != "my numbers\n"
+
+
+def test_reproduce_refuses_to_replace_finished_runs_of_other_settings(tmp_path, capsys):
+    out = tmp_path / "r"
+    args = ["reproduce", "table1", "--seeds", "1", "--methods", "random", "--workers", "1", "--no-progress",
+            "--out", str(out)]
+    assert main([*args, "--steps", "160"]) == 0
+    before = (out / "runs" / "random" / "seed-0" / "result.json").read_text()
+    capsys.readouterr()
+    assert main([*args, "--steps", "240"]) == 2
+    line = one_line(capsys)
+    assert "finished run of other settings" in line and "steps 160 (wanted 240)" in line
+    assert (out / "runs" / "random" / "seed-0" / "result.json").read_text() == before
+    assert main([*args, "--steps", "240", "--force"]) == 0
+    assert json.loads((out / "runs" / "random" / "seed-0" / "result.json").read_text())["steps"] == 240
+
+
+def test_ctrl_c_stops_a_reproduction_promptly_and_keeps_nothing_half_done(tmp_path):
+    out = tmp_path / "grid"
+    proc = cli("reproduce", "table1", "--seeds", "4", "--methods", "novelty-pursuit", "--steps", "200000",
+               "--workers", "1", "--no-progress", "--out", str(out), start_new_session=True)
+    deadline = time.time() + 120
+    while not list(out.glob("runs/*/seed-*/.lock")) and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
+    start = time.time()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and time.time() - start < 30
+    assert err.strip().splitlines()[-1].startswith("novelty-pursuit: interrupted; kept 0 finished run(s) of 4")
+    assert not list(out.glob("runs/*/seed-*/result.json"))  # nothing reads as finished
+    assert len(list(out.glob("runs/*/seed-*"))) <= 1  # the queued runs never started
+
+
+def test_ctrl_c_during_train_leaves_no_final_checkpoint(tmp_path, corridor, capsys):
+    out = tmp_path / "t"
+    proc = cli("train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "200000",
+               "--checkpoint-interval", "480", "--no-progress", "--out", str(out), start_new_session=True)
+    deadline = time.time() + 120
+    while not (out / "checkpoints" / "resume.pt").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "train --resume --out" in err.strip().splitlines()[-1]
+    assert not (out / "checkpoints" / "final.pt").exists() and (out / "checkpoints" / "resume.pt").exists()
+    assert main(["evaluate", "--checkpoint", str(out)]) == 2
+    assert "is a folder, not a checkpoint" in one_line(capsys)
+
+
+def test_one_writer_per_folder_and_a_stale_lock_is_taken_over(tmp_path, corridor, capsys):
+    out = tmp_path / "busy"
+    out.mkdir()
+    with RunLock(out):  # a live process (this one) holds it
+        assert main(["train", "--env", corridor, "--out", str(out), *TINY]) == 2
+        assert "is in use by process" in one_line(capsys)
+        assert main(["explore", "--env", corridor, "--out", str(out), *TINY[:4], "--no-progress"]) == 2
+        assert "is in use by process" in one_line(capsys)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (out / LOCK).write_text(json.dumps({"pid": dead.pid, "host": os.uname().nodename}))
+    assert main(["train", "--env", corridor, "--out", str(out), *TINY]) == 0  # a crashed run's lock
+    assert not (out / LOCK).exists() and (out / "checkpoints" / "final.pt").exists()
+
+
+def test_force_replaces_only_what_a_run_writes(run, corridor):
+    mine = run / "checkpoints" / "my_model.pt"
+    mine.write_bytes(b"mine")
+    (run / "notes.txt").write_text("keep")
+    assert main(["train", "--env", corridor, "--out", str(run), "--force", *TINY]) == 0
+    assert mine.read_bytes() == b"mine" and (run / "notes.txt").read_text() == "keep"
+
+
+def test_a_checkpoint_evaluates_the_maze_it_was_trained_on(tmp_path, monkeypatch):
+    layout = tmp_path / "maze.txt"
+    layout.write_text("#######\n#S...G#\n#######\n")
+    out = tmp_path / "run"
+    assert main(["train", "--env", f"maze:{layout}", "--out", str(out), *TINY]) == 0
+    before = evaluate(out / "checkpoints" / "final.pt", episodes=3, seed=2)
+    layout.write_text("###########\n#S.......G#\n###########\n")  # the file changes afterwards
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    after = evaluate(out / "checkpoints" / "final.pt", episodes=3, seed=2)
+    assert after.returns == before.returns
+    assert load_policy(out / "checkpoints" / "final.pt")[3].layout.walls.shape == (3, 7)
+    layout.unlink()
+    assert evaluate(out, episodes=3, seed=2).returns == before.returns  # a run folder names its final.pt
+
+
+def _fingerprint(out: Path) -> tuple[str, bytes]:
+    state = load_checkpoint(out / "checkpoints" / "final.pt")
+    digest = hashlib.sha256()
+    for key in ("model", "pi_g_model"):
+        for _, tensor in sorted(state[key].items()):
+            digest.update(tensor.numpy().tobytes())
+    return digest.hexdigest(), (out / "metrics.csv").read_bytes()
+
+
+def test_a_run_killed_at_half_its_steps_resumes_bit_identical(tmp_path, corridor):
+    args = ("train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "4000", "--checkpoint-interval",
+            "960", "--eval-interval", "1000", "--no-progress")
+    whole, halted = tmp_path / "whole", tmp_path / "halted"
+    assert cli(*args, "--out", str(whole)).wait(timeout=300) == 0
+    proc = cli(*args, "--out", str(halted))
+    deadline = time.time() + 300
+    while not (halted / "checkpoints" / "step_00001920.pt").exists() and time.time() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)  # no handler runs: what a crash or an OOM kill does
+    proc.wait()
+    assert not (halted / "checkpoints" / "final.pt").exists()
+    resumed = cli("train", "--resume", "--out", str(halted), "--no-progress")
+    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
+    assert _fingerprint(halted) == _fingerprint(whole)
+    assert not (halted / "checkpoints" / "resume.pt").exists()
+
+
+def test_resume_refuses_other_settings_and_a_finished_run(run, capsys):
+    assert main(["train", "--resume", "--out", str(run), "--steps", "999"]) == 2
+    assert "drop --steps" in one_line(capsys)
+    assert main(["train", "--resume", "--out", str(run)]) == 2
+    assert "has finished" in one_line(capsys)
