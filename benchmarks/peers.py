@@ -126,9 +126,13 @@ def main() -> int:
     parser.add_argument("--eval-interval", type=int, default=10_000)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", required=True, help="the reproduce fig4 output folder to add the peers to")
+    parser.add_argument("--force", action="store_true", help="write into a folder that holds other files")
     args = parser.parse_args()
     try:
         resolve_maze(args.env)
+        from novelty_pursuit.reproduce import _prepare
+
+        _prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects
         algos = [a for a in args.algos.split(",") if a]
         if any(a not in ALGOS for a in algos) or args.seeds <= 0 or args.workers <= 0:
             raise NoveltyPursuitError(f"algos must be among {', '.join(ALGOS)}; seeds and workers positive")

@@ -23,7 +23,7 @@ from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, explore
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap
 from novelty_pursuit.options import check_number
-from novelty_pursuit.run_dir import write_json
+from novelty_pursuit.run_dir import RunLock, write_json
 from novelty_pursuit.version import __version__
 
 # Table 1 of the paper: Empty Room, 5 seeds, mean and standard deviation.
@@ -94,12 +94,26 @@ def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
     return ""
 
 
+# What reproduce writes at the top of its folder (besides MARKER).
+_OUTPUTS = {"runs", "table1.csv", "table1.md", "table1.json", "figure7.png", "figure7.csv", "figure3.png",
+            "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv", ".lock"}
+
+
+def _is_reproduction(out: Path) -> bool:
+    """Written by reproduce: it has ``MARKER``, or (folders of 0.3.0 and before) its runs
+    folder and nothing but reproduce's outputs."""
+    if (out / MARKER).exists():
+        return True
+    names = {p.name for p in out.iterdir()}
+    return "runs" in names and names <= _OUTPUTS
+
+
 def _prepare(out: Path, force: bool) -> None:
     """Accept ``out`` if new, empty or a reproduction folder (``MARKER``); a folder holding
     other files needs ``force`` (then only reproduce's own files in it are replaced)."""
     if out.exists() and not out.is_dir():
         raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
-    if out.is_dir() and not (out / MARKER).exists() and any(out.iterdir()) and not force:
+    if out.is_dir() and not _is_reproduction(out) and any(out.iterdir()) and not force:
         raise NoveltyPursuitError(f"output folder {out} holds files that reproduce did not write; pass --force to "
                                   "write into it (only reproduce's own tables, figures and runs get replaced)")
     try:
@@ -126,6 +140,12 @@ def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, 
     if workers is not None:
         check_number("workers", workers, 1, 1024, integer=True)
     _prepare(out, force)
+    with RunLock(out):  # one reproduction per folder at a time
+        return _run_all(out, configs, runner, marker, workers, progress, desc, slow_first, force)
+
+
+def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
+             slow_first, force: bool) -> dict:
     summaries, todo = {}, []
     for key, config in configs.items():
         run_dir = out / "runs" / key[0] / f"seed-{key[1]}"

@@ -29,8 +29,10 @@ def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
     assert [r["entropy_mean"] for r in again] == [r["entropy_mean"] for r in rows]  # same seeds, same numbers
     assert [r["entropy_std"] for r in again] == [r["entropy_std"] for r in rows]
 
-    # different settings are not mistaken for finished runs
-    reproduce_table1(out, seeds=1, steps=400, workers=2, env=corridor, progress=False)
+    # different settings are not mistaken for finished runs, nor replaced without force
+    with pytest.raises(NoveltyPursuitError, match="other settings"):
+        reproduce_table1(out, seeds=1, steps=400, workers=2, env=corridor, progress=False)
+    reproduce_table1(out, seeds=1, steps=400, workers=2, env=corridor, progress=False, force=True)
     assert json.loads((out / "runs" / "random" / "seed-0" / "result.json").read_text())["steps"] == 400
 
 
@@ -59,13 +61,13 @@ def test_explore_cli_json(capsys, corridor):
     (("--method", "greedy"), "unknown method"),
     (("--goal-reward", "magic"), "unknown goal reward"),
     (("--temperature", "0"), "temperature must be positive"),
-    (("--queue-size", "-1"), "queue-size must be positive"),
-    (("--steps", "0"), "steps must be positive"),
+    (("--queue-size", "-1"), "--queue-size must be in [1,"),
+    (("--steps", "0"), "--steps must be in [1,"),
     (("--goal-distance", "manhattan"), "unknown goal distance"),
     (("--goal-input", "sideways"), "unknown goal input"),
     (("--rnd-inputs", "pixels"), "unknown rnd inputs"),
     (("--goal-entropy-coef", "-1"), "goal-entropy-coef must be non-negative"),
-    (("--rmsprop-form", "adam"), "rmsprop-form must be one of"),
+    (("--rmsprop-form", "adam"), "unknown rmsprop form"),
 ])
 def test_explore_cli_bad_input(capsys, args, words):
     assert main(["explore", "--no-progress", *args]) == 2
@@ -82,7 +84,7 @@ def test_explore_cli_refuses_a_non_empty_out(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("version", [None, "0.2.0"])
-def test_a_run_written_by_another_version_is_run_again(tmp_path, corridor, version):
+def test_a_run_written_by_another_version_is_not_reused(tmp_path, corridor, version):
     from novelty_pursuit import __version__
 
     out, run = tmp_path / "t1", tmp_path / "t1" / "runs" / "random" / "seed-0"
@@ -98,7 +100,9 @@ def test_a_run_written_by_another_version_is_run_again(tmp_path, corridor, versi
     else:
         saved["version"] = version
     (run / "config.json").write_text(json.dumps(saved))
-    reproduce_table1(out, **kwargs)
+    with pytest.raises(NoveltyPursuitError, match="other settings .*version"):
+        reproduce_table1(out, **kwargs)  # never taken as current, never replaced unasked
+    reproduce_table1(out, **kwargs, force=True)
     assert (run / "result.json").stat().st_mtime_ns != stamp
     assert json.loads((run / "config.json").read_text())["version"] == __version__
 
