@@ -182,9 +182,10 @@ def _cmd_train(args: argparse.Namespace) -> None:
     wall = time.perf_counter() - start
     reached = sum(e.episode_return > 0 for e in result.episodes)
     final = result.evaluations[-1]
+    resumed = f", resumed at step {result.resumed_at}" if result.resumed_at else ""
     print(f"{result.config.method} on {result.config.env}: {result.steps} steps (episodes of at most "
-          f"{result.config.max_episode_steps}) in {wall:.0f} s "
-          f"({result.steps / wall:.0f} steps/s); reported policy: {len(result.episodes)} training episodes, "
+          f"{result.config.max_episode_steps}{resumed}) in {wall:.0f} s "
+          f"({(result.steps - result.resumed_at) / wall:.0f} steps/s); reported policy: {len(result.episodes)} training episodes, "
           f"{reached} reached the exit, mean return of the last 20 {result.final_return():+.3f}; "
           f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
           f"over {len(final.returns)} episodes "

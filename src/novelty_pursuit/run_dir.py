@@ -103,20 +103,27 @@ def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str,
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise NoveltyPursuitError(f"output path {path} exists and is not a folder")
-    if path.is_dir() and not force and any(p.name != LOCK for p in path.iterdir()):
-        raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
+    existed = path.is_dir()
+    if existed and lock is not None:
+        lock.acquire()  # a folder in use is refused as such, before its contents are looked at
     try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write-test"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise NoveltyPursuitError(f"cannot write to output folder {path}: {exc.strerror or exc}") from None
-    if lock is not None:
-        lock.acquire()
-        if not force and any(p.name != LOCK for p in path.iterdir()):  # another run got in first
-            lock.release()
+        if existed and not force and any(p.name != LOCK for p in path.iterdir()):
             raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+            probe = path / ".write-test"
+            probe.write_bytes(b"")
+            probe.unlink()
+        except OSError as exc:
+            raise NoveltyPursuitError(f"cannot write to output folder {path}: {exc.strerror or exc}") from None
+        if not existed and lock is not None:
+            lock.acquire()
+            if not force and any(p.name != LOCK for p in path.iterdir()):  # another run got in first
+                raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
+    except NoveltyPursuitError:
+        if lock is not None:
+            lock.release()
+        raise
     if force:
         for target in _ours(path, artifacts):
             if target.is_dir():

@@ -111,6 +111,7 @@ class TrainResult:
     out_dir: Path | None
     agents: dict[str, ReplayACER]  # "reported" and, for novelty-pursuit, "pi_g"
     steps_by_policy: dict[str, int]
+    resumed_at: int = 0  # the step a resumed run continued from (0: it ran from the start)
 
     def final_return(self, last: int = 20) -> float:
         """Mean return of the reported policy's last ``last`` training episodes."""
@@ -278,6 +279,7 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
         torch.set_rng_state(state.torch_rng)
     else:
         state = _State(config)
+    resumed_at = state.total_steps()
     explorer, pursuit, reported = state.explorer, state.pursuit, state.reported
     evaluator = Evaluator(config)
     learners = {"pi_e": state.pi_e, "pi_g": explorer.learner} if pursuit else {config.method: reported}
@@ -357,7 +359,8 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
     if pursuit:
         agents["pi_g"] = explorer.learner
         steps_by_policy = {"pi_g": state.collector.env_steps, "pi_e": state.exploit_collector.env_steps}
-    return TrainResult(config, state.episodes, state.evaluations, state.total_steps(), out, agents, steps_by_policy)
+    return TrainResult(config, state.episodes, state.evaluations, state.total_steps(), out, agents, steps_by_policy,
+                       resumed_at)
 
 
 def _layout_record(env: str) -> dict:
