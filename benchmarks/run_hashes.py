@@ -5,8 +5,10 @@
     .venv/bin/python benchmarks/run_hashes.py [--acting-onednn] | diff before.txt -
 
 Each line hashes one run's training episodes, evaluations and final network parameters
-(vanilla with replay off, ACER, bonus, novelty-pursuit), or an explore run's visit counts
-and goal successes. Bit-level, so compare on one machine only. ``--acting-onednn`` runs
+(vanilla with replay off, ACER, bonus, novelty-pursuit with shaping and with HER, one on a
+custom layout, and one killed after a checkpoint and resumed), or an explore run's visit
+counts, goal successes and the queue's contents (novelty-pursuit, the planning oracle, the
+counts oracle, both oracles). ``--quick`` keeps to the first six lines (0.3.0's set). Bit-level, so compare on one machine only. ``--acting-onednn`` runs
 0.1.0's acting path: its hashes equal those of 0.1.0 itself (run this script with
 ``PYTHONPATH`` pointing at a 0.1.0 checkout's ``src`` to see).
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import os
+from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
@@ -46,6 +49,7 @@ def digest(*objs) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--acting-onednn", action="store_true", help="0.1.0's acting path")
+    parser.add_argument("--quick", action="store_true", help="only the lines 0.3.0's script printed")
     args = parser.parse_args()
 
     from novelty_pursuit.exploration import ExploreConfig, explore
@@ -75,6 +79,60 @@ def main() -> None:
     for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle"):
         r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)
         print("explore", method, digest(r.visits, r.goal_attempts, r.goal_successes))
+    if args.quick:
+        return
+    from novelty_pursuit.exploration import NoveltyPursuitConfig
+
+    layouts = Path(__file__).resolve().parents[1] / "src" / "novelty_pursuit" / "envs" / "layouts"
+    more = {
+        "novelty-pursuit her": TrainConfig(method="novelty-pursuit", steps=16000, seed=2, eval_interval=8000,
+                                           eval_episodes=2, acer=acer(replay_start=4000),
+                                           pursuit=NoveltyPursuitConfig(goal_reward="her")),
+        "novelty-pursuit comb": TrainConfig(env=f"maze:{layouts / 'comb.txt'}", method="novelty-pursuit",
+                                            steps=12000, seed=4, eval_interval=6000, eval_episodes=2,
+                                            acer=acer(replay_start=4000)),
+    }
+    for name, config in more.items():
+        r = train(config, progress=False)
+        print(name, digest([(e.step, e.env_index, e.episode_return, e.episode_length) for e in r.episodes],
+                           [(v.step, v.returns) for v in r.evaluations],
+                           {k: a.acer.model.state_dict() for k, a in r.agents.items()}))
+    for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "novelty-pursuit-counts-oracle",
+                   "novelty-pursuit-oracles"):
+        r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)
+        print("explore queue", method, digest(r.visits, r.queue_goals, r.queue_errors))
+    whole, resumed = resumed_run()
+    print("novelty-pursuit uninterrupted", whole)
+    print("novelty-pursuit resumed", resumed)
+
+
+def resumed_run() -> tuple[str, str]:
+    """A novelty-pursuit run, once straight through and once killed (SIGKILL) after its
+    second checkpoint and resumed: the hashes of final parameters and metrics.csv (equal)."""
+    import signal
+    import subprocess
+    import sys
+    import tempfile
+    import time
+
+    from novelty_pursuit.checkpoint import load_checkpoint
+
+    def fingerprint(out: Path) -> str:
+        return fingerprint(Path(tmp) / "whole"), fingerprint(out)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "novelty_pursuit.cli", "train", "--method", "novelty-pursuit", "--steps", "12000",
+               "--seed", "5", "--checkpoint-interval", "4000", "--replay-start", "4000", "--no-progress", "--out"]
+        subprocess.run([*cmd, str(Path(tmp) / "whole")], check=True, stdout=subprocess.DEVNULL)
+        out = Path(tmp) / "run"
+        proc = subprocess.Popen([*cmd, str(out)], stdout=subprocess.DEVNULL)
+        while not (out / "checkpoints" / "step_00008000.pt").exists() and proc.poll() is None:
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        subprocess.run([sys.executable, "-m", "novelty_pursuit.cli", "train", "--resume", "--out", str(out),
+                        "--no-progress"], check=True, stdout=subprocess.DEVNULL)
+        return fingerprint(Path(tmp) / "whole"), fingerprint(out)
 
 
 if __name__ == "__main__":
