@@ -68,7 +68,7 @@ def test_plot_command_writes_png_and_csv(runs, tmp_path, capsys):
 def test_plot_bad_input(tmp_path, capsys):
     empty = tmp_path / "empty"
     empty.mkdir()
-    with pytest.raises(NoveltyPursuitError, match="not a finished training run"):
+    with pytest.raises(NoveltyPursuitError, match="not a training run folder: it has no config.json"):
         grouped_curves([empty])
     assert main(["plot", str(empty), "--out", str(tmp_path / "x.png")]) == 2
     assert main(["plot", str(empty), "--out", str(tmp_path / "x.txt")]) == 2
