@@ -118,7 +118,8 @@ def resumed_run() -> tuple[str, str]:
     from novelty_pursuit.checkpoint import load_checkpoint
 
     def fingerprint(out: Path) -> str:
-        return fingerprint(Path(tmp) / "whole"), fingerprint(out)
+        state = load_checkpoint(out / "checkpoints" / "final.pt")
+        return digest({k: state[k] for k in ("model", "pi_g_model")}, (out / "metrics.csv").read_bytes())
 
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "novelty_pursuit.cli", "train", "--method", "novelty-pursuit", "--steps", "12000",
