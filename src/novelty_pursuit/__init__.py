@@ -4,12 +4,13 @@ Importing the package registers the mazes with gymnasium
 (``gymnasium.make("NoveltyPursuit/EmptyRoom-v0")``).
 """
 
+from novelty_pursuit.config import ACERConfig, ExploreConfig, NoveltyPursuitConfig, TrainConfig
 from novelty_pursuit.envs import make_env, make_vector_env
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.evaluate import evaluate
-from novelty_pursuit.exploration import ExploreConfig, ExplorationResult, NoveltyPursuitConfig, explore
-from novelty_pursuit.learners import ACER, ACERConfig
-from novelty_pursuit.train import TrainConfig, TrainResult, train
+from novelty_pursuit.exploration import ExplorationResult, explore
+from novelty_pursuit.learners import ACER
+from novelty_pursuit.train import TrainResult, train
 from novelty_pursuit.version import __version__
 
 

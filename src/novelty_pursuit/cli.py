@@ -14,9 +14,7 @@ import typing
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, NoveltyPursuitConfig
-from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.train import TrainConfig
+from novelty_pursuit.config import EXPLORE_METHODS, ACERConfig, ExploreConfig, NoveltyPursuitConfig, TrainConfig
 
 
 FORCE_HELP = ("write into a folder that holds other files, and replace finished runs of other settings "
@@ -252,7 +250,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
     else:
-        from novelty_pursuit.train import METHODS
+        from novelty_pursuit.config import TRAIN_METHODS as METHODS
 
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
         if not methods or any(m not in METHODS for m in methods):

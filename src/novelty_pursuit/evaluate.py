@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
 from novelty_pursuit.buffers import sample_categorical
 from novelty_pursuit.checkpoint import load_checkpoint
+from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.envs import make_env
 from novelty_pursuit.envs.layout import parse_layout
 from novelty_pursuit.envs.maze import MazeEnv
@@ -18,8 +18,6 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.networks import build_model, obs_to_torch
 from novelty_pursuit.options import SEED_MAX, check_number
 
-if TYPE_CHECKING:
-    from novelty_pursuit.train import TrainConfig
 
 
 @dataclass
@@ -49,8 +47,6 @@ def checkpoint_env(config: TrainConfig, state: dict) -> MazeEnv:
 
 def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
     """A checkpoint's settings, policy network, step and env (``checkpoint_env``)."""
-    from novelty_pursuit.train import TrainConfig  # train imports this module
-
     path = Path(checkpoint)
     if path.is_dir():
         final = path / "checkpoints" / "final.pt"

@@ -19,7 +19,7 @@ import json
 import math
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,116 +28,19 @@ from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
-from novelty_pursuit.envs import default_steps, make_env, make_vector_env, resolve_maze
-from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_distance import DISTANCES, make_distance
+from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
+from novelty_pursuit.goal_distance import make_distance
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, goal_rewards, her_relabel
-from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.goal_rewards import goal_rewards, her_relabel
+from novelty_pursuit.config import EXPLORE_METHODS, NoveltyPursuitConfig, RunSettings  # noqa: F401  re-exported
+from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.measure import boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy
-from novelty_pursuit.networks import GOAL_INPUTS, build_model
-from novelty_pursuit.novelty import RND, RND_INPUTS, RunningMeanStd, VisitCounts
-from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
+from novelty_pursuit.networks import build_model
+from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
-from novelty_pursuit.version import __version__
 
-EXPLORE_METHODS = (
-    "random", "bonus", "novelty-pursuit", "novelty-pursuit-planning-oracle",
-    "novelty-pursuit-counts-oracle", "novelty-pursuit-oracles",
-)
 EXPLORE_ARTIFACTS = ("result.json", "visits.csv", "visits.png", "config.json")
-
-
-@dataclass
-class NoveltyPursuitConfig:
-    """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/exploration.md)."""
-
-    goal_reward: str = field(default="shaping", metadata=choice(
-        "pi_g's goal reward: " + ", ".join(GOAL_REWARDS) + " (A.5 uses shaping, Eq. 3)", GOAL_REWARDS))
-    queue_size: int = field(default=100, metadata=number("priority queue capacity (Table 3)", 1, 10**6))
-    temperature: float = field(default=0.5, metadata=number(
-        "softmax temperature over the queue's standardised novelty (footnote 4)", 0, None, lo_open=True))
-    goal_epsilon: float = field(default=1.0, metadata=number(
-        "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
-    goal_distance: str = field(default="experience", metadata=choice(
-        "d(ag, g): " + ", ".join(DISTANCES) + " ('experience': shortest path over the experienced "
-        "transitions, docs/exploration.md; the paper's example is l2)", DISTANCES))
-    goal_input: str = field(default="both", metadata=choice(
-        "how pi_g's network sees g: " + ", ".join(GOAL_INPUTS) + " ('absolute' its coordinates, "
-        "'relative' g - ag, 'both')", GOAL_INPUTS))
-    goal_entropy_coef: float = field(default=0.10, metadata=number(
-        "pi_g's entropy weight (Table 3), apart from ACER's --entropy-coef: pi_g's shaping rewards are "
-        "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/training.md)", 0))
-    env_reward_weight: float = field(default=1.0, metadata=number(
-        "weight of env reward in pi_g's reward (A.5)", 0))
-    her_future: str = field(default="episode", metadata=choice(
-        "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'", HER_FUTURES))
-    her_relabel_prob: float = field(default=0.8, metadata=number(
-        "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
-    rnd_learning_rate: float = field(default=5e-4, metadata=number(
-        "RND predictor Adam learning rate (A.5)", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position", metadata=choice(
-        "what RND scores: " + ", ".join(RND_INPUTS) + " ('position': the achieved goal alone, "
-        "docs/exploration.md, Figure 7; 'image+position': what the policy sees, as A.4)", RND_INPUTS))
-    bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
-
-    def validate(self) -> None:
-        check(self)
-
-
-class RunSettings:
-    """What explore and train configs share: the budget default and the checks of the env,
-    method, step counts and nested settings (``METHODS`` names the accepted methods)."""
-
-    METHODS: tuple[str, ...] = ()
-
-    def resolved(self):
-        """A validated copy with the env's default step budget (Table 3) filled in."""
-        self.validate()
-        steps = self.steps if self.steps is not None else default_steps(self.env)
-        limit = resolve_maze(self.env, self.max_episode_steps)[1]
-        return dataclasses.replace(self, steps=steps, max_episode_steps=limit)
-
-    def validate(self) -> None:
-        if self.method not in self.METHODS:
-            raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
-        check(self)
-        resolve_maze(self.env, self.max_episode_steps)  # unknown env or malformed layout
-        self.pursuit.validate()
-        self.acer.validate()
-
-    def to_dict(self) -> dict:
-        """The settings, and the version that ran them (``reproduce`` reuses only its own)."""
-        return {**dataclasses.asdict(self), "version": __version__}
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        """The config ``to_dict`` wrote (the version it names is not a setting)."""
-        data = {k: v for k, v in data.items() if k != "version"}
-        try:
-            return cls(**{**data, "acer": ACERConfig(**data.get("acer", {})),
-                          "pursuit": NoveltyPursuitConfig(**data.get("pursuit", {}))})
-        except TypeError as exc:
-            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
-
-
-@dataclass
-class ExploreConfig(RunSettings):
-    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
-    method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
-    steps: int | None = field(default=None, metadata=number(
-        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 "
-        "episodes on a custom maze", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of networks, sampling and envs", 0, SEED_MAX))
-    max_episode_steps: int | None = field(default=None, metadata=number(
-        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its "
-        "size (docs/environments.md)", 1, 10**7))
-    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads", 1, 1024))
-    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
-    acer: ACERConfig = field(default_factory=ACERConfig)
-
-    METHODS = EXPLORE_METHODS
 
 
 @dataclass

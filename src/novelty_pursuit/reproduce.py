@@ -19,8 +19,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.exploration import EXPLORE_METHODS, ExploreConfig, explore
-from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.config import EXPLORE_METHODS, ACERConfig, ExploreConfig, TrainConfig
+from novelty_pursuit.exploration import explore
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap
 from novelty_pursuit.options import check_number
 from novelty_pursuit.run_dir import RunLock, write_json
@@ -43,7 +43,7 @@ def _run_explore(config_dict: dict, run_dir: str) -> dict:
 
 
 def _run_train(config_dict: dict, run_dir: str) -> dict:
-    from novelty_pursuit.train import TrainConfig, train
+    from novelty_pursuit.train import train
 
     config = TrainConfig.from_dict(config_dict)
     try:  # a run interrupted after a checkpoint continues from it
@@ -315,9 +315,8 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
                    progress: bool = True, acer: ACERConfig | None = None, force: bool = False) -> list[dict]:
     """Figure 3: novelty-pursuit's pi_e on Empty Room with each way of training pi_g; ``acer``
     replaces Table 3's ACER settings in every run."""
-    from novelty_pursuit.exploration import NoveltyPursuitConfig
+    from novelty_pursuit.config import NoveltyPursuitConfig
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
-    from novelty_pursuit.train import TrainConfig
 
     out = Path(out_dir)
     configs = _train_configs(env, [(g, TrainConfig(method="novelty-pursuit",
@@ -335,7 +334,6 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
     replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
-    from novelty_pursuit.train import TrainConfig
 
     out = Path(out_dir)
     configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps, acer)

@@ -33,53 +33,20 @@ from novelty_pursuit.buffers import Episode, RolloutCollector, sample_categorica
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
 from novelty_pursuit.evaluate import play_episodes
-from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig, RunSettings, make_explorer
-from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.config import TRAIN_METHODS as METHODS  # noqa: F401  re-exported
+from novelty_pursuit.config import TrainConfig
+from novelty_pursuit.exploration import make_explorer
 from novelty_pursuit.measure import bootstrap_interval
 from novelty_pursuit.networks import build_model
-from novelty_pursuit.options import SEED_MAX, STEPS_MAX, number
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run_dir import MetricsWriter, RunLock, prepare_out_dir, read_metrics, write_json
 from novelty_pursuit.version import __version__
 
-METHODS = ("vanilla", "bonus", "novelty-pursuit")
 # The fields ACER reads from a rollout; pi_e learns from pi_g's rollouts through these only.
 _ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated")
 # Iterations between TensorBoard rows of each learner's ACER statistics (loss parts, grad norm, lr).
 _STATS_EVERY = 10
-
-
-@dataclass
-class TrainConfig(RunSettings):
-    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
-    method: str = field(default="vanilla", metadata={"help": ", ".join(METHODS)})
-    steps: int | None = field(default=None, metadata=number(
-        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 episodes on a "
-        "custom maze", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of networks, action sampling, replay and envs", 0, SEED_MAX))
-    max_episode_steps: int | None = field(default=None, metadata=number(
-        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
-        "(docs/environments.md)", 1, 10**7))
-    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
-    checkpoint_interval: int = field(default=50_000, metadata=number(
-        "environment steps between checkpoints (each also a point --resume continues from)", 1, STEPS_MAX))
-    eval_interval: int = field(default=10_000, metadata=number(
-        "environment steps between evaluations", 1, STEPS_MAX))
-    eval_episodes: int = field(default=5, metadata=number(
-        "episodes per periodic evaluation of the reported policy", 1, 10**6))
-    final_eval_episodes: int = field(default=20, metadata=number(
-        "episodes of the final evaluation, reported with a 95% bootstrap confidence interval", 1, 10**6))
-    eval_greedy: bool = field(default=False, metadata={
-        "help": "evaluate the most probable action instead of sampling from the policy"})
-    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
-    acer: ACERConfig = field(default_factory=ACERConfig)
-
-    METHODS = METHODS
-
-    def explore_config(self) -> ExploreConfig:
-        return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
-                             self.pursuit, self.acer)
 
 
 @dataclass

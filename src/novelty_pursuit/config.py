@@ -1,0 +1,213 @@
+"""Every run's settings in one module: ACER's (Table 3, baselines' where the paper is silent),
+novelty-pursuit's (A.5), and the explore and train configs that hold them. Each numeric
+field declares its range (``options.number``), each choice its choices, so ``validate``
+checks everything by construction. The paper's values are the defaults except where
+measurement here says otherwise; the docs give the measurements.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from novelty_pursuit.envs import default_steps, resolve_maze
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.goal_distance import DISTANCES
+from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES
+from novelty_pursuit.networks import GOAL_INPUTS
+from novelty_pursuit.novelty import RND_INPUTS
+from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
+from novelty_pursuit.version import __version__
+
+RMSPROP_FORMS = ("tf1", "torch")
+TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
+
+
+@dataclass
+class ACERConfig:
+    """ACER settings; Table 3 of the paper where it gives them, baselines' ACER otherwise."""
+
+    rollout_length: int = field(default=20, metadata=number("on-policy rollout length T (Table 3)", 1, 10**4))
+    num_envs: int = field(default=4, metadata=number("parallel environments N (Table 3)", 1, 1024))
+    learning_rate: float = field(default=7e-4, metadata=number("RMSProp learning rate (Table 3)", 0, None,
+                                                               lo_open=True))
+    lr_schedule: str = field(default="linear", metadata=choice(
+        "'linear' decay to 0 over the run, or 'constant' (Table 3)", ("linear", "constant")))
+    gamma: float = field(default=0.95, metadata=number("discount factor (Table 3)", 0, 1, hi_open=True))
+    entropy_coef: float = field(default=0.01, metadata=number(
+        "entropy bonus weight of pi_e and the baselines (Table 3 prints 0.10, which keeps them near "
+        "uniform under the mazes' -1/limit rewards: docs/training.md); pi_g has its own", 0))
+    q_coef: float = field(default=0.5, metadata=number("weight of the Q regression loss (baselines)", 0))
+    truncation_c: float = field(default=10.0, metadata=number(
+        "importance weight truncation c (baselines)", 0, None, lo_open=True))
+    trust_region: bool = field(default=True, metadata={"help": "use the efficient trust-region update"})
+    trust_region_delta: float = field(default=1.0, metadata=number(
+        "trust-region bound delta (baselines)", 0, None, lo_open=True))
+    average_decay: float = field(default=0.99, metadata=number(
+        "Polyak decay of the average policy network (baselines)", 0, 1, hi_open=True))
+    replay_ratio: float = field(default=4.0, metadata=number(
+        "mean number of replay updates per on-policy update, Poisson (baselines)", 0, 1000))
+    buffer_size: int = field(default=50_000, metadata=number(
+        "replay capacity in transitions, all envs together (baselines' 50,000 counts per env: "
+        "200,000 at 4 envs; docs/acer.md)", 1, 10**7))
+    replay_start: int = field(default=10_000, metadata=number(
+        "transitions stored, all envs together, before replay updates begin (baselines' 10,000 counts "
+        "per env: 40,000 at 4 envs)", 0, 10**7))
+    max_grad_norm: float = field(default=10.0, metadata=number("gradient norm clip (baselines)", 0, None,
+                                                               lo_open=True))
+    rmsprop_alpha: float = field(default=0.99, metadata=number("RMSProp smoothing constant (baselines)", 0, 1,
+                                                               hi_open=True))
+    rmsprop_eps: float = field(default=1e-5, metadata=number("RMSProp epsilon (baselines)", 0, None, lo_open=True))
+    rmsprop_form: str = field(default="torch", metadata=choice(
+        "'torch': torch.optim.RMSprop (mean square starts at 0, epsilon outside the root); 'tf1': "
+        "TensorFlow 1's, as baselines' ACER ran it (starts at 1, epsilon inside the root), which learns "
+        "too slowly on the mazes' small gradients (docs/acer.md)", RMSPROP_FORMS))
+    observe_direction: bool = field(
+        default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
+    )
+    acting_onednn: bool = field(
+        default=False,
+        metadata={"help": "run acting's small-batch forward passes through oneDNN (slower on CPU; "
+                          "the default before 0.2.0, and what the docs' earlier figures used)",
+                  "before": True},
+    )
+    bootstrap_truncated: bool = field(
+        default=True,
+        metadata={"help": "bootstrap Q_ret from V(final obs) at a time-limit truncation (baselines cuts it)"},
+    )
+
+    def validate(self) -> None:
+        check(self)
+        if self.buffer_size < self.rollout_length * self.num_envs:
+            raise NoveltyPursuitError("buffer-size must hold at least one rollout (rollout-length x num-envs)")
+
+
+EXPLORE_METHODS = (
+    "random", "bonus", "novelty-pursuit", "novelty-pursuit-planning-oracle",
+    "novelty-pursuit-counts-oracle", "novelty-pursuit-oracles",
+)
+
+
+@dataclass
+class NoveltyPursuitConfig:
+    """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/exploration.md)."""
+
+    goal_reward: str = field(default="shaping", metadata=choice(
+        "pi_g's goal reward: " + ", ".join(GOAL_REWARDS) + " (A.5 uses shaping, Eq. 3)", GOAL_REWARDS))
+    queue_size: int = field(default=100, metadata=number("priority queue capacity (Table 3)", 1, 10**6))
+    temperature: float = field(default=0.5, metadata=number(
+        "softmax temperature over the queue's standardised novelty (footnote 4)", 0, None, lo_open=True))
+    goal_epsilon: float = field(default=1.0, metadata=number(
+        "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
+    goal_distance: str = field(default="experience", metadata=choice(
+        "d(ag, g): " + ", ".join(DISTANCES) + " ('experience': shortest path over the experienced "
+        "transitions, docs/exploration.md; the paper's example is l2)", DISTANCES))
+    goal_input: str = field(default="both", metadata=choice(
+        "how pi_g's network sees g: " + ", ".join(GOAL_INPUTS) + " ('absolute' its coordinates, "
+        "'relative' g - ag, 'both')", GOAL_INPUTS))
+    goal_entropy_coef: float = field(default=0.10, metadata=number(
+        "pi_g's entropy weight (Table 3), apart from ACER's --entropy-coef: pi_g's shaping rewards are "
+        "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/training.md)", 0))
+    env_reward_weight: float = field(default=1.0, metadata=number(
+        "weight of env reward in pi_g's reward (A.5)", 0))
+    her_future: str = field(default="episode", metadata=choice(
+        "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'", HER_FUTURES))
+    her_relabel_prob: float = field(default=0.8, metadata=number(
+        "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
+    rnd_learning_rate: float = field(default=5e-4, metadata=number(
+        "RND predictor Adam learning rate (A.5)", 0, None, lo_open=True))
+    rnd_inputs: str = field(default="position", metadata=choice(
+        "what RND scores: " + ", ".join(RND_INPUTS) + " ('position': the achieved goal alone, "
+        "docs/exploration.md, Figure 7; 'image+position': what the policy sees, as A.4)", RND_INPUTS))
+    bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
+
+    def validate(self) -> None:
+        check(self)
+
+
+class RunSettings:
+    """What explore and train configs share: the budget default and the checks of the env,
+    method, step counts and nested settings (``METHODS`` names the accepted methods)."""
+
+    METHODS: tuple[str, ...] = ()
+
+    def resolved(self):
+        """A validated copy with the env's default step budget (Table 3) filled in."""
+        self.validate()
+        steps = self.steps if self.steps is not None else default_steps(self.env)
+        limit = resolve_maze(self.env, self.max_episode_steps)[1]
+        return dataclasses.replace(self, steps=steps, max_episode_steps=limit)
+
+    def validate(self) -> None:
+        if self.method not in self.METHODS:
+            raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
+        check(self)
+        resolve_maze(self.env, self.max_episode_steps)  # unknown env or malformed layout
+        self.pursuit.validate()
+        self.acer.validate()
+
+    def to_dict(self) -> dict:
+        """The settings, and the version that ran them (``reproduce`` reuses only its own)."""
+        return {**dataclasses.asdict(self), "version": __version__}
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        """The config ``to_dict`` wrote (the version it names is not a setting)."""
+        data = {k: v for k, v in data.items() if k != "version"}
+        try:
+            return cls(**{**data, "acer": ACERConfig(**data.get("acer", {})),
+                          "pursuit": NoveltyPursuitConfig(**data.get("pursuit", {}))})
+        except TypeError as exc:
+            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
+
+@dataclass
+class ExploreConfig(RunSettings):
+    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
+    method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
+    steps: int | None = field(default=None, metadata=number(
+        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 "
+        "episodes on a custom maze", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of networks, sampling and envs", 0, SEED_MAX))
+    max_episode_steps: int | None = field(default=None, metadata=number(
+        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its "
+        "size (docs/environments.md)", 1, 10**7))
+    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads", 1, 1024))
+    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
+    acer: ACERConfig = field(default_factory=ACERConfig)
+
+    METHODS = EXPLORE_METHODS
+
+
+@dataclass
+class TrainConfig(RunSettings):
+    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
+    method: str = field(default="vanilla", metadata={"help": ", ".join(TRAIN_METHODS)})
+    steps: int | None = field(default=None, metadata=number(
+        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 episodes on a "
+        "custom maze", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of networks, action sampling, replay and envs", 0, SEED_MAX))
+    max_episode_steps: int | None = field(default=None, metadata=number(
+        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
+        "(docs/environments.md)", 1, 10**7))
+    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
+    checkpoint_interval: int = field(default=50_000, metadata=number(
+        "environment steps between checkpoints (each also a point --resume continues from)", 1, STEPS_MAX))
+    eval_interval: int = field(default=10_000, metadata=number(
+        "environment steps between evaluations", 1, STEPS_MAX))
+    eval_episodes: int = field(default=5, metadata=number(
+        "episodes per periodic evaluation of the reported policy", 1, 10**6))
+    final_eval_episodes: int = field(default=20, metadata=number(
+        "episodes of the final evaluation, reported with a 95% bootstrap confidence interval", 1, 10**6))
+    eval_greedy: bool = field(default=False, metadata={
+        "help": "evaluate the most probable action instead of sampling from the policy"})
+    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
+    acer: ACERConfig = field(default_factory=ACERConfig)
+
+    METHODS = TRAIN_METHODS
+
+    def explore_config(self) -> ExploreConfig:
+        return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
+                             self.pursuit, self.acer)
+
+
