@@ -1,0 +1,45 @@
+"""How pi_g's network sees the desired goal (--goal-input)."""
+
+import numpy as np
+import pytest
+import torch
+
+from novelty_pursuit.envs import make_env
+from novelty_pursuit.networks import build_model, obs_to_torch
+
+
+@pytest.mark.parametrize(("goal_input", "expected"), [
+    ("absolute", lambda g, ag: [g]),
+    ("relative", lambda g, ag: [g - ag]),
+    ("both", lambda g, ag: [g, g - ag]),
+])
+def test_the_goal_enters_as_its_coordinates_its_offset_or_both(goal_input, expected):
+    env = make_env("four-rooms")
+    obs, _ = env.reset(seed=0)
+    model = build_model(env, observe_direction=False, goal_conditioned=True, goal_input=goal_input)
+    seen = {}
+    model.torso.register_forward_pre_hook(lambda module, args: seen.setdefault("x", args[0]))
+    goal = np.array([[15, 3]])
+    batch = obs_to_torch({**{k: np.asarray(v)[None] for k, v in obs.items()}, "goal": goal})
+    with torch.no_grad():
+        model(batch)
+    scale = model.coordinate_scale
+    ag = np.asarray(obs["position"], np.float32)[None] / scale
+    want = np.concatenate(expected(goal.astype(np.float32) / scale, ag), axis=1)
+    # the torso's input ends with the position, then the goal features (no direction here)
+    got = seen["x"][:, -want.shape[1]:].numpy()
+    assert np.allclose(got, want) and np.allclose(seen["x"][:, -want.shape[1] - 2:-want.shape[1]].numpy(), ag)
+
+
+def test_relative_goals_look_the_same_wherever_the_agent_stands():
+    env = make_env("empty-room")
+    obs, _ = env.reset(seed=0)
+    model = build_model(env, observe_direction=False, goal_conditioned=True, goal_input="relative")
+    seen = []
+    model.torso.register_forward_pre_hook(lambda module, args: seen.append(args[0][:, -2:].clone()))
+    base = {k: np.asarray(v)[None] for k, v in obs.items()}
+    for shift in (0, 3):
+        moved = {**base, "position": base["position"] + shift, "goal": base["position"] + np.array([[4, 2]]) + shift}
+        with torch.no_grad():
+            model(obs_to_torch(moved))
+    assert torch.allclose(seen[0], seen[1])
