@@ -8,6 +8,7 @@ measurement here says otherwise; the docs give the measurements.
 from __future__ import annotations
 
 import dataclasses
+import typing
 from dataclasses import dataclass, field
 
 from novelty_pursuit.envs import default_steps, resolve_maze
@@ -125,11 +126,24 @@ class NoveltyPursuitConfig:
         check(self)
 
 
+@dataclass
 class RunSettings:
-    """What explore and train configs share: the budget default and the checks of the env,
-    method, step counts and nested settings (``METHODS`` names the accepted methods)."""
+    """What explore and train configs share: the env, method (each config names its own,
+    ``METHODS`` the accepted ones), budget, seed and step limit, the budget default and the
+    checks of everything, nested settings included."""
 
-    METHODS: tuple[str, ...] = ()
+    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
+    method: str = ""
+    steps: int | None = field(default=None, metadata=number(
+        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 episodes on a "
+        "custom maze", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of networks, action sampling, replay and envs", 0, SEED_MAX))
+    max_episode_steps: int | None = field(default=None, metadata=number(
+        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
+        "(docs/environments.md)", 1, 10**7))
+    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
+
+    METHODS: typing.ClassVar[tuple[str, ...]] = ()
 
     def resolved(self):
         """A validated copy with the env's default step budget (Table 3) filled in."""
@@ -163,34 +177,16 @@ class RunSettings:
 
 @dataclass
 class ExploreConfig(RunSettings):
-    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
-    steps: int | None = field(default=None, metadata=number(
-        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 "
-        "episodes on a custom maze", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of networks, sampling and envs", 0, SEED_MAX))
-    max_episode_steps: int | None = field(default=None, metadata=number(
-        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its "
-        "size (docs/environments.md)", 1, 10**7))
-    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads", 1, 1024))
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
-    METHODS = EXPLORE_METHODS
+    METHODS: typing.ClassVar[tuple[str, ...]] = EXPLORE_METHODS
 
 
 @dataclass
 class TrainConfig(RunSettings):
-    env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
     method: str = field(default="vanilla", metadata={"help": ", ".join(TRAIN_METHODS)})
-    steps: int | None = field(default=None, metadata=number(
-        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 episodes on a "
-        "custom maze", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of networks, action sampling, replay and envs", 0, SEED_MAX))
-    max_episode_steps: int | None = field(default=None, metadata=number(
-        "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
-        "(docs/environments.md)", 1, 10**7))
-    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
     checkpoint_interval: int = field(default=50_000, metadata=number(
         "environment steps between checkpoints (each also a point --resume continues from)", 1, STEPS_MAX))
     eval_interval: int = field(default=10_000, metadata=number(
@@ -204,7 +200,7 @@ class TrainConfig(RunSettings):
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
     acer: ACERConfig = field(default_factory=ACERConfig)
 
-    METHODS = TRAIN_METHODS
+    METHODS: typing.ClassVar[tuple[str, ...]] = TRAIN_METHODS
 
     def explore_config(self) -> ExploreConfig:
         return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
