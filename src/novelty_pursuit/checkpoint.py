@@ -17,7 +17,11 @@ VERSION = 1
 def save_checkpoint(path: Path, config: dict, step: int, learner_state: dict) -> None:
     """Write atomically: a crash mid-save leaves the previous file intact."""
     tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save({"format": FORMAT, "version": VERSION, "config": config, "step": step, **learner_state}, tmp)
+    try:
+        torch.save({"format": FORMAT, "version": VERSION, "config": config, "step": step, **learner_state}, tmp)
+    except BaseException:  # Ctrl-C mid-write: no half file left behind
+        tmp.unlink(missing_ok=True)
+        raise
     os.replace(tmp, path)
 
 

@@ -155,7 +155,11 @@ class _State:
 def _save_state(path: Path, state: _State) -> None:
     state.torch_rng = torch.get_rng_state()
     tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save({"format": "novelty-pursuit-resume", "version": __version__, "state": state}, tmp)
+    try:
+        torch.save({"format": "novelty-pursuit-resume", "version": __version__, "state": state}, tmp)
+    except BaseException:  # Ctrl-C mid-write: keep the previous state, leave no half file
+        tmp.unlink(missing_ok=True)
+        raise
     os.replace(tmp, path)
 
 
