@@ -130,12 +130,12 @@ def main() -> int:
     args = parser.parse_args()
     try:
         resolve_maze(args.env)
-        from novelty_pursuit.reproduce import _prepare
-
-        _prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects
         algos = [a for a in args.algos.split(",") if a]
         if any(a not in ALGOS for a in algos) or args.seeds <= 0 or args.workers <= 0:
             raise NoveltyPursuitError(f"algos must be among {', '.join(ALGOS)}; seeds and workers positive")
+        from novelty_pursuit.reproduce import _prepare
+
+        _prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects; after the checks
     except NoveltyPursuitError as exc:
         print(f"peers: error: {exc}", file=sys.stderr)
         return 2

@@ -46,6 +46,13 @@ def digest(*objs) -> str:
     return h.hexdigest()[:16]
 
 
+def train_digest(r) -> str:
+    """A training run: its episodes, evaluations and final network parameters."""
+    return digest([(e.step, e.env_index, e.episode_return, e.episode_length) for e in r.episodes],
+                  [(v.step, v.returns) for v in r.evaluations],
+                  {k: a.acer.model.state_dict() for k, a in r.agents.items()})
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--acting-onednn", action="store_true", help="0.1.0's acting path")
@@ -72,10 +79,7 @@ def main() -> None:
                                        eval_episodes=2, acer=acer(replay_start=4000)),
     }
     for name, config in trains.items():
-        r = train(config, progress=False)
-        print(name, digest([(e.step, e.env_index, e.episode_return, e.episode_length) for e in r.episodes],
-                           [(v.step, v.returns) for v in r.evaluations],
-                           {k: a.acer.model.state_dict() for k, a in r.agents.items()}))
+        print(name, train_digest(train(config, progress=False)))
     for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle"):
         r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)
         print("explore", method, digest(r.visits, r.goal_attempts, r.goal_successes))
@@ -93,10 +97,7 @@ def main() -> None:
                                             acer=acer(replay_start=4000)),
     }
     for name, config in more.items():
-        r = train(config, progress=False)
-        print(name, digest([(e.step, e.env_index, e.episode_return, e.episode_length) for e in r.episodes],
-                           [(v.step, v.returns) for v in r.evaluations],
-                           {k: a.acer.model.state_dict() for k, a in r.agents.items()}))
+        print(name, train_digest(train(config, progress=False)))
     for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "novelty-pursuit-counts-oracle",
                    "novelty-pursuit-oracles"):
         r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.config import EXPLORE_METHODS, ACERConfig, ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.options import flag
 
 
 FORCE_HELP = ("write into a folder that holds other files, and replace finished runs of other settings "
@@ -34,15 +35,15 @@ def _add_dataclass_options(group, cls, skip: tuple[str, ...] = ()) -> None:
     for f in dataclasses.fields(cls):
         if f.name in skip or dataclasses.is_dataclass(hints[f.name]):
             continue
-        flag = "--" + f.name.replace("_", "-")
+        name = flag(f.name)
         kind = hints[f.name]
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
         help_text = f"{f.metadata.get('help', '')} (default: {default})".replace("%", "%%")  # argparse formats help
         if kind is bool:
-            group.add_argument(flag, action=argparse.BooleanOptionalAction, default=default, help=help_text)
+            group.add_argument(name, action=argparse.BooleanOptionalAction, default=default, help=help_text)
         else:
             base = next((t for t in typing.get_args(kind) if t is not type(None)), kind)
-            group.add_argument(flag, type=base, default=default, help=help_text, metavar=base.__name__.upper())
+            group.add_argument(name, type=base, default=default, help=help_text, metavar=base.__name__.upper())
 
 
 def _dataclass_from_args(cls, args: argparse.Namespace):
@@ -165,7 +166,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
                  if k not in ("out", "resume", "no_progress", "parser", "command") and v != args.parser.get_default(k)]
         if given:
             raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
-                                      + ", ".join("--" + k.replace("_", "-") for k in given))
+                                      + ", ".join(flag(k) for k in given))
         config = resume_config(args.out)
     else:
         config = _dataclass_from_args(TrainConfig, args)

@@ -72,15 +72,6 @@ def _saved_settings(run_dir: Path, marker: str) -> tuple[dict, dict] | None:
         return None
 
 
-def _finished(run_dir: Path, config, marker: str) -> dict | None:
-    """The summary of a finished run with the same settings, written by this version, else None."""
-    saved = _saved_settings(run_dir, marker)
-    if saved is None or saved[0].get("version") != __version__:  # numbers change between versions
-        return None
-    wanted = json.loads(json.dumps(config.resolved().to_dict()))
-    return saved[1] if saved[0] == wanted else None
-
-
 def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
     """The first setting in which two configs differ, as 'name saved -> wanted'."""
     for key in sorted(set(saved) | set(wanted)):
@@ -149,13 +140,13 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
     summaries, todo = {}, []
     for key, config in configs.items():
         run_dir = out / "runs" / key[0] / f"seed-{key[1]}"
-        done = _finished(run_dir, config, marker)
-        if done is not None:
-            summaries[key] = done
-            continue
         saved = _saved_settings(run_dir, marker)
+        # to_dict names the version, so equal settings also mean this version (numbers change between versions)
+        wanted = json.loads(json.dumps(config.resolved().to_dict()))
+        if saved is not None and saved[0] == wanted:
+            summaries[key] = saved[1]
+            continue
         if saved is not None and not force:
-            wanted = json.loads(json.dumps(config.resolved().to_dict()))
             raise NoveltyPursuitError(
                 f"{run_dir} holds a finished run of other settings ({_difference(saved[0], wanted)}); pass --force "
                 "to replace such runs, or choose another --out")

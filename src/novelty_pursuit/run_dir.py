@@ -103,12 +103,16 @@ def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str,
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise NoveltyPursuitError(f"output path {path} exists and is not a folder")
+    def refuse_if_not_empty() -> None:
+        if not force and any(p.name != LOCK for p in path.iterdir()):
+            raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
+
     existed = path.is_dir()
     if existed and lock is not None:
         lock.acquire()  # a folder in use is refused as such, before its contents are looked at
     try:
-        if existed and not force and any(p.name != LOCK for p in path.iterdir()):
-            raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
+        if existed:
+            refuse_if_not_empty()
         try:
             path.mkdir(parents=True, exist_ok=True)
             probe = path / ".write-test"
@@ -118,8 +122,7 @@ def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str,
             raise NoveltyPursuitError(f"cannot write to output folder {path}: {exc.strerror or exc}") from None
         if not existed and lock is not None:
             lock.acquire()
-            if not force and any(p.name != LOCK for p in path.iterdir()):  # another run got in first
-                raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
+            refuse_if_not_empty()  # another run may have got in first
     except NoveltyPursuitError:
         if lock is not None:
             lock.release()

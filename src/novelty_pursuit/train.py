@@ -133,6 +133,8 @@ class _State:
         self.iteration = 0
         self.next_checkpoint, self.next_eval = config.checkpoint_interval, 0
         self.metrics_bytes = 0  # metrics.csv's length at the checkpoint; rows after it are redone
+        # read once, as the run starts: every checkpoint stores the maze it was trained on
+        self.layout_record = _layout_record(config.env)
         self.torch_rng = torch.get_rng_state()
 
     @property
@@ -173,10 +175,14 @@ def _load_state(path: Path) -> _State:
     if not isinstance(saved, dict) or saved.get("format") != "novelty-pursuit-resume" \
             or not isinstance(saved.get("state"), _State):
         raise NoveltyPursuitError(f"{path} is not a novelty-pursuit resume state")
-    if saved.get("version") != __version__:
-        raise NoveltyPursuitError(f"{path} was written by novelty-pursuit {saved.get('version')}, this is "
-                                  f"{__version__}: a run cannot continue under another version")
+    _refuse_other_version(path, saved.get("version"))
     return saved["state"]
+
+
+def _refuse_other_version(what, version) -> None:
+    if version != __version__:
+        raise NoveltyPursuitError(f"{what} was written by novelty-pursuit {version}, this is {__version__}: a run "
+                                  "cannot continue under another version")
 
 
 def resume_config(out_dir: str | Path) -> TrainConfig:
@@ -188,9 +194,7 @@ def resume_config(out_dir: str | Path) -> TrainConfig:
         raise NoveltyPursuitError(f"{out} holds no run to resume (no config.json)") from None
     except ValueError:
         raise NoveltyPursuitError(f"{out}/config.json is corrupted") from None
-    if data.get("version") != __version__:
-        raise NoveltyPursuitError(f"{out} was written by novelty-pursuit {data.get('version')}, this is "
-                                  f"{__version__}: a run cannot continue under another version")
+    _refuse_other_version(out, data.get("version"))
     return TrainConfig.from_dict(data)
 
 
@@ -233,13 +237,15 @@ def _open_for_resume(out_dir, config: TrainConfig, lock: RunLock) -> Path:
         raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
                                   "that run with its own settings")
     lock.acquire()
-    if (out / "checkpoints" / "final.pt").exists():
+    try:
+        if (out / "checkpoints" / "final.pt").exists():
+            raise NoveltyPursuitError(f"the run in {out} has finished (checkpoints/final.pt); nothing to resume")
+        if not (out / "checkpoints" / "resume.pt").is_file():
+            raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
+                                      f"{config.checkpoint_interval}); start it again with --force")
+    except NoveltyPursuitError:
         lock.release()
-        raise NoveltyPursuitError(f"the run in {out} has finished (checkpoints/final.pt); nothing to resume")
-    if not (out / "checkpoints" / "resume.pt").is_file():
-        lock.release()
-        raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
-                                  f"{config.checkpoint_interval}); start it again with --force")
+        raise
     return out
 
 
@@ -267,7 +273,7 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
     def checkpoint(name: str) -> None:
         extra = {"pi_g_model": explorer.learner.acer.model.state_dict()} if pursuit and explorer.learner else {}
         save_checkpoint(out / "checkpoints" / name, config.to_dict(), state.total_steps(),
-                        {**reported.state_dict(), **extra, **_layout_record(config.env)})
+                        {**reported.state_dict(), **extra, **state.layout_record})
 
     def evaluate_now(episodes: int) -> None:
         state.evaluations.append(evaluator(reported.acer.model, state.total_steps(), episodes))
