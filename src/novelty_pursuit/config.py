@@ -117,9 +117,10 @@ class NoveltyPursuitConfig:
         "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
     rnd_learning_rate: float = field(default=5e-4, metadata=number(
         "RND predictor Adam learning rate (A.5)", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position", metadata=choice(
-        "what RND scores: " + ", ".join(RND_INPUTS) + " ('position': the achieved goal alone, "
-        "docs/exploration.md, Figure 7; 'image+position': what the policy sees, as A.4)", RND_INPUTS))
+    rnd_inputs: str = field(default="position-onehot", metadata=choice(
+        "what RND scores: " + ", ".join(RND_INPUTS) + " ('position-onehot': the achieved goal, one one-hot "
+        "vector per coordinate, 0.4.0's default; 'position': its coordinates, 0.3.0's; 'image+position': "
+        "what the policy sees, as A.4; docs/exploration.md, Figure 7)", RND_INPUTS))
     bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
 
     def validate(self) -> None:

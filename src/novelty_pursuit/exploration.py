@@ -348,7 +348,7 @@ def make_explorer(config: ExploreConfig, envs, layout, act_rng: np.random.Genera
     n_actions = int(envs.single_action_space.n)
 
     def rnd() -> RND:
-        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs)
+        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs, grid=(layout.width, layout.height))
 
     if method in ("vanilla", "bonus"):
         learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng)

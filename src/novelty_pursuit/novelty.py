@@ -7,6 +7,7 @@ Both score a batch of observations (dicts of NumPy arrays ``[B, ...]``, keys ``i
 
 from __future__ import annotations
 
+import functools
 from typing import Protocol
 
 import numpy as np
@@ -46,13 +47,22 @@ class RunningMeanStd:
         self.count = total
 
 
-RND_INPUTS = ("image+position", "position")
+RND_INPUTS = ("position-onehot", "position", "image+position")
 
 
-def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position") -> np.ndarray:
+def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
+                  grid: tuple[int, int] | None = None) -> np.ndarray:
     position = np.asarray(obs["position"], np.float32)
     if inputs == "position":
         return position
+    if inputs == "position-onehot":  # one one-hot vector per coordinate: x of ``width``, y of ``height``
+        width, height = grid
+        cells = np.asarray(obs["position"], np.int64)
+        rows = np.arange(len(cells))
+        features = np.zeros((len(cells), width + height), np.float32)
+        features[rows, cells[:, 0]] = 1.0
+        features[rows, width + cells[:, 1]] = 1.0
+        return features
     image = np.asarray(obs["image"], np.float32).reshape(len(obs["image"]), -1)
     return np.concatenate([image, position], axis=1)
 
@@ -82,13 +92,13 @@ class _RNDNet(nn.Module):
 
 
 class _CoordinateRNDNet(nn.Module):
-    """RND on the coordinates alone: a random MLP target (one hidden layer, leaky ReLU, so
-    it is not a linear map the predictor could fit everywhere at once), the predictor with
-    ``extra_layers`` more."""
+    """RND on the achieved goal alone (``in_dim`` features): a random MLP target (one hidden
+    layer, leaky ReLU, so it is not a linear map the predictor could fit everywhere at
+    once), the predictor with ``extra_layers`` more."""
 
-    def __init__(self, out_dim: int, extra_layers: int, width: int = 256):
+    def __init__(self, out_dim: int, extra_layers: int, in_dim: int = 2, width: int = 256):
         super().__init__()
-        layers: list[nn.Module] = [nn.Linear(2, width), nn.LeakyReLU()]
+        layers: list[nn.Module] = [nn.Linear(in_dim, width), nn.LeakyReLU()]
         for _ in range(extra_layers):
             layers += [nn.Linear(width, width), nn.ReLU()]
         self.net = nn.Sequential(*layers, nn.Linear(width, out_dim))
@@ -100,13 +110,25 @@ class _CoordinateRNDNet(nn.Module):
 class RND:
     """Random network distillation (Burda et al.; Eq. 1): novelty is the squared error of a
     trained predictor against a fixed random target, on observations normalised by running
-    statistics and clipped to [-5, 5] as RND does. Adam, lr 5e-4 (A.5)."""
+    statistics and clipped to [-5, 5] as RND does. Adam, lr 5e-4 (A.5).
 
-    def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position"):
+    ``inputs`` (docs/exploration.md, "What RND scores"): ``image+position`` is what the policy
+    sees (A.4); ``position`` the achieved goal's coordinates; ``position-onehot`` the
+    achieved goal as one one-hot vector per coordinate, which needs the maze's ``grid``
+    (width, height)."""
+
+    def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position",
+                 grid: tuple[int, int] | None = None):
         if inputs not in RND_INPUTS:
             raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
-        self.inputs = inputs
-        net = _RNDNet if inputs == "image+position" else _CoordinateRNDNet
+        if inputs == "position-onehot" and grid is None:
+            raise ValueError("RND on one-hot positions needs the maze's grid (width, height)")
+        self.inputs, self.grid = inputs, grid
+        if inputs == "image+position":
+            net = _RNDNet
+        else:
+            in_dim = 2 if inputs == "position" else sum(grid)
+            net = functools.partial(_CoordinateRNDNet, in_dim=in_dim)
         generator_state = torch.random.get_rng_state()
         # The estimator's own stream: seeding torch with the run's seed itself would give the
         # target the very first convolution of the policy network built after it.
@@ -130,11 +152,11 @@ class RND:
 
     @torch.no_grad()
     def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        return self._errors(self._normalised(_rnd_features(obs, self.inputs))).numpy().astype(np.float64)
+        return self._errors(self._normalised(_rnd_features(obs, self.inputs, self.grid))).numpy().astype(np.float64)
 
     def update(self, obs: dict[str, np.ndarray]) -> float:
         """One Adam step on this batch; the normalisation statistics take it in first."""
-        x = _rnd_features(obs, self.inputs)
+        x = _rnd_features(obs, self.inputs, self.grid)
         if self.obs_stats is None:
             self.obs_stats = RunningMeanStd(x.shape[1:])
         self.obs_stats.update(x)

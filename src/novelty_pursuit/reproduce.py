@@ -338,9 +338,21 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     return write_final_returns(summaries, out / "figure4_final.csv")
 
 
+# Peer runs depend on the mazes and benchmarks/peers.py alone, unchanged since this version.
+PEERS_SINCE = "0.3.0"
+
+
+def _version_tuple(version) -> tuple[int, ...]:
+    try:
+        return tuple(int(part) for part in str(version).split("."))
+    except ValueError:
+        return ()
+
+
 def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
     """Finished runs of Stable-Baselines3's algorithms that ``benchmarks/peers.py`` wrote into
-    ``out`` for this env, budget, version and seed range: {run folder: summary}."""
+    ``out`` for this env, budget and seed range, by a version from ``PEERS_SINCE`` on:
+    {run folder: summary}."""
     peers = {}
     for run_dir in sorted(out.glob("runs/sb3-*/seed-*")):
         try:
@@ -348,8 +360,8 @@ def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
             summary = json.loads((run_dir / "summary.json").read_text())
         except (OSError, ValueError):
             continue
-        if (config.get("env"), config.get("steps"), config.get("version")) == (env, steps, __version__) \
-                and config.get("seed", seeds) < seeds:
+        if (config.get("env"), config.get("steps")) == (env, steps) and config.get("seed", seeds) < seeds \
+                and _version_tuple(PEERS_SINCE) <= _version_tuple(config.get("version")) <= _version_tuple(__version__):
             peers[run_dir] = summary
     return peers
 

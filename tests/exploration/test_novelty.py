@@ -76,3 +76,26 @@ def test_position_rnd_also_learns_familiar_cells_and_ignores_the_view():
     assert rnd.novelty({k: v[:3] for k, v in familiar.items()}).max() < rnd.novelty(unseen).min()
     turned = {**familiar, "image": familiar["image"][::-1].copy()}  # other views of the same cells
     np.testing.assert_array_equal(rnd.novelty(turned), rnd.novelty(familiar))
+
+
+def test_onehot_features_are_one_one_hot_vector_per_coordinate():
+    from novelty_pursuit.novelty import _rnd_features
+
+    features = _rnd_features({"position": np.array([[1, 2], [4, 0]])}, "position-onehot", grid=(5, 3))
+    expected = np.zeros((2, 8), np.float32)
+    expected[0, [1, 5 + 2]] = 1.0
+    expected[1, [4, 5 + 0]] = 1.0
+    np.testing.assert_array_equal(features, expected)
+    with pytest.raises(ValueError, match="grid"):
+        RND(seed=0, inputs="position-onehot")
+
+
+def test_onehot_rnd_ranks_a_busy_corner_below_rarely_seen_cells():
+    # The corner is at the edge of the coordinate range, where 0.3.0's coordinate RND kept
+    # busy cells queued (docs/exploration.md, Figure 7); on one-hot inputs it has no edge.
+    rnd = RND(seed=0, inputs="position-onehot", grid=(18, 18))
+    corner = observations([(1, 1), (2, 1), (1, 2)] * 25)
+    rare = observations([(9, 8), (8, 10), (12, 9), (10, 12), (14, 13)])
+    for _ in range(150):
+        rnd.update({k: np.concatenate([corner[k], rare[k][_ % 5:_ % 5 + 1]]) for k in corner})
+    assert rnd.novelty({k: v[:3] for k, v in corner.items()}).max() < rnd.novelty(rare).min()

@@ -139,17 +139,18 @@ def test_the_papers_numbers_stand_only_beside_its_own_maze(tmp_path, corridor):
 
 def test_fig4_draws_and_lists_peer_runs_of_the_same_env_budget_and_version(tmp_path, corridor):
     """A folder as benchmarks/peers.py writes it (SB3 is a bench extra, absent in CI) joins
-    Figure 4 as "(peer)"; one of another budget does not."""
-    from novelty_pursuit import __version__
-    from novelty_pursuit.reproduce import reproduce_fig4
+    Figure 4 as "(peer)", also when an older version whose mazes were the same wrote it; one
+    of another budget, or of a version before PEERS_SINCE, does not."""
+    from novelty_pursuit.reproduce import PEERS_SINCE, reproduce_fig4
     from novelty_pursuit.run_dir import MetricsWriter, write_json
 
     out = tmp_path / "f4"
-    for seed, steps, final in ((0, 320, 0.5), (1, 999, -1.0)):
+    for seed, steps, final, version in ((0, 320, 0.5, PEERS_SINCE), (1, 999, -1.0, PEERS_SINCE),
+                                        (2, 320, 1.0, "0.2.0")):
         run = out / "runs" / "sb3-ppo" / f"seed-{seed}"
         run.mkdir(parents=True)
         write_json(run / "config.json", {"method": "sb3-ppo", "env": corridor, "seed": seed, "steps": steps,
-                                         "peer": True, "version": __version__})
+                                         "peer": True, "version": version})
         writer = MetricsWriter(run)
         writer.evaluation(0, [-1.0, -1.0], [30, 30], "sb3-ppo")
         writer.evaluation(320, [final, final], [10, 10], "sb3-ppo")
@@ -157,7 +158,7 @@ def test_fig4_draws_and_lists_peer_runs_of_the_same_env_budget_and_version(tmp_p
         write_json(run / "summary.json", {"method": "sb3-ppo", "seed": seed, "final_return": final,
                                           "final_exit_rate": float(final > 0), "reached_exit": final > 0,
                                           "final_episodes": 2, "peer": True})
-    rows = reproduce_fig4(out, env=corridor, seeds=2, steps=320, workers=2, methods=("vanilla",), progress=False)
+    rows = reproduce_fig4(out, env=corridor, seeds=3, steps=320, workers=2, methods=("vanilla",), progress=False)
     peer = next(r for r in rows if r["label"] == "sb3-ppo (peer)")
-    assert peer["seeds"] == 1 and peer["final_return_mean"] == 0.5  # the 999-step run is not this budget
+    assert peer["seeds"] == 1 and peer["final_return_mean"] == 0.5  # not the 999-step run, nor 0.2.0's
     assert "sb3-ppo (peer)" in (out / "figure4.csv").read_text()
