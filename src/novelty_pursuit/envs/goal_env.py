@@ -1,0 +1,133 @@
+"""What novelty-pursuit needs from a goal-based gymnasium environment (``--env gym:ID``): the
+adapter for envs whose observations are dicts with ``observation``, ``achieved_goal`` and
+``desired_goal`` (gymnasium-robotics' Fetch tasks and any env built the same way).
+
+The adapter states
+- the achieved goal of a state: ``obs["achieved_goal"]`` (Fetch: the gripper's xyz);
+- the goal space: its bounds (the env's own where ``achieved_goal`` is bounded; Fetch's is
+  unbounded, so ``FETCH_GOAL_BOUNDS``, A.3's table box), used to bin achieved goals into voxels;
+- the distance d (Euclidean) and success threshold eps (the env's ``distance_threshold``,
+  Fetch's 0.05, else ``DEFAULT_THRESHOLD``);
+- the queue key of a goal: its voxel of side ``bin_size``;
+- the goal reward: the env's own vectorised ``compute_reward(achieved, desired, info)``, and the
+  range rewards lie in (gymnasium-robotics' sparse rewards: [-1, 0]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from novelty_pursuit.errors import NoveltyPursuitError
+
+PREFIX = "gym:"
+DEFAULT_THRESHOLD = 0.05  # Fetch's distance_threshold, for envs that name none
+DEFAULT_BIN_SIZE = 0.05  # voxels of Fetch's success radius
+# A.3: "goals outside the table box (x 1.0-1.5, y 0.45-1.05, z 0.45-0.65) are resampled"
+FETCH_GOAL_BOUNDS = (np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65]))
+SPARSE_REWARD_RANGE = (-1.0, 0.0)
+
+
+def is_goal_env_id(env: str) -> bool:
+    return isinstance(env, str) and env.startswith(PREFIX)
+
+
+def _register_robotics() -> None:
+    try:
+        import gymnasium_robotics
+    except ImportError:  # Fetch is an extra; other goal envs may be registered without it
+        return
+    gym.register_envs(gymnasium_robotics)
+
+
+def make_goal_env(env: str, **kwargs) -> gym.Env:
+    """``gym.make`` of the id after ``gym:``, with a one-line error for an unknown id."""
+    env_id = env[len(PREFIX):] if is_goal_env_id(env) else env
+    _register_robotics()
+    try:
+        return gym.make(env_id, **kwargs)
+    except gym.error.Error as exc:
+        raise NoveltyPursuitError(f"unknown gymnasium environment {env_id!r} ({exc})") from None
+
+
+@dataclass
+class GoalSpace:
+    low: np.ndarray
+    high: np.ndarray
+    threshold: float
+    bin_size: float = DEFAULT_BIN_SIZE
+
+    def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(np.asarray(a) - np.asarray(b), axis=-1)
+
+    def contains(self, goals: np.ndarray) -> np.ndarray:
+        goals = np.asarray(goals)
+        return np.all((goals >= self.low) & (goals <= self.high), axis=-1)
+
+    def key(self, goals: np.ndarray) -> np.ndarray:
+        """The voxel of each goal ``[B, d]`` (integer indices from the lower bound)."""
+        return np.floor((np.asarray(goals) - self.low) / self.bin_size).astype(np.int64)
+
+    @property
+    def bins(self) -> tuple[int, ...]:
+        return tuple(int(n) for n in np.ceil((self.high - self.low) / self.bin_size - 1e-9))
+
+
+class GoalEnvAdapter:
+    """The dimensions, goal space and goal reward of one goal-based env."""
+
+    def __init__(self, env: str, bin_size: float = DEFAULT_BIN_SIZE):
+        probe = make_goal_env(env)
+        try:
+            space = probe.observation_space
+            if not isinstance(space, gym.spaces.Dict) or not {"observation", "achieved_goal",
+                                                            "desired_goal"} <= set(space.spaces):
+                raise NoveltyPursuitError(f"{env} has no dict observations with observation, achieved_goal and "
+                                          "desired_goal; novelty-pursuit's goal space is the achieved goal")
+            if not isinstance(probe.action_space, gym.spaces.Box):
+                raise NoveltyPursuitError(f"{env} has {type(probe.action_space).__name__} actions; DDPG needs "
+                                          "continuous (Box) actions")
+            if not hasattr(probe.unwrapped, "compute_reward"):
+                raise NoveltyPursuitError(f"{env} has no compute_reward(achieved_goal, desired_goal, info), "
+                                          "which HER needs to relabel goals")
+            self.env_id = env
+            self.obs_dim = int(np.prod(space["observation"].shape))
+            self.goal_dim = int(np.prod(space["achieved_goal"].shape))
+            self.action_dim = int(np.prod(probe.action_space.shape))
+            high = probe.action_space.high
+            if not np.allclose(high, high.flat[0]) or not np.allclose(probe.action_space.low, -high):
+                raise NoveltyPursuitError(f"{env}'s actions are not in a symmetric box [-u, u]")
+            self.max_u = float(high.flat[0])
+            self.horizon = int(probe.spec.max_episode_steps or 0)
+            if self.horizon <= 0:
+                raise NoveltyPursuitError(f"{env} has no episode limit (max_episode_steps); HER stores whole episodes")
+            self.goal_space = GoalSpace(*self._goal_bounds(probe, space["achieved_goal"]),
+                                        float(getattr(probe.unwrapped, "distance_threshold", DEFAULT_THRESHOLD)),
+                                        bin_size)
+            self._reward = probe.unwrapped.compute_reward
+        except NoveltyPursuitError:
+            probe.close()
+            raise
+        self._probe = probe
+        self.reward_range = SPARSE_REWARD_RANGE
+
+    @staticmethod
+    def _goal_bounds(env: gym.Env, space: gym.spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+        low, high = np.asarray(space.low, np.float64), np.asarray(space.high, np.float64)
+        if np.all(np.isfinite(low)) and np.all(np.isfinite(high)):
+            return low, high
+        if len(low) == 3:  # a gripper's xyz, as every Fetch task's: A.3's table box
+            return FETCH_GOAL_BOUNDS[0].copy(), FETCH_GOAL_BOUNDS[1].copy()
+        raise NoveltyPursuitError(f"{env.spec.id}'s achieved goals are unbounded and not a 3-D position; "
+                                  "give the goal space's bounds with an adapter of your own")
+
+    def compute_reward(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
+        return np.asarray(self._reward(achieved, desired, None), np.float32)
+
+    def make(self, **kwargs) -> gym.Env:
+        return make_goal_env(self.env_id, **kwargs)
+
+    def close(self) -> None:
+        self._probe.close()

@@ -1,0 +1,74 @@
+"""Hindsight experience replay over whole episodes (Andrychowicz et al. 2017, "future"
+strategy), as baselines' ``her_sampler.py`` samples it; pi_g's goal reward for continuous goal
+spaces (A.5) and the standard way to learn FetchReach.
+
+Episodes are stored whole, with T + 1 observations and achieved goals and T actions, so a
+relabelled goal can never come from another episode. A sampled transition t keeps its desired
+goal, or with probability k / (k + 1) takes the achieved goal of a uniformly drawn later state
+t' in [t + 1, T]: the achieved goal *after* the action is the nearest choice, the goal the
+transition reached itself (the two bugs this rules out are Tianshou #811 and SB3 #847). The
+reward is recomputed for the goal by the task's own ``compute_reward(next achieved goal, goal)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+
+class EpisodeReplay:
+    """A ring of ``capacity`` transitions held as episodes of length ``horizon``."""
+
+    def __init__(self, capacity: int, horizon: int, obs_dim: int, goal_dim: int, action_dim: int):
+        self.horizon = horizon
+        self.size = max(1, capacity // horizon)  # episodes
+        self.obs = np.zeros((self.size, horizon + 1, obs_dim), np.float32)
+        self.achieved = np.zeros((self.size, horizon + 1, goal_dim), np.float32)
+        self.desired = np.zeros((self.size, horizon, goal_dim), np.float32)
+        self.actions = np.zeros((self.size, horizon, action_dim), np.float32)
+        self.stored = 0  # episodes ever stored
+        self.next = 0
+
+    @property
+    def num_episodes(self) -> int:
+        return min(self.stored, self.size)
+
+    @property
+    def num_transitions(self) -> int:
+        return self.num_episodes * self.horizon
+
+    def add(self, obs: np.ndarray, achieved: np.ndarray, desired: np.ndarray, actions: np.ndarray) -> None:
+        """A batch of ``E`` whole episodes: obs and achieved goals ``[E, T+1, .]``, desired goals
+        and actions ``[E, T, .]``."""
+        for i in range(len(obs)):
+            slot = self.next
+            self.obs[slot], self.achieved[slot] = obs[i], achieved[i]
+            self.desired[slot], self.actions[slot] = desired[i], actions[i]
+            self.next = (self.next + 1) % self.size
+            self.stored += 1
+
+    def sample(self, batch_size: int, rng: np.random.Generator, replay_k: int,
+               compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray],
+               episodes: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """HER transitions: ``obs``, ``next_obs``, ``action``, ``goal``, ``reward`` and (for
+        tests and statistics) ``t``, ``goal_t`` (the step whose achieved goal is the goal, -1
+        where the desired goal was kept) and ``episode``. ``episodes`` restricts the draw to
+        those stored episodes (baselines normalises on the batch just stored)."""
+        pool = np.arange(self.num_episodes) if episodes is None else np.asarray(episodes)
+        episode = pool[rng.integers(0, len(pool), batch_size)]
+        t = rng.integers(0, self.horizon, batch_size)
+        relabel = rng.random(batch_size) < 1.0 - 1.0 / (1.0 + replay_k)
+        offset = (rng.random(batch_size) * (self.horizon - t)).astype(np.int64)  # in [0, T - t)
+        future = t + 1 + offset  # in [t + 1, T]
+        goal = self.desired[episode, t].copy()
+        goal[relabel] = self.achieved[episode[relabel], future[relabel]]
+        next_achieved = self.achieved[episode, t + 1]
+        return {"obs": self.obs[episode, t], "next_obs": self.obs[episode, t + 1], "action": self.actions[episode, t],
+                "goal": goal, "reward": np.asarray(compute_reward(next_achieved, goal), np.float32),
+                "t": t, "goal_t": np.where(relabel, future, -1), "episode": episode}
+
+
+def to_torch(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
+    return {k: torch.from_numpy(np.ascontiguousarray(batch[k])) for k in ("obs", "next_obs", "action", "goal", "reward")}

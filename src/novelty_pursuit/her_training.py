@@ -1,0 +1,214 @@
+"""DDPG + HER on a goal-based gymnasium env, the loop of baselines' ``her/her.py`` ``train``
+(A.5): per epoch ``n_cycles`` cycles, each one episode in every env, stored whole, then
+``n_batches`` updates on HER batches and one Polyak step of the target networks; after each
+epoch ``n_test_rollouts`` test episodes per env with the deterministic actor. The success rate
+is the share of episodes whose last step has ``info["is_success"]``.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+from novelty_pursuit.her_replay import EpisodeReplay, to_torch
+from novelty_pursuit.learners.ddpg import DDPG, DDPGConfig
+from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, number
+from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
+from novelty_pursuit.version import __version__
+
+HER_ARTIFACTS = ("config.json", "metrics.csv", "result.json", "success.png", "final.pt")
+METRIC_COLUMNS = ("epoch", "env_steps", "test_success", "train_success", "critic_loss", "actor_loss", "steps_per_s")
+
+
+@dataclass
+class HERConfig:
+    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    steps: int = field(default=10_000, metadata=number(
+        "environment steps of collection (tests not counted, as baselines counts them)", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    def validate(self) -> None:
+        check(self)
+        self.ddpg.validate()
+
+
+@dataclass
+class HERResult:
+    config: HERConfig
+    curve: list[dict]  # one row per epoch: METRIC_COLUMNS
+    wall_time: float
+    out_dir: Path | None = None
+
+    @property
+    def final_success(self) -> float:
+        return self.curve[-1]["test_success"] if self.curve else float("nan")
+
+    def steps_to_success(self, level: float = 0.95) -> int | None:
+        return next((row["env_steps"] for row in self.curve if row["test_success"] >= level), None)
+
+
+class EpisodeCollector:
+    """One whole episode in each of ``num_envs`` envs per call, as baselines' RolloutWorker."""
+
+    def __init__(self, adapter: GoalEnvAdapter, num_envs: int, seed: int):
+        self.adapter = adapter
+        self.envs = [adapter.make() for _ in range(num_envs)]
+        self._seeds = [seed * 10_000 + i for i in range(num_envs)]  # the first reset only
+
+    def _reset(self) -> list[dict]:
+        seeds, self._seeds = self._seeds, [None] * len(self.envs)
+        return [env.reset(seed=s)[0] for env, s in zip(self.envs, seeds)]
+
+    def collect(self, act) -> dict[str, np.ndarray]:
+        """``act(obs [E, o], desired [E, g]) -> actions [E, u]``; returns the episode batch."""
+        T, n = self.adapter.horizon, len(self.envs)
+        a = self.adapter
+        obs = np.zeros((n, T + 1, a.obs_dim), np.float32)
+        achieved = np.zeros((n, T + 1, a.goal_dim), np.float32)
+        desired = np.zeros((n, T, a.goal_dim), np.float32)
+        actions = np.zeros((n, T, a.action_dim), np.float32)
+        success = np.zeros(n, bool)
+        current = self._reset()
+        for t in range(T + 1):
+            obs[:, t] = [o["observation"] for o in current]
+            achieved[:, t] = [o["achieved_goal"] for o in current]
+            if t == T:
+                break
+            desired[:, t] = [o["desired_goal"] for o in current]
+            actions[:, t] = act(obs[:, t], desired[:, t])
+            stepped = [env.step(u) for env, u in zip(self.envs, actions[:, t])]
+            current = [s[0] for s in stepped]
+            if t == T - 1:
+                success = np.array([bool(s[4].get("is_success", False)) for s in stepped])
+        return {"obs": obs, "achieved": achieved, "desired": desired, "actions": actions, "success": success}
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def train_her(config: HERConfig, out_dir: str | Path | None = None, force: bool = False,
+              progress: bool = True) -> HERResult:
+    """Train DDPG + HER for ``config.steps`` collection steps; with ``out_dir`` write
+    ``config.json``, ``metrics.csv`` (one row per epoch), ``success.png``, ``result.json`` and
+    ``final.pt``."""
+    config.validate()
+    lock = RunLock(Path(out_dir)) if out_dir is not None else None
+    out = prepare_out_dir(out_dir, force, HER_ARTIFACTS, lock=lock) if out_dir is not None else None
+    try:
+        return _train_her(config, out, progress)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _train_her(config: HERConfig, out: Path | None, progress: bool) -> HERResult:
+    torch.set_num_threads(config.torch_threads)
+    torch.manual_seed(config.seed)
+    act_rng = np.random.default_rng([config.seed, 1])
+    replay_rng = np.random.default_rng([config.seed, 2])
+    cfg = config.ddpg
+    adapter = GoalEnvAdapter(config.env)
+    T = adapter.horizon
+    gamma = cfg.discount(T)
+    ddpg = DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, gamma,
+                adapter.reward_range, act_rng)
+    replay = EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim)
+    collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
+    tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
+    steps_per_epoch = cfg.n_cycles * T * cfg.num_envs
+    epochs = max(1, config.steps // steps_per_epoch)  # baselines' n_epochs
+    if out is not None:
+        write_json(out / "config.json", {**dataclasses.asdict(config), "version": __version__, "gamma": gamma,
+                                         "horizon": T, "epochs": epochs, "goal_space": {
+                                             "low": adapter.goal_space.low.tolist(),
+                                             "high": adapter.goal_space.high.tolist(),
+                                             "threshold": adapter.goal_space.threshold}})
+        metrics_file = open(out / "metrics.csv", "w", newline="")
+        metrics = csv.writer(metrics_file)
+        metrics.writerow(METRIC_COLUMNS)
+    curve: list[dict] = []
+    start = time.perf_counter()
+    bar = tqdm(total=epochs * steps_per_epoch, unit="step", unit_scale=True, disable=not progress,
+               dynamic_ncols=True, desc=f"ddpg+her {config.env}")
+    env_steps = 0
+    try:
+        for epoch in range(epochs):
+            train_success, losses = [], []
+            for _ in range(cfg.n_cycles):
+                # collect: one episode per env with noise and random actions
+                episode = collector.collect(lambda o, g: ddpg.act(o, g, explore=True))
+                first = replay.next
+                replay.add(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
+                env_steps += cfg.num_envs * T
+                train_success.append(episode["success"].mean())
+                # normalise: baselines feeds its statistics HER transitions of the new episodes
+                new = (first + np.arange(cfg.num_envs)) % replay.size
+                stats = replay.sample(cfg.num_envs * T, replay_rng, cfg.replay_k, adapter.compute_reward, new)
+                ddpg.observe_inputs(stats["obs"], stats["goal"])
+                # update
+                for _ in range(cfg.n_batches):
+                    batch = replay.sample(cfg.batch_size, replay_rng, cfg.replay_k, adapter.compute_reward)
+                    losses.append(ddpg.update(to_torch(batch)))
+                ddpg.update_target()
+                bar.update(cfg.num_envs * T)
+            # test: the deterministic actor
+            tests = [tester.collect(lambda o, g: ddpg.act(o, g, explore=False))["success"]
+                     for _ in range(cfg.n_test_rollouts)]
+            row = {"epoch": epoch, "env_steps": env_steps, "test_success": float(np.mean(tests)),
+                   "train_success": float(np.mean(train_success)),
+                   "critic_loss": float(np.mean([l["critic_loss"] for l in losses])),
+                   "actor_loss": float(np.mean([l["actor_loss"] for l in losses])),
+                   "steps_per_s": env_steps / (time.perf_counter() - start)}
+            curve.append(row)
+            bar.set_postfix(test_success=f"{row['test_success']:.2f}", refresh=False)
+            if out is not None:
+                metrics.writerow([f"{row[k]:.6g}" if isinstance(row[k], float) else row[k] for k in METRIC_COLUMNS])
+                metrics_file.flush()
+    finally:
+        bar.close()
+        collector.close()
+        tester.close()
+        adapter.close()
+        if out is not None:
+            metrics_file.close()
+    result = HERResult(config, curve, time.perf_counter() - start, out)
+    if out is not None:
+        torch.save({"ddpg": ddpg.state_dict(), "config": dataclasses.asdict(config), "version": __version__},
+                   out / "final.pt")
+        write_json(out / "result.json", {"env": config.env, "seed": config.seed, "steps": env_steps,
+                                         "final_test_success": result.final_success,
+                                         "steps_to_95": result.steps_to_success(0.95),
+                                         "wall_time_s": round(result.wall_time, 2), "curve": curve})
+        _plot_success(curve, out / "success.png", f"DDPG+HER on {config.env}, seed {config.seed}")
+    return result
+
+
+def _plot_success(curve: list[dict], path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot([r["env_steps"] for r in curve], [r["test_success"] for r in curve], marker="o")
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("test success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+__all__ = ["HERConfig", "HERResult", "train_her"]

@@ -1,0 +1,242 @@
+"""DDPG for goal-conditioned continuous control, as OpenAI baselines' HER runs it (A.5: "based on
+the HER algorithm implemented in OpenAI baselines, except that the actor learning rate is
+0.0005"). Each piece follows ``baselines/her/ddpg.py`` and ``actor_critic.py``:
+
+- the actor pi(o, g) = max_u tanh(MLP) and the critic Q(o, g, u / max_u), 3 x 256 ReLU each;
+- observations and goals clipped to +-clip_obs, then normalised by running statistics and
+  clipped to +-5 (``Normalizer``, baselines' ``normalizer.py``);
+- the critic regresses to y = clip(r + gamma Q'(o', g, pi'(o', g)), *return_range)
+  (``critic_targets``), the actor minimises -Q(o, g, pi(o, g)) + action_l2 mean((pi / max_u)^2)
+  (``actor_loss``); both with Adam;
+- target networks move by Polyak averaging, once per cycle (``update_target``);
+- acting: Gaussian noise of noise_eps * max_u, clipped, then with probability random_eps a
+  uniformly random action (``act``).
+
+A batch is a dict of tensors: ``obs``, ``goal``, ``action``, ``reward``, ``next_obs`` (HER's
+relabelled goal is the same for both states of a transition).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+
+from novelty_pursuit.options import check, number
+
+
+@dataclass
+class DDPGConfig:
+    """Baselines' HER defaults (``baselines/her/experiment/config.py``, DEFAULT_PARAMS), the
+    paper's actor learning rate (A.5) and 4 parallel envs (A.5)."""
+
+    num_envs: int = field(default=4, metadata=number("parallel environments (A.5: 4)", 1, 1024))
+    hidden: int = field(default=256, metadata=number("units per hidden layer (baselines: 256)", 1, 65536))
+    layers: int = field(default=3, metadata=number("hidden layers of actor and critic (baselines: 3)", 1, 16))
+    actor_lr: float = field(default=5e-4, metadata=number(
+        "actor Adam learning rate (A.5: 0.0005; baselines: 0.001)", 0, None, lo_open=True))
+    critic_lr: float = field(default=1e-3, metadata=number(
+        "critic Adam learning rate (baselines: 0.001)", 0, None, lo_open=True))
+    polyak: float = field(default=0.95, metadata=number(
+        "target networks keep this share of their weights per cycle (baselines: 0.95)", 0, 1))
+    batch_size: int = field(default=256, metadata=number("transitions per update (baselines: 256)", 1, 10**6))
+    buffer_size: int = field(default=10**6, metadata=number(
+        "replay capacity in transitions (baselines: 10^6)", 1, 10**9))
+    action_l2: float = field(default=1.0, metadata=number(
+        "weight of the actor's quadratic action penalty (baselines: 1.0)", 0))
+    clip_obs: float = field(default=200.0, metadata=number(
+        "observations and goals are clipped to +-this before normalising (baselines: 200)", 0, None, lo_open=True))
+    norm_clip: float = field(default=5.0, metadata=number(
+        "normalised inputs are clipped to +-this (baselines: 5)", 0, None, lo_open=True))
+    norm_eps: float = field(default=0.01, metadata=number(
+        "smallest standard deviation of the normaliser (baselines: 0.01)", 0, None, lo_open=True))
+    noise_eps: float = field(default=0.2, metadata=number(
+        "std of the Gaussian action noise, a share of max_u (baselines: 0.2)", 0))
+    random_eps: float = field(default=0.3, metadata=number(
+        "chance of a uniformly random action while collecting (baselines: 0.3)", 0, 1))
+    replay_k: int = field(default=4, metadata=number(
+        "HER 'future': relabelled goals per real one, so a share k/(k+1) is relabelled (baselines: 4)", 0, 1000))
+    n_cycles: int = field(default=10, metadata=number(
+        "cycles per epoch (baselines: 50; its FetchReach preset: 10)", 1, 10**6))
+    n_batches: int = field(default=40, metadata=number("updates per cycle (baselines: 40)", 1, 10**6))
+    n_test_rollouts: int = field(default=10, metadata=number(
+        "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
+    gamma: float | None = field(default=None, metadata=number(
+        "discount; default 1 - 1/T, T the episode length (baselines)", 0, 1, hi_open=True))
+
+    def validate(self) -> None:
+        check(self)
+
+    def discount(self, horizon: int) -> float:
+        return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
+
+
+class Normalizer:
+    """Running mean and std per feature from sums (baselines' ``Normalizer``: the count starts
+    at 1 and the sums at 0, std = sqrt(max(eps^2, E[x^2] - E[x]^2))); inputs clipped to
+    +-``clip`` after normalising."""
+
+    def __init__(self, size: int, eps: float = 0.01, clip: float = 5.0):
+        self.eps, self.clip = eps, clip
+        self.sum = np.zeros(size, np.float64)
+        self.sumsq = np.zeros(size, np.float64)
+        self.count = 1.0
+        self.mean = np.zeros(size, np.float32)
+        self.std = np.ones(size, np.float32)
+
+    def update(self, x: np.ndarray) -> None:
+        x = np.asarray(x, np.float64).reshape(-1, self.sum.size)
+        self.sum += x.sum(0)
+        self.sumsq += np.square(x).sum(0)
+        self.count += len(x)
+        self._recompute()
+
+    def _recompute(self) -> None:
+        mean = self.sum / self.count
+        self.mean = mean.astype(np.float32)
+        self.std = np.sqrt(np.maximum(self.eps**2, self.sumsq / self.count - mean**2)).astype(np.float32)
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        return ((x - torch.from_numpy(self.mean)) / torch.from_numpy(self.std)).clamp(-self.clip, self.clip)
+
+    def state_dict(self) -> dict:
+        return {"sum": self.sum, "sumsq": self.sumsq, "count": self.count}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.sum, self.sumsq, self.count = state["sum"].copy(), state["sumsq"].copy(), state["count"]
+        self._recompute()
+
+
+def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
+    modules: list[nn.Module] = []
+    for _ in range(layers):
+        modules += [nn.Linear(in_dim, hidden), nn.ReLU()]
+        in_dim = hidden
+    return nn.Sequential(*modules, nn.Linear(in_dim, out_dim))
+
+
+class ActorCritic(nn.Module):
+    """Baselines' ``ActorCritic``: the actor and critic read the normalised (o, g); the critic
+    also the action scaled to [-1, 1]."""
+
+    def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, max_u: float, hidden: int, layers: int):
+        super().__init__()
+        self.max_u = max_u
+        self.actor = mlp(obs_dim + goal_dim, action_dim, hidden, layers)
+        self.critic = mlp(obs_dim + goal_dim + action_dim, 1, hidden, layers)
+
+    def pi(self, inputs: torch.Tensor) -> torch.Tensor:
+        return self.max_u * torch.tanh(self.actor(inputs))
+
+    def q(self, inputs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return self.critic(torch.cat([inputs, action / self.max_u], dim=-1)).squeeze(-1)
+
+
+def critic_targets(reward: torch.Tensor, next_q: torch.Tensor, gamma: float,
+                   return_range: tuple[float, float]) -> torch.Tensor:
+    """y = clip(r + gamma Q'(s', pi'(s')), lo, hi). For rewards in [-1, 0] baselines clips to
+    [-1/(1 - gamma), 0], the range of any discounted return; ``return_range`` states it."""
+    return (reward + gamma * next_q).clamp(*return_range)
+
+
+def actor_loss(q_pi: torch.Tensor, pi: torch.Tensor, action_l2: float, max_u: float) -> torch.Tensor:
+    """-E[Q(s, pi(s))] + action_l2 E[(pi(s) / max_u)^2] (the mean runs over batch and action
+    dimensions, as baselines' ``tf.reduce_mean``)."""
+    return -q_pi.mean() + action_l2 * (pi / max_u).pow(2).mean()
+
+
+def return_range(reward_range: tuple[float, float], gamma: float) -> tuple[float, float]:
+    """The discounted returns that rewards in ``reward_range`` can add up to: [lo, hi] / (1 - gamma)
+    for lo <= 0 <= hi (baselines' clip_return 1/(1 - gamma) with positive returns clipped at 0
+    is the case [-1, 0])."""
+    lo, hi = reward_range
+    horizon = 1.0 / (1.0 - gamma)
+    return (min(lo, 0.0) * horizon, max(hi, 0.0) * horizon)
+
+
+class DDPG:
+    """The learner: ``act`` for collecting and testing, ``update`` for one gradient step on a
+    batch, ``update_target`` once per cycle, ``observe_inputs`` to feed the normalisers."""
+
+    def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, max_u: float, config: DDPGConfig,
+                 gamma: float, reward_range: tuple[float, float], rng: np.random.Generator):
+        self.config, self.gamma, self.rng = config, gamma, rng
+        self.clip_range = return_range(reward_range, gamma)
+        self.max_u, self.action_dim = max_u, action_dim
+        self.obs_norm = Normalizer(obs_dim, config.norm_eps, config.norm_clip)
+        self.goal_norm = Normalizer(goal_dim, config.norm_eps, config.norm_clip)
+        self.main = ActorCritic(obs_dim, goal_dim, action_dim, max_u, config.hidden, config.layers)
+        self.target = copy.deepcopy(self.main).requires_grad_(False)
+        self.actor_opt = torch.optim.Adam(self.main.actor.parameters(), lr=config.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.main.critic.parameters(), lr=config.critic_lr)
+        self.updates = 0
+
+    def _inputs(self, obs, goal) -> torch.Tensor:
+        clip = self.config.clip_obs
+        obs = torch.as_tensor(obs, dtype=torch.float32).clamp(-clip, clip)
+        goal = torch.as_tensor(goal, dtype=torch.float32).clamp(-clip, clip)
+        return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)
+
+    def observe_inputs(self, obs: np.ndarray, goal: np.ndarray) -> None:
+        """Baselines updates its statistics from HER-relabelled transitions of each stored
+        episode batch (``store_episode``), clipped as the network sees them."""
+        clip = self.config.clip_obs
+        self.obs_norm.update(np.clip(obs, -clip, clip))
+        self.goal_norm.update(np.clip(goal, -clip, clip))
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, goal: np.ndarray, explore: bool) -> np.ndarray:
+        action = self.main.pi(self._inputs(obs, goal)).numpy().astype(np.float64)
+        if not explore:
+            return action
+        noise = self.config.noise_eps * self.max_u * self.rng.standard_normal(action.shape)
+        action = np.clip(action + noise, -self.max_u, self.max_u)
+        random = self.rng.uniform(-self.max_u, self.max_u, action.shape)
+        replace = self.rng.random(len(action)) < self.config.random_eps
+        action[replace] = random[replace]
+        return action
+
+    def update(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+        inputs = self._inputs(batch["obs"], batch["goal"])
+        with torch.no_grad():
+            next_inputs = self._inputs(batch["next_obs"], batch["goal"])
+            next_q = self.target.q(next_inputs, self.target.pi(next_inputs))
+            y = critic_targets(batch["reward"], next_q, self.gamma, self.clip_range)
+        critic_loss = (y - self.main.q(inputs, batch["action"])).pow(2).mean()
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        pi = self.main.pi(inputs)
+        loss = actor_loss(self.main.q(inputs, pi), pi, self.config.action_l2, self.max_u)
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss.backward()  # reaches the critic too; its gradients are cleared before its next step
+        self.actor_opt.step()
+        self.updates += 1
+        return {"critic_loss": float(critic_loss.detach()), "actor_loss": float(loss.detach())}
+
+    @torch.no_grad()
+    def update_target(self) -> None:
+        for target, main in zip(self.target.parameters(), self.main.parameters()):
+            target.mul_(self.config.polyak).add_(main, alpha=1.0 - self.config.polyak)
+
+    def state_dict(self) -> dict:
+        return {"main": self.main.state_dict(), "target": self.target.state_dict(),
+                "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
+                "obs_norm": self.obs_norm.state_dict(), "goal_norm": self.goal_norm.state_dict(),
+                "updates": self.updates}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.main.load_state_dict(state["main"])
+        self.target.load_state_dict(state["target"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.obs_norm.load_state_dict(state["obs_norm"])
+        self.goal_norm.load_state_dict(state["goal_norm"])
+        self.updates = state["updates"]
+
+
+__all__ = ["DDPG", "DDPGConfig", "Normalizer", "actor_loss", "critic_targets", "return_range"]
