@@ -14,7 +14,8 @@ import typing
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.config import EXPLORE_METHODS, ACERConfig, ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.config import (EXPLORE_METHODS, ACERConfig, DDPGConfig, ExploreConfig, NoveltyPursuitConfig,
+                                    TrainConfig)
 from novelty_pursuit.options import flag
 
 
@@ -29,13 +30,14 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _add_dataclass_options(group, cls, skip: tuple[str, ...] = ()) -> None:
-    """One ``--option`` per field of ``cls``: the field's help text, type and default."""
+def _add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str = "") -> None:
+    """One ``--option`` per field of ``cls``: the field's help text, type and default;
+    ``prefix`` keeps apart the fields of two configs that share names (``--ddpg-batch-size``)."""
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
         if f.name in skip or dataclasses.is_dataclass(hints[f.name]):
             continue
-        name = flag(f.name)
+        name = flag(prefix + f.name)
         kind = hints[f.name]
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
         help_text = f"{f.metadata.get('help', '')} (default: {default})".replace("%", "%%")  # argparse formats help
@@ -46,9 +48,16 @@ def _add_dataclass_options(group, cls, skip: tuple[str, ...] = ()) -> None:
             group.add_argument(name, type=base, default=default, help=help_text, metavar=base.__name__.upper())
 
 
-def _dataclass_from_args(cls, args: argparse.Namespace):
+def _dataclass_from_args(cls, args: argparse.Namespace, prefix: str = ""):
     names = {f.name for f in dataclasses.fields(cls)}
-    return cls(**{k: v for k, v in vars(args).items() if k in names})
+    values = vars(args)
+    return cls(**{name: values[prefix + name] for name in names if prefix + name in values})
+
+
+def _changed(args: argparse.Namespace, cls, prefix: str = "") -> list[str]:
+    """The options of ``cls`` given other values than their defaults."""
+    return [flag(prefix + f.name) for f in dataclasses.fields(cls)
+            if prefix + f.name in vars(args) and vars(args)[prefix + f.name] != args.parser.get_default(prefix + f.name)]
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -71,6 +80,8 @@ def _build_parser() -> argparse.ArgumentParser:
                            NoveltyPursuitConfig)
     _add_dataclass_options(train.add_argument_group("ACER (Table 3; baselines' ACER where the paper is silent)"),
                            ACERConfig)
+    _add_dataclass_options(train.add_argument_group("DDPG + HER, for --env gym:ID (A.5; baselines' HER where "
+                                                    "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
     evaluate.add_argument("--checkpoint", required=True, help="a .pt file from a run's checkpoints/ folder")
@@ -159,8 +170,15 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_train(args: argparse.Namespace) -> None:
+    from novelty_pursuit.envs.goal_env import is_goal_env_id
     from novelty_pursuit.train import resume_config, train
 
+    if is_goal_env_id(args.env):
+        return _train_goal_env(args)
+    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX)
+    if ddpg:
+        raise NoveltyPursuitError(f"{', '.join(ddpg)}: DDPG options apply to continuous goal envs (--env gym:ID), "
+                                  f"not to {args.env}, whose actions are discrete (ACER)")
     if args.resume:
         given = [k for k, v in vars(args).items()
                  if k not in ("out", "resume", "no_progress", "parser", "command") and v != args.parser.get_default(k)]
@@ -189,6 +207,31 @@ def _cmd_train(args: argparse.Namespace) -> None:
           f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
           f"over {len(final.returns)} episodes "
           f"(exit in {final.exit_rate:.0%}); results in {result.out_dir}")
+
+
+def _train_goal_env(args: argparse.Namespace) -> None:
+    """DDPG + HER on a goal-based gymnasium env's own desired goals: the standard learner there
+    (``her_training``); the maze methods' options do not apply."""
+    from novelty_pursuit.her_training import HERConfig, train_her
+
+    maze_only = _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig)
+    if maze_only or args.resume or args.method != "vanilla":
+        given = maze_only + (["--resume"] if args.resume else []) + \
+            ([f"--method {args.method}"] if args.method != "vanilla" else [])
+        raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} train runs DDPG + HER on the env's own goals "
+                                  "(--method vanilla) and takes the --ddpg-* options only")
+    config = HERConfig(env=args.env, steps=args.steps if args.steps is not None else HERConfig.steps,
+                       seed=args.seed, torch_threads=args.torch_threads,
+                       ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
+    try:
+        result = train_her(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run") from None
+    reached = result.steps_to_success(0.95)
+    print(f"ddpg+her on {config.env}: {result.curve[-1]['env_steps']} steps in {result.wall_time:.0f} s "
+          f"({result.curve[-1]['steps_per_s']:.0f} steps/s, tests included); test success "
+          + ", ".join(f"{r['test_success']:.2f}" for r in result.curve)
+          + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; results in {args.out}")
 
 
 def _interrupted_train(out: str) -> str:

@@ -1,5 +1,6 @@
 """Every run's settings in one module: ACER's (Table 3, baselines' where the paper is silent),
-novelty-pursuit's (A.5), and the explore and train configs that hold them. Each numeric
+novelty-pursuit's (A.5), the explore and train configs that hold them, and DDPG + HER's
+(A.5, baselines' HER where the paper is silent) for continuous goal envs. Each numeric
 field declares its range (``options.number``), each choice its choices, so ``validate``
 checks everything by construction. The paper's values are the defaults except where
 measurement here says otherwise; the docs give the measurements.
@@ -208,3 +209,50 @@ class TrainConfig(RunSettings):
                              self.pursuit, self.acer)
 
 
+@dataclass
+class DDPGConfig:
+    """Baselines' HER defaults (``baselines/her/experiment/config.py``, DEFAULT_PARAMS), the
+    paper's actor learning rate (A.5) and 4 parallel envs (A.5). On the command line each
+    field is ``--ddpg-NAME``."""
+
+    FLAG_PREFIX: typing.ClassVar[str] = "ddpg_"
+
+    num_envs: int = field(default=4, metadata=number("parallel environments (A.5: 4)", 1, 1024))
+    hidden: int = field(default=256, metadata=number("units per hidden layer (baselines: 256)", 1, 65536))
+    layers: int = field(default=3, metadata=number("hidden layers of actor and critic (baselines: 3)", 1, 16))
+    actor_lr: float = field(default=5e-4, metadata=number(
+        "actor Adam learning rate (A.5: 0.0005; baselines: 0.001)", 0, None, lo_open=True))
+    critic_lr: float = field(default=1e-3, metadata=number(
+        "critic Adam learning rate (baselines: 0.001)", 0, None, lo_open=True))
+    polyak: float = field(default=0.95, metadata=number(
+        "target networks keep this share of their weights per cycle (baselines: 0.95)", 0, 1))
+    batch_size: int = field(default=256, metadata=number("transitions per update (baselines: 256)", 1, 10**6))
+    buffer_size: int = field(default=10**6, metadata=number(
+        "replay capacity in transitions (baselines: 10^6)", 1, 10**9))
+    action_l2: float = field(default=1.0, metadata=number(
+        "weight of the actor's quadratic action penalty (baselines: 1.0)", 0))
+    clip_obs: float = field(default=200.0, metadata=number(
+        "observations and goals are clipped to +-this before normalising (baselines: 200)", 0, None, lo_open=True))
+    norm_clip: float = field(default=5.0, metadata=number(
+        "normalised inputs are clipped to +-this (baselines: 5)", 0, None, lo_open=True))
+    norm_eps: float = field(default=0.01, metadata=number(
+        "smallest standard deviation of the normaliser (baselines: 0.01)", 0, None, lo_open=True))
+    noise_eps: float = field(default=0.2, metadata=number(
+        "std of the Gaussian action noise, a share of max_u (baselines: 0.2)", 0))
+    random_eps: float = field(default=0.3, metadata=number(
+        "chance of a uniformly random action while collecting (baselines: 0.3)", 0, 1))
+    replay_k: int = field(default=4, metadata=number(
+        "HER 'future': relabelled goals per real one, so a share k/(k+1) is relabelled (baselines: 4)", 0, 1000))
+    n_cycles: int = field(default=10, metadata=number(
+        "cycles per epoch (baselines: 50; its FetchReach preset: 10)", 1, 10**6))
+    n_batches: int = field(default=40, metadata=number("updates per cycle (baselines: 40)", 1, 10**6))
+    n_test_rollouts: int = field(default=10, metadata=number(
+        "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
+    gamma: float | None = field(default=None, metadata=number(
+        "discount; default 1 - 1/T, T the episode length (baselines)", 0, 1, hi_open=True))
+
+    def validate(self) -> None:
+        check(self)
+
+    def discount(self, horizon: int) -> float:
+        return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon

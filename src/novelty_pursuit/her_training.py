@@ -103,22 +103,25 @@ def train_her(config: HERConfig, out_dir: str | Path | None = None, force: bool 
     ``config.json``, ``metrics.csv`` (one row per epoch), ``success.png``, ``result.json`` and
     ``final.pt``."""
     config.validate()
-    lock = RunLock(Path(out_dir)) if out_dir is not None else None
-    out = prepare_out_dir(out_dir, force, HER_ARTIFACTS, lock=lock) if out_dir is not None else None
+    adapter = GoalEnvAdapter(config.env)  # before the folder: a bad env writes nothing
     try:
-        return _train_her(config, out, progress)
+        lock = RunLock(Path(out_dir)) if out_dir is not None else None
+        out = prepare_out_dir(out_dir, force, HER_ARTIFACTS, lock=lock) if out_dir is not None else None
+        try:
+            return _train_her(config, adapter, out, progress)
+        finally:
+            if lock is not None:
+                lock.release()
     finally:
-        if lock is not None:
-            lock.release()
+        adapter.close()
 
 
-def _train_her(config: HERConfig, out: Path | None, progress: bool) -> HERResult:
+def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, progress: bool) -> HERResult:
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
     act_rng = np.random.default_rng([config.seed, 1])
     replay_rng = np.random.default_rng([config.seed, 2])
     cfg = config.ddpg
-    adapter = GoalEnvAdapter(config.env)
     T = adapter.horizon
     gamma = cfg.discount(T)
     ddpg = DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, gamma,
@@ -179,7 +182,6 @@ def _train_her(config: HERConfig, out: Path | None, progress: bool) -> HERResult
         bar.close()
         collector.close()
         tester.close()
-        adapter.close()
         if out is not None:
             metrics_file.close()
     result = HERResult(config, curve, time.perf_counter() - start, out)

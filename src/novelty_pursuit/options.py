@@ -75,7 +75,9 @@ def numeric_fields(cls) -> list[tuple[dataclasses.Field, type]]:
 
 
 def check(config) -> None:
-    """The declared checks of every field of ``config`` (nested dataclasses check themselves)."""
+    """The declared checks of every field of ``config`` (nested dataclasses check themselves);
+    errors name the command-line flag, with the config's ``FLAG_PREFIX`` if it has one."""
+    prefix = getattr(config, "FLAG_PREFIX", "")
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
         if "choices" in f.metadata and value not in f.metadata["choices"]:
@@ -87,4 +89,4 @@ def check(config) -> None:
             continue
         if "range" not in f.metadata:
             raise TypeError(f"{type(config).__name__}.{f.name} declares no range (options.number)")
-        check_number(f.name, value, *f.metadata["range"], integer=kind is int)
+        check_number(prefix + f.name, value, *f.metadata["range"], integer=kind is int)

@@ -51,3 +51,27 @@ def test_defaults_pass_and_an_integer_field_refuses_a_fraction():
     TrainConfig().validate()
     with pytest.raises(Exception, match="--queue-size must be an integer"):
         dataclasses.replace(NoveltyPursuitConfig(), queue_size=2.5).validate()
+
+
+GOAL_ENV_BAD = [
+    (("--env", "gym:NoSuchEnv-v0"), "unknown gymnasium environment 'NoSuchEnv-v0'"),
+    (("--env", "gym:CartPole-v1"), "has no dict observations with observation, achieved_goal"),
+    (("--env", "gym:FetchReach-v4", "--ddpg-polyak", "2"), "--ddpg-polyak must be in [0, 1], got 2"),
+    (("--env", "gym:FetchReach-v4", "--ddpg-actor-lr", "nan"), "--ddpg-actor-lr must be a finite number"),
+    (("--env", "gym:FetchReach-v4", "--entropy-coef", "0.5"), "--entropy-coef: on gym:FetchReach-v4 train runs DDPG"),
+    (("--env", "gym:FetchReach-v4", "--method", "bonus"), "--method bonus: on gym:FetchReach-v4"),
+    (("--env", "empty-room", "--ddpg-batch-size", "64"), "DDPG options apply to continuous goal envs"),
+]
+
+
+@pytest.mark.parametrize(("args", "message"), GOAL_ENV_BAD)
+def test_goal_env_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, message):
+    import importlib.util
+
+    if importlib.util.find_spec("gymnasium_robotics") is None:  # not imported here: its notice is the CLI's to hide
+        pytest.skip("the fetch extra is not installed")
+    out = tmp_path / "out"
+    assert main(["train", "--out", str(out), "--no-progress", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not out.exists()

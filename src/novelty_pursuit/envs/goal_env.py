@@ -15,6 +15,8 @@ The adapter states
 
 from __future__ import annotations
 
+import contextlib
+import io
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -35,8 +37,11 @@ def is_goal_env_id(env: str) -> bool:
 
 
 def _register_robotics() -> None:
+    # gymnasium-robotics prints a notice about its Adroit envs to stderr on import; none of
+    # ours is an Adroit env, and a one-line error must stay one line
     try:
-        import gymnasium_robotics
+        with contextlib.redirect_stderr(io.StringIO()):
+            import gymnasium_robotics
     except ImportError:  # Fetch is an extra; other goal envs may be registered without it
         return
     gym.register_envs(gymnasium_robotics)

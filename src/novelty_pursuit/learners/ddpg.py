@@ -19,59 +19,12 @@ relabelled goal is the same for both states of a transition).
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from torch import nn
 
-from novelty_pursuit.options import check, number
-
-
-@dataclass
-class DDPGConfig:
-    """Baselines' HER defaults (``baselines/her/experiment/config.py``, DEFAULT_PARAMS), the
-    paper's actor learning rate (A.5) and 4 parallel envs (A.5)."""
-
-    num_envs: int = field(default=4, metadata=number("parallel environments (A.5: 4)", 1, 1024))
-    hidden: int = field(default=256, metadata=number("units per hidden layer (baselines: 256)", 1, 65536))
-    layers: int = field(default=3, metadata=number("hidden layers of actor and critic (baselines: 3)", 1, 16))
-    actor_lr: float = field(default=5e-4, metadata=number(
-        "actor Adam learning rate (A.5: 0.0005; baselines: 0.001)", 0, None, lo_open=True))
-    critic_lr: float = field(default=1e-3, metadata=number(
-        "critic Adam learning rate (baselines: 0.001)", 0, None, lo_open=True))
-    polyak: float = field(default=0.95, metadata=number(
-        "target networks keep this share of their weights per cycle (baselines: 0.95)", 0, 1))
-    batch_size: int = field(default=256, metadata=number("transitions per update (baselines: 256)", 1, 10**6))
-    buffer_size: int = field(default=10**6, metadata=number(
-        "replay capacity in transitions (baselines: 10^6)", 1, 10**9))
-    action_l2: float = field(default=1.0, metadata=number(
-        "weight of the actor's quadratic action penalty (baselines: 1.0)", 0))
-    clip_obs: float = field(default=200.0, metadata=number(
-        "observations and goals are clipped to +-this before normalising (baselines: 200)", 0, None, lo_open=True))
-    norm_clip: float = field(default=5.0, metadata=number(
-        "normalised inputs are clipped to +-this (baselines: 5)", 0, None, lo_open=True))
-    norm_eps: float = field(default=0.01, metadata=number(
-        "smallest standard deviation of the normaliser (baselines: 0.01)", 0, None, lo_open=True))
-    noise_eps: float = field(default=0.2, metadata=number(
-        "std of the Gaussian action noise, a share of max_u (baselines: 0.2)", 0))
-    random_eps: float = field(default=0.3, metadata=number(
-        "chance of a uniformly random action while collecting (baselines: 0.3)", 0, 1))
-    replay_k: int = field(default=4, metadata=number(
-        "HER 'future': relabelled goals per real one, so a share k/(k+1) is relabelled (baselines: 4)", 0, 1000))
-    n_cycles: int = field(default=10, metadata=number(
-        "cycles per epoch (baselines: 50; its FetchReach preset: 10)", 1, 10**6))
-    n_batches: int = field(default=40, metadata=number("updates per cycle (baselines: 40)", 1, 10**6))
-    n_test_rollouts: int = field(default=10, metadata=number(
-        "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
-    gamma: float | None = field(default=None, metadata=number(
-        "discount; default 1 - 1/T, T the episode length (baselines)", 0, 1, hi_open=True))
-
-    def validate(self) -> None:
-        check(self)
-
-    def discount(self, horizon: int) -> float:
-        return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
+from novelty_pursuit.config import DDPGConfig  # defined there; importable from here
 
 
 class Normalizer:
@@ -103,11 +56,14 @@ class Normalizer:
         return ((x - torch.from_numpy(self.mean)) / torch.from_numpy(self.std)).clamp(-self.clip, self.clip)
 
     def state_dict(self) -> dict:
-        return {"sum": self.sum, "sumsq": self.sumsq, "count": self.count}
+        # mean and std too: before the first update they are baselines' initial 0 and 1, which
+        # the sums alone would not give back
+        return {"sum": self.sum.copy(), "sumsq": self.sumsq.copy(), "count": self.count,
+                "mean": self.mean.copy(), "std": self.std.copy()}
 
     def load_state_dict(self, state: dict) -> None:
         self.sum, self.sumsq, self.count = state["sum"].copy(), state["sumsq"].copy(), state["count"]
-        self._recompute()
+        self.mean, self.std = state["mean"].copy(), state["std"].copy()
 
 
 def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:

@@ -1,0 +1,88 @@
+import numpy as np
+import pytest
+import torch
+
+from novelty_pursuit.learners.ddpg import DDPG, DDPGConfig, Normalizer, actor_loss, critic_targets, return_range
+
+
+def test_critic_targets_clip_to_the_return_range_of_sparse_rewards():
+    gamma = 0.98
+    lo, hi = return_range((-1.0, 0.0), gamma)
+    assert (lo, hi) == pytest.approx((-50.0, 0.0))  # baselines: [-1/(1 - gamma), 0]
+    reward = torch.tensor([-1.0, 0.0, -1.0, 0.0])
+    next_q = torch.tensor([-10.0, 3.0, -80.0, -2.0])
+    y = critic_targets(reward, next_q, gamma, (lo, hi))
+    # by hand: -1 - 9.8 = -10.8; 0 + 2.94 -> 0 (positive clipped); -1 - 78.4 -> -50; 0 - 1.96
+    np.testing.assert_allclose(y.numpy(), [-10.8, 0.0, -50.0, -1.96], rtol=1e-6)
+
+
+def test_positive_rewards_clip_to_their_own_return_range():
+    assert return_range((-0.02, 1.0), 0.98) == pytest.approx((-1.0, 50.0))
+
+
+def test_actor_loss_is_minus_q_plus_the_action_penalty_averaged_over_batch_and_dims():
+    q_pi = torch.tensor([2.0, -1.0])
+    pi = torch.tensor([[0.5, -1.0], [0.0, 2.0]])
+    # -mean(q) = -0.5; mean((pi / 2)^2) = (0.0625 + 0.25 + 0 + 1) / 4 = 0.328125
+    assert float(actor_loss(q_pi, pi, action_l2=1.0, max_u=2.0)) == pytest.approx(-0.5 + 0.328125)
+    assert float(actor_loss(q_pi, pi, action_l2=0.0, max_u=2.0)) == pytest.approx(-0.5)
+
+
+def test_normalizer_follows_baselines_sums_with_a_count_starting_at_one():
+    norm = Normalizer(2, eps=0.01, clip=5.0)
+    x = np.array([[1.0, 10.0], [3.0, 10.0]])
+    norm.update(x)
+    # count 1 + 2 = 3: mean = (4/3, 20/3); var = sumsq/3 - mean^2 = (10/3 - 16/9, 200/3 - 400/9)
+    np.testing.assert_allclose(norm.mean, [4 / 3, 20 / 3], rtol=1e-6)
+    np.testing.assert_allclose(norm.std, np.sqrt([10 / 3 - 16 / 9, 200 / 3 - 400 / 9]), rtol=1e-5)
+    constant = Normalizer(1, eps=0.01)
+    constant.update(np.zeros((4, 1)))
+    assert constant.std[0] == pytest.approx(0.01)  # never below eps
+    far = norm(torch.tensor([[1e6, -1e6]]))
+    assert far.tolist() == [[5.0, -5.0]]
+
+
+def _ddpg(seed=0, **changes):
+    config = DDPGConfig(hidden=16, layers=2, **changes)
+    return DDPG(3, 2, 2, 1.0, config, 0.98, (-1.0, 0.0), np.random.default_rng(seed))
+
+
+def test_acting_without_exploration_is_the_deterministic_actor_inside_the_bounds():
+    ddpg = _ddpg()
+    obs, goal = np.random.default_rng(1).normal(size=(5, 3)), np.zeros((5, 2))
+    a, b = ddpg.act(obs, goal, explore=False), ddpg.act(obs, goal, explore=False)
+    np.testing.assert_array_equal(a, b)
+    noisy = ddpg.act(np.repeat(obs[:1], 2000, 0), np.zeros((2000, 2)), explore=True)
+    assert np.abs(noisy).max() <= 1.0
+    # random_eps 0.3 of the actions are uniform over the box: far from the actor's action more often
+    far = np.abs(noisy - a[0]).max(axis=1) > 0.8
+    assert 0.1 < far.mean() < 0.35
+
+
+def test_polyak_update_moves_the_target_by_one_minus_polyak():
+    ddpg = _ddpg()
+    before = [p.clone() for p in ddpg.target.parameters()]
+    with torch.no_grad():
+        for p in ddpg.main.parameters():
+            p.add_(1.0)
+    ddpg.update_target()
+    for old, new, main in zip(before, ddpg.target.parameters(), ddpg.main.parameters()):
+        torch.testing.assert_close(new, 0.95 * old + 0.05 * main)
+
+
+def test_an_update_lowers_the_critic_error_on_its_batch_and_state_round_trips():
+    ddpg = _ddpg()
+    rng = np.random.default_rng(0)
+    batch = {"obs": torch.tensor(rng.normal(size=(64, 3)), dtype=torch.float32),
+             "next_obs": torch.tensor(rng.normal(size=(64, 3)), dtype=torch.float32),
+             "goal": torch.tensor(rng.normal(size=(64, 2)), dtype=torch.float32),
+             "action": torch.tensor(rng.uniform(-1, 1, size=(64, 2)), dtype=torch.float32),
+             "reward": -torch.ones(64)}
+    first = ddpg.update(batch)["critic_loss"]
+    for _ in range(30):
+        last = ddpg.update(batch)["critic_loss"]
+    assert last < first
+    copy = _ddpg(seed=5)
+    copy.load_state_dict(ddpg.state_dict())
+    obs, goal = rng.normal(size=(4, 3)), rng.normal(size=(4, 2))
+    np.testing.assert_array_equal(copy.act(obs, goal, explore=False), ddpg.act(obs, goal, explore=False))
