@@ -40,6 +40,10 @@ class NoveltyQueue:
     def errors(self) -> np.ndarray:
         return np.array([e for e, _ in self._entries.values()], dtype=np.float64)
 
+    def states(self) -> list[dict[str, np.ndarray]]:
+        """The stored state of each entry, aligned with ``goals`` and ``errors``."""
+        return [state for _, state in self._entries.values()]
+
     def push(self, goals: np.ndarray, errors: np.ndarray, states: dict[str, np.ndarray]) -> None:
         """Offer a batch of states (their achieved goals ``[B, d]``, novelty ``[B]`` and
         observations) to the queue."""
@@ -80,6 +84,14 @@ class NoveltyQueue:
         logits = z / self.temperature
         p = np.exp(logits - logits.max())
         return p / p.sum()
+
+    def sample_state(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """The stored state of one entry drawn as ``sample`` draws it: where the key is a
+        voxel of a continuous goal space, the goal to pursue is the state's own achieved goal."""
+        if not self._entries:
+            raise ValueError("cannot sample a goal from an empty queue")
+        keys = list(self._entries)
+        return self._entries[keys[rng.choice(len(keys), p=self.probabilities())]][1]
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One goal drawn from the softmax over standardised novelty."""

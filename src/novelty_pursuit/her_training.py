@@ -70,7 +70,8 @@ class EpisodeCollector:
         return [env.reset(seed=s)[0] for env, s in zip(self.envs, seeds)]
 
     def collect(self, act) -> dict[str, np.ndarray]:
-        """``act(obs [E, o], desired [E, g]) -> actions [E, u]``; returns the episode batch."""
+        """``act(obs [E, o], achieved [E, g], desired [E, g]) -> actions [E, u]``; returns the
+        episode batch."""
         T, n = self.adapter.horizon, len(self.envs)
         a = self.adapter
         obs = np.zeros((n, T + 1, a.obs_dim), np.float32)
@@ -85,7 +86,7 @@ class EpisodeCollector:
             if t == T:
                 break
             desired[:, t] = [o["desired_goal"] for o in current]
-            actions[:, t] = act(obs[:, t], desired[:, t])
+            actions[:, t] = act(obs[:, t], achieved[:, t], desired[:, t])
             stepped = [env.step(u) for env, u in zip(self.envs, actions[:, t])]
             current = [s[0] for s in stepped]
             if t == T - 1:
@@ -150,7 +151,7 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
             train_success, losses = [], []
             for _ in range(cfg.n_cycles):
                 # collect: one episode per env with noise and random actions
-                episode = collector.collect(lambda o, g: ddpg.act(o, g, explore=True))
+                episode = collector.collect(lambda o, ag, g: ddpg.act(o, g, explore=True))
                 first = replay.next
                 replay.add(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
                 env_steps += cfg.num_envs * T
@@ -166,7 +167,7 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
                 ddpg.update_target()
                 bar.update(cfg.num_envs * T)
             # test: the deterministic actor
-            tests = [tester.collect(lambda o, g: ddpg.act(o, g, explore=False))["success"]
+            tests = [tester.collect(lambda o, ag, g: ddpg.act(o, g, explore=False))["success"]
                      for _ in range(cfg.n_test_rollouts)]
             row = {"epoch": epoch, "env_steps": env_steps, "test_success": float(np.mean(tests)),
                    "train_success": float(np.mean(train_success)),

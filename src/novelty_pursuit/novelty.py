@@ -52,7 +52,8 @@ RND_INPUTS = ("position-onehot", "position", "image+position")
 
 def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
                   grid: tuple[int, int] | None = None) -> np.ndarray:
-    position = np.asarray(obs["position"], np.float32)
+    # the achieved goal: a maze observation's "position", a goal env's "achieved_goal"
+    position = np.asarray(obs["achieved_goal"] if "achieved_goal" in obs else obs["position"], np.float32)
     if inputs == "position":
         return position
     if inputs == "position-onehot":  # one one-hot vector per coordinate: x of ``width``, y of ``height``
@@ -113,12 +114,13 @@ class RND:
     statistics and clipped to [-5, 5] as RND does. Adam, lr 5e-4 (A.5).
 
     ``inputs`` (docs/exploration.md, "What RND scores"): ``image+position`` is what the policy
-    sees (A.4); ``position`` the achieved goal's coordinates; ``position-onehot`` the
+    sees (A.4); ``position`` the achieved goal's ``goal_dim`` coordinates (a goal env's
+    ``achieved_goal``, else a maze's ``position``); ``position-onehot`` the
     achieved goal as one one-hot vector per coordinate, which needs the maze's ``grid``
     (width, height)."""
 
     def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position",
-                 grid: tuple[int, int] | None = None):
+                 grid: tuple[int, int] | None = None, goal_dim: int = 2):
         if inputs not in RND_INPUTS:
             raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
         if inputs == "position-onehot" and grid is None:
@@ -127,7 +129,7 @@ class RND:
         if inputs == "image+position":
             net = _RNDNet
         else:
-            in_dim = 2 if inputs == "position" else sum(grid)
+            in_dim = goal_dim if inputs == "position" else sum(grid)
             net = functools.partial(_CoordinateRNDNet, in_dim=in_dim)
         generator_state = torch.random.get_rng_state()
         # The estimator's own stream: seeding torch with the run's seed itself would give the

@@ -1,7 +1,8 @@
 """Environment names, gymnasium registration and vectorised construction.
 
-Names the CLI accepts: the paper's mazes (``empty-room``, ``four-rooms``) and
-``maze:PATH`` for any ASCII layout file (see ``layout.py``).
+Names the CLI accepts: the paper's mazes (``empty-room``, ``four-rooms``), ``maze:PATH`` for
+any ASCII layout file (see ``layout.py``), the four-sphere FetchReach task
+(``fetch-reach-spheres``) and ``gym:ID`` for any goal-based gymnasium env (``goal_env.py``).
 """
 
 from __future__ import annotations
@@ -50,6 +51,13 @@ for _spec in PAPER_MAZES.values():
         )
 if "NoveltyPursuit/Maze-v0" not in gym.registry:
     gym.register("NoveltyPursuit/Maze-v0", entry_point="novelty_pursuit.envs.maze:MazeEnv")
+# Section 5's MuJoCo task (envs/fetch_spheres.py; needs the fetch extra only when made)
+FETCH_SPHERES_ID = "NoveltyPursuit/FetchReachSpheres-v0"
+if FETCH_SPHERES_ID not in gym.registry:
+    gym.register(FETCH_SPHERES_ID, entry_point="novelty_pursuit.envs.fetch_spheres:FetchReachSpheresEnv",
+                 max_episode_steps=50)
+# Goal envs by the names the CLI lists; any other goal env is gym:ID
+GOAL_ENV_NAMES = {"fetch-reach-spheres": FETCH_SPHERES_ID}
 
 
 def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:

@@ -33,7 +33,15 @@ SPARSE_REWARD_RANGE = (-1.0, 0.0)
 
 
 def is_goal_env_id(env: str) -> bool:
-    return isinstance(env, str) and env.startswith(PREFIX)
+    from novelty_pursuit.envs import GOAL_ENV_NAMES
+
+    return isinstance(env, str) and (env.startswith(PREFIX) or env in GOAL_ENV_NAMES)
+
+
+def gym_id(env: str) -> str:
+    from novelty_pursuit.envs import GOAL_ENV_NAMES
+
+    return GOAL_ENV_NAMES.get(env, env[len(PREFIX):] if env.startswith(PREFIX) else env)
 
 
 def _register_robotics() -> None:
@@ -49,7 +57,7 @@ def _register_robotics() -> None:
 
 def make_goal_env(env: str, **kwargs) -> gym.Env:
     """``gym.make`` of the id after ``gym:``, with a one-line error for an unknown id."""
-    env_id = env[len(PREFIX):] if is_goal_env_id(env) else env
+    env_id = gym_id(env)
     _register_robotics()
     try:
         return gym.make(env_id, **kwargs)

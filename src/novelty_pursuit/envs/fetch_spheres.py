@@ -1,0 +1,98 @@
+"""FetchReach with four spheres (Section 5, A.3): the paper's sparse-reward MuJoCo task.
+
+gymnasium-robotics' FetchReach arm, with four spheres at A.3's positions. When the gripper
+comes within ``catch_radius`` (FetchReach's own success distance, 0.05) of a sphere it catches
+it: +1, and the sphere disappears for the rest of the episode. Every other step costs
+``time_penalty`` (0.02, so that 50 steps of nothing return -1 and catching all four returns at
+most +4 - 46 x 0.02 = +3.08: returns lie in [-1, +4]). Episodes last 50 steps, as FetchReach's.
+
+The observation is FetchReach's dict: ``observation`` is the arm's 10 numbers followed by one
+flag per sphere (1 while it remains), so that the exploitation policy's problem is Markov;
+``achieved_goal`` is the gripper's xyz, the goal space novelty-pursuit explores; the task has
+no desired goal of its own, so ``desired_goal`` is 0 (``compute_reward`` is FetchReach's
+sparse goal reward, which pi_g's HER uses for the goals it is given). The spheres are sites of
+the MuJoCo model, drawn in the rendering and hidden once caught; FetchReach's red target is
+hidden.
+"""
+
+from __future__ import annotations
+
+
+import mujoco
+import numpy as np
+from gymnasium_robotics.envs.fetch.reach import MujocoFetchReachEnv
+
+# A.3: "four spheres located at (1.20, 0.90, 0.65), (1.10, 0.72, 0.45), (1.20, 0.50, 0.60)
+# and (1.45, 0.50, 0.55)"
+SPHERES = np.array([[1.20, 0.90, 0.65], [1.10, 0.72, 0.45], [1.20, 0.50, 0.60], [1.45, 0.50, 0.55]])
+SPHERE_RGBA = np.array([0.1, 0.5, 1.0, 1.0])
+_FLOOR = np.array([0.8, 0.75, 0.0])  # the body FetchReach's target site hangs from
+
+
+class FetchReachSpheresEnv(MujocoFetchReachEnv):
+    def __init__(self, catch_radius: float = 0.05, time_penalty: float = 0.02, **kwargs):
+        self.catch_radius, self.time_penalty = catch_radius, time_penalty
+        self.remaining = np.ones(len(SPHERES), bool)  # _get_obs runs inside the parent's __init__
+        super().__init__(reward_type="sparse", **kwargs)
+
+    def _initialize_simulation(self):
+        # FetchReach's model with one site per sphere, added after its target so that the
+        # target keeps site index 0, which FetchEnv's render callback relies on
+        spec = mujoco.MjSpec.from_file(self.fullpath)
+        floor = spec.body("floor0")
+        for i, position in enumerate(SPHERES):
+            floor.add_site(name=f"sphere{i}", pos=position - _FLOOR, size=[0.025, 0.025, 0.025],
+                           type=mujoco.mjtGeom.mjGEOM_SPHERE, rgba=SPHERE_RGBA)
+        self.model = spec.compile()
+        self.data = self._mujoco.MjData(self.model)
+        self._model_names = self._utils.MujocoModelNames(self.model)
+        self.model.vis.global_.offwidth = self.width
+        self.model.vis.global_.offheight = self.height
+        self._env_setup(initial_qpos=self.initial_qpos)
+        self.initial_time = self.data.time
+        self.initial_qpos = np.copy(self.data.qpos)
+        self.initial_qvel = np.copy(self.data.qvel)
+        self._sphere_sites = [self._model_names.site_name2id[f"sphere{i}"] for i in range(len(SPHERES))]
+
+    def _sample_goal(self):
+        return np.zeros(3)
+
+    def _reset_sim(self):
+        self.remaining = np.ones(len(SPHERES), bool)
+        return super()._reset_sim()
+
+    def _get_obs(self):
+        obs = super()._get_obs()
+        return {**obs, "observation": np.concatenate([obs["observation"], self.remaining.astype(np.float64)])}
+
+    def _render_callback(self):
+        self.model.site_rgba[self._model_names.site_name2id["target0"], 3] = 0.0
+        for site, left in zip(self._sphere_sites, self.remaining):
+            self.model.site_rgba[site, 3] = 1.0 if left else 0.0
+        self._mujoco.mj_forward(self.model, self.data)
+
+    def catches(self, gripper: np.ndarray) -> np.ndarray:
+        """The remaining spheres within the catch radius of ``gripper``."""
+        return self.remaining & (np.linalg.norm(SPHERES - gripper, axis=1) <= self.catch_radius)
+
+    def step(self, action):
+        if np.array(action).shape != self.action_space.shape:
+            raise ValueError("Action dimension mismatch")
+        action = np.clip(action, self.action_space.low, self.action_space.high)
+        self._set_action(action)
+        self._mujoco_step(action)
+        self._step_callback()
+        gripper = self._utils.get_site_xpos(self.model, self.data, "robot0:grip").copy()
+        caught = self.catches(gripper)
+        self.remaining &= ~caught
+        reward = float(caught.sum()) if caught.any() else -self.time_penalty
+        if self.render_mode == "human":
+            self.render()
+        obs = self._get_obs()
+        info = {"spheres_caught": int(caught.sum()), "spheres_left": int(self.remaining.sum()),
+                "is_success": bool(not self.remaining.any())}
+        return obs, reward, False, False, info
+
+
+ENV_ID = "NoveltyPursuit/FetchReachSpheres-v0"
+__all__ = ["FetchReachSpheresEnv", "SPHERES", "ENV_ID"]

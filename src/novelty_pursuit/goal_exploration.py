@@ -1,0 +1,218 @@
+"""Novelty-pursuit on a goal-based gymnasium env (``explore --env gym:ID``), Section 4 with
+the adapter's goal space (``envs/goal_env.py``): the achieved goal (Fetch: the gripper's xyz)
+is what RND scores, what the queue keeps (one entry per voxel) and what pi_g is asked to reach.
+
+Each episode an env draws a goal from the queue (softmax over novelty, footnote 4); pi_g, a
+DDPG + HER learner (A.5), acts towards it until the achieved goal is within the env's
+threshold eps, and random actions take the rest of the episode, past the exploration
+boundary. pi_g learns from its episodes stored whole with the pursued goal as desired goal;
+HER relabels them. Before the queue holds states, and for ``random``, actions are uniform.
+
+Only states whose achieved goal lies in the goal space are queued, so every goal drawn is
+valid (A.3 resamples goals outside the table box; this never offers them). Exploration is
+measured as Section 5.1 does on the mazes: the entropy of the visited distribution, here over
+voxels of the goal space (``bin_size``; achieved goals outside the bounds count in the nearest
+edge voxel), so the maximum is ln(number of voxels).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from novelty_pursuit.config import DDPGConfig, NoveltyPursuitConfig
+from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.goal_queue import NoveltyQueue
+from novelty_pursuit.her_replay import EpisodeReplay, to_torch
+from novelty_pursuit.her_training import EpisodeCollector
+from novelty_pursuit.learners.ddpg import DDPG
+from novelty_pursuit.measure import visit_entropy
+from novelty_pursuit.novelty import RND
+from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
+from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
+from novelty_pursuit.version import __version__
+
+GOAL_ENV_METHODS = ("random", "novelty-pursuit")
+GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv")
+
+
+@dataclass
+class GoalExploreConfig:
+    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
+    steps: int = field(default=20_000, metadata=number("environment steps", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
+        "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
+    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    def validate(self) -> None:
+        check(self)
+        self.pursuit.validate()
+        self.ddpg.validate()
+
+
+@dataclass
+class GoalExplorationResult:
+    config: GoalExploreConfig
+    visits: np.ndarray  # voxel counts of the achieved goals visited, shape goal_space.bins
+    goal_attempts: int
+    goal_successes: int
+    wall_time: float
+    queue_goals: np.ndarray | None = None  # the queued achieved goals at the end
+
+    @property
+    def entropy(self) -> float:
+        return visit_entropy(self.visits)
+
+    def summary(self) -> dict:
+        c = self.config
+        return {"env": c.env, "method": c.method, "seed": c.seed, "steps": int(self.visits.sum()),
+                "entropy": self.entropy, "max_entropy": math.log(self.visits.size),
+                "visited_voxels": int((self.visits > 0).sum()), "voxels": int(self.visits.size),
+                "bins": list(self.visits.shape), "bin_size": c.bin_size,
+                "goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes,
+                "wall_time_s": round(self.wall_time, 2)}
+
+
+class _GoalPursuitActor:
+    """pi_g towards each env's goal until it is within eps, then uniform random actions."""
+
+    def __init__(self, ddpg: DDPG | None, adapter: GoalEnvAdapter, rng: np.random.Generator):
+        self.ddpg, self.adapter, self.rng = ddpg, adapter, rng
+        self.goals: np.ndarray | None = None  # [E, g]; None: no goal this episode
+        self.has_goal = self.reached = None
+
+    def start(self, goals: np.ndarray, has_goal: np.ndarray) -> None:
+        self.goals, self.has_goal = goals, has_goal
+        self.reached = np.zeros(len(goals), bool)
+
+    def __call__(self, obs, achieved, desired) -> np.ndarray:
+        u = self.adapter.max_u
+        action = self.rng.uniform(-u, u, (len(obs), self.adapter.action_dim))
+        self.reached |= self.has_goal & (self.adapter.goal_space.distance(achieved, self.goals)
+                                         <= self.adapter.goal_space.threshold)
+        pursuing = self.has_goal & ~self.reached
+        if self.ddpg is not None and pursuing.any():
+            action[pursuing] = self.ddpg.act(obs[pursuing], self.goals[pursuing], explore=True)
+        return action
+
+
+def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
+                     progress: bool = True) -> GoalExplorationResult:
+    """Run ``config.method`` on a goal env and measure the entropy of the achieved goals it
+    visits; with ``out_dir`` write ``config.json``, ``result.json`` and ``visits.csv``."""
+    config.validate()
+    adapter = GoalEnvAdapter(config.env, config.bin_size)  # before the folder: a bad env writes nothing
+    try:
+        lock = RunLock(Path(out_dir)) if out_dir is not None else None
+        out = prepare_out_dir(out_dir, force, GOAL_EXPLORE_ARTIFACTS, lock=lock) if out_dir is not None else None
+        try:
+            result = _explore(config, adapter, progress)
+            if out is not None:
+                _write(result, adapter, out)
+            return result
+        finally:
+            if lock is not None:
+                lock.release()
+    finally:
+        adapter.close()
+
+
+def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool) -> GoalExplorationResult:
+    torch.set_num_threads(config.torch_threads)
+    torch.manual_seed(config.seed)
+    act_rng = np.random.default_rng([config.seed, 1])
+    replay_rng = np.random.default_rng([config.seed, 2])
+    goal_rng = np.random.default_rng([config.seed, 3])
+    cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
+    pursue = config.method == "novelty-pursuit"
+    ddpg = DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, cfg.discount(T),
+                adapter.reward_range, act_rng) if pursue else None
+    replay = EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim)
+    rnd = RND(config.seed, p.rnd_learning_rate, inputs="position", goal_dim=adapter.goal_dim)
+    queue = NoveltyQueue(p.queue_size, p.temperature)
+    collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
+    actor = _GoalPursuitActor(ddpg, adapter, act_rng)
+    visits = np.zeros(space.bins, np.int64)
+    attempts = successes = env_steps = 0
+    start = time.perf_counter()
+    bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
+               desc=f"{config.method} {config.env}")
+    try:
+        while env_steps < config.steps:
+            # goals: one per env from the queue (novelty-pursuit, once it holds states)
+            has_goal = np.full(cfg.num_envs, pursue and len(queue) > 0)
+            goals = np.zeros((cfg.num_envs, adapter.goal_dim), np.float32)
+            for i in np.nonzero(has_goal)[0]:
+                goals[i] = queue.sample_state(goal_rng)["achieved_goal"]
+            actor.start(goals, has_goal)
+            episode = collector.collect(actor)
+            env_steps += cfg.num_envs * T
+            states = episode["achieved"][:, :-1].reshape(-1, adapter.goal_dim)
+            keys = np.clip(space.key(states), 0, np.array(space.bins) - 1)
+            np.add.at(visits, tuple(keys.T), 1)
+            attempts += int(has_goal.sum())
+            successes += int(actor.reached[has_goal].sum())
+            # novelty: refresh the queue, offer the fresh states inside the goal space, train RND once
+            fresh = {"achieved_goal": states}
+            queue.refresh(rnd.novelty)
+            inside = space.contains(states)
+            if inside.any():
+                queue.push(space.key(states[inside]), rnd.novelty({"achieved_goal": states[inside]}),
+                           {"achieved_goal": states[inside]})
+            rnd.update(fresh)
+            # pi_g: the pursued goal is each episode's desired goal; HER relabels
+            if ddpg is not None and has_goal.any():
+                pursued = np.repeat(goals[has_goal][:, None], T, axis=1)
+                first = replay.next
+                replay.add(episode["obs"][has_goal], episode["achieved"][has_goal], pursued,
+                           episode["actions"][has_goal])
+                new = (first + np.arange(int(has_goal.sum()))) % replay.size
+                stats = replay.sample(int(has_goal.sum()) * T, replay_rng, cfg.replay_k, adapter.compute_reward, new)
+                ddpg.observe_inputs(stats["obs"], stats["goal"])
+                for _ in range(cfg.n_batches):
+                    ddpg.update(to_torch(replay.sample(cfg.batch_size, replay_rng, cfg.replay_k,
+                                                       adapter.compute_reward)))
+                ddpg.update_target()
+            bar.update(cfg.num_envs * T)
+            bar.set_postfix(entropy=f"{visit_entropy(visits):.3f}",
+                            goals_reached=f"{successes}/{attempts}", refresh=False)
+    finally:
+        bar.close()
+        collector.close()
+    queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
+    return GoalExplorationResult(config, visits, attempts, successes, time.perf_counter() - start, queued)
+
+
+def _write(result: GoalExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:
+    config = result.config
+    write_json(out / "config.json", {**dataclasses.asdict(config), "version": __version__,
+                                     "goal_space": {"low": adapter.goal_space.low.tolist(),
+                                                    "high": adapter.goal_space.high.tolist(),
+                                                    "threshold": adapter.goal_space.threshold}})
+    write_json(out / "result.json", {**result.summary(), "queue_goals": None if result.queue_goals is None
+                                     else result.queue_goals.tolist()})
+    index = np.argwhere(result.visits > 0)
+    lines = [",".join(f"v{i}" for i in range(result.visits.ndim)) + ",count"]
+    lines += [",".join(str(int(v)) for v in idx) + f",{result.visits[tuple(idx)]}" for idx in index]
+    (out / "visits.csv").write_text("\n".join(lines) + "\n")
+
+
+def check_goal_env_method(method: str, env: str) -> None:
+    if method not in GOAL_ENV_METHODS:
+        raise NoveltyPursuitError(f"method {method!r} needs a maze (the oracles plan on its grid; vanilla and bonus "
+                                  f"run ACER on discrete actions); on {env}: {', '.join(GOAL_ENV_METHODS)}")
+
+
+__all__ = ["GoalExploreConfig", "GoalExplorationResult", "explore_goal_env", "GOAL_ENV_METHODS"]
