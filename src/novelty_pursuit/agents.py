@@ -1,4 +1,8 @@
-"""ACER as an agent: the learner plus its trajectory replay, as every method uses it.
+"""Learners as agents: each learner with its replay, as every method uses it. ``ReplayACER``
+(discrete actions: mazes) and ``ReplayDDPG`` (continuous: Fetch) share one shape: ``learn`` or
+``store`` + ``learn`` on the experience of a rollout or cycle, ``state_dict`` for checkpoints.
+
+ReplayACER:
 
 One ``learn`` call is ACER's iteration (Wang et al. Algorithm 1, as baselines runs it): an
 update on the fresh rollout, then Poisson(replay_ratio) updates on replayed rollouts once
@@ -14,7 +18,9 @@ from collections.abc import Callable
 import numpy as np
 
 from novelty_pursuit.buffers import Rollout, TrajectoryReplay, rollout_to_torch
+from novelty_pursuit.her_replay import EpisodeReplay, to_torch
 from novelty_pursuit.learners.acer import ACER, ACERConfig
+from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.networks import obs_to_torch
 
 
@@ -60,3 +66,35 @@ class ReplayACER:
 
     def state_dict(self) -> dict:
         return self.acer.state_dict()
+
+
+class ReplayDDPG:
+    """DDPG with its replay of whole episodes, per cycle as baselines' HER (``her/her.py``):
+    ``store`` the cycle's episodes and feed the normalisers HER transitions of them, then
+    ``learn``: ``n_batches`` updates and one Polyak step. With ``compute_reward`` the goals are
+    relabelled (HER, k = ``replay_k``); without, the learner uses the env's stored rewards
+    (pi_e, vanilla and bonus on the sphere task)."""
+
+    def __init__(self, ddpg: DDPG, replay: EpisodeReplay, replay_rng: np.random.Generator,
+                 compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None):
+        self.ddpg, self.replay, self.rng = ddpg, replay, replay_rng
+        self.compute_reward = compute_reward
+        self.replay_k = ddpg.config.replay_k if compute_reward is not None else 0
+
+    def act(self, obs: np.ndarray, goal: np.ndarray, explore: bool) -> np.ndarray:
+        return self.ddpg.act(obs, goal, explore)
+
+    def store(self, obs, achieved, desired, actions, rewards=None) -> None:
+        slots = self.replay.add(obs, achieved, desired, actions, rewards)
+        stats = self.replay.sample(len(obs) * self.replay.horizon, self.rng, self.replay_k, self.compute_reward, slots)
+        self.ddpg.observe_inputs(stats["obs"], stats["goal"])
+
+    def learn(self) -> dict[str, float]:
+        losses = [self.ddpg.update(to_torch(self.replay.sample(self.ddpg.config.batch_size, self.rng, self.replay_k,
+                                                               self.compute_reward)))
+                  for _ in range(self.ddpg.config.n_batches)]
+        self.ddpg.update_target()
+        return {k: float(np.mean([l[k] for l in losses])) for k in losses[0]}
+
+    def state_dict(self) -> dict:
+        return self.ddpg.state_dict()

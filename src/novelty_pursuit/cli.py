@@ -103,6 +103,11 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(explore.add_argument_group("novelty-pursuit (A.5; docs/exploration.md)"),
                            NoveltyPursuitConfig)
     _add_dataclass_options(explore.add_argument_group("ACER (Table 3)"), ACERConfig)
+    explore.set_defaults(parser=explore)
+    goal_env = explore.add_argument_group("goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md)")
+    goal_env.add_argument("--bin-size", type=float, default=0.05, metavar="FLOAT",
+                          help="side of the voxels of achieved goals that key the queue and the entropy (default: 0.05)")
+    _add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
 
     reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")
     targets = reproduce.add_subparsers(dest="target", required=True, metavar="TARGET")
@@ -254,8 +259,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
 def _cmd_explore(args: argparse.Namespace) -> None:
     import json
 
+    from novelty_pursuit.envs.goal_env import is_goal_env_id
     from novelty_pursuit.exploration import explore
 
+    if is_goal_env_id(args.env):
+        return _explore_goal_env(args)
+    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + (["--bin-size"] if args.bin_size != 0.05 else [])
+    if ddpg:
+        raise NoveltyPursuitError(f"{', '.join(ddpg)}: goal-env options apply to --env gym:ID, not to {args.env}")
     config = _dataclass_from_args(ExploreConfig, args)
     config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
     config.acer = _dataclass_from_args(ACERConfig, args)
@@ -268,6 +279,34 @@ def _cmd_explore(args: argparse.Namespace) -> None:
               f"{s['max_episode_steps']}): entropy {s['entropy']:.3f} "
               f"of max {s['max_entropy']:.3f}; {s['visited_cells']}/{s['reachable_cells']} cells visited"
               + (f"; goals reached {s['goal_successes']}/{s['goal_attempts']}" if s["goal_attempts"] else "")
+              + (f"; results in {args.out}" if args.out else ""))
+
+
+def _explore_goal_env(args: argparse.Namespace) -> None:
+    import json
+
+    from novelty_pursuit.goal_exploration import GoalExploreConfig, check_goal_env_method, explore_goal_env
+
+    check_goal_env_method(args.method, args.env)
+    used = {"--queue-size", "--temperature", "--rnd-learning-rate"}  # the rest of pursuit's options are the mazes'
+    acer = _changed(args, ACERConfig) + [f for f in _changed(args, NoveltyPursuitConfig) if f not in used]
+    if acer or args.max_episode_steps is not None:
+        given = acer + (["--max-episode-steps"] if args.max_episode_steps is not None else [])
+        raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} pi_g is DDPG + HER and episodes are the env's "
+                                  "own; give --ddpg-* options instead")
+    config = GoalExploreConfig(env=args.env, method=args.method,
+                               steps=args.steps if args.steps is not None else GoalExploreConfig.steps,
+                               seed=args.seed, torch_threads=args.torch_threads, bin_size=args.bin_size,
+                               pursuit=_dataclass_from_args(NoveltyPursuitConfig, args),
+                               ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
+    result = explore_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    s = result.summary()
+    if args.json:
+        print(json.dumps(s, sort_keys=True))
+    else:
+        print(f"{s['method']} on {s['env']} (seed {s['seed']}, {s['steps']} steps): entropy {s['entropy']:.3f} of max "
+              f"{s['max_entropy']:.3f} over voxels of {s['bin_size']:g}; {s['visited_voxels']}/{s['voxels']} voxels "
+              f"visited" + (f"; goals reached {s['goal_successes']}/{s['goal_attempts']}" if s["goal_attempts"] else "")
               + (f"; results in {args.out}" if args.out else ""))
 
 

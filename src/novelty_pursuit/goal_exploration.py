@@ -31,7 +31,8 @@ from novelty_pursuit.config import DDPGConfig, NoveltyPursuitConfig
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.her_replay import EpisodeReplay, to_torch
+from novelty_pursuit.agents import ReplayDDPG
+from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.her_training import EpisodeCollector
 from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.measure import visit_entropy
@@ -139,7 +140,8 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     pursue = config.method == "novelty-pursuit"
     ddpg = DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, cfg.discount(T),
                 adapter.reward_range, act_rng) if pursue else None
-    replay = EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim)
+    goal_policy = ReplayDDPG(ddpg, EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim,
+                                                 adapter.action_dim), replay_rng, adapter.compute_reward) if pursue else None
     rnd = RND(config.seed, p.rnd_learning_rate, inputs="position", goal_dim=adapter.goal_dim)
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
@@ -173,18 +175,11 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
                            {"achieved_goal": states[inside]})
             rnd.update(fresh)
             # pi_g: the pursued goal is each episode's desired goal; HER relabels
-            if ddpg is not None and has_goal.any():
+            if goal_policy is not None and has_goal.any():
                 pursued = np.repeat(goals[has_goal][:, None], T, axis=1)
-                first = replay.next
-                replay.add(episode["obs"][has_goal], episode["achieved"][has_goal], pursued,
-                           episode["actions"][has_goal])
-                new = (first + np.arange(int(has_goal.sum()))) % replay.size
-                stats = replay.sample(int(has_goal.sum()) * T, replay_rng, cfg.replay_k, adapter.compute_reward, new)
-                ddpg.observe_inputs(stats["obs"], stats["goal"])
-                for _ in range(cfg.n_batches):
-                    ddpg.update(to_torch(replay.sample(cfg.batch_size, replay_rng, cfg.replay_k,
-                                                       adapter.compute_reward)))
-                ddpg.update_target()
+                goal_policy.store(episode["obs"][has_goal], episode["achieved"][has_goal], pursued,
+                                  episode["actions"][has_goal])
+                goal_policy.learn()
             bar.update(cfg.num_envs * T)
             bar.set_postfix(entropy=f"{visit_entropy(visits):.3f}",
                             goals_reached=f"{successes}/{attempts}", refresh=False)

@@ -28,6 +28,7 @@ class EpisodeReplay:
         self.achieved = np.zeros((self.size, horizon + 1, goal_dim), np.float32)
         self.desired = np.zeros((self.size, horizon, goal_dim), np.float32)
         self.actions = np.zeros((self.size, horizon, action_dim), np.float32)
+        self.rewards = np.zeros((self.size, horizon), np.float32)  # the env's, for learners without HER
         self.stored = 0  # episodes ever stored
         self.next = 0
 
@@ -39,23 +40,33 @@ class EpisodeReplay:
     def num_transitions(self) -> int:
         return self.num_episodes * self.horizon
 
-    def add(self, obs: np.ndarray, achieved: np.ndarray, desired: np.ndarray, actions: np.ndarray) -> None:
+    def add(self, obs: np.ndarray, achieved: np.ndarray, desired: np.ndarray, actions: np.ndarray,
+            rewards: np.ndarray | None = None) -> np.ndarray:
         """A batch of ``E`` whole episodes: obs and achieved goals ``[E, T+1, .]``, desired goals
-        and actions ``[E, T, .]``."""
+        and actions ``[E, T, .]``, and the env's rewards ``[E, T]`` where the learner uses
+        them. Returns the slots they went to."""
+        slots = (self.next + np.arange(len(obs))) % self.size
         for i in range(len(obs)):
             slot = self.next
             self.obs[slot], self.achieved[slot] = obs[i], achieved[i]
             self.desired[slot], self.actions[slot] = desired[i], actions[i]
+            if rewards is not None:
+                self.rewards[slot] = rewards[i]
             self.next = (self.next + 1) % self.size
             self.stored += 1
+        return slots
 
     def sample(self, batch_size: int, rng: np.random.Generator, replay_k: int,
-               compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray],
+               compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None,
                episodes: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """HER transitions: ``obs``, ``next_obs``, ``action``, ``goal``, ``reward`` and (for
         tests and statistics) ``t``, ``goal_t`` (the step whose achieved goal is the goal, -1
         where the desired goal was kept) and ``episode``. ``episodes`` restricts the draw to
-        those stored episodes (baselines normalises on the batch just stored)."""
+        those stored episodes (baselines normalises on the batch just stored). Without
+        ``compute_reward`` (a learner on the env's rewards) the stored rewards are returned and
+        ``replay_k`` must be 0."""
+        if compute_reward is None and replay_k:
+            raise ValueError("relabelled goals need compute_reward")
         pool = np.arange(self.num_episodes) if episodes is None else np.asarray(episodes)
         episode = pool[rng.integers(0, len(pool), batch_size)]
         t = rng.integers(0, self.horizon, batch_size)
@@ -64,9 +75,12 @@ class EpisodeReplay:
         future = t + 1 + offset  # in [t + 1, T]
         goal = self.desired[episode, t].copy()
         goal[relabel] = self.achieved[episode[relabel], future[relabel]]
-        next_achieved = self.achieved[episode, t + 1]
+        if compute_reward is None:
+            reward = self.rewards[episode, t]
+        else:
+            reward = np.asarray(compute_reward(self.achieved[episode, t + 1], goal), np.float32)
         return {"obs": self.obs[episode, t], "next_obs": self.obs[episode, t + 1], "action": self.actions[episode, t],
-                "goal": goal, "reward": np.asarray(compute_reward(next_achieved, goal), np.float32),
+                "goal": goal, "reward": reward,
                 "t": t, "goal_t": np.where(relabel, future, -1), "episode": episode}
 
 

@@ -18,7 +18,8 @@ import torch
 from tqdm import tqdm
 
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-from novelty_pursuit.her_replay import EpisodeReplay, to_torch
+from novelty_pursuit.agents import ReplayDDPG
+from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.learners.ddpg import DDPG, DDPGConfig
 from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, number
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
@@ -127,7 +128,8 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
     gamma = cfg.discount(T)
     ddpg = DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, gamma,
                 adapter.reward_range, act_rng)
-    replay = EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim)
+    agent = ReplayDDPG(ddpg, EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim),
+                       replay_rng, adapter.compute_reward)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
     steps_per_epoch = cfg.n_cycles * T * cfg.num_envs
@@ -152,19 +154,10 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
             for _ in range(cfg.n_cycles):
                 # collect: one episode per env with noise and random actions
                 episode = collector.collect(lambda o, ag, g: ddpg.act(o, g, explore=True))
-                first = replay.next
-                replay.add(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
+                agent.store(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
                 env_steps += cfg.num_envs * T
                 train_success.append(episode["success"].mean())
-                # normalise: baselines feeds its statistics HER transitions of the new episodes
-                new = (first + np.arange(cfg.num_envs)) % replay.size
-                stats = replay.sample(cfg.num_envs * T, replay_rng, cfg.replay_k, adapter.compute_reward, new)
-                ddpg.observe_inputs(stats["obs"], stats["goal"])
-                # update
-                for _ in range(cfg.n_batches):
-                    batch = replay.sample(cfg.batch_size, replay_rng, cfg.replay_k, adapter.compute_reward)
-                    losses.append(ddpg.update(to_torch(batch)))
-                ddpg.update_target()
+                losses.append(agent.learn())
                 bar.update(cfg.num_envs * T)
             # test: the deterministic actor
             tests = [tester.collect(lambda o, ag, g: ddpg.act(o, g, explore=False))["success"]

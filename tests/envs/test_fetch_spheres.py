@@ -1,0 +1,70 @@
+"""The four-sphere FetchReach task of Section 5 / A.3."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("gymnasium_robotics")
+
+from novelty_pursuit.envs.fetch_spheres import SPHERES  # noqa: E402
+from novelty_pursuit.envs.goal_env import make_goal_env  # noqa: E402
+
+
+@pytest.fixture
+def env():
+    env = make_goal_env("fetch-reach-spheres")
+    yield env
+    env.close()
+
+
+def _towards(obs, target):
+    return np.r_[np.clip(10 * (target - obs["achieved_goal"]), -1, 1), 0.0]
+
+
+def test_passes_gymnasiums_checker_and_lasts_fifty_steps(env):
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(env.unwrapped, skip_render_check=True)
+    env.reset(seed=0)
+    for t in range(50):
+        *_, terminated, truncated, _ = env.step(np.zeros(4))
+        assert not terminated
+    assert truncated
+
+
+def test_idle_episode_returns_minus_one_and_the_flags_say_all_spheres_remain(env):
+    obs, _ = env.reset(seed=0)
+    assert obs["observation"].shape == (14,) and obs["observation"][-4:].tolist() == [1, 1, 1, 1]
+    total = sum(env.step(np.zeros(4))[1] for _ in range(50))
+    assert total == pytest.approx(-1.0)
+
+
+def test_a_caught_sphere_pays_once_and_disappears(env):
+    obs, _ = env.reset(seed=0)
+    rewards, flags = [], []
+    for _ in range(20):  # the nearest sphere (index 1, below the start) and then stay on it
+        obs, reward, *_, info = env.step(_towards(obs, SPHERES[1]))
+        rewards.append(reward)
+        flags.append(obs["observation"][-4:].copy())
+    caught = [i for i, r in enumerate(rewards) if r > 0]
+    assert len(caught) == 1 and rewards[caught[0]] == 1.0  # +1 once, though the gripper stays there
+    assert all(r == pytest.approx(-0.02) for i, r in enumerate(rewards) if i != caught[0])
+    assert flags[caught[0]].tolist() == [1, 0, 1, 1] and info["spheres_left"] == 3
+    unwrapped = env.unwrapped
+    unwrapped._render_callback()  # what rendering draws: the caught sphere hidden, the others shown
+    alpha = unwrapped.model.site_rgba[unwrapped._sphere_sites, 3]
+    assert alpha.tolist() == [1.0, 0.0, 1.0, 1.0]
+    obs, _ = env.reset(seed=1)
+    assert obs["observation"][-4:].tolist() == [1, 1, 1, 1]  # every episode starts with four
+
+
+def test_catching_all_four_returns_at_most_four(env):
+    obs, _ = env.reset(seed=0)
+    total, left = 0.0, np.ones(4, bool)
+    for _ in range(50):
+        targets = SPHERES[left] if left.any() else obs["achieved_goal"][None]
+        target = targets[np.argmin(np.linalg.norm(targets - obs["achieved_goal"], axis=1))]
+        obs, reward, *_, info = env.step(_towards(obs, target))
+        total += reward
+        left = obs["observation"][-4:] > 0
+    assert info["is_success"] and not left.any()
+    assert 3.0 < total <= 4.0 - 46 * 0.02 + 1e-9

@@ -1,0 +1,30 @@
+import numpy as np
+import pytest
+
+pytest.importorskip("gymnasium_robotics")
+
+from novelty_pursuit.config import DDPGConfig  # noqa: E402
+from novelty_pursuit.goal_exploration import GoalExploreConfig, explore_goal_env  # noqa: E402
+
+
+def _config(method="novelty-pursuit", seed=0):
+    return GoalExploreConfig(env="gym:FetchReach-v4", method=method, steps=1200, seed=seed,
+                             ddpg=DDPGConfig(n_batches=2, hidden=32))
+
+
+def test_same_seed_same_visits_and_queue_goals_lie_in_the_goal_space():
+    first = explore_goal_env(_config(), progress=False)
+    again = explore_goal_env(_config(), progress=False)
+    np.testing.assert_array_equal(first.visits, again.visits)
+    assert first.visits.sum() == 1200 and first.visits.shape == (10, 12, 4)
+    assert first.goal_attempts > 0  # goals from the queue once it held the first episodes' states
+    low, high = np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65])  # A.3's table box
+    assert np.all((first.queue_goals >= low) & (first.queue_goals <= high))
+    # one entry per voxel: no two queued goals share one
+    keys = {tuple(np.floor((g - low) / 0.05).astype(int)) for g in first.queue_goals}
+    assert len(keys) == len(first.queue_goals)
+
+
+def test_random_pursues_no_goal():
+    result = explore_goal_env(_config("random"), progress=False)
+    assert result.goal_attempts == 0 and result.visits.sum() == 1200
