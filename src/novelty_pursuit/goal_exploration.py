@@ -86,7 +86,7 @@ class GoalExplorationResult:
                 "wall_time_s": round(self.wall_time, 2)}
 
 
-class _GoalPursuitActor:
+class GoalPursuitActor:
     """pi_g towards each env's goal until it is within eps, then uniform random actions."""
 
     def __init__(self, ddpg: DDPG | None, adapter: GoalEnvAdapter, rng: np.random.Generator):
@@ -145,7 +145,7 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     rnd = RND(config.seed, p.rnd_learning_rate, inputs="position", goal_dim=adapter.goal_dim)
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
-    actor = _GoalPursuitActor(ddpg, adapter, act_rng)
+    actor = GoalPursuitActor(ddpg, adapter, act_rng)
     visits = np.zeros(space.bins, np.int64)
     attempts = successes = env_steps = 0
     start = time.perf_counter()

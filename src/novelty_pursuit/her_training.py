@@ -79,6 +79,8 @@ class EpisodeCollector:
         achieved = np.zeros((n, T + 1, a.goal_dim), np.float32)
         desired = np.zeros((n, T, a.goal_dim), np.float32)
         actions = np.zeros((n, T, a.action_dim), np.float32)
+        rewards = np.zeros((n, T), np.float32)
+        spheres = np.zeros(n, np.int64)  # caught, where the env counts them (the four-sphere task)
         success = np.zeros(n, bool)
         current = self._reset()
         for t in range(T + 1):
@@ -90,9 +92,12 @@ class EpisodeCollector:
             actions[:, t] = act(obs[:, t], achieved[:, t], desired[:, t])
             stepped = [env.step(u) for env, u in zip(self.envs, actions[:, t])]
             current = [s[0] for s in stepped]
+            rewards[:, t] = [s[1] for s in stepped]
+            spheres += [s[4].get("spheres_caught", 0) for s in stepped]
             if t == T - 1:
                 success = np.array([bool(s[4].get("is_success", False)) for s in stepped])
-        return {"obs": obs, "achieved": achieved, "desired": desired, "actions": actions, "success": success}
+        return {"obs": obs, "achieved": achieved, "desired": desired, "actions": actions, "rewards": rewards,
+                "returns": rewards.sum(1), "spheres": spheres, "success": success}
 
     def close(self) -> None:
         for env in self.envs:

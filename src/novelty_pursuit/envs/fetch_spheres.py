@@ -35,6 +35,12 @@ class FetchReachSpheresEnv(MujocoFetchReachEnv):
         self.remaining = np.ones(len(SPHERES), bool)  # _get_obs runs inside the parent's __init__
         super().__init__(reward_type="sparse", **kwargs)
 
+    @property
+    def reward_bounds(self) -> tuple[float, float]:
+        """The step rewards' range: -time_penalty, or +1 per sphere (two at once at most in
+        practice; one bounds the critic's targets well enough, A.5's clipping idea)."""
+        return (-self.time_penalty, 1.0)
+
     def _initialize_simulation(self):
         # FetchReach's model with one site per sphere, added after its target so that the
         # target keeps site index 0, which FetchEnv's render callback relies on

@@ -124,7 +124,9 @@ class GoalEnvAdapter:
             probe.close()
             raise
         self._probe = probe
-        self.reward_range = SPARSE_REWARD_RANGE
+        self.reward_range = SPARSE_REWARD_RANGE  # of the goal reward compute_reward gives (HER)
+        # of the env's own step rewards: a task may state them (the four-sphere task does)
+        self.task_reward_range = tuple(getattr(probe.unwrapped, "reward_bounds", SPARSE_REWARD_RANGE))
 
     @staticmethod
     def _goal_bounds(env: gym.Env, space: gym.spaces.Box) -> tuple[np.ndarray, np.ndarray]:

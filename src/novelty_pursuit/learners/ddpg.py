@@ -41,6 +41,8 @@ class Normalizer:
         self.std = np.ones(size, np.float32)
 
     def update(self, x: np.ndarray) -> None:
+        if self.sum.size == 0:  # a learner without goals (pi_e on the sphere task)
+            return
         x = np.asarray(x, np.float64).reshape(-1, self.sum.size)
         self.sum += x.sum(0)
         self.sumsq += np.square(x).sum(0)
