@@ -158,6 +158,7 @@ def _build_parser() -> argparse.ArgumentParser:
         target.add_argument("--out", default=default_out, help=f"output folder (default: {default_out})")
         target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
         target.add_argument("--force", action="store_true", help=FORCE_HELP)
+        target.set_defaults(parser=target)
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
     fig4.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
                       help="comma-separated methods to train (default: all three)")
@@ -334,7 +335,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
     else:
         from novelty_pursuit.config import TRAIN_METHODS as METHODS
+        from novelty_pursuit.envs.goal_env import is_goal_env_id
 
+        if is_goal_env_id(args.env) and _changed(args, ACERConfig):
+            raise NoveltyPursuitError(f"{', '.join(_changed(args, ACERConfig))}: on {args.env} every method "
+                                      "learns with DDPG (A.5), not ACER")
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
         if not methods or any(m not in METHODS for m in methods):
             raise NoveltyPursuitError(f"--methods takes some of {', '.join(METHODS)}, got {args.methods!r}")

@@ -326,7 +326,11 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
 
+    from novelty_pursuit.envs.goal_env import is_goal_env_id
+
     out = Path(out_dir)
+    if is_goal_env_id(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
+        return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force)
     configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit", force=force)
@@ -335,6 +339,31 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
         summaries[(f"{summary['method']} (peer)", summary["seed"])] = summary
     curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)] + list(peers), "method")
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env}")
+    return write_final_returns(summaries, out / "figure4_final.csv")
+
+
+def _run_goal_train(config_dict: dict, run_dir: str) -> dict:
+    from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
+
+    result = train_goal_env(GoalTrainConfig.from_dict(config_dict), run_dir, force=True, progress=False)
+    return result.summary()
+
+
+def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None, workers: int | None,
+                             methods: tuple[str, ...], progress: bool, force: bool) -> list[dict]:
+    from novelty_pursuit.goal_env_training import GoalTrainConfig
+    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+
+    check_number("seeds", seeds, 1, 1000, integer=True)
+    budget = {} if steps is None else {"steps": steps}
+    configs = {(m, seed): GoalTrainConfig(env=env, method=m, seed=seed, **budget) for m in methods
+               for seed in range(seeds)}
+    for config in configs.values():
+        config.validate()
+    summaries = run_all(out, configs, _run_goal_train, "summary.json", workers, progress, "fig4",
+                        slow_first=lambda key: key[0] != "novelty-pursuit", force=force)
+    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "method")
+    plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env} (pi_e's test return)")
     return write_final_returns(summaries, out / "figure4_final.csv")
 
 
@@ -380,6 +409,9 @@ def write_final_returns(summaries: dict, path: Path) -> list[dict]:
                      "final_episodes": int(min(s.get("final_episodes", 0) for s in runs)),
                      "seeds_reached_exit": float(np.mean([s["reached_exit"] for s in runs])),
                      "seeds_exit_at_end": float(np.mean([s["final_exit_rate"] > 0 for s in runs]))})
+        if all("final_spheres" in s for s in runs):  # the four-sphere task: spheres caught per final episode
+            spheres = np.array([s["final_spheres"] for s in runs])
+            rows[-1].update(final_spheres_mean=float(spheres.mean()), final_spheres_std=float(spheres.std()))
     fields = list(rows[0])
     lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
                                   for r in rows]
@@ -388,6 +420,8 @@ def write_final_returns(summaries: dict, path: Path) -> list[dict]:
 
 
 def format_final_returns(rows: list[dict]) -> str:
+    if all("final_spheres_mean" in r for r in rows):
+        return _format_sphere_returns(rows)
     lines = ["| run | seeds | final return, mean ± std over seeds | 95% CI over seeds | seeds that reached the exit "
              "| exit at the end |", "|---|---|---|---|---|---|"]
     lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
@@ -395,4 +429,14 @@ def format_final_returns(rows: list[dict]) -> str:
               f"{r['seeds_reached_exit']:.0%} | {r['seeds_exit_at_end']:.0%} |" for r in rows]
     lines.append(f"final evaluation: {rows[0]['final_episodes']} episodes per seed; CI: percentile bootstrap of "
                  "the mean over seeds")
+    return "\n".join(lines)
+
+
+def _format_sphere_returns(rows: list[dict]) -> str:
+    lines = ["| method | seeds | final return, mean ± std over seeds | 95% CI over seeds | spheres caught per "
+             "episode, mean ± std over seeds |", "|---|---|---|---|---|"]
+    lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
+              f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | "
+              f"{r['final_spheres_mean']:.2f} ± {r['final_spheres_std']:.2f} |" for r in rows]
+    lines.append(f"final evaluation: {rows[0]['final_episodes']} deterministic episodes of pi_e per seed")
     return "\n".join(lines)
