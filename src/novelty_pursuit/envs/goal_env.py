@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
+from novelty_pursuit.envs import GOAL_ENV_NAMES
 from novelty_pursuit.errors import NoveltyPursuitError
 
 PREFIX = "gym:"
@@ -33,14 +34,10 @@ SPARSE_REWARD_RANGE = (-1.0, 0.0)
 
 
 def is_goal_env_id(env: str) -> bool:
-    from novelty_pursuit.envs import GOAL_ENV_NAMES
-
     return isinstance(env, str) and (env.startswith(PREFIX) or env in GOAL_ENV_NAMES)
 
 
 def gym_id(env: str) -> str:
-    from novelty_pursuit.envs import GOAL_ENV_NAMES
-
     return GOAL_ENV_NAMES.get(env, env[len(PREFIX):] if env.startswith(PREFIX) else env)
 
 
