@@ -376,6 +376,10 @@ def _cmd_envs(args: argparse.Namespace) -> None:
               f"{row['max_steps']:>9} {row['max_entropy']:>11.3f}  {row['summary']}")
     print("maze:PATH    NoveltyPursuit/Maze-v0         any ASCII layout file ('#' wall, '.' floor, 'S' start, "
           "'G' exit); step limit by its size (docs/environments.md)")
+    print(f"{'fetch-reach-spheres':<12} {'NoveltyPursuit/FetchReachSpheres-v0':<30} {'':<6} {'':>5} {50:>9} {'':>11}  "
+          "FetchReach with four spheres to catch, +1 each, -0.02 a step otherwise (Section 5, A.3)")
+    print("gym:ID       any goal-based gymnasium env   dict observations with achieved_goal (FetchReach-v4, ...); "
+          "entropy over voxels of achieved goals (docs/goal-envs.md)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -67,6 +67,9 @@ class GoalTrainConfig:
                                                                    lo_open=True))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue", 0, None, lo_open=True))
+    pi_e_action_l2: float = field(default=0.02, metadata=number(
+        "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
+        "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
@@ -162,7 +165,8 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
     env_range = adapter.task_reward_range
     reward_range = (env_range[0], env_range[1] + (config.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
     # pi_e reads the observation alone: the task has no goal of its own
-    pi_e = ReplayDDPG(DDPG(adapter.obs_dim, 0, adapter.action_dim, adapter.max_u, cfg, gamma, reward_range,
+    pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2)
+    pi_e = ReplayDDPG(DDPG(adapter.obs_dim, 0, adapter.action_dim, adapter.max_u, pi_e_cfg, gamma, reward_range,
                            rng["pi_e act"]),
                       EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, 0, adapter.action_dim), rng["pi_e replay"])
     pursue = method == "novelty-pursuit"
