@@ -1,0 +1,34 @@
+import pytest
+
+pytest.importorskip("gymnasium_robotics")
+
+from novelty_pursuit.config import DDPGConfig  # noqa: E402
+from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env  # noqa: E402
+
+
+def _config(method, seed=0):
+    return GoalTrainConfig(method=method, steps=800, seed=seed, eval_interval=400, eval_episodes=4,
+                           final_eval_episodes=4, ddpg=DDPGConfig(n_batches=2, hidden=32))
+
+
+def test_novelty_pursuit_gives_pi_g_every_other_cycle_once_the_queue_holds_states():
+    result = train_goal_env(_config("novelty-pursuit"), progress=False)
+    # 4 cycles of 4 envs: cycle 0 is pi_e's (and the queue is empty before it), 1 pi_e, 2 pi_g, 3 pi_e
+    assert result.goal_attempts == 4
+    assert [e.step for e in result.evaluations] == [0, 400, 800]
+    assert len(result.evaluations[-1].returns) == 4
+    assert all(-1.0 - 1e-6 <= r <= 4.0 for e in result.evaluations for r in e.returns)  # the task's range
+
+
+def test_same_seed_same_weights_and_returns_another_seed_others(tmp_path):
+    import torch
+
+    runs = {name: train_goal_env(_config("bonus", seed), out_dir=tmp_path / name, progress=False)
+            for name, seed in (("a", 0), ("b", 0), ("c", 1))}
+    weights = {name: torch.load(tmp_path / name / "final.pt", weights_only=False)["pi_e"]["main"] for name in runs}
+    assert all(torch.equal(weights["a"][k], weights["b"][k]) for k in weights["a"])
+    assert not all(torch.equal(weights["a"][k], weights["c"][k]) for k in weights["a"])
+    assert [e.returns for e in runs["a"].evaluations] == [e.returns for e in runs["b"].evaluations]
+    assert train_goal_env(_config("vanilla"), progress=False).goal_attempts == 0
+    summary = (tmp_path / "a" / "summary.json").read_text()
+    assert '"final_spheres"' in summary and (tmp_path / "a" / "metrics.csv").is_file()
