@@ -72,13 +72,15 @@ class ReplayDDPG:
     """DDPG with its replay of whole episodes, per cycle as baselines' HER (``her/her.py``):
     ``store`` the cycle's episodes and feed the normalisers HER transitions of them, then
     ``learn``: ``n_batches`` updates and one Polyak step. With ``compute_reward`` the goals are
-    relabelled (HER, k = ``replay_k``); without, the learner uses the env's stored rewards
-    (pi_e, vanilla and bonus on the sphere task)."""
+    relabelled (HER, k = ``replay_k``), plus ``env_reward_weight`` times the env's stored
+    rewards; without, the learner uses the env's stored rewards (pi_e, vanilla and bonus on
+    the sphere task)."""
 
     def __init__(self, ddpg: DDPG, replay: EpisodeReplay, replay_rng: np.random.Generator,
-                 compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None):
+                 compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 env_reward_weight: float = 0.0):
         self.ddpg, self.replay, self.rng = ddpg, replay, replay_rng
-        self.compute_reward = compute_reward
+        self.compute_reward, self.env_reward_weight = compute_reward, env_reward_weight
         self.replay_k = ddpg.config.replay_k if compute_reward is not None else 0
 
     def act(self, obs: np.ndarray, goal: np.ndarray, explore: bool) -> np.ndarray:
@@ -86,12 +88,14 @@ class ReplayDDPG:
 
     def store(self, obs, achieved, desired, actions, rewards=None) -> None:
         slots = self.replay.add(obs, achieved, desired, actions, rewards)
-        stats = self.replay.sample(len(obs) * self.replay.horizon, self.rng, self.replay_k, self.compute_reward, slots)
+        stats = self.replay.sample(len(obs) * self.replay.horizon, self.rng, self.replay_k, self.compute_reward, slots,
+                                   self.env_reward_weight)
         self.ddpg.observe_inputs(stats["obs"], stats["goal"])
 
     def learn(self) -> dict[str, float]:
         losses = [self.ddpg.update(to_torch(self.replay.sample(self.ddpg.config.batch_size, self.rng, self.replay_k,
-                                                               self.compute_reward)))
+                                                               self.compute_reward,
+                                                               env_reward_weight=self.env_reward_weight)))
                   for _ in range(self.ddpg.config.n_batches)]
         self.ddpg.update_target()
         return {k: float(np.mean([l[k] for l in losses])) for k in losses[0]}

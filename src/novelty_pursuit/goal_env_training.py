@@ -70,6 +70,8 @@ class GoalTrainConfig:
     pi_e_action_l2: float = field(default=0.02, metadata=number(
         "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
         "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
+    pi_g_env_reward_weight: float = field(default=1.0, metadata=number(
+        "weight of the env's reward in pi_g's reward, beside the goal reward (A.5: 1)", 0))
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
@@ -170,10 +172,12 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
                            rng["pi_e act"]),
                       EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, 0, adapter.action_dim), rng["pi_e replay"])
     pursue = method == "novelty-pursuit"
+    w = config.pi_g_env_reward_weight
+    pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0), adapter.reward_range[1] + w * env_range[1])
     pi_g = ReplayDDPG(DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, gamma,
-                           adapter.reward_range, rng["pi_g act"]),
+                           pi_g_range, rng["pi_g act"]),
                       EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim),
-                      rng["pi_g replay"], adapter.compute_reward) if pursue else None
+                      rng["pi_g replay"], adapter.compute_reward, w) if pursue else None
     rnd = RND(config.seed, config.rnd_learning_rate, inputs="position", goal_dim=adapter.goal_dim) \
         if method != "vanilla" else None
     queue = NoveltyQueue(config.queue_size, config.temperature)
@@ -221,7 +225,8 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
             pi_e.store(episode["obs"], achieved[:, :, :0], no_goal, episode["actions"], rewards)  # no goal
             stats = pi_e.learn()
             if goal_cycle:
-                pi_g.store(episode["obs"], achieved, np.repeat(goals[:, None], T, axis=1), episode["actions"])
+                pi_g.store(episode["obs"], achieved, np.repeat(goals[:, None], T, axis=1), episode["actions"],
+                           episode["rewards"])
             if pi_g is not None and pi_g.replay.num_episodes:
                 pi_g.learn()
             if writer is not None:
