@@ -56,3 +56,16 @@ def test_make_goal_env_accepts_ids_with_and_without_the_prefix():
         env = make_goal_env(name)
         assert env.spec.id == "FetchReach-v4"
         env.close()
+
+
+def test_an_unbounded_goal_other_than_fetch_reachs_gets_the_range_random_episodes_reach():
+    push = GoalEnvAdapter("gym:FetchPush-v4")  # the object on the table, below A.3's box
+    env = push.make()
+    obs, _ = env.reset(seed=3)
+    assert push.goal_space.contains(obs["achieved_goal"][None])[0]
+    assert push.goal_space.low[2] < 0.42 < push.goal_space.high[2]
+    again = GoalEnvAdapter("gym:FetchPush-v4")  # seeded: the same bounds every time
+    np.testing.assert_array_equal(push.goal_space.low, again.goal_space.low)
+    for a in (push, again):
+        a.close()
+    env.close()

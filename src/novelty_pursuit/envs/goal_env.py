@@ -4,8 +4,9 @@ adapter for envs whose observations are dicts with ``observation``, ``achieved_g
 
 The adapter states
 - the achieved goal of a state: ``obs["achieved_goal"]`` (Fetch: the gripper's xyz);
-- the goal space: its bounds (the env's own where ``achieved_goal`` is bounded; Fetch's is
-  unbounded, so ``FETCH_GOAL_BOUNDS``, A.3's table box), used to bin achieved goals into voxels;
+- the goal space: its bounds (the env's own where ``achieved_goal`` is bounded; FetchReach's
+  is unbounded, so ``FETCH_GOAL_BOUNDS``, A.3's table box; other unbounded goals get the
+  range random episodes reach, widened), used to bin achieved goals into voxels;
 - the distance d (Euclidean) and success threshold eps (the env's ``distance_threshold``,
   Fetch's 0.05, else ``DEFAULT_THRESHOLD``);
 - the queue key of a goal: its voxel of side ``bin_size``;
@@ -31,6 +32,7 @@ DEFAULT_BIN_SIZE = 0.05  # voxels of Fetch's success radius
 # A.3: "goals outside the table box (x 1.0-1.5, y 0.45-1.05, z 0.45-0.65) are resampled"
 FETCH_GOAL_BOUNDS = (np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65]))
 SPARSE_REWARD_RANGE = (-1.0, 0.0)
+BOUNDS_EPISODES = 10
 
 
 def is_goal_env_id(env: str) -> bool:
@@ -127,13 +129,28 @@ class GoalEnvAdapter:
 
     @staticmethod
     def _goal_bounds(env: gym.Env, space: gym.spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+        """The env's own bounds where finite; A.3's table box for FetchReach's gripper (the
+        paper's setting, also the four-sphere task's); else, for any other unbounded goal
+        (FetchPush's object rests on the table, below A.3's box), the range of the achieved
+        goals of ``BOUNDS_EPISODES`` random episodes (seeded), widened by half of it on each side."""
         low, high = np.asarray(space.low, np.float64), np.asarray(space.high, np.float64)
         if np.all(np.isfinite(low)) and np.all(np.isfinite(high)):
             return low, high
-        if len(low) == 3:  # a gripper's xyz, as every Fetch task's: A.3's table box
+        if "FetchReach" in env.spec.id:
             return FETCH_GOAL_BOUNDS[0].copy(), FETCH_GOAL_BOUNDS[1].copy()
-        raise NoveltyPursuitError(f"{env.spec.id}'s achieved goals are unbounded and not a 3-D position; "
-                                  "give the goal space's bounds with an adapter of your own")
+        rng = np.random.default_rng(0)
+        env.action_space.seed(0)
+        seen = []
+        for episode in range(BOUNDS_EPISODES):
+            obs, _ = env.reset(seed=episode)
+            seen.append(obs["achieved_goal"])
+            for _ in range(env.spec.max_episode_steps or 50):
+                obs, *_ = env.step(rng.uniform(env.action_space.low, env.action_space.high))
+                seen.append(obs["achieved_goal"])
+        seen = np.asarray(seen, np.float64)
+        lo, hi = seen.min(0), seen.max(0)
+        margin = np.maximum(0.5 * (hi - lo), DEFAULT_BIN_SIZE)
+        return lo - margin, hi + margin
 
     def compute_reward(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
         return np.asarray(self._reward(achieved, desired, None), np.float32)
