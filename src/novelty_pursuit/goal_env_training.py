@@ -31,13 +31,12 @@ from novelty_pursuit.config import DDPGConfig
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.exploration import IntrinsicRewardNormaliser
-from novelty_pursuit.goal_exploration import GoalPursuitActor
+from novelty_pursuit.goal_exploration import GoalNovelty, GoalPursuitActor
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.her_training import EpisodeCollector
 from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.measure import bootstrap_interval
-from novelty_pursuit.novelty import RND
 from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
 from novelty_pursuit.run_dir import MetricsWriter, RunLock, prepare_out_dir, write_json
 from novelty_pursuit.version import __version__
@@ -67,6 +66,9 @@ class GoalTrainConfig:
                                                                    lo_open=True))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue", 0, None, lo_open=True))
+    rnd_inputs: str = field(default="position-onehot", metadata=choice(
+        "what RND scores: the achieved goal's voxel, one one-hot vector per axis, or its coordinates",
+        ("position-onehot", "position")))
     pi_e_action_l2: float = field(default=0.02, metadata=number(
         "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
         "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
@@ -178,7 +180,7 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
                            pi_g_range, rng["pi_g act"]),
                       EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim),
                       rng["pi_g replay"], adapter.compute_reward, w) if pursue else None
-    rnd = RND(config.seed, config.rnd_learning_rate, inputs="position", goal_dim=adapter.goal_dim) \
+    rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs) \
         if method != "vanilla" else None
     queue = NoveltyQueue(config.queue_size, config.temperature)
     normalise = IntrinsicRewardNormaliser(cfg.num_envs, gamma)

@@ -54,6 +54,9 @@ class GoalExploreConfig:
     torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
+    rnd_inputs: str = field(default="position-onehot", metadata=choice(
+        "what RND scores: the achieved goal's voxel as one one-hot vector per axis, or its coordinates",
+        ("position-onehot", "position")))
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
@@ -84,6 +87,28 @@ class GoalExplorationResult:
                 "bins": list(self.visits.shape), "bin_size": c.bin_size,
                 "goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes,
                 "wall_time_s": round(self.wall_time, 2)}
+
+
+class GoalNovelty:
+    """RND on the achieved goal of a continuous goal space: on its voxel, one one-hot vector
+    per axis (``position-onehot``, as the mazes' cells: no edges where a random network's
+    outputs are extreme, docs/exploration.md, Figure 7), or on its coordinates (``position``)."""
+
+    def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position-onehot"):
+        self.space, self.inputs = space, inputs
+        self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=len(space.low))
+
+    def _features(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        goals = np.asarray(obs["achieved_goal"])
+        if self.inputs == "position":
+            return {"achieved_goal": goals}
+        return {"achieved_goal": np.clip(self.space.key(goals), 0, np.array(self.space.bins) - 1)}
+
+    def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self.rnd.novelty(self._features(obs))
+
+    def update(self, obs: dict[str, np.ndarray]) -> None:
+        self.rnd.update(self._features(obs))
 
 
 class GoalPursuitActor:
@@ -142,7 +167,7 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
                 adapter.reward_range, act_rng) if pursue else None
     goal_policy = ReplayDDPG(ddpg, EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim,
                                                  adapter.action_dim), replay_rng, adapter.compute_reward) if pursue else None
-    rnd = RND(config.seed, p.rnd_learning_rate, inputs="position", goal_dim=adapter.goal_dim)
+    rnd = GoalNovelty(config.seed, p.rnd_learning_rate, space, config.rnd_inputs)
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     actor = GoalPursuitActor(ddpg, adapter, act_rng)
@@ -167,13 +192,12 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
             attempts += int(has_goal.sum())
             successes += int(actor.reached[has_goal].sum())
             # novelty: refresh the queue, offer the fresh states inside the goal space, train RND once
-            fresh = {"achieved_goal": states}
             queue.refresh(rnd.novelty)
             inside = space.contains(states)
             if inside.any():
                 queue.push(space.key(states[inside]), rnd.novelty({"achieved_goal": states[inside]}),
                            {"achieved_goal": states[inside]})
-            rnd.update(fresh)
+            rnd.update({"achieved_goal": states})
             # pi_g: the pursued goal is each episode's desired goal; HER relabels
             if goal_policy is not None and has_goal.any():
                 pursued = np.repeat(goals[has_goal][:, None], T, axis=1)

@@ -51,18 +51,22 @@ RND_INPUTS = ("position-onehot", "position", "image+position")
 
 
 def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
-                  grid: tuple[int, int] | None = None) -> np.ndarray:
+                  grid: tuple[int, ...] | None = None) -> np.ndarray:
     # the achieved goal: a maze observation's "position", a goal env's "achieved_goal"
-    position = np.asarray(obs["achieved_goal"] if "achieved_goal" in obs else obs["position"], np.float32)
+    goal = obs["achieved_goal"] if "achieved_goal" in obs else obs["position"]
+    position = np.asarray(goal, np.float32)
     if inputs == "position":
         return position
-    if inputs == "position-onehot":  # one one-hot vector per coordinate: x of ``width``, y of ``height``
-        width, height = grid
-        cells = np.asarray(obs["position"], np.int64)
+    if inputs == "position-onehot":
+        # one one-hot vector per coordinate of an integer goal (a maze's cell, a voxel):
+        # coordinate a among grid[a] values, the vectors concatenated
+        cells = np.asarray(goal, np.int64)
         rows = np.arange(len(cells))
-        features = np.zeros((len(cells), width + height), np.float32)
-        features[rows, cells[:, 0]] = 1.0
-        features[rows, width + cells[:, 1]] = 1.0
+        features = np.zeros((len(cells), sum(grid)), np.float32)
+        offset = 0
+        for axis, size in enumerate(grid):
+            features[rows, offset + cells[:, axis]] = 1.0
+            offset += size
         return features
     image = np.asarray(obs["image"], np.float32).reshape(len(obs["image"]), -1)
     return np.concatenate([image, position], axis=1)
@@ -116,11 +120,11 @@ class RND:
     ``inputs`` (docs/exploration.md, "What RND scores"): ``image+position`` is what the policy
     sees (A.4); ``position`` the achieved goal's ``goal_dim`` coordinates (a goal env's
     ``achieved_goal``, else a maze's ``position``); ``position-onehot`` the
-    achieved goal as one one-hot vector per coordinate, which needs the maze's ``grid``
-    (width, height)."""
+    achieved goal as one one-hot vector per coordinate, which needs the ``grid`` of
+    integer goals (a maze's (width, height); a goal env's voxel counts per axis)."""
 
     def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position",
-                 grid: tuple[int, int] | None = None, goal_dim: int = 2):
+                 grid: tuple[int, ...] | None = None, goal_dim: int = 2):
         if inputs not in RND_INPUTS:
             raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
         if inputs == "position-onehot" and grid is None:

@@ -21,9 +21,15 @@ TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
 
 
+def _as_in_a_terminal() -> None:
+    # A shell's background job (nohup ... &) starts with SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler; a terminal's foreground command has the default.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def cli(*args, **kwargs) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "novelty_pursuit.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=ENV, **kwargs)
+                            stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_as_in_a_terminal, **kwargs)
 
 
 def one_line(capsys) -> str:
