@@ -13,6 +13,7 @@ import typing
 from dataclasses import dataclass, field
 
 from novelty_pursuit.envs import default_steps, resolve_maze
+from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
 from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES
@@ -256,3 +257,97 @@ class DDPGConfig:
 
     def discount(self, horizon: int) -> float:
         return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
+
+
+# --- goal envs (docs/goal-envs.md): DDPG learners, A.5 ------------------------------------
+
+GOAL_ENV_METHODS = ("random", "novelty-pursuit")  # explore on a goal env: the oracles need a maze's grid
+GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
+GOAL_RND_INPUTS = ("position-onehot", "position")
+
+
+@dataclass
+class HERConfig:
+    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    steps: int = field(default=10_000, metadata=number(
+        "environment steps of collection (tests not counted, as baselines counts them)", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    def validate(self) -> None:
+        check(self)
+        self.ddpg.validate()
+
+
+@dataclass
+class GoalExploreConfig:
+    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
+    steps: int = field(default=20_000, metadata=number("environment steps", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
+        "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
+    rnd_inputs: str = field(default="position-onehot", metadata=choice(
+        "what RND scores: the achieved goal's voxel as one one-hot vector per axis, or its coordinates",
+        GOAL_RND_INPUTS))
+    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    def validate(self) -> None:
+        check(self)
+        self.pursuit.validate()
+        self.ddpg.validate()
+
+
+@dataclass
+class GoalTrainConfig:
+    env: str = field(default="fetch-reach-spheres", metadata={"help": "a continuous env with an achieved goal"})
+    method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
+    steps: int = field(default=50_000, metadata=number(
+        "environment steps (the paper gives none for this task; docs/goal-envs.md)", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    eval_interval: int = field(default=5_000, metadata=number("environment steps between evaluations", 1, STEPS_MAX))
+    eval_episodes: int = field(default=8, metadata=number("episodes per evaluation (rounded up to num_envs)", 1, 10**6))
+    final_eval_episodes: int = field(default=20, metadata=number(
+        "episodes of the final evaluation, with a 95% bootstrap interval", 1, 10**6))
+    bonus_coef: float = field(default=0.01, metadata=number("bonus method: beta (A.5: 0.01 on FetchReach)", 0))
+    queue_size: int = field(default=100, metadata=number("priority queue capacity (A.5: 100)", 1, 10**6))
+    temperature: float = field(default=0.5, metadata=number(
+        "softmax temperature of goal selection over standardised novelty", 0, None, lo_open=True))
+    rnd_learning_rate: float = field(default=5e-4, metadata=number("RND Adam learning rate (A.5)", 0, None,
+                                                                   lo_open=True))
+    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
+        "side of the voxels that key the queue", 0, None, lo_open=True))
+    rnd_inputs: str = field(default="position-onehot", metadata=choice(
+        "what RND scores: the achieved goal's voxel, one one-hot vector per axis, or its coordinates",
+        GOAL_RND_INPUTS))
+    pi_e_action_l2: float = field(default=0.02, metadata=number(
+        "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
+        "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
+    pi_g_env_reward_weight: float = field(default=1.0, metadata=number(
+        "weight of the env's reward in pi_g's reward, beside the goal reward (A.5: 1)", 0))
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
+
+    def validate(self) -> None:
+        check(self)
+        self.ddpg.validate()
+
+    def resolved(self) -> GoalTrainConfig:
+        self.validate()
+        return self
+
+    def to_dict(self) -> dict:
+        return {**dataclasses.asdict(self), "version": __version__}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> GoalTrainConfig:
+        data = {k: v for k, v in data.items() if k != "version"}
+        try:
+            return cls(**{**data, "ddpg": DDPGConfig(**data.get("ddpg", {}))})
+        except TypeError as exc:
+            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None

@@ -20,15 +20,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit.config import DDPGConfig, NoveltyPursuitConfig
-from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
+from novelty_pursuit.config import GOAL_ENV_METHODS, GoalExploreConfig  # defined there; importable from here
+from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.agents import ReplayDDPG
@@ -37,33 +37,10 @@ from novelty_pursuit.her_training import EpisodeCollector
 from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.measure import visit_entropy
 from novelty_pursuit.novelty import RND
-from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 from novelty_pursuit.version import __version__
 
-GOAL_ENV_METHODS = ("random", "novelty-pursuit")
 GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv")
-
-
-@dataclass
-class GoalExploreConfig:
-    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
-    method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
-    steps: int = field(default=20_000, metadata=number("environment steps", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
-    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
-    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
-        "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position-onehot", metadata=choice(
-        "what RND scores: the achieved goal's voxel as one one-hot vector per axis, or its coordinates",
-        ("position-onehot", "position")))
-    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
-    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
-
-    def validate(self) -> None:
-        check(self)
-        self.pursuit.validate()
-        self.ddpg.validate()
 
 
 @dataclass

@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -20,27 +20,14 @@ from tqdm import tqdm
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_replay import EpisodeReplay
-from novelty_pursuit.learners.ddpg import DDPG, DDPGConfig
-from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, number
+from novelty_pursuit.config import HERConfig  # defined there; importable from here
+from novelty_pursuit.learners.ddpg import DDPG
+from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 from novelty_pursuit.version import __version__
 
 HER_ARTIFACTS = ("config.json", "metrics.csv", "result.json", "success.png", "final.pt")
 METRIC_COLUMNS = ("epoch", "env_steps", "test_success", "train_success", "critic_loss", "actor_loss", "steps_per_s")
-
-
-@dataclass
-class HERConfig:
-    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
-    steps: int = field(default=10_000, metadata=number(
-        "environment steps of collection (tests not counted, as baselines counts them)", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
-    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
-    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
-
-    def validate(self) -> None:
-        check(self)
-        self.ddpg.validate()
 
 
 @dataclass
