@@ -289,9 +289,9 @@ class GoalExploreConfig:
     torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position-onehot", metadata=choice(
-        "what RND scores: the achieved goal's voxel as one one-hot vector per axis, or its coordinates",
-        GOAL_RND_INPUTS))
+    rnd_inputs: str = field(default="position", metadata=choice(
+        "what RND scores: the achieved goal's coordinates, or its voxel as one one-hot vector per axis "
+        "(measured mixed on FetchReach, docs/goal-envs.md)", GOAL_RND_INPUTS))
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
@@ -321,8 +321,8 @@ class GoalTrainConfig:
                                                                    lo_open=True))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position-onehot", metadata=choice(
-        "what RND scores: the achieved goal's voxel, one one-hot vector per axis, or its coordinates",
+    rnd_inputs: str = field(default="position", metadata=choice(
+        "what RND scores: the achieved goal's coordinates, or its voxel as one one-hot vector per axis",
         GOAL_RND_INPUTS))
     pi_e_action_l2: float = field(default=0.02, metadata=number(
         "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "

@@ -67,11 +67,12 @@ class GoalExplorationResult:
 
 
 class GoalNovelty:
-    """RND on the achieved goal of a continuous goal space: on its voxel, one one-hot vector
-    per axis (``position-onehot``, as the mazes' cells: no edges where a random network's
-    outputs are extreme, docs/exploration.md, Figure 7), or on its coordinates (``position``)."""
+    """RND on the achieved goal of a continuous goal space: on its coordinates (``position``,
+    the default), or on its voxel as one one-hot vector per axis (``position-onehot``, as the
+    mazes' cells, which removed the edge bias there, docs/exploration.md; on FetchReach it
+    measured mixed, docs/goal-envs.md)."""
 
-    def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position-onehot"):
+    def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position"):
         self.space, self.inputs = space, inputs
         self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=len(space.low))
 
