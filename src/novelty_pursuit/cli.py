@@ -107,6 +107,9 @@ def _build_parser() -> argparse.ArgumentParser:
     goal_env = explore.add_argument_group("goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md)")
     goal_env.add_argument("--bin-size", type=float, default=0.05, metavar="FLOAT",
                           help="side of the voxels of achieved goals that key the queue and the entropy (default: 0.05)")
+    goal_env.add_argument("--goal-rnd-inputs", choices=("position", "position-onehot"), default="position",
+                          help="what RND scores on a goal env: the achieved goal's coordinates (default) or its "
+                               "voxel, one one-hot vector per axis")
     _add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
 
     reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")
@@ -265,7 +268,8 @@ def _cmd_explore(args: argparse.Namespace) -> None:
 
     if is_goal_env_id(args.env):
         return _explore_goal_env(args)
-    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + (["--bin-size"] if args.bin_size != 0.05 else [])
+    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + (["--bin-size"] if args.bin_size != 0.05 else []) \
+        + (["--goal-rnd-inputs"] if args.goal_rnd_inputs != "position" else [])
     if ddpg:
         raise NoveltyPursuitError(f"{', '.join(ddpg)}: goal-env options apply to --env gym:ID, not to {args.env}")
     config = _dataclass_from_args(ExploreConfig, args)
@@ -298,6 +302,7 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
     config = GoalExploreConfig(env=args.env, method=args.method,
                                steps=args.steps if args.steps is not None else GoalExploreConfig.steps,
                                seed=args.seed, torch_threads=args.torch_threads, bin_size=args.bin_size,
+                               rnd_inputs=args.goal_rnd_inputs,
                                pursuit=_dataclass_from_args(NoveltyPursuitConfig, args),
                                ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
     result = explore_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
