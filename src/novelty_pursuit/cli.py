@@ -221,8 +221,11 @@ def _cmd_train(args: argparse.Namespace) -> None:
 def _train_goal_env(args: argparse.Namespace) -> None:
     """DDPG + HER on a goal-based gymnasium env's own desired goals: the standard learner there
     (``her_training``); the maze methods' options do not apply."""
+    from novelty_pursuit.envs import GOAL_ENV_NAMES
     from novelty_pursuit.her_training import HERConfig, train_her
 
+    if args.env in GOAL_ENV_NAMES:  # a task with its own rewards and no desired goal: Figure 4's methods
+        return _train_sphere_task(args)
     maze_only = _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig)
     if maze_only or args.resume or args.method != "vanilla":
         given = maze_only + (["--resume"] if args.resume else []) + \
@@ -241,6 +244,28 @@ def _train_goal_env(args: argparse.Namespace) -> None:
           f"({result.curve[-1]['steps_per_s']:.0f} steps/s, tests included); test success "
           + ", ".join(f"{r['test_success']:.2f}" for r in result.curve)
           + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; results in {args.out}")
+
+
+def _train_sphere_task(args: argparse.Namespace) -> None:
+    from novelty_pursuit.config import GoalTrainConfig
+    from novelty_pursuit.goal_env_training import train_goal_env
+
+    maze_only = _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig) + (["--resume"] if args.resume else [])
+    if maze_only:
+        raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
+                                  "it takes the --ddpg-* options only")
+    config = GoalTrainConfig(env=args.env, method=args.method, seed=args.seed, torch_threads=args.torch_threads,
+                             ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
+                             **({"steps": args.steps} if args.steps is not None else {}))
+    try:
+        result = train_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run") from None
+    s = result.summary()
+    low, high = s["final_return_ci"]
+    print(f"{s['method']} on {args.env}: {s['steps']} steps in {s['wall_time_s']:.0f} s; pi_e's final evaluation "
+          f"{s['final_return']:+.3f} (95% CI {low:+.3f} to {high:+.3f}) over {s['final_episodes']} episodes, "
+          f"{s['final_spheres']:.2f} spheres caught per episode; results in {args.out}")
 
 
 def _interrupted_train(out: str) -> str:

@@ -63,6 +63,8 @@ GOAL_ENV_BAD = [
     (("--env", "gym:FetchReach-v4", "--entropy-coef", "0.5"), "--entropy-coef: on gym:FetchReach-v4 train runs DDPG"),
     (("--env", "gym:FetchReach-v4", "--method", "bonus"), "--method bonus: on gym:FetchReach-v4"),
     (("--env", "empty-room", "--ddpg-batch-size", "64"), "DDPG options apply to continuous goal envs"),
+    (("--env", "fetch-reach-spheres", "--method", "random"), "unknown method 'random'"),
+    (("--env", "fetch-reach-spheres", "--entropy-coef", "0.5"), "every method learns with DDPG"),
 ]
 
 
