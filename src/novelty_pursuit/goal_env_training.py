@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -32,11 +32,11 @@ from novelty_pursuit.exploration import IntrinsicRewardNormaliser
 from novelty_pursuit.goal_exploration import GoalNovelty, GoalPursuitActor
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.her_replay import EpisodeReplay
-from novelty_pursuit.her_training import EpisodeCollector
+from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.learners.ddpg import DDPG
-from novelty_pursuit.measure import bootstrap_interval
+from novelty_pursuit.train import Evaluation as _Evaluation
 from novelty_pursuit.options import SEED_MAX
-from novelty_pursuit.run_dir import MetricsWriter, RunLock, prepare_out_dir, write_json
+from novelty_pursuit.run_dir import MetricsWriter, write_json
 from novelty_pursuit.version import __version__
 
 ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt")
@@ -44,18 +44,10 @@ BONUS_CLIP = 5.0  # normalised bonuses above this are cut, so that the critic's 
 
 
 @dataclass
-class Evaluation:
-    step: int
-    returns: list[float]
-    spheres: list[int]
+class Evaluation(_Evaluation):
+    """The mazes' evaluation record, with the spheres each episode caught."""
 
-    @property
-    def mean(self) -> float:
-        return float(np.mean(self.returns))
-
-    @property
-    def interval(self) -> tuple[float, float]:
-        return bootstrap_interval(self.returns)
+    spheres: list[int] = field(default_factory=list)
 
 
 @dataclass
@@ -81,17 +73,8 @@ class GoalTrainResult:
 def train_goal_env(config: GoalTrainConfig, out_dir: str | Path | None = None, force: bool = False,
                    progress: bool = True) -> GoalTrainResult:
     config.validate()
-    adapter = GoalEnvAdapter(config.env, config.bin_size)  # a bad env writes nothing
-    try:
-        lock = RunLock(Path(out_dir)) if out_dir is not None else None
-        out = prepare_out_dir(out_dir, force, ARTIFACTS, lock=lock) if out_dir is not None else None
-        try:
-            return _train(config, adapter, out, progress)
-        finally:
-            if lock is not None:
-                lock.release()
-    finally:
-        adapter.close()
+    with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS) as (adapter, out):
+        return _train(config, adapter, out, progress)
 
 
 def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int) -> Evaluation:
@@ -101,7 +84,7 @@ def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step
         batch = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False))
         returns += batch["returns"].tolist()
         spheres += batch["spheres"].tolist()
-    return Evaluation(step, returns[:episodes], spheres[:episodes])
+    return Evaluation(step, returns[:episodes], spheres=spheres[:episodes])
 
 
 def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, progress: bool) -> GoalTrainResult:

@@ -33,11 +33,11 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_replay import EpisodeReplay
-from novelty_pursuit.her_training import EpisodeCollector
+from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.measure import visit_entropy
 from novelty_pursuit.novelty import RND
-from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
+from novelty_pursuit.run_dir import write_json
 from novelty_pursuit.version import __version__
 
 GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv")
@@ -117,20 +117,11 @@ def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = Non
     """Run ``config.method`` on a goal env and measure the entropy of the achieved goals it
     visits; with ``out_dir`` write ``config.json``, ``result.json`` and ``visits.csv``."""
     config.validate()
-    adapter = GoalEnvAdapter(config.env, config.bin_size)  # before the folder: a bad env writes nothing
-    try:
-        lock = RunLock(Path(out_dir)) if out_dir is not None else None
-        out = prepare_out_dir(out_dir, force, GOAL_EXPLORE_ARTIFACTS, lock=lock) if out_dir is not None else None
-        try:
-            result = _explore(config, adapter, progress)
-            if out is not None:
-                _write(result, adapter, out)
-            return result
-        finally:
-            if lock is not None:
-                lock.release()
-    finally:
-        adapter.close()
+    with goal_run(config.env, config.bin_size, out_dir, force, GOAL_EXPLORE_ARTIFACTS) as (adapter, out):
+        result = _explore(config, adapter, progress)
+        if out is not None:
+            _write(result, adapter, out)
+        return result
 
 
 def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool) -> GoalExplorationResult:

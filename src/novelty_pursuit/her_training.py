@@ -7,6 +7,7 @@ is the share of episodes whose last step has ``info["is_success"]``.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import time
@@ -17,7 +18,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.config import HERConfig  # defined there; importable from here
@@ -97,12 +98,20 @@ def train_her(config: HERConfig, out_dir: str | Path | None = None, force: bool 
     ``config.json``, ``metrics.csv`` (one row per epoch), ``success.png``, ``result.json`` and
     ``final.pt``."""
     config.validate()
-    adapter = GoalEnvAdapter(config.env)  # before the folder: a bad env writes nothing
+    with goal_run(config.env, DEFAULT_BIN_SIZE, out_dir, force, HER_ARTIFACTS) as (adapter, out):
+        return _train_her(config, adapter, out, progress)
+
+
+@contextlib.contextmanager
+def goal_run(env: str, bin_size: float, out_dir, force: bool, artifacts: tuple[str, ...]):
+    """A goal env's adapter and the run's prepared, locked folder (None without ``out_dir``).
+    The env is checked first, so a bad one writes nothing."""
+    adapter = GoalEnvAdapter(env, bin_size)
     try:
         lock = RunLock(Path(out_dir)) if out_dir is not None else None
-        out = prepare_out_dir(out_dir, force, HER_ARTIFACTS, lock=lock) if out_dir is not None else None
+        out = prepare_out_dir(out_dir, force, artifacts, lock=lock) if out_dir is not None else None
         try:
-            return _train_her(config, adapter, out, progress)
+            yield adapter, out
         finally:
             if lock is not None:
                 lock.release()
