@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 
 pytest.importorskip("gymnasium_robotics")
@@ -23,12 +24,27 @@ def test_novelty_pursuit_gives_pi_g_every_other_cycle_once_the_queue_holds_state
 def test_same_seed_same_weights_and_returns_another_seed_others(tmp_path):
     import torch
 
+    from novelty_pursuit.checkpoint import load_checkpoint
+
     runs = {name: train_goal_env(_config("bonus", seed), out_dir=tmp_path / name, progress=False)
             for name, seed in (("a", 0), ("b", 0), ("c", 1))}
-    weights = {name: torch.load(tmp_path / name / "final.pt", weights_only=False)["pi_e"]["main"] for name in runs}
+    weights = {name: load_checkpoint(tmp_path / name / "final.pt")["model"]["main"] for name in runs}
     assert all(torch.equal(weights["a"][k], weights["b"][k]) for k in weights["a"])
     assert not all(torch.equal(weights["a"][k], weights["c"][k]) for k in weights["a"])
     assert [e.returns for e in runs["a"].evaluations] == [e.returns for e in runs["b"].evaluations]
     assert train_goal_env(_config("vanilla"), progress=False).goal_attempts == 0
     summary = (tmp_path / "a" / "summary.json").read_text()
     assert '"final_spheres"' in summary and (tmp_path / "a" / "metrics.csv").is_file()
+
+
+def test_evaluate_plays_the_saved_pi_e_as_the_final_evaluation_did(tmp_path, capsys):
+    from novelty_pursuit.cli import main
+    from novelty_pursuit.evaluate import evaluate
+
+    run = train_goal_env(_config("novelty-pursuit"), out_dir=tmp_path / "np", progress=False)
+    replay = evaluate(tmp_path / "np", episodes=4)
+    assert replay.checkpoint_step == 800 and len(replay.returns) == 4
+    # FetchReach's arm starts in one place and the actor is deterministic: the same returns
+    np.testing.assert_allclose(sorted(replay.returns), sorted(run.evaluations[-1].returns), atol=1e-5)
+    assert main(["evaluate", "--checkpoint", str(tmp_path / "np" / "final.pt"), "--episodes", "2"]) == 0
+    assert "return" in capsys.readouterr().out

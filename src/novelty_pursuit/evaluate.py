@@ -10,7 +10,7 @@ import torch
 
 from novelty_pursuit.buffers import sample_categorical
 from novelty_pursuit.checkpoint import load_checkpoint
-from novelty_pursuit.config import TrainConfig
+from novelty_pursuit.config import DDPGConfig, TrainConfig
 from novelty_pursuit.envs import make_env
 from novelty_pursuit.envs.layout import parse_layout
 from novelty_pursuit.envs.maze import MazeEnv
@@ -88,11 +88,56 @@ def play_episodes(model: torch.nn.Module, env, reset_seeds, rng: np.random.Gener
     return returns, lengths
 
 
+def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResult:
+    """A DDPG checkpoint of a goal env run: its deterministic actor for ``episodes`` episodes
+    (DDPG + HER on the env's goals, or the sphere task's pi_e, which reads no goal)."""
+    from novelty_pursuit.config import GoalTrainConfig, HERConfig
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.learners.ddpg import DDPG
+
+    values = {k: v for k, v in state["config"].items() if k != "version"}
+    her = state["kind"] == "ddpg-her"
+    try:
+        config = HERConfig(**{**values, "ddpg": DDPGConfig(**values.get("ddpg", {}))}) if her \
+            else GoalTrainConfig.from_dict(state["config"])
+    except TypeError as exc:
+        raise NoveltyPursuitError(f"checkpoint's config does not match this version: {exc}") from None
+    adapter = GoalEnvAdapter(config.env)
+    goal_dim = adapter.goal_dim if her else 0
+    ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config.ddpg, 0.98, (-1.0, 0.0),
+                np.random.default_rng(seed))
+    try:
+        ddpg.load_state_dict(state["model"])
+    except (RuntimeError, KeyError, TypeError):
+        raise NoveltyPursuitError("checkpoint holds weights that do not fit its network") from None
+    env = adapter.make()
+    returns, lengths = [], []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k)
+        total, length, done = 0.0, 0, False
+        while not done:
+            goal = obs["desired_goal"][None] if her else np.zeros((1, 0))
+            obs, reward, terminated, truncated, _ = env.step(ddpg.act(obs["observation"][None], goal, False)[0])
+            total, length, done = total + float(reward), length + 1, terminated or truncated
+        returns.append(total)
+        lengths.append(length)
+    env.close()
+    adapter.close()
+    return EvaluationResult(returns, lengths, int(state["step"]), greedy=True)
+
+
 def evaluate(checkpoint: str | Path, episodes: int = 10, seed: int = 0, greedy: bool = False) -> EvaluationResult:
     """Mean episode return of the checkpoint's policy: sampled from pi (as it was trained),
-    or ``greedy`` (argmax)."""
+    or ``greedy`` (argmax); a goal env's DDPG actor is deterministic."""
     check_number("episodes", episodes, 1, 10**6, integer=True)
     check_number("seed", seed, 0, SEED_MAX, integer=True)
+    path = Path(checkpoint)
+    if path.is_dir() and (path / "final.pt").is_file() and not (path / "checkpoints").is_dir():
+        path = path / "final.pt"  # a goal env run keeps final.pt at its top
+    if path.is_file():
+        state = load_checkpoint(path)
+        if state.get("kind") in ("ddpg-her", "goal-env-pi_e"):
+            return _evaluate_goal_env(state, episodes, seed)
     config, model, step, env = load_policy(checkpoint)
     returns, lengths = play_episodes(model, env, [seed + k for k in range(episodes)], np.random.default_rng(seed),
                                      greedy)

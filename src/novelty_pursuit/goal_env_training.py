@@ -26,6 +26,7 @@ import torch
 from tqdm import tqdm
 
 from novelty_pursuit.agents import ReplayDDPG
+from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.exploration import IntrinsicRewardNormaliser
@@ -37,7 +38,6 @@ from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.train import Evaluation as _Evaluation
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run_dir import MetricsWriter, write_json
-from novelty_pursuit.version import __version__
 
 ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt")
 BONUS_CLIP = 5.0  # normalised bonuses above this are cut, so that the critic's return range is known
@@ -183,7 +183,8 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
             writer.close()
     result = GoalTrainResult(config, evaluations, time.perf_counter() - start, attempts, successes, out)
     if out is not None:
-        torch.save({"pi_e": pi_e.state_dict(), "config": config.to_dict(), "version": __version__}, out / "final.pt")
+        save_checkpoint(out / "final.pt", config.to_dict(), evaluations[-1].step,
+                        {"kind": "goal-env-pi_e", "model": pi_e.state_dict()})
         write_json(out / "summary.json", result.summary())
     return result
 

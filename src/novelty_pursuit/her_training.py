@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
 from novelty_pursuit.agents import ReplayDDPG
+from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.config import HERConfig  # defined there; importable from here
 from novelty_pursuit.learners.ddpg import DDPG
@@ -181,8 +182,8 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
             metrics_file.close()
     result = HERResult(config, curve, time.perf_counter() - start, out)
     if out is not None:
-        torch.save({"ddpg": ddpg.state_dict(), "config": dataclasses.asdict(config), "version": __version__},
-                   out / "final.pt")
+        save_checkpoint(out / "final.pt", {**dataclasses.asdict(config), "version": __version__}, env_steps,
+                        {"kind": "ddpg-her", "model": ddpg.state_dict()})
         write_json(out / "result.json", {"env": config.env, "seed": config.seed, "steps": env_steps,
                                          "final_test_success": result.final_success,
                                          "steps_to_95": result.steps_to_success(0.95),

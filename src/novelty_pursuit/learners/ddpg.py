@@ -60,12 +60,18 @@ class Normalizer:
     def state_dict(self) -> dict:
         # mean and std too: before the first update they are baselines' initial 0 and 1, which
         # the sums alone would not give back
-        return {"sum": self.sum.copy(), "sumsq": self.sumsq.copy(), "count": self.count,
-                "mean": self.mean.copy(), "std": self.std.copy()}
+        # (tensors, so that checkpoints load with torch's weights_only)
+        return {"sum": torch.from_numpy(self.sum.copy()), "sumsq": torch.from_numpy(self.sumsq.copy()),
+                "count": float(self.count), "mean": torch.from_numpy(self.mean.copy()),
+                "std": torch.from_numpy(self.std.copy())}
 
     def load_state_dict(self, state: dict) -> None:
-        self.sum, self.sumsq, self.count = state["sum"].copy(), state["sumsq"].copy(), state["count"]
-        self.mean, self.std = state["mean"].copy(), state["std"].copy()
+        def array(value, dtype):
+            return torch.as_tensor(value).numpy().astype(dtype)
+
+        self.sum, self.sumsq = array(state["sum"], np.float64), array(state["sumsq"], np.float64)
+        self.count = float(state["count"])
+        self.mean, self.std = array(state["mean"], np.float32), array(state["std"], np.float32)
 
 
 def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
