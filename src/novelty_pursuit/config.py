@@ -270,7 +270,8 @@ GOAL_RND_INPUTS = ("position-onehot", "position")
 class HERConfig:
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
     steps: int = field(default=10_000, metadata=number(
-        "environment steps of collection (tests not counted, as baselines counts them)", 1, STEPS_MAX))
+        "environment steps of collection, in whole cycles of one episode per env (tests not counted, as "
+        "baselines counts them); a test after every n_cycles cycles and after the last", 1, STEPS_MAX))
     seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
     torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)

@@ -134,8 +134,10 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
                        replay_rng, adapter.compute_reward)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
-    steps_per_epoch = cfg.n_cycles * T * cfg.num_envs
-    epochs = max(1, config.steps // steps_per_epoch)  # baselines' n_epochs
+    # cycles until the budget is spent (the last one may pass it by less than a cycle); an
+    # epoch (a test) every n_cycles, and one after the last cycle
+    cycles = -(-config.steps // (T * cfg.num_envs))
+    epochs = -(-cycles // cfg.n_cycles)
     if out is not None:
         write_json(out / "config.json", {**dataclasses.asdict(config), "version": __version__, "gamma": gamma,
                                          "horizon": T, "epochs": epochs, "goal_space": {
@@ -147,13 +149,13 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
         metrics.writerow(METRIC_COLUMNS)
     curve: list[dict] = []
     start = time.perf_counter()
-    bar = tqdm(total=epochs * steps_per_epoch, unit="step", unit_scale=True, disable=not progress,
+    bar = tqdm(total=cycles * T * cfg.num_envs, unit="step", unit_scale=True, disable=not progress,
                dynamic_ncols=True, desc=f"ddpg+her {config.env}")
     env_steps = 0
     try:
         for epoch in range(epochs):
             train_success, losses = [], []
-            for _ in range(cfg.n_cycles):
+            for _ in range(min(cfg.n_cycles, cycles - epoch * cfg.n_cycles)):
                 # collect: one episode per env with noise and random actions
                 episode = collector.collect(lambda o, ag, g: ddpg.act(o, g, explore=True))
                 agent.store(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
