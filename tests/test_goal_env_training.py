@@ -48,3 +48,18 @@ def test_evaluate_plays_the_saved_pi_e_as_the_final_evaluation_did(tmp_path, cap
     np.testing.assert_allclose(sorted(replay.returns), sorted(run.evaluations[-1].returns), atol=1e-5)
     assert main(["evaluate", "--checkpoint", str(tmp_path / "np" / "final.pt"), "--episodes", "2"]) == 0
     assert "return" in capsys.readouterr().out
+
+
+def test_reproduce_fig4_on_the_sphere_task_reuses_finished_runs(tmp_path):
+    from novelty_pursuit.reproduce import format_final_returns, reproduce_fig4
+
+    out = tmp_path / "f4"
+    rows = reproduce_fig4(out, env="fetch-reach-spheres", seeds=1, steps=400, workers=1, methods=("vanilla",),
+                          progress=False)
+    assert rows[0]["label"] == "vanilla" and "final_spheres_mean" in rows[0]
+    assert "spheres caught" in format_final_returns(rows)
+    summary = out / "runs" / "vanilla" / "seed-0" / "summary.json"
+    written = summary.stat().st_mtime_ns
+    reproduce_fig4(out, env="fetch-reach-spheres", seeds=1, steps=400, workers=1, methods=("vanilla",), progress=False)
+    assert summary.stat().st_mtime_ns == written  # the finished run was reused, not rerun
+    assert (out / "figure4.png").is_file() and (out / "figure4_final.csv").is_file()
