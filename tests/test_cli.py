@@ -125,6 +125,7 @@ def test_envs_lists_the_paper_mazes(capsys):
     out = capsys.readouterr().out
     assert "empty-room" in out and "289" in out and "190" in out and "5.666" in out
     assert "four-rooms" in out and "500" in out and "maze:PATH" in out
+    assert "fetch-reach-spheres" in out and "NoveltyPursuit/FetchReachSpheres-v0" in out and "gym:ID" in out
 
 
 @pytest.mark.parametrize("command", ["train", "evaluate", "explore", "reproduce", "plot", "envs"])
