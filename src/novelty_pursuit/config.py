@@ -325,6 +325,9 @@ class GoalTrainConfig:
     rnd_inputs: str = field(default="position", metadata=choice(
         "what RND scores: the achieved goal's coordinates, or its voxel as one one-hot vector per axis",
         GOAL_RND_INPUTS))
+    pi_e_random_eps: float = field(default=0.0, metadata=number(
+        "chance of a uniformly random action in pi_e's own interactions (Section 5.3: vanilla is DDPG with "
+        "Gaussian action noise, and pi_e explores so in every method; pi_g keeps baselines' 0.3)", 0, 1))
     pi_e_action_l2: float = field(default=0.02, metadata=number(
         "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
         "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))

@@ -2,8 +2,8 @@
 A.3): the exploitation policy pi_e is DDPG on the env's rewards (A.5), and the methods differ
 in what collects its experience.
 
-- ``vanilla``: pi_e collects everything, with DDPG's Gaussian noise (and baselines' 30% random
-  actions, the same exploration pi_e has in every method);
+- ``vanilla``: pi_e collects everything, with DDPG's Gaussian action noise (Section 5.3), the
+  exploration pi_e has in every method (``pi_e_random_eps`` adds baselines' random actions);
 - ``bonus``: the same, its rewards r + beta * b / sigma with b the RND error of the next
   state's achieved goal and sigma the running std of its discounted sum (A.5: beta = 0.01);
 - ``novelty-pursuit``: cycles alternate between pi_e and the goal-conditioned pi_g (DDPG + HER,
@@ -97,7 +97,7 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
     env_range = adapter.task_reward_range
     reward_range = (env_range[0], env_range[1] + (config.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
     # pi_e reads the observation alone: the task has no goal of its own
-    pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2)
+    pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2, random_eps=config.pi_e_random_eps)
     pi_e = ReplayDDPG(DDPG(adapter.obs_dim, 0, adapter.action_dim, adapter.max_u, pi_e_cfg, gamma, reward_range,
                            rng["pi_e act"]),
                       EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, 0, adapter.action_dim), rng["pi_e replay"])
