@@ -22,11 +22,13 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (sums[idx] - sums[lo]) / (idx - lo)
 
 
-def _save_return_axes(fig, ax, ylabel: str, title: str, legend_loc: str, path) -> None:
-    """Returns lie in [-1, 1] on every maze; label, save and close."""
+def _save_return_axes(fig, ax, ylabel: str, title: str, legend_loc: str, path,
+                      return_range: tuple[float, float] = (-1.0, 1.0)) -> None:
+    """Returns lie in [-1, 1] on every maze (the four-sphere task's in [-1, 4]); label, save
+    and close."""
     ax.set_xlabel("environment steps")
     ax.set_ylabel(ylabel)
-    ax.set_ylim(-1.05, 1.05)
+    ax.set_ylim(return_range[0] - 0.05, return_range[1] + 0.05)
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc=legend_loc, fontsize=8)
@@ -94,7 +96,8 @@ def grouped_curves(run_dirs, group_by: str = "method") -> dict[str, dict]:
     return curves
 
 
-def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str) -> None:
+def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str,
+                        return_range: tuple[float, float] = (-1.0, 1.0)) -> None:
     """Mean evaluation return with a ± std band over seeds per group; a CSV beside it."""
     path = Path(path)
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
@@ -104,5 +107,5 @@ def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str) -> None
                 label=f"{label} ({len(c['runs'])} seeds)")
         ax.fill_between(c["steps"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.2)
         rows += [f"{label},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
-    _save_return_axes(fig, ax, "evaluation return", title, "upper left", path)
+    _save_return_axes(fig, ax, "evaluation return", title, "upper left", path, return_range)
     path.with_suffix(".csv").write_text("\n".join(rows) + "\n")
