@@ -40,7 +40,7 @@ from novelty_pursuit.novelty import RND
 from novelty_pursuit.run_dir import write_json
 from novelty_pursuit.version import __version__
 
-GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv")
+GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
 
 
 @dataclass
@@ -195,6 +195,37 @@ def _write(result: GoalExplorationResult, adapter: GoalEnvAdapter, out: Path) ->
     lines = [",".join(f"v{i}" for i in range(result.visits.ndim)) + ",count"]
     lines += [",".join(str(int(v)) for v in idx) + f",{result.visits[tuple(idx)]}" for idx in index]
     (out / "visits.csv").write_text("\n".join(lines) + "\n")
+    _plot_visits(result, adapter.goal_space, out / "visits.png")
+
+
+def _plot_visits(result: GoalExplorationResult, space, path: Path) -> None:
+    """The visited achieved goals seen from above (voxel counts summed over the last axis of
+    a 3-D goal space), the queue's goals as dots: Figure 7's picture for a continuous space."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    counts = result.visits.sum(axis=tuple(range(2, result.visits.ndim))) if result.visits.ndim > 2 \
+        else result.visits.reshape(result.visits.shape[0], -1)
+    fig, ax = plt.subplots(figsize=(5.2, 4.4))
+    extent = (space.low[0], space.low[0] + counts.shape[0] * space.bin_size,
+              space.low[1], space.low[1] + counts.shape[1] * space.bin_size) if counts.shape[1] > 1 else None
+    image = ax.imshow(np.log10(counts.T + 1.0), origin="lower", cmap="viridis", extent=extent, aspect="auto")
+    fig.colorbar(image, ax=ax, label="log10(visits + 1)")
+    if result.queue_goals is not None and len(result.queue_goals) and extent is not None:
+        ax.scatter(result.queue_goals[:, 0], result.queue_goals[:, 1], s=12, color="white", edgecolors="black",
+                   linewidths=0.5, label="queue (estimated boundary)")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=False)
+    s = result.summary()
+    ax.set_title(f"{s['method']} on {s['env']}, seed {s['seed']}, {s['steps']} steps\n"
+                 f"entropy {s['entropy']:.3f} of {s['max_entropy']:.3f}, {s['visited_voxels']}/{s['voxels']} voxels",
+                 fontsize=9)
+    ax.set_xlabel("achieved goal x")
+    ax.set_ylabel("achieved goal y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def check_goal_env_method(method: str, env: str) -> None:
