@@ -33,7 +33,9 @@ class NoveltyQueue:
 
     @property
     def goals(self) -> np.ndarray:
-        """The queued achieved goals ``[len, goal_dim]``."""
+        """The queued achieved goals ``[len, goal_dim]`` (``[0, 0]`` before the first push)."""
+        if not self._entries:
+            return np.zeros((0, 0), np.int64)
         return np.array([key for key in self._entries], dtype=np.int64).reshape(len(self), -1)
 
     @property

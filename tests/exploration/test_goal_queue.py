@@ -84,3 +84,8 @@ def test_bad_settings_and_empty_queue():
         NoveltyQueue(temperature=0)
     with pytest.raises(ValueError):
         NoveltyQueue().sample(np.random.default_rng(0))
+
+
+def test_an_empty_queue_has_no_goals_rather_than_failing():
+    queue = NoveltyQueue(capacity=3)
+    assert queue.goals.shape == (0, 0) and queue.errors.shape == (0,) and queue.states() == []
