@@ -83,6 +83,18 @@ class ReplayDDPG:
         self.compute_reward, self.env_reward_weight = compute_reward, env_reward_weight
         self.replay_k = ddpg.config.replay_k if compute_reward is not None else 0
 
+    @classmethod
+    def for_env(cls, adapter, config, gamma: float, reward_range: tuple[float, float],
+                act_rng: np.random.Generator, replay_rng: np.random.Generator, goal_conditioned: bool = True,
+                env_reward_weight: float = 0.0) -> ReplayDDPG:
+        """A learner sized for ``adapter``'s env (``envs.goal_env.GoalEnvAdapter``): goal-conditioned
+        with HER on the env's ``compute_reward`` (pi_g, DDPG + HER), or reading the observation
+        alone and learning from the env's rewards (pi_e on the sphere task)."""
+        goal_dim = adapter.goal_dim if goal_conditioned else 0
+        ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config, gamma, reward_range, act_rng)
+        replay = EpisodeReplay(config.buffer_size, adapter.horizon, adapter.obs_dim, goal_dim, adapter.action_dim)
+        return cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None, env_reward_weight)
+
     def act(self, obs: np.ndarray, goal: np.ndarray, explore: bool) -> np.ndarray:
         return self.ddpg.act(obs, goal, explore)
 

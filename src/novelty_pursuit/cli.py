@@ -16,6 +16,7 @@ from pathlib import Path
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.config import (EXPLORE_METHODS, ACERConfig, DDPGConfig, ExploreConfig, NoveltyPursuitConfig,
                                     TrainConfig)
+from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.options import flag
 
 
@@ -56,8 +57,17 @@ def _dataclass_from_args(cls, args: argparse.Namespace, prefix: str = ""):
 
 def _changed(args: argparse.Namespace, cls, prefix: str = "") -> list[str]:
     """The options of ``cls`` given other values than their defaults."""
-    return [flag(prefix + f.name) for f in dataclasses.fields(cls)
-            if prefix + f.name in vars(args) and vars(args)[prefix + f.name] != args.parser.get_default(prefix + f.name)]
+    return _changed_names(args, [prefix + f.name for f in dataclasses.fields(cls)])
+
+
+def _changed_names(args: argparse.Namespace, names) -> list[str]:
+    values = vars(args)
+    return [flag(name) for name in names if name in values and values[name] != args.parser.get_default(name)]
+
+
+def _maze_options_given(args: argparse.Namespace, allowed: tuple[str, ...] = ()) -> list[str]:
+    """The maze methods' options (ACER's, novelty-pursuit's) given on a goal env, but ``allowed``."""
+    return [f for f in _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig) if f not in allowed]
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -105,8 +115,9 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(explore.add_argument_group("ACER (Table 3)"), ACERConfig)
     explore.set_defaults(parser=explore)
     goal_env = explore.add_argument_group("goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md)")
-    goal_env.add_argument("--bin-size", type=float, default=0.05, metavar="FLOAT",
-                          help="side of the voxels of achieved goals that key the queue and the entropy (default: 0.05)")
+    goal_env.add_argument("--bin-size", type=float, default=DEFAULT_BIN_SIZE, metavar="FLOAT",
+                          help="side of the voxels of achieved goals that key the queue and the entropy "
+                               f"(default: {DEFAULT_BIN_SIZE})")
     goal_env.add_argument("--goal-rnd-inputs", choices=("position", "position-onehot"), default="position",
                           help="what RND scores on a goal env: the achieved goal's coordinates (default) or its "
                                "voxel, one one-hot vector per axis")
@@ -226,7 +237,7 @@ def _train_goal_env(args: argparse.Namespace) -> None:
 
     if args.env in GOAL_ENV_NAMES:  # a task with its own rewards and no desired goal: Figure 4's methods
         return _train_sphere_task(args)
-    maze_only = _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig)
+    maze_only = _maze_options_given(args)
     if maze_only or args.resume or args.method != "vanilla":
         given = maze_only + (["--resume"] if args.resume else []) + \
             ([f"--method {args.method}"] if args.method != "vanilla" else [])
@@ -250,7 +261,7 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
     from novelty_pursuit.config import GoalTrainConfig
     from novelty_pursuit.goal_env_training import train_goal_env
 
-    maze_only = _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig) + (["--resume"] if args.resume else [])
+    maze_only = _maze_options_given(args) + (["--resume"] if args.resume else [])
     if maze_only:
         raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
                                   "it takes the --ddpg-* options only")
@@ -293,8 +304,7 @@ def _cmd_explore(args: argparse.Namespace) -> None:
 
     if is_goal_env_id(args.env):
         return _explore_goal_env(args)
-    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + (["--bin-size"] if args.bin_size != 0.05 else []) \
-        + (["--goal-rnd-inputs"] if args.goal_rnd_inputs != "position" else [])
+    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + _changed_names(args, ("bin_size", "goal_rnd_inputs"))
     if ddpg:
         raise NoveltyPursuitError(f"{', '.join(ddpg)}: goal-env options apply to --env gym:ID, not to {args.env}")
     config = _dataclass_from_args(ExploreConfig, args)
@@ -318,8 +328,8 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
     from novelty_pursuit.goal_exploration import GoalExploreConfig, check_goal_env_method, explore_goal_env
 
     check_goal_env_method(args.method, args.env)
-    used = {"--queue-size", "--temperature", "--rnd-learning-rate"}  # the rest of pursuit's options are the mazes'
-    acer = _changed(args, ACERConfig) + [f for f in _changed(args, NoveltyPursuitConfig) if f not in used]
+    # the queue's and RND's options serve goal envs too; the rest of pursuit's are the mazes'
+    acer = _maze_options_given(args, allowed=("--queue-size", "--temperature", "--rnd-learning-rate"))
     if acer or args.max_episode_steps is not None:
         given = acer + (["--max-episode-steps"] if args.max_episode_steps is not None else [])
         raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} pi_g is DDPG + HER and episodes are the env's "
@@ -367,9 +377,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         from novelty_pursuit.config import TRAIN_METHODS as METHODS
         from novelty_pursuit.envs.goal_env import is_goal_env_id
 
-        if is_goal_env_id(args.env) and _changed(args, ACERConfig):
-            raise NoveltyPursuitError(f"{', '.join(_changed(args, ACERConfig))}: on {args.env} every method "
-                                      "learns with DDPG (A.5), not ACER")
+        acer = _changed(args, ACERConfig)
+        if is_goal_env_id(args.env) and acer:
+            raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
         if not methods or any(m not in METHODS for m in methods):
             raise NoveltyPursuitError(f"--methods takes some of {', '.join(METHODS)}, got {args.methods!r}")

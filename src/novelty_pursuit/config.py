@@ -129,8 +129,29 @@ class NoveltyPursuitConfig:
         check(self)
 
 
+class RunRecord:
+    """How a run's settings are written into its folder and checkpoints and read back: the
+    settings and the version that ran them (``reproduce`` reuses only its own), nested
+    settings (ACER's, DDPG's, ...) rebuilt from their own dicts."""
+
+    def to_dict(self) -> dict:
+        return {**dataclasses.asdict(self), "version": __version__}
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        """The config ``to_dict`` wrote (the version it names is not a setting)."""
+        data = {k: v for k, v in data.items() if k != "version"}
+        hints = typing.get_type_hints(cls)
+        try:
+            nested = {f.name: hints[f.name](**data.get(f.name, {})) for f in dataclasses.fields(cls)
+                      if dataclasses.is_dataclass(hints[f.name])}
+            return cls(**{**data, **nested})
+        except TypeError as exc:
+            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
+
 @dataclass
-class RunSettings:
+class RunSettings(RunRecord):
     """What explore and train configs share: the env, method (each config names its own,
     ``METHODS`` the accepted ones), budget, seed and step limit, the budget default and the
     checks of everything, nested settings included."""
@@ -163,19 +184,6 @@ class RunSettings:
         self.pursuit.validate()
         self.acer.validate()
 
-    def to_dict(self) -> dict:
-        """The settings, and the version that ran them (``reproduce`` reuses only its own)."""
-        return {**dataclasses.asdict(self), "version": __version__}
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        """The config ``to_dict`` wrote (the version it names is not a setting)."""
-        data = {k: v for k, v in data.items() if k != "version"}
-        try:
-            return cls(**{**data, "acer": ACERConfig(**data.get("acer", {})),
-                          "pursuit": NoveltyPursuitConfig(**data.get("pursuit", {}))})
-        except TypeError as exc:
-            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
 
 
 @dataclass
@@ -267,7 +275,7 @@ GOAL_RND_INPUTS = ("position-onehot", "position")
 
 
 @dataclass
-class HERConfig:
+class HERConfig(RunRecord):
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
     steps: int = field(default=10_000, metadata=number(
         "environment steps of collection, in whole cycles of one episode per env (tests not counted, as "
@@ -282,7 +290,7 @@ class HERConfig:
 
 
 @dataclass
-class GoalExploreConfig:
+class GoalExploreConfig(RunRecord):
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
     method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
     steps: int = field(default=20_000, metadata=number("environment steps", 1, STEPS_MAX))
@@ -303,7 +311,7 @@ class GoalExploreConfig:
 
 
 @dataclass
-class GoalTrainConfig:
+class GoalTrainConfig(RunRecord):
     env: str = field(default="fetch-reach-spheres", metadata={"help": "a continuous env with an achieved goal"})
     method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
     steps: int = field(default=50_000, metadata=number(
@@ -345,13 +353,3 @@ class GoalTrainConfig:
         self.validate()
         return self
 
-    def to_dict(self) -> dict:
-        return {**dataclasses.asdict(self), "version": __version__}
-
-    @classmethod
-    def from_dict(cls, data: dict) -> GoalTrainConfig:
-        data = {k: v for k, v in data.items() if k != "version"}
-        try:
-            return cls(**{**data, "ddpg": DDPGConfig(**data.get("ddpg", {}))})
-        except TypeError as exc:
-            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None

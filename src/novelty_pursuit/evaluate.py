@@ -10,7 +10,7 @@ import torch
 
 from novelty_pursuit.buffers import sample_categorical
 from novelty_pursuit.checkpoint import load_checkpoint
-from novelty_pursuit.config import DDPGConfig, TrainConfig
+from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.envs import make_env
 from novelty_pursuit.envs.layout import parse_layout
 from novelty_pursuit.envs.maze import MazeEnv
@@ -45,16 +45,25 @@ def checkpoint_env(config: TrainConfig, state: dict) -> MazeEnv:
     return make_env(config.env, config.max_episode_steps)
 
 
-def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
-    """A checkpoint's settings, policy network, step and env (``checkpoint_env``)."""
+def checkpoint_path(checkpoint: str | Path) -> Path:
+    """The checkpoint a path names: a file, or a finished run's folder (a maze run keeps
+    ``checkpoints/final.pt``, a goal-env run ``final.pt`` at its top)."""
     path = Path(checkpoint)
-    if path.is_dir():
-        final = path / "checkpoints" / "final.pt"
-        if not final.is_file():
-            raise NoveltyPursuitError(f"{path} is a folder, not a checkpoint; give a .pt file such as "
-                                      f"{path}/checkpoints/final.pt")
-        path = final
-    state = load_checkpoint(path)
+    if not path.is_dir():
+        return path
+    for final in (path / "checkpoints" / "final.pt", path / "final.pt"):
+        if final.is_file():
+            return final
+    raise NoveltyPursuitError(f"{path} is a folder, not a checkpoint; give a .pt file such as "
+                              f"{path}/checkpoints/final.pt")
+
+
+def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
+    """A maze checkpoint's settings, policy network, step and env (``checkpoint_env``)."""
+    return _maze_policy(load_checkpoint(checkpoint_path(checkpoint)), checkpoint)
+
+
+def _maze_policy(state: dict, checkpoint) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
     config = TrainConfig.from_dict(state["config"])
     env = checkpoint_env(config, state)
     model = build_model(env, config.acer.observe_direction)
@@ -95,15 +104,11 @@ def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResul
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
     from novelty_pursuit.learners.ddpg import DDPG
 
-    values = {k: v for k, v in state["config"].items() if k != "version"}
     her = state["kind"] == "ddpg-her"
-    try:
-        config = HERConfig(**{**values, "ddpg": DDPGConfig(**values.get("ddpg", {}))}) if her \
-            else GoalTrainConfig.from_dict(state["config"])
-    except TypeError as exc:
-        raise NoveltyPursuitError(f"checkpoint's config does not match this version: {exc}") from None
+    config = (HERConfig if her else GoalTrainConfig).from_dict(state["config"])
     adapter = GoalEnvAdapter(config.env)
     goal_dim = adapter.goal_dim if her else 0
+    # acting only: the discount and the return range matter to the critic's targets, not here
     ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config.ddpg, 0.98, (-1.0, 0.0),
                 np.random.default_rng(seed))
     try:
@@ -131,14 +136,10 @@ def evaluate(checkpoint: str | Path, episodes: int = 10, seed: int = 0, greedy: 
     or ``greedy`` (argmax); a goal env's DDPG actor is deterministic."""
     check_number("episodes", episodes, 1, 10**6, integer=True)
     check_number("seed", seed, 0, SEED_MAX, integer=True)
-    path = Path(checkpoint)
-    if path.is_dir() and (path / "final.pt").is_file() and not (path / "checkpoints").is_dir():
-        path = path / "final.pt"  # a goal env run keeps final.pt at its top
-    if path.is_file():
-        state = load_checkpoint(path)
-        if state.get("kind") in ("ddpg-her", "goal-env-pi_e"):
-            return _evaluate_goal_env(state, episodes, seed)
-    config, model, step, env = load_policy(checkpoint)
+    state = load_checkpoint(checkpoint_path(checkpoint))  # read once
+    if state.get("kind") in ("ddpg-her", "goal-env-pi_e"):
+        return _evaluate_goal_env(state, episodes, seed)
+    config, model, step, env = _maze_policy(state, checkpoint)
     returns, lengths = play_episodes(model, env, [seed + k for k in range(episodes)], np.random.default_rng(seed),
                                      greedy)
     env.close()

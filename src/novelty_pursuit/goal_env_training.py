@@ -32,9 +32,7 @@ from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.exploration import IntrinsicRewardNormaliser
 from novelty_pursuit.goal_exploration import GoalNovelty, GoalPursuitActor
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
-from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.train import Evaluation as _Evaluation
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run_dir import MetricsWriter, write_json
@@ -98,16 +96,13 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
     reward_range = (env_range[0], env_range[1] + (config.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
     # pi_e reads the observation alone: the task has no goal of its own
     pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2, random_eps=config.pi_e_random_eps)
-    pi_e = ReplayDDPG(DDPG(adapter.obs_dim, 0, adapter.action_dim, adapter.max_u, pi_e_cfg, gamma, reward_range,
-                           rng["pi_e act"]),
-                      EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, 0, adapter.action_dim), rng["pi_e replay"])
+    pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
+                              goal_conditioned=False)
     pursue = method == "novelty-pursuit"
     w = config.pi_g_env_reward_weight
     pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0), adapter.reward_range[1] + w * env_range[1])
-    pi_g = ReplayDDPG(DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, gamma,
-                           pi_g_range, rng["pi_g act"]),
-                      EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim),
-                      rng["pi_g replay"], adapter.compute_reward, w) if pursue else None
+    pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
+                              env_reward_weight=w) if pursue else None
     rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs) \
         if method != "vanilla" else None
     queue = NoveltyQueue(config.queue_size, config.temperature)
@@ -145,13 +140,9 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
                     bonus = rnd.novelty({"achieved_goal": achieved[:, 1:].reshape(-1, adapter.goal_dim)})
                     scaled = np.minimum(normalise(bonus.reshape(cfg.num_envs, T)), BONUS_CLIP)
                     rewards = rewards + config.bonus_coef * scaled.astype(np.float32)
+                    rnd.update({"achieved_goal": states})
                 else:
-                    queue.refresh(rnd.novelty)
-                    inside = adapter.goal_space.contains(states)
-                    if inside.any():
-                        queue.push(adapter.goal_space.key(states[inside]),
-                                   rnd.novelty({"achieved_goal": states[inside]}), {"achieved_goal": states[inside]})
-                rnd.update({"achieved_goal": states})
+                    rnd.observe(states, queue)
             pi_e.store(episode["obs"], achieved[:, :, :0], no_goal, episode["actions"], rewards)  # no goal
             stats = pi_e.learn()
             if goal_cycle:

@@ -17,7 +17,6 @@ edge voxel), so the maximum is ln(number of voxels).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -32,13 +31,11 @@ from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.agents import ReplayDDPG
-from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.measure import visit_entropy
 from novelty_pursuit.novelty import RND
 from novelty_pursuit.run_dir import write_json
-from novelty_pursuit.version import __version__
 
 GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
 
@@ -80,13 +77,24 @@ class GoalNovelty:
         goals = np.asarray(obs["achieved_goal"])
         if self.inputs == "position":
             return {"achieved_goal": goals}
-        return {"achieved_goal": np.clip(self.space.key(goals), 0, np.array(self.space.bins) - 1)}
+        return {"achieved_goal": self.space.voxel(goals)}
 
     def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         return self.rnd.novelty(self._features(obs))
 
     def update(self, obs: dict[str, np.ndarray]) -> None:
         self.rnd.update(self._features(obs))
+
+    def observe(self, states: np.ndarray, queue: NoveltyQueue) -> None:
+        """Algorithm 1's "store new states and update the predictor", once per cycle: refresh
+        the queue's errors, offer the fresh achieved goals ``[B, g]`` that lie in the goal
+        space (so every goal drawn is valid, A.3), then train RND on all of them once."""
+        queue.refresh(self.novelty)
+        inside = self.space.contains(states)
+        if inside.any():
+            queue.push(self.space.key(states[inside]), self.novelty({"achieved_goal": states[inside]}),
+                       {"achieved_goal": states[inside]})
+        self.update({"achieved_goal": states})
 
 
 class GoalPursuitActor:
@@ -132,14 +140,12 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     goal_rng = np.random.default_rng([config.seed, 3])
     cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
     pursue = config.method == "novelty-pursuit"
-    ddpg = DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, cfg.discount(T),
-                adapter.reward_range, act_rng) if pursue else None
-    goal_policy = ReplayDDPG(ddpg, EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim,
-                                                 adapter.action_dim), replay_rng, adapter.compute_reward) if pursue else None
+    goal_policy = ReplayDDPG.for_env(adapter, cfg, cfg.discount(T), adapter.reward_range, act_rng,
+                                     replay_rng) if pursue else None
     rnd = GoalNovelty(config.seed, p.rnd_learning_rate, space, config.rnd_inputs)
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
-    actor = GoalPursuitActor(ddpg, adapter, act_rng)
+    actor = GoalPursuitActor(goal_policy.ddpg if goal_policy else None, adapter, act_rng)
     visits = np.zeros(space.bins, np.int64)
     attempts = successes = env_steps = 0
     start = time.perf_counter()
@@ -156,17 +162,10 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
             episode = collector.collect(actor)
             env_steps += cfg.num_envs * T
             states = episode["achieved"][:, :-1].reshape(-1, adapter.goal_dim)
-            keys = np.clip(space.key(states), 0, np.array(space.bins) - 1)
-            np.add.at(visits, tuple(keys.T), 1)
+            np.add.at(visits, tuple(space.voxel(states).T), 1)
             attempts += int(has_goal.sum())
             successes += int(actor.reached[has_goal].sum())
-            # novelty: refresh the queue, offer the fresh states inside the goal space, train RND once
-            queue.refresh(rnd.novelty)
-            inside = space.contains(states)
-            if inside.any():
-                queue.push(space.key(states[inside]), rnd.novelty({"achieved_goal": states[inside]}),
-                           {"achieved_goal": states[inside]})
-            rnd.update({"achieved_goal": states})
+            rnd.observe(states, queue)
             # pi_g: the pursued goal is each episode's desired goal; HER relabels
             if goal_policy is not None and has_goal.any():
                 pursued = np.repeat(goals[has_goal][:, None], T, axis=1)
@@ -185,10 +184,7 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
 
 def _write(result: GoalExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:
     config = result.config
-    write_json(out / "config.json", {**dataclasses.asdict(config), "version": __version__,
-                                     "goal_space": {"low": adapter.goal_space.low.tolist(),
-                                                    "high": adapter.goal_space.high.tolist(),
-                                                    "threshold": adapter.goal_space.threshold}})
+    write_json(out / "config.json", {**config.to_dict(), "goal_space": adapter.goal_space.describe()})
     write_json(out / "result.json", {**result.summary(), "queue_goals": None if result.queue_goals is None
                                      else result.queue_goals.tolist()})
     index = np.argwhere(result.visits > 0)

@@ -87,16 +87,18 @@ class NoveltyQueue:
         p = np.exp(logits - logits.max())
         return p / p.sum()
 
-    def sample_state(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """The stored state of one entry drawn as ``sample`` draws it: where the key is a
-        voxel of a continuous goal space, the goal to pursue is the state's own achieved goal."""
+    def _draw(self, rng: np.random.Generator) -> tuple:
+        """The key of one entry drawn from the softmax over standardised novelty."""
         if not self._entries:
             raise ValueError("cannot sample a goal from an empty queue")
         keys = list(self._entries)
-        return self._entries[keys[rng.choice(len(keys), p=self.probabilities())]][1]
+        return keys[rng.choice(len(keys), p=self.probabilities())]
+
+    def sample_state(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """The stored state of one entry drawn as ``sample`` draws it: where the key is a
+        voxel of a continuous goal space, the goal to pursue is the state's own achieved goal."""
+        return self._entries[self._draw(rng)][1]
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One goal drawn from the softmax over standardised novelty."""
-        if not self._entries:
-            raise ValueError("cannot sample a goal from an empty queue")
-        return self.goals[rng.choice(len(self), p=self.probabilities())]
+        return np.array(self._draw(rng), dtype=np.int64)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,12 +20,9 @@ from tqdm import tqdm
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.checkpoint import save_checkpoint
-from novelty_pursuit.her_replay import EpisodeReplay
 from novelty_pursuit.config import HERConfig  # defined there; importable from here
-from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
-from novelty_pursuit.version import __version__
 
 HER_ARTIFACTS = ("config.json", "metrics.csv", "result.json", "success.png", "final.pt")
 METRIC_COLUMNS = ("epoch", "env_steps", "test_success", "train_success", "critic_loss", "actor_loss", "steps_per_s")
@@ -128,10 +124,8 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
     cfg = config.ddpg
     T = adapter.horizon
     gamma = cfg.discount(T)
-    ddpg = DDPG(adapter.obs_dim, adapter.goal_dim, adapter.action_dim, adapter.max_u, cfg, gamma,
-                adapter.reward_range, act_rng)
-    agent = ReplayDDPG(ddpg, EpisodeReplay(cfg.buffer_size, T, adapter.obs_dim, adapter.goal_dim, adapter.action_dim),
-                       replay_rng, adapter.compute_reward)
+    agent = ReplayDDPG.for_env(adapter, cfg, gamma, adapter.reward_range, act_rng, replay_rng)
+    ddpg = agent.ddpg
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
     # cycles until the budget is spent (the last one may pass it by less than a cycle); an
@@ -139,11 +133,8 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
     cycles = -(-config.steps // (T * cfg.num_envs))
     epochs = -(-cycles // cfg.n_cycles)
     if out is not None:
-        write_json(out / "config.json", {**dataclasses.asdict(config), "version": __version__, "gamma": gamma,
-                                         "horizon": T, "epochs": epochs, "goal_space": {
-                                             "low": adapter.goal_space.low.tolist(),
-                                             "high": adapter.goal_space.high.tolist(),
-                                             "threshold": adapter.goal_space.threshold}})
+        write_json(out / "config.json", {**config.to_dict(), "gamma": gamma, "horizon": T, "epochs": epochs,
+                                         "goal_space": adapter.goal_space.describe()})
         metrics_file = open(out / "metrics.csv", "w", newline="")
         metrics = csv.writer(metrics_file)
         metrics.writerow(METRIC_COLUMNS)
@@ -184,7 +175,7 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
             metrics_file.close()
     result = HERResult(config, curve, time.perf_counter() - start, out)
     if out is not None:
-        save_checkpoint(out / "final.pt", {**dataclasses.asdict(config), "version": __version__}, env_steps,
+        save_checkpoint(out / "final.pt", config.to_dict(), env_steps,
                         {"kind": "ddpg-her", "model": ddpg.state_dict()})
         write_json(out / "result.json", {"env": config.env, "seed": config.seed, "steps": env_steps,
                                          "final_test_success": result.final_success,

@@ -128,7 +128,7 @@ class RND:
         if inputs not in RND_INPUTS:
             raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
         if inputs == "position-onehot" and grid is None:
-            raise ValueError("RND on one-hot positions needs the maze's grid (width, height)")
+            raise ValueError("RND on one-hot positions needs the grid of integer goals (a maze's width, height)")
         self.inputs, self.grid = inputs, grid
         if inputs == "image+position":
             net = _RNDNet

@@ -82,6 +82,15 @@ class GoalSpace:
         """The voxel of each goal ``[B, d]`` (integer indices from the lower bound)."""
         return np.floor((np.asarray(goals) - self.low) / self.bin_size).astype(np.int64)
 
+    def voxel(self, goals: np.ndarray) -> np.ndarray:
+        """``key``, with goals outside the bounds in the nearest edge voxel (what the visit
+        counts and one-hot RND inputs index)."""
+        return np.clip(self.key(goals), 0, np.array(self.bins) - 1)
+
+    def describe(self) -> dict:
+        """The goal space as a run's config.json records it."""
+        return {"low": self.low.tolist(), "high": self.high.tolist(), "threshold": self.threshold}
+
     @property
     def bins(self) -> tuple[int, ...]:
         return tuple(int(n) for n in np.ceil((self.high - self.low) / self.bin_size - 1e-9))
