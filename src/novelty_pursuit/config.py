@@ -16,7 +16,7 @@ from novelty_pursuit.envs import default_steps, resolve_maze
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
-from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES
+from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, HER_UNITS
 from novelty_pursuit.networks import GOAL_INPUTS
 from novelty_pursuit.novelty import RND_INPUTS
 from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
@@ -115,6 +115,9 @@ class NoveltyPursuitConfig:
         "weight of env reward in pi_g's reward (A.5)", 0))
     her_future: str = field(default="episode", metadata=choice(
         "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'", HER_FUTURES))
+    her_unit: str = field(default="piece", metadata=choice(
+        "with --goal-reward her: one relabelled goal per episode 'piece' of a replayed segment, or per "
+        "'step' with Retrace's trace cut where the goal changes (docs/exploration.md)", HER_UNITS))
     her_relabel_prob: float = field(default=0.8, metadata=number(
         "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
     rnd_learning_rate: float = field(default=5e-4, metadata=number(

@@ -31,7 +31,7 @@ from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_to
 from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
 from novelty_pursuit.goal_distance import make_distance
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.goal_rewards import goal_rewards, her_relabel
+from novelty_pursuit.goal_rewards import goal_rewards, her_cuts, her_relabel
 from novelty_pursuit.config import EXPLORE_METHODS, NoveltyPursuitConfig, RunSettings  # noqa: F401  re-exported
 from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.measure import boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy
@@ -171,6 +171,13 @@ class GoalConditionedLearner(ReplayACER):
         achieved = rollout["obs/position"][:, :-1]
         reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_position"], goals, self.distance,
                                        self.p.goal_epsilon, self.config.gamma)
+        ended = rollout["terminated"] | rollout["truncated"] | reached
+        cut = her_cuts(goals, ended)
+        if cut.any():  # only HER's per-step goals change inside an episode
+            obs_keys = [k.removeprefix("obs/") for k in rollout if k.startswith("obs/")]
+            rollout = {**rollout, **{f"final_obs/{k}": np.where(
+                cut.reshape(*cut.shape, *([1] * (rollout[f"obs/{k}"].ndim - 2))),
+                rollout[f"obs/{k}"][:, 1:], rollout[f"final_obs/{k}"]) for k in obs_keys}}
         batch = {
             **{k: v for k, v in rollout.items() if k.startswith(("obs/", "final_obs/"))},
             "obs/goal": np.concatenate([goals, goals[:, -1:]], axis=1),
@@ -179,6 +186,7 @@ class GoalConditionedLearner(ReplayACER):
             "rewards": (reward + self.p.env_reward_weight * rollout["rewards"]).astype(np.float32),
             "terminated": rollout["terminated"] | reached,
             "truncated": rollout["truncated"] & ~reached,
+            **({"cut": cut} if cut.any() else {}),
         }
         return rollout_to_torch(batch)
 
@@ -199,7 +207,7 @@ class GoalConditionedLearner(ReplayACER):
             self.replay_rng, ("next_position", "terminated", "truncated"), self.future_rollouts)
         ended = timeline["terminated"] | timeline["truncated"]
         goals = her_relabel(sample["goal"], timeline["next_position"], ended, valid, sample["actions"].shape[1],
-                            self.p.her_relabel_prob, self.replay_rng, self.p.her_future)
+                            self.p.her_relabel_prob, self.replay_rng, self.p.her_future, self.p.her_unit)
         return self.goal_batch(sample, goals)
 
 

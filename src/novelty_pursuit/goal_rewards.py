@@ -51,11 +51,15 @@ def goal_rewards(
 
 
 HER_FUTURES = ("segment", "episode")
+# what one relabelled goal covers: an episode piece of a segment (one goal along each Retrace
+# trace), or one step (HER's per-transition relabelling; the trace is cut where goals change)
+HER_UNITS = ("piece", "step")
 
 
 def her_relabel(
     goals: np.ndarray, next_achieved: np.ndarray, episode_end: np.ndarray, valid: np.ndarray,
     segment_length: int, relabel_prob: float, rng: np.random.Generator, future: str = "episode",
+    unit: str = "piece",
 ) -> np.ndarray:
     """HER's "future" strategy for ACER's trajectory segments.
 
@@ -67,10 +71,15 @@ def her_relabel(
     uniformly from the piece's first step to its episode's last stored step (``future=
     "episode"``), or to the piece's last step within the segment (``"segment"``: the
     relabelled goal is then reached inside the trajectory ACER learns from). A goal never
-    comes from across an episode end. Returns the new goals ``[N, segment_length, d]``.
+    comes from across an episode end. ``unit="step"`` draws for every step t on its own, k
+    from t on (HER as Andrychowicz et al. relabel transitions); the goals then change inside
+    a piece, and ``her_cuts`` says where Retrace's trace must be cut. Returns the new goals
+    ``[N, segment_length, d]``.
     """
     if future not in HER_FUTURES:
         raise ValueError(f"unknown HER future {future!r}; known: {', '.join(HER_FUTURES)}")
+    if unit not in HER_UNITS:
+        raise ValueError(f"unknown HER unit {unit!r}; known: {', '.join(HER_UNITS)}")
     goals = goals.copy()
     n, length = episode_end.shape
     for i in range(n):
@@ -80,9 +89,22 @@ def her_relabel(
             ends = np.flatnonzero(episode_end[i, t:] & valid[i, t:])
             last_valid = t + int(valid[i, t:].sum()) - 1
             end = t + int(ends[0]) if len(ends) else last_valid
-            if rng.random() < relabel_prob:
-                last = end if future == "episode" else min(end, segment_length - 1)
+            last = end if future == "episode" else min(end, segment_length - 1)
+            if unit == "step":
+                for step in range(t, min(end + 1, segment_length)):
+                    if rng.random() < relabel_prob:
+                        goals[i, step] = next_achieved[i, int(rng.integers(step, last + 1))]
+            elif rng.random() < relabel_prob:
                 k = int(rng.integers(t, last + 1))
                 goals[i, t:min(end + 1, segment_length)] = next_achieved[i, k]
             t = end + 1
     return goals
+
+
+def her_cuts(goals: np.ndarray, episode_end: np.ndarray) -> np.ndarray:
+    """``[N, T]``: True after step t where g_{t+1} differs from g_t inside an episode. A
+    Retrace target under g_t may not run on through a step learnt under another goal, so the
+    trace stops there and bootstraps V(s_{t+1}, g_t) (ACER's ``cut``)."""
+    changes = np.zeros(episode_end.shape, bool)
+    changes[:, :-1] = (goals[:, 1:] != goals[:, :-1]).any(-1)
+    return changes & ~episode_end

@@ -102,3 +102,34 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
     assert idle >= 1 and replay._size == 30  # the first rollout (no goal yet) is stored too
     positions = replay._storage["obs/position"][:30]  # [rollouts, N, T + 1, 2]
     np.testing.assert_array_equal(positions[1:, :, 0], positions[:-1, :, -1])  # each continues the last
+
+
+def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_the_next_state():
+    from novelty_pursuit.envs import resolve_maze
+    from novelty_pursuit.exploration import make_explorer
+
+    config = small("empty-room", "novelty-pursuit", goal_reward="her", her_unit="step").resolved()
+    envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
+    collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
+    explorer = make_explorer(config, envs, resolve_maze(config.env)[0], np.random.default_rng(0),
+                             np.random.default_rng(1))
+    rollout, _ = collector.collect(explorer.act, explorer.after_step)
+    explorer.observe(rollout, 0.0)
+    learner = explorer.learner
+    stored = {**rollout, "next_position": learner.replay._storage["next_position"][0]}
+    n, steps = rollout["actions"].shape
+    goals = np.zeros((n, steps, 2), np.int64)
+    goals[:, :, 0] = np.arange(steps) % 2 + 20  # off the maze, never reached: a new goal every step
+    batch = learner.goal_batch(stored, goals)
+    ended = (rollout["terminated"] | rollout["truncated"])
+    cut = batch["cut"].numpy()
+    np.testing.assert_array_equal(cut[:, :-1], ~ended[:, :-1])
+    assert not cut[:, -1].any()  # the segment's last step bootstraps from obs[T] under g_{T-1} anyway
+    where = np.argwhere(cut)
+    for key in ("position", "direction", "image"):
+        final = batch["final_obs"][key].numpy()
+        np.testing.assert_array_equal(final[cut], rollout[f"obs/{key}"][:, 1:][cut])
+    np.testing.assert_array_equal(batch["final_obs"]["goal"].numpy()[cut], goals[cut])  # V(s_{t+1}, g_t)
+    assert len(where) > 0
+    # the goals the rollout was collected with change only at episode ends: nothing is cut
+    assert "cut" not in learner.goal_batch(stored, rollout["goal"])

@@ -139,3 +139,30 @@ def test_her_segment_future_stays_inside_the_segment():
     assert seen == set(range(100, 110))  # ag_{k+1} for k in the segment's 10 steps, never later
     with pytest.raises(ValueError):
         her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, "forever")
+
+
+def test_her_per_step_goals_are_each_steps_own_future_and_stay_in_their_episode():
+    length, segment = 30, 10
+    positions, episode_end = timeline([3, 17], length)  # episodes: 0-3, 4-17, 18-29
+    valid = np.ones((1, length), bool)
+    goals = np.full((1, segment, 2), -1)
+    rng = np.random.default_rng(3)
+    distinct = 0
+    for _ in range(200):
+        new = her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, unit="step")[0, :, 0]
+        for step, goal in enumerate(new):
+            end = 3 if step <= 3 else 17
+            assert 100 + step <= goal <= 100 + end  # ag_{k+1} for k from this step to its episode's end
+        distinct += len(set(new[4:])) > 1
+    assert distinct > 150  # one goal per step, not per piece
+    with pytest.raises(ValueError):
+        her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, unit="trace")
+
+
+def test_her_cuts_where_the_goal_changes_inside_an_episode_only():
+    from novelty_pursuit.goal_rewards import her_cuts
+
+    goals = np.array([[[1, 1], [1, 1], [2, 1], [3, 3], [3, 3]]])
+    ends = np.array([[False, False, True, False, False]])
+    # 1 -> 2 after step 1 is a cut; 2 -> 3 after step 2 is an episode end, not a cut
+    assert her_cuts(goals, ends).tolist() == [[False, True, False, False, False]]

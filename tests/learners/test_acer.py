@@ -188,3 +188,23 @@ def test_tf1_rmsprop_matches_tensorflow_1s_update_rule():
     u.grad = torch.tensor([0.1])
     TF1RMSprop([u], lr=lr, alpha=alpha, eps=eps).step()
     assert abs(1.0 - float(u.detach())) == pytest.approx(0.1 * lr, rel=0.01)  # ... where TF1 takes lr g
+
+
+def test_a_cut_bootstraps_the_final_observation_even_where_truncations_do_not():
+    """HER's per-step goals cut the trace without an episode end; the cut must bootstrap
+    V(s_{t+1}, g_t) whatever ``bootstrap_truncated`` says of time limits."""
+    rollout = {**_bandit_batch(), "terminated": np.zeros((4, 5), bool)}
+    rollout["final_obs/image"] = np.random.default_rng(0).integers(0, 6, rollout["final_obs/image"].shape, np.uint8)
+    flags = np.zeros_like(rollout["truncated"])
+    flags[:, 1] = True
+
+    def q_ret(bootstrap_truncated: bool, cut: bool, truncated: bool) -> float:
+        torch.manual_seed(1)
+        acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(bootstrap_truncated=bootstrap_truncated))
+        batch = {**rollout, "truncated": flags if truncated else np.zeros_like(flags), **({"cut": flags} if cut else {})}
+        return acer.update(rollout_to_torch(batch), 1e-4)["mean_q_ret"]
+
+    cut = q_ret(False, cut=True, truncated=False)
+    assert cut == pytest.approx(q_ret(True, cut=False, truncated=True), rel=1e-6)  # the same bootstrap
+    assert cut != pytest.approx(q_ret(False, cut=False, truncated=True), rel=1e-3)  # not 0 as for time limits here
+    assert cut != pytest.approx(q_ret(False, cut=False, truncated=False), rel=1e-3)  # not through the cut

@@ -168,7 +168,9 @@ class ACER:
         Keys: ``obs`` (dict of ``[N, T+1, ...]``), ``actions`` ``[N, T]``, ``rewards``
         ``[N, T]``, ``behaviour_probs`` ``[N, T, A]`` (mu), ``terminated`` and
         ``truncated`` ``[N, T]`` bool, and ``final_obs`` (dict of ``[N, T, ...]``, read
-        only where ``truncated``).
+        only where ``truncated`` or ``cut``). Optional ``cut`` ``[N, T]`` bool: the trace is
+        cut after step t without an episode end, bootstrapping V(final obs) whatever
+        ``bootstrap_truncated`` says (HER's per-step goals: the goal changes at t + 1).
         """
         cfg = self.config
         actions = batch["actions"]
@@ -184,16 +186,19 @@ class ACER:
             values = (probs_all * q_all).sum(-1)
             end_values = torch.zeros_like(batch["rewards"])
             truncated = batch["truncated"]
-            if cfg.bootstrap_truncated and bool(truncated.any()):
-                final = {k: v[truncated] for k, v in batch["final_obs"].items()}
+            ends = batch["terminated"] | truncated
+            bootstrap = truncated if cfg.bootstrap_truncated else torch.zeros_like(truncated)
+            if "cut" in batch:
+                bootstrap, ends = (bootstrap | batch["cut"]) & ~batch["terminated"], ends | batch["cut"]
+            if bool(bootstrap.any()):
+                final = {k: v[bootstrap] for k, v in batch["final_obs"].items()}
                 final_logits, final_q = self.model(final)
-                end_values[truncated] = (torch.softmax(final_logits, -1) * final_q).sum(-1)
+                end_values[bootstrap] = (torch.softmax(final_logits, -1) * final_q).sum(-1)
             q_taken = q.gather(2, actions[..., None]).squeeze(-1)
             rho_taken = (probs.gather(2, actions[..., None]).squeeze(-1)
                          / (batch["behaviour_probs"].gather(2, actions[..., None]).squeeze(-1) + _EPS))
             q_ret = retrace_targets(
-                batch["rewards"], q_taken, values, rho_taken.clamp(max=1.0),
-                batch["terminated"] | truncated, end_values, cfg.gamma,
+                batch["rewards"], q_taken, values, rho_taken.clamp(max=1.0), ends, end_values, cfg.gamma,
             )
             flat_avg_obs = {k: v[:, :steps].reshape(n * steps, *v.shape[2:]) for k, v in batch["obs"].items()}
             average_probs = torch.softmax(self.average_model(flat_avg_obs)[0], -1)
