@@ -335,8 +335,7 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
         raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} pi_g is DDPG + HER and episodes are the env's "
                                   "own; give --ddpg-* options instead")
     config = GoalExploreConfig(env=args.env, method=args.method,
-                               steps=args.steps if args.steps is not None else GoalExploreConfig.steps,
-                               seed=args.seed, torch_threads=args.torch_threads, bin_size=args.bin_size,
+                               steps=args.steps, seed=args.seed, torch_threads=args.torch_threads, bin_size=args.bin_size,
                                rnd_inputs=args.goal_rnd_inputs,
                                pursuit=_dataclass_from_args(NoveltyPursuitConfig, args),
                                ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))

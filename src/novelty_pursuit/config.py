@@ -292,11 +292,16 @@ class HERConfig(RunRecord):
         self.ddpg.validate()
 
 
+GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
+
+
 @dataclass
 class GoalExploreConfig(RunRecord):
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
     method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
-    steps: int = field(default=20_000, metadata=number("environment steps", 1, STEPS_MAX))
+    steps: int | None = field(default=None, metadata=number(
+        f"environment steps; default {GOAL_EXPLORE_EPISODES:,} episodes of the env's horizon (50K on FetchReach: "
+        "pi_g's DDPG + HER needs most of them to learn, docs/goal-envs.md)", 1, STEPS_MAX))
     seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
     torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
@@ -311,6 +316,11 @@ class GoalExploreConfig(RunRecord):
         check(self)
         self.pursuit.validate()
         self.ddpg.validate()
+
+    def resolved(self, horizon: int) -> GoalExploreConfig:
+        """A validated copy with the default budget filled in for an env of ``horizon`` steps."""
+        self.validate()
+        return dataclasses.replace(self, steps=self.steps if self.steps is not None else GOAL_EXPLORE_EPISODES * horizon)
 
 
 @dataclass

@@ -126,7 +126,7 @@ def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = Non
     visits; with ``out_dir`` write ``config.json``, ``result.json`` and ``visits.csv``."""
     config.validate()
     with goal_run(config.env, config.bin_size, out_dir, force, GOAL_EXPLORE_ARTIFACTS) as (adapter, out):
-        result = _explore(config, adapter, progress)
+        result = _explore(config.resolved(adapter.horizon), adapter, progress)
         if out is not None:
             _write(result, adapter, out)
         return result

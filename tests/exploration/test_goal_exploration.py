@@ -31,3 +31,16 @@ def test_random_pursues_no_goal_and_the_folder_holds_the_visits(tmp_path):
     rows = (tmp_path / "r" / "visits.csv").read_text().splitlines()
     assert rows[0] == "v0,v1,v2,count" and sum(int(r.split(",")[-1]) for r in rows[1:]) == 1200
     assert (tmp_path / "r" / "visits.png").stat().st_size > 0
+
+
+def test_the_default_budget_is_episodes_of_the_envs_horizon_and_is_recorded(tmp_path, monkeypatch):
+    import json
+
+    import novelty_pursuit.config as config
+
+    assert GoalExploreConfig().resolved(horizon=50).steps == config.GOAL_EXPLORE_EPISODES * 50 == 50_000
+    assert GoalExploreConfig(steps=300).resolved(horizon=50).steps == 300
+    monkeypatch.setattr(config, "GOAL_EXPLORE_EPISODES", 4)  # a short default: 2 cycles of 2 envs
+    result = explore_goal_env(GoalExploreConfig(method="random"), out_dir=tmp_path / "d", progress=False)
+    assert result.visits.sum() == 4 * 50  # FetchReach's horizon
+    assert json.loads((tmp_path / "d" / "config.json").read_text())["steps"] == 200  # the budget that ran
