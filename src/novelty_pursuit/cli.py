@@ -419,6 +419,11 @@ def _cmd_envs(args: argparse.Namespace) -> None:
           "FetchReach with four spheres to catch, +1 each, -0.02 a step otherwise (Section 5, A.3)")
     print("gym:ID       any goal-based gymnasium env   dict observations with achieved_goal (FetchReach-v4, ...); "
           "entropy over voxels of achieved goals (docs/goal-envs.md)")
+    from novelty_pursuit.envs import MARIO_NAMES
+
+    for name, gym_id in MARIO_NAMES.items():
+        print(f"{name:<12} {gym_id:<30} {'':<6} {'':>5} {800:>9} {'':>11}  SuperMarioBros {name[len('mario-'):]}, "
+              "A.3's preprocessing (docs/mario.md); an environment so far: no training on it yet")
 
 
 def main(argv: list[str] | None = None) -> int:

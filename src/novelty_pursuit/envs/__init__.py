@@ -58,6 +58,12 @@ if FETCH_SPHERES_ID not in gym.registry:
                  max_episode_steps=50)
 # Goal envs by the names the CLI lists; any other goal env is gym:ID
 GOAL_ENV_NAMES = {"fetch-reach-spheres": FETCH_SPHERES_ID}
+# Section 5's SuperMarioBros levels (envs/mario.py; needs the mario extra only when made)
+MARIO_LEVELS = ("1-1", "1-2", "1-3")
+MARIO_NAMES = {f"mario-{level}": f"NoveltyPursuit/SuperMarioBros-{level}-v0" for level in MARIO_LEVELS}
+for _name, _gym_id in MARIO_NAMES.items():
+    if _gym_id not in gym.registry:
+        gym.register(_gym_id, entry_point="novelty_pursuit.envs.mario:MarioEnv", kwargs={"level": _name[len("mario-"):]})
 
 
 def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
@@ -70,6 +76,9 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
         layout = load_layout(env[len("maze:"):])
         limit = default_episode_limit(layout)
     else:
+        if env in MARIO_NAMES:
+            raise NoveltyPursuitError(f"{env}: SuperMarioBros is an environment so far (gymnasium id "
+                                      f"{MARIO_NAMES[env]}); training and exploring on it are not built yet")
         known = ", ".join([*PAPER_MAZES, "maze:PATH"])
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known}")
     if max_steps is not None:
