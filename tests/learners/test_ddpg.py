@@ -43,6 +43,7 @@ def test_normalizer_follows_baselines_sums_with_a_count_starting_at_one():
 
 
 def _ddpg(seed=0, **changes):
+    torch.manual_seed(seed)  # the networks' initialisation, whatever ran before
     config = DDPGConfig(hidden=16, layers=2, **changes)
     return DDPG(3, 2, 2, 1.0, config, 0.98, (-1.0, 0.0), np.random.default_rng(seed))
 
@@ -54,9 +55,12 @@ def test_acting_without_exploration_is_the_deterministic_actor_inside_the_bounds
     np.testing.assert_array_equal(a, b)
     noisy = ddpg.act(np.repeat(obs[:1], 2000, 0), np.zeros((2000, 2)), explore=True)
     assert np.abs(noisy).max() <= 1.0
-    # random_eps 0.3 of the actions are uniform over the box: far from the actor's action more often
-    far = np.abs(noisy - a[0]).max(axis=1) > 0.8
-    assert 0.1 < far.mean() < 0.35
+    # random_eps 0.3 of the actions are uniform over the box, so far from the actor's action
+    # more often than Gaussian noise 0.2 alone would put them: exactly, for this actor action,
+    # 0.3 P(max_i |u_i - a_i| > 0.5) with u uniform, plus the noise's small share
+    far = np.abs(noisy - a[0]).max(axis=1) > 0.5
+    inside = np.prod([max(0.0, min(1.0, x + 0.5) - max(-1.0, x - 0.5)) / 2.0 for x in a[0]])
+    assert 0.3 * (1.0 - inside) - 0.03 < far.mean() < 0.3 * (1.0 - inside) + 0.06
 
 
 def test_polyak_update_moves_the_target_by_one_minus_polyak():
