@@ -186,6 +186,14 @@ def _build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--force", action="store_true", help="overwrite an existing --out")
 
     commands.add_parser("envs", help="list the environments with their sizes and step limits")
+    report = commands.add_parser("report", help="gather reproduction folders into one Markdown and HTML report",
+                                 description="Every table and figure that the given reproduction folders hold, "
+                                             "beside the paper's numbers, with settings, seeds, budget, version "
+                                             "and machine: DIR/report.md (images in DIR/images) and a "
+                                             "self-contained DIR/report.html.")
+    report.add_argument("folders", nargs="+", metavar="RUN_DIR", help="folders written by reproduce")
+    report.add_argument("--out", required=True, help="where report.md and report.html go")
+    report.add_argument("--force", action="store_true", help="replace a report already in --out")
     return parser
 
 
@@ -426,10 +434,20 @@ def _cmd_envs(args: argparse.Namespace) -> None:
               "A.3's preprocessing (docs/mario.md); an environment so far: no training on it yet")
 
 
+def _cmd_report(args: argparse.Namespace) -> None:
+    from novelty_pursuit.report import write_report
+
+    report = write_report(args.folders, args.out, force=args.force)
+    print(f"report of {len(report.sections)} table(s) and figure(s) in {args.out}/report.md and report.html"
+          + (f"; missing: {len(report.missing)}" if report.missing else "")
+          + "".join(f"\nskipped {folder}: {why}" for folder, why in report.skipped))
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
     handlers = {"train": _cmd_train, "evaluate": _cmd_evaluate, "explore": _cmd_explore,
-                "reproduce": _cmd_reproduce, "plot": _cmd_plot, "envs": _cmd_envs}
+                "reproduce": _cmd_reproduce, "plot": _cmd_plot, "envs": _cmd_envs,
+                "report": _cmd_report}
     try:
         handlers[args.command](args)
     except NoveltyPursuitError as exc:

@@ -90,6 +90,17 @@ _OUTPUTS = {"runs", "table1.csv", "table1.md", "table1.json", "figure7.png", "fi
             "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv", ".lock"}
 
 
+def machine_description() -> str:
+    """What ran a reproduction, as the report states it: CPU, cores, Python, PyTorch, NumPy."""
+    import platform
+
+    import torch
+
+    return (f"{platform.machine()} {platform.processor() or platform.system()}, {os.cpu_count()} cores, "
+            f"Python {platform.python_version()}, torch {torch.__version__}, numpy {np.__version__}"
+            + (f", GPU {torch.cuda.get_device_name(0)}" if torch.cuda.is_available() else ""))
+
+
 def _is_reproduction(out: Path) -> bool:
     """Written by reproduce: it has ``MARKER``, or (folders of 0.3.0 and before) its runs
     folder and nothing but reproduce's outputs."""
@@ -110,7 +121,8 @@ def _prepare(out: Path, force: bool) -> None:
     try:
         (out / "runs").mkdir(parents=True, exist_ok=True)
         if not (out / MARKER).exists():
-            write_json(out / MARKER, {"format": "novelty-pursuit-reproduction", "version": __version__})
+            write_json(out / MARKER, {"format": "novelty-pursuit-reproduction", "version": __version__,
+                                      "machine": machine_description()})
     except OSError as exc:
         raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
 

@@ -1,0 +1,70 @@
+"""``report`` over small real reproductions: its tables carry the runs' numbers."""
+
+import csv
+import json
+
+import pytest
+
+from novelty_pursuit.cli import main
+from novelty_pursuit.report import build_report, write_report
+from novelty_pursuit.reproduce import reproduce_fig4, reproduce_table1
+
+
+@pytest.fixture(scope="module")
+def folders(tmp_path_factory):
+    import os
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    root = tmp_path_factory.mktemp("report")
+    maze = root / "corridor.txt"
+    maze.write_text("########\n#S....G#\n########\n")
+    table = root / "table1"
+    reproduce_table1(table, seeds=2, steps=320, workers=1, env=f"maze:{maze}", methods=("random", "novelty-pursuit"),
+                     progress=False)
+    fig4 = root / "fig4"
+    reproduce_fig4(fig4, env=f"maze:{maze}", seeds=2, steps=320, workers=1, methods=("vanilla",), progress=False)
+    return root, table, fig4
+
+
+def test_the_report_holds_each_folders_numbers_and_names_what_is_missing(folders, tmp_path):
+    root, table, fig4 = folders
+    broken = root / "broken"  # a reproduction whose table was cut off mid-write
+    (broken / "runs").mkdir(parents=True)
+    (broken / "reproduction.json").write_text('{"format": "novelty-pursuit-reproduction"}')
+    (broken / "table1.json").write_text('{"rows": [{"method": "random", "entropy_me')
+    report = write_report([table, fig4, broken, root / "nowhere"], tmp_path / "r")
+    text = (tmp_path / "r" / "report.md").read_text()
+    rows = json.loads((table / "table1.json").read_text())["rows"]
+    for row in rows:  # every method's entropy, as the reproduction wrote it
+        assert f"| {row['method']} | {row['entropy_mean']:.3f} ± {row['entropy_std']:.3f} |" in text
+    final = list(csv.DictReader((fig4 / "figure4_final.csv").open()))[0]
+    assert f"| vanilla | 2 | {float(final['final_return_mean']):+.3f} ± {float(final['final_return_std']):.3f} |" in text
+    assert "320 steps a run, 2 seed(s)" in text
+    assert {str(f) for f, _ in report.skipped} == {str(broken), str(root / "nowhere")}
+    assert f"`{broken}`: table1.json unreadable" in text  # the broken folder is named with its reason
+    missing = "\n".join(report.missing)
+    assert "Table 1: entropy of visited states, Empty Room" in missing  # a corridor is not the paper's maze
+    assert "Table 2" in missing and "Figure 3" in missing
+    page = (tmp_path / "r" / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 2  # Figure 7 and Figure 4, embedded
+    assert (tmp_path / "r" / "images").is_dir()
+
+
+def test_report_refuses_to_overwrite_and_reports_nothing_to_report(folders, tmp_path, capsys):
+    root, table, _ = folders
+    assert main(["report", str(table), "--out", str(tmp_path / "r")]) == 0
+    before = (tmp_path / "r" / "report.md").read_text()
+    assert main(["report", str(table), "--out", str(tmp_path / "r")]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (tmp_path / "r" / "report.md").read_text() == before
+    assert main(["report", str(root / "nowhere"), "--out", str(tmp_path / "empty")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nothing to report" in err
+    assert not (tmp_path / "empty").exists()
+
+
+def test_the_marker_of_a_new_reproduction_names_its_machine(folders):
+    _, table, _ = folders
+    marker = json.loads((table / "reproduction.json").read_text())
+    assert "cores" in marker["machine"] and "torch" in marker["machine"]
+    assert build_report([table]).sections[0].settings["machine"] == marker["machine"]
