@@ -176,6 +176,11 @@ def _build_parser() -> argparse.ArgumentParser:
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
     fig4.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
                       help="comma-separated methods to train (default: all three)")
+    for target in (table1, fig7, fig3, fig4):
+        target.add_argument("--backend", choices=("local", "ray"), default="local",
+                            help="run the grid in local worker processes (default) or as Ray tasks (the ray extra)")
+        target.add_argument("--address", default=None,
+                            help="with --backend ray: the Ray cluster to join (default: a local instance for the grid)")
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
@@ -362,7 +367,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
     from novelty_pursuit import reproduce as rp
 
     common = {"seeds": args.seeds, "steps": args.steps, "workers": args.workers, "env": args.env,
-              "progress": not args.no_progress, "force": args.force}
+              "progress": not args.no_progress, "force": args.force, "backend": args.backend, "address": args.address}
     if args.target == "fig7":
         numbers = rp.reproduce_table1(args.out, methods=("random",), figure7_only=True, **common)
         print(rp.format_figure7(numbers))

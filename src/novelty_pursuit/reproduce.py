@@ -132,23 +132,31 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+BACKENDS = ("local", "ray")
+
+
 def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
-            slow_first=lambda key: 0, force: bool = False) -> dict:
-    """Run ``configs`` ({(label, seed): config}) in worker processes, reusing finished run
-    folders ``out/runs/LABEL/seed-S``; returns {(label, seed): summary}.
+            slow_first=lambda key: 0, force: bool = False, backend: str = "local", address: str | None = None) -> dict:
+    """Run ``configs`` ({(label, seed): config}) in worker processes (``backend="local"``) or
+    as Ray tasks (``"ray"``, ``grid_ray.py``), reusing finished run folders
+    ``out/runs/LABEL/seed-S``; returns {(label, seed): summary}.
 
     A finished run of other settings in a run's folder is refused unless ``force``. Ctrl-C
     cancels the queued runs, stops those in progress (they keep no result file, so they read
     as unfinished and run again next time) and raises ``NoveltyPursuitInterrupted``."""
     if workers is not None:
         check_number("workers", workers, 1, 1024, integer=True)
+    if backend not in BACKENDS:
+        raise NoveltyPursuitError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
+    if address is not None and backend != "ray":
+        raise NoveltyPursuitError("--address names a Ray cluster; it needs --backend ray")
     _prepare(out, force)
     with RunLock(out):  # one reproduction per folder at a time
-        return _run_all(out, configs, runner, marker, workers, progress, desc, slow_first, force)
+        return _run_all(out, configs, runner, marker, workers, progress, desc, slow_first, force, backend, address)
 
 
 def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
-             slow_first, force: bool) -> dict:
+             slow_first, force: bool, backend: str = "local", address: str | None = None) -> dict:
     summaries, todo = {}, []
     for key, config in configs.items():
         run_dir = out / "runs" / key[0] / f"seed-{key[1]}"
@@ -164,8 +172,16 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
                 "to replace such runs, or choose another --out")
         todo.append((key, config, run_dir))
     todo.sort(key=lambda item: slow_first(item[0]))  # the pool finishes together
-    workers = workers or max(1, min(len(todo), os.cpu_count() or 1))
     bar = tqdm(total=len(configs), initial=len(summaries), unit="run", disable=not progress, desc=desc)
+    if backend == "ray":
+        from novelty_pursuit.grid_ray import run_on_ray
+
+        try:
+            summaries.update(run_on_ray(todo, runner, workers, address, bar, out, len(configs), len(summaries)))
+        finally:
+            bar.close()
+        return summaries
+    workers = workers or max(1, min(len(todo), os.cpu_count() or 1))
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint) if todo else None
     try:
         if pool is not None:
@@ -194,7 +210,8 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
 def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                      env: str = "empty-room", base: ExploreConfig | None = None,
                      methods: tuple[str, ...] = EXPLORE_METHODS, progress: bool = True,
-                     acer: ACERConfig | None = None, figure7_only: bool = False, force: bool = False):
+                     acer: ACERConfig | None = None, figure7_only: bool = False, force: bool = False,
+                     backend: str = "local", address: str | None = None):
     """Run every variant for ``seeds`` seeds (reusing finished runs) and write
     ``table1.csv``, ``table1.md`` and ``figure7.png`` into ``out_dir``. Returns the rows.
     ``acer`` replaces ``base``'s ACER settings. ``figure7_only``: write Figure 7 from the
@@ -212,7 +229,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
             configs[(method, seed)] = config
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
     summaries = run_all(out, configs, _run_explore, "result.json", workers, progress, "table1",
-                        slow_first=lambda key: key[0] in fast, force=force)
+                        slow_first=lambda key: key[0] in fast, force=force, backend=backend, address=address)
     randoms = [out / "runs" / "random" / f"seed-{s}" for s in range(seeds)]
     numbers = figure7(randoms, out / "figure7.png") if "random" in methods else None
     if figure7_only:
@@ -315,7 +332,8 @@ def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, 
 
 def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                    env: str = "empty-room", goal_rewards: tuple[str, ...] = ("her", "shaping", "distance", "sparse"),
-                   progress: bool = True, acer: ACERConfig | None = None, force: bool = False) -> list[dict]:
+                   progress: bool = True, acer: ACERConfig | None = None, force: bool = False,
+                   backend: str = "local", address: str | None = None) -> list[dict]:
     """Figure 3: novelty-pursuit's pi_e on Empty Room with each way of training pi_g; ``acer``
     replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.config import NoveltyPursuitConfig
@@ -325,7 +343,8 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
     configs = _train_configs(env, [(g, TrainConfig(method="novelty-pursuit",
                                                    pursuit=NoveltyPursuitConfig(goal_reward=g)))
                                    for g in goal_rewards], seeds, steps, acer)
-    summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig3", force=force)
+    summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig3", force=force,
+                        backend=backend, address=address)
     curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "goal_reward")
     plot_grouped_curves(curves, out / "figure3.png", f"Figure 3: training pi_g on {env} (pi_e evaluated)")
     return write_final_returns(summaries, out / "figure3_final.csv")
@@ -333,7 +352,8 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
 
 def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
                    workers: int | None = None, methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"),
-                   progress: bool = True, acer: ACERConfig | None = None, force: bool = False) -> list[dict]:
+                   progress: bool = True, acer: ACERConfig | None = None, force: bool = False,
+                   backend: str = "local", address: str | None = None) -> list[dict]:
     """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
     replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
@@ -342,10 +362,11 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
 
     out = Path(out_dir)
     if is_goal_env_id(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
-        return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force)
+        return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force, backend, address)
     configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
-                        slow_first=lambda key: key[0] != "novelty-pursuit", force=force)
+                        slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
+                        address=address)
     peers = _peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
     for run_dir, summary in peers.items():
         summaries[(f"{summary['method']} (peer)", summary["seed"])] = summary
@@ -362,7 +383,8 @@ def _run_goal_train(config_dict: dict, run_dir: str) -> dict:
 
 
 def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None, workers: int | None,
-                             methods: tuple[str, ...], progress: bool, force: bool) -> list[dict]:
+                             methods: tuple[str, ...], progress: bool, force: bool, backend: str = "local",
+                             address: str | None = None) -> list[dict]:
     from novelty_pursuit.goal_env_training import GoalTrainConfig
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
 
@@ -373,7 +395,8 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
     for config in configs.values():
         config.validate()
     summaries = run_all(out, configs, _run_goal_train, "summary.json", workers, progress, "fig4",
-                        slow_first=lambda key: key[0] != "novelty-pursuit", force=force)
+                        slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
+                        address=address)
     curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "method")
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env} (pi_e's test return)", return_range=(-1.0, 4.0))
     return write_final_returns(summaries, out / "figure4_final.csv")

@@ -1,0 +1,83 @@
+"""Ray as the backend of ``reproduce``'s grids (``--backend ray [--address ADDR]``).
+
+Each run that is not already finished becomes one Ray task asking for one CPU (every run
+is single-threaded, ``torch_threads`` 1); it writes its run folder under the reproduction's
+``runs/`` exactly as a local worker would, so the folder must be on a filesystem the workers
+share (on one machine it is), and returns its summary to the driver. Finished runs are found
+and reused by the driver before anything is submitted, as locally.
+
+A task whose worker dies (killed, out of memory) or whose run raises is retried up to
+``RETRIES`` times; a training run's retry resumes from its last checkpoint
+(``reproduce._run_train``), an exploration run starts again (it keeps no checkpoint). A run
+that fails every try is reported by name with its error after the rest of the grid has
+finished; it is never dropped silently. Ctrl-C cancels the pending tasks and stops the
+running ones. Without ``address`` a local Ray instance is started for the grid (and stopped
+after it); with one, the grid joins that cluster (``ray start --head`` on the head node).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
+
+RETRIES = 2  # tries after the first
+
+
+def _one_line(exc: BaseException) -> str:
+    cause = getattr(exc, "cause", None) or exc  # a RayTaskError carries the run's own exception
+    text = str(cause).strip().splitlines()
+    return f"{type(cause).__name__}: {text[-1] if text else ''}".strip()
+
+
+def _connect(address: str | None, workers: int | None):
+    try:
+        import ray
+    except ImportError:
+        raise NoveltyPursuitError("--backend ray needs Ray: pip install -e \".[ray]\"") from None
+    if ray.is_initialized():  # a driver that connected itself (tests, notebooks) keeps its session
+        return ray, False
+    try:
+        ray.init(address=address, num_cpus=workers if address is None else None, include_dashboard=False,
+                 log_to_driver=False, configure_logging=False)
+    except Exception as exc:  # ConnectionError, a bad address, a port in use: one line
+        where = f" at {address}" if address else ""
+        raise NoveltyPursuitError(f"cannot start or reach Ray{where}: {_one_line(exc)}") from None
+    return ray, True
+
+
+def run_on_ray(todo: list, runner, workers: int | None, address: str | None, bar, out: Path, total: int,
+               finished: int) -> dict:
+    """Run ``todo`` ([(key, config, run_dir)]) as Ray tasks; returns {key: summary}."""
+    ray, started = _connect(address, workers)
+    summaries, failed = {}, []
+    try:
+        if not todo:
+            return summaries
+        task = ray.remote(num_cpus=1, max_retries=RETRIES, retry_exceptions=True)(runner)
+        refs = {task.remote(config.to_dict(), str(run_dir)): (key, run_dir) for key, config, run_dir in todo}
+        pending = list(refs)
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    key, run_dir = refs[ref]
+                    try:
+                        summaries[key] = ray.get(ref)
+                    except ray.exceptions.RayError as exc:
+                        failed.append(f"{key[0]} seed {key[1]} ({run_dir}): {_one_line(exc)}")
+                    bar.update(1)
+        except KeyboardInterrupt:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            kept = finished + len(summaries)
+            raise NoveltyPursuitInterrupted(
+                f"interrupted; kept {kept} finished run(s) of {total} in {out / 'runs'}; the other {total - kept} are "
+                "unfinished and run again when the same command is given") from None
+    finally:
+        if started:
+            ray.shutdown()
+    if failed:
+        raise NoveltyPursuitError(f"{len(failed)} run(s) failed in all {RETRIES + 1} tries ({'; '.join(failed)}); the "
+                                  f"{finished + len(summaries)} finished run(s) are kept and are reused next time")
+    return summaries
