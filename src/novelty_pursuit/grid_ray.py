@@ -17,6 +17,8 @@ after it); with one, the grid joins that cluster (``ray start --head`` on the he
 
 from __future__ import annotations
 
+import signal
+import threading
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
@@ -37,12 +39,20 @@ def _connect(address: str | None, workers: int | None):
         raise NoveltyPursuitError("--backend ray needs Ray: pip install -e \".[ray]\"") from None
     if ray.is_initialized():  # a driver that connected itself (tests, notebooks) keeps its session
         return ray, False
+    # Ray's own processes (GCS, raylet, and through it the workers) inherit an ignored SIGINT:
+    # Ctrl-C in a terminal reaches the whole process group, and the driver needs them alive
+    # to cancel the grid's tasks and shut the instance down
+    main_thread = threading.current_thread() is threading.main_thread()
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
     try:
         ray.init(address=address, num_cpus=workers if address is None else None, include_dashboard=False,
                  log_to_driver=False, configure_logging=False)
     except Exception as exc:  # ConnectionError, a bad address, a port in use: one line
         where = f" at {address}" if address else ""
         raise NoveltyPursuitError(f"cannot start or reach Ray{where}: {_one_line(exc)}") from None
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, handler)
     return ray, True
 
 
@@ -59,7 +69,8 @@ def run_on_ray(todo: list, runner, workers: int | None, address: str | None, bar
         pending = list(refs)
         try:
             while pending:
-                done, pending = ray.wait(pending, num_returns=1)
+                # a bounded wait: Python handles Ctrl-C only between calls into Ray's core
+                done, pending = ray.wait(pending, num_returns=1, timeout=0.5)
                 for ref in done:
                     key, run_dir = refs[ref]
                     try:
