@@ -8,6 +8,8 @@ import json
 import os
 import shutil
 import socket
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -28,12 +30,19 @@ LOCK = ".lock"
 
 class RunLock:
     """One writer per folder: ``LOCK`` is created exclusively and names the process that
-    holds it. A lock whose process is gone (same host, pid not alive) is stale and taken
-    over, so a crashed run does not block its folder forever."""
+    holds it, and the holder touches it every ``heartbeat_s`` seconds. A lock is stale, and
+    taken over, when its process is gone (same host: the pid is not alive) or, for a holder
+    on another host (a shared filesystem, a Ray cluster), when it has not been touched for
+    ``stale_after_s`` seconds; so a crashed run does not block its folder forever, and no
+    host relies on a pid it cannot see."""
+
+    heartbeat_s = 30.0
+    stale_after_s = 300.0
 
     def __init__(self, folder: Path):
         self.path = Path(folder) / LOCK
         self.held = False
+        self._stop: threading.Event | None = None
 
     def acquire(self) -> RunLock:
         me = {"pid": os.getpid(), "host": socket.gethostname()}
@@ -54,6 +63,8 @@ class RunLock:
             with os.fdopen(fd, "w") as f:
                 json.dump(me, f)
             self.held = True
+            self._stop = threading.Event()
+            threading.Thread(target=self._beat, args=(self._stop,), daemon=True, name="run-lock-heartbeat").start()
             return self
         raise NoveltyPursuitError(f"cannot take the lock {self.path}")
 
@@ -63,10 +74,20 @@ class RunLock:
         except (OSError, ValueError):
             return None
 
-    @staticmethod
-    def _stale(holder: dict) -> bool:
+    def _beat(self, stop: threading.Event) -> None:
+        while not stop.wait(self.heartbeat_s):
+            try:
+                os.utime(self.path)
+            except OSError:  # released meanwhile, or the folder went away
+                return
+
+    def _stale(self, holder: dict) -> bool:
         if holder.get("host") != socket.gethostname():
-            return False  # another host's process: cannot tell, so never steal it
+            # another host's process: its pid means nothing here; its heartbeat does
+            try:
+                return time.time() - self.path.stat().st_mtime > self.stale_after_s
+            except OSError:
+                return True
         try:
             os.kill(int(holder["pid"]), 0)
         except ProcessLookupError:
@@ -77,6 +98,8 @@ class RunLock:
 
     def release(self) -> None:
         if self.held:
+            if self._stop is not None:
+                self._stop.set()
             self.path.unlink(missing_ok=True)
             self.held = False
 

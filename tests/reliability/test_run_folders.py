@@ -14,6 +14,7 @@ import pytest
 from novelty_pursuit.checkpoint import load_checkpoint
 from novelty_pursuit.cli import main
 from novelty_pursuit.evaluate import evaluate, load_policy
+from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run_dir import LOCK, RunLock
 
 TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "--eval-interval", "80",
@@ -195,3 +196,29 @@ def test_resume_refuses_other_settings_and_a_finished_run(run, capsys):
     assert "drop --steps" in one_line(capsys)
     assert main(["train", "--resume", "--out", str(run)]) == 2
     assert "has finished" in one_line(capsys)
+
+
+def test_a_lock_from_another_host_is_kept_while_its_heartbeat_is_fresh(tmp_path, monkeypatch):
+    """On a shared filesystem the holder's pid means nothing here: its heartbeat (the lock
+    file's mtime) decides."""
+    out = tmp_path / "shared"
+    out.mkdir()
+    (out / LOCK).write_text(json.dumps({"pid": 1, "host": "another-node"}))
+    with pytest.raises(NoveltyPursuitError, match="in use by process 1 on another-node"):
+        RunLock(out).acquire()
+    old = time.time() - RunLock.stale_after_s - 1
+    os.utime(out / LOCK, (old, old))  # that node died: no heartbeat since
+    with RunLock(out):
+        assert json.loads((out / LOCK).read_text())["host"] == os.uname().nodename
+    assert not (out / LOCK).exists()
+
+
+def test_the_holder_touches_its_lock_while_it_runs(tmp_path, monkeypatch):
+    monkeypatch.setattr(RunLock, "heartbeat_s", 0.05)
+    with RunLock(tmp_path):
+        old = time.time() - 1000
+        os.utime(tmp_path / LOCK, (old, old))
+        deadline = time.time() + 5
+        while (tmp_path / LOCK).stat().st_mtime < old + 1 and time.time() < deadline:
+            time.sleep(0.02)
+        assert (tmp_path / LOCK).stat().st_mtime > time.time() - 5
