@@ -314,7 +314,7 @@ def write_report(folders: list[str | Path], out_dir: str | Path, force: bool = F
     markdown, page = to_markdown(report, names), to_html(report)
     try:
         (out / "images").mkdir(parents=True, exist_ok=True)
-        for stale in (out / "images").glob("[0-9][0-9]-*.png"):  # an earlier report's (--force)
+        for stale in (out / "images").glob("[0-9][0-9]-*.png") if force else ():  # the replaced report's
             stale.unlink()
         for image, name in names.items():
             (out / name).write_bytes(image.read_bytes())
