@@ -59,11 +59,11 @@ def _connect(address: str | None, workers: int | None):
 def run_on_ray(todo: list, runner, workers: int | None, address: str | None, bar, out: Path, total: int,
                finished: int) -> dict:
     """Run ``todo`` ([(key, config, run_dir)]) as Ray tasks; returns {key: summary}."""
-    ray, started = _connect(address, workers)
     summaries, failed = {}, []
+    if not todo:  # every run finished already: no need to start Ray
+        return summaries
+    ray, started = _connect(address, workers)
     try:
-        if not todo:
-            return summaries
         task = ray.remote(num_cpus=1, max_retries=RETRIES, retry_exceptions=True)(runner)
         refs = {task.remote(config.to_dict(), str(run_dir)): (key, run_dir) for key, config, run_dir in todo}
         pending = list(refs)
