@@ -48,6 +48,7 @@ class GoalExplorationResult:
     goal_successes: int
     wall_time: float
     queue_goals: np.ndarray | None = None  # the queued achieved goals at the end
+    goal_space: dict | None = None  # the histogram's fixed bounds and eps (GoalSpace.describe)
 
     @property
     def entropy(self) -> float:
@@ -58,7 +59,7 @@ class GoalExplorationResult:
         return {"env": c.env, "method": c.method, "seed": c.seed, "steps": int(self.visits.sum()),
                 "entropy": self.entropy, "max_entropy": math.log(self.visits.size),
                 "visited_voxels": int((self.visits > 0).sum()), "voxels": int(self.visits.size),
-                "bins": list(self.visits.shape), "bin_size": c.bin_size,
+                "bins": list(self.visits.shape), "bin_size": c.bin_size, "goal_space": self.goal_space,
                 "goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes,
                 "wall_time_s": round(self.wall_time, 2)}
 
@@ -179,7 +180,8 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
         bar.close()
         collector.close()
     queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
-    return GoalExplorationResult(config, visits, attempts, successes, time.perf_counter() - start, queued)
+    return GoalExplorationResult(config, visits, attempts, successes, time.perf_counter() - start, queued,
+                                 space.describe())
 
 
 def _write(result: GoalExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:

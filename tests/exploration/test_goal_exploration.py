@@ -17,6 +17,8 @@ def test_same_seed_same_visits_and_queue_goals_lie_in_the_goal_space():
     again = explore_goal_env(_config(), progress=False)
     np.testing.assert_array_equal(first.visits, again.visits)
     assert first.visits.sum() == 1200 and first.visits.shape == (10, 12, 4)
+    bounds = first.summary()["goal_space"]  # the histogram's fixed bounds, in the JSON beside the bin size
+    assert bounds["low"] == pytest.approx([1.0, 0.45, 0.45]) and bounds["high"] == pytest.approx([1.5, 1.05, 0.65])
     assert first.goal_attempts > 0  # goals from the queue once it held the first episodes' states
     low, high = np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65])  # A.3's table box
     assert np.all((first.queue_goals >= low) & (first.queue_goals <= high))
