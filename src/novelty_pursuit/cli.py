@@ -191,6 +191,18 @@ def _build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--force", action="store_true", help="overwrite an existing --out")
 
     commands.add_parser("envs", help="list the environments with their sizes and step limits")
+    sweep = commands.add_parser("sweep", help="run a grid of your own settings x seeds from a JSON file",
+                                description="Run every variant of a sweep file (settings merged into a base, "
+                                            "for several seeds) like reproduce's grids: finished runs in --out "
+                                            "are reused; sweep.csv and sweep.md summarise each variant. The "
+                                            "file's format is in docs/cluster.md.")
+    sweep.add_argument("file", help="the sweep's JSON file")
+    sweep.add_argument("--out", required=True, help="output folder (runs/VARIANT/seed-S inside)")
+    sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
+    sweep.add_argument("--address", default=None, help="with --backend ray: the Ray cluster to join")
+    sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    sweep.add_argument("--force", action="store_true", help=FORCE_HELP)
     report = commands.add_parser("report", help="gather reproduction folders into one Markdown and HTML report",
                                  description="Every table and figure that the given reproduction folders hold, "
                                              "beside the paper's numbers, with settings, seeds, budget, version "
@@ -439,6 +451,15 @@ def _cmd_envs(args: argparse.Namespace) -> None:
               "A.3's preprocessing (docs/mario.md); an environment so far: no training on it yet")
 
 
+def _cmd_sweep(args: argparse.Namespace) -> None:
+    from novelty_pursuit.sweep import COMMANDS, format_sweep, load_sweep, run_sweep
+
+    rows = run_sweep(args.file, args.out, workers=args.workers, progress=not args.no_progress, force=args.force,
+                     backend=args.backend, address=args.address)
+    print(format_sweep(rows, COMMANDS[load_sweep(args.file)[0]][3]))
+    print(f"written: {args.out}/sweep.csv, sweep.md")
+
+
 def _cmd_report(args: argparse.Namespace) -> None:
     from novelty_pursuit.report import write_report
 
@@ -452,7 +473,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
     handlers = {"train": _cmd_train, "evaluate": _cmd_evaluate, "explore": _cmd_explore,
                 "reproduce": _cmd_reproduce, "plot": _cmd_plot, "envs": _cmd_envs,
-                "report": _cmd_report}
+                "report": _cmd_report, "sweep": _cmd_sweep}
     try:
         handlers[args.command](args)
     except NoveltyPursuitError as exc:

@@ -1,0 +1,109 @@
+"""``sweep``: a grid of your own settings × seeds, run like ``reproduce``'s grids (local worker
+processes or Ray tasks, finished runs reused, ``run_all``) and summarised per variant.
+
+The grid is a JSON file::
+
+    {"command": "explore",                      # or "train"
+     "seeds": 3,
+     "base": {"env": "four-rooms", "method": "novelty-pursuit", "steps": 100000},
+     "variants": {"shaping": {},
+                  "her": {"pursuit": {"goal_reward": "her"}},
+                  "her-step": {"pursuit": {"goal_reward": "her", "her_unit": "step"}}}}
+
+Each variant's settings are ``base`` with the variant's entries merged in (nested sections
+such as ``pursuit`` and ``acer`` key by key), in the field names of ``ExploreConfig`` /
+``TrainConfig`` (a run's ``config.json`` shows them); ``seed`` is set per run. Runs go to
+``OUT/runs/VARIANT/seed-S``; ``sweep.csv`` and ``sweep.md`` hold per variant the mean and
+standard deviation over seeds of the entropy (explore) or pi_e's final return (train).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from novelty_pursuit.config import ExploreConfig, TrainConfig
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.options import check_number
+from novelty_pursuit.reproduce import _run_explore, _run_train, run_all
+
+COMMANDS = {"explore": (ExploreConfig, _run_explore, "result.json", "entropy"),
+            "train": (TrainConfig, _run_train, "summary.json", "final_return")}
+
+
+def _merge(base: dict, changes: dict) -> dict:
+    merged = dict(base)
+    for key, value in changes.items():
+        merged[key] = _merge(base[key], value) if isinstance(value, dict) and isinstance(base.get(key), dict) else value
+    return merged
+
+
+def load_sweep(path: str | Path) -> tuple[str, dict]:
+    """The sweep file's command and its configs {(variant, seed): config}; one-line errors."""
+    path = Path(path)
+    try:
+        spec = json.loads(path.read_text())
+    except OSError as exc:
+        raise NoveltyPursuitError(f"cannot read sweep file {path}: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise NoveltyPursuitError(f"sweep file {path} is not valid JSON ({exc})") from None
+    if not isinstance(spec, dict):
+        raise NoveltyPursuitError(f"sweep file {path} must hold a JSON object")
+    unknown = set(spec) - {"command", "seeds", "base", "variants"}
+    if unknown:
+        raise NoveltyPursuitError(f"sweep file {path}: unknown key(s) {', '.join(sorted(unknown))}; "
+                                  "known: command, seeds, base, variants")
+    command = spec.get("command", "explore")
+    if command not in COMMANDS:
+        raise NoveltyPursuitError(f"sweep file {path}: command must be one of {', '.join(COMMANDS)}, got {command!r}")
+    seeds = spec.get("seeds", 1)
+    check_number("seeds", seeds, 1, 1000, integer=True)
+    base, variants = spec.get("base", {}), spec.get("variants", {"base": {}})
+    if not isinstance(base, dict) or not isinstance(variants, dict) or not variants \
+            or not all(isinstance(v, dict) for v in variants.values()):
+        raise NoveltyPursuitError(f"sweep file {path}: base must be an object and variants an object of objects")
+    bad = [name for name in variants if not name or "/" in name or name.startswith(".")]
+    if bad:
+        raise NoveltyPursuitError(f"sweep file {path}: variant names become folders; not {', '.join(map(repr, bad))}")
+    config_type = COMMANDS[command][0]
+    defaults = config_type().to_dict()
+    configs = {}
+    for name, changes in variants.items():
+        settings = _merge(_merge(defaults, base), changes)
+        for seed in range(seeds):
+            try:
+                config = config_type.from_dict({**settings, "seed": seed})
+                config.validate()
+            except NoveltyPursuitError as exc:
+                raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: {exc}") from None
+            configs[(name, seed)] = config
+    return command, configs
+
+
+def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None, progress: bool = True,
+              force: bool = False, backend: str = "local", address: str | None = None) -> list[dict]:
+    command, configs = load_sweep(path)
+    _, runner, marker, measure = COMMANDS[command]
+    out = Path(out_dir)
+    summaries = run_all(out, configs, runner, marker, workers, progress, "sweep", force=force, backend=backend,
+                        address=address)
+    rows = []
+    for name in dict.fromkeys(key[0] for key in configs):
+        values = np.array([summaries[key][measure] for key in sorted(configs) if key[0] == name], float)
+        rows.append({"variant": name, "seeds": len(values), f"{measure}_mean": float(values.mean()),
+                     f"{measure}_std": float(values.std()), "per_seed": " ".join(f"{v:.4f}" for v in values)})
+    fields = list(rows[0])
+    (out / "sweep.csv").write_text("\n".join([",".join(fields)] + [",".join(
+        f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields) for r in rows]) + "\n")
+    (out / "sweep.md").write_text(format_sweep(rows, measure) + "\n")
+    return rows
+
+
+def format_sweep(rows: list[dict], measure: str) -> str:
+    label = "entropy" if measure == "entropy" else "pi_e's final return"
+    lines = [f"| variant | seeds | {label}, mean ± std over seeds | per seed |", "|---|---|---|---|"]
+    lines += [f"| {r['variant']} | {r['seeds']} | {r[f'{measure}_mean']:.3f} ± {r[f'{measure}_std']:.3f} | "
+              f"{r['per_seed']} |" for r in rows]
+    return "\n".join(lines)

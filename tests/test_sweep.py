@@ -1,0 +1,47 @@
+"""``sweep``: a grid of one's own settings, run and summarised like reproduce's."""
+
+import json
+
+import pytest
+
+from novelty_pursuit.cli import main
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.exploration import explore
+from novelty_pursuit.sweep import load_sweep, run_sweep
+
+
+def test_each_variant_is_its_settings_merged_into_the_base_and_runs_as_explore_would(tmp_path, corridor):
+    spec = tmp_path / "sweep.json"
+    spec.write_text(json.dumps({"command": "explore", "seeds": 2,
+                                "base": {"env": corridor, "steps": 320, "method": "novelty-pursuit"},
+                                "variants": {"shaping": {}, "her": {"pursuit": {"goal_reward": "her"}}}}))
+    rows = run_sweep(spec, tmp_path / "out", workers=2, progress=False)
+    her = [explore(ExploreConfig(env=corridor, steps=320, seed=s, pursuit=NoveltyPursuitConfig(goal_reward="her")),
+                   progress=False).entropy for s in (0, 1)]
+    assert rows[1]["variant"] == "her" and rows[1]["entropy_mean"] == pytest.approx(sum(her) / 2, abs=1e-12)
+    saved = json.loads((tmp_path / "out" / "runs" / "her" / "seed-1" / "config.json").read_text())
+    assert saved["pursuit"]["goal_reward"] == "her" and saved["pursuit"]["queue_size"] == 100  # merged, not replaced
+    assert (tmp_path / "out" / "sweep.csv").read_text().splitlines()[0].startswith("variant,seeds,entropy_mean")
+    stamp = (tmp_path / "out" / "runs" / "her" / "seed-1" / "result.json").stat().st_mtime_ns
+    assert run_sweep(spec, tmp_path / "out", workers=1, progress=False) == rows  # finished runs reused
+    assert (tmp_path / "out" / "runs" / "her" / "seed-1" / "result.json").stat().st_mtime_ns == stamp
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ("{not json", "not valid JSON"),
+    ('{"command": "dance"}', "command must be one of"),
+    ('{"variants": {"x": {"pursuit": {"goal_reward": "magic"}}}}', "variant 'x': unknown goal reward"),
+    ('{"variants": {"../up": {}}}', "variant names become folders"),
+    ('{"seeds": 0}', "seeds"),
+    ('{"colour": 1}', "unknown key(s) colour"),
+])
+def test_a_bad_sweep_file_is_one_line_and_writes_nothing(tmp_path, capsys, text, words):
+    spec = tmp_path / "sweep.json"
+    spec.write_text(text)
+    with pytest.raises(NoveltyPursuitError, match=None):
+        load_sweep(spec)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err
+    assert not (tmp_path / "out").exists()
