@@ -2,11 +2,12 @@
 one self-contained HTML page (images embedded), each beside the paper's numbers where the
 paper prints some, with the settings, seeds, budget and version that produced it.
 
-A folder is read as ``reproduce`` wrote it: ``table1.json`` and ``figure7.*`` (Table 1,
-Figure 7), ``figure3_final.csv`` (Figure 3), ``figure4_final.csv`` (Figure 4, one panel per
-env). The settings come from the runs' own ``config.json``. Pieces of the paper that no
-folder holds are listed as missing; a folder that is not a reproduction, or whose files do
-not parse (half-written, corrupted), is named and skipped, never fatal.
+A folder is read as ``reproduce`` or ``sweep`` wrote it: ``table1.json`` and ``figure7.*``
+(Table 1, Figure 7), ``figure3_final.csv`` (Figure 3), ``figure4_final.csv`` (Figure 4, one
+panel per env), ``sweep.csv`` (a sweep of one's own). The settings come from the runs' own
+``config.json``. Pieces of the paper that no folder holds are listed as missing; a folder
+that is not a reproduction, or whose files do not parse (half-written, corrupted), is named
+and skipped, never fatal.
 """
 
 from __future__ import annotations
@@ -186,6 +187,18 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
     return Section(key, title, folder, settings, [table], notes, [image] if image.is_file() else [])
 
 
+def _sweep_section(folder: Path, settings: dict) -> Section:
+    rows = _read_csv(folder / "sweep.csv")
+    measure = next((k[:-len("_mean")] for k in rows[0] if k.endswith("_mean")), None)
+    if measure is None:
+        raise FolderError("sweep.csv has no mean column")
+    label = "entropy" if measure == "entropy" else "pi_e's final return"
+    table = [["variant", "seeds", f"{label}, mean ± std over seeds", "per seed"]]
+    table += [[r["variant"], r["seeds"], f"{_number(r, measure + '_mean'):.3f} ± {_number(r, measure + '_std'):.3f}",
+               r["per_seed"]] for r in rows]
+    return Section(f"sweep:{folder}", f"Sweep: {folder.name} (not in the paper)", folder, settings, [table])
+
+
 def read_folder(folder: Path) -> list[Section]:
     """The sections one reproduction folder supplies; ``FolderError`` if it cannot be read."""
     if not folder.is_dir():
@@ -200,6 +213,8 @@ def read_folder(folder: Path) -> list[Section]:
         sections.append(_final_returns_section(folder, settings, "figure3_final.csv", "figure3"))
     if (folder / "figure4_final.csv").is_file():
         sections.append(_final_returns_section(folder, settings, "figure4_final.csv", "figure4"))
+    if (folder / "sweep.csv").is_file():
+        sections.append(_sweep_section(folder, settings))
     if not sections:
         raise FolderError("holds no finished table or figure (still running, or interrupted before its tables)")
     return sections
