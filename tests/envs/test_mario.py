@@ -74,3 +74,16 @@ def test_reward_reading_of_a3():
     assert mario_reward(7.0, False, "raw") == 7.0
     with pytest.raises(ValueError):
         mario_reward(1.0, False, "log")
+
+
+def test_an_unknown_level_and_a_mario_level_for_training_are_one_line_errors(capsys, tmp_path):
+    from novelty_pursuit.cli import main
+
+    assert main(["explore", "--env", "mario-1-4", "--steps", "10"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown environment 'mario-1-4'" in err and "mario-1-3" in err
+    assert main(["train", "--env", "mario-1-1", "--steps", "10", "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not built yet" in err and not (tmp_path / "t").exists()
+    with pytest.raises(ValueError, match="unknown level"):
+        MarioEnv("1-4")

@@ -79,7 +79,7 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
         if env in MARIO_NAMES:
             raise NoveltyPursuitError(f"{env}: SuperMarioBros is an environment so far (gymnasium id "
                                       f"{MARIO_NAMES[env]}); training and exploring on it are not built yet")
-        known = ", ".join([*PAPER_MAZES, "maze:PATH"])
+        known = ", ".join([*PAPER_MAZES, "maze:PATH", *GOAL_ENV_NAMES, "gym:ID", *MARIO_NAMES])
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known}")
     if max_steps is not None:
         if max_steps <= 0:
