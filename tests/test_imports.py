@@ -63,3 +63,4 @@ def test_the_package_has_no_import_cycle():
 def test_the_walk_finds_a_cycle_when_there_is_one():
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) is not None
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+

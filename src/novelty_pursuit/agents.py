@@ -14,14 +14,32 @@ make the importance weights right.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from novelty_pursuit.buffers import Rollout, TrajectoryReplay, rollout_to_torch
+from novelty_pursuit.buffers import Rollout, TrajectoryReplay, rollout_to_torch, sample_categorical
 from novelty_pursuit.her_replay import EpisodeReplay, to_torch
 from novelty_pursuit.learners.acer import ACER, ACERConfig
 from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.networks import obs_to_torch
+
+
+@runtime_checkable
+class Learner(Protocol):
+    """What every method asks of a learner (issue 11): actions for a batch of observations,
+    learning from the experience just collected (and its replay), and its state for
+    checkpoints. ``ReplayACER`` (discrete actions) and ``ReplayDDPG`` (continuous) are the
+    two; pi_g is a learner with the goal in its input and a goal reward, pi_e a learner on
+    the environment's rewards from the same experience. The arguments differ with the
+    action space (ACER samples from its policy and returns the behaviour probabilities its
+    importance weights need; DDPG acts towards a goal with or without exploration noise)."""
+
+    def act(self, obs, *args): ...
+
+    def learn(self, *args) -> dict[str, float]: ...
+
+    def state_dict(self) -> dict: ...
 
 
 class ReplayACER:
@@ -38,6 +56,12 @@ class ReplayACER:
 
     def policy(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         return self.acer.action_probs(obs_to_torch(obs)).numpy()
+
+    def act(self, obs: dict[str, np.ndarray], rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Actions sampled from pi (one ``rng`` draw per env) and the probabilities they came
+        from, which the rollout stores as the behaviour policy mu."""
+        probs = self.policy(obs)
+        return sample_categorical(probs, rng), probs
 
     def sample_replay(self) -> dict:
         return self.to_batch(self.replay.sample(self.replay_rng))

@@ -315,8 +315,7 @@ class ACERExplorer(Explorer):
         self.policy_learner, self.rng, self.bonus = learner, rng, bonus
 
     def act(self, obs):
-        probs = self.policy_learner.policy(obs)
-        return sample_categorical(probs, self.rng), probs
+        return self.policy_learner.act(obs, self.rng)
 
     def observe(self, rollout, progress):
         self.policy_learner.learn(self.bonus(rollout) if self.bonus else rollout, progress)

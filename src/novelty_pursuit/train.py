@@ -29,7 +29,7 @@ import torch
 from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
-from novelty_pursuit.buffers import Episode, RolloutCollector, sample_categorical
+from novelty_pursuit.buffers import Episode, RolloutCollector
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
 from novelty_pursuit.evaluate import play_episodes
@@ -145,8 +145,7 @@ class _State:
         return self.collector.env_steps + (self.exploit_collector.env_steps if self.pursuit else 0)
 
     def exploit_act(self, obs):
-        probs = self.pi_e.policy(obs)
-        return sample_categorical(probs, self.exploit_rng), probs
+        return self.pi_e.act(obs, self.exploit_rng)
 
     def close(self) -> None:
         self.collector.envs.close()
