@@ -13,3 +13,33 @@ def corridor(tmp_path):
     path = tmp_path / "corridor.txt"
     path.write_text(CORRIDOR)
     return f"maze:{path}"
+
+
+@pytest.fixture
+def interrupt_grid(tmp_path):
+    """Start ``reproduce table1`` of 4 long novelty-pursuit runs on one worker as a terminal's
+    foreground command would (SIGINT at its default: a shell's background job ignores it),
+    press Ctrl-C (SIGINT to its process group) once a run has started, and return
+    ``(returncode, stderr, seconds to exit, out)``."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    def run(*extra: str, start_timeout: float = 120):
+        out = tmp_path / "grid"
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "novelty_pursuit.cli", "reproduce", "table1", "--seeds", "4", "--methods",
+             "novelty-pursuit", "--steps", "200000", "--workers", "1", "--no-progress", "--out", str(out), *extra],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ, "SDL_VIDEODRIVER": "dummy"},
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), start_new_session=True)
+        deadline = time.time() + start_timeout
+        while not list(out.glob("runs/*/seed-*/.lock")) and time.time() < deadline:
+            time.sleep(0.2)
+        time.sleep(1.0)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
+        start = time.time()
+        _, err = proc.communicate(timeout=90)
+        return proc.returncode, err, time.time() - start, out
+
+    return run

@@ -65,29 +65,11 @@ def test_address_needs_the_ray_backend(tmp_path, capsys, corridor):
     assert not (tmp_path / "x").exists()
 
 
-def test_ctrl_c_cancels_the_ray_grid_promptly_and_keeps_nothing_half_done(tmp_path, corridor):
+def test_ctrl_c_cancels_the_ray_grid_promptly_and_keeps_nothing_half_done(interrupt_grid, corridor):
     """As the local pool's test (tests/reliability): Ctrl-C reaches the driver's whole process
     group; the driver cancels the pending tasks, stops the running one and exits 130."""
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    out = tmp_path / "grid"
-    args = ("reproduce", "table1", "--env", corridor, "--seeds", "4", "--methods", "novelty-pursuit", "--steps",
-            "200000", "--backend", "ray", "--workers", "1", "--no-progress", "--out", str(out))
-    # as a terminal's foreground command: SIGINT at its default (a background job ignores it)
-    proc = subprocess.Popen([sys.executable, "-m", "novelty_pursuit.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env={**os.environ, "SDL_VIDEODRIVER": "dummy"},
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), start_new_session=True)
-    deadline = time.time() + 180
-    while not list(out.glob("runs/*/seed-*/.lock")) and time.time() < deadline:
-        time.sleep(0.2)
-    time.sleep(1.0)
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
-    start = time.time()
-    _, err = proc.communicate(timeout=90)
-    assert proc.returncode == 130 and time.time() - start < 60, err
+    code, err, seconds, out = interrupt_grid("--env", corridor, "--backend", "ray", start_timeout=180)
+    assert code == 130 and seconds < 60, err
     assert err.strip().splitlines()[-1].startswith("novelty-pursuit: interrupted; kept 0 finished run(s) of 4")
     assert not list(out.glob("runs/*/seed-*/result.json"))  # nothing reads as finished
     assert len(list(out.glob("runs/*/seed-*"))) <= 1  # one CPU: the queued runs never started

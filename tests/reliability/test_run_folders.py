@@ -91,18 +91,9 @@ def test_reproduce_refuses_to_replace_finished_runs_of_other_settings(tmp_path, 
     assert json.loads((out / "runs" / "random" / "seed-0" / "result.json").read_text())["steps"] == 240
 
 
-def test_ctrl_c_stops_a_reproduction_promptly_and_keeps_nothing_half_done(tmp_path):
-    out = tmp_path / "grid"
-    proc = cli("reproduce", "table1", "--seeds", "4", "--methods", "novelty-pursuit", "--steps", "200000",
-               "--workers", "1", "--no-progress", "--out", str(out), start_new_session=True)
-    deadline = time.time() + 120
-    while not list(out.glob("runs/*/seed-*/.lock")) and time.time() < deadline:
-        time.sleep(0.2)
-    time.sleep(1.0)
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
-    start = time.time()
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and time.time() - start < 30
+def test_ctrl_c_stops_a_reproduction_promptly_and_keeps_nothing_half_done(interrupt_grid):
+    code, err, seconds, out = interrupt_grid()
+    assert code == 130 and seconds < 30
     assert err.strip().splitlines()[-1].startswith("novelty-pursuit: interrupted; kept 0 finished run(s) of 4")
     assert not list(out.glob("runs/*/seed-*/result.json"))  # nothing reads as finished
     assert len(list(out.glob("runs/*/seed-*"))) <= 1  # the queued runs never started
