@@ -46,6 +46,8 @@ DEVIATIONS = {
     "figure4": [
         "pi_e, vanilla and bonus learn at entropy 0.01, not Table 3's 0.10, with which none finds the exit "
         "here (docs/training.md)",
+        "the bonus baseline's RND shares novelty-pursuit's inputs (from 0.4.0 one-hot positions, nearly a visit "
+        "count), where the paper's bonus [7] scores observations (docs/training.md)",
     ],
     "figure4:fetch-reach-spheres": [
         "the paper gives no budget for this task; pi_e's action penalty is 0.02, not baselines' 1.0 "
