@@ -43,7 +43,7 @@ DEVIATIONS = {
         "pi_g reads its facing direction; the random baseline is 4.535 here against the paper's 5.129 "
         "(docs/exploration.md)",
     ],
-    "figure4": [
+    "figure4:maze": [
         "pi_e, vanilla and bonus learn at entropy 0.01, not Table 3's 0.10, with which none finds the exit "
         "here (docs/training.md)",
         "the bonus baseline's RND shares novelty-pursuit's inputs (from 0.4.0 one-hot positions, nearly a visit "
@@ -251,8 +251,9 @@ def _settings_line(section: Section) -> str:
 
 
 def _deviations(section: Section) -> list[str]:
-    family = section.key.split(":")[0]
-    return DEVIATIONS.get(section.key, []) + (DEVIATIONS.get(family, []) if family != section.key else [])
+    if section.key.startswith("figure4:") and section.key != "figure4:fetch-reach-spheres":
+        return DEVIATIONS["figure4:maze"]  # ACER on a maze (the paper's two, or one's own)
+    return DEVIATIONS.get(section.key, [])
 
 
 def to_markdown(report: Report, image_names: dict[Path, str]) -> str:
