@@ -452,11 +452,11 @@ def _cmd_envs(args: argparse.Namespace) -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> None:
-    from novelty_pursuit.sweep import COMMANDS, format_sweep, load_sweep, run_sweep
+    from novelty_pursuit.sweep import format_sweep, run_sweep
 
     rows = run_sweep(args.file, args.out, workers=args.workers, progress=not args.no_progress, force=args.force,
                      backend=args.backend, address=args.address)
-    print(format_sweep(rows, COMMANDS[load_sweep(args.file)[0]][3]))
+    print(format_sweep(rows))
     print(f"written: {args.out}/sweep.csv, sweep.md")
 
 

@@ -97,11 +97,12 @@ def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None,
     fields = list(rows[0])
     (out / "sweep.csv").write_text("\n".join([",".join(fields)] + [",".join(
         f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields) for r in rows]) + "\n")
-    (out / "sweep.md").write_text(format_sweep(rows, measure) + "\n")
+    (out / "sweep.md").write_text(format_sweep(rows) + "\n")
     return rows
 
 
-def format_sweep(rows: list[dict], measure: str) -> str:
+def format_sweep(rows: list[dict]) -> str:
+    measure = next(key[:-len("_mean")] for key in rows[0] if key.endswith("_mean"))
     label = "entropy" if measure == "entropy" else "pi_e's final return"
     lines = [f"| variant | seeds | {label}, mean ± std over seeds | per seed |", "|---|---|---|---|"]
     lines += [f"| {r['variant']} | {r['seeds']} | {r[f'{measure}_mean']:.3f} ± {r[f'{measure}_std']:.3f} | "
