@@ -85,6 +85,19 @@ def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
     return ""
 
 
+def _with_later_defaults(config_type, saved: dict, wanted: dict) -> dict:
+    """A saved config of this version with the settings added since it was written filled in
+    with their defaults: a setting added without a version bump keeps the old numbers at its
+    default (``benchmarks/run_hashes.py``), so such a run is still this version's run. A
+    config of another version, or one this version cannot read, is compared as written."""
+    if saved.get("version") != wanted.get("version"):
+        return saved
+    try:
+        return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
+    except (NoveltyPursuitError, TypeError, ValueError):
+        return saved
+
+
 # What reproduce writes at the top of its folder (besides MARKER).
 _OUTPUTS = {"runs", "table1.csv", "table1.md", "table1.json", "figure7.png", "figure7.csv", "figure3.png",
             "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv", ".lock"}
@@ -163,6 +176,8 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
         saved = _saved_settings(run_dir, marker)
         # to_dict names the version, so equal settings also mean this version (numbers change between versions)
         wanted = json.loads(json.dumps(config.resolved().to_dict()))
+        if saved is not None:
+            saved = (_with_later_defaults(type(config), saved[0], wanted), saved[1])
         if saved is not None and saved[0] == wanted:
             summaries[key] = saved[1]
             continue

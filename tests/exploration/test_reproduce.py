@@ -107,6 +107,28 @@ def test_a_run_written_by_another_version_is_not_reused(tmp_path, corridor, vers
     assert json.loads((run / "config.json").read_text())["version"] == __version__
 
 
+def test_a_run_of_this_version_saved_before_a_setting_was_added_is_reused_at_its_default(tmp_path, corridor):
+    # 0.4.0 gained --her-unit after its Figure 3 runs had been written; "piece" gives their numbers
+    out, run = tmp_path / "t1", tmp_path / "t1" / "runs" / "novelty-pursuit" / "seed-0"
+    kwargs = dict(seeds=1, steps=160, workers=1, env=corridor, methods=("novelty-pursuit",), progress=False)
+    reproduce_table1(out, **kwargs)
+    saved = json.loads((run / "config.json").read_text())
+    stamp = (run / "result.json").stat().st_mtime_ns
+    del saved["pursuit"]["her_unit"]
+    (run / "config.json").write_text(json.dumps(saved))
+    reproduce_table1(out, **kwargs)
+    assert (run / "result.json").stat().st_mtime_ns == stamp  # reused, not run again
+    saved["pursuit"]["her_unit"] = "step"  # a setting that is not the default is another run
+    (run / "config.json").write_text(json.dumps(saved))
+    with pytest.raises(NoveltyPursuitError, match="other settings .*her_unit step"):
+        reproduce_table1(out, **kwargs)
+    saved["pursuit"]["no_such_setting"] = 1  # unreadable by this version: compared as written
+    del saved["pursuit"]["her_unit"]
+    (run / "config.json").write_text(json.dumps(saved))
+    with pytest.raises(NoveltyPursuitError, match="other settings"):
+        reproduce_table1(out, **kwargs)
+
+
 def test_fig4_passes_acer_options_to_every_run_and_resumes(tmp_path, corridor, capsys):
     out = tmp_path / "f4"
     args = ["reproduce", "fig4", "--env", corridor, "--seeds", "1", "--steps", "320", "--workers", "1",
