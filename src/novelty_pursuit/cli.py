@@ -15,7 +15,7 @@ from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.config import (EXPLORE_METHODS, ACERConfig, DDPGConfig, ExploreConfig, NoveltyPursuitConfig,
-                                    TrainConfig)
+                                    TrainConfig, with_preset)
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.options import flag
 
@@ -53,6 +53,17 @@ def _dataclass_from_args(cls, args: argparse.Namespace, prefix: str = ""):
     names = {f.name for f in dataclasses.fields(cls)}
     values = vars(args)
     return cls(**{name: values[prefix + name] for name in names if prefix + name in values})
+
+
+def _nested_from_args(cls, args: argparse.Namespace):
+    """An explore or train config from the options, its env's preset (``config.env_preset``:
+    Mario's Table 3 column) in every ACER and novelty-pursuit setting the user left alone."""
+    config = _dataclass_from_args(cls, args)
+    config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
+    config.acer = _dataclass_from_args(ACERConfig, args)
+    given = {f"{part}.{f.name}" for part, kind in (("acer", ACERConfig), ("pursuit", NoveltyPursuitConfig))
+             for f in dataclasses.fields(kind) if flag(f.name) in _changed(args, kind)}
+    return with_preset(config, given)
 
 
 def _changed(args: argparse.Namespace, cls, prefix: str = "") -> list[str]:
@@ -232,9 +243,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
                                       + ", ".join(flag(k) for k in given))
         config = resume_config(args.out)
     else:
-        config = _dataclass_from_args(TrainConfig, args)
-        config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
-        config.acer = _dataclass_from_args(ACERConfig, args)
+        config = _nested_from_args(TrainConfig, args)
     start = time.perf_counter()
     try:
         result = train(config, out_dir=args.out, force=args.force, progress=not args.no_progress,
@@ -332,9 +341,7 @@ def _cmd_explore(args: argparse.Namespace) -> None:
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + _changed_names(args, ("bin_size", "goal_rnd_inputs"))
     if ddpg:
         raise NoveltyPursuitError(f"{', '.join(ddpg)}: goal-env options apply to --env gym:ID, not to {args.env}")
-    config = _dataclass_from_args(ExploreConfig, args)
-    config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
-    config.acer = _dataclass_from_args(ACERConfig, args)
+    config = _nested_from_args(ExploreConfig, args)
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()
     if args.json:

@@ -12,7 +12,7 @@ import dataclasses
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.envs import default_steps, resolve_maze
+from novelty_pursuit.envs import default_steps, resolve_task
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
@@ -176,14 +176,20 @@ class RunSettings(RunRecord):
         """A validated copy with the env's default step budget (Table 3) filled in."""
         self.validate()
         steps = self.steps if self.steps is not None else default_steps(self.env)
-        limit = resolve_maze(self.env, self.max_episode_steps)[1]
+        limit = resolve_task(self.env, self.max_episode_steps).episode_limit
         return dataclasses.replace(self, steps=steps, max_episode_steps=limit)
 
     def validate(self) -> None:
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
         check(self)
-        resolve_maze(self.env, self.max_episode_steps)  # unknown env or malformed layout
+        task = resolve_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
+        if task.layout is None and "oracle" in self.method:
+            raise NoveltyPursuitError(f"method {self.method!r} plans on a maze's map or counts its cells; {self.env} "
+                                      "has no map")
+        if task.network != "maze" and self.pursuit.rnd_inputs == "image+position":
+            raise NoveltyPursuitError(f"--rnd-inputs image+position reads a maze's 7x7 view; on {self.env}: "
+                                      "position-onehot or position")
         self.pursuit.validate()
         self.acer.validate()
 
@@ -220,6 +226,40 @@ class TrainConfig(RunSettings):
         return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
                              self.pursuit, self.acer)
 
+
+
+# --- per-env presets -----------------------------------------------------------------------
+
+# A.5: the bonus weight beta on SuperMarioBros, per level
+MARIO_BONUS_COEF = {"1-1": 1.0, "1-2": 0.1, "1-3": 1.0}
+
+
+def env_preset(env: str) -> dict[str, dict]:
+    """The settings an env takes in place of the mazes' defaults, as nested dicts
+    (``{"acer": {...}, "pursuit": {...}}``); empty for the mazes."""
+    from novelty_pursuit.envs import MARIO_NAMES
+
+    if env not in MARIO_NAMES:
+        return {}
+    return {
+        # Table 3's SuperMarioBros column: 8 envs, constant lr 2.5e-4, entropy 0.10 (Mario's clipped
+        # rewards are of order 1 a step, so Table 3's entropy weight is not the mazes' problem)
+        "acer": {"num_envs": 8, "learning_rate": 2.5e-4, "lr_schedule": "constant", "entropy_coef": 0.10},
+        # Table 3: queue of 20; A.5: pi_g's env-reward weight 2, the bonus's beta per level
+        "pursuit": {"queue_size": 20, "env_reward_weight": 2.0, "bonus_coef": MARIO_BONUS_COEF[env[len("mario-"):]]},
+    }
+
+
+def with_preset(config, keep: typing.Iterable[str] = ()):
+    """``config`` with its env's preset (``env_preset``) in every setting not named in ``keep``
+    (dotted names such as ``"acer.num_envs"``: what the user set themselves)."""
+    keep = set(keep)
+    changes = {}
+    for part, values in env_preset(config.env).items():
+        nested = getattr(config, part)
+        wanted = {k: v for k, v in values.items() if f"{part}.{k}" not in keep}
+        changes[part] = dataclasses.replace(nested, **wanted)
+    return dataclasses.replace(config, **changes) if changes else config
 
 @dataclass
 class DDPGConfig:

@@ -28,7 +28,7 @@ from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
-from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
+from novelty_pursuit.envs import DiscreteTask, make_env, resolve_task
 from novelty_pursuit.goal_distance import make_distance
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import goal_rewards, her_cuts, her_relabel
@@ -147,14 +147,13 @@ class GoalConditionedLearner(ReplayACER):
     """pi_g(s, g): ACER with the goal as an extra input (Section 4.2), learning from its
     rollouts and from replay with the goal reward plus the weighted environment reward."""
 
-    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance):
+    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance, episode_limit: int):
         self.p, self.distance = config.pursuit, distance
         model = build_model(envs, config.acer.observe_direction, goal_conditioned=True, goal_input=self.p.goal_input)
         acer = dataclasses.replace(config.acer, entropy_coef=self.p.goal_entropy_coef)
         super().__init__(model, acer, replay_rng, to_batch=self.stored_goal_batch)
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
-        limit = resolve_maze(config.env, config.max_episode_steps)[1]
-        self.future_rollouts = math.ceil(limit / config.acer.rollout_length)
+        self.future_rollouts = math.ceil(episode_limit / config.acer.rollout_length)
 
     def goal_policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
         return self.policy({**obs, "goal": goals})
@@ -348,29 +347,30 @@ class NoveltyPursuitExplorer(Explorer):
             self.learner.observe(rollout, progress)
 
 
-def make_explorer(config: ExploreConfig, envs, layout, act_rng: np.random.Generator,
+def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.random.Generator,
                   replay_rng: np.random.Generator) -> Explorer:
-    """The parts of ``config.method``, composed (see the module docstring)."""
+    """The parts of ``config.method`` on ``task``'s envs ``envs``, composed (see the module
+    docstring)."""
     cfg, p, method = config.acer, config.pursuit, config.method
     n_actions = int(envs.single_action_space.n)
 
     def rnd() -> RND:
-        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs, grid=(layout.width, layout.height))
+        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs, grid=task.grid)
 
     if method in ("vanilla", "bonus"):
         learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng)
         bonus = BonusReward(rnd(), p.bonus_coef, cfg.num_envs, cfg.gamma) if method == "bonus" else None
         return ACERExplorer(learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
-    estimator = VisitCounts(layout.width, layout.height) if counts_oracle else rnd()
+    estimator = VisitCounts(*task.grid) if counts_oracle else rnd()
     tracker = NoveltyTracker(estimator, NoveltyQueue(p.queue_size, p.temperature))
     if method == "random":
         return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
     distance = make_distance(p.goal_distance)
     if method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles"):
-        learner, reach = None, ShortestPathReacher(layout, n_actions)
+        learner, reach = None, ShortestPathReacher(task.require_layout("the planning oracle"), n_actions)
     else:
-        learner = GoalConditionedLearner(envs, config, replay_rng, distance)
+        learner = GoalConditionedLearner(envs, config, replay_rng, distance, task.episode_limit)
         reach = learner.goal_policy
     pursuit = GoalPursuit(cfg.num_envs, n_actions, tracker.queue, reach, p.goal_epsilon, distance, act_rng)
     return NoveltyPursuitExplorer(tracker, pursuit, learner)
@@ -403,11 +403,11 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     replay_rng = np.random.default_rng([config.seed, 2])
     start = time.perf_counter()
 
-    layout, _ = resolve_maze(config.env, config.max_episode_steps)
-    envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
+    task = resolve_task(config.env, config.max_episode_steps)
+    envs = task.make_vector_env(config.acer.num_envs)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
-    explorer = make_explorer(config, envs, layout, act_rng, replay_rng)
-    visits = np.zeros(layout.walls.shape, np.int64)
+    explorer = make_explorer(config, envs, task, act_rng, replay_rng)
+    visits = np.zeros(task.grid[::-1], np.int64)
 
     recent = deque(maxlen=20)
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
@@ -426,15 +426,14 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
         bar.close()
         envs.close()
 
-    reachable = np.zeros(layout.walls.shape, bool)
-    for x, y in layout.reachable_cells():
-        reachable[y, x] = True
+    reachable = task.reachable()
     queue = explorer.queue
     tracker = getattr(explorer, "tracker", None)
     result = ExplorationResult(config, visits, reachable, queue.goals if queue is not None else None,
                                explorer.attempts, explorer.successes, time.perf_counter() - start,
                                queue.errors if queue is not None else None,
-                               cell_novelty(tracker.estimator, config.env, reachable) if tracker else None)
+                               cell_novelty(tracker.estimator, config.env, reachable)
+                               if tracker and task.layout is not None else None)
     if out is not None:
         write_exploration(result, out)
     return result

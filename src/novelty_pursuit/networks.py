@@ -89,13 +89,67 @@ class MazeNet(nn.Module):
         return self.torso(torch.cat(features, dim=-1))
 
 
+class PixelNet(nn.Module):
+    """baselines' Nature CNN for ACER on frames (A.4, Table 3's SuperMarioBros column): three
+    convolutions (32 8x8 stride 4, 64 4x4 stride 2, 64 3x3 stride 1) over the uint8
+    ``[B, 84, 84, k]`` stack scaled to [0, 1], then 512 units, joined (as MazeNet) with the
+    achieved goal ``obs["position"]`` and for pi_g the goal, each axis divided by its largest
+    value. Outputs ``(logits, q)``."""
+
+    def __init__(self, n_actions: int, coordinate_high, goal_conditioned: bool = False, frames: int = 4,
+                 size: int = 84, hidden: int = 512, goal_input: str = "absolute"):
+        super().__init__()
+        if goal_input not in GOAL_INPUTS:
+            raise ValueError(f"unknown goal input {goal_input!r}; known: {', '.join(GOAL_INPUTS)}")
+        self.goal_conditioned, self.goal_input = goal_conditioned, goal_input
+        self.register_buffer("coordinate_scale", torch.as_tensor(np.maximum(coordinate_high, 1), dtype=torch.float32),
+                             persistent=False)
+        self.cnn = nn.Sequential(
+            nn.Conv2d(frames, 32, 8, stride=4), nn.ReLU(),
+            nn.Conv2d(32, 64, 4, stride=2), nn.ReLU(),
+            nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            width = self.cnn(torch.zeros(1, frames, size, size)).shape[1]  # 3,136 at 84 x 84
+        dims = len(coordinate_high)
+        goal_width = ((2 if goal_input == "both" else 1) * dims) if goal_conditioned else 0
+        self.torso = nn.Sequential(nn.Linear(width + dims + goal_width, hidden), nn.ReLU())
+        self.policy_head = nn.Linear(hidden, n_actions)
+        self.q_head = nn.Linear(hidden, n_actions)
+
+    def forward(self, obs: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
+        hidden = self._hidden(obs)
+        return self.policy_head(hidden), self.q_head(hidden)
+
+    def policy_logits(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        return self.policy_head(self._hidden(obs))
+
+    def _hidden(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        frames = obs["image"].float().permute(0, 3, 1, 2) / 255.0
+        position = obs["position"].float() / self.coordinate_scale
+        features = [self.cnn(frames), position]
+        if self.goal_conditioned:
+            goal = obs["goal"].float() / self.coordinate_scale
+            if self.goal_input in ("absolute", "both"):
+                features.append(goal)
+            if self.goal_input in ("relative", "both"):
+                features.append(goal - position)
+        return self.torso(torch.cat(features, dim=-1))
+
+
 def build_model(envs_or_env, observe_direction: bool = True, goal_conditioned: bool = False,
-                goal_input: str = "absolute") -> MazeNet:
-    """A MazeNet sized for a (vector) maze env's spaces."""
+                goal_input: str = "absolute") -> nn.Module:
+    """The network that fits a (vector) env's spaces: MazeNet for minigrid's 7x7x3 view,
+    PixelNet (Nature CNN) for stacked frames."""
     obs_space = getattr(envs_or_env, "single_observation_space", envs_or_env.observation_space)
     act_space = getattr(envs_or_env, "single_action_space", envs_or_env.action_space)
-    return MazeNet(int(act_space.n), float(obs_space["position"].high.max()), goal_conditioned, observe_direction,
-                   goal_input=goal_input)
+    image_shape = obs_space["image"].shape
+    if image_shape == (7, 7, 3):
+        return MazeNet(int(act_space.n), float(obs_space["position"].high.max()), goal_conditioned,
+                       observe_direction, goal_input=goal_input)
+    return PixelNet(int(act_space.n), obs_space["position"].high, goal_conditioned, frames=image_shape[-1],
+                    size=image_shape[0], goal_input=goal_input)
 
 
 def obs_to_torch(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:

@@ -31,7 +31,7 @@ from tqdm.auto import tqdm
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import Episode, RolloutCollector
 from novelty_pursuit.checkpoint import save_checkpoint
-from novelty_pursuit.envs import make_env, make_vector_env, resolve_maze
+from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TRAIN_METHODS as METHODS  # noqa: F401  re-exported
 from novelty_pursuit.config import TrainConfig
@@ -92,7 +92,7 @@ class Evaluator:
     stream is seeded by (seed, step), so an evaluation does not depend on earlier ones."""
 
     def __init__(self, config: TrainConfig):
-        self.env = make_env(config.env, config.max_episode_steps)
+        self.env = resolve_task(config.env, config.max_episode_steps).make_env()
         self.greedy, self.seed = config.eval_greedy, config.seed
 
     def __call__(self, model: torch.nn.Module, step: int, episodes: int) -> Evaluation:
@@ -115,14 +115,14 @@ class _State:
         torch.manual_seed(config.seed)
         act_rng = np.random.default_rng([config.seed, 1])
         replay_rng = np.random.default_rng([config.seed, 2])
-        layout, _ = resolve_maze(config.env, config.max_episode_steps)
+        task = resolve_task(config.env, config.max_episode_steps)
         self.pursuit = config.method == "novelty-pursuit"
-        envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
+        envs = task.make_vector_env(cfg.num_envs)
         self.collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
-        self.explorer = make_explorer(config.explore_config(), envs, layout, act_rng, replay_rng)
+        self.explorer = make_explorer(config.explore_config(), envs, task, act_rng, replay_rng)
         self.exploit_collector = self.exploit_rng = self.pi_e = None
         if self.pursuit:  # pi_e: its own envs (seeded apart from pi_g's), network, replay and streams
-            exploit_envs = make_vector_env(config.env, cfg.num_envs, config.max_episode_steps)
+            exploit_envs = task.make_vector_env(cfg.num_envs)
             self.exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
             self.exploit_rng = np.random.default_rng([config.seed, 4])
             self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction), cfg,

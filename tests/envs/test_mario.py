@@ -76,14 +76,83 @@ def test_reward_reading_of_a3():
         mario_reward(1.0, False, "log")
 
 
-def test_an_unknown_level_and_a_mario_level_for_training_are_one_line_errors(capsys, tmp_path):
+def test_an_unknown_level_and_maze_only_options_are_one_line_errors(capsys, tmp_path):
     from novelty_pursuit.cli import main
 
     assert main(["explore", "--env", "mario-1-4", "--steps", "10"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "unknown environment 'mario-1-4'" in err and "mario-1-3" in err
-    assert main(["train", "--env", "mario-1-1", "--steps", "10", "--out", str(tmp_path / "t")]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "not built yet" in err and not (tmp_path / "t").exists()
+    for args, words in ((["--method", "novelty-pursuit-planning-oracle"], "has no map"),
+                        (["--rnd-inputs", "image+position"], "7x7 view")):
+        assert main(["explore", "--env", "mario-1-1", "--steps", "10", "--out", str(tmp_path / "e"), *args]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err and not (tmp_path / "e").exists()
     with pytest.raises(ValueError, match="unknown level"):
         MarioEnv("1-4")
+
+
+def test_the_agents_observation_holds_marios_tile_as_achieved_goal():
+    from gymnasium.utils.env_checker import check_env
+
+    from novelty_pursuit.envs.mario import GRID, TILE, MarioAgentEnv, mario_cell
+
+    env = MarioAgentEnv("1-1", max_steps=60)
+    check_env(env, skip_render_check=True)
+    obs, info = env.reset(seed=0)
+    cells = [obs["position"]]
+    for _ in range(40):
+        obs, _, terminated, truncated, info = env.step(RIGHT)
+        assert obs["image"].shape == (84, 84, 4)
+        np.testing.assert_array_equal(obs["position"], [info["x_pos"] // TILE, info["y_pos"] // TILE])
+        cells.append(obs["position"])
+        if terminated or truncated:
+            break
+    assert cells[-1][0] > cells[0][0]  # running right moves the achieved goal right
+    np.testing.assert_array_equal(mario_cell(5000, 300), [GRID[0] - 1, GRID[1] - 1])  # clipped into the grid
+    env.close()
+
+
+def test_training_on_mario_takes_table_3s_column_unless_told_otherwise(tmp_path):
+    import json
+
+    from novelty_pursuit.cli import main
+
+    out = tmp_path / "t"
+    assert main(["train", "--env", "mario-1-2", "--method", "bonus", "--steps", "80", "--num-envs", "2",
+                 "--max-episode-steps", "30", "--eval-episodes", "1", "--final-eval-episodes", "1",
+                 "--out", str(out), "--no-progress"]) == 0
+    config = json.loads((out / "config.json").read_text())
+    assert config["acer"]["num_envs"] == 2  # given: kept
+    assert (config["acer"]["learning_rate"], config["acer"]["lr_schedule"], config["acer"]["entropy_coef"]) == \
+        (2.5e-4, "constant", 0.10)  # Table 3's SuperMarioBros column
+    assert (config["pursuit"]["queue_size"], config["pursuit"]["env_reward_weight"]) == (20, 2.0)
+    assert config["pursuit"]["bonus_coef"] == 0.1  # A.5: beta 0.1 on 1-2 (1.0 on 1-1 and 1-3)
+    maze = tmp_path / "m"
+    assert main(["train", "--env", "empty-room", "--steps", "80", "--out", str(maze), "--no-progress",
+                 "--eval-episodes", "1", "--final-eval-episodes", "1"]) == 0
+    assert json.loads((maze / "config.json").read_text())["acer"]["num_envs"] == 4  # no preset on a maze
+
+
+def test_novelty_pursuit_on_mario_same_seed_same_numbers(tmp_path):
+    from novelty_pursuit.config import TrainConfig, with_preset
+    from novelty_pursuit.train import train
+
+    def run(name):
+        config = with_preset(TrainConfig(env="mario-1-1", method="novelty-pursuit", steps=160, max_episode_steps=25,
+                                         eval_episodes=1, final_eval_episodes=1))
+        config.acer.num_envs, config.acer.replay_start = 2, 40  # replay updates begin within the run
+        result = train(config, out_dir=tmp_path / name, progress=False)
+        return result, (tmp_path / name / "metrics.csv").read_text()
+
+    (first, metrics), (second, again) = run("a"), run("b")
+    assert metrics == again and first.steps_by_policy == {"pi_g": 80, "pi_e": 80}
+    for name in ("reported", "pi_g"):
+        for a, b in zip(first.agents[name].acer.model.state_dict().values(),
+                        second.agents[name].acer.model.state_dict().values()):
+            assert torch_equal(a, b)
+
+
+def torch_equal(a, b) -> bool:
+    import torch
+
+    return bool(torch.equal(a, b))

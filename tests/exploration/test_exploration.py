@@ -85,13 +85,13 @@ def test_bad_exploration_config():
 def test_pi_g_replay_keeps_every_rollout_in_time_order():
     """HER's future goals read the next ring slots as the next rollouts: pi_g stores every
     rollout, those in which no env pursued a goal included."""
-    from novelty_pursuit.envs import resolve_maze
+    from novelty_pursuit.envs import resolve_task
     from novelty_pursuit.exploration import make_explorer
 
     config = small("empty-room", "novelty-pursuit", goal_reward="her").resolved()
     envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
-    explorer = make_explorer(config, envs, resolve_maze(config.env)[0], np.random.default_rng(0),
+    explorer = make_explorer(config, envs, resolve_task(config.env), np.random.default_rng(0),
                              np.random.default_rng(1))
     idle = 0
     for _ in range(30):
@@ -105,13 +105,13 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
 
 
 def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_the_next_state():
-    from novelty_pursuit.envs import resolve_maze
+    from novelty_pursuit.envs import resolve_task
     from novelty_pursuit.exploration import make_explorer
 
     config = small("empty-room", "novelty-pursuit", goal_reward="her", her_unit="step").resolved()
     envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
-    explorer = make_explorer(config, envs, resolve_maze(config.env)[0], np.random.default_rng(0),
+    explorer = make_explorer(config, envs, resolve_task(config.env), np.random.default_rng(0),
                              np.random.default_rng(1))
     rollout, _ = collector.collect(explorer.act, explorer.after_step)
     explorer.observe(rollout, 0.0)

@@ -12,11 +12,12 @@ import math
 from dataclasses import dataclass
 
 import gymnasium as gym
-from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from gymnasium.vector import SyncVectorEnv
 
 from novelty_pursuit.envs.layout import (LAYOUT_DIR, Layout, LayoutError, default_episode_limit, default_step_budget,
                                          load_layout, parse_layout)
 from novelty_pursuit.envs.maze import MazeAction, MazeEnv
+from novelty_pursuit.envs.task import DiscreteTask
 from novelty_pursuit.errors import NoveltyPursuitError
 
 
@@ -60,6 +61,8 @@ if FETCH_SPHERES_ID not in gym.registry:
 GOAL_ENV_NAMES = {"fetch-reach-spheres": FETCH_SPHERES_ID}
 # Section 5's SuperMarioBros levels (envs/mario.py; needs the mario extra only when made)
 MARIO_LEVELS = ("1-1", "1-2", "1-3")
+MARIO_MAX_STEPS = 800  # A.3
+MARIO_STEPS = 18_000_000  # Table 3's training steps
 MARIO_NAMES = {f"mario-{level}": f"NoveltyPursuit/SuperMarioBros-{level}-v0" for level in MARIO_LEVELS}
 for _name, _gym_id in MARIO_NAMES.items():
     if _gym_id not in gym.registry:
@@ -77,8 +80,7 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
         limit = default_episode_limit(layout)
     else:
         if env in MARIO_NAMES:
-            raise NoveltyPursuitError(f"{env}: SuperMarioBros is an environment so far (gymnasium id "
-                                      f"{MARIO_NAMES[env]}); training and exploring on it are not built yet")
+            raise NoveltyPursuitError(f"{env} is a SuperMarioBros level, not a maze: it has no layout")
         known = ", ".join([*PAPER_MAZES, "maze:PATH", *GOAL_ENV_NAMES, "gym:ID", *MARIO_NAMES])
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known}")
     if max_steps is not None:
@@ -93,30 +95,36 @@ def default_steps(env: str) -> int:
     ``layout.default_step_budget`` (about 1,000 episodes, as the paper's budgets are)."""
     if env in PAPER_MAZES:
         return PAPER_MAZES[env].steps
+    if env in MARIO_NAMES:
+        return MARIO_STEPS
     layout, limit = resolve_maze(env)
     return default_step_budget(limit)
 
 
-def make_env(env: str, max_steps: int | None = None, render_mode: str | None = None) -> MazeEnv:
-    """One environment by CLI name (``empty-room``, ``four-rooms`` or ``maze:PATH``)."""
+def resolve_task(env: str, max_steps: int | None = None) -> DiscreteTask:
+    """The adapter (``task.py``) of a discrete-action env by CLI name; unknown names are an error."""
+    if env in MARIO_NAMES:
+        from novelty_pursuit.envs import mario
+
+        if max_steps is not None and max_steps <= 0:
+            raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
+        limit = MARIO_MAX_STEPS if max_steps is None else max_steps
+        return DiscreteTask(env, limit, mario.GRID, functools.partial(mario.MarioAgentEnv, env[len("mario-"):],
+                                                                       max_steps=limit), network="nature-cnn")
     layout, limit = resolve_maze(env, max_steps)
-    return MazeEnv(layout, max_steps=limit, render_mode=render_mode)
+    return DiscreteTask(env, limit, (layout.width, layout.height),
+                        functools.partial(MazeEnv, layout, max_steps=limit), layout=layout)
+
+
+def make_env(env: str, max_steps: int | None = None, render_mode: str | None = None) -> gym.Env:
+    """One environment by CLI name (``empty-room``, ``four-rooms`` or ``maze:PATH``)."""
+    return resolve_task(env, max_steps).make_env(render_mode)
 
 
 def make_vector_env(env: str, num_envs: int, max_steps: int | None = None) -> SyncVectorEnv:
-    """``num_envs`` copies stepped together (the paper uses 4, Table 3).
-
-    SAME_STEP autoreset: a finished env is reset inside ``step``; its last observation is in
-    ``info["final_obs"]``, which ACER needs to bootstrap through a time-limit truncation.
-    The returned observation arrays are reused by the next ``step`` (``copy=False``): the
-    rollout collector copies each one into its rollout; copy what you keep.
-    """
-    layout, limit = resolve_maze(env, max_steps)
-    return SyncVectorEnv(
-        [functools.partial(MazeEnv, layout, max_steps=limit)] * num_envs,  # picklable, for --resume
-        autoreset_mode=AutoresetMode.SAME_STEP,
-        copy=False,  # the collector copies each observation into its rollout before the next step
-    )
+    """``num_envs`` copies stepped together (the paper uses 4, Table 3); see
+    ``DiscreteTask.make_vector_env``: copy what you keep of its observations."""
+    return resolve_task(env, max_steps).make_vector_env(num_envs)
 
 
 def describe_envs() -> list[dict]:
@@ -140,6 +148,6 @@ def describe_envs() -> list[dict]:
 
 
 __all__ = [
-    "PAPER_MAZES", "Layout", "LayoutError", "MazeAction", "MazeEnv", "default_steps", "describe_envs",
-    "load_layout", "make_env", "make_vector_env", "parse_layout", "resolve_maze",
+    "PAPER_MAZES", "DiscreteTask", "Layout", "LayoutError", "MazeAction", "MazeEnv", "default_steps", "describe_envs",
+    "load_layout", "make_env", "make_vector_env", "parse_layout", "resolve_maze", "resolve_task",
 ]

@@ -179,3 +179,40 @@ class MarioEnv(gym.Env):
     def close(self) -> None:
         self.nes.close()
 
+
+
+# Mario's achieved goal as the ACER methods read it (``task.py``): his (x, y) in 16-pixel tiles,
+# the NES's own metatile size, so a goal is "this block of the level" (A.3 names only the
+# x, y coordinates; the prototype counted success inside a box around the goal). The grid
+# covers 4,096 pixels of x (every level of world 1 is narrower) and the 256 of y.
+TILE = 16
+GRID = (4096 // TILE, 256 // TILE)
+
+
+def mario_cell(x_pos, y_pos) -> np.ndarray:
+    """The tile ``(x, y)`` of a pixel position, clipped into ``GRID`` (y_pos runs past 255
+    while Mario falls into a pit)."""
+    return np.array([min(max(int(x_pos) // TILE, 0), GRID[0] - 1), min(max(int(y_pos) // TILE, 0), GRID[1] - 1)],
+                    np.int64)
+
+
+class MarioAgentEnv(gym.Wrapper):
+    """``MarioEnv`` with dict observations for the ACER methods: ``image`` (the 84 x 84 x 4
+    stack) and ``position`` (the achieved goal, ``mario_cell`` of ``info``'s x_pos, y_pos)."""
+
+    def __init__(self, level: str = "1-1", max_steps: int = 800, render_mode: str | None = None, **kwargs):
+        super().__init__(MarioEnv(level, max_steps=max_steps, render_mode=render_mode, **kwargs))
+        self.observation_space = gym.spaces.Dict({
+            "image": self.env.observation_space,
+            "position": gym.spaces.Box(0, np.array([GRID[0] - 1, GRID[1] - 1]), (2,), np.int64)})
+
+    def _observe(self, frames: np.ndarray, info: dict) -> dict[str, np.ndarray]:
+        return {"image": frames, "position": mario_cell(info["x_pos"], info["y_pos"])}
+
+    def reset(self, **kwargs):
+        frames, info = self.env.reset(**kwargs)
+        return self._observe(frames, info), info
+
+    def step(self, action):
+        frames, reward, terminated, truncated, info = self.env.step(action)
+        return self._observe(frames, info), reward, terminated, truncated, info

@@ -1,0 +1,64 @@
+"""What novelty-pursuit's discrete-action methods (ACER's: the mazes, SuperMarioBros) need from
+an environment, stated once: the env adapter of the core.
+
+An env's agent observations are dicts holding ``position``, the **achieved goal** of the state
+as an integer cell ``(x, y)`` of a ``grid`` (a maze's cell; Mario's 16-pixel tile). That cell
+is what the queue de-duplicates on, what RND's one-hot input and the counts oracle index,
+what pi_g is asked to reach (success: d(ag, g) < epsilon, in cells) and what the visit
+entropy is taken over. ``layout`` is a maze's map, which only the oracles and the reachable
+cells need; an env without one (Mario) counts every cell of its grid as reachable.
+
+The continuous goal envs (FetchReach, ``gym:ID``) have their own adapter with the same role
+(``goal_env.GoalEnvAdapter``: goal space, distance and threshold, voxel key).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+from novelty_pursuit.envs.layout import Layout
+
+
+@dataclass(frozen=True)
+class DiscreteTask:
+    name: str  # the CLI's name of the env
+    episode_limit: int  # agent steps before truncation
+    grid: tuple[int, int]  # (width, height): achieved goals are cells 0 <= x < width, 0 <= y < height
+    factory: Callable[..., gym.Env]  # one env; picklable (a functools.partial), for --resume
+    layout: Layout | None = None  # a maze's map: the oracles plan on it
+    network: str = "maze"  # the policy torso that fits its observations: "maze" (7x7 view) or "nature-cnn"
+
+    def make_env(self, render_mode: str | None = None) -> gym.Env:
+        return self.factory(render_mode=render_mode)
+
+    def make_vector_env(self, num_envs: int) -> SyncVectorEnv:
+        """``num_envs`` copies stepped together (4 on the mazes, Table 3).
+
+        SAME_STEP autoreset: a finished env is reset inside ``step``; its last observation is
+        in ``info["final_obs"]``, which ACER needs to bootstrap through a time-limit
+        truncation. The returned observation arrays are reused by the next ``step``
+        (``copy=False``): the rollout collector copies each one into its rollout."""
+        return SyncVectorEnv([self.factory] * num_envs, autoreset_mode=AutoresetMode.SAME_STEP, copy=False)
+
+    def reachable(self) -> np.ndarray:
+        """bool ``[height, width]``: the cells an agent can stand on (a maze's floor; every
+        cell of an env without a map)."""
+        width, height = self.grid
+        if self.layout is None:
+            return np.ones((height, width), bool)
+        reachable = np.zeros((height, width), bool)
+        for x, y in self.layout.reachable_cells():
+            reachable[y, x] = True
+        return reachable
+
+    def require_layout(self, what: str) -> Layout:
+        from novelty_pursuit.errors import NoveltyPursuitError
+
+        if self.layout is None:
+            raise NoveltyPursuitError(f"{what} needs a maze's map; {self.name} has none")
+        return self.layout
