@@ -187,7 +187,23 @@ def _build_parser() -> argparse.ArgumentParser:
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
     fig4.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
                       help="comma-separated methods to train (default: all three)")
-    for target in (table1, fig7, fig3, fig4):
+    table2 = targets.add_parser(
+        "table2", help="Table 2 and Figure 5: vanilla vs bonus vs novelty-pursuit on SuperMarioBros",
+        description="Train vanilla, bonus and novelty-pursuit (pi_e reported) on SuperMarioBros levels with "
+                    "Table 3's Mario settings and one budget, print Table 2 beside the paper's and write "
+                    "table2.csv, table2.md and figure5-LEVEL.png. Finished runs in --out are reused.")
+    table2.add_argument("--levels", nargs="+", default=["1-1", "1-2", "1-3"], help="levels (default: 1-1 1-2 1-3)")
+    table2.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3, as the paper)")
+    table2.add_argument("--steps", type=int, default=None,
+                        help="steps per run (default: 60000 on this 2-core machine; the paper's is 18M)")
+    table2.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
+                        help="comma-separated methods to train (default: all three)")
+    table2.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    table2.add_argument("--out", default="runs/table2", help="output folder (default: runs/table2)")
+    table2.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    table2.add_argument("--force", action="store_true", help=FORCE_HELP)
+    for target in (table1, fig7, fig3, fig4, table2):
+        target.set_defaults(parser=target)
         target.add_argument("--backend", choices=("local", "ray"), default="local",
                             help="run the grid in local worker processes (default) or as Ray tasks (the ray extra)")
         target.add_argument("--address", default=None,
@@ -385,6 +401,19 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
 def _cmd_reproduce(args: argparse.Namespace) -> None:
     from novelty_pursuit import reproduce as rp
 
+    if args.target == "table2":
+        from novelty_pursuit.config import TRAIN_METHODS
+
+        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+        if not methods or any(m not in TRAIN_METHODS for m in methods):
+            raise NoveltyPursuitError(f"--methods takes some of {', '.join(TRAIN_METHODS)}, got {args.methods!r}")
+        rows = rp.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
+                                   steps=args.steps or rp.TABLE2_STEPS, workers=args.workers, methods=methods,
+                                   progress=not args.no_progress, force=args.force, backend=args.backend,
+                                   address=args.address)
+        print(rp.format_table2(rows))
+        print(f"written: {args.out}/table2.csv, table2.md, " + ", ".join(f"figure5-{lv}.png" for lv in args.levels))
+        return
     common = {"seeds": args.seeds, "steps": args.steps, "workers": args.workers, "env": args.env,
               "progress": not args.no_progress, "force": args.force, "backend": args.backend, "address": args.address}
     if args.target == "fig7":
@@ -392,7 +421,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         print(rp.format_figure7(numbers))
         print(f"written: {args.out}/figure7.png, figure7.csv")
         return
-    common["acer"] = _dataclass_from_args(ACERConfig, args)
+    # ACER's options replace the env's preset only where given (on a maze: the same defaults)
+    common["acer"] = _dataclass_from_args(ACERConfig, args) if _changed(args, ACERConfig) else None
     if args.target == "table1":
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
         unknown = [m for m in methods if m not in EXPLORE_METHODS]

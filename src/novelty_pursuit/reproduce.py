@@ -54,7 +54,9 @@ def _run_train(config_dict: dict, run_dir: str) -> dict:
     summary = {"method": result.config.method, "seed": result.config.seed, "steps": result.steps,
                "final_return": final.mean, "final_return_ci": list(final.interval),
                "final_episodes": len(final.returns), "final_exit_rate": final.exit_rate,
-               "reached_exit": any(e.exit_rate > 0 for e in result.evaluations)}
+               "reached_exit": any(e.exit_rate > 0 for e in result.evaluations),
+               "farthest_cell_x": result.farthest_cell(),
+               "visited_cells": int((result.visits > 0).sum()) if result.visits is not None else None}
     write_json(Path(run_dir) / "summary.json", summary)
     return summary
 
@@ -335,11 +337,17 @@ def format_figure7(numbers: dict) -> str:
 
 
 def _train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, acer: ACERConfig | None) -> dict:
+    """Each labelled config on ``env`` for each seed, with the env's preset (Mario's Table 3
+    column) where the config leaves it; ``acer`` replaces ACER's settings whole."""
+    from novelty_pursuit.config import with_preset
+
     check_number("seeds", seeds, 1, 1000, integer=True)
     configs = {}
     for label, config in labels_and_configs:
         for seed in range(seeds):
-            run = dataclasses.replace(config, env=env, seed=seed, steps=steps, acer=acer or config.acer)
+            run = with_preset(dataclasses.replace(config, env=env, seed=seed, steps=steps))
+            if acer is not None:
+                run = dataclasses.replace(run, acer=acer)
             run.validate()
             configs[(label, seed)] = run
     return configs
@@ -388,6 +396,74 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)] + list(peers), "method")
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env}")
     return write_final_returns(summaries, out / "figure4_final.csv")
+
+
+# Table 2 of the paper: final return, mean ± std over 3 seeds, after 18M steps
+PAPER_TABLE2 = {
+    "1-1": {"novelty-pursuit": (36.02, 8.19), "bonus": (17.74, 7.84), "vanilla": (8.43, 0.14)},
+    "1-2": {"novelty-pursuit": (33.30, 6.13), "bonus": (33.19, 1.53), "vanilla": (29.64, 2.02)},
+    "1-3": {"novelty-pursuit": (8.14, 0.55), "bonus": (0.20, 0.14), "vanilla": (-0.07, 0.01)},
+}
+TABLE2_STEPS = 60_000  # this machine's default budget (2 CPU cores); the paper's is 18M (Table 3)
+
+
+def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2", "1-3"), seeds: int = 3,
+                     steps: int | None = TABLE2_STEPS, workers: int | None = None,
+                     methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"), progress: bool = True,
+                     force: bool = False, backend: str = "local", address: str | None = None) -> list[dict]:
+    """Table 2 and Figure 5: vanilla, bonus and novelty-pursuit (pi_e) on SuperMarioBros levels,
+    Table 3's Mario settings, the same budget each; ``table2.csv``/``.md`` beside the paper's
+    numbers, ``figure5.png`` (pi_e's evaluation return against steps, one panel per level)."""
+    from novelty_pursuit.envs import MARIO_LEVELS
+    from novelty_pursuit.envs.mario import TILE
+    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+
+    unknown = [level for level in levels if level not in MARIO_LEVELS]
+    if unknown:
+        raise NoveltyPursuitError(f"unknown level {unknown[0]!r}; known: {', '.join(MARIO_LEVELS)}")
+    out = Path(out_dir)
+    configs = {}
+    for level in levels:
+        for (method, seed), config in _train_configs(f"mario-{level}", [(m, TrainConfig(method=m)) for m in methods],
+                                                     seeds, steps, None).items():
+            configs[(f"{level}/{method}", seed)] = config
+    summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "table2",
+                        slow_first=lambda key: not key[0].endswith("novelty-pursuit"), force=force, backend=backend,
+                        address=address)
+    rows = []
+    for level in levels:
+        level_runs = {k: v for k, v in summaries.items() if k[0].startswith(f"{level}/")}
+        for row in final_return_rows({(k[0].split("/", 1)[1], k[1]): v for k, v in level_runs.items()}):
+            runs = [v for k, v in level_runs.items() if k[0] == f"{level}/{row['label']}"]
+            paper = PAPER_TABLE2[level].get(row["label"], (math.nan, math.nan))
+            rows.append({"level": level, "method": row["label"], "seeds": row["seeds"],
+                         "steps": runs[0]["steps"], "final_return_mean": row["final_return_mean"],
+                         "final_return_std": row["final_return_std"],
+                         "farthest_x_pos": max(TILE * r["farthest_cell_x"] for r in runs),
+                         "farthest_x_pos_mean": float(np.mean([TILE * r["farthest_cell_x"] for r in runs])),
+                         "paper_mean": paper[0], "paper_std": paper[1]})
+        curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(level_runs)], "method")
+        plot_grouped_curves(curves, out / f"figure5-{level}.png",
+                            f"Figure 5: SuperMarioBros-{level}, {rows[-1]['steps']:,} steps (paper: 18M)")
+    _write_table2(rows, out)
+    return rows
+
+
+def _write_table2(rows: list[dict], out: Path) -> None:
+    fields = list(rows[0])
+    (out / "table2.csv").write_text("\n".join([",".join(fields)] + [
+        ",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields) for r in rows]) + "\n")
+    (out / "table2.md").write_text(format_table2(rows) + "\n")
+
+
+def format_table2(rows: list[dict]) -> str:
+    lines = ["| level | method | seeds | steps | final return (pi_e), mean ± std | farthest x_pos (mean over seeds) "
+             "| paper (18M steps) |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['level']} | {r['method']} | {r['seeds']} | {r['steps']:,} | {r['final_return_mean']:+.2f} ± "
+              f"{r['final_return_std']:.2f} | {r['farthest_x_pos']} ({r['farthest_x_pos_mean']:.0f}) | "
+              f"{r['paper_mean']:.2f} ± {r['paper_std']:.2f} |" for r in rows]
+    lines.append("x_pos: the left edge of the farthest 16-pixel tile any env step of the run reached")
+    return "\n".join(lines)
 
 
 def _run_goal_train(config_dict: dict, run_dir: str) -> dict:
@@ -446,6 +522,16 @@ def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
 
 
 def write_final_returns(summaries: dict, path: Path) -> list[dict]:
+    """``final_return_rows`` written to ``path`` as CSV."""
+    rows = final_return_rows(summaries)
+    fields = list(rows[0])
+    lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
+                                  for r in rows]
+    path.write_text("\n".join(lines) + "\n")
+    return rows
+
+
+def final_return_rows(summaries: dict) -> list[dict]:
     """Per label: final evaluation return mean ± std over seeds, and the fraction of seeds
     whose reported policy reached the exit in an evaluation (ever, and at the end)."""
     rows = []
@@ -462,10 +548,6 @@ def write_final_returns(summaries: dict, path: Path) -> list[dict]:
         if all("final_spheres" in s for s in runs):  # the four-sphere task: spheres caught per final episode
             spheres = np.array([s["final_spheres"] for s in runs])
             rows[-1].update(final_spheres_mean=float(spheres.mean()), final_spheres_std=float(spheres.std()))
-    fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
-                                  for r in rows]
-    path.write_text("\n".join(lines) + "\n")
     return rows
 
 

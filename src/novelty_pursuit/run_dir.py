@@ -18,7 +18,7 @@ from novelty_pursuit.errors import NoveltyPursuitError
 
 # Everything a training run writes, as glob patterns; ``force`` removes exactly these (a
 # user's own file in the folder, even in checkpoints/, is never touched).
-RUN_ARTIFACTS = ("config.json", "metrics.csv", "learning_curve.png", "checkpoints/step_*.pt",
+RUN_ARTIFACTS = ("config.json", "metrics.csv", "learning_curve.png", "visits.csv", "checkpoints/step_*.pt",
                  "checkpoints/final.pt", "checkpoints/resume.pt", "checkpoints/*.tmp",
                  "tensorboard/events.out.tfevents.*")
 METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length",

@@ -79,6 +79,12 @@ class TrainResult:
     agents: dict[str, ReplayACER]  # "reported" and, for novelty-pursuit, "pi_g"
     steps_by_policy: dict[str, int]
     resumed_at: int = 0  # the step a resumed run continued from (0: it ran from the start)
+    visits: np.ndarray | None = None  # [height, width] achieved-goal cells of every env step, all policies
+
+    def farthest_cell(self) -> int:
+        """The largest x of a visited cell (Mario: how far right the run got, in 16-pixel tiles)."""
+        return int(np.flatnonzero(self.visits.sum(axis=0)).max()) if self.visits is not None and self.visits.any() \
+            else 0
 
     def final_return(self, last: int = 20) -> float:
         """Mean return of the reported policy's last ``last`` training episodes."""
@@ -135,6 +141,7 @@ class _State:
         self.metrics_bytes = 0  # metrics.csv's length at the checkpoint; rows after it are redone
         # read once, as the run starts: every checkpoint stores the maze it was trained on
         self.layout_record = _layout_record(config.env)
+        self.visits = np.zeros(task.grid[::-1], np.int64)  # every env step's achieved goal (Figures 6 and 8)
         self.torch_rng = torch.get_rng_state()
 
     @property
@@ -297,6 +304,7 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
                 if pursuit:
                     state.pi_e.learn(_acer_fields(rollout), state.total_steps() / config.steps)
             state.iteration += 1
+            _count_visits(state, rollout)
             if own_turn or not pursuit:  # the reported policy's episodes
                 state.episodes.extend(finished)
                 state.recent.extend(e.episode_return for e in finished)
@@ -335,8 +343,20 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
     if pursuit:
         agents["pi_g"] = explorer.learner
         steps_by_policy = {"pi_g": state.collector.env_steps, "pi_e": state.exploit_collector.env_steps}
-    return TrainResult(config, state.episodes, state.evaluations, state.total_steps(), out, agents, steps_by_policy,
-                       resumed_at)
+    result = TrainResult(config, state.episodes, state.evaluations, state.total_steps(), out, agents,
+                         steps_by_policy, resumed_at, getattr(state, "visits", None))
+    if out is not None and finished_run and result.visits is not None:
+        ys, xs = np.nonzero(result.visits)
+        (out / "visits.csv").write_text("\n".join(["x,y,visits"] + [f"{x},{y},{result.visits[y, x]}"
+                                                                    for x, y in zip(xs, ys)]) + "\n")
+    return result
+
+
+def _count_visits(state: _State, rollout: dict) -> None:
+    if getattr(state, "visits", None) is None:  # a resume state of 0.4.0 before visits were counted
+        return
+    cells = rollout["obs/position"][:, :-1].reshape(-1, 2)
+    np.add.at(state.visits, (cells[:, 1], cells[:, 0]), 1)
 
 
 def _layout_record(env: str) -> dict:
