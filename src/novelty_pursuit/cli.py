@@ -485,7 +485,7 @@ def _cmd_envs(args: argparse.Namespace) -> None:
 
     for name, gym_id in MARIO_NAMES.items():
         print(f"{name:<12} {gym_id:<30} {'':<6} {'':>5} {800:>9} {'':>11}  SuperMarioBros {name[len('mario-'):]}, "
-              "A.3's preprocessing (docs/mario.md); an environment so far: no training on it yet")
+              "A.3's preprocessing, ACER with Table 3's Mario column (docs/mario.md)")
 
 
 def _cmd_sweep(args: argparse.Namespace) -> None:

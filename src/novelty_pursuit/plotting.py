@@ -23,12 +23,13 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def _save_return_axes(fig, ax, ylabel: str, title: str, legend_loc: str, path,
-                      return_range: tuple[float, float] = (-1.0, 1.0)) -> None:
-    """Returns lie in [-1, 1] on every maze (the four-sphere task's in [-1, 4]); label, save
-    and close."""
+                      return_range: tuple[float, float] | None = (-1.0, 1.0)) -> None:
+    """Returns lie in [-1, 1] on every maze (the four-sphere task's in [-1, 4]; Mario's have
+    no fixed range: ``None`` scales to the data); label, save and close."""
     ax.set_xlabel("environment steps")
     ax.set_ylabel(ylabel)
-    ax.set_ylim(return_range[0] - 0.05, return_range[1] + 0.05)
+    if return_range is not None:
+        ax.set_ylim(return_range[0] - 0.05, return_range[1] + 0.05)
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc=legend_loc, fontsize=8)
@@ -97,7 +98,7 @@ def grouped_curves(run_dirs, group_by: str = "method") -> dict[str, dict]:
 
 
 def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str,
-                        return_range: tuple[float, float] = (-1.0, 1.0)) -> None:
+                        return_range: tuple[float, float] | None = (-1.0, 1.0)) -> None:
     """Mean evaluation return with a ± std band over seeds per group; a CSV beside it."""
     path = Path(path)
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
@@ -109,3 +110,33 @@ def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str,
         rows += [f"{label},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
     _save_return_axes(fig, ax, "evaluation return", title, "upper left", path, return_range)
     path.with_suffix(".csv").write_text("\n".join(rows) + "\n")
+
+
+def plot_positions_over_level(level_map: np.ndarray, visits: dict[str, np.ndarray], tile: int, path: Path,
+                              title: str) -> None:
+    """Figures 6 and 8: per method (a row each, in ``visits``' order), the level's picture with
+    the achieved-goal tiles its run visited as green circles (area growing with the log of the
+    visits). ``visits[m]`` is ``[tiles_y, tiles_x]``; tile y counts up from the screen's bottom
+    as Mario's y_pos does."""
+    farthest = max([int(np.flatnonzero(v.sum(axis=0)).max()) + 1 for v in visits.values() if v.any()] or [1])
+    width = max(min(level_map.shape[1], (farthest + 4) * tile), 256)
+    picture = level_map[:, :width]
+    fig_width = min(max(width / 110, 6.0), 30.0)
+    row_height = fig_width * picture.shape[0] / width + 0.35
+    fig, axes = plt.subplots(len(visits), 1, figsize=(fig_width, row_height * len(visits) + 0.8), squeeze=False)
+    for ax, (name, counts) in zip(axes[:, 0], visits.items()):
+        ax.imshow(picture, extent=(0, picture.shape[1], picture.shape[0], 0), alpha=0.75)
+        ys, xs = np.nonzero(counts)
+        if len(xs):
+            sizes = 4.0 + 10.0 * np.log10(counts[ys, xs])
+            ax.scatter(xs * tile + tile / 2, 255 - ys * tile, s=sizes, facecolors="none", edgecolors="lime",
+                       linewidths=0.8)
+        ax.set_xlim(0, picture.shape[1])
+        ax.set_ylim(picture.shape[0], 0)
+        ax.set_yticks([])
+        ax.set_ylabel(name, fontsize=8, rotation=0, ha="right", va="center")
+    axes[-1, 0].set_xlabel("level x (pixels)")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

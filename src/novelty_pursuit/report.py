@@ -32,7 +32,7 @@ PAPER_PIECES = (
     ("figure4:empty-room", "Figure 4: Empty Room (Section 5.3)"),
     ("figure4:four-rooms", "Figure 4: Four Rooms (Section 5.3)"),
     ("figure4:fetch-reach-spheres", "Figure 4: FetchReach with four spheres (Section 5.3)"),
-    ("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros (not built yet; docs/mario.md)"),
+    ("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros (Section 5.3, A.2)"),
 )
 # Where ours departs from the paper's printed setting, per piece (the docs say why).
 DEVIATIONS = {
@@ -48,6 +48,10 @@ DEVIATIONS = {
         "here (docs/training.md)",
         "the bonus baseline's RND shares novelty-pursuit's inputs (from 0.4.0 one-hot positions, nearly a visit "
         "count), where the paper's bonus [7] scores observations (docs/training.md)",
+    ],
+    "table2": [
+        "a budget of this machine's (the table's steps column), not Table 3's 18M steps",
+        "RND scores Mario's 16-pixel tile (one-hot), not frames with A.4's CNN (docs/mario.md)",
     ],
     "figure4:fetch-reach-spheres": [
         "the paper gives no budget for this task; pi_e's action penalty is 0.02, not baselines' 1.0 "
@@ -112,9 +116,9 @@ def run_settings(folder: Path) -> dict:
     """The settings behind a reproduction: from its runs' ``config.json`` files, what they
     share (env, steps, version) and what they span (methods, seeds)."""
     configs = []
-    for path in sorted((folder / "runs").glob("*/seed-*/config.json")):
+    for path in sorted((folder / "runs").glob("**/seed-*/config.json")):  # Table 2 nests LEVEL/METHOD
         try:
-            configs.append((path.parent.parent.name, json.loads(path.read_text())))
+            configs.append((path.parent.parent.relative_to(folder / "runs").as_posix(), json.loads(path.read_text())))
         except (OSError, ValueError):
             continue  # an unfinished run; the tables say what finished
     if not configs:
@@ -201,6 +205,19 @@ def _sweep_section(folder: Path, settings: dict) -> Section:
     return Section(f"sweep:{folder}", f"Sweep: {folder.name} (not in the paper)", folder, settings, [table])
 
 
+def _table2_section(folder: Path, settings: dict) -> Section:
+    rows = _read_csv(folder / "table2.csv")
+    table = [["level", "method", "seeds", "steps", "final return (pi_e), mean ± std", "farthest x_pos",
+              "paper (18M steps)"]]
+    table += [[r["level"], r["method"], r["seeds"], r["steps"],
+               f"{_number(r, 'final_return_mean'):+.2f} ± {_number(r, 'final_return_std'):.2f}", r["farthest_x_pos"],
+               f"{_number(r, 'paper_mean'):.2f} ± {_number(r, 'paper_std'):.2f}"] for r in rows]
+    images = [p for pattern in ("figure5-*.png", "figure6-*.png", "figure8-*.png") for p in sorted(folder.glob(pattern))]
+    notes = ["x_pos: the left edge of the farthest 16-pixel tile any env step of a method's runs reached; "
+             "Figures 6 and 8 draw seed 0's visited tiles over the level, methods in rows"]
+    return Section("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros", folder, settings, [table], notes, images)
+
+
 def read_folder(folder: Path) -> list[Section]:
     """The sections one reproduction folder supplies; ``FolderError`` if it cannot be read."""
     if not folder.is_dir():
@@ -217,6 +234,8 @@ def read_folder(folder: Path) -> list[Section]:
         sections.append(_final_returns_section(folder, settings, "figure4_final.csv", "figure4"))
     if (folder / "sweep.csv").is_file():
         sections.append(_sweep_section(folder, settings))
+    if (folder / "table2.csv").is_file():
+        sections.append(_table2_section(folder, settings))
     if not sections:
         raise FolderError("holds no finished table or figure (still running, or interrupted before its tables)")
     return sections

@@ -410,10 +410,13 @@ TABLE2_STEPS = 60_000  # this machine's default budget (2 CPU cores); the paper'
 def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2", "1-3"), seeds: int = 3,
                      steps: int | None = TABLE2_STEPS, workers: int | None = None,
                      methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"), progress: bool = True,
-                     force: bool = False, backend: str = "local", address: str | None = None) -> list[dict]:
+                     force: bool = False, backend: str = "local", address: str | None = None,
+                     settings: dict | None = None, map_episodes: int = 40) -> list[dict]:
     """Table 2 and Figure 5: vanilla, bonus and novelty-pursuit (pi_e) on SuperMarioBros levels,
     Table 3's Mario settings, the same budget each; ``table2.csv``/``.md`` beside the paper's
-    numbers, ``figure5.png`` (pi_e's evaluation return against steps, one panel per level)."""
+    numbers, ``figure5-LEVEL.png`` (pi_e's evaluation return against steps) and Figure 6/8's
+    trajectories per level. ``settings``: TrainConfig fields for every run (``eval_episodes``,
+    ``max_episode_steps``, ...); ``map_episodes``: tries of the level picture's scripted run."""
     from novelty_pursuit.envs import MARIO_LEVELS
     from novelty_pursuit.envs.mario import TILE
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
@@ -424,8 +427,8 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
     out = Path(out_dir)
     configs = {}
     for level in levels:
-        for (method, seed), config in _train_configs(f"mario-{level}", [(m, TrainConfig(method=m)) for m in methods],
-                                                     seeds, steps, None).items():
+        templates = [(m, TrainConfig(method=m, **(settings or {}))) for m in methods]
+        for (method, seed), config in _train_configs(f"mario-{level}", templates, seeds, steps, None).items():
             configs[(f"{level}/{method}", seed)] = config
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "table2",
                         slow_first=lambda key: not key[0].endswith("novelty-pursuit"), force=force, backend=backend,
@@ -444,9 +447,44 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
                          "paper_mean": paper[0], "paper_std": paper[1]})
         curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(level_runs)], "method")
         plot_grouped_curves(curves, out / f"figure5-{level}.png",
-                            f"Figure 5: SuperMarioBros-{level}, {rows[-1]['steps']:,} steps (paper: 18M)")
+                            f"Figure 5: SuperMarioBros-{level}, {rows[-1]['steps']:,} steps (paper: 18M)",
+                            return_range=None)
+        _plot_trajectories(out, level, [m for m in ("vanilla", "bonus", "novelty-pursuit") if m in methods],
+                           rows[-1]["steps"], map_episodes)
     _write_table2(rows, out)
     return rows
+
+
+# The paper draws 1-3's trajectories in Figure 6 and those of 1-1 and 1-2 in Figure 8 (A.2)
+TRAJECTORY_FIGURE = {"1-1": 8, "1-2": 8, "1-3": 6}
+
+
+def _plot_trajectories(out: Path, level: str, methods: list[str], steps: int, map_episodes: int = 40) -> None:
+    """Figure 6 / 8 for one level: seed 0's visited tiles of each method (every env step of
+    the run, so the same number of samples per method) over the level's picture, which is
+    made once and kept as ``mario-map-LEVEL.png``."""
+    from PIL import Image
+
+    from novelty_pursuit.envs.mario import GRID, TILE, level_map
+    from novelty_pursuit.plotting import plot_positions_over_level
+
+    map_path = out / f"mario-map-{level}.png"
+    if map_path.exists():
+        picture = np.asarray(Image.open(map_path).convert("RGB"))
+    else:
+        picture = level_map(level, map_episodes)
+        Image.fromarray(picture).save(map_path)
+    visits = {}
+    for method in methods:
+        counts = np.zeros(GRID[::-1], np.int64)
+        rows = (out / "runs" / level / method / "seed-0" / "visits.csv").read_text().splitlines()[1:]
+        for row in rows:
+            x, y, n = (int(v) for v in row.split(","))
+            counts[y, x] = n
+        visits[method] = counts
+    number = TRAJECTORY_FIGURE[level]
+    plot_positions_over_level(picture, visits, TILE, out / f"figure{number}-{level}.png",
+                              f"Figure {number}: SuperMarioBros-{level}, positions visited in {steps:,} steps, seed 0")
 
 
 def _write_table2(rows: list[dict], out: Path) -> None:

@@ -156,3 +156,47 @@ def torch_equal(a, b) -> bool:
     import torch
 
     return bool(torch.equal(a, b))
+
+
+def test_the_level_map_is_the_emulators_frames_pasted_at_the_screens_level_x():
+    from novelty_pursuit.envs.mario import _import_smb, level_map
+
+    picture = level_map("1-1", max_episodes=1)
+    assert picture.shape[0] == 240 and picture.shape[1] > 256  # the scripted run scrolled on
+    nes = _import_smb()(target=(1, 1))
+    first = nes.reset()
+    nes.close()
+    # the screen starts at level x 0: the left 100 columns of the picture are the first frame's
+    # (Mario's own sprite aside, who has moved by then)
+    same = (picture[:, :100] == first[:, :100]).all(axis=-1)
+    assert same[:, :30].mean() > 0.95 and same.mean() > 0.9
+
+
+def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs(tmp_path, capsys):
+    import json
+
+    from novelty_pursuit.cli import main
+    from novelty_pursuit.envs.mario import TILE
+    from novelty_pursuit.reproduce import PAPER_TABLE2, reproduce_table2
+
+    out = tmp_path / "t2"
+    kwargs = dict(levels=("1-3",), seeds=1, steps=320, workers=2, methods=("vanilla", "novelty-pursuit"),
+                  progress=False, map_episodes=1,
+                  settings={"max_episode_steps": 15, "eval_episodes": 1, "final_eval_episodes": 2})
+    rows = reproduce_table2(out, **kwargs)
+    assert [(r["level"], r["method"]) for r in rows] == [("1-3", "novelty-pursuit"), ("1-3", "vanilla")]
+    for r in rows:
+        assert (r["paper_mean"], r["paper_std"]) == PAPER_TABLE2["1-3"][r["method"]]
+        summary = json.loads((out / "runs" / "1-3" / r["method"] / "seed-0" / "summary.json").read_text())
+        visited = [int(line.split(",")[0]) for line in
+                   (out / "runs" / "1-3" / r["method"] / "seed-0" / "visits.csv").read_text().splitlines()[1:]]
+        assert r["farthest_x_pos"] == TILE * max(visited) == TILE * summary["farthest_cell_x"]
+        assert r["steps"] == 320
+    for name in ("table2.csv", "table2.md", "figure5-1-3.png", "figure6-1-3.png", "mario-map-1-3.png"):
+        assert (out / name).exists(), name
+    stamp = (out / "runs" / "1-3" / "vanilla" / "seed-0" / "summary.json").stat().st_mtime_ns
+    assert reproduce_table2(out, **kwargs) == rows  # finished runs reused: same table
+    assert (out / "runs" / "1-3" / "vanilla" / "seed-0" / "summary.json").stat().st_mtime_ns == stamp
+    assert main(["reproduce", "table2", "--levels", "1-4", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown level '1-4'" in err and not (tmp_path / "x").exists()

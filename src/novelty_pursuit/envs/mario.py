@@ -216,3 +216,42 @@ class MarioAgentEnv(gym.Wrapper):
     def step(self, action):
         frames, reward, terminated, truncated, info = self.env.step(action)
         return self._observe(frames, info), reward, terminated, truncated, info
+
+
+def level_map(level: str, max_episodes: int = 40, seed: int = 0) -> np.ndarray:
+    """A picture of a level (RGB ``[240, width]``, level pixels) assembled from the emulator's
+    frames, for drawing visited positions over it (Figures 6 and 8).
+
+    A scripted Mario runs right with jumps of random lengths and, by a write to the RAM's star
+    timer (0x079F) before every frame, cannot be hurt by enemies (pits still end a try); each
+    frame is pasted at the screen's left edge in level pixels (RAM 0x071A page, 0x071C x), each
+    column once. It stops at the first flag. Only the picture comes from this run: no agent
+    is trained or measured on it."""
+    nes = _import_smb()(target=tuple(int(part) for part in level.split("-")))
+    rng = np.random.default_rng(seed)
+    width = GRID[0] * TILE
+    canvas = np.zeros((240, width + 256, 3), np.uint8)
+    filled = np.zeros(width + 256, bool)
+    run = _BUTTONS["right"] | _BUTTONS["B"]
+    try:
+        for _ in range(max_episodes):
+            nes.reset()
+            jump, gap = int(rng.integers(10, 35)), int(rng.integers(2, 25))
+            flag = False
+            for frame_index in range(4000):
+                nes.ram[0x079F] = 0x20
+                buttons = run | (_BUTTONS["A"] if frame_index % (jump + gap) < jump else 0)
+                frame, _, done, info = nes.step(buttons)
+                left = nes.ram[0x071A] * 256 + nes.ram[0x071C]
+                if 0 <= left <= width:
+                    new = ~filled[left:left + 256]
+                    canvas[:, left:left + 256][:, new] = frame[:, new]
+                    filled[left:left + 256] = True
+                flag = bool(info["flag_get"])
+                if done or flag:
+                    break
+            if flag:
+                break
+    finally:
+        nes.close()
+    return canvas[:, :int(np.flatnonzero(filled).max()) + 1]
