@@ -3,9 +3,11 @@ compute floor, measured side by side in one run on one machine.
 
     .venv/bin/pip install -e ".[bench]"        # stable-baselines3, pyinstrument
     .venv/bin/python benchmarks/throughput.py [--steps 20000] [--out benchmarks/results]
+    .venv/bin/python benchmarks/throughput.py --env mario-1-1 --steps 4000   # SuperMarioBros rows
 
 Every measurement runs in a fresh subprocess (clean peak memory, no shared caches), on
-Empty Room, 4 envs, rollouts of 20 steps, 1 PyTorch thread. Rows:
+Empty Room (or ``--env``), that env's preset (4 envs on a maze, Table 3's 8 on Mario),
+rollouts of 20 steps, 1 PyTorch thread. Rows:
 
 - env (single) / env (4, vector): random actions, the observation touched.
 - ours A2C-equivalent: vanilla ACER with replay off (``--replay-ratio 0``).
@@ -13,14 +15,22 @@ Empty Room, 4 envs, rollouts of 20 steps, 1 PyTorch thread. Rows:
   path), the baseline for the acting change in docs/performance.md.
 - ours ACER: vanilla ACER with replay (Table 3).
 - ours novelty-pursuit: pi_g + pi_e + RND + queue.
-- SB3 A2C: Stable-Baselines3's A2C, the same network (CNN torso, coordinates and
-  direction, 256 hidden units, policy and value heads), 4 envs, n_steps 20, RMSProp.
+- SB3 A2C: Stable-Baselines3's A2C, the same network (on a maze MazeNet's torso: CNN,
+  coordinates and direction, 256 hidden units; on Mario PixelNet's: the Nature CNN and the
+  tile, 512 units), policy and value heads, the same envs and wrappers, n_steps 20, RMSProp.
+
+Evaluation episodes are not training throughput: their time is left out of our rows' wall
+(one episode at the start and one at the end; on Mario up to 800 steps each). "replays at
+capacity" is the memory our replays' arrays hold once full (NumPy allocates them whole; the
+pages count in RSS as they fill), so a long run's peak RSS is about the measured peak plus
+what of it is not filled yet.
 
 For each of our runs, the *compute floor* replays the same network calls at the same
 batch sizes (acting forward passes, ACER updates, RND scoring and updates) in a tight loop
 without environments or bookkeeping: we count calls per (kind, batch shape) during the run
 and time a sample of each kind afterwards. "env share" is the time inside the vector env's
-``step`` over the run's wall time.
+``step`` over the run's wall time; "wall / (env + floor)" sets the wall against the env's
+time and the floor's together, the floor of a run whose emulator is half its time (Mario).
 """
 
 from __future__ import annotations
@@ -48,17 +58,23 @@ def peak_rss_mib() -> float:
 # --- environment stepping -----------------------------------------------------------------
 
 
-def bench_env_single(steps: int) -> dict:
+def _num_envs(env: str) -> int:
+    from novelty_pursuit.config import ACERConfig, env_preset
+
+    return env_preset(env).get("acer", {}).get("num_envs", ACERConfig().num_envs)
+
+
+def bench_env_single(steps: int, env_name: str = "empty-room") -> dict:
     import numpy as np
 
-    from novelty_pursuit.envs import make_env
+    from novelty_pursuit.envs import resolve_task
 
-    env = make_env("empty-room")
+    env = resolve_task(env_name).make_env()
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     touched = 0
     start = time.perf_counter()
-    for action in rng.integers(0, 4, size=steps):
+    for action in rng.integers(0, env.action_space.n, size=steps):
         obs, _, terminated, truncated, _ = env.step(int(action))
         touched += int(obs["image"][3, 3, 0]) + int(obs["position"][0])
         if terminated or truncated:
@@ -67,20 +83,21 @@ def bench_env_single(steps: int) -> dict:
     return {"steps": steps, "wall_s": wall, "env_s": wall}
 
 
-def bench_env_vector(steps: int) -> dict:
+def bench_env_vector(steps: int, env_name: str = "empty-room") -> dict:
     import numpy as np
 
-    from novelty_pursuit.envs import make_vector_env
+    from novelty_pursuit.envs import resolve_task
 
-    envs = make_vector_env("empty-room", 4)
+    n = _num_envs(env_name)
+    envs = resolve_task(env_name).make_vector_env(n)
     rng = np.random.default_rng(0)
     envs.reset(seed=0)
     start = time.perf_counter()
-    for _ in range(steps // 4):
-        obs, *_ = envs.step(rng.integers(0, 4, size=4))
+    for _ in range(steps // n):
+        obs, *_ = envs.step(rng.integers(0, envs.single_action_space.n, size=n))
         _ = obs["image"].sum() + obs["position"].sum()
     wall = time.perf_counter() - start
-    return {"steps": steps // 4 * 4, "wall_s": wall, "env_s": wall}
+    return {"steps": steps // n * n, "wall_s": wall, "env_s": wall}
 
 
 # --- our training runs, instrumented --------------------------------------------------------
@@ -154,41 +171,57 @@ def _copy(args):
     return copy.deepcopy(args)
 
 
-def bench_ours(method: str, steps: int, acting_onednn: bool = False) -> dict:
+def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = "empty-room") -> dict:
+    import dataclasses
+    import importlib
+
     import gymnasium
 
-    from novelty_pursuit.learners.acer import ACER, ACERConfig
+    from novelty_pursuit.config import with_preset
+    from novelty_pursuit.learners.acer import ACER
     from novelty_pursuit.novelty import RND
     from novelty_pursuit.train import TrainConfig, train
 
     # warm-up: first-use costs (torch.optim's lazy imports, the view cache) are not throughput
-    train(TrainConfig(method="vanilla" if method in ("a2c", "acer") else method, steps=160, seed=1,
-                      eval_episodes=1), progress=False)
+    train(with_preset(TrainConfig(env=env, method="vanilla" if method in ("a2c", "acer") else method, steps=160,
+                                  seed=1, eval_episodes=1)), progress=False)
     recorder = CallRecorder()
     recorder.wrap(ACER, "update", "acer update")
     recorder.wrap(ACER, "action_probs", "acting forward")
     recorder.wrap(RND, "novelty", "rnd forward")
     recorder.wrap(RND, "update", "rnd update")
     recorder.wrap_env_step(gymnasium.vector.SyncVectorEnv)
-    acer = ACERConfig(acting_onednn=acting_onednn)
-    if method == "a2c":
-        acer.replay_ratio = 0.0
-    # evaluation episodes are not training throughput: one episode at the start and the end
-    config = TrainConfig(method="vanilla" if method in ("a2c", "acer") else method, steps=steps, seed=0,
-                         eval_interval=10**9, eval_episodes=1, acer=acer)
+    train_module = importlib.import_module("novelty_pursuit.train")  # the package's name 'train' is the function
+    eval_time = [0.0]
+    evaluate = train_module.Evaluator.__call__
+
+    def timed_evaluation(self, *args):
+        start = time.perf_counter()
+        out = evaluate(self, *args)
+        eval_time[0] += time.perf_counter() - start
+        return out
+
+    train_module.Evaluator.__call__ = timed_evaluation
+    # evaluation episodes are not training throughput: one episode at the start and the end, timed apart
+    config = with_preset(TrainConfig(env=env, method="vanilla" if method in ("a2c", "acer") else method, steps=steps,
+                                     seed=0, eval_interval=10**9, eval_episodes=1, final_eval_episodes=1))
+    config.acer = dataclasses.replace(config.acer, acting_onednn=acting_onednn,
+                                      replay_ratio=0.0 if method == "a2c" else config.acer.replay_ratio)
     start = time.perf_counter()
     result = train(config, progress=False)
-    wall = time.perf_counter() - start
+    wall = time.perf_counter() - start - eval_time[0]
     rss = peak_rss_mib()
+    replays = {id(a.replay): a.replay for a in result.agents.values() if a.replay is not None}.values()
+    capacity = sum(v.nbytes for r in replays for v in r._storage.values()) / 2**20
     floor = recorder.floor_seconds()
     return {"steps": result.steps, "wall_s": wall, "env_s": recorder.env_time, "floor_s": sum(floor.values()),
-            "floor_parts": floor, "peak_rss_mib": rss}
+            "floor_parts": floor, "peak_rss_mib": rss, "replay_capacity_mib": capacity}
 
 
 # --- Stable-Baselines3 ----------------------------------------------------------------------
 
 
-def bench_sb3_a2c(steps: int) -> dict:
+def bench_sb3_a2c(steps: int, env_name: str = "empty-room") -> dict:
     import gymnasium
     import torch
     from stable_baselines3 import A2C
@@ -196,9 +229,10 @@ def bench_sb3_a2c(steps: int) -> dict:
     from stable_baselines3.common.vec_env import DummyVecEnv
     from torch import nn
 
-    from novelty_pursuit.envs import make_env
+    from novelty_pursuit.envs import resolve_task
 
     torch.set_num_threads(1)
+    task = resolve_task(env_name)
 
     class MazeTorso(BaseFeaturesExtractor):
         """MazeNet's torso: the same CNN over the 7x7x3 image, coordinates and one-hot
@@ -226,12 +260,31 @@ def bench_sb3_a2c(steps: int) -> dict:
         env_time[0] += time.perf_counter() - start
         return out
 
+    class PixelTorso(BaseFeaturesExtractor):
+        """PixelNet's torso: the Nature CNN over the 84x84x4 stack (SB3 scales it to [0, 1])
+        and the tile's coordinates, one 512-unit layer."""
+
+        def __init__(self, observation_space):
+            super().__init__(observation_space, features_dim=512)
+            self.cnn = nn.Sequential(nn.Conv2d(4, 32, 8, stride=4), nn.ReLU(), nn.Conv2d(32, 64, 4, stride=2),
+                                     nn.ReLU(), nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten())
+            self.register_buffer("scale", torch.as_tensor(observation_space["position"].high, dtype=torch.float32))
+            self.torso = nn.Sequential(nn.Linear(3136 + 2, 512), nn.ReLU())
+
+        def forward(self, obs):
+            image = obs["image"]
+            if image.shape[1] != 4:
+                image = image.permute(0, 3, 1, 2)
+            return self.torso(torch.cat([self.cnn(image), obs["position"] / self.scale], dim=1))
+
     DummyVecEnv.step_wait = timed
-    vec = DummyVecEnv([lambda: make_env("empty-room") for _ in range(4)])
-    model = A2C("MultiInputPolicy", vec, n_steps=20, gamma=0.95, ent_coef=0.10, learning_rate=7e-4,
-                policy_kwargs={"features_extractor_class": MazeTorso, "net_arch": []}, seed=0, device="cpu",
-                verbose=0)
-    model.learn(total_timesteps=160)  # warm-up, as for ours
+    n = _num_envs(env_name)
+    vec = DummyVecEnv([task.make_env for _ in range(n)])
+    pixels = task.network == "nature-cnn"
+    model = A2C("MultiInputPolicy", vec, n_steps=20, gamma=0.95, ent_coef=0.10, learning_rate=2.5e-4 if pixels else 7e-4,
+                policy_kwargs={"features_extractor_class": PixelTorso if pixels else MazeTorso, "net_arch": []},
+                seed=0, device="cpu", verbose=0)
+    model.learn(total_timesteps=20 * n)  # warm-up, as for ours
     env_time[0] = 0.0
     start = time.perf_counter()
     model.learn(total_timesteps=steps, reset_num_timesteps=False)
@@ -240,19 +293,19 @@ def bench_sb3_a2c(steps: int) -> dict:
     return {"steps": steps, "wall_s": wall, "env_s": env_time[0], "peak_rss_mib": peak_rss_mib()}
 
 
-def run_one(name: str, steps: int) -> dict:
+def run_one(name: str, steps: int, env: str = "empty-room") -> dict:
     import torch
 
     torch.set_num_threads(1)
     if name == "env-single":
-        return bench_env_single(steps)
+        return bench_env_single(steps, env)
     if name == "env-vector":
-        return bench_env_vector(steps)
+        return bench_env_vector(steps, env)
     if name == "sb3-a2c":
-        return bench_sb3_a2c(steps)
+        return bench_sb3_a2c(steps, env)
     if name == "ours-a2c-onednn-acting":
-        return bench_ours("a2c", steps, acting_onednn=True)
-    return bench_ours(name[len("ours-"):], steps)
+        return bench_ours("a2c", steps, acting_onednn=True, env=env)
+    return bench_ours(name[len("ours-"):], steps, env=env)
 
 
 # --- the table --------------------------------------------------------------------------------
@@ -265,18 +318,23 @@ LABELS = {
 }
 
 
-def format_table(results: dict[str, dict], steps: int) -> str:
+def format_table(results: dict[str, dict], steps: int, env: str = "empty-room") -> str:
     lines = [
-        "| run | steps/s | wall s | env share | compute floor s | wall / floor | peak RSS MiB |",
-        "|---|---|---|---|---|---|---|",
+        f"{env}:",
+        "| run | steps/s | wall s | env share | compute floor s | wall / floor | wall / (env + floor) | peak RSS MiB "
+        "| replays at capacity MiB |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, r in results.items():
         sps = r["steps"] / r["wall_s"]
         floor = r.get("floor_s")
+        label = LABELS[name].replace("(4, vector)", f"({_num_envs(env)}, vector)")
         lines.append(
-            f"| {LABELS[name]} | {sps:,.0f} | {r['wall_s']:.1f} | {r['env_s'] / r['wall_s']:.0%} | "
-            + (f"{floor:.1f} | {r['wall_s'] / floor:.2f}x" if floor else "– | –")
-            + (f" | {r['peak_rss_mib']:.0f} |" if "peak_rss_mib" in r else " | – |")
+            f"| {label} | {sps:,.0f} | {r['wall_s']:.1f} | {r['env_s'] / r['wall_s']:.0%} | "
+            + (f"{floor:.1f} | {r['wall_s'] / floor:.2f}x | {r['wall_s'] / (floor + r['env_s']):.2f}x" if floor
+               else "– | – | –")
+            + (f" | {r['peak_rss_mib']:.0f}" if "peak_rss_mib" in r else " | –")
+            + (f" | {r['replay_capacity_mib']:.0f} |" if "replay_capacity_mib" in r else " | – |")
         )
     if "ours-a2c" in results and "sb3-a2c" in results:
         ours = results["ours-a2c"]["steps"] / results["ours-a2c"]["wall_s"]
@@ -301,22 +359,23 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20_000, help="environment steps per run (default 20000)")
     parser.add_argument("--runs", default=",".join(RUNS), help="comma-separated subset of " + ", ".join(RUNS))
     parser.add_argument("--out", default=None, help="folder for throughput.json and throughput.md")
+    parser.add_argument("--env", default="empty-room", help="env of every row (default empty-room; mario-1-1, ...)")
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        print(json.dumps(run_one(args.one, args.steps)))
+        print(json.dumps(run_one(args.one, args.steps, args.env)))
         return
     results = {}
     for name in args.runs.split(","):
         if name not in RUNS:
             parser.error(f"unknown run {name!r}; known: {', '.join(RUNS)}")
-        proc = subprocess.run([sys.executable, __file__, "--one", name, "--steps", str(args.steps)],
+        proc = subprocess.run([sys.executable, __file__, "--one", name, "--steps", str(args.steps), "--env", args.env],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             sys.exit(f"throughput: {name} failed:\n{proc.stderr[-2000:]}")
         results[name] = json.loads(proc.stdout.strip().splitlines()[-1])
         print(f"{LABELS[name]}: {results[name]['steps'] / results[name]['wall_s']:,.0f} steps/s", file=sys.stderr)
-    table = format_table(results, args.steps)
+    table = format_table(results, args.steps, args.env)
     print(table)
     if args.out:
         out = Path(args.out)

@@ -18,7 +18,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from novelty_pursuit.buffers import Rollout, TrajectoryReplay, rollout_to_torch, sample_categorical
+from novelty_pursuit.buffers import (FrameStackReplay, Rollout, TrajectoryReplay, rollout_to_torch,
+                                     sample_categorical)
 from novelty_pursuit.her_replay import EpisodeReplay, to_torch
 from novelty_pursuit.learners.acer import ACER, ACERConfig
 from novelty_pursuit.learners.ddpg import DDPG
@@ -44,8 +45,9 @@ class Learner(Protocol):
 
 class ReplayACER:
     def __init__(self, model, config: ACERConfig, replay_rng: np.random.Generator,
-                 to_batch: Callable[[Rollout], dict] = rollout_to_torch):
+                 to_batch: Callable[[Rollout], dict] = rollout_to_torch, frame_stack: bool = False):
         self.acer = ACER(model, config)
+        self.frame_stack = frame_stack  # images are stacks of frames: store each frame once (FrameStackReplay)
         self.config = config
         self.replay_rng = replay_rng
         self.to_batch = to_batch
@@ -70,7 +72,8 @@ class ReplayACER:
         """Store ``rollout`` in replay without an update. The ring keeps every rollout of a
         run in time order, which HER's future goals rely on (``sample_timeline``)."""
         if self.replay is None:
-            self.replay = TrajectoryReplay(self.config.buffer_size, rollout)
+            kind = FrameStackReplay if getattr(self, "frame_stack", False) else TrajectoryReplay
+            self.replay = kind(self.config.buffer_size, rollout)
         self.replay.add(rollout)
 
     def learn(self, rollout: Rollout, progress: float) -> dict[str, float]:

@@ -164,6 +164,51 @@ class TrajectoryReplay:
         return self._gather(slots), timeline, valid
 
 
+class FrameStackReplay(TrajectoryReplay):
+    """``TrajectoryReplay`` for an image observation that is a stack of the last k frames
+    (Mario's 84 x 84 x 4, whose reset repeats the first frame k times): it stores each
+    rollout's first stack and then only each step's newest frame, and each ended step's final
+    frame, and rebuilds the stacks on sampling, as baselines' ACER buffer does. A stack is
+    k x larger than a frame, so a replay of them takes about 1/k of the memory (Mario: 2.5 MB a
+    rollout of 8 x 20 steps, against 9.2 MB). Final observations come back exact where an
+    episode ended (the only steps ACER and HER read them at)."""
+
+    def __init__(self, capacity_transitions: int, example: Rollout):
+        super().__init__(capacity_transitions, self._compact(example))
+
+    def add(self, rollout: Rollout) -> None:
+        super().add(self._compact(rollout))
+
+    def _gather(self, slots: np.ndarray) -> Rollout:
+        return self._expand(super()._gather(slots))
+
+    @staticmethod
+    def _compact(rollout: Rollout) -> Rollout:
+        compact = {k: v for k, v in rollout.items() if k not in ("obs/image", "final_obs/image")}
+        stacks = rollout["obs/image"]  # [N, T + 1, H, W, k]
+        compact["obs/image_first"] = stacks[:, 0]
+        compact["obs/image_frames"] = stacks[:, 1:, ..., -1]
+        compact["final_obs/image_frames"] = rollout["final_obs/image"][..., -1]
+        return compact
+
+    @staticmethod
+    def _expand(sample: Rollout) -> Rollout:
+        first, frames = sample.pop("obs/image_first"), sample.pop("obs/image_frames")
+        finals = sample.pop("final_obs/image_frames")
+        n, t = frames.shape[:2]
+        ended = sample["terminated"] | sample["truncated"]
+        stacks = np.empty((n, t + 1, *first.shape[1:]), first.dtype)
+        stacks[:, 0] = first
+        for step in range(t):
+            newest = frames[:, step, ..., None]
+            stacks[:, step + 1, ..., :-1] = np.where(ended[:, step, None, None, None], newest,
+                                                     stacks[:, step, ..., 1:])  # a reset repeats its first frame
+            stacks[:, step + 1, ..., -1:] = newest
+        sample["obs/image"] = stacks
+        sample["final_obs/image"] = np.concatenate([stacks[:, :-1, ..., 1:], finals[..., None]], axis=-1)
+        return sample
+
+
 def next_values(rollout: Rollout, key: str) -> np.ndarray:
     """``key`` of the observation after each step ``[N, T, ...]``: the next observation, or
     the final one where an episode ended (the next stored one is already the reset's)."""

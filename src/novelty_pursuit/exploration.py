@@ -147,11 +147,12 @@ class GoalConditionedLearner(ReplayACER):
     """pi_g(s, g): ACER with the goal as an extra input (Section 4.2), learning from its
     rollouts and from replay with the goal reward plus the weighted environment reward."""
 
-    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance, episode_limit: int):
+    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance, episode_limit: int,
+                 frame_stack: bool = False):
         self.p, self.distance = config.pursuit, distance
         model = build_model(envs, config.acer.observe_direction, goal_conditioned=True, goal_input=self.p.goal_input)
         acer = dataclasses.replace(config.acer, entropy_coef=self.p.goal_entropy_coef)
-        super().__init__(model, acer, replay_rng, to_batch=self.stored_goal_batch)
+        super().__init__(model, acer, replay_rng, to_batch=self.stored_goal_batch, frame_stack=frame_stack)
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
         self.future_rollouts = math.ceil(episode_limit / config.acer.rollout_length)
 
@@ -358,7 +359,7 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
         return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs, grid=task.grid)
 
     if method in ("vanilla", "bonus"):
-        learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng)
+        learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng, frame_stack=task.frame_stack)
         bonus = BonusReward(rnd(), p.bonus_coef, cfg.num_envs, cfg.gamma) if method == "bonus" else None
         return ACERExplorer(learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
@@ -370,7 +371,7 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
     if method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles"):
         learner, reach = None, ShortestPathReacher(task.require_layout("the planning oracle"), n_actions)
     else:
-        learner = GoalConditionedLearner(envs, config, replay_rng, distance, task.episode_limit)
+        learner = GoalConditionedLearner(envs, config, replay_rng, distance, task.episode_limit, task.frame_stack)
         reach = learner.goal_policy
     pursuit = GoalPursuit(cfg.num_envs, n_actions, tracker.queue, reach, p.goal_epsilon, distance, act_rng)
     return NoveltyPursuitExplorer(tracker, pursuit, learner)

@@ -132,7 +132,7 @@ class _State:
             self.exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
             self.exploit_rng = np.random.default_rng([config.seed, 4])
             self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction), cfg,
-                                   np.random.default_rng([config.seed, 5]))
+                                   np.random.default_rng([config.seed, 5]), frame_stack=task.frame_stack)
         self.episodes: list[Episode] = []
         self.evaluations: list[Evaluation] = []
         self.recent: deque = deque(maxlen=20)

@@ -200,3 +200,29 @@ def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs
     assert main(["reproduce", "table2", "--levels", "1-4", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "unknown level '1-4'" in err and not (tmp_path / "x").exists()
+
+
+def test_the_frame_replay_rebuilds_marios_stacks_exactly_where_they_are_read():
+    from novelty_pursuit.buffers import FrameStackReplay, RolloutCollector, TrajectoryReplay, sample_categorical
+    from novelty_pursuit.envs import resolve_task
+
+    envs = resolve_task("mario-1-1", max_steps=12).make_vector_env(3)  # short episodes: resets inside rollouts
+    collector = RolloutCollector(envs, 10, seed=0)
+    rng, uniform = np.random.default_rng(0), np.full((3, 7), 1 / 7)
+    plain, frames = None, None
+    for _ in range(4):
+        rollout, _ = collector.collect(lambda obs: (sample_categorical(uniform, rng), uniform))
+        plain = plain or TrajectoryReplay(300, rollout)
+        frames = frames or FrameStackReplay(300, rollout)
+        plain.add(rollout)
+        frames.add(rollout)
+    envs.close()
+    a, b = plain.sample(np.random.default_rng(5)), frames.sample(np.random.default_rng(5))
+    ended = a["terminated"] | a["truncated"]
+    assert ended.any() and set(a) == set(b)
+    np.testing.assert_array_equal(a["obs/image"], b["obs/image"])  # every stack, across resets too
+    np.testing.assert_array_equal(a["final_obs/image"][ended], b["final_obs/image"][ended])
+    for key in set(a) - {"obs/image", "final_obs/image"}:
+        np.testing.assert_array_equal(a[key], b[key])
+    stored = sum(v.nbytes for v in frames._storage.values())
+    assert stored < 0.4 * sum(v.nbytes for v in plain._storage.values())

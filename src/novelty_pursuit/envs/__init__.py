@@ -110,7 +110,8 @@ def resolve_task(env: str, max_steps: int | None = None) -> DiscreteTask:
             raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
         limit = MARIO_MAX_STEPS if max_steps is None else max_steps
         return DiscreteTask(env, limit, mario.GRID, functools.partial(mario.MarioAgentEnv, env[len("mario-"):],
-                                                                       max_steps=limit), network="nature-cnn")
+                                                                       max_steps=limit), network="nature-cnn",
+                            frame_stack=True)
     layout, limit = resolve_maze(env, max_steps)
     return DiscreteTask(env, limit, (layout.width, layout.height),
                         functools.partial(MazeEnv, layout, max_steps=limit), layout=layout)
