@@ -142,6 +142,7 @@ class _State:
         # read once, as the run starts: every checkpoint stores the maze it was trained on
         self.layout_record = _layout_record(config.env)
         self.visits = np.zeros(task.grid[::-1], np.int64)  # every env step's achieved goal (Figures 6 and 8)
+        self.resumable = task.resumable
         self.torch_rng = torch.get_rng_state()
 
     @property
@@ -239,6 +240,9 @@ def _open_for_resume(out_dir, config: TrainConfig, lock: RunLock) -> Path:
         raise NoveltyPursuitError("--resume needs the --out folder of the run to continue")
     out = Path(out_dir)
     saved = resume_config(out)
+    if not resolve_task(saved.env, saved.max_episode_steps).resumable:
+        raise NoveltyPursuitError(f"a run on {saved.env} cannot resume: its emulator's state cannot be saved "
+                                  "(docs/mario.md); start it again with --force")
     if json.loads(json.dumps(saved.resolved().to_dict())) != json.loads(json.dumps(config.to_dict())):
         raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
                                   "that run with its own settings")
@@ -325,7 +329,8 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
                     state.next_checkpoint += config.checkpoint_interval
                     writer.flush()
                     state.metrics_bytes = writer.tell()
-                    _save_state(out / "checkpoints" / "resume.pt", state)
+                    if getattr(state, "resumable", True):  # Mario's emulator state lives in C: no resume point (docs/mario.md)
+                        _save_state(out / "checkpoints" / "resume.pt", state)
         evaluate_now(config.final_eval_episodes)
         finished_run = True
     finally:

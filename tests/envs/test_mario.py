@@ -226,3 +226,25 @@ def test_the_frame_replay_rebuilds_marios_stacks_exactly_where_they_are_read():
         np.testing.assert_array_equal(a[key], b[key])
     stored = sum(v.nbytes for v in frames._storage.values())
     assert stored < 0.4 * sum(v.nbytes for v in plain._storage.values())
+
+
+def test_a_mario_run_keeps_no_resume_point_and_resume_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    import importlib
+
+    from novelty_pursuit.cli import main
+
+    train_module = importlib.import_module("novelty_pursuit.train")
+    saved = []
+    monkeypatch.setattr(train_module, "_save_state", lambda path, state: saved.append(path))
+
+    out = tmp_path / "m"
+    args = ["train", "--env", "mario-1-1", "--method", "vanilla", "--steps", "320", "--num-envs", "2",
+            "--checkpoint-interval", "40", "--max-episode-steps", "20", "--eval-episodes", "1",
+            "--final-eval-episodes", "1", "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    assert sorted(p.name for p in (out / "checkpoints").iterdir())[:2] == ["final.pt", "step_00000040.pt"]
+    assert saved == []  # nes-py's state is C memory: never pickled, at no checkpoint
+    (out / "checkpoints" / "final.pt").unlink()  # as if interrupted after a checkpoint
+    assert main(["train", "--resume", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot resume" in err

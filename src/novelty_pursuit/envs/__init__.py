@@ -111,7 +111,7 @@ def resolve_task(env: str, max_steps: int | None = None) -> DiscreteTask:
         limit = MARIO_MAX_STEPS if max_steps is None else max_steps
         return DiscreteTask(env, limit, mario.GRID, functools.partial(mario.MarioAgentEnv, env[len("mario-"):],
                                                                        max_steps=limit), network="nature-cnn",
-                            frame_stack=True)
+                            frame_stack=True, resumable=False)
     layout, limit = resolve_maze(env, max_steps)
     return DiscreteTask(env, limit, (layout.width, layout.height),
                         functools.partial(MazeEnv, layout, max_steps=limit), layout=layout)
