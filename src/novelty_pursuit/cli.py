@@ -81,6 +81,16 @@ def _maze_options_given(args: argparse.Namespace, allowed: tuple[str, ...] = ())
     return [f for f in _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig) if f not in allowed]
 
 
+def _add_grid_options(parser) -> None:
+    """Where a grid (``reproduce``, ``sweep``) runs: ``grid_ray.BACKENDS``."""
+    from novelty_pursuit.grid_ray import BACKENDS
+
+    parser.add_argument("--backend", choices=BACKENDS, default="local",
+                        help="run the grid in local worker processes (default) or as Ray tasks (the ray extra)")
+    parser.add_argument("--address", default=None,
+                        help="with --backend ray: the Ray cluster to join (default: a local instance for the grid)")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="novelty-pursuit", description="Efficient exploration by novelty-pursuit (Li & Chen).")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -204,10 +214,7 @@ def _build_parser() -> argparse.ArgumentParser:
     table2.add_argument("--force", action="store_true", help=FORCE_HELP)
     for target in (table1, fig7, fig3, fig4, table2):
         target.set_defaults(parser=target)
-        target.add_argument("--backend", choices=("local", "ray"), default="local",
-                            help="run the grid in local worker processes (default) or as Ray tasks (the ray extra)")
-        target.add_argument("--address", default=None,
-                            help="with --backend ray: the Ray cluster to join (default: a local instance for the grid)")
+        _add_grid_options(target)
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
@@ -226,8 +233,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("file", help="the sweep's JSON file")
     sweep.add_argument("--out", required=True, help="output folder (runs/VARIANT/seed-S inside)")
     sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
-    sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
-    sweep.add_argument("--address", default=None, help="with --backend ray: the Ray cluster to join")
+    _add_grid_options(sweep)
     sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sweep.add_argument("--force", action="store_true", help=FORCE_HELP)
     report = commands.add_parser("report", help="gather reproduction folders into one Markdown and HTML report",

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 
+BACKENDS = ("local", "ray")  # where reproduce's and sweep's grids run: worker processes, or Ray tasks
 RETRIES = 2  # tries after the first
 
 

@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.config import EXPLORE_METHODS, ACERConfig, ExploreConfig, TrainConfig
 from novelty_pursuit.exploration import explore
+from novelty_pursuit.grid_ray import BACKENDS
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap
 from novelty_pursuit.options import check_number
 from novelty_pursuit.run_dir import RunLock, write_json
@@ -147,9 +148,6 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-BACKENDS = ("local", "ray")
-
-
 def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
             slow_first=lambda key: 0, force: bool = False, backend: str = "local", address: str | None = None) -> dict:
     """Run ``configs`` ({(label, seed): config}) in worker processes (``backend="local"``) or
@@ -190,22 +188,29 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
         todo.append((key, config, run_dir))
     todo.sort(key=lambda item: slow_first(item[0]))  # the pool finishes together
     bar = tqdm(total=len(configs), initial=len(summaries), unit="run", disable=not progress, desc=desc)
-    if backend == "ray":
-        from novelty_pursuit.grid_ray import run_on_ray
-
-        try:
-            summaries.update(run_on_ray(todo, runner, workers, address, bar, out, len(configs), len(summaries)))
-        finally:
-            bar.close()
-        return summaries
-    workers = workers or max(1, min(len(todo), os.cpu_count() or 1))
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint) if todo else None
     try:
-        if pool is not None:
-            futures = {pool.submit(runner, c.to_dict(), str(d)): key for key, c, d in todo}
-            for future in as_completed(futures):
-                summaries[futures[future]] = future.result()
-                bar.update(1)
+        if backend == "ray":
+            from novelty_pursuit.grid_ray import run_on_ray
+
+            summaries.update(run_on_ray(todo, runner, workers, address, bar, out, len(configs), len(summaries)))
+        else:
+            _run_local(todo, runner, workers, bar, summaries, out, len(configs))
+    finally:
+        bar.close()
+    return summaries
+
+
+def _run_local(todo: list, runner, workers: int | None, bar, summaries: dict, out: Path, total: int) -> None:
+    """``todo``'s runs in a pool of worker processes, their summaries into ``summaries``."""
+    if not todo:
+        return
+    pool = ProcessPoolExecutor(max_workers=workers or max(1, min(len(todo), os.cpu_count() or 1)),
+                               initializer=_ignore_sigint)
+    try:
+        futures = {pool.submit(runner, c.to_dict(), str(d)): key for key, c, d in todo}
+        for future in as_completed(futures):
+            summaries[futures[future]] = future.result()
+            bar.update(1)
     except KeyboardInterrupt:
         workers_now = list((pool._processes or {}).values())  # shutdown forgets them
         pool.shutdown(wait=False, cancel_futures=True)
@@ -215,13 +220,10 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
             process.join(10)
         kept = len(summaries)
         raise NoveltyPursuitInterrupted(
-            f"interrupted; kept {kept} finished run(s) of {len(configs)} in {out / 'runs'}; the other "
-            f"{len(configs) - kept} are unfinished and run again when the same command is given") from None
+            f"interrupted; kept {kept} finished run(s) of {total} in {out / 'runs'}; the other "
+            f"{total - kept} are unfinished and run again when the same command is given") from None
     finally:
-        bar.close()
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
-    return summaries
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
