@@ -208,9 +208,10 @@ def _sweep_section(folder: Path, settings: dict) -> Section:
 def _table2_section(folder: Path, settings: dict) -> Section:
     rows = _read_csv(folder / "table2.csv")
     table = [["level", "method", "seeds", "steps", "final return (pi_e), mean ± std", "farthest x_pos",
-              "paper (18M steps)"]]
+              "of the way to the flag", "paper (18M steps)"]]
     table += [[r["level"], r["method"], r["seeds"], r["steps"],
                f"{_number(r, 'final_return_mean'):+.2f} ± {_number(r, 'final_return_std'):.2f}", r["farthest_x_pos"],
+               f"{_number(r, 'level_share'):.0%}" if r.get("level_share") not in (None, "nan") else "—",
                f"{_number(r, 'paper_mean'):.2f} ± {_number(r, 'paper_std'):.2f}"] for r in rows]
     images = [p for pattern in ("figure5-*.png", "figure6-*.png", "figure8-*.png") for p in sorted(folder.glob(pattern))]
     notes = ["x_pos: the left edge of the farthest 16-pixel tile any env step of a method's runs reached; "

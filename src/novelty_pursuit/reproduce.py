@@ -438,6 +438,7 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
     rows = []
     for level in levels:
         level_runs = {k: v for k, v in summaries.items() if k[0].startswith(f"{level}/")}
+        picture, flag_x = _level_picture(out, level, map_episodes)
         for row in final_return_rows({(k[0].split("/", 1)[1], k[1]): v for k, v in level_runs.items()}):
             runs = [v for k, v in level_runs.items() if k[0] == f"{level}/{row['label']}"]
             paper = PAPER_TABLE2[level].get(row["label"], (math.nan, math.nan))
@@ -446,13 +447,15 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
                          "final_return_std": row["final_return_std"],
                          "farthest_x_pos": max(TILE * r["farthest_cell_x"] for r in runs),
                          "farthest_x_pos_mean": float(np.mean([TILE * r["farthest_cell_x"] for r in runs])),
+                         "level_share": (max(TILE * r["farthest_cell_x"] for r in runs) / flag_x if flag_x
+                                         else math.nan),
                          "paper_mean": paper[0], "paper_std": paper[1]})
         curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(level_runs)], "method")
         plot_grouped_curves(curves, out / f"figure5-{level}.png",
                             f"Figure 5: SuperMarioBros-{level}, {rows[-1]['steps']:,} steps (paper: 18M)",
                             return_range=None)
         _plot_trajectories(out, level, [m for m in ("vanilla", "bonus", "novelty-pursuit") if m in methods],
-                           rows[-1]["steps"], map_episodes)
+                           rows[-1]["steps"], picture)
     _write_table2(rows, out)
     return rows
 
@@ -461,21 +464,29 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
 TRAJECTORY_FIGURE = {"1-1": 8, "1-2": 8, "1-3": 6}
 
 
-def _plot_trajectories(out: Path, level: str, methods: list[str], steps: int, map_episodes: int = 40) -> None:
-    """Figure 6 / 8 for one level: seed 0's visited tiles of each method (every env step of
-    the run, so the same number of samples per method) over the level's picture, which is
-    made once and kept as ``mario-map-LEVEL.png``."""
+def _level_picture(out: Path, level: str, map_episodes: int) -> tuple[np.ndarray, int | None]:
+    """The level's picture and the flag's x_pos (``envs.mario.level_map``), made once per
+    reproduction folder and kept as ``mario-map-LEVEL.png`` and ``.json``."""
     from PIL import Image
 
-    from novelty_pursuit.envs.mario import GRID, TILE, level_map
+    from novelty_pursuit.envs.mario import level_map
+
+    picture_path, facts_path = out / f"mario-map-{level}.png", out / f"mario-map-{level}.json"
+    try:
+        return np.asarray(Image.open(picture_path).convert("RGB")), json.loads(facts_path.read_text())["flag_x_pos"]
+    except (OSError, ValueError, KeyError):
+        picture, flag_x = level_map(level, map_episodes)
+        Image.fromarray(picture).save(picture_path)
+        write_json(facts_path, {"level": level, "flag_x_pos": flag_x})
+        return picture, flag_x
+
+
+def _plot_trajectories(out: Path, level: str, methods: list[str], steps: int, picture: np.ndarray) -> None:
+    """Figure 6 / 8 for one level: seed 0's visited tiles of each method (every env step of
+    the run, so the same number of samples per method) over the level's picture."""
+    from novelty_pursuit.envs.mario import GRID, TILE
     from novelty_pursuit.plotting import plot_positions_over_level
 
-    map_path = out / f"mario-map-{level}.png"
-    if map_path.exists():
-        picture = np.asarray(Image.open(map_path).convert("RGB"))
-    else:
-        picture = level_map(level, map_episodes)
-        Image.fromarray(picture).save(map_path)
     visits = {}
     for method in methods:
         counts = np.zeros(GRID[::-1], np.int64)
@@ -498,11 +509,13 @@ def _write_table2(rows: list[dict], out: Path) -> None:
 
 def format_table2(rows: list[dict]) -> str:
     lines = ["| level | method | seeds | steps | final return (pi_e), mean ± std | farthest x_pos (mean over seeds) "
-             "| paper (18M steps) |", "|---|---|---|---|---|---|---|"]
+             "| of the way to the flag | paper (18M steps) |", "|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r['level']} | {r['method']} | {r['seeds']} | {r['steps']:,} | {r['final_return_mean']:+.2f} ± "
               f"{r['final_return_std']:.2f} | {r['farthest_x_pos']} ({r['farthest_x_pos_mean']:.0f}) | "
+              f"{r['level_share']:.0%} | "
               f"{r['paper_mean']:.2f} ± {r['paper_std']:.2f} |" for r in rows]
-    lines.append("x_pos: the left edge of the farthest 16-pixel tile any env step of the run reached")
+    lines.append("x_pos: the left edge of the farthest 16-pixel tile any env step of the runs reached; of the way to "
+                 "the flag: that x_pos over the flag's (where the level picture's scripted run reached it)")
     return "\n".join(lines)
 
 

@@ -161,7 +161,7 @@ def torch_equal(a, b) -> bool:
 def test_the_level_map_is_the_emulators_frames_pasted_at_the_screens_level_x():
     from novelty_pursuit.envs.mario import _import_smb, level_map
 
-    picture = level_map("1-1", max_episodes=1)
+    picture, _ = level_map("1-1", max_episodes=1)
     assert picture.shape[0] == 240 and picture.shape[1] > 256  # the scripted run scrolled on
     nes = _import_smb()(target=(1, 1))
     first = nes.reset()
@@ -192,7 +192,8 @@ def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs
                    (out / "runs" / "1-3" / r["method"] / "seed-0" / "visits.csv").read_text().splitlines()[1:]]
         assert r["farthest_x_pos"] == TILE * max(visited) == TILE * summary["farthest_cell_x"]
         assert r["steps"] == 320
-    for name in ("table2.csv", "table2.md", "figure5-1-3.png", "figure6-1-3.png", "mario-map-1-3.png"):
+    for name in ("table2.csv", "table2.md", "figure5-1-3.png", "figure6-1-3.png", "mario-map-1-3.png",
+                 "mario-map-1-3.json"):
         assert (out / name).exists(), name
     stamp = (out / "runs" / "1-3" / "vanilla" / "seed-0" / "summary.json").stat().st_mtime_ns
     assert reproduce_table2(out, **kwargs) == rows  # finished runs reused: same table

@@ -218,9 +218,10 @@ class MarioAgentEnv(gym.Wrapper):
         return self._observe(frames, info), reward, terminated, truncated, info
 
 
-def level_map(level: str, max_episodes: int = 40, seed: int = 0) -> np.ndarray:
+def level_map(level: str, max_episodes: int = 40, seed: int = 0) -> tuple[np.ndarray, int | None]:
     """A picture of a level (RGB ``[240, width]``, level pixels) assembled from the emulator's
-    frames, for drawing visited positions over it (Figures 6 and 8).
+    frames, for drawing visited positions over it (Figures 6 and 8), and the x_pos at which
+    the scripted run reached the flag (None if it did not).
 
     A scripted Mario runs right with jumps of random lengths and, by a write to the RAM's star
     timer (0x079F) before every frame, cannot be hurt by enemies (pits still end a try); each
@@ -233,6 +234,7 @@ def level_map(level: str, max_episodes: int = 40, seed: int = 0) -> np.ndarray:
     canvas = np.zeros((240, width + 256, 3), np.uint8)
     filled = np.zeros(width + 256, bool)
     run = _BUTTONS["right"] | _BUTTONS["B"]
+    flag_x = None
     try:
         for _ in range(max_episodes):
             nes.reset()
@@ -251,7 +253,8 @@ def level_map(level: str, max_episodes: int = 40, seed: int = 0) -> np.ndarray:
                 if done or flag:
                     break
             if flag:
+                flag_x = int(info["x_pos"])
                 break
     finally:
         nes.close()
-    return canvas[:, :int(np.flatnonzero(filled).max()) + 1]
+    return canvas[:, :int(np.flatnonzero(filled).max()) + 1], flag_x
