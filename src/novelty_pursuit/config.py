@@ -125,7 +125,8 @@ class NoveltyPursuitConfig:
     rnd_inputs: str = field(default="position-onehot", metadata=choice(
         "what RND scores: " + ", ".join(RND_INPUTS) + " ('position-onehot': the achieved goal, one one-hot "
         "vector per coordinate, 0.4.0's default; 'position': its coordinates, 0.3.0's; 'image+position': "
-        "what the policy sees, as A.4; docs/exploration.md, Figure 7)", RND_INPUTS))
+        "what the policy sees, as A.4; 'frame': a frame stack's newest frame through RND's CNN, A.4 on Mario; "
+        "docs/exploration.md, Figure 7)", RND_INPUTS))
     bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
 
     def validate(self) -> None:
@@ -189,7 +190,10 @@ class RunSettings(RunRecord):
                                       "has no map")
         if task.network != "maze" and self.pursuit.rnd_inputs == "image+position":
             raise NoveltyPursuitError(f"--rnd-inputs image+position reads a maze's 7x7 view; on {self.env}: "
-                                      "position-onehot or position")
+                                      "position-onehot, position or frame")
+        if not task.frame_stack and self.pursuit.rnd_inputs == "frame":
+            raise NoveltyPursuitError(f"--rnd-inputs frame scores the newest frame of a frame stack; {self.env}'s "
+                                      "observation is none")
         self.pursuit.validate()
         self.acer.validate()
 

@@ -47,7 +47,7 @@ class RunningMeanStd:
         self.count = total
 
 
-RND_INPUTS = ("position-onehot", "position", "image+position")
+RND_INPUTS = ("position-onehot", "position", "image+position", "frame")
 
 
 def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
@@ -68,6 +68,8 @@ def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
             features[rows, offset + cells[:, axis]] = 1.0
             offset += size
         return features
+    if inputs == "frame":  # the newest frame of a frame stack, as RND scores Atari and Mario
+        return np.asarray(obs["image"][..., -1], np.float32).reshape(len(obs["image"]), -1)
     image = np.asarray(obs["image"], np.float32).reshape(len(obs["image"]), -1)
     return np.concatenate([image, position], axis=1)
 
@@ -96,6 +98,32 @@ class _RNDNet(nn.Module):
         return self.head(torch.cat([self.cnn(image), x[:, -2:]], dim=1))
 
 
+class _FrameRNDNet(nn.Module):
+    """RND's own network for frames (Burda et al.; A.4: like the policy's, baselines' Nature
+    CNN): three leaky-ReLU convolutions over one ``size`` x ``size`` frame, then for the
+    predictor ``extra_layers`` hidden layers of 512, then the output."""
+
+    def __init__(self, out_dim: int, extra_layers: int, size: int = 84):
+        super().__init__()
+        self.size = size
+        self.cnn = nn.Sequential(
+            nn.Conv2d(1, 32, 8, stride=4), nn.LeakyReLU(),
+            nn.Conv2d(32, 64, 4, stride=2), nn.LeakyReLU(),
+            nn.Conv2d(64, 64, 3, stride=1), nn.LeakyReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            width = self.cnn(torch.zeros(1, 1, size, size)).shape[1]
+        layers: list[nn.Module] = []
+        for _ in range(extra_layers):
+            layers += [nn.Linear(width, 512), nn.ReLU()]
+            width = 512
+        self.head = nn.Sequential(*layers, nn.Linear(width, out_dim))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.cnn(x.reshape(-1, 1, self.size, self.size)))
+
+
 class _CoordinateRNDNet(nn.Module):
     """RND on the achieved goal alone (``in_dim`` features): a random MLP target (one hidden
     layer, leaky ReLU, so it is not a linear map the predictor could fit everywhere at
@@ -121,10 +149,12 @@ class RND:
     sees (A.4); ``position`` the achieved goal's ``goal_dim`` coordinates (a goal env's
     ``achieved_goal``, else a maze's ``position``); ``position-onehot`` the
     achieved goal as one one-hot vector per coordinate, which needs the ``grid`` of
-    integer goals (a maze's (width, height); a goal env's voxel counts per axis)."""
+    integer goals (a maze's (width, height); a goal env's voxel counts per axis); ``frame``
+    the newest ``frame_size`` x ``frame_size`` frame of a frame stack (Mario), through RND's
+    own CNN as Burda et al. score Atari and Mario."""
 
     def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position",
-                 grid: tuple[int, ...] | None = None, goal_dim: int = 2):
+                 grid: tuple[int, ...] | None = None, goal_dim: int = 2, frame_size: int = 84):
         if inputs not in RND_INPUTS:
             raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
         if inputs == "position-onehot" and grid is None:
@@ -132,6 +162,8 @@ class RND:
         self.inputs, self.grid = inputs, grid
         if inputs == "image+position":
             net = _RNDNet
+        elif inputs == "frame":
+            net = functools.partial(_FrameRNDNet, size=frame_size)
         else:
             in_dim = goal_dim if inputs == "position" else sum(grid)
             net = functools.partial(_CoordinateRNDNet, in_dim=in_dim)

@@ -51,7 +51,8 @@ DEVIATIONS = {
     ],
     "table2": [
         "a budget of this machine's (the table's steps column), not Table 3's 18M steps",
-        "RND scores Mario's 16-pixel tile (one-hot), not frames with A.4's CNN (docs/mario.md)",
+        "RND scores Mario's 16-pixel tile (one-hot) by default, not frames with A.4's CNN (--rnd-inputs frame; "
+        "docs/mario.md)",
     ],
     "figure4:fetch-reach-spheres": [
         "the paper gives no budget for this task; pi_e's action penalty is 0.02, not baselines' 1.0 "

@@ -249,3 +249,22 @@ def test_a_mario_run_keeps_no_resume_point_and_resume_is_a_one_line_error(tmp_pa
     assert main(["train", "--resume", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "cannot resume" in err
+
+
+def test_rnd_on_frames_learns_what_it_has_seen_and_not_another_level():
+    from novelty_pursuit.novelty import RND
+
+    def frames(level):
+        env = MarioEnv(level, sticky_prob=0.0, noop_max=0)
+        obs, _ = env.reset(seed=0)
+        stacks = [obs]
+        for _ in range(31):
+            stacks.append(env.step(RIGHT)[0])
+        env.close()
+        return {"image": np.stack(stacks), "position": np.zeros((len(stacks), 2), np.int64)}
+
+    seen, other = frames("1-1"), frames("1-3")
+    rnd = RND(0, inputs="frame")
+    for _ in range(40):
+        rnd.update(seen)
+    assert rnd.novelty(seen).mean() < 0.5 * rnd.novelty(other).mean()
