@@ -23,7 +23,28 @@ GOAL_INPUTS = ("absolute", "relative", "both")
 _IMAGE_SCALE = (10.0, 5.0, 2.0)
 
 
-class MazeNet(nn.Module):
+class _ACERNet(nn.Module):
+    """What ACER asks of a network: ``(logits, q)`` from the torso's hidden features, or the
+    policy head alone for acting; ``_hidden`` is each network's own."""
+
+    def forward(self, obs: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
+        hidden = self._hidden(obs)
+        return self.policy_head(hidden), self.q_head(hidden)
+
+    def policy_logits(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """The policy head alone: acting needs no Q values."""
+        return self.policy_head(self._hidden(obs))
+
+    def _goal_features(self, obs: dict[str, torch.Tensor], position: torch.Tensor) -> list[torch.Tensor]:
+        """pi_g's view of the desired goal, scaled as the position: g, g - ag, or both."""
+        if not self.goal_conditioned:
+            return []
+        goal = obs["goal"].float() / self.coordinate_scale
+        return ([goal] if self.goal_input in ("absolute", "both") else []) + \
+            ([goal - position] if self.goal_input in ("relative", "both") else [])  # "the goal lies that way"
+
+
+class MazeNet(_ACERNet):
     """Outputs ``(logits, q)``, both ``[batch, n_actions]``, from an observation dict.
 
     ``obs["image"]`` is uint8 ``[B, 7, 7, 3]``, ``obs["position"]`` the (x, y) cell
@@ -66,30 +87,16 @@ class MazeNet(nn.Module):
         self.policy_head = nn.Linear(hidden, n_actions)
         self.q_head = nn.Linear(hidden, n_actions)
 
-    def forward(self, obs: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
-        hidden = self._hidden(obs)
-        return self.policy_head(hidden), self.q_head(hidden)
-
-    def policy_logits(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
-        """The policy head alone: acting needs no Q values."""
-        return self.policy_head(self._hidden(obs))
-
     def _hidden(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         image = obs["image"].float() / self.image_scale
         position = obs["position"].float() / self.coordinate_scale
-        features = [self.cnn(image.permute(0, 3, 1, 2)), position]
-        if self.goal_conditioned:
-            goal = obs["goal"].float() / self.coordinate_scale
-            if self.goal_input in ("absolute", "both"):
-                features.append(goal)
-            if self.goal_input in ("relative", "both"):
-                features.append(goal - position)  # g - ag: "the goal lies that way", the same in every room
+        features = [self.cnn(image.permute(0, 3, 1, 2)), position, *self._goal_features(obs, position)]
         if self.observe_direction:
             features.append(self.direction_codes[obs["direction"].long()])
         return self.torso(torch.cat(features, dim=-1))
 
 
-class PixelNet(nn.Module):
+class PixelNet(_ACERNet):
     """baselines' Nature CNN for ACER on frames (A.4, Table 3's SuperMarioBros column): three
     convolutions (32 8x8 stride 4, 64 4x4 stride 2, 64 3x3 stride 1) over the uint8
     ``[B, 84, 84, k]`` stack scaled to [0, 1], then 512 units, joined (as MazeNet) with the
@@ -118,23 +125,10 @@ class PixelNet(nn.Module):
         self.policy_head = nn.Linear(hidden, n_actions)
         self.q_head = nn.Linear(hidden, n_actions)
 
-    def forward(self, obs: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
-        hidden = self._hidden(obs)
-        return self.policy_head(hidden), self.q_head(hidden)
-
-    def policy_logits(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
-        return self.policy_head(self._hidden(obs))
-
     def _hidden(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         frames = obs["image"].float().permute(0, 3, 1, 2) / 255.0
         position = obs["position"].float() / self.coordinate_scale
-        features = [self.cnn(frames), position]
-        if self.goal_conditioned:
-            goal = obs["goal"].float() / self.coordinate_scale
-            if self.goal_input in ("absolute", "both"):
-                features.append(goal)
-            if self.goal_input in ("relative", "both"):
-                features.append(goal - position)
+        features = [self.cnn(frames), position, *self._goal_features(obs, position)]
         return self.torso(torch.cat(features, dim=-1))
 
 

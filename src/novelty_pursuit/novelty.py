@@ -74,6 +74,16 @@ def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
     return np.concatenate([image, position], axis=1)
 
 
+def _predictor_head(width: int, extra_layers: int, hidden: int, out_dim: int) -> nn.Sequential:
+    """The output layer on ``width`` features, after ``extra_layers`` ReLU layers of ``hidden``
+    (the predictor's extra capacity; none for the target)."""
+    layers: list[nn.Module] = []
+    for _ in range(extra_layers):
+        layers += [nn.Linear(width, hidden), nn.ReLU()]
+        width = hidden
+    return nn.Sequential(*layers, nn.Linear(width, out_dim))
+
+
 class _RNDNet(nn.Module):
     """A small CNN over the (normalised) 7x7x3 image joined with the coordinates (A.4: RND
     uses a network like the policy's); ``extra_layers`` hidden layers on top for the
@@ -86,12 +96,7 @@ class _RNDNet(nn.Module):
             nn.Conv2d(16, 32, 2), nn.LeakyReLU(),
             nn.Flatten(),
         )
-        width = 32 * 5 * 5 + 2
-        layers: list[nn.Module] = []
-        for _ in range(extra_layers):
-            layers += [nn.Linear(width, 256), nn.ReLU()]
-            width = 256
-        self.head = nn.Sequential(*layers, nn.Linear(width, out_dim))
+        self.head = _predictor_head(32 * 5 * 5 + 2, extra_layers, 256, out_dim)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         image = x[:, :-2].reshape(-1, 7, 7, 3).permute(0, 3, 1, 2)
@@ -114,11 +119,7 @@ class _FrameRNDNet(nn.Module):
         )
         with torch.no_grad():
             width = self.cnn(torch.zeros(1, 1, size, size)).shape[1]
-        layers: list[nn.Module] = []
-        for _ in range(extra_layers):
-            layers += [nn.Linear(width, 512), nn.ReLU()]
-            width = 512
-        self.head = nn.Sequential(*layers, nn.Linear(width, out_dim))
+        self.head = _predictor_head(width, extra_layers, 512, out_dim)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.cnn(x.reshape(-1, 1, self.size, self.size)))
