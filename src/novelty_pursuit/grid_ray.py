@@ -57,9 +57,10 @@ def _connect(address: str | None, workers: int | None):
     return ray, True
 
 
-def run_on_ray(todo: list, runner, workers: int | None, address: str | None, bar, out: Path, total: int,
+def run_on_ray(todo: list, runner, workers: int | None, address: str | None, progress, out: Path, total: int,
                finished: int) -> dict:
-    """Run ``todo`` ([(key, config, run_dir)]) as Ray tasks; returns {key: summary}."""
+    """Run ``todo`` ([(key, config, run_dir)]) as Ray tasks; returns {key: summary}. ``progress``
+    (``reproduce.GridProgress``) hears of each finished run and shows the grid's steps."""
     summaries, failed = {}, []
     if not todo:  # every run finished already: no need to start Ray
         return summaries
@@ -67,7 +68,7 @@ def run_on_ray(todo: list, runner, workers: int | None, address: str | None, bar
     try:
         task = ray.remote(num_cpus=1, max_retries=RETRIES, retry_exceptions=True)(runner)
         refs = {task.remote(config.to_dict(), str(run_dir)): (key, run_dir) for key, config, run_dir in todo}
-        pending = list(refs)
+        pending, waits = list(refs), 0
         try:
             while pending:
                 # a bounded wait: Python handles Ctrl-C only between calls into Ray's core
@@ -78,7 +79,10 @@ def run_on_ray(todo: list, runner, workers: int | None, address: str | None, bar
                         summaries[key] = ray.get(ref)
                     except ray.exceptions.RayError as exc:
                         failed.append(f"{key[0]} seed {key[1]} ({run_dir}): {_one_line(exc)}")
-                    bar.update(1)
+                    progress.finished(key, summaries.get(key, {}))
+                waits += 1
+                if waits % 10 == 0:  # every 5 s: the running runs' steps from their metrics.csv
+                    progress.show()
         except KeyboardInterrupt:
             for ref in pending:
                 ray.cancel(ref, force=True)

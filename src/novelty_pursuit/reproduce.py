@@ -12,7 +12,7 @@ import json
 import math
 import os
 import signal
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 import numpy as np
@@ -192,12 +192,47 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
         if backend == "ray":
             from novelty_pursuit.grid_ray import run_on_ray
 
-            summaries.update(run_on_ray(todo, runner, workers, address, bar, out, len(configs), len(summaries)))
+            summaries.update(run_on_ray(todo, runner, workers, address, GridProgress(bar, todo, summaries), out,
+                                        len(configs), len(summaries)))
         else:
             _run_local(todo, runner, workers, bar, summaries, out, len(configs))
     finally:
         bar.close()
     return summaries
+
+
+def steps_so_far(run_dir: Path) -> int:
+    """The environment steps an unfinished training run has reached: the step of the last
+    whole row of its ``metrics.csv`` (written as it goes, in buffered blocks); 0 before any."""
+    try:
+        with open(run_dir / "metrics.csv", "rb") as f:
+            f.seek(0, os.SEEK_END)
+            f.seek(max(0, f.tell() - 512))
+            lines = f.read().decode("utf-8", "replace").split("\n")[1:-1]  # the first and last may be partial
+    except OSError:
+        return 0
+    return next((int(line.split(",", 1)[0]) for line in reversed(lines) if line.split(",", 1)[0].isdigit()), 0)
+
+
+class GridProgress:
+    """The grid's bar shows runs done and, as ``env_steps``, the environment steps of every
+    run: a finished run's from its summary, a running one's from its ``metrics.csv``."""
+
+    def __init__(self, bar, todo: list, summaries: dict):
+        self.bar, self.running, self.summaries = bar, {key: run_dir for key, _, run_dir in todo}, summaries
+        self.done_steps = sum(int(s.get("steps", 0)) for s in summaries.values())
+
+    def finished(self, key, summary: dict) -> None:
+        self.running.pop(key, None)
+        self.done_steps += int(summary.get("steps", 0))
+        self.bar.update(1)
+        self.show()
+
+    def env_steps(self) -> int:
+        return self.done_steps + sum(steps_so_far(d) for d in self.running.values())
+
+    def show(self) -> None:
+        self.bar.set_postfix(env_steps=f"{self.env_steps():,}")
 
 
 def _run_local(todo: list, runner, workers: int | None, bar, summaries: dict, out: Path, total: int) -> None:
@@ -206,11 +241,17 @@ def _run_local(todo: list, runner, workers: int | None, bar, summaries: dict, ou
         return
     pool = ProcessPoolExecutor(max_workers=workers or max(1, min(len(todo), os.cpu_count() or 1)),
                                initializer=_ignore_sigint)
+    progress = GridProgress(bar, todo, summaries)
     try:
         futures = {pool.submit(runner, c.to_dict(), str(d)): key for key, c, d in todo}
-        for future in as_completed(futures):
-            summaries[futures[future]] = future.result()
-            bar.update(1)
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=5.0, return_when=FIRST_COMPLETED)
+            for future in done:
+                summaries[futures[future]] = future.result()
+                progress.finished(futures[future], summaries[futures[future]])
+            if not done:
+                progress.show()
     except KeyboardInterrupt:
         workers_now = list((pool._processes or {}).values())  # shutdown forgets them
         pool.shutdown(wait=False, cancel_futures=True)

@@ -184,3 +184,30 @@ def test_fig4_draws_and_lists_peer_runs_of_the_same_env_budget_and_version(tmp_p
     peer = next(r for r in rows if r["label"] == "sb3-ppo (peer)")
     assert peer["seeds"] == 1 and peer["final_return_mean"] == 0.5  # not the 999-step run, nor 0.2.0's
     assert "sb3-ppo (peer)" in (out / "figure4.csv").read_text()
+
+
+def test_grid_progress_counts_finished_runs_and_the_steps_of_running_ones(tmp_path, corridor):
+    from tqdm import tqdm
+
+    from novelty_pursuit.config import TrainConfig
+    from novelty_pursuit.reproduce import GridProgress, steps_so_far
+    from novelty_pursuit.run_dir import read_metrics
+    from novelty_pursuit.train import train
+
+    run = tmp_path / "run"
+    train(TrainConfig(env=corridor, steps=400, eval_episodes=1, final_eval_episodes=1), out_dir=run, progress=False)
+    last = read_metrics(run / "metrics.csv")[-1]["step"]
+    assert steps_so_far(run) == last
+    text = (run / "metrics.csv").read_text()
+    cut = text.rstrip("\n").rfind("\n") + 5  # the last row half written: the one before it counts
+    (run / "metrics.csv").write_text(text[:cut])
+    assert steps_so_far(run) == int(text[:cut].splitlines()[-2].split(",")[0])
+    assert steps_so_far(tmp_path / "nothing") == 0
+
+    import io
+
+    bar = tqdm(total=3, file=io.StringIO())
+    progress = GridProgress(bar, [(("a", 1), None, run)], {("b", 0): {"steps": 1000}})
+    assert progress.env_steps() == 1000 + steps_so_far(run)
+    progress.finished(("a", 1), {"steps": 400})
+    assert progress.env_steps() == 1400 and bar.n == 1 and "env_steps=1,400" in bar.postfix
