@@ -81,6 +81,10 @@ def _maze_options_given(args: argparse.Namespace, allowed: tuple[str, ...] = ())
     return [f for f in _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig) if f not in allowed]
 
 
+SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four sphere flags, so RND scores them "
+                "and pi_g's goals name them (ours, not the paper's: docs/goal-envs.md)")
+
+
 def _add_grid_options(parser) -> None:
     """Where a grid (``reproduce``, ``sweep``) runs: ``grid_ray.BACKENDS``."""
     from novelty_pursuit.grid_ray import BACKENDS
@@ -113,6 +117,7 @@ def _build_parser() -> argparse.ArgumentParser:
                            ACERConfig)
     _add_dataclass_options(train.add_argument_group("DDPG + HER, for --env gym:ID (A.5; baselines' HER where "
                                                     "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
+    train.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
     evaluate.add_argument("--checkpoint", required=True, help="a .pt file from a run's checkpoints/ folder")
@@ -195,6 +200,7 @@ def _build_parser() -> argparse.ArgumentParser:
         target.add_argument("--force", action="store_true", help=FORCE_HELP)
         target.set_defaults(parser=target)
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
+    fig4.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
     fig4.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
                       help="comma-separated methods to train (default: all three)")
     table2 = targets.add_parser(
@@ -251,6 +257,8 @@ def _cmd_train(args: argparse.Namespace) -> None:
     from novelty_pursuit.envs.goal_env import is_goal_env_id
     from novelty_pursuit.train import resume_config, train
 
+    if args.spheres_in_goal and args.env != "fetch-reach-spheres":
+        raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {args.env}'s")
     if is_goal_env_id(args.env):
         return _train_goal_env(args)
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX)
@@ -322,6 +330,7 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
         raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
                                   "it takes the --ddpg-* options only")
     config = GoalTrainConfig(env=args.env, method=args.method, seed=args.seed, torch_threads=args.torch_threads,
+                             spheres_in_goal=args.spheres_in_goal,
                              ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
                              **({"steps": args.steps} if args.steps is not None else {}))
     try:
@@ -450,7 +459,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
         if not methods or any(m not in METHODS for m in methods):
             raise NoveltyPursuitError(f"--methods takes some of {', '.join(METHODS)}, got {args.methods!r}")
-        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=methods, **common)))
+        if args.spheres_in_goal and args.env != "fetch-reach-spheres":
+            raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {args.env}'s")
+        extra = {"spheres_in_goal": True} if args.spheres_in_goal else {}
+        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=methods, **common, **extra)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
 
 

@@ -398,6 +398,9 @@ class GoalTrainConfig(RunRecord):
         "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
     pi_g_env_reward_weight: float = field(default=1.0, metadata=number(
         "weight of the env's reward in pi_g's reward, beside the goal reward (A.5: 1)", 0))
+    spheres_in_goal: bool = field(default=False, metadata={"help": (
+        "the sphere task's achieved goal also holds the four sphere flags, so RND scores them and the queue's "
+        "goals name them (ours, not the paper's: docs/goal-envs.md)")})
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
@@ -405,6 +408,11 @@ class GoalTrainConfig(RunRecord):
     def validate(self) -> None:
         check(self)
         self.ddpg.validate()
+        if self.spheres_in_goal and self.env != "fetch-reach-spheres":
+            raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {self.env}'s")
+
+    def env_kwargs(self) -> dict:
+        return {"spheres_in_goal": True} if self.spheres_in_goal else {}
 
     def resolved(self) -> GoalTrainConfig:
         self.validate()

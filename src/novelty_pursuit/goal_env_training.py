@@ -71,7 +71,7 @@ class GoalTrainResult:
 def train_goal_env(config: GoalTrainConfig, out_dir: str | Path | None = None, force: bool = False,
                    progress: bool = True) -> GoalTrainResult:
     config.validate()
-    with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS) as (adapter, out):
+    with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS, config.env_kwargs()) as (adapter, out):
         return _train(config, adapter, out, progress)
 
 

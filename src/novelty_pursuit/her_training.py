@@ -100,10 +100,11 @@ def train_her(config: HERConfig, out_dir: str | Path | None = None, force: bool 
 
 
 @contextlib.contextmanager
-def goal_run(env: str, bin_size: float, out_dir, force: bool, artifacts: tuple[str, ...]):
+def goal_run(env: str, bin_size: float, out_dir, force: bool, artifacts: tuple[str, ...],
+             env_kwargs: dict | None = None):
     """A goal env's adapter and the run's prepared, locked folder (None without ``out_dir``).
     The env is checked first, so a bad one writes nothing."""
-    adapter = GoalEnvAdapter(env, bin_size)
+    adapter = GoalEnvAdapter(env, bin_size, env_kwargs)
     try:
         lock = RunLock(Path(out_dir)) if out_dir is not None else None
         out = prepare_out_dir(out_dir, force, artifacts, lock=lock) if out_dir is not None else None

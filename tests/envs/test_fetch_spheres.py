@@ -68,3 +68,31 @@ def test_catching_all_four_returns_at_most_four(env):
         left = obs["observation"][-4:] > 0
     assert info["is_success"] and not left.any()
     assert 3.0 < total <= 4.0 - 46 * 0.02 + 1e-9
+
+
+def test_spheres_in_goal_adds_the_flags_to_the_achieved_goal_and_a_goal_needs_its_flags():
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+
+    adapter = GoalEnvAdapter("fetch-reach-spheres", env_kwargs={"spheres_in_goal": True})
+    env = adapter.make()
+    try:
+        assert adapter.goal_dim == 7
+        assert adapter.goal_space.low.tolist() == [1.0, 0.45, 0.45, 0, 0, 0, 0]
+        assert adapter.goal_space.high.tolist() == [1.5, 1.05, 0.65, 1, 1, 1, 1]
+        obs, _ = env.reset(seed=0)
+        assert obs["achieved_goal"][3:].tolist() == [1, 1, 1, 1] and obs["desired_goal"].shape == (7,)
+        for _ in range(20):
+            obs, reward, *_ = env.step(np.r_[np.clip(10 * (SPHERES[1] - obs["achieved_goal"][:3]), -1, 1), 0.0])
+        assert obs["achieved_goal"][3:].tolist() == [1, 0, 1, 1]  # sphere 1 caught
+        here_before = np.r_[obs["achieved_goal"][:3], 1, 1, 1, 1]  # the same place, all spheres still there
+        rewards = adapter.compute_reward(np.stack([obs["achieved_goal"]] * 2),
+                                         np.stack([obs["achieved_goal"], here_before]))
+        assert rewards.tolist() == [0.0, -1.0]  # reached only with its flags
+        key = adapter.goal_space.key(np.stack([obs["achieved_goal"], here_before]))
+        assert (key[0] != key[1]).any()  # the queue keeps them apart
+    finally:
+        env.close()
+        adapter.close()
+    plain = GoalEnvAdapter("fetch-reach-spheres")
+    assert plain.goal_dim == 3 and plain.goal_space.low.tolist() == [1.0, 0.45, 0.45]  # the paper's goal space
+    plain.close()

@@ -13,6 +13,12 @@ no desired goal of its own, so ``desired_goal`` is 0 (``compute_reward`` is Fetc
 sparse goal reward, which pi_g's HER uses for the goals it is given). The spheres are sites of
 the MuJoCo model, drawn in the rendering and hidden once caught; FetchReach's red target is
 hidden.
+
+With ``spheres_in_goal`` the achieved goal is the gripper's xyz followed by the four sphere
+flags (a goal space of our own, not the paper's: docs/goal-envs.md, "Spheres in the goal"):
+novelty then also scores which spheres are gone, and a goal from the queue asks pi_g to
+stand somewhere *with* some spheres caught. FetchReach's ``compute_reward`` (the distance of
+the whole vectors against 0.05) makes a goal reached only with its flags equal.
 """
 
 from __future__ import annotations
@@ -30,8 +36,9 @@ _FLOOR = np.array([0.8, 0.75, 0.0])  # the body FetchReach's target site hangs f
 
 
 class FetchReachSpheresEnv(MujocoFetchReachEnv):
-    def __init__(self, catch_radius: float = 0.05, time_penalty: float = 0.02, **kwargs):
-        self.catch_radius, self.time_penalty = catch_radius, time_penalty
+    def __init__(self, catch_radius: float = 0.05, time_penalty: float = 0.02, spheres_in_goal: bool = False,
+                 **kwargs):
+        self.catch_radius, self.time_penalty, self.spheres_in_goal = catch_radius, time_penalty, spheres_in_goal
         self.remaining = np.ones(len(SPHERES), bool)  # _get_obs runs inside the parent's __init__
         super().__init__(reward_type="sparse", **kwargs)
 
@@ -40,6 +47,14 @@ class FetchReachSpheresEnv(MujocoFetchReachEnv):
         """The step rewards' range: -time_penalty, or +1 per sphere (two at once at most in
         practice; one bounds the critic's targets well enough, A.5's clipping idea)."""
         return (-self.time_penalty, 1.0)
+
+    @property
+    def goal_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """A.3's table box for the gripper; [0, 1] for each sphere flag of ``spheres_in_goal``."""
+        low, high = np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65])
+        if self.spheres_in_goal:
+            low, high = np.concatenate([low, np.zeros(len(SPHERES))]), np.concatenate([high, np.ones(len(SPHERES))])
+        return low, high
 
     def _initialize_simulation(self):
         # FetchReach's model with one site per sphere, added after its target so that the
@@ -69,7 +84,12 @@ class FetchReachSpheresEnv(MujocoFetchReachEnv):
 
     def _get_obs(self):
         obs = super()._get_obs()
-        return {**obs, "observation": np.concatenate([obs["observation"], self.remaining.astype(np.float64)])}
+        flags = self.remaining.astype(np.float64)
+        obs = {**obs, "observation": np.concatenate([obs["observation"], flags])}
+        if self.spheres_in_goal:
+            obs["achieved_goal"] = np.concatenate([obs["achieved_goal"], flags])
+            obs["desired_goal"] = np.zeros(len(obs["achieved_goal"]))
+        return obs
 
     def _render_callback(self):
         self.model.site_rgba[self._model_names.site_name2id["target0"], 3] = 0.0

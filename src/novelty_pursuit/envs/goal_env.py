@@ -99,8 +99,9 @@ class GoalSpace:
 class GoalEnvAdapter:
     """The dimensions, goal space and goal reward of one goal-based env."""
 
-    def __init__(self, env: str, bin_size: float = DEFAULT_BIN_SIZE):
-        probe = make_goal_env(env)
+    def __init__(self, env: str, bin_size: float = DEFAULT_BIN_SIZE, env_kwargs: dict | None = None):
+        self.env_kwargs = dict(env_kwargs or {})  # the env's own options (the sphere task's spheres_in_goal)
+        probe = make_goal_env(env, **self.env_kwargs)
         try:
             space = probe.observation_space
             if not isinstance(space, gym.spaces.Dict) or not {"observation", "achieved_goal",
@@ -145,6 +146,8 @@ class GoalEnvAdapter:
         low, high = np.asarray(space.low, np.float64), np.asarray(space.high, np.float64)
         if np.all(np.isfinite(low)) and np.all(np.isfinite(high)):
             return low, high
+        if hasattr(env.unwrapped, "goal_bounds"):  # an env that states its own (the sphere task)
+            return tuple(np.asarray(b, np.float64).copy() for b in env.unwrapped.goal_bounds)
         if "FetchReach" in env.spec.id:
             return FETCH_GOAL_BOUNDS[0].copy(), FETCH_GOAL_BOUNDS[1].copy()
         rng = np.random.default_rng(0)
@@ -165,7 +168,7 @@ class GoalEnvAdapter:
         return np.asarray(self._reward(achieved, desired, None), np.float32)
 
     def make(self, **kwargs) -> gym.Env:
-        return make_goal_env(self.env_id, **kwargs)
+        return make_goal_env(self.env_id, **{**self.env_kwargs, **kwargs})
 
     def close(self) -> None:
         self._probe.close()
