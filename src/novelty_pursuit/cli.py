@@ -284,13 +284,22 @@ def _cmd_train(args: argparse.Namespace) -> None:
     reached = sum(e.episode_return > 0 for e in result.episodes)
     final = result.evaluations[-1]
     resumed = f", resumed at step {result.resumed_at}" if result.resumed_at else ""
+    from novelty_pursuit.envs import MARIO_NAMES
+
+    if result.config.env in MARIO_NAMES:
+        from novelty_pursuit.envs.mario import TILE
+
+        how_far = f"farthest x_pos of any step {TILE * result.farthest_cell()}"
+    else:
+        how_far = f"{reached} reached the exit"
     print(f"{result.config.method} on {result.config.env}: {result.steps} steps (episodes of at most "
           f"{result.config.max_episode_steps}{resumed}) in {wall:.0f} s "
-          f"({(result.steps - result.resumed_at) / wall:.0f} steps/s); reported policy: {len(result.episodes)} training episodes, "
-          f"{reached} reached the exit, mean return of the last 20 {result.final_return():+.3f}; "
+          f"({(result.steps - result.resumed_at) / wall:.0f} steps/s); reported policy: {len(result.episodes)} training "
+          f"episodes, {how_far}, mean return of the last 20 {result.final_return():+.3f}; "
           f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
-          f"over {len(final.returns)} episodes "
-          f"(exit in {final.exit_rate:.0%}); results in {result.out_dir}")
+          f"over {len(final.returns)} episodes"
+          + ("" if result.config.env in MARIO_NAMES else f" (exit in {final.exit_rate:.0%})")
+          + f"; results in {result.out_dir}")
 
 
 def _train_goal_env(args: argparse.Namespace) -> None:
