@@ -318,6 +318,10 @@ LABELS = {
 }
 
 
+def _label(name: str, env: str) -> str:
+    return LABELS[name].replace("(4, vector)", f"({_num_envs(env)}, vector)")
+
+
 def format_table(results: dict[str, dict], steps: int, env: str = "empty-room") -> str:
     lines = [
         f"{env}:",
@@ -328,7 +332,7 @@ def format_table(results: dict[str, dict], steps: int, env: str = "empty-room") 
     for name, r in results.items():
         sps = r["steps"] / r["wall_s"]
         floor = r.get("floor_s")
-        label = LABELS[name].replace("(4, vector)", f"({_num_envs(env)}, vector)")
+        label = _label(name, env)
         lines.append(
             f"| {label} | {sps:,.0f} | {r['wall_s']:.1f} | {r['env_s'] / r['wall_s']:.0%} | "
             + (f"{floor:.1f} | {r['wall_s'] / floor:.2f}x | {r['wall_s'] / (floor + r['env_s']):.2f}x" if floor
@@ -374,7 +378,8 @@ def main() -> None:
         if proc.returncode != 0:
             sys.exit(f"throughput: {name} failed:\n{proc.stderr[-2000:]}")
         results[name] = json.loads(proc.stdout.strip().splitlines()[-1])
-        print(f"{LABELS[name]}: {results[name]['steps'] / results[name]['wall_s']:,.0f} steps/s", file=sys.stderr)
+        print(f"{_label(name, args.env)}: {results[name]['steps'] / results[name]['wall_s']:,.0f} steps/s",
+              file=sys.stderr)
     table = format_table(results, args.steps, args.env)
     print(table)
     if args.out:

@@ -553,12 +553,16 @@ def _write_table2(rows: list[dict], out: Path) -> None:
 def format_table2(rows: list[dict]) -> str:
     lines = ["| level | method | seeds | steps | final return (pi_e), mean ± std | farthest x_pos (mean over seeds) "
              "| of the way to the flag | paper (18M steps) |", "|---|---|---|---|---|---|---|---|"]
+
+    def share(r: dict) -> str:
+        return "—" if math.isnan(r["level_share"]) else f"{r['level_share']:.0%}"
+
     lines += [f"| {r['level']} | {r['method']} | {r['seeds']} | {r['steps']:,} | {r['final_return_mean']:+.2f} ± "
-              f"{r['final_return_std']:.2f} | {r['farthest_x_pos']} ({r['farthest_x_pos_mean']:.0f}) | "
-              f"{r['level_share']:.0%} | "
+              f"{r['final_return_std']:.2f} | {r['farthest_x_pos']} ({r['farthest_x_pos_mean']:.0f}) | {share(r)} | "
               f"{r['paper_mean']:.2f} ± {r['paper_std']:.2f} |" for r in rows]
     lines.append("x_pos: the left edge of the farthest 16-pixel tile any env step of the runs reached; of the way to "
-                 "the flag: that x_pos over the flag's (where the level picture's scripted run reached it)")
+                 "the flag: that x_pos over the flag's (where the level picture's scripted run reached it; — where "
+                 "it did not)")
     return "\n".join(lines)
 
 
