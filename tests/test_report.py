@@ -68,3 +68,17 @@ def test_the_marker_of_a_new_reproduction_names_its_machine(folders):
     marker = json.loads((table / "reproduction.json").read_text())
     assert "cores" in marker["machine"] and "torch" in marker["machine"]
     assert build_report([table]).sections[0].settings["machine"] == marker["machine"]
+
+
+def test_a_figure7_reproduction_is_a_section_of_its_own(folders, tmp_path):
+    root, _, _ = folders
+    maze = root / "corridor.txt"
+    seven = root / "fig7"
+    reproduce_table1(seven, seeds=1, steps=320, workers=1, env=f"maze:{maze}", methods=("random",),
+                     figure7_only=True, progress=False)
+    assert not (seven / "table1.json").exists() and (seven / "figure7.csv").exists()
+    report = build_report([seven])
+    assert report.skipped == [] and [s.title for s in report.sections] == [
+        f"Figure 7: the queue and the true boundary (maze:{maze})"]
+    row = next(csv.DictReader((seven / "figure7.csv").open()))
+    assert report.sections[0].tables[0][1][0] == row["seed"]

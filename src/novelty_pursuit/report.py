@@ -163,12 +163,19 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
              + "; gap closed = (H - H_random) / (H_max - H_random)"]
     sections = [Section(key, title, folder, settings, [table], notes)]
     if (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
-        lines = _read_csv(folder / "figure7.csv")
-        seven = Section("figure7" if paper else f"figure7:{env}", f"Figure 7: the queue and the true boundary ({env})",
-                        folder, settings, images=[folder / "figure7.png"])
-        seven.tables.append([list(lines[0]), *[[_short(v) for v in r.values()] for r in lines]])
-        sections.append(seven)
+        sections.append(_figure7_section(folder, settings))
     return sections
+
+
+def _figure7_section(folder: Path, settings: dict) -> Section:
+    """Figure 7 from a reproduction of Table 1 or of Figure 7 alone (``reproduce fig7``)."""
+    env = settings.get("env", "empty-room")
+    lines = _read_csv(folder / "figure7.csv")
+    seven = Section("figure7" if env == "empty-room" else f"figure7:{env}",
+                    f"Figure 7: the queue and the true boundary ({env})", folder, settings,
+                    images=[folder / "figure7.png"])
+    seven.tables.append([list(lines[0]), *[[_short(v) for v in r.values()] for r in lines]])
+    return seven
 
 
 def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: str) -> Section:
@@ -230,6 +237,8 @@ def read_folder(folder: Path) -> list[Section]:
     sections = []
     if (folder / "table1.json").is_file():
         sections += _table1_section(folder, settings)
+    elif (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
+        sections.append(_figure7_section(folder, settings))
     if (folder / "figure3_final.csv").is_file():
         sections.append(_final_returns_section(folder, settings, "figure3_final.csv", "figure3"))
     if (folder / "figure4_final.csv").is_file():
