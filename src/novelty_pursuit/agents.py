@@ -72,6 +72,7 @@ class ReplayACER:
         """Store ``rollout`` in replay without an update. The ring keeps every rollout of a
         run in time order, which HER's future goals rely on (``sample_timeline``)."""
         if self.replay is None:
+            # getattr: a learner pickled by 0.4.0 before frame stacks (a resume state) has no such field
             kind = FrameStackReplay if getattr(self, "frame_stack", False) else TrajectoryReplay
             self.replay = kind(self.config.buffer_size, rollout)
         self.replay.add(rollout)

@@ -14,8 +14,8 @@ import typing
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.config import (EXPLORE_METHODS, ACERConfig, DDPGConfig, ExploreConfig, NoveltyPursuitConfig,
-                                    TrainConfig, with_preset)
+from novelty_pursuit.config import (EXPLORE_METHODS, TRAIN_METHODS, ACERConfig, DDPGConfig, ExploreConfig,
+                                    NoveltyPursuitConfig, TrainConfig, check_spheres_in_goal, with_preset)
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.options import flag
 
@@ -61,8 +61,10 @@ def _nested_from_args(cls, args: argparse.Namespace):
     config = _dataclass_from_args(cls, args)
     config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
     config.acer = _dataclass_from_args(ACERConfig, args)
-    given = {f"{part}.{f.name}" for part, kind in (("acer", ACERConfig), ("pursuit", NoveltyPursuitConfig))
-             for f in dataclasses.fields(kind) if flag(f.name) in _changed(args, kind)}
+    given = set()
+    for part, kind in (("acer", ACERConfig), ("pursuit", NoveltyPursuitConfig)):
+        changed = set(_changed(args, kind))
+        given |= {f"{part}.{f.name}" for f in dataclasses.fields(kind) if flag(f.name) in changed}
     return with_preset(config, given)
 
 
@@ -257,8 +259,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
     from novelty_pursuit.envs.goal_env import is_goal_env_id
     from novelty_pursuit.train import resume_config, train
 
-    if args.spheres_in_goal and args.env != "fetch-reach-spheres":
-        raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {args.env}'s")
+    check_spheres_in_goal(args.env, args.spheres_in_goal)
     if is_goal_env_id(args.env):
         return _train_goal_env(args)
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX)
@@ -426,13 +427,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
     from novelty_pursuit import reproduce as rp
 
     if args.target == "table2":
-        from novelty_pursuit.config import TRAIN_METHODS
-
-        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-        if not methods or any(m not in TRAIN_METHODS for m in methods):
-            raise NoveltyPursuitError(f"--methods takes some of {', '.join(TRAIN_METHODS)}, got {args.methods!r}")
         rows = rp.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
-                                   steps=args.steps or rp.TABLE2_STEPS, workers=args.workers, methods=methods,
+                                   steps=args.steps or rp.TABLE2_STEPS, workers=args.workers,
+                                   methods=_train_methods(args),
                                    progress=not args.no_progress, force=args.force, backend=args.backend,
                                    address=args.address)
         print(rp.format_table2(rows))
@@ -446,7 +443,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         print(f"written: {args.out}/figure7.png, figure7.csv")
         return
     # ACER's options replace the env's preset only where given (on a maze: the same defaults)
-    common["acer"] = _dataclass_from_args(ACERConfig, args) if _changed(args, ACERConfig) else None
+    acer = _changed(args, ACERConfig)
+    common["acer"] = _dataclass_from_args(ACERConfig, args) if acer else None
     if args.target == "table1":
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
         unknown = [m for m in methods if m not in EXPLORE_METHODS]
@@ -459,20 +457,23 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
     else:
-        from novelty_pursuit.config import TRAIN_METHODS as METHODS
         from novelty_pursuit.envs.goal_env import is_goal_env_id
 
-        acer = _changed(args, ACERConfig)
         if is_goal_env_id(args.env) and acer:
             raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
-        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-        if not methods or any(m not in METHODS for m in methods):
-            raise NoveltyPursuitError(f"--methods takes some of {', '.join(METHODS)}, got {args.methods!r}")
-        if args.spheres_in_goal and args.env != "fetch-reach-spheres":
-            raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {args.env}'s")
-        extra = {"spheres_in_goal": True} if args.spheres_in_goal else {}
-        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=methods, **common, **extra)))
+        methods = _train_methods(args)
+        check_spheres_in_goal(args.env, args.spheres_in_goal)
+        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=methods, spheres_in_goal=args.spheres_in_goal,
+                                                        **common)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
+
+
+def _train_methods(args: argparse.Namespace) -> tuple[str, ...]:
+    """``--methods`` of a training grid (fig4, table2): some of ``TRAIN_METHODS``."""
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    if not methods or any(m not in TRAIN_METHODS for m in methods):
+        raise NoveltyPursuitError(f"--methods takes some of {', '.join(TRAIN_METHODS)}, got {args.methods!r}")
+    return methods
 
 
 def _cmd_plot(args: argparse.Namespace) -> None:

@@ -232,6 +232,12 @@ class TrainConfig(RunSettings):
 
 
 
+def check_spheres_in_goal(env: str, spheres_in_goal: bool) -> None:
+    """``--spheres-in-goal`` belongs to the four-sphere task alone."""
+    if spheres_in_goal and env != "fetch-reach-spheres":
+        raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {env}'s")
+
+
 # --- per-env presets -----------------------------------------------------------------------
 
 # A.5: the bonus weight beta on SuperMarioBros, per level
@@ -408,8 +414,7 @@ class GoalTrainConfig(RunRecord):
     def validate(self) -> None:
         check(self)
         self.ddpg.validate()
-        if self.spheres_in_goal and self.env != "fetch-reach-spheres":
-            raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {self.env}'s")
+        check_spheres_in_goal(self.env, self.spheres_in_goal)
 
     def env_kwargs(self) -> dict:
         return {"spheres_in_goal": True} if self.spheres_in_goal else {}

@@ -34,7 +34,8 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import goal_rewards, her_cuts, her_relabel
 from novelty_pursuit.config import EXPLORE_METHODS, NoveltyPursuitConfig, RunSettings  # noqa: F401  re-exported
 from novelty_pursuit.config import ExploreConfig
-from novelty_pursuit.measure import boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy
+from novelty_pursuit.measure import (boundary_agreement, count_visits, max_entropy, plot_visit_heatmap, visit_entropy,
+                                     write_visits_csv)
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
@@ -416,8 +417,7 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     try:
         while collector.env_steps < config.steps:
             rollout, finished = collector.collect(explorer.act, explorer.after_step)
-            positions = rollout["obs/position"][:, :-1].reshape(-1, 2)
-            np.add.at(visits, (positions[:, 1], positions[:, 0]), 1)
+            count_visits(visits, rollout)
             explorer.observe(rollout, collector.env_steps / config.steps)
             recent.extend(e.episode_return for e in finished)
             bar.update(collector.env_steps - bar.n)
@@ -463,9 +463,7 @@ def write_exploration(result: ExplorationResult, out: Path) -> None:
     write_json(out / "result.json", {**result.summary(),
                                      "queue_goals": None if result.queue_goals is None else result.queue_goals.tolist(),
                                      "queue_errors": None if result.queue_errors is None else result.queue_errors.tolist()})
-    ys, xs = np.nonzero(result.reachable)
-    rows = ["x,y,visits"] + [f"{x},{y},{result.visits[y, x]}" for x, y in zip(xs, ys)]
-    (out / "visits.csv").write_text("\n".join(rows) + "\n")
+    write_visits_csv(out / "visits.csv", result.visits, result.reachable)
     s = result.summary()
     plot_visit_heatmap(result.visits, result.reachable, result.queue_goals, out / "visits.png",
                        f"{s['method']} on {s['env']}, seed {s['seed']}: entropy {s['entropy']:.3f} "

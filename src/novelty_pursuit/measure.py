@@ -10,6 +10,25 @@ from pathlib import Path
 import numpy as np
 
 
+def count_visits(visits: np.ndarray, rollout: dict[str, np.ndarray]) -> None:
+    """Add a rollout's states (``obs/position`` cells, ``[N, T + 1, 2]``, the last one the next
+    rollout's first) to the ``[height, width]`` counts ``visits``."""
+    cells = rollout["obs/position"][:, :-1].reshape(-1, 2)
+    np.add.at(visits, (cells[:, 1], cells[:, 0]), 1)
+
+
+def write_visits_csv(path: Path, visits: np.ndarray, cells: np.ndarray) -> None:
+    """``visits.csv`` (x, y, visits) of the cells where ``cells`` (bool ``[height, width]``) holds."""
+    ys, xs = np.nonzero(cells)
+    Path(path).write_text("\n".join(["x,y,visits"] + [f"{x},{y},{visits[y, x]}" for x, y in zip(xs, ys)]) + "\n")
+
+
+def read_visits_csv(path: Path) -> np.ndarray:
+    """The rows of a ``visits.csv``, ``[cells, 3]`` integers (x, y, visits)."""
+    rows = Path(path).read_text().splitlines()[1:]
+    return np.array([[int(v) for v in row.split(",")] for row in rows], np.int64).reshape(-1, 3)
+
+
 def visit_entropy(counts: np.ndarray) -> float:
     """Entropy in nats of the distribution the counts define (cells never visited add 0)."""
     counts = np.asarray(counts, np.float64).ravel()

@@ -132,10 +132,8 @@ class _CoordinateRNDNet(nn.Module):
 
     def __init__(self, out_dim: int, extra_layers: int, in_dim: int = 2, width: int = 256):
         super().__init__()
-        layers: list[nn.Module] = [nn.Linear(in_dim, width), nn.LeakyReLU()]
-        for _ in range(extra_layers):
-            layers += [nn.Linear(width, width), nn.ReLU()]
-        self.net = nn.Sequential(*layers, nn.Linear(width, out_dim))
+        self.net = nn.Sequential(nn.Linear(in_dim, width), nn.LeakyReLU(),
+                                 *_predictor_head(width, extra_layers, width, out_dim))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)

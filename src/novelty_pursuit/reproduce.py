@@ -22,7 +22,7 @@ from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupte
 from novelty_pursuit.config import EXPLORE_METHODS, ACERConfig, ExploreConfig, TrainConfig
 from novelty_pursuit.exploration import explore
 from novelty_pursuit.grid_ray import BACKENDS
-from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap
+from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
 from novelty_pursuit.run_dir import RunLock, write_json
 from novelty_pursuit.version import __version__
@@ -219,7 +219,7 @@ class GridProgress:
     run: a finished run's from its summary, a running one's from its ``metrics.csv``."""
 
     def __init__(self, bar, todo: list, summaries: dict):
-        self.bar, self.running, self.summaries = bar, {key: run_dir for key, _, run_dir in todo}, summaries
+        self.bar, self.running = bar, {key: run_dir for key, _, run_dir in todo}
         self.done_steps = sum(int(s.get("steps", 0)) for s in summaries.values())
 
     def finished(self, key, summary: dict) -> None:
@@ -320,11 +320,16 @@ def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = T
     return rows
 
 
-def write_table1(rows: list[dict], out: Path) -> None:
+def write_rows_csv(rows: list[dict], path: Path) -> None:
+    """Table rows (dicts with the same keys) as CSV: a header, floats to 4 decimals."""
     fields = list(rows[0])
     lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
                                   for r in rows]
-    (out / "table1.csv").write_text("\n".join(lines) + "\n")
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def write_table1(rows: list[dict], out: Path) -> None:
+    write_rows_csv(rows, out / "table1.csv")
     (out / "table1.md").write_text(format_table1(rows) + "\n")
     write_json(out / "table1.json", {"rows": rows})
 
@@ -348,8 +353,7 @@ def figure7(run_dirs: list[Path], path: Path) -> dict:
     and, over all runs, how well the queue matches the boundary (``measure.boundary_agreement``).
     Writes ``path`` and ``figure7.csv`` beside it; returns the means over runs."""
     summaries = [json.loads((d / "result.json").read_text()) for d in run_dirs]
-    rows = (run_dirs[0] / "visits.csv").read_text().splitlines()[1:]
-    cells = np.array([[int(v) for v in row.split(",")] for row in rows])
+    cells = read_visits_csv(run_dirs[0] / "visits.csv")
     shape = (cells[:, 1].max() + 2, cells[:, 0].max() + 2)
     counts = np.zeros(shape, np.int64)
     reachable = np.zeros(shape, bool)
@@ -484,14 +488,13 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
         picture, flag_x = _level_picture(out, level, map_episodes)
         for row in final_return_rows({(k[0].split("/", 1)[1], k[1]): v for k, v in level_runs.items()}):
             runs = [v for k, v in level_runs.items() if k[0] == f"{level}/{row['label']}"]
+            farthest = [TILE * r["farthest_cell_x"] for r in runs]
             paper = PAPER_TABLE2[level].get(row["label"], (math.nan, math.nan))
             rows.append({"level": level, "method": row["label"], "seeds": row["seeds"],
                          "steps": runs[0]["steps"], "final_return_mean": row["final_return_mean"],
                          "final_return_std": row["final_return_std"],
-                         "farthest_x_pos": max(TILE * r["farthest_cell_x"] for r in runs),
-                         "farthest_x_pos_mean": float(np.mean([TILE * r["farthest_cell_x"] for r in runs])),
-                         "level_share": (max(TILE * r["farthest_cell_x"] for r in runs) / flag_x if flag_x
-                                         else math.nan),
+                         "farthest_x_pos": max(farthest), "farthest_x_pos_mean": float(np.mean(farthest)),
+                         "level_share": max(farthest) / flag_x if flag_x else math.nan,
                          "paper_mean": paper[0], "paper_std": paper[1]})
         curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(level_runs)], "method")
         plot_grouped_curves(curves, out / f"figure5-{level}.png",
@@ -533,10 +536,8 @@ def _plot_trajectories(out: Path, level: str, methods: list[str], steps: int, pi
     visits = {}
     for method in methods:
         counts = np.zeros(GRID[::-1], np.int64)
-        rows = (out / "runs" / level / method / "seed-0" / "visits.csv").read_text().splitlines()[1:]
-        for row in rows:
-            x, y, n = (int(v) for v in row.split(","))
-            counts[y, x] = n
+        cells = read_visits_csv(out / "runs" / level / method / "seed-0" / "visits.csv")
+        counts[cells[:, 1], cells[:, 0]] = cells[:, 2]
         visits[method] = counts
     number = TRAJECTORY_FIGURE[level]
     plot_positions_over_level(picture, visits, TILE, out / f"figure{number}-{level}.png",
@@ -544,9 +545,7 @@ def _plot_trajectories(out: Path, level: str, methods: list[str], steps: int, pi
 
 
 def _write_table2(rows: list[dict], out: Path) -> None:
-    fields = list(rows[0])
-    (out / "table2.csv").write_text("\n".join([",".join(fields)] + [
-        ",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields) for r in rows]) + "\n")
+    write_rows_csv(rows, out / "table2.csv")
     (out / "table2.md").write_text(format_table2(rows) + "\n")
 
 
@@ -624,10 +623,7 @@ def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
 def write_final_returns(summaries: dict, path: Path) -> list[dict]:
     """``final_return_rows`` written to ``path`` as CSV."""
     rows = final_return_rows(summaries)
-    fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
-                                  for r in rows]
-    path.write_text("\n".join(lines) + "\n")
+    write_rows_csv(rows, path)
     return rows
 
 

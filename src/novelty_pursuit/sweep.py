@@ -27,7 +27,7 @@ import numpy as np
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
-from novelty_pursuit.reproduce import _run_explore, _run_train, run_all
+from novelty_pursuit.reproduce import _run_explore, _run_train, run_all, write_rows_csv
 
 COMMANDS = {"explore": (ExploreConfig, _run_explore, "result.json", "entropy"),
             "train": (TrainConfig, _run_train, "summary.json", "final_return")}
@@ -94,9 +94,7 @@ def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None,
         values = np.array([summaries[key][measure] for key in sorted(configs) if key[0] == name], float)
         rows.append({"variant": name, "seeds": len(values), f"{measure}_mean": float(values.mean()),
                      f"{measure}_std": float(values.std()), "per_seed": " ".join(f"{v:.4f}" for v in values)})
-    fields = list(rows[0])
-    (out / "sweep.csv").write_text("\n".join([",".join(fields)] + [",".join(
-        f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields) for r in rows]) + "\n")
+    write_rows_csv(rows, out / "sweep.csv")
     (out / "sweep.md").write_text(format_sweep(rows) + "\n")
     return rows
 

@@ -36,7 +36,7 @@ from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TRAIN_METHODS as METHODS  # noqa: F401  re-exported
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.exploration import make_explorer
-from novelty_pursuit.measure import bootstrap_interval
+from novelty_pursuit.measure import bootstrap_interval, count_visits, write_visits_csv
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.errors import NoveltyPursuitError
@@ -308,7 +308,8 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
                 if pursuit:
                     state.pi_e.learn(_acer_fields(rollout), state.total_steps() / config.steps)
             state.iteration += 1
-            _count_visits(state, rollout)
+            if getattr(state, "visits", None) is not None:  # a resume state of 0.4.0 before visits were counted
+                count_visits(state.visits, rollout)
             if own_turn or not pursuit:  # the reported policy's episodes
                 state.episodes.extend(finished)
                 state.recent.extend(e.episode_return for e in finished)
@@ -329,7 +330,8 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
                     state.next_checkpoint += config.checkpoint_interval
                     writer.flush()
                     state.metrics_bytes = writer.tell()
-                    if getattr(state, "resumable", True):  # Mario's emulator state lives in C: no resume point (docs/mario.md)
+                    # Mario's emulator state lives in C: no resume point (docs/mario.md)
+                    if getattr(state, "resumable", True):
                         _save_state(out / "checkpoints" / "resume.pt", state)
         evaluate_now(config.final_eval_episodes)
         finished_run = True
@@ -351,17 +353,8 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
     result = TrainResult(config, state.episodes, state.evaluations, state.total_steps(), out, agents,
                          steps_by_policy, resumed_at, getattr(state, "visits", None))
     if out is not None and finished_run and result.visits is not None:
-        ys, xs = np.nonzero(result.visits)
-        (out / "visits.csv").write_text("\n".join(["x,y,visits"] + [f"{x},{y},{result.visits[y, x]}"
-                                                                    for x, y in zip(xs, ys)]) + "\n")
+        write_visits_csv(out / "visits.csv", result.visits, result.visits > 0)
     return result
-
-
-def _count_visits(state: _State, rollout: dict) -> None:
-    if getattr(state, "visits", None) is None:  # a resume state of 0.4.0 before visits were counted
-        return
-    cells = rollout["obs/position"][:, :-1].reshape(-1, 2)
-    np.add.at(state.visits, (cells[:, 1], cells[:, 0]), 1)
 
 
 def _layout_record(env: str) -> dict:

@@ -83,11 +83,16 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
             raise NoveltyPursuitError(f"{env} is a SuperMarioBros level, not a maze: it has no layout")
         known = ", ".join([*PAPER_MAZES, "maze:PATH", *GOAL_ENV_NAMES, "gym:ID", *MARIO_NAMES])
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known}")
-    if max_steps is not None:
-        if max_steps <= 0:
-            raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
-        limit = max_steps
-    return layout, limit
+    return layout, _episode_limit(limit, max_steps)
+
+
+def _episode_limit(default: int, max_steps: int | None) -> int:
+    """An env's step limit: its own, or the user's ``max_steps`` (positive)."""
+    if max_steps is None:
+        return default
+    if max_steps <= 0:
+        raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
+    return max_steps
 
 
 def default_steps(env: str) -> int:
@@ -106,9 +111,7 @@ def resolve_task(env: str, max_steps: int | None = None) -> DiscreteTask:
     if env in MARIO_NAMES:
         from novelty_pursuit.envs import mario
 
-        if max_steps is not None and max_steps <= 0:
-            raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
-        limit = MARIO_MAX_STEPS if max_steps is None else max_steps
+        limit = _episode_limit(MARIO_MAX_STEPS, max_steps)
         return DiscreteTask(env, limit, mario.GRID, functools.partial(mario.MarioAgentEnv, env[len("mario-"):],
                                                                        max_steps=limit), network="nature-cnn",
                             frame_stack=True, resumable=False)
