@@ -8,7 +8,8 @@ Each line hashes one run's training episodes, evaluations and final network para
 (vanilla with replay off, ACER, bonus, novelty-pursuit with shaping and with HER, one on a
 custom layout, and one killed after a checkpoint and resumed), or an explore run's visit
 counts, goal successes and the queue's contents (novelty-pursuit, the planning oracle, the
-counts oracle, both oracles). ``--quick`` keeps to the first six lines (0.3.0's set). Bit-level, so compare on one machine only. ``--acting-onednn`` runs
+counts oracle, both oracles), and the DDPG family's runs on the goal envs (Figure 4's three
+methods on the four-sphere task, novelty-pursuit exploring FetchReach-v4). ``--quick`` keeps to the first six lines (0.3.0's set). Bit-level, so compare on one machine only. ``--acting-onednn`` runs
 0.1.0's acting path: its hashes equal those of 0.1.0 itself (run this script with
 ``PYTHONPATH`` pointing at a 0.1.0 checkout's ``src`` to see).
 """
@@ -31,8 +32,8 @@ def digest(*objs) -> str:
 
     def feed(o):
         if isinstance(o, dict):
-            for k in sorted(o):
-                h.update(k.encode())
+            for k in sorted(o, key=str):
+                h.update(str(k).encode())
                 feed(o[k])
         elif isinstance(o, torch.Tensor):
             h.update(o.detach().contiguous().numpy().tobytes())
@@ -57,6 +58,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--acting-onednn", action="store_true", help="0.1.0's acting path")
     parser.add_argument("--quick", action="store_true", help="only the lines 0.3.0's script printed")
+    parser.add_argument("--no-goal-envs", action="store_true", help="only the maze lines (0.4.0's set)")
     args = parser.parse_args()
 
     from novelty_pursuit.exploration import ExploreConfig, explore
@@ -105,6 +107,32 @@ def main() -> None:
     whole, resumed = resumed_run()
     print("novelty-pursuit uninterrupted", whole)
     print("novelty-pursuit resumed", resumed)
+    if args.no_goal_envs:
+        return
+    for name, value in goal_env_digests():
+        print(name, value)
+
+
+def goal_env_digests():
+    """The DDPG family: Figure 4's three methods on the four-sphere task (pi_e's evaluations,
+    pi_g's goal outcomes, pi_e's final parameters) and novelty-pursuit exploring FetchReach-v4
+    (visits, goal outcomes, the queue's goals)."""
+    import tempfile
+
+    from novelty_pursuit.checkpoint import load_checkpoint
+    from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
+    from novelty_pursuit.goal_exploration import GoalExploreConfig, explore_goal_env
+
+    for method in ("vanilla", "bonus", "novelty-pursuit"):
+        with tempfile.TemporaryDirectory() as tmp:
+            config = GoalTrainConfig(method=method, steps=2000, seed=6, eval_interval=1000, eval_episodes=4)
+            r = train_goal_env(config, Path(tmp) / "run", progress=False)
+            model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
+            yield (f"goal-env {method}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
+                                                r.goal_attempts, r.goal_successes, model))
+    r = explore_goal_env(GoalExploreConfig(env="gym:FetchReach-v4", method="novelty-pursuit", steps=2000, seed=7),
+                         progress=False)
+    yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
 
 
 def resumed_run() -> tuple[str, str]:
