@@ -110,6 +110,7 @@ class ReplayDDPG:
         self.ddpg, self.replay, self.rng = ddpg, replay, replay_rng
         self.compute_reward, self.env_reward_weight = compute_reward, env_reward_weight
         self.replay_k = ddpg.config.replay_k if compute_reward is not None else 0
+        self.last_stats: dict[str, float] = {}  # of the newest learn call, for logging
 
     @classmethod
     def for_env(cls, adapter, config, gamma: float, reward_range: tuple[float, float],
@@ -138,7 +139,8 @@ class ReplayDDPG:
                                                                env_reward_weight=self.env_reward_weight)))
                   for _ in range(self.ddpg.config.n_batches)]
         self.ddpg.update_target()
-        return {k: float(np.mean([l[k] for l in losses])) for k in losses[0]}
+        self.last_stats = {k: float(np.mean([l[k] for l in losses])) for k in losses[0]}
+        return self.last_stats
 
     def state_dict(self) -> dict:
         return self.ddpg.state_dict()

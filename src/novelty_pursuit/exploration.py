@@ -18,7 +18,6 @@ import dataclasses
 import json
 import math
 import time
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +31,7 @@ from novelty_pursuit.envs import DiscreteTask, make_env, resolve_task
 from novelty_pursuit.goal_distance import make_distance
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import goal_rewards, her_cuts, her_relabel
+from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 from novelty_pursuit.config import EXPLORE_METHODS, NoveltyPursuitConfig, RunSettings  # noqa: F401  re-exported
 from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.measure import (boundary_agreement, count_visits, max_entropy, plot_visit_heatmap, visit_entropy,
@@ -349,6 +349,30 @@ class NoveltyPursuitExplorer(Explorer):
             self.learner.observe(rollout, progress)
 
 
+class ExplorerSide:
+    """An explorer in its vector envs, as the run's loop drives it (``loop.Side``): one rollout
+    of T steps a turn, learnt from by ``observe``; pi_e's rollouts are not its to learn from
+    (pi_g learns from its own experience, Section 4.2)."""
+
+    def __init__(self, collector: RolloutCollector, explorer: Explorer, name: str):
+        self.collector, self.explorer, self.name = collector, explorer, name
+
+    def ready(self) -> bool:
+        return True  # before the queue holds states, pi_g's envs act at random
+
+    def collect(self):
+        return self.collector.collect(self.explorer.act, self.explorer.after_step)
+
+    def learn(self, rollout, progress: float) -> None:
+        self.explorer.observe(rollout, progress)
+
+    def learn_from_other(self, rollout, progress: float) -> None:
+        pass
+
+    def goal_outcomes(self):
+        return self.explorer.goal_outcomes()
+
+
 def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.random.Generator,
                   replay_rng: np.random.Generator) -> Explorer:
     """The parts of ``config.method`` on ``task``'s envs ``envs``, composed (see the module
@@ -409,23 +433,18 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     envs = task.make_vector_env(config.acer.num_envs)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
     explorer = make_explorer(config, envs, task, act_rng, replay_rng)
-    visits = np.zeros(task.grid[::-1], np.int64)
-
-    recent = deque(maxlen=20)
+    schedule = Schedule(config.steps)
+    state = RunCounters(schedule, np.zeros(task.grid[::-1], np.int64))
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{config.method} {config.env}")
     try:
-        while collector.env_steps < config.steps:
-            rollout, finished = collector.collect(explorer.act, explorer.after_step)
-            count_visits(visits, rollout)
-            explorer.observe(rollout, collector.env_steps / config.steps)
-            recent.extend(e.episode_return for e in finished)
-            bar.update(collector.env_steps - bar.n)
-            bar.set_postfix(entropy=f"{visit_entropy(visits):.3f}",
-                            recent_return=f"{np.mean(recent):+.3f}" if recent else "n/a", refresh=False)
+        run_turns(state, lambda: collector.env_steps, ExplorerSide(collector, explorer, config.method), None,
+                  schedule, count_visits=count_visits, bar=bar,
+                  postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}"})
     finally:
         bar.close()
         envs.close()
+    visits = state.visits
 
     reachable = task.reachable()
     queue = explorer.queue

@@ -30,9 +30,10 @@ from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.exploration import IntrinsicRewardNormaliser
-from novelty_pursuit.goal_exploration import GoalNovelty, GoalPursuitActor
+from novelty_pursuit.goal_exploration import GoalNovelty, GoalPursuitExplorer
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
+from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
 from novelty_pursuit.train import Evaluation as _Evaluation
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run_dir import MetricsWriter, write_json
@@ -82,7 +83,51 @@ def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step
         batch = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False))
         returns += batch["returns"].tolist()
         spheres += batch["spheres"].tolist()
-    return Evaluation(step, returns[:episodes], spheres=spheres[:episodes])
+    return Evaluation(step, returns[:episodes], [collector.adapter.horizon] * len(returns[:episodes]),
+                      spheres=spheres[:episodes])
+
+
+class RewardLearnerSide:
+    """DDPG on the environment's rewards, reading the observation alone (the task has no goal
+    of its own), with Gaussian action noise (Section 5.3), as the run's loop drives it
+    (``loop.Side``): vanilla and bonus as the explorer, novelty-pursuit's pi_e as the other
+    side. Off-policy, it stores and learns from every turn alike, its own or pi_g's. With
+    ``bonus`` (the bonus method) its rewards are r + beta * b / sigma, b the RND error of the
+    next state's achieved goal, sigma the running std of its discounted sum (A.5)."""
+
+    def __init__(self, collector: EpisodeCollector, learner: ReplayDDPG, name: str, bonus: tuple | None = None):
+        self.collector, self.learner, self.name = collector, learner, name
+        self.bonus = bonus  # (GoalNovelty, IntrinsicRewardNormaliser, beta)
+        n, T = len(collector.envs), collector.adapter.horizon
+        self._no_goal = np.zeros((n, T, 0), np.float32)
+
+    def ready(self) -> bool:
+        return True
+
+    def collect(self):
+        batch = self.collector.collect(lambda o, ag, g: self.learner.act(o, np.zeros((len(o), 0)), explore=True))
+        return batch, self.collector.episodes(batch)
+
+    def _rewards(self, batch) -> np.ndarray:
+        if self.bonus is None:
+            return batch["rewards"]
+        novelty, normalise, beta = self.bonus
+        achieved, g = batch["achieved"], self.collector.adapter.goal_dim
+        # the next state's novelty, before RND learns from the turn
+        bonus = novelty.novelty({"achieved_goal": achieved[:, 1:].reshape(-1, g)})
+        scaled = np.minimum(normalise(bonus.reshape(batch["rewards"].shape)), BONUS_CLIP)
+        novelty.update({"achieved_goal": achieved[:, :-1].reshape(-1, g)})
+        return batch["rewards"] + beta * scaled.astype(np.float32)
+
+    def learn(self, batch, progress: float) -> None:
+        self.learner.store(batch["obs"], batch["achieved"][:, :, :0], self._no_goal, batch["actions"],
+                           self._rewards(batch))
+        self.learner.learn()
+
+    learn_from_other = learn  # off-policy: pi_g's episodes are as good as its own
+
+    def goal_outcomes(self):
+        return None
 
 
 def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, progress: bool) -> GoalTrainResult:
@@ -105,76 +150,38 @@ def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, p
                               env_reward_weight=w) if pursue else None
     rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs) \
         if method != "vanilla" else None
-    queue = NoveltyQueue(config.queue_size, config.temperature)
-    normalise = IntrinsicRewardNormaliser(cfg.num_envs, gamma)
-    actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, rng["pi_g act"])
-    collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
+    collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)  # pi_e and pi_g take turns in the same envs
     tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
+    if pursue:
+        explorer = GoalPursuitExplorer(collector, adapter, rnd, NoveltyQueue(config.queue_size, config.temperature),
+                                       pi_g, rng["pi_g act"], rng["goals"], "pi_g")
+        pi_e_side = RewardLearnerSide(collector, pi_e, "pi_e")
+    else:
+        bonus = (rnd, IntrinsicRewardNormaliser(cfg.num_envs, gamma), config.bonus_coef) if method == "bonus" else None
+        explorer, pi_e_side = RewardLearnerSide(collector, pi_e, method, bonus), None
+    schedule = Schedule(config.steps, config.eval_interval, config.eval_episodes, config.final_eval_episodes)
+    state = RunCounters(schedule)
     writer = MetricsWriter(out) if out is not None else None
     if out is not None:
         write_json(out / "config.json", config.to_dict())
-    no_goal = np.zeros((cfg.num_envs, T, 0), np.float32)
-    evaluations: list[Evaluation] = [_evaluate(tester, pi_e, config.eval_episodes, 0)]
-    attempts = successes = env_steps = cycle = 0
+    outputs = Outputs(writer, lambda: None, None, {"ddpg/pi_e": pi_e}) if writer is not None else None
     start = time.perf_counter()
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{method} {config.env}")
     try:
-        while env_steps < config.steps:
-            goal_cycle = pursue and cycle % 2 == 0 and len(queue) > 0  # pi_g's half of the interactions
-            if goal_cycle:
-                goals = np.stack([queue.sample_state(rng["goals"])["achieved_goal"] for _ in range(cfg.num_envs)])
-                actor.start(goals.astype(np.float32), np.ones(cfg.num_envs, bool))
-                episode = collector.collect(actor)
-                attempts += cfg.num_envs
-                successes += int(actor.reached.sum())
-            else:
-                episode = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=True))
-            cycle += 1
-            env_steps += cfg.num_envs * T
-            achieved = episode["achieved"]
-            rewards = episode["rewards"]
-            if rnd is not None:
-                states = achieved[:, :-1].reshape(-1, adapter.goal_dim)
-                if method == "bonus":  # the next state's novelty, before RND learns from it
-                    bonus = rnd.novelty({"achieved_goal": achieved[:, 1:].reshape(-1, adapter.goal_dim)})
-                    scaled = np.minimum(normalise(bonus.reshape(cfg.num_envs, T)), BONUS_CLIP)
-                    rewards = rewards + config.bonus_coef * scaled.astype(np.float32)
-                    rnd.update({"achieved_goal": states})
-                else:
-                    rnd.observe(states, queue)
-            pi_e.store(episode["obs"], achieved[:, :, :0], no_goal, episode["actions"], rewards)  # no goal
-            stats = pi_e.learn()
-            if goal_cycle:
-                pi_g.store(episode["obs"], achieved, np.repeat(goals[:, None], T, axis=1), episode["actions"],
-                           episode["rewards"])
-            if pi_g is not None and pi_g.replay.num_episodes:
-                pi_g.learn()
-            if writer is not None:
-                for ret, n in zip(episode["returns"], [T] * cfg.num_envs):
-                    writer.episode(env_steps, float(ret), n, "pi_g" if goal_cycle else "pi_e")
-                writer.scalars(env_steps, stats, "pi_e")
-            bar.update(cfg.num_envs * T)
-            if env_steps // config.eval_interval > (env_steps - cfg.num_envs * T) // config.eval_interval \
-                    or env_steps >= config.steps:
-                last = env_steps >= config.steps
-                evaluation = _evaluate(tester, pi_e, config.final_eval_episodes if last else config.eval_episodes,
-                                       env_steps)
-                evaluations.append(evaluation)
-                if writer is not None:
-                    writer.evaluation(env_steps, evaluation.returns, [T] * len(evaluation.returns), "pi_e")
-                    writer.flush()
-                bar.set_postfix(eval_return=f"{evaluation.mean:+.2f}",
-                                spheres=f"{np.mean(evaluation.spheres):.1f}", refresh=False)
+        run_turns(state, lambda: collector.env_steps, explorer, pi_e_side, schedule,
+                  lambda episodes: _evaluate(tester, pi_e, episodes, collector.env_steps), outputs=outputs, bar=bar,
+                  postfix=lambda: {"spheres": f"{np.mean(state.evaluations[-1].spheres):.1f}"})
     finally:
         bar.close()
         collector.close()
         tester.close()
         if writer is not None:
             writer.close()
-    result = GoalTrainResult(config, evaluations, time.perf_counter() - start, attempts, successes, out)
+    attempts, successes = (explorer.attempts, explorer.successes) if pursue else (0, 0)
+    result = GoalTrainResult(config, state.evaluations, time.perf_counter() - start, attempts, successes, out)
     if out is not None:
-        save_checkpoint(out / "final.pt", config.to_dict(), evaluations[-1].step,
+        save_checkpoint(out / "final.pt", config.to_dict(), state.evaluations[-1].step,
                         {"kind": "goal-env-pi_e", "model": pi_e.state_dict()})
         write_json(out / "summary.json", result.summary())
     return result

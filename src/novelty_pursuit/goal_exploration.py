@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +34,7 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.learners.ddpg import DDPG
+from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 from novelty_pursuit.measure import visit_entropy
 from novelty_pursuit.novelty import RND
 from novelty_pursuit.run_dir import write_json
@@ -121,6 +123,66 @@ class GoalPursuitActor:
         return action
 
 
+class GoalPursuitExplorer:
+    """Novelty-pursuit's explorer on a goal env, as the run's loop drives it (``loop.Side``):
+    each turn every env draws a goal from the queue (softmax over novelty, footnote 4) and
+    runs one whole episode, pi_g towards the goal and random actions past it (uniform
+    actions throughout while the queue is empty, and for ``random``, which has no pi_g). RND
+    and the queue see every turn, pi_e's too; pi_g stores its own episodes with the pursued
+    goals as desired goals (HER relabels them) and learns once a turn, pi_e's included."""
+
+    def __init__(self, collector: EpisodeCollector, adapter: GoalEnvAdapter, novelty: GoalNovelty,
+                 queue: NoveltyQueue, pi_g: ReplayDDPG | None, act_rng: np.random.Generator,
+                 goal_rng: np.random.Generator, name: str):
+        self.collector, self.adapter, self.novelty, self.queue, self.pi_g = collector, adapter, novelty, queue, pi_g
+        self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng)
+        self.goal_rng, self.name = goal_rng, name
+        self.attempts = self.successes = 0
+
+    def ready(self) -> bool:
+        return len(self.queue) > 0  # before that, pi_e takes pi_g's turns (train)
+
+    def collect(self):
+        n = len(self.collector.envs)
+        has_goal = np.full(n, self.pi_g is not None and len(self.queue) > 0)
+        goals = np.zeros((n, self.adapter.goal_dim), np.float32)
+        for i in np.nonzero(has_goal)[0]:
+            goals[i] = self.queue.sample_state(self.goal_rng)["achieved_goal"]
+        self.actor.start(goals, has_goal)
+        batch = self.collector.collect(self.actor)
+        self.attempts += int(has_goal.sum())
+        self.successes += int(self.actor.reached[has_goal].sum())
+        return {**batch, "goals": goals, "has_goal": has_goal}, self.collector.episodes(batch)
+
+    def _observe(self, batch) -> None:
+        self.novelty.observe(batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim), self.queue)
+
+    def learn(self, batch, progress: float) -> None:
+        self._observe(batch)
+        has_goal = batch["has_goal"]
+        if has_goal.any():
+            pursued = np.repeat(batch["goals"][has_goal][:, None], self.adapter.horizon, axis=1)
+            self.pi_g.store(batch["obs"][has_goal], batch["achieved"][has_goal], pursued,
+                            batch["actions"][has_goal], batch["rewards"][has_goal])
+            self.pi_g.learn()
+
+    def learn_from_other(self, batch, progress: float) -> None:
+        self._observe(batch)
+        if self.pi_g is not None and self.pi_g.replay.num_episodes:
+            self.pi_g.learn()
+
+    def goal_outcomes(self):
+        return None
+
+
+def count_voxels(space) -> Callable[[np.ndarray, dict], None]:
+    """The loop's visit counter on a goal env: a turn's achieved goals, by voxel of ``space``."""
+    def count(visits: np.ndarray, batch: dict) -> None:
+        states = batch["achieved"][:, :-1].reshape(-1, len(space.low))
+        np.add.at(visits, tuple(space.voxel(states).T), 1)
+    return count
+
+
 def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
                      progress: bool = True) -> GoalExplorationResult:
     """Run ``config.method`` on a goal env and measure the entropy of the achieved goals it
@@ -143,42 +205,24 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     pursue = config.method == "novelty-pursuit"
     goal_policy = ReplayDDPG.for_env(adapter, cfg, cfg.discount(T), adapter.reward_range, act_rng,
                                      replay_rng) if pursue else None
-    rnd = GoalNovelty(config.seed, p.rnd_learning_rate, space, config.rnd_inputs)
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
-    actor = GoalPursuitActor(goal_policy.ddpg if goal_policy else None, adapter, act_rng)
-    visits = np.zeros(space.bins, np.int64)
-    attempts = successes = env_steps = 0
+    explorer = GoalPursuitExplorer(collector, adapter, GoalNovelty(config.seed, p.rnd_learning_rate, space,
+                                                                   config.rnd_inputs),
+                                   queue, goal_policy, act_rng, goal_rng, config.method)
+    schedule = Schedule(config.steps)
+    state = RunCounters(schedule, np.zeros(space.bins, np.int64))
     start = time.perf_counter()
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{config.method} {config.env}")
     try:
-        while env_steps < config.steps:
-            # goals: one per env from the queue (novelty-pursuit, once it holds states)
-            has_goal = np.full(cfg.num_envs, pursue and len(queue) > 0)
-            goals = np.zeros((cfg.num_envs, adapter.goal_dim), np.float32)
-            for i in np.nonzero(has_goal)[0]:
-                goals[i] = queue.sample_state(goal_rng)["achieved_goal"]
-            actor.start(goals, has_goal)
-            episode = collector.collect(actor)
-            env_steps += cfg.num_envs * T
-            states = episode["achieved"][:, :-1].reshape(-1, adapter.goal_dim)
-            np.add.at(visits, tuple(space.voxel(states).T), 1)
-            attempts += int(has_goal.sum())
-            successes += int(actor.reached[has_goal].sum())
-            rnd.observe(states, queue)
-            # pi_g: the pursued goal is each episode's desired goal; HER relabels
-            if goal_policy is not None and has_goal.any():
-                pursued = np.repeat(goals[has_goal][:, None], T, axis=1)
-                goal_policy.store(episode["obs"][has_goal], episode["achieved"][has_goal], pursued,
-                                  episode["actions"][has_goal])
-                goal_policy.learn()
-            bar.update(cfg.num_envs * T)
-            bar.set_postfix(entropy=f"{visit_entropy(visits):.3f}",
-                            goals_reached=f"{successes}/{attempts}", refresh=False)
+        run_turns(state, lambda: collector.env_steps, explorer, None, schedule, count_visits=count_voxels(space),
+                  bar=bar, postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}",
+                                            "goals_reached": f"{explorer.successes}/{explorer.attempts}"})
     finally:
         bar.close()
         collector.close()
+    visits, attempts, successes = state.visits, explorer.attempts, explorer.successes
     queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
     return GoalExplorationResult(config, visits, attempts, successes, time.perf_counter() - start, queued,
                                  space.describe())

@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
 from novelty_pursuit.agents import ReplayDDPG
+from novelty_pursuit.buffers import Episode
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.config import HERConfig  # defined there; importable from here
 from novelty_pursuit.options import SEED_MAX
@@ -50,6 +51,7 @@ class EpisodeCollector:
         self.adapter = adapter
         self.envs = [adapter.make() for _ in range(num_envs)]
         self._seeds = [seed * 10_000 + i for i in range(num_envs)]  # the first reset only
+        self.env_steps = 0
 
     def _reset(self) -> list[dict]:
         seeds, self._seeds = self._seeds, [None] * len(self.envs)
@@ -81,8 +83,13 @@ class EpisodeCollector:
             spheres += [s[4].get("spheres_caught", 0) for s in stepped]
             if t == T - 1:
                 success = np.array([bool(s[4].get("is_success", False)) for s in stepped])
+        self.env_steps += n * T
         return {"obs": obs, "achieved": achieved, "desired": desired, "actions": actions, "rewards": rewards,
                 "returns": rewards.sum(1), "spheres": spheres, "success": success}
+
+    def episodes(self, batch: dict[str, np.ndarray]) -> list[Episode]:
+        """The episodes of the batch just collected, as the run's loop records them."""
+        return [Episode(self.env_steps, i, float(r), self.adapter.horizon) for i, r in enumerate(batch["returns"])]
 
     def close(self) -> None:
         for env in self.envs:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +34,8 @@ from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TRAIN_METHODS as METHODS  # noqa: F401  re-exported
 from novelty_pursuit.config import TrainConfig
-from novelty_pursuit.exploration import make_explorer
+from novelty_pursuit.exploration import ExplorerSide, make_explorer
+from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
 from novelty_pursuit.measure import bootstrap_interval, count_visits, write_visits_csv
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
@@ -111,7 +111,38 @@ def _acer_fields(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: v for k, v in rollout.items() if k in _ACER_KEYS or k.startswith(("obs/", "final_obs/"))}
 
 
-class _State:
+def schedule(config: TrainConfig) -> Schedule:
+    return Schedule(config.steps, config.eval_interval, config.eval_episodes, config.final_eval_episodes,
+                    config.checkpoint_interval, _STATS_EVERY)
+
+
+class ExploitationSide:
+    """pi_e on a discrete task (Section 4.2): ACER without goal input, in its own envs, on the
+    environment's rewards; it learns off-policy from pi_g's rollouts through the fields ACER
+    reads (their stored behaviour probabilities make the importance weights right)."""
+
+    name = "pi_e"
+
+    def __init__(self, collector: RolloutCollector, pi_e: ReplayACER, rng: np.random.Generator):
+        self.collector, self.pi_e, self.rng = collector, pi_e, rng
+
+    def ready(self) -> bool:
+        return True
+
+    def collect(self):
+        return self.collector.collect(lambda obs: self.pi_e.act(obs, self.rng))
+
+    def learn(self, rollout, progress: float) -> None:
+        self.pi_e.learn(rollout, progress)
+
+    def learn_from_other(self, rollout, progress: float) -> None:
+        self.pi_e.learn(_acer_fields(rollout), progress)
+
+    def goal_outcomes(self):
+        return None
+
+
+class _State(RunCounters):
     """Everything a run changes as it goes (policies, optimisers, replays, RND, queue, the
     vector envs, every random stream, counters, the episodes so far): pickled whole into
     ``checkpoints/resume.pt`` so that ``--resume`` continues exactly where it was."""
@@ -122,6 +153,7 @@ class _State:
         act_rng = np.random.default_rng([config.seed, 1])
         replay_rng = np.random.default_rng([config.seed, 2])
         task = resolve_task(config.env, config.max_episode_steps)
+        super().__init__(schedule(config), np.zeros(task.grid[::-1], np.int64))  # visits: Figures 6 and 8
         self.pursuit = config.method == "novelty-pursuit"
         envs = task.make_vector_env(cfg.num_envs)
         self.collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
@@ -133,15 +165,8 @@ class _State:
             self.exploit_rng = np.random.default_rng([config.seed, 4])
             self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction), cfg,
                                    np.random.default_rng([config.seed, 5]), frame_stack=task.frame_stack)
-        self.episodes: list[Episode] = []
-        self.evaluations: list[Evaluation] = []
-        self.recent: deque = deque(maxlen=20)
-        self.iteration = 0
-        self.next_checkpoint, self.next_eval = config.checkpoint_interval, 0
-        self.metrics_bytes = 0  # metrics.csv's length at the checkpoint; rows after it are redone
         # read once, as the run starts: every checkpoint stores the maze it was trained on
         self.layout_record = _layout_record(config.env)
-        self.visits = np.zeros(task.grid[::-1], np.int64)  # every env step's achieved goal (Figures 6 and 8)
         self.resumable = task.resumable
         self.torch_rng = torch.get_rng_state()
 
@@ -152,8 +177,10 @@ class _State:
     def total_steps(self) -> int:
         return self.collector.env_steps + (self.exploit_collector.env_steps if self.pursuit else 0)
 
-    def exploit_act(self, obs):
-        return self.pi_e.act(obs, self.exploit_rng)
+    def sides(self, method: str) -> tuple[ExplorerSide, ExploitationSide | None]:
+        explorer = ExplorerSide(self.collector, self.explorer, "pi_g" if self.pursuit else method)
+        return explorer, ExploitationSide(self.exploit_collector, self.pi_e, self.exploit_rng) if self.pursuit \
+            else None
 
     def close(self) -> None:
         self.collector.envs.close()
@@ -285,55 +312,19 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
         save_checkpoint(out / "checkpoints" / name, config.to_dict(), state.total_steps(),
                         {**reported.state_dict(), **extra, **state.layout_record})
 
-    def evaluate_now(episodes: int) -> None:
-        state.evaluations.append(evaluator(reported.acer.model, state.total_steps(), episodes))
-        if writer is not None:
-            e = state.evaluations[-1]
-            writer.evaluation(e.step, e.returns, e.lengths, "pi_e" if pursuit else config.method)
-
     finished_run = False
+    explorer_side, pi_e_side = state.sides(config.method)
+    outputs = None
+    if writer is not None:
+        outputs = Outputs(writer, lambda: checkpoint(f"step_{state.total_steps():08d}.pt"),
+                          # Mario's emulator state lives in C: no resume point (docs/mario.md)
+                          (lambda: _save_state(out / "checkpoints" / "resume.pt", state))
+                          if getattr(state, "resumable", True) else None,
+                          {f"acer/{name}": learner for name, learner in learners.items()})
     try:
-        while state.total_steps() < config.steps:
-            if state.total_steps() >= state.next_eval:
-                evaluate_now(config.eval_episodes)
-                state.next_eval += config.eval_interval
-            # pi_g's turn and pi_e's turn alternate (A.5: half of the interactions each)
-            own_turn = pursuit and state.iteration % 2 == 1
-            if own_turn:
-                rollout, finished = state.exploit_collector.collect(state.exploit_act)
-                state.pi_e.learn(rollout, state.total_steps() / config.steps)
-            else:
-                rollout, finished = state.collector.collect(explorer.act, explorer.after_step)
-                explorer.observe(rollout, state.total_steps() / config.steps)
-                if pursuit:
-                    state.pi_e.learn(_acer_fields(rollout), state.total_steps() / config.steps)
-            state.iteration += 1
-            if getattr(state, "visits", None) is not None:  # a resume state of 0.4.0 before visits were counted
-                count_visits(state.visits, rollout)
-            if own_turn or not pursuit:  # the reported policy's episodes
-                state.episodes.extend(finished)
-                state.recent.extend(e.episode_return for e in finished)
-            bar.update(state.total_steps() - bar.n)
-            if state.recent:
-                bar.set_postfix(recent_return=f"{np.mean(state.recent):+.3f}", refresh=False)
-            outcomes = explorer.goal_outcomes() if not own_turn else None
-            if writer is not None:
-                policy = ("pi_e" if own_turn else "pi_g") if pursuit else config.method
-                for k, e in enumerate(finished):
-                    writer.episode(state.total_steps() if pursuit else e.step, e.episode_return, e.episode_length,
-                                   policy, outcomes[k] if outcomes else None)
-                if state.iteration % _STATS_EVERY == 0:
-                    for name, learner in learners.items():
-                        writer.scalars(state.total_steps(), learner.last_stats, f"acer/{name}")
-                if state.total_steps() >= state.next_checkpoint:
-                    checkpoint(f"step_{state.total_steps():08d}.pt")
-                    state.next_checkpoint += config.checkpoint_interval
-                    writer.flush()
-                    state.metrics_bytes = writer.tell()
-                    # Mario's emulator state lives in C: no resume point (docs/mario.md)
-                    if getattr(state, "resumable", True):
-                        _save_state(out / "checkpoints" / "resume.pt", state)
-        evaluate_now(config.final_eval_episodes)
+        run_turns(state, state.total_steps, explorer_side, pi_e_side, schedule(config),
+                  lambda episodes: evaluator(reported.acer.model, state.total_steps(), episodes),
+                  count_visits, outputs, bar)
         finished_run = True
     finally:
         bar.close()

@@ -1,0 +1,147 @@
+"""The one loop of every method (Algorithm 1 inside Section 4.2's scheme, A.5), for both
+families of learners.
+
+A run has an *explorer*, the side whose behaviour is the method's own (uniform random actions;
+ACER or DDPG, with or without the RND bonus; novelty-pursuit's goal pursuit by pi_g), and, for
+novelty-pursuit, the *exploitation policy* pi_e. Their turns alternate, so that pi_e
+interacts for half the samples (A.5), and each side learns from the other's turns as well:
+pi_e off-policy from pi_g's experience with the environment's rewards (Section 4.2), and the
+explorer's novelty estimator (and on the goal envs pi_g's updates) from pi_e's. The loop also
+evaluates the reported policy (pi_e, or the explorer's own learner), counts the achieved goals
+visited, writes metrics and checkpoints. ``explore`` runs it with the explorer alone.
+
+The two families plug in as ``Side``s: ACER on the discrete tasks (a turn is one rollout of T
+steps in N envs: ``exploration.ExplorerSide``, ``train.ExploitationSide``) and DDPG on the goal
+envs (a turn is one whole episode in every env, baselines' cycle:
+``goal_exploration.GoalPursuitExplorer``, ``goal_env_training.RewardLearnerSide``).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from novelty_pursuit.buffers import Episode
+
+
+class Side(Protocol):
+    """One policy's share of a run's interactions."""
+
+    name: str  # its label in metrics.csv: "pi_g", "pi_e", or the method's name
+
+    def ready(self) -> bool:
+        """Whether it can take its turn now (pi_g on a goal env: once the queue holds a goal)."""
+
+    def collect(self) -> tuple[Any, list[Episode]]:
+        """One turn's experience (a rollout, or a cycle of whole episodes) and the episodes
+        that ended in it."""
+
+    def learn(self, batch, progress: float) -> None:
+        """Learn from its own turn; ``progress`` is the share of the budget spent."""
+
+    def learn_from_other(self, batch, progress: float) -> None:
+        """Learn from the other side's turn."""
+
+    def goal_outcomes(self) -> list | None:
+        """How each episode's goal pursuit ended since the last call (pi_g), else None."""
+
+
+@dataclass
+class Schedule:
+    """When a run stops, evaluates and checkpoints, in environment steps of the whole run."""
+
+    steps: int
+    eval_interval: int | None = None  # None: no evaluations (explore)
+    eval_episodes: int = 0
+    final_eval_episodes: int = 0
+    checkpoint_interval: int | None = None  # None: no step checkpoints
+    stats_every: int = 1  # iterations between TensorBoard rows of the learners' statistics
+
+
+@dataclass
+class Outputs:
+    """What a run with an ``--out`` folder writes as it goes."""
+
+    writer: Any  # run_dir.MetricsWriter
+    checkpoint: Callable[[], None]  # a step checkpoint of the networks
+    save_state: Callable[[], None] | None  # the resume point; None where the run cannot resume
+    learners: dict[str, Any]  # TensorBoard tag -> learner whose ``last_stats`` it logs
+
+
+class RunCounters:
+    """The part of a run's state that the loop advances (pickled with the rest for --resume)."""
+
+    def __init__(self, schedule: Schedule, visits: np.ndarray | None = None):
+        self.episodes: list[Episode] = []  # the reported policy's training episodes
+        self.evaluations: list = []
+        self.recent: deque = deque(maxlen=20)
+        self.iteration = 0
+        self.next_eval = 0
+        self.next_checkpoint = schedule.checkpoint_interval
+        self.metrics_bytes = 0  # metrics.csv's length at the checkpoint; rows after it are redone
+        self.visits = visits  # the achieved goals of every env step, all policies
+
+
+def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side, pi_e: Side | None,
+              schedule: Schedule, evaluate: Callable[[int], Any] | None = None,
+              count_visits: Callable[[np.ndarray, Any], None] | None = None, outputs: Outputs | None = None,
+              bar=None, postfix: Callable[[], dict] | None = None) -> None:
+    """Run turns until ``schedule.steps`` environment steps, then the final evaluation.
+
+    ``evaluate(episodes)`` evaluates the reported policy (an object with ``step``, ``mean``,
+    ``returns`` and ``lengths``); ``count_visits(visits, batch)`` adds a turn's achieved goals
+    to ``state.visits``; ``postfix()`` adds the caller's numbers to the progress bar."""
+    reported = pi_e if pi_e is not None else explorer
+
+    def evaluate_now(episodes: int) -> None:
+        evaluation = evaluate(episodes)
+        state.evaluations.append(evaluation)
+        if outputs is not None:
+            outputs.writer.evaluation(evaluation.step, evaluation.returns, evaluation.lengths, reported.name)
+
+    while total_steps() < schedule.steps:
+        if evaluate is not None and total_steps() >= state.next_eval:
+            evaluate_now(schedule.eval_episodes)
+            state.next_eval += schedule.eval_interval
+        # pi_g's turn and pi_e's turn alternate (A.5: half of the interactions each)
+        own_turn = pi_e is not None and (state.iteration % 2 == 1 or not explorer.ready())
+        acting, other = (pi_e, explorer) if own_turn else (explorer, pi_e)
+        batch, finished = acting.collect()
+        progress = total_steps() / schedule.steps
+        acting.learn(batch, progress)
+        if other is not None:
+            other.learn_from_other(batch, progress)
+        state.iteration += 1
+        if count_visits is not None and getattr(state, "visits", None) is not None:  # 0.4.0's early resume states have none
+            count_visits(state.visits, batch)
+        if acting is reported:
+            state.episodes.extend(finished)
+            state.recent.extend(e.episode_return for e in finished)
+        if bar is not None:
+            bar.update(total_steps() - bar.n)
+            shown = {"recent_return": f"{np.mean(state.recent):+.3f}"} if state.recent else {}
+            if state.evaluations:
+                shown["eval_return"] = f"{state.evaluations[-1].mean:+.2f}"
+            bar.set_postfix({**shown, **(postfix() if postfix else {})}, refresh=False)
+        outcomes = explorer.goal_outcomes() if not own_turn else None
+        if outputs is not None:
+            for k, e in enumerate(finished):
+                # with two sides, an episode's step is the run's at the end of its turn
+                outputs.writer.episode(total_steps() if pi_e is not None else e.step, e.episode_return,
+                                       e.episode_length, acting.name, outcomes[k] if outcomes else None)
+            if state.iteration % schedule.stats_every == 0:
+                for tag, learner in outputs.learners.items():
+                    outputs.writer.scalars(total_steps(), learner.last_stats, tag)
+            if schedule.checkpoint_interval is not None and total_steps() >= state.next_checkpoint:
+                outputs.checkpoint()
+                state.next_checkpoint += schedule.checkpoint_interval
+                outputs.writer.flush()
+                state.metrics_bytes = outputs.writer.tell()
+                if outputs.save_state is not None:
+                    outputs.save_state()
+    if evaluate is not None:
+        evaluate_now(schedule.final_eval_episodes)
