@@ -58,6 +58,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--acting-onednn", action="store_true", help="0.1.0's acting path")
     parser.add_argument("--quick", action="store_true", help="only the lines 0.3.0's script printed")
+    parser.add_argument("--mario", action="store_true", help="also a SuperMarioBros run killed and resumed (slow)")
     parser.add_argument("--no-goal-envs", action="store_true", help="only the maze lines (0.4.0's set)")
     args = parser.parse_args()
 
@@ -107,6 +108,10 @@ def main() -> None:
     whole, resumed = resumed_run()
     print("novelty-pursuit uninterrupted", whole)
     print("novelty-pursuit resumed", resumed)
+    if args.mario:
+        whole, resumed = resumed_run(MARIO_RESUME, kill_at=800)
+        print("mario novelty-pursuit uninterrupted", whole)
+        print("mario novelty-pursuit resumed", resumed)
     if args.no_goal_envs:
         return
     for name, value in goal_env_digests():
@@ -135,9 +140,17 @@ def goal_env_digests():
     yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
 
 
-def resumed_run() -> tuple[str, str]:
+# a short SuperMarioBros-1-1 run: 2 envs, episodes of at most 100 steps, a checkpoint every 400
+MARIO_RESUME = ("--env", "mario-1-1", "--steps", "1200", "--seed", "1", "--num-envs", "2", "--rollout-length", "20",
+                "--max-episode-steps", "100", "--checkpoint-interval", "400", "--replay-start", "200",
+                "--buffer-size", "2000", "--eval-interval", "600", "--eval-episodes", "1", "--final-eval-episodes", "1")
+
+
+def resumed_run(settings: tuple[str, ...] = ("--steps", "12000", "--seed", "5", "--checkpoint-interval", "4000",
+                                              "--replay-start", "4000"), kill_at: int = 8000) -> tuple[str, str]:
     """A novelty-pursuit run, once straight through and once killed (SIGKILL) after its
-    second checkpoint and resumed: the hashes of final parameters and metrics.csv (equal)."""
+    checkpoint at step ``kill_at`` and resumed: the hashes of final parameters and
+    metrics.csv (equal)."""
     import signal
     import subprocess
     import sys
@@ -151,12 +164,12 @@ def resumed_run() -> tuple[str, str]:
         return digest({k: state[k] for k in ("model", "pi_g_model")}, (out / "metrics.csv").read_bytes())
 
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "novelty_pursuit.cli", "train", "--method", "novelty-pursuit", "--steps", "12000",
-               "--seed", "5", "--checkpoint-interval", "4000", "--replay-start", "4000", "--no-progress", "--out"]
+        cmd = [sys.executable, "-m", "novelty_pursuit.cli", "train", "--method", "novelty-pursuit", *settings,
+               "--no-progress", "--out"]
         subprocess.run([*cmd, str(Path(tmp) / "whole")], check=True, stdout=subprocess.DEVNULL)
         out = Path(tmp) / "run"
         proc = subprocess.Popen([*cmd, str(out)], stdout=subprocess.DEVNULL)
-        while not (out / "checkpoints" / "step_00008000.pt").exists() and proc.poll() is None:
+        while not (out / "checkpoints" / f"step_{kill_at:08d}.pt").exists() and proc.poll() is None:
             time.sleep(0.02)
         proc.send_signal(signal.SIGKILL)
         proc.wait()

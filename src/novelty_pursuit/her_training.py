@@ -17,7 +17,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter
+from novelty_pursuit.envs.goal_env import (DEFAULT_BIN_SIZE, GoalEnvAdapter, episode_boundary_state,
+                                           restore_episode_boundary_state)
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.buffers import Episode
 from novelty_pursuit.checkpoint import save_checkpoint
@@ -86,6 +87,19 @@ class EpisodeCollector:
         self.env_steps += n * T
         return {"obs": obs, "achieved": achieved, "desired": desired, "actions": actions, "rewards": rewards,
                 "returns": rewards.sum(1), "spheres": spheres, "success": success}
+
+    # pickled for --resume between turns, when every env's episode has ended: each env as its
+    # random stream and physics (envs/goal_env.py), made afresh when loaded
+    def __getstate__(self) -> dict:
+        return {**{k: v for k, v in self.__dict__.items() if k != "envs"},
+                "env_states": [episode_boundary_state(env) for env in self.envs]}
+
+    def __setstate__(self, state: dict) -> None:
+        saved = state.pop("env_states")
+        self.__dict__.update(state)
+        self.envs = [self.adapter.make() for _ in saved]
+        for env, env_state in zip(self.envs, saved):
+            restore_episode_boundary_state(env, env_state)
 
     def episodes(self, batch: dict[str, np.ndarray]) -> list[Episode]:
         """The episodes of the batch just collected, as the run's loop records them."""

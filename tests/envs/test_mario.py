@@ -229,26 +229,73 @@ def test_the_frame_replay_rebuilds_marios_stacks_exactly_where_they_are_read():
     assert stored < 0.4 * sum(v.nbytes for v in plain._storage.values())
 
 
-def test_a_mario_run_keeps_no_resume_point_and_resume_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+def test_a_pickled_level_plays_on_exactly_as_the_original_mid_episode_and_after_resets():
+    import pickle
+
+    env = MarioEnv("1-1")
+    env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    act = lambda: int(rng.choice(7, p=[.05, .3, .3, .15, .1, .05, .05]))  # noqa: E731  mostly right
+    for _ in range(60):
+        *_, terminated, truncated, _ = env.step(act())
+        if terminated or truncated:
+            env.reset()
+    assert len(env._buttons_since_reset) > 30  # mid-episode: the emulator is far from the level's start
+    copy = pickle.loads(pickle.dumps(env))  # nes-py's C state cannot be pickled: its buttons are replayed
+    ends = 0
+    for _ in range(250):
+        a = act()
+        x, y = env.step(a), copy.step(a)
+        np.testing.assert_array_equal(x[0], y[0])
+        assert x[1:4] == y[1:4] and (x[4]["x_pos"], x[4]["y_pos"]) == (y[4]["x_pos"], y[4]["y_pos"])
+        if x[2] or x[3]:
+            ends += 1
+            np.testing.assert_array_equal(env.reset()[0], copy.reset()[0])
+    assert ends >= 1
+    env.close()
+    copy.close()
+
+
+def _mario_fingerprint(out):
+    import hashlib
+
+    from novelty_pursuit.checkpoint import load_checkpoint
+
+    state = load_checkpoint(out / "checkpoints" / "final.pt")
+    digest = hashlib.sha256()
+    for key in ("model", "pi_g_model"):
+        for _, tensor in sorted(state[key].items()):
+            digest.update(tensor.numpy().tobytes())
+    return digest.hexdigest(), (out / "metrics.csv").read_bytes()
+
+
+def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch):
     import importlib
 
     from novelty_pursuit.cli import main
 
     train_module = importlib.import_module("novelty_pursuit.train")
-    saved = []
-    monkeypatch.setattr(train_module, "_save_state", lambda path, state: saved.append(path))
+    args = ["train", "--env", "mario-1-1", "--method", "novelty-pursuit", "--steps", "320", "--num-envs", "2",
+            "--rollout-length", "20", "--checkpoint-interval", "80", "--max-episode-steps", "30",
+            "--replay-start", "80", "--eval-interval", "160", "--eval-episodes", "1", "--final-eval-episodes", "1",
+            "--no-progress"]
+    assert main([*args, "--out", str(tmp_path / "whole")]) == 0
+    save_state, saved = train_module._save_state, []
 
-    out = tmp_path / "m"
-    args = ["train", "--env", "mario-1-1", "--method", "vanilla", "--steps", "320", "--num-envs", "2",
-            "--checkpoint-interval", "40", "--max-episode-steps", "20", "--eval-episodes", "1",
-            "--final-eval-episodes", "1", "--out", str(out), "--no-progress"]
-    assert main(args) == 0
-    assert sorted(p.name for p in (out / "checkpoints").iterdir())[:2] == ["final.pt", "step_00000040.pt"]
-    assert saved == []  # nes-py's state is C memory: never pickled, at no checkpoint
-    (out / "checkpoints" / "final.pt").unlink()  # as if interrupted after a checkpoint
-    assert main(["train", "--resume", "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "cannot resume" in err
+    def save_then_crash(path, state):  # the process dies right after its second resume point
+        save_state(path, state)
+        saved.append(path)
+        if len(saved) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(train_module, "_save_state", save_then_crash)
+    halted = tmp_path / "halted"
+    assert main([*args, "--out", str(halted)]) != 0
+    assert not (halted / "checkpoints" / "final.pt").exists()
+    monkeypatch.setattr(train_module, "_save_state", save_state)
+    assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 0
+    assert _mario_fingerprint(halted) == _mario_fingerprint(tmp_path / "whole")
+    assert not (halted / "checkpoints" / "resume.pt").exists()
 
 
 def test_rnd_on_frames_learns_what_it_has_seen_and_not_another_level():

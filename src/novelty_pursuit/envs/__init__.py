@@ -114,7 +114,7 @@ def resolve_task(env: str, max_steps: int | None = None) -> DiscreteTask:
         limit = _episode_limit(MARIO_MAX_STEPS, max_steps)
         return DiscreteTask(env, limit, mario.GRID, functools.partial(mario.MarioAgentEnv, env[len("mario-"):],
                                                                        max_steps=limit), network="nature-cnn",
-                            frame_stack=True, resumable=False)
+                            frame_stack=True)
     layout, limit = resolve_maze(env, max_steps)
     return DiscreteTask(env, limit, (layout.width, layout.height),
                         functools.partial(MazeEnv, layout, max_steps=limit), layout=layout)

@@ -64,6 +64,33 @@ def make_goal_env(env: str, **kwargs) -> gym.Env:
         raise NoveltyPursuitError(f"unknown gymnasium environment {env_id!r} ({exc})") from None
 
 
+def _is_mujoco(env) -> bool:
+    return type(getattr(env, "data", None)).__name__ == "MjData" and hasattr(env, "model")
+
+
+def episode_boundary_state(env: gym.Env) -> dict:
+    """What a MuJoCo goal env carries from one episode into the next: its random stream
+    (the next reset's initial state and goal) and MuJoCo's whole integration state, the
+    solver's warm start and the mocap bodies included (Fetch's reset sets qpos, qvel and time
+    only, so the rest persists and the next episode's physics depends on it)."""
+    import mujoco
+
+    u = env.unwrapped
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    physics = np.empty(mujoco.mj_stateSize(u.model, spec))
+    mujoco.mj_getState(u.model, u.data, physics, spec)
+    return {"np_random": u.np_random, "physics": physics}
+
+
+def restore_episode_boundary_state(env: gym.Env, state: dict) -> None:
+    """Put ``episode_boundary_state``'s record into a freshly made env of the same id."""
+    import mujoco
+
+    u = env.unwrapped
+    u.np_random = state["np_random"]
+    mujoco.mj_setState(u.model, u.data, state["physics"], mujoco.mjtState.mjSTATE_INTEGRATION)
+
+
 @dataclass
 class GoalSpace:
     low: np.ndarray
@@ -166,6 +193,20 @@ class GoalEnvAdapter:
 
     def compute_reward(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
         return np.asarray(self._reward(achieved, desired, None), np.float32)
+
+    @property
+    def resumable(self) -> bool:
+        """Whether a run's envs can be saved between episodes (``episode_boundary_state``)."""
+        return _is_mujoco(self._probe.unwrapped)
+
+    # pickled for --resume without its probe env: a loaded adapter makes a fresh one
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k not in ("_probe", "_reward")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._probe = make_goal_env(self.env_id, **self.env_kwargs)
+        self._reward = self._probe.unwrapped.compute_reward
 
     def make(self, **kwargs) -> gym.Env:
         return make_goal_env(self.env_id, **{**self.env_kwargs, **kwargs})

@@ -117,8 +117,9 @@ class MarioEnv(gym.Env):
             raise ValueError(f"unknown level {level!r}; known: {', '.join(LEVELS)}")
         if reward not in REWARDS:
             raise ValueError(f"unknown Mario reward {reward!r}; known: {', '.join(REWARDS)}")
-        world, stage = (int(part) for part in level.split("-"))
-        self.nes = _import_smb()(target=(world, stage))
+        self._target = tuple(int(part) for part in level.split("-"))
+        self.nes = _import_smb()(target=self._target)
+        self._buttons_since_reset: list[int] = []  # every emulator frame's buttons: the state, replayable
         self.level, self.sticky_prob, self.frame_skip, self.max_steps = level, sticky_prob, frame_skip, max_steps
         self.noop_max, self.frame_stack, self.size = noop_max, frame_stack, size
         self.reward_mode, self.flag_reward, self.render_mode = reward, flag_reward, render_mode
@@ -146,10 +147,13 @@ class MarioEnv(gym.Env):
         super().reset(seed=seed)
         frame = self.nes.reset()
         info = self.nes._get_info()
+        self._buttons_since_reset = []
         for _ in range(int(self.np_random.integers(1, self.noop_max + 1)) if self.noop_max else 0):
             frame, _, done, info = self.nes.step(0)
+            self._buttons_since_reset.append(0)
             if done:  # cannot happen in 30 frames of the level's start; kept as NoopResetEnv does
                 frame, info = self.nes.reset(), self.nes._get_info()
+                self._buttons_since_reset = []
         self._last_buttons, self._steps, self._frame = 0, 0, frame
         self._stack[:] = self._preprocess(frame)[..., None]  # the first stack repeats the first frame
         return self._stack.copy(), self._info(info)
@@ -161,6 +165,7 @@ class MarioEnv(gym.Env):
             buttons = self._last_buttons if self.np_random.random() < self.sticky_prob else wanted
             self._last_buttons = buttons
             frame, reward, done, info = self.nes.step(buttons)
+            self._buttons_since_reset.append(buttons)
             total += reward
             flag |= bool(info["flag_get"])
             last_two = (last_two + [frame])[-2:]
@@ -175,6 +180,21 @@ class MarioEnv(gym.Env):
 
     def render(self):
         return None if self._frame is None else self._frame.copy()
+
+    # nes-py's emulator lives in C memory and pickles as a bare pointer. The NES is
+    # deterministic and every reset restores the same snapshot of the level's start, so the
+    # emulator's state is the buttons of every frame since the last reset (at most
+    # 30 + 4 x 800): a pickled env stores those and a loaded one plays them again (about 5 s
+    # per env; ``train --resume``, docs/mario.md).
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "nes"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.nes = _import_smb()(target=self._target)
+        self.nes.reset()
+        for buttons in self._buttons_since_reset:
+            self.nes.step(buttons)
 
     def close(self) -> None:
         self.nes.close()

@@ -33,7 +33,8 @@ class DiscreteTask:
     layout: Layout | None = None  # a maze's map: the oracles plan on it
     network: str = "maze"  # the policy torso that fits its observations: "maze" (7x7 view) or "nature-cnn"
     frame_stack: bool = False  # the image is a stack of the last frames (replay stores each frame once)
-    # a run's state pickles whole for --resume; an emulator whose state lives in C (nes-py) does not
+    # a run's state pickles whole for --resume (nes-py's emulator, whose state lives in C, by replaying
+    # its buttons: envs/mario.py); an env that cannot be pickled so says False
     resumable: bool = True
 
     def make_env(self, render_mode: str | None = None) -> gym.Env:
