@@ -63,3 +63,37 @@ def test_reproduce_fig4_on_the_sphere_task_reuses_finished_runs(tmp_path):
     reproduce_fig4(out, env="fetch-reach-spheres", seeds=1, steps=400, workers=1, methods=("vanilla",), progress=False)
     assert summary.stat().st_mtime_ns == written  # the finished run was reused, not rerun
     assert (out / "figure4.png").is_file() and (out / "figure4_final.csv").is_file()
+
+
+def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch):
+    import importlib
+
+    from novelty_pursuit.checkpoint import load_checkpoint
+    from novelty_pursuit.cli import main
+
+    module = importlib.import_module("novelty_pursuit.goal_env_training")
+    args = ["train", "--env", "fetch-reach-spheres", "--method", "novelty-pursuit", "--steps", "1400",
+            "--checkpoint-interval", "400", "--ddpg-n-batches", "2", "--ddpg-hidden", "32", "--no-progress"]
+    assert main([*args, "--out", str(tmp_path / "whole")]) == 0
+    save, saved = module.save_resume_state, []
+
+    def save_then_crash(path, state):  # the process dies right after its second resume point
+        save(path, state)
+        saved.append(state.total_steps())
+        if len(saved) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(module, "save_resume_state", save_then_crash)
+    halted = tmp_path / "halted"
+    assert main([*args, "--out", str(halted)]) != 0
+    assert saved == [400, 800] and not (halted / "final.pt").exists()
+    monkeypatch.setattr(module, "save_resume_state", save)
+    assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 0
+
+    def fingerprint(out):
+        model = load_checkpoint(out / "final.pt")["model"]
+        return {k: v.tolist() for k, v in model["main"].items()}, (out / "metrics.csv").read_bytes()
+
+    assert fingerprint(halted) == fingerprint(tmp_path / "whole")
+    assert not (halted / "checkpoints" / "resume.pt").exists()
+    assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 2  # finished: nothing to resume

@@ -41,3 +41,38 @@ def load_checkpoint(path: str | Path) -> dict:
         if key not in state:
             raise NoveltyPursuitError(f"checkpoint {path} is incomplete: no {key!r}")
     return state
+
+
+RESUME_FORMAT = "novelty-pursuit-resume"
+
+
+def save_resume_state(path: Path, state) -> None:
+    """A run's whole state, pickled (``train --resume``); written atomically like a checkpoint.
+    The torch random stream is stored with it (``state.torch_rng``)."""
+    from novelty_pursuit.version import __version__
+
+    state.torch_rng = torch.get_rng_state()
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    try:
+        torch.save({"format": RESUME_FORMAT, "version": __version__, "state": state}, tmp)
+    except BaseException:  # Ctrl-C mid-write: keep the previous state, leave no half file
+        tmp.unlink(missing_ok=True)
+        raise
+    os.replace(tmp, path)
+
+
+def load_resume_state(path: Path, kind: type):
+    """The state ``save_resume_state`` wrote, if it is a ``kind`` of this version. Unlike a
+    checkpoint (tensors only) it is a pickle: load only resume files of your own runs."""
+    from novelty_pursuit.version import __version__
+
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # a truncated or foreign file raises many types
+        raise NoveltyPursuitError(f"resume state {path} is corrupted ({type(exc).__name__})") from None
+    if not isinstance(saved, dict) or saved.get("format") != RESUME_FORMAT or not isinstance(saved.get("state"), kind):
+        raise NoveltyPursuitError(f"{path} is not a novelty-pursuit resume state of this kind of run")
+    if saved.get("version") != __version__:
+        raise NoveltyPursuitError(f"{path} was written by novelty-pursuit {saved.get('version')}, this is "
+                                  f"{__version__}: a run cannot continue under another version")
+    return saved["state"]

@@ -260,6 +260,8 @@ def _cmd_train(args: argparse.Namespace) -> None:
     from novelty_pursuit.train import resume_config, train
 
     check_spheres_in_goal(args.env, args.spheres_in_goal)
+    if args.resume and _saved_env(args.out) in _goal_task_names():
+        return _train_sphere_task(args)  # a Figure 4 run on a goal env continues
     if is_goal_env_id(args.env):
         return _train_goal_env(args)
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX)
@@ -331,22 +333,50 @@ def _train_goal_env(args: argparse.Namespace) -> None:
           + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; results in {args.out}")
 
 
+def _saved_env(out: str | None) -> str | None:
+    """The env of the run saved in ``out`` (its config.json), or None where there is none."""
+    import json
+
+    try:
+        return json.loads((Path(out) / "config.json").read_text()).get("env")
+    except (OSError, ValueError, TypeError, AttributeError):
+        return None
+
+
+def _goal_task_names() -> tuple[str, ...]:
+    from novelty_pursuit.envs import GOAL_ENV_NAMES
+
+    return tuple(GOAL_ENV_NAMES)
+
+
 def _train_sphere_task(args: argparse.Namespace) -> None:
     from novelty_pursuit.config import GoalTrainConfig
-    from novelty_pursuit.goal_env_training import train_goal_env
+    from novelty_pursuit.goal_env_training import goal_resume_config, train_goal_env
 
-    maze_only = _maze_options_given(args) + (["--resume"] if args.resume else [])
-    if maze_only:
-        raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
-                                  "it takes the --ddpg-* options only")
-    config = GoalTrainConfig(env=args.env, method=args.method, seed=args.seed, torch_threads=args.torch_threads,
-                             spheres_in_goal=args.spheres_in_goal,
-                             ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
-                             **({"steps": args.steps} if args.steps is not None else {}))
+    if args.resume:
+        given = [k for k, v in vars(args).items()
+                 if k not in ("out", "resume", "no_progress", "parser", "command") and v != args.parser.get_default(k)]
+        if given:
+            raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
+                                      + ", ".join(flag(k) for k in given))
+        config = goal_resume_config(Path(args.out))
+    else:
+        maze_only = _maze_options_given(args)
+        if maze_only:
+            raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
+                                      "it takes the --ddpg-* options only")
+        config = GoalTrainConfig(env=args.env, method=args.method, seed=args.seed, torch_threads=args.torch_threads,
+                                 spheres_in_goal=args.spheres_in_goal,
+                                 ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
+                                 **({"steps": args.steps} if args.steps is not None else {}),
+                                 **({"checkpoint_interval": args.checkpoint_interval}
+                                    if args.checkpoint_interval != args.parser.get_default("checkpoint_interval")
+                                    else {}))
     try:
-        result = train_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+        result = train_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress,
+                                resume=args.resume)
     except KeyboardInterrupt:
-        raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run") from None
+        raise NoveltyPursuitInterrupted(_interrupted_train(args.out)) from None
     s = result.summary()
     low, high = s["final_return_ci"]
     print(f"{s['method']} on {args.env}: {s['steps']} steps in {s['wall_time_s']:.0f} s; pi_e's final evaluation "

@@ -385,6 +385,8 @@ class GoalTrainConfig(RunRecord):
     eval_episodes: int = field(default=8, metadata=number("episodes per evaluation (rounded up to num_envs)", 1, 10**6))
     final_eval_episodes: int = field(default=20, metadata=number(
         "episodes of the final evaluation, with a 95% bootstrap interval", 1, 10**6))
+    checkpoint_interval: int = field(default=10_000, metadata=number(
+        "environment steps between resume points (checkpoints/resume.pt, for --resume)", 1, STEPS_MAX))
     bonus_coef: float = field(default=0.01, metadata=number("bonus method: beta (A.5: 0.01 on FetchReach)", 0))
     queue_size: int = field(default=100, metadata=number("priority queue capacity (A.5: 100)", 1, 10**6))
     temperature: float = field(default=0.5, metadata=number(

@@ -17,6 +17,7 @@ Every cycle (one episode in each of ``num_envs`` envs) ends with pi_e's ``n_batc
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +27,7 @@ import torch
 from tqdm import tqdm
 
 from novelty_pursuit.agents import ReplayDDPG
-from novelty_pursuit.checkpoint import save_checkpoint
+from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.exploration import IntrinsicRewardNormaliser
@@ -36,9 +37,11 @@ from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
 from novelty_pursuit.train import Evaluation as _Evaluation
 from novelty_pursuit.options import SEED_MAX
-from novelty_pursuit.run_dir import MetricsWriter, write_json
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.run_dir import MetricsWriter, RunLock, write_json
+from novelty_pursuit.version import __version__
 
-ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt")
+ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
 BONUS_CLIP = 5.0  # normalised bonuses above this are cut, so that the critic's return range is known
 
 
@@ -70,10 +73,56 @@ class GoalTrainResult:
 
 
 def train_goal_env(config: GoalTrainConfig, out_dir: str | Path | None = None, force: bool = False,
-                   progress: bool = True) -> GoalTrainResult:
+                   progress: bool = True, resume: bool = False) -> GoalTrainResult:
+    """Train ``config.method`` on a goal env; with ``out_dir``, write ``config.json``,
+    ``metrics.csv``, ``tensorboard/``, ``checkpoints/resume.pt`` every
+    ``checkpoint_interval`` steps (gone once the run has finished), ``summary.json`` and
+    ``final.pt``. ``resume``: continue the interrupted run in ``out_dir`` from its resume
+    point (``config`` must be its settings); it ends as the uninterrupted run would have."""
     config.validate()
+    if resume:
+        return _resume(config, out_dir, progress)
     with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS, config.env_kwargs()) as (adapter, out):
-        return _train(config, adapter, out, progress)
+        return _train(config, _GoalState(config, adapter), out, progress)
+
+
+def _resume(config: GoalTrainConfig, out_dir, progress: bool) -> GoalTrainResult:
+    if out_dir is None:
+        raise NoveltyPursuitError("--resume needs the --out folder of the run to continue")
+    out = Path(out_dir)
+    if goal_resume_config(out).to_dict() != config.to_dict():
+        raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
+                                  "that run with its own settings")
+    lock = RunLock(out)
+    lock.acquire()
+    try:
+        if (out / "final.pt").exists():
+            raise NoveltyPursuitError(f"the run in {out} has finished (final.pt); nothing to resume")
+        if not (out / "checkpoints" / "resume.pt").is_file():
+            raise NoveltyPursuitError(f"the run in {out} stopped before its first resume point (step "
+                                      f"{config.checkpoint_interval}); start it again with --force")
+        state = load_resume_state(out / "checkpoints" / "resume.pt", _GoalState)
+        torch.set_rng_state(state.torch_rng)
+        try:
+            return _train(config, state, out, progress, resume=True)
+        finally:
+            state.collector.adapter.close()
+    finally:
+        lock.release()
+
+
+def goal_resume_config(out: Path) -> GoalTrainConfig:
+    """The settings of the interrupted goal-env run in ``out`` (its ``config.json``)."""
+    try:
+        data = json.loads((Path(out) / "config.json").read_text())
+        if data.get("version") != __version__:
+            raise NoveltyPursuitError(f"{out} was written by novelty-pursuit {data.get('version')}, this is "
+                                      f"{__version__}: a run cannot continue under another version")
+        return GoalTrainConfig.from_dict(data)
+    except OSError:
+        raise NoveltyPursuitError(f"{out} holds no run to resume (no config.json)") from None
+    except ValueError:
+        raise NoveltyPursuitError(f"{out}/config.json is corrupted") from None
 
 
 def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int) -> Evaluation:
@@ -130,59 +179,98 @@ class RewardLearnerSide:
         return None
 
 
-def _train(config: GoalTrainConfig, adapter: GoalEnvAdapter, out: Path | None, progress: bool) -> GoalTrainResult:
+class _GoalState(RunCounters):
+    """Everything a goal-env run changes (learners, replays, RND, queue, envs, random streams,
+    counters): pickled whole into ``checkpoints/resume.pt`` between turns, when every env's
+    episode has ended, so that ``--resume`` continues exactly where it was."""
+
+    def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
+        torch.set_num_threads(config.torch_threads)
+        torch.manual_seed(config.seed)
+        rng = {name: np.random.default_rng([config.seed, i]) for i, name in
+               enumerate(("pi_e act", "pi_e replay", "pi_g act", "pi_g replay", "goals"), start=1)}
+        cfg, T, method = config.ddpg, adapter.horizon, config.method
+        gamma = cfg.discount(T)
+        env_range = adapter.task_reward_range
+        reward_range = (env_range[0], env_range[1] + (config.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
+        # pi_e reads the observation alone: the task has no goal of its own
+        pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2, random_eps=config.pi_e_random_eps)
+        self.pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
+                                       goal_conditioned=False)
+        pursue = method == "novelty-pursuit"
+        w = config.pi_g_env_reward_weight
+        pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0),
+                      adapter.reward_range[1] + w * env_range[1])
+        pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
+                                  env_reward_weight=w) if pursue else None
+        rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs) \
+            if method != "vanilla" else None
+        self.collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)  # pi_e and pi_g share the envs
+        self.tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
+        if pursue:
+            self.explorer = GoalPursuitExplorer(self.collector, adapter, rnd,
+                                                NoveltyQueue(config.queue_size, config.temperature), pi_g,
+                                                rng["pi_g act"], rng["goals"], "pi_g")
+            self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, "pi_e")
+        else:
+            bonus = (rnd, IntrinsicRewardNormaliser(cfg.num_envs, gamma), config.bonus_coef) \
+                if method == "bonus" else None
+            self.explorer, self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, method, bonus), None
+        super().__init__(schedule(config))
+        self.resumable = adapter.resumable
+        self.wall_time = 0.0  # seconds of the run's earlier sessions
+        self.torch_rng = torch.get_rng_state()
+
+    def total_steps(self) -> int:
+        return self.collector.env_steps
+
+
+def schedule(config: GoalTrainConfig) -> Schedule:
+    return Schedule(config.steps, config.eval_interval, config.eval_episodes, config.final_eval_episodes,
+                    config.checkpoint_interval)
+
+
+def _train(config: GoalTrainConfig, state: _GoalState, out: Path | None, progress: bool,
+           resume: bool = False) -> GoalTrainResult:
     torch.set_num_threads(config.torch_threads)
-    torch.manual_seed(config.seed)
-    rng = {name: np.random.default_rng([config.seed, i]) for i, name in
-           enumerate(("pi_e act", "pi_e replay", "pi_g act", "pi_g replay", "goals"), start=1)}
-    cfg, T, method = config.ddpg, adapter.horizon, config.method
-    gamma = cfg.discount(T)
-    env_range = adapter.task_reward_range
-    reward_range = (env_range[0], env_range[1] + (config.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
-    # pi_e reads the observation alone: the task has no goal of its own
-    pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2, random_eps=config.pi_e_random_eps)
-    pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
-                              goal_conditioned=False)
-    pursue = method == "novelty-pursuit"
-    w = config.pi_g_env_reward_weight
-    pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0), adapter.reward_range[1] + w * env_range[1])
-    pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
-                              env_reward_weight=w) if pursue else None
-    rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs) \
-        if method != "vanilla" else None
-    collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)  # pi_e and pi_g take turns in the same envs
-    tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
-    if pursue:
-        explorer = GoalPursuitExplorer(collector, adapter, rnd, NoveltyQueue(config.queue_size, config.temperature),
-                                       pi_g, rng["pi_g act"], rng["goals"], "pi_g")
-        pi_e_side = RewardLearnerSide(collector, pi_e, "pi_e")
-    else:
-        bonus = (rnd, IntrinsicRewardNormaliser(cfg.num_envs, gamma), config.bonus_coef) if method == "bonus" else None
-        explorer, pi_e_side = RewardLearnerSide(collector, pi_e, method, bonus), None
-    schedule = Schedule(config.steps, config.eval_interval, config.eval_episodes, config.final_eval_episodes)
-    state = RunCounters(schedule)
-    writer = MetricsWriter(out) if out is not None else None
+    writer = None
     if out is not None:
-        write_json(out / "config.json", config.to_dict())
-    outputs = Outputs(writer, lambda: None, None, {"ddpg/pi_e": pi_e}) if writer is not None else None
+        if not resume:
+            write_json(out / "config.json", config.to_dict())
+        (out / "checkpoints").mkdir(exist_ok=True)
+        writer = MetricsWriter(out, resume_at=(state.metrics_bytes, state.total_steps()) if resume else None)
+
+    def save_state() -> None:
+        state.wall_time += time.perf_counter() - start
+        save_resume_state(out / "checkpoints" / "resume.pt", state)
+        state.wall_time -= time.perf_counter() - start
+
+    outputs = Outputs(writer, lambda: None, save_state if state.resumable else None,
+                      {"ddpg/pi_e": state.pi_e}) if writer is not None else None
     start = time.perf_counter()
-    bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
-               desc=f"{method} {config.env}")
+    bar = tqdm(total=config.steps, initial=state.total_steps(), unit="step", unit_scale=True,
+               disable=not progress, dynamic_ncols=True, desc=f"{config.method} {config.env}")
+    finished_run = False
     try:
-        run_turns(state, lambda: collector.env_steps, explorer, pi_e_side, schedule,
-                  lambda episodes: _evaluate(tester, pi_e, episodes, collector.env_steps), outputs=outputs, bar=bar,
+        run_turns(state, state.total_steps, state.explorer, state.pi_e_side, schedule(config),
+                  lambda episodes: _evaluate(state.tester, state.pi_e, episodes, state.total_steps()),
+                  outputs=outputs, bar=bar,
                   postfix=lambda: {"spheres": f"{np.mean(state.evaluations[-1].spheres):.1f}"})
+        finished_run = True
     finally:
         bar.close()
-        collector.close()
-        tester.close()
+        state.collector.close()
+        state.tester.close()
         if writer is not None:
             writer.close()
-    attempts, successes = (explorer.attempts, explorer.successes) if pursue else (0, 0)
-    result = GoalTrainResult(config, state.evaluations, time.perf_counter() - start, attempts, successes, out)
-    if out is not None:
+    pursuit = state.pi_e_side is not None
+    attempts, successes = (state.explorer.attempts, state.explorer.successes) if pursuit else (0, 0)
+    result = GoalTrainResult(config, state.evaluations, state.wall_time + time.perf_counter() - start, attempts,
+                             successes, out)
+    if out is not None and finished_run:
         save_checkpoint(out / "final.pt", config.to_dict(), state.evaluations[-1].step,
-                        {"kind": "goal-env-pi_e", "model": pi_e.state_dict()})
+                        {"kind": "goal-env-pi_e", "model": state.pi_e.state_dict()})
+        (out / "checkpoints" / "resume.pt").unlink(missing_ok=True)
         write_json(out / "summary.json", result.summary())
     return result
 

@@ -116,7 +116,8 @@ def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side
         if other is not None:
             other.learn_from_other(batch, progress)
         state.iteration += 1
-        if count_visits is not None and getattr(state, "visits", None) is not None:  # 0.4.0's early resume states have none
+        # getattr: a resume state of 0.4.0 from before visits were counted has none
+        if count_visits is not None and getattr(state, "visits", None) is not None:
             count_visits(state.visits, batch)
         if acting is reported:
             state.episodes.extend(finished)

@@ -568,7 +568,11 @@ def format_table2(rows: list[dict]) -> str:
 def _run_goal_train(config_dict: dict, run_dir: str) -> dict:
     from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
 
-    result = train_goal_env(GoalTrainConfig.from_dict(config_dict), run_dir, force=True, progress=False)
+    config = GoalTrainConfig.from_dict(config_dict)
+    try:  # a run interrupted after a resume point continues from it
+        result = train_goal_env(config, run_dir, progress=False, resume=True)
+    except NoveltyPursuitError:
+        result = train_goal_env(config, run_dir, force=True, progress=False)
     return result.summary()
 
 

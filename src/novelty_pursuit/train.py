@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import Episode, RolloutCollector
-from novelty_pursuit.checkpoint import save_checkpoint
+from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TRAIN_METHODS as METHODS  # noqa: F401  re-exported
@@ -188,29 +187,11 @@ class _State(RunCounters):
             self.exploit_collector.envs.close()
 
 
-def _save_state(path: Path, state: _State) -> None:
-    state.torch_rng = torch.get_rng_state()
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    try:
-        torch.save({"format": "novelty-pursuit-resume", "version": __version__, "state": state}, tmp)
-    except BaseException:  # Ctrl-C mid-write: keep the previous state, leave no half file
-        tmp.unlink(missing_ok=True)
-        raise
-    os.replace(tmp, path)
+_save_state = save_resume_state
 
 
 def _load_state(path: Path) -> _State:
-    """The pickled state of ``_save_state``. Unlike a checkpoint (tensors only), it is a
-    pickle: load only resume files of your own runs."""
-    try:
-        saved = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # a truncated or foreign file raises many types
-        raise NoveltyPursuitError(f"resume state {path} is corrupted ({type(exc).__name__})") from None
-    if not isinstance(saved, dict) or saved.get("format") != "novelty-pursuit-resume" \
-            or not isinstance(saved.get("state"), _State):
-        raise NoveltyPursuitError(f"{path} is not a novelty-pursuit resume state")
-    _refuse_other_version(path, saved.get("version"))
-    return saved["state"]
+    return load_resume_state(path, _State)
 
 
 def _refuse_other_version(what, version) -> None:
