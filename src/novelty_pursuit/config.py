@@ -12,7 +12,7 @@ import dataclasses
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.envs import default_steps, resolve_task
+from novelty_pursuit.envs import MARIO_NAMES, MARIO_REWARDS, default_steps, resolve_task
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
@@ -170,6 +170,9 @@ class RunSettings(RunRecord):
         "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
         "(docs/environments.md)", 1, 10**7))
     torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
+    mario_reward: str = field(default="clip", metadata=choice(
+        "SuperMarioBros' reward: clip (A.3: the sign of the emulator's x-progress reward), score (Section 5: +1 "
+        "when the game score rises, -1 on death), 50 on the flag in both, or raw (docs/mario.md)", MARIO_REWARDS))
 
     METHODS: typing.ClassVar[tuple[str, ...]] = ()
 
@@ -184,6 +187,8 @@ class RunSettings(RunRecord):
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
         check(self)
+        if self.mario_reward != "clip" and self.env not in MARIO_NAMES:
+            raise NoveltyPursuitError(f"--mario-reward reads SuperMarioBros' reward; {self.env} has its own")
         task = resolve_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
         if task.layout is None and "oracle" in self.method:
             raise NoveltyPursuitError(f"method {self.method!r} plans on a maze's map or counts its cells; {self.env} "
@@ -227,8 +232,9 @@ class TrainConfig(RunSettings):
     METHODS: typing.ClassVar[tuple[str, ...]] = TRAIN_METHODS
 
     def explore_config(self) -> ExploreConfig:
-        return ExploreConfig(self.env, self.method, self.steps, self.seed, self.max_episode_steps, self.torch_threads,
-                             self.pursuit, self.acer)
+        return ExploreConfig(env=self.env, method=self.method, steps=self.steps, seed=self.seed,
+                             max_episode_steps=self.max_episode_steps, torch_threads=self.torch_threads,
+                             mario_reward=self.mario_reward, pursuit=self.pursuit, acer=self.acer)
 
 
 

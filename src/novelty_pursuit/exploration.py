@@ -429,7 +429,7 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     replay_rng = np.random.default_rng([config.seed, 2])
     start = time.perf_counter()
 
-    task = resolve_task(config.env, config.max_episode_steps)
+    task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
     envs = task.make_vector_env(config.acer.num_envs)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
     explorer = make_explorer(config, envs, task, act_rng, replay_rng)

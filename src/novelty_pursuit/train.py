@@ -97,7 +97,7 @@ class Evaluator:
     stream is seeded by (seed, step), so an evaluation does not depend on earlier ones."""
 
     def __init__(self, config: TrainConfig):
-        self.env = resolve_task(config.env, config.max_episode_steps).make_env()
+        self.env = resolve_task(config.env, config.max_episode_steps, config.mario_reward).make_env()
         self.greedy, self.seed = config.eval_greedy, config.seed
 
     def __call__(self, model: torch.nn.Module, step: int, episodes: int) -> Evaluation:
@@ -151,7 +151,7 @@ class _State(RunCounters):
         torch.manual_seed(config.seed)
         act_rng = np.random.default_rng([config.seed, 1])
         replay_rng = np.random.default_rng([config.seed, 2])
-        task = resolve_task(config.env, config.max_episode_steps)
+        task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
         super().__init__(schedule(config), np.zeros(task.grid[::-1], np.int64))  # visits: Figures 6 and 8
         self.pursuit = config.method == "novelty-pursuit"
         envs = task.make_vector_env(cfg.num_envs)

@@ -68,10 +68,35 @@ def test_recorded_transitions_progress_death_and_time_out():
     assert min(s[1] for s in idle) == -1.0  # the clock's ticks cost, clipped to -1
 
 
+def test_recorded_transitions_under_the_score_reading_a_coin_a_death_and_the_clock():
+    jump = SIMPLE_MOVEMENT.index(("A",))
+    env = MarioEnv("1-1", sticky_prob=0.0, noop_max=0, reward="score")
+    env.reset(seed=0)
+    steps, x = [], 0
+    for _ in range(40):  # run right, jump under the first question block: its coin is worth 200
+        steps.append(env.step(RIGHT if x < 232 else jump))
+        x = steps[-1][4]["x_pos"]
+    coin = [s for s in steps if s[4]["score_gain"] > 0]
+    assert len(coin) == 1 and coin[0][4]["score_gain"] == 200 and coin[0][1] == 1.0 and coin[0][4]["coins"] == 1
+    # every other step pays nothing, though it moved right (the clip reading pays those +1)
+    assert all(s[1] == 0.0 for s in steps if s[4]["score_gain"] == 0) and steps[10][4]["frame_reward"] > 0
+    death = run(MarioEnv("1-1", sticky_prob=0.0, noop_max=0, reward="score"), [RIGHT] * 200)
+    assert death[-1][2] and death[-1][1] == -1.0 and not death[-1][4]["flag_get"]  # the goomba
+    assert all(s[1] == 0.0 for s in death[:-1])
+    idle = run(MarioEnv("1-1", max_steps=30, reward="score"), [NOOP] * 30)
+    assert [s[1] for s in idle] == [0.0] * 30  # the clock's ticks cost nothing here
+
+
 def test_reward_reading_of_a3():
     assert mario_reward(7.0, False) == 1.0 and mario_reward(-23.0, False) == -1.0 and mario_reward(0.0, False) == 0.0
     assert mario_reward(3.0, True) == 50.0  # the flag's 50 in place of the clipped reward
     assert mario_reward(7.0, False, "raw") == 7.0
+    # Section 5's reading: the game score's rises, -1 on death, clipped into [-1, +1]; 50 for the flag
+    assert mario_reward(7.0, False, "score", score_gain=0) == 0.0
+    assert mario_reward(-23.0, False, "score", score_gain=1000) == 1.0
+    assert mario_reward(-23.0, False, "score", score_gain=0, died=True) == -1.0
+    assert mario_reward(-23.0, False, "score", score_gain=100, died=True) == 0.0
+    assert mario_reward(3.0, True, "score", score_gain=5000) == 50.0
     with pytest.raises(ValueError):
         mario_reward(1.0, False, "log")
 
@@ -87,6 +112,10 @@ def test_an_unknown_level_and_maze_only_options_are_one_line_errors(capsys, tmp_
         assert main(["explore", "--env", "mario-1-1", "--steps", "10", "--out", str(tmp_path / "e"), *args]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and words in err and not (tmp_path / "e").exists()
+    # a Mario option on a maze
+    assert main(["train", "--env", "four-rooms", "--mario-reward", "score", "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--mario-reward" in err and not (tmp_path / "t").exists()
     with pytest.raises(ValueError, match="unknown level"):
         MarioEnv("1-4")
 

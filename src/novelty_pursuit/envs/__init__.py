@@ -61,6 +61,7 @@ if FETCH_SPHERES_ID not in gym.registry:
 GOAL_ENV_NAMES = {"fetch-reach-spheres": FETCH_SPHERES_ID}
 # Section 5's SuperMarioBros levels (envs/mario.py; needs the mario extra only when made)
 MARIO_LEVELS = ("1-1", "1-2", "1-3")
+MARIO_REWARDS = ("clip", "score", "raw")  # the reward's readings (envs/mario.py, mario_reward)
 MARIO_MAX_STEPS = 800  # A.3
 MARIO_STEPS = 18_000_000  # Table 3's training steps
 MARIO_NAMES = {f"mario-{level}": f"NoveltyPursuit/SuperMarioBros-{level}-v0" for level in MARIO_LEVELS}
@@ -106,15 +107,16 @@ def default_steps(env: str) -> int:
     return default_step_budget(limit)
 
 
-def resolve_task(env: str, max_steps: int | None = None) -> DiscreteTask:
-    """The adapter (``task.py``) of a discrete-action env by CLI name; unknown names are an error."""
+def resolve_task(env: str, max_steps: int | None = None, mario_reward: str = "clip") -> DiscreteTask:
+    """The adapter (``task.py``) of a discrete-action env by CLI name; unknown names are an error.
+    ``mario_reward``: SuperMarioBros' reward reading (``envs/mario.py``, ``mario_reward``)."""
     if env in MARIO_NAMES:
         from novelty_pursuit.envs import mario
 
         limit = _episode_limit(MARIO_MAX_STEPS, max_steps)
         return DiscreteTask(env, limit, mario.GRID, functools.partial(mario.MarioAgentEnv, env[len("mario-"):],
-                                                                       max_steps=limit), network="nature-cnn",
-                            frame_stack=True)
+                                                                       max_steps=limit, reward=mario_reward),
+                            network="nature-cnn", frame_stack=True)
     layout, limit = resolve_maze(env, max_steps)
     return DiscreteTask(env, limit, (layout.width, layout.height),
                         functools.partial(MazeEnv, layout, max_steps=limit), layout=layout)

@@ -43,7 +43,7 @@ from PIL import Image
 from novelty_pursuit.envs import MARIO_LEVELS as LEVELS
 from novelty_pursuit.envs import MARIO_NAMES  # noqa: F401  (registered there)
 
-REWARDS = ("clip", "raw")
+from novelty_pursuit.envs import MARIO_REWARDS as REWARDS  # noqa: E402
 # nes-py's JoypadSpace bits; SIMPLE_MOVEMENT of gym-super-mario-bros' actions.py
 _BUTTONS = {"right": 0b10000000, "left": 0b01000000, "down": 0b00100000, "up": 0b00010000,
             "start": 0b00001000, "select": 0b00000100, "B": 0b00000010, "A": 0b00000001, "NOOP": 0}
@@ -51,18 +51,26 @@ SIMPLE_MOVEMENT = (("NOOP",), ("right",), ("right", "A"), ("right", "B"), ("righ
 _GREY = np.array([0.299, 0.587, 0.114], np.float32)  # ITU-R 601 luma, as OpenCV's RGB2GRAY
 
 
-def mario_reward(frame_rewards: float, flag_get: bool, mode: str = "clip", flag_reward: float = 50.0) -> float:
-    """An agent step's reward from the emulator's summed frame rewards (x progress, the clock's
-    ticks and -25 on death; gym-super-mario-bros' own) and whether the flag was reached.
+def mario_reward(frame_rewards: float, flag_get: bool, mode: str = "clip", flag_reward: float = 50.0,
+                 score_gain: int = 0, died: bool = False) -> float:
+    """An agent step's reward, read one of three ways (docs/mario.md, "The reward").
 
-    ``clip``: A.3's "external reward clipping (except that 50 for getting flag)": the sign of
-    the step's reward, as baselines' ``ClipRewardEnv``, and ``flag_reward`` in its place on
-    the step that reaches the flag. ``raw``: the emulator's sum, unchanged."""
+    ``clip`` (A.3: "external reward clipping (except that 50 for getting flag)"): the sign of
+    the step's summed emulator reward (gym-super-mario-bros': x progress, the clock's ticks,
+    -25 on death), as baselines' ``ClipRewardEnv``, and ``flag_reward`` in its place on the
+    step that reaches the flag. ``score`` (Section 5: "based on the score given by the NES
+    simulator [...] clipped into -1 and +1 except +50 for a flag"): +1 on a step whose game
+    score rose (``score_gain``: coins, bricks, enemies), -1 on the step Mario dies, their sum
+    clipped into [-1, +1], and ``flag_reward`` on the flag's step. ``raw``: the emulator's sum."""
     if mode == "raw":
         return float(frame_rewards)
-    if mode != "clip":
+    if mode not in REWARDS:
         raise ValueError(f"unknown Mario reward {mode!r}; known: {', '.join(REWARDS)}")
-    return float(flag_reward) if flag_get else float(np.sign(frame_rewards))
+    if flag_get:
+        return float(flag_reward)
+    if mode == "score":
+        return float(np.clip(float(score_gain > 0) - float(died), -1.0, 1.0))
+    return float(np.sign(frame_rewards))
 
 
 class _IntRAM:
@@ -130,6 +138,7 @@ class MarioEnv(gym.Env):
         self._frame = None  # the last raw RGB frame, for render
         self._last_buttons = 0
         self._steps = 0
+        self._score = 0  # the game score after the last step (the score reading pays its rises)
 
     def _preprocess(self, frame: np.ndarray) -> np.ndarray:
         grey = (frame.astype(np.float32) @ _GREY).astype(np.uint8)
@@ -155,6 +164,7 @@ class MarioEnv(gym.Env):
                 frame, info = self.nes.reset(), self.nes._get_info()
                 self._buttons_since_reset = []
         self._last_buttons, self._steps, self._frame = 0, 0, frame
+        self._score = int(info["score"])
         self._stack[:] = self._preprocess(frame)[..., None]  # the first stack repeats the first frame
         return self._stack.copy(), self._info(info)
 
@@ -174,9 +184,12 @@ class MarioEnv(gym.Env):
         self._frame = last_two[-1]
         self._steps += 1
         obs = self._push(np.maximum(*last_two) if len(last_two) == 2 else last_two[0])
-        reward = mario_reward(total, flag, self.reward_mode, self.flag_reward)
+        gain, self._score = int(info["score"]) - self._score, int(info["score"])
+        # a single level's episode ends only by the flag or by a death (the clock's end included)
+        reward = mario_reward(total, flag, self.reward_mode, self.flag_reward, gain, died=bool(done) and not flag)
         truncated = not done and self._steps >= self.max_steps
-        return obs, reward, bool(done), truncated, self._info({**info, "flag_get": flag, "frame_reward": total})
+        return obs, reward, bool(done), truncated, self._info({**info, "flag_get": flag, "frame_reward": total,
+                                                               "score_gain": gain})
 
     def render(self):
         return None if self._frame is None else self._frame.copy()
