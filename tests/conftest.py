@@ -7,6 +7,26 @@ import pytest  # noqa: E402
 CORRIDOR = "########\n#S....G#\n########\n"
 
 
+def run_fingerprint(out):
+    """A training run folder's final parameters (the reported policy's and pi_g's) hashed, and
+    its metrics.csv: what an uninterrupted and a resumed run must share."""
+    import hashlib
+
+    from novelty_pursuit.checkpoint import load_checkpoint
+
+    state = load_checkpoint(out / "checkpoints" / "final.pt")
+    digest = hashlib.sha256()
+    for key in ("model", "pi_g_model"):
+        for _, tensor in sorted(state[key].items()):
+            digest.update(tensor.numpy().tobytes())
+    return digest.hexdigest(), (out / "metrics.csv").read_bytes()
+
+
+@pytest.fixture
+def fingerprint():
+    return run_fingerprint
+
+
 @pytest.fixture
 def corridor(tmp_path):
     """A 1x6 corridor: the shortest path to the exit is 5 forward moves."""

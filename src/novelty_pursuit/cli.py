@@ -269,11 +269,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
         raise NoveltyPursuitError(f"{', '.join(ddpg)}: DDPG options apply to continuous goal envs (--env gym:ID), "
                                   f"not to {args.env}, whose actions are discrete (ACER)")
     if args.resume:
-        given = [k for k, v in vars(args).items()
-                 if k not in ("out", "resume", "no_progress", "parser", "command") and v != args.parser.get_default(k)]
-        if given:
-            raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
-                                      + ", ".join(flag(k) for k in given))
+        _refuse_options_on_resume(args)
         config = resume_config(args.out)
     else:
         config = _nested_from_args(TrainConfig, args)
@@ -333,6 +329,15 @@ def _train_goal_env(args: argparse.Namespace) -> None:
           + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; results in {args.out}")
 
 
+def _refuse_options_on_resume(args: argparse.Namespace) -> None:
+    """--resume takes the run's own settings: any other run option given is refused, not ignored."""
+    given = [k for k, v in vars(args).items()
+             if k not in ("out", "resume", "no_progress", "parser", "command") and v != args.parser.get_default(k)]
+    if given:
+        raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
+                                  + ", ".join(flag(k) for k in given))
+
+
 def _saved_env(out: str | None) -> str | None:
     """The env of the run saved in ``out`` (its config.json), or None where there is none."""
     import json
@@ -354,11 +359,7 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
     from novelty_pursuit.goal_env_training import goal_resume_config, train_goal_env
 
     if args.resume:
-        given = [k for k, v in vars(args).items()
-                 if k not in ("out", "resume", "no_progress", "parser", "command") and v != args.parser.get_default(k)]
-        if given:
-            raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
-                                      + ", ".join(flag(k) for k in given))
+        _refuse_options_on_resume(args)
         config = goal_resume_config(Path(args.out))
     else:
         maze_only = _maze_options_given(args)

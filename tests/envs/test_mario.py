@@ -285,20 +285,8 @@ def test_a_pickled_level_plays_on_exactly_as_the_original_mid_episode_and_after_
     copy.close()
 
 
-def _mario_fingerprint(out):
-    import hashlib
-
-    from novelty_pursuit.checkpoint import load_checkpoint
-
-    state = load_checkpoint(out / "checkpoints" / "final.pt")
-    digest = hashlib.sha256()
-    for key in ("model", "pi_g_model"):
-        for _, tensor in sorted(state[key].items()):
-            digest.update(tensor.numpy().tobytes())
-    return digest.hexdigest(), (out / "metrics.csv").read_bytes()
-
-
-def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch):
+def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch,
+                                                                                      fingerprint):
     import importlib
 
     from novelty_pursuit.cli import main
@@ -323,7 +311,7 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
     assert not (halted / "checkpoints" / "final.pt").exists()
     monkeypatch.setattr(train_module, "_save_state", save_state)
     assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 0
-    assert _mario_fingerprint(halted) == _mario_fingerprint(tmp_path / "whole")
+    assert fingerprint(halted) == fingerprint(tmp_path / "whole")
     assert not (halted / "checkpoints" / "resume.pt").exists()
 
 

@@ -1,17 +1,14 @@
 """Issue 10, rows 6-15: output folders, interruptions, concurrent runs, resuming a run."""
 
-import hashlib
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
-from novelty_pursuit.checkpoint import load_checkpoint
 from novelty_pursuit.cli import main
 from novelty_pursuit.evaluate import evaluate, load_policy
 from novelty_pursuit.errors import NoveltyPursuitError
@@ -155,16 +152,7 @@ def test_a_checkpoint_evaluates_the_maze_it_was_trained_on(tmp_path, monkeypatch
     assert evaluate(out, episodes=3, seed=2).returns == before.returns  # a run folder names its final.pt
 
 
-def _fingerprint(out: Path) -> tuple[str, bytes]:
-    state = load_checkpoint(out / "checkpoints" / "final.pt")
-    digest = hashlib.sha256()
-    for key in ("model", "pi_g_model"):
-        for _, tensor in sorted(state[key].items()):
-            digest.update(tensor.numpy().tobytes())
-    return digest.hexdigest(), (out / "metrics.csv").read_bytes()
-
-
-def test_a_run_killed_at_half_its_steps_resumes_bit_identical(tmp_path, corridor):
+def test_a_run_killed_at_half_its_steps_resumes_bit_identical(tmp_path, corridor, fingerprint):
     args = ("train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "4000", "--checkpoint-interval",
             "960", "--eval-interval", "1000", "--no-progress")
     whole, halted = tmp_path / "whole", tmp_path / "halted"
@@ -178,7 +166,7 @@ def test_a_run_killed_at_half_its_steps_resumes_bit_identical(tmp_path, corridor
     assert not (halted / "checkpoints" / "final.pt").exists()
     resumed = cli("train", "--resume", "--out", str(halted), "--no-progress")
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
-    assert _fingerprint(halted) == _fingerprint(whole)
+    assert fingerprint(halted) == fingerprint(whole)
     assert not (halted / "checkpoints" / "resume.pt").exists()
 
 
