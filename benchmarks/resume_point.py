@@ -32,7 +32,9 @@ def one_run(env: str, steps: int, out: str, resume_point: bool) -> dict:
     config = with_preset(TrainConfig(env=env, method="novelty-pursuit", steps=steps, seed=0, eval_interval=10**9,
                                      eval_episodes=1, final_eval_episodes=1,
                                      checkpoint_interval=steps - 1 if resume_point else 10**9))
-    import novelty_pursuit.train as train_module
+    import importlib
+
+    train_module = importlib.import_module("novelty_pursuit.train")  # the package's name 'train' is the function
 
     written = {}
     save = train_module._save_state

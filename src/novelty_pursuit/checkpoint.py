@@ -4,6 +4,8 @@ code runs on load); anything else at the path is reported as one error line."""
 from __future__ import annotations
 
 import os
+import pickle
+import struct
 from pathlib import Path
 
 import torch
@@ -44,6 +46,11 @@ def load_checkpoint(path: str | Path) -> dict:
 
 
 RESUME_FORMAT = "novelty-pursuit-resume"
+# A resume file: this line, the pickle's length and the pickle (protocol 5), then each large
+# array's bytes out of band (a length, then the bytes). torch.save builds the whole pickle in
+# memory first: for SuperMarioBros' two 750 MiB replays that took 6.8 GiB of RSS on top of the
+# run (benchmarks/resume_point.py); out of band, the arrays are written from where they are.
+_RESUME_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"
 
 
 def save_resume_state(path: Path, state) -> None:
@@ -53,12 +60,37 @@ def save_resume_state(path: Path, state) -> None:
 
     state.torch_rng = torch.get_rng_state()
     tmp = path.with_suffix(path.suffix + ".tmp")
+    buffers: list[pickle.PickleBuffer] = []
     try:
-        torch.save({"format": RESUME_FORMAT, "version": __version__, "state": state}, tmp)
+        head = pickle.dumps({"format": RESUME_FORMAT, "version": __version__, "state": state}, protocol=5,
+                            buffer_callback=buffers.append)
+        with open(tmp, "wb") as f:
+            f.write(_RESUME_MAGIC + struct.pack("<Q", len(head)))
+            f.write(head)
+            f.write(struct.pack("<Q", len(buffers)))
+            for buffer in buffers:
+                raw = buffer.raw()
+                f.write(struct.pack("<Q", raw.nbytes))
+                f.write(raw)
     except BaseException:  # Ctrl-C mid-write: keep the previous state, leave no half file
         tmp.unlink(missing_ok=True)
         raise
     os.replace(tmp, path)
+
+
+def _read_resume_file(path: Path) -> dict:
+    with open(path, "rb") as f:
+        if f.read(len(_RESUME_MAGIC)) != _RESUME_MAGIC:  # a torch.save file (0.4.0's first resume states)
+            return torch.load(path, map_location="cpu", weights_only=False)
+        head = f.read(struct.unpack("<Q", f.read(8))[0])
+        buffers = []
+        for _ in range(struct.unpack("<Q", f.read(8))[0]):
+            size = struct.unpack("<Q", f.read(8))[0]
+            buffer = bytearray(size)  # writable: the arrays go on being written after the resume
+            if f.readinto(buffer) != size:
+                raise EOFError("truncated")
+            buffers.append(buffer)
+        return pickle.loads(head, buffers=buffers)
 
 
 def load_resume_state(path: Path, kind: type):
@@ -67,7 +99,7 @@ def load_resume_state(path: Path, kind: type):
     from novelty_pursuit.version import __version__
 
     try:
-        saved = torch.load(path, map_location="cpu", weights_only=False)
+        saved = _read_resume_file(path)
     except Exception as exc:  # a truncated or foreign file raises many types
         raise NoveltyPursuitError(f"resume state {path} is corrupted ({type(exc).__name__})") from None
     if not isinstance(saved, dict) or saved.get("format") != RESUME_FORMAT or not isinstance(saved.get("state"), kind):

@@ -201,3 +201,33 @@ def test_the_holder_touches_its_lock_while_it_runs(tmp_path, monkeypatch):
         while (tmp_path / LOCK).stat().st_mtime < old + 1 and time.time() < deadline:
             time.sleep(0.02)
         assert (tmp_path / LOCK).stat().st_mtime > time.time() - 5
+
+
+def test_a_resume_state_round_trips_its_arrays_and_a_damaged_or_foreign_one_is_refused(tmp_path):
+    import numpy as np
+    import torch
+
+    from novelty_pursuit.checkpoint import load_resume_state, save_resume_state
+    from novelty_pursuit.loop import RunCounters, Schedule
+    from novelty_pursuit.version import __version__
+
+    state = RunCounters(Schedule(10), np.arange(300_000, dtype=np.int64).reshape(600, 500))  # out of band
+    state.iteration = 7
+    path = tmp_path / "resume.pt"
+    save_resume_state(path, state)
+    loaded = load_resume_state(path, RunCounters)
+    np.testing.assert_array_equal(loaded.visits, state.visits)
+    assert loaded.iteration == 7 and loaded.visits.flags.writeable  # a resumed run goes on counting
+    loaded.visits[0, 0] += 1
+    with pytest.raises(NoveltyPursuitError, match="not a novelty-pursuit resume state"):
+        load_resume_state(path, dict)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])  # a kill mid-copy, a full disk
+    with pytest.raises(NoveltyPursuitError, match="corrupted"):
+        load_resume_state(path, RunCounters)
+    # the torch.save files of 0.4.0's first resume states still load; another version's are refused
+    torch.save({"format": "novelty-pursuit-resume", "version": __version__, "state": state}, path)
+    assert load_resume_state(path, RunCounters).iteration == 7
+    torch.save({"format": "novelty-pursuit-resume", "version": "0.3.0", "state": state}, path)
+    with pytest.raises(NoveltyPursuitError, match="another version"):
+        load_resume_state(path, RunCounters)
