@@ -10,8 +10,11 @@ in what collects its experience.
   goals from the queue of novel achieved goals, random actions past the boundary), so pi_e
   interacts for half the samples and learns off-policy from all of them (Section 4.2).
 
-Every cycle (one episode in each of ``num_envs`` envs) ends with pi_e's ``n_batches`` updates
-(and pi_g's); reported returns are pi_e's deterministic test episodes.
+The methods are parts run by the one loop of every method (``loop.py``): vanilla's and bonus's
+explorer is pi_e itself (``RewardLearnerSide``), novelty-pursuit's is the goal pursuit of
+``goal_exploration.GoalPursuitExplorer`` with pi_e as the other side. A turn is a cycle (one
+episode in each of ``num_envs`` envs) and ends with pi_e's ``n_batches`` updates (and pi_g's);
+reported returns are pi_e's deterministic test episodes.
 """
 
 from __future__ import annotations
