@@ -71,8 +71,9 @@ def _is_mujoco(env) -> bool:
 def episode_boundary_state(env: gym.Env) -> dict:
     """What a MuJoCo goal env carries from one episode into the next: its random stream
     (the next reset's initial state and goal) and MuJoCo's whole integration state, the
-    solver's warm start and the mocap bodies included (Fetch's reset sets qpos, qvel and time
-    only, so the rest persists and the next episode's physics depends on it)."""
+    solver's warm start and the mocap bodies included. Fetch's reset sets qpos, qvel and time
+    and runs mj_forward; on FetchReach, FetchPush and the sphere task the random stream alone
+    was enough (measured), the integration state is kept for envs whose reset leaves more."""
     import mujoco
 
     u = env.unwrapped
