@@ -36,6 +36,8 @@ class Learner(Protocol):
     action space (ACER samples from its policy and returns the behaviour probabilities its
     importance weights need; DDPG acts towards a goal with or without exploration noise)."""
 
+    last_stats: dict[str, float]  # of the newest learn call: what the run's loop logs
+
     def act(self, obs, *args): ...
 
     def learn(self, *args) -> dict[str, float]: ...
