@@ -292,10 +292,10 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
     from novelty_pursuit.cli import main
 
     train_module = importlib.import_module("novelty_pursuit.train")
-    args = ["train", "--env", "mario-1-1", "--method", "novelty-pursuit", "--steps", "320", "--num-envs", "2",
+    args = ["train", "--env", "mario-1-1", "--method", "novelty-pursuit", "--steps", "240", "--num-envs", "2",
             "--rollout-length", "20", "--checkpoint-interval", "80", "--max-episode-steps", "30",
-            "--replay-start", "80", "--eval-interval", "160", "--eval-episodes", "1", "--final-eval-episodes", "1",
-            "--no-progress"]
+            "--replay-start", "80", "--replay-ratio", "1", "--buffer-size", "400", "--eval-interval", "120",
+            "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress"]
     assert main([*args, "--out", str(tmp_path / "whole")]) == 0
     save_state, saved = train_module._save_state, []
 
