@@ -29,6 +29,7 @@ from tqdm import tqdm
 
 from novelty_pursuit.config import GOAL_ENV_METHODS, GoalExploreConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+from novelty_pursuit.exploration import GoalOutcome
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.agents import ReplayDDPG
@@ -138,6 +139,7 @@ class GoalPursuitExplorer:
         self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng)
         self.goal_rng, self.name = goal_rng, name
         self.attempts = self.successes = 0
+        self._outcomes = None  # each env's GoalOutcome of the last turn (None: no goal)
 
     def ready(self) -> bool:
         return len(self.queue) > 0  # before that, pi_e takes pi_g's turns (train)
@@ -152,6 +154,10 @@ class GoalPursuitExplorer:
         batch = self.collector.collect(self.actor)
         self.attempts += int(has_goal.sum())
         self.successes += int(self.actor.reached[has_goal].sum())
+        left = self.adapter.goal_space.distance(batch["achieved"][:, -1], goals)
+        novelty = float(self.queue.errors.mean()) if len(self.queue) else math.nan
+        self._outcomes = [GoalOutcome(bool(reached), 0.0 if reached else float(d), novelty) if given else None
+                          for given, reached, d in zip(has_goal, self.actor.reached, left)]
         return {**batch, "goals": goals, "has_goal": has_goal}, self.collector.episodes(batch)
 
     def _observe(self, batch) -> None:
@@ -172,7 +178,8 @@ class GoalPursuitExplorer:
             self.pi_g.learn()
 
     def goal_outcomes(self):
-        return None
+        outcomes, self._outcomes = self._outcomes, None
+        return outcomes
 
 
 def count_voxels(space) -> Callable[[np.ndarray, dict], None]:
