@@ -11,6 +11,7 @@ from pathlib import Path
 import torch
 
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.version import __version__
 
 FORMAT = "novelty-pursuit-checkpoint"
 VERSION = 1
@@ -56,8 +57,6 @@ _RESUME_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffer
 def save_resume_state(path: Path, state) -> None:
     """A run's whole state, pickled (``train --resume``); written atomically like a checkpoint.
     The torch random stream is stored with it (``state.torch_rng``)."""
-    from novelty_pursuit.version import __version__
-
     state.torch_rng = torch.get_rng_state()
     tmp = path.with_suffix(path.suffix + ".tmp")
     buffers: list[pickle.PickleBuffer] = []
@@ -96,15 +95,18 @@ def _read_resume_file(path: Path) -> dict:
 def load_resume_state(path: Path, kind: type):
     """The state ``save_resume_state`` wrote, if it is a ``kind`` of this version. Unlike a
     checkpoint (tensors only) it is a pickle: load only resume files of your own runs."""
-    from novelty_pursuit.version import __version__
-
     try:
         saved = _read_resume_file(path)
     except Exception as exc:  # a truncated or foreign file raises many types
         raise NoveltyPursuitError(f"resume state {path} is corrupted ({type(exc).__name__})") from None
     if not isinstance(saved, dict) or saved.get("format") != RESUME_FORMAT or not isinstance(saved.get("state"), kind):
         raise NoveltyPursuitError(f"{path} is not a novelty-pursuit resume state of this kind of run")
-    if saved.get("version") != __version__:
-        raise NoveltyPursuitError(f"{path} was written by novelty-pursuit {saved.get('version')}, this is "
-                                  f"{__version__}: a run cannot continue under another version")
+    refuse_other_version(path, saved.get("version"))
     return saved["state"]
+
+
+def refuse_other_version(what, version) -> None:
+    """A run continues only under the version that started it (its numbers would not match)."""
+    if version != __version__:
+        raise NoveltyPursuitError(f"{what} was written by novelty-pursuit {version}, this is {__version__}: a run "
+                                  "cannot continue under another version")

@@ -256,11 +256,12 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_train(args: argparse.Namespace) -> None:
+    from novelty_pursuit.envs import GOAL_ENV_NAMES
     from novelty_pursuit.envs.goal_env import is_goal_env_id
     from novelty_pursuit.train import resume_config, train
 
     check_spheres_in_goal(args.env, args.spheres_in_goal)
-    if args.resume and _saved_env(args.out) in _goal_task_names():
+    if args.resume and _saved_env(args.out) in GOAL_ENV_NAMES:
         return _train_sphere_task(args)  # a Figure 4 run on a goal env continues
     if is_goal_env_id(args.env):
         return _train_goal_env(args)
@@ -348,19 +349,14 @@ def _saved_env(out: str | None) -> str | None:
         return None
 
 
-def _goal_task_names() -> tuple[str, ...]:
-    from novelty_pursuit.envs import GOAL_ENV_NAMES
-
-    return tuple(GOAL_ENV_NAMES)
-
-
 def _train_sphere_task(args: argparse.Namespace) -> None:
     from novelty_pursuit.config import GoalTrainConfig
-    from novelty_pursuit.goal_env_training import goal_resume_config, train_goal_env
+    from novelty_pursuit.goal_env_training import train_goal_env
+    from novelty_pursuit.train import resume_config
 
     if args.resume:
         _refuse_options_on_resume(args)
-        config = goal_resume_config(Path(args.out))
+        config = resume_config(args.out, GoalTrainConfig)
     else:
         maze_only = _maze_options_given(args)
         if maze_only:

@@ -20,7 +20,6 @@ reported returns are pi_e's deterministic test episodes.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,10 +38,10 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
 from novelty_pursuit.train import Evaluation as _Evaluation
+from novelty_pursuit.train import check_unfinished, resume_config
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run_dir import MetricsWriter, RunLock, write_json
-from novelty_pursuit.version import __version__
 
 ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
 BONUS_CLIP = 5.0  # normalised bonuses above this are cut, so that the critic's return range is known
@@ -93,17 +92,13 @@ def _resume(config: GoalTrainConfig, out_dir, progress: bool) -> GoalTrainResult
     if out_dir is None:
         raise NoveltyPursuitError("--resume needs the --out folder of the run to continue")
     out = Path(out_dir)
-    if goal_resume_config(out).to_dict() != config.to_dict():
+    if resume_config(out, GoalTrainConfig).to_dict() != config.to_dict():
         raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
                                   "that run with its own settings")
     lock = RunLock(out)
     lock.acquire()
     try:
-        if (out / "final.pt").exists():
-            raise NoveltyPursuitError(f"the run in {out} has finished (final.pt); nothing to resume")
-        if not (out / "checkpoints" / "resume.pt").is_file():
-            raise NoveltyPursuitError(f"the run in {out} stopped before its first resume point (step "
-                                      f"{config.checkpoint_interval}); start it again with --force")
+        check_unfinished(out, out / "final.pt", config.checkpoint_interval)
         state = load_resume_state(out / "checkpoints" / "resume.pt", _GoalState)
         torch.set_rng_state(state.torch_rng)
         try:
@@ -112,20 +107,6 @@ def _resume(config: GoalTrainConfig, out_dir, progress: bool) -> GoalTrainResult
             state.collector.adapter.close()
     finally:
         lock.release()
-
-
-def goal_resume_config(out: Path) -> GoalTrainConfig:
-    """The settings of the interrupted goal-env run in ``out`` (its ``config.json``)."""
-    try:
-        data = json.loads((Path(out) / "config.json").read_text())
-        if data.get("version") != __version__:
-            raise NoveltyPursuitError(f"{out} was written by novelty-pursuit {data.get('version')}, this is "
-                                      f"{__version__}: a run cannot continue under another version")
-        return GoalTrainConfig.from_dict(data)
-    except OSError:
-        raise NoveltyPursuitError(f"{out} holds no run to resume (no config.json)") from None
-    except ValueError:
-        raise NoveltyPursuitError(f"{out}/config.json is corrupted") from None
 
 
 def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int) -> Evaluation:
@@ -188,7 +169,6 @@ class _GoalState(RunCounters):
     episode has ended, so that ``--resume`` continues exactly where it was."""
 
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
-        torch.set_num_threads(config.torch_threads)
         torch.manual_seed(config.seed)
         rng = {name: np.random.default_rng([config.seed, i]) for i, name in
                enumerate(("pi_e act", "pi_e replay", "pi_g act", "pi_g replay", "goals"), start=1)}
@@ -221,7 +201,7 @@ class _GoalState(RunCounters):
             self.explorer, self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, method, bonus), None
         super().__init__(schedule(config))
         self.resumable = adapter.resumable
-        self.wall_time = 0.0  # seconds of the run's earlier sessions
+        self.wall_time = 0.0  # seconds the run had taken at its last resume point
         self.torch_rng = torch.get_rng_state()
 
     def total_steps(self) -> int:
@@ -243,10 +223,11 @@ def _train(config: GoalTrainConfig, state: _GoalState, out: Path | None, progres
         (out / "checkpoints").mkdir(exist_ok=True)
         writer = MetricsWriter(out, resume_at=(state.metrics_bytes, state.total_steps()) if resume else None)
 
+    earlier = state.wall_time  # seconds of the run's earlier sessions
+
     def save_state() -> None:
-        state.wall_time += time.perf_counter() - start
+        state.wall_time = earlier + time.perf_counter() - start
         save_resume_state(out / "checkpoints" / "resume.pt", state)
-        state.wall_time -= time.perf_counter() - start
 
     outputs = Outputs(writer, lambda: None, save_state if state.resumable else None,
                       {"ddpg/pi_e": state.pi_e}) if writer is not None else None
@@ -268,7 +249,7 @@ def _train(config: GoalTrainConfig, state: _GoalState, out: Path | None, progres
             writer.close()
     pursuit = state.pi_e_side is not None
     attempts, successes = (state.explorer.attempts, state.explorer.successes) if pursuit else (0, 0)
-    result = GoalTrainResult(config, state.evaluations, state.wall_time + time.perf_counter() - start, attempts,
+    result = GoalTrainResult(config, state.evaluations, earlier + time.perf_counter() - start, attempts,
                              successes, out)
     if out is not None and finished_run:
         save_checkpoint(out / "final.pt", config.to_dict(), state.evaluations[-1].step,

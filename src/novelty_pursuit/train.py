@@ -28,7 +28,8 @@ from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import Episode, RolloutCollector
-from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
+from novelty_pursuit.checkpoint import (load_resume_state, refuse_other_version, save_checkpoint,
+                                        save_resume_state)
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TRAIN_METHODS as METHODS  # noqa: F401  re-exported
@@ -40,7 +41,6 @@ from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run_dir import MetricsWriter, RunLock, prepare_out_dir, read_metrics, write_json
-from novelty_pursuit.version import __version__
 
 # The fields ACER reads from a rollout; pi_e learns from pi_g's rollouts through these only.
 _ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated")
@@ -194,14 +194,9 @@ def _load_state(path: Path) -> _State:
     return load_resume_state(path, _State)
 
 
-def _refuse_other_version(what, version) -> None:
-    if version != __version__:
-        raise NoveltyPursuitError(f"{what} was written by novelty-pursuit {version}, this is {__version__}: a run "
-                                  "cannot continue under another version")
-
-
-def resume_config(out_dir: str | Path) -> TrainConfig:
-    """The settings of the interrupted run in ``out_dir`` (its ``config.json``)."""
+def resume_config(out_dir: str | Path, kind: type = TrainConfig):
+    """The settings of the interrupted run in ``out_dir`` (its ``config.json``), as a ``kind``
+    (``TrainConfig``, or ``GoalTrainConfig`` for a goal-env run)."""
     out = Path(out_dir)
     try:
         data = json.loads((out / "config.json").read_text())
@@ -209,8 +204,17 @@ def resume_config(out_dir: str | Path) -> TrainConfig:
         raise NoveltyPursuitError(f"{out} holds no run to resume (no config.json)") from None
     except ValueError:
         raise NoveltyPursuitError(f"{out}/config.json is corrupted") from None
-    _refuse_other_version(out, data.get("version"))
-    return TrainConfig.from_dict(data)
+    refuse_other_version(out, data.get("version"))
+    return kind.from_dict(data)
+
+
+def check_unfinished(out: Path, final: Path, checkpoint_interval: int) -> None:
+    """A run to resume has not finished (no ``final``) and has reached a resume point."""
+    if final.exists():
+        raise NoveltyPursuitError(f"the run in {out} has finished ({final.relative_to(out)}); nothing to resume")
+    if not (out / "checkpoints" / "resume.pt").is_file():
+        raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
+                                  f"{checkpoint_interval}); start it again with --force")
 
 
 def train(
@@ -249,18 +253,14 @@ def _open_for_resume(out_dir, config: TrainConfig, lock: RunLock) -> Path:
     out = Path(out_dir)
     saved = resume_config(out)
     if not resolve_task(saved.env, saved.max_episode_steps).resumable:
-        raise NoveltyPursuitError(f"a run on {saved.env} cannot resume: its emulator's state cannot be saved "
-                                  "(docs/mario.md); start it again with --force")
+        raise NoveltyPursuitError(f"a run on {saved.env} cannot resume: its env's state cannot be saved; start it "
+                                  "again with --force")
     if json.loads(json.dumps(saved.resolved().to_dict())) != json.loads(json.dumps(config.to_dict())):
         raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
                                   "that run with its own settings")
     lock.acquire()
     try:
-        if (out / "checkpoints" / "final.pt").exists():
-            raise NoveltyPursuitError(f"the run in {out} has finished (checkpoints/final.pt); nothing to resume")
-        if not (out / "checkpoints" / "resume.pt").is_file():
-            raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
-                                      f"{config.checkpoint_interval}); start it again with --force")
+        check_unfinished(out, out / "checkpoints" / "final.pt", config.checkpoint_interval)
     except NoveltyPursuitError:
         lock.release()
         raise
@@ -298,7 +298,7 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
     outputs = None
     if writer is not None:
         outputs = Outputs(writer, lambda: checkpoint(f"step_{state.total_steps():08d}.pt"),
-                          # Mario's emulator state lives in C: no resume point (docs/mario.md)
+                          # an env whose state cannot be pickled gets no resume point
                           (lambda: _save_state(out / "checkpoints" / "resume.pt", state))
                           if getattr(state, "resumable", True) else None,
                           {f"acer/{name}": learner for name, learner in learners.items()})
