@@ -412,6 +412,9 @@ class GoalTrainConfig(RunRecord):
         "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
     pi_g_env_reward_weight: float = field(default=1.0, metadata=number(
         "weight of the env's reward in pi_g's reward, beside the goal reward (A.5: 1)", 0))
+    pi_g_reads_pi_e: bool = field(default=False, metadata={"help": (
+        "pi_g's replay also holds pi_e's episodes (desired goal: the goal each ended at, then HER), so pi_g "
+        "learns to reach what pi_e reaches (ours; the paper does not say what pi_g learns from: docs/goal-envs.md)")})
     spheres_in_goal: bool = field(default=False, metadata={"help": (
         "the sphere task's achieved goal also holds the four sphere flags, so RND scores them and the queue's "
         "goals name them (ours, not the paper's: docs/goal-envs.md)")})

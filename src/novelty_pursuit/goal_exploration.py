@@ -134,8 +134,9 @@ class GoalPursuitExplorer:
 
     def __init__(self, collector: EpisodeCollector, adapter: GoalEnvAdapter, novelty: GoalNovelty,
                  queue: NoveltyQueue, pi_g: ReplayDDPG | None, act_rng: np.random.Generator,
-                 goal_rng: np.random.Generator, name: str):
+                 goal_rng: np.random.Generator, name: str, pi_g_reads_pi_e: bool = False):
         self.collector, self.adapter, self.novelty, self.queue, self.pi_g = collector, adapter, novelty, queue, pi_g
+        self.pi_g_reads_pi_e = pi_g_reads_pi_e
         self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng)
         self.goal_rng, self.name = goal_rng, name
         self.attempts = self.successes = 0
@@ -174,6 +175,11 @@ class GoalPursuitExplorer:
 
     def learn_from_other(self, batch, progress: float) -> None:
         self._observe(batch)
+        if self.pi_g is not None and self.pi_g_reads_pi_e:
+            # pi_e pursued no goal: its episodes enter with the goal they ended at (HER's
+            # "final"), and "future" relabels them as it does pi_g's own
+            final = np.repeat(batch["achieved"][:, -1:], self.adapter.horizon, axis=1)
+            self.pi_g.store(batch["obs"], batch["achieved"], final, batch["actions"], batch["rewards"])
         if self.pi_g is not None and self.pi_g.replay.num_episodes:
             self.pi_g.learn()
 
