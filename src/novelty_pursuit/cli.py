@@ -311,11 +311,12 @@ def _train_goal_env(args: argparse.Namespace) -> None:
     if args.env in GOAL_ENV_NAMES:  # a task with its own rewards and no desired goal: Figure 4's methods
         return _train_sphere_task(args)
     maze_only = _maze_options_given(args)
-    if maze_only or args.resume or args.method != "vanilla":
-        given = maze_only + (["--resume"] if args.resume else []) + \
-            ([f"--method {args.method}"] if args.method != "vanilla" else [])
+    # these runs are short (FetchReach: 10K steps in about a minute) and keep no resume point
+    unresumable = _changed_names(args, ("checkpoint_interval",)) + (["--resume"] if args.resume else [])
+    if maze_only or unresumable or args.method != "vanilla":
+        given = maze_only + unresumable + ([f"--method {args.method}"] if args.method != "vanilla" else [])
         raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} train runs DDPG + HER on the env's own goals "
-                                  "(--method vanilla) and takes the --ddpg-* options only")
+                                  "(--method vanilla), keeps no resume point and takes the --ddpg-* options only")
     config = HERConfig(env=args.env, steps=args.steps if args.steps is not None else HERConfig.steps,
                        seed=args.seed, torch_threads=args.torch_threads,
                        ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
