@@ -72,7 +72,8 @@ def only_maze_rewards(rewards) -> bool:
 def test_pi_e_never_receives_goal_rewards(corridor):
     result = train(tiny(corridor, steps=3200, method="novelty-pursuit"), progress=False)
     replay = result.agents["reported"].replay
-    rewards = replay._storage["rewards"][: replay._size]
+    n = replay._storage["rewards"].shape[1]
+    rewards = np.stack([replay._gather(np.full(n, slot))["rewards"] for slot in range(replay._size)])
     # only the maze's own rewards: -1/30 a step, +1 more at the exit (goal rewards are 0, +-1, -d)
     assert only_maze_rewards(rewards)
     pi_g_rewards = result.agents["pi_g"].replay._storage["rewards"][: result.agents["pi_g"].replay._size]
@@ -80,6 +81,17 @@ def test_pi_e_never_receives_goal_rewards(corridor):
     # ... while pi_g's batches do carry the goal reward
     batch = result.agents["pi_g"].sample_replay()
     assert not only_maze_rewards(batch["rewards"].numpy())
+
+
+def test_pi_e_reads_pi_g_rollouts_from_pi_g_replay_instead_of_a_copy(corridor):
+    result = train(tiny(corridor, steps=1600, method="novelty-pursuit"), progress=False)
+    pi_e, pi_g = result.agents["reported"].replay, result.agents["pi_g"].replay
+    borrowed = pi_e._lent[: pi_e._size] >= 0
+    assert pi_e._lender is pi_g and borrowed.sum() == pi_e._size // 2 == 10  # every pi_g turn, turns alternate
+    assert pi_e._claimed == 10  # its storage holds its own 10 rollouts only
+    n = pi_e._storage["actions"].shape[1]
+    slot = int(np.nonzero(borrowed)[0][-1])  # pi_g's last rollout, as pi_e reads it and as pi_g stored it
+    assert np.array_equal(pi_e._gather(np.full(n, slot))["obs/image"], pi_g._storage["obs/image"][pi_g._size - 1])
 
 
 def test_interaction_split_is_half_and_half_and_budgets_are_equal(corridor):

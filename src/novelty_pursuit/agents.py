@@ -70,23 +70,27 @@ class ReplayACER:
     def sample_replay(self) -> dict:
         return self.to_batch(self.replay.sample(self.replay_rng))
 
-    def remember(self, rollout: Rollout) -> None:
+    def remember(self, rollout: Rollout, stored_in: TrajectoryReplay | None = None) -> None:
         """Store ``rollout`` in replay without an update. The ring keeps every rollout of a
-        run in time order, which HER's future goals rely on (``sample_timeline``)."""
+        run in time order, which HER's future goals rely on (``sample_timeline``).
+        ``stored_in``: a replay whose newest rollout this is, borrowed instead of copied."""
         if self.replay is None:
             # getattr: a learner pickled by 0.4.0 before frame stacks (a resume state) has no such field
             kind = FrameStackReplay if getattr(self, "frame_stack", False) else TrajectoryReplay
             self.replay = kind(self.config.buffer_size, rollout)
-        self.replay.add(rollout)
+        if stored_in is None:
+            self.replay.add(rollout)
+        else:
+            self.replay.borrow(stored_in)
 
-    def learn(self, rollout: Rollout, progress: float) -> dict[str, float]:
+    def learn(self, rollout: Rollout, progress: float, stored_in: TrajectoryReplay | None = None) -> dict[str, float]:
         """One ACER iteration on ``rollout``; ``progress`` (fraction of the budget used)
-        sets the linearly decayed learning rate."""
+        sets the linearly decayed learning rate. ``stored_in``: as ``remember``'s."""
         lr = self.acer.learning_rate_at(progress)
         self.iterations += 1
         stats = self.acer.update(self.to_batch(rollout), lr)
         self.updates += 1
-        self.remember(rollout)
+        self.remember(rollout, stored_in)
         if self.config.replay_ratio > 0 and self.replay.num_transitions >= self.config.replay_start:
             for _ in range(self.replay_rng.poisson(self.config.replay_ratio)):
                 self.acer.update(self.sample_replay(), lr)

@@ -107,7 +107,16 @@ class RolloutCollector:
 
 class TrajectoryReplay:
     """ACER's replay (as in baselines): a ring of whole rollouts; a sample takes, for each
-    env index, that env's trajectory from a uniformly drawn stored rollout."""
+    env index, that env's trajectory from a uniformly drawn stored rollout.
+
+    A slot of the ring can also hold a rollout by reference to another replay's newest one
+    (``borrow``): pi_e learns from every rollout of pi_g, which pi_g's replay already stores,
+    so pi_e's replay points at them instead of keeping a copy (issue 12). A slot's data lie at
+    a position of the storage that only its own rollouts take, reused as the ring turns, so
+    the storage fills only as far as the most rollouts of its own it has held at once (about
+    half, as the turns alternate; NumPy backs large arrays with 2 MiB pages, so positions left
+    between written ones would still take memory). Without borrowing, slot and position are
+    the same."""
 
     def __init__(self, capacity_transitions: int, example: Rollout):
         n, t = example["actions"].shape
@@ -116,16 +125,90 @@ class TrajectoryReplay:
         self._storage = {k: np.zeros((self.capacity, *v.shape), v.dtype) for k, v in example.items()}
         self._next = 0
         self._size = 0
+        self._init_lending(claimed=0)
+
+    def _init_lending(self, claimed: int) -> None:
+        self.added = 0  # rollouts ever added to the ring, borrowed ones included
+        self._at = np.full(self.capacity, -1, np.int64)  # per slot: its storage position, -1 if borrowed or empty
+        self._at[:claimed] = np.arange(claimed)
+        self._claimed = claimed  # positions [0, claimed) have held data
+        self._free: list[int] = []  # positions that a borrowed rollout's slot gave up
+        self._lender: TrajectoryReplay | None = None
+        self._lent = np.full(self.capacity, -1, np.int64)  # per slot: the lender's rollout number, or -1
+        self._lent_at = np.zeros(self.capacity, np.int64)  # per slot: where the lender holds it
+
+    def _lending(self) -> TrajectoryReplay:
+        if not hasattr(self, "_at"):  # pickled by 0.4.0 before borrowing (a resume state): slot = position
+            self._init_lending(claimed=self.capacity)
+            self.added = self._size  # any start will do: only differences of it are read
+        return self
+
+    def __getstate__(self) -> dict:
+        """A resume point keeps the storage positions that have held data, not the zeros
+        beyond them (a run's early resume points, and pi_e's half that borrowing leaves)."""
+        claimed = self._lending()._claimed
+        return {**self.__dict__, "_storage": {k: v[:claimed] for k, v in self._storage.items()},
+                "_stored_positions": claimed}
+
+    def __setstate__(self, state: dict) -> None:
+        claimed = state.pop("_stored_positions", None)
+        if claimed is not None:  # else pickled whole (0.4.0's first resume points)
+            stored, state["_storage"] = state["_storage"], {}
+            for key, values in stored.items():
+                state["_storage"][key] = np.zeros((state["capacity"], *values.shape[1:]), values.dtype)
+                state["_storage"][key][:claimed] = values
+        self.__dict__.update(state)
 
     @property
     def num_transitions(self) -> int:
         return self._size * self.transitions_per_rollout
 
     def add(self, rollout: Rollout) -> None:
+        self._lending()
+        slot = self._next
+        at = self._at[slot]
+        if at < 0:
+            at = self._free.pop() if self._free else self._claimed
+            self._claimed = max(self._claimed, at + 1)
         for key, store in self._storage.items():
-            store[self._next] = rollout[key]
+            store[at] = rollout[key]
+        self._at[slot], self._lent[slot] = at, -1
+        self._advance()
+
+    def borrow(self, lender: TrajectoryReplay) -> None:
+        """Store ``lender``'s newest rollout by reference. It stays valid while it is in this
+        ring: the lender must add at least as many rollouts to a ring at least as large
+        (pi_g's replay: one per pi_g turn, as pi_e's borrows one); ``_gather`` checks it."""
+        self._lending()
+        lender._lending()
+        if self._lender is None:
+            if lender.capacity < self.capacity or not set(self._storage) <= set(lender._storage):
+                raise ValueError("a replay borrows from a ring at least as large that stores its keys")
+            self._lender = lender
+        elif lender is not self._lender:
+            raise ValueError("a replay borrows from one lender only")
+        if lender._size == 0:
+            raise ValueError("the lender holds no rollout to borrow")
+        slot = self._next
+        if self._at[slot] >= 0:
+            self._free.append(int(self._at[slot]))
+        self._at[slot] = -1
+        self._lent[slot] = lender.added - 1
+        self._lent_at[slot] = lender._at[(lender._next - 1) % lender.capacity]
+        self._advance()
+
+    def _advance(self) -> None:
         self._next = (self._next + 1) % self.capacity
         self._size = min(self._size + 1, self.capacity)
+        self.added += 1
+
+    def newest_is(self, rollout: Rollout) -> bool:
+        """Whether the newest stored rollout (one of its own) took ``rollout``'s actions with
+        its behaviour probabilities: the check that a borrower is lent the right one."""
+        if self._size == 0:
+            return False
+        at = self._lending()._at[(self._next - 1) % self.capacity]
+        return at >= 0 and all(np.array_equal(self._storage[k][at], rollout[k]) for k in ("actions", "behaviour_probs"))
 
     def sample(self, rng: np.random.Generator) -> Rollout:
         return self._gather(self._draw_slots(rng))
@@ -138,7 +221,17 @@ class TrajectoryReplay:
 
     def _gather(self, slots: np.ndarray) -> Rollout:
         envs = np.arange(len(slots))
-        return {k: store[slots, envs] for k, store in self._storage.items()}
+        at = self._lending()._at[slots]
+        sample = {k: store[np.maximum(at, 0), envs] for k, store in self._storage.items()}
+        borrowed = self._lent[slots] >= 0
+        if borrowed.any():
+            lender = self._lender
+            if (lender.added - 1 - self._lent[slots[borrowed]] >= lender.capacity).any():
+                raise RuntimeError("a borrowed rollout was overwritten in its lender's ring")
+            lent_at = self._lent_at[slots[borrowed]]
+            for key in sample:
+                sample[key][borrowed] = lender._storage[key][lent_at, envs[borrowed]]
+        return sample
 
     def sample_timeline(self, rng: np.random.Generator, keys: tuple[str, ...],
                         future_rollouts: int) -> tuple[Rollout, dict[str, np.ndarray], np.ndarray]:
@@ -147,6 +240,8 @@ class TrajectoryReplay:
         and a mask of which timeline steps exist (the newest stored rollout ends it). Rollouts
         of one env index in consecutive ring slots are consecutive in time, so the future of
         a segment is the next slots'."""
+        if (self._lending()._lent >= 0).any():
+            raise ValueError("a replay that borrows rollouts has no timeline of its own")
         slots = self._draw_slots(rng)
         newest = (self._next - 1) % self.capacity
         ahead = (newest - slots) % self.capacity  # how many stored rollouts follow each slot
@@ -158,7 +253,9 @@ class TrajectoryReplay:
         timeline = {}
         for key in keys:
             store = self._storage[key]
-            values = store[later, envs]  # [N, 1 + F, T, ...]
+            at = self._at[later]
+            values = store[np.maximum(at, 0), envs]  # [N, 1 + F, T, ...]
+            values[at < 0] = 0  # slots not filled yet read as zeros, as they are stored
             timeline[key] = values.reshape(len(slots), -1, *values.shape[3:])
         valid = np.repeat(exists, t, axis=1)
         return self._gather(slots), timeline, valid

@@ -27,7 +27,7 @@ import torch
 from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
-from novelty_pursuit.buffers import Episode, RolloutCollector
+from novelty_pursuit.buffers import Episode, RolloutCollector, TrajectoryReplay
 from novelty_pursuit.checkpoint import (load_resume_state, refuse_other_version, save_checkpoint,
                                         save_resume_state)
 from novelty_pursuit.envs import resolve_task
@@ -122,8 +122,10 @@ class ExploitationSide:
 
     name = "pi_e"
 
-    def __init__(self, collector: RolloutCollector, pi_e: ReplayACER, rng: np.random.Generator):
+    def __init__(self, collector: RolloutCollector, pi_e: ReplayACER, rng: np.random.Generator,
+                 pi_g: ReplayACER | None = None):
         self.collector, self.pi_e, self.rng = collector, pi_e, rng
+        self.pi_g = pi_g  # whose replay already holds pi_g's rollouts (None: the planning oracle has none)
 
     def ready(self) -> bool:
         return True
@@ -135,7 +137,16 @@ class ExploitationSide:
         self.pi_e.learn(rollout, progress)
 
     def learn_from_other(self, rollout, progress: float) -> None:
-        self.pi_e.learn(_acer_fields(rollout), progress)
+        fields = _acer_fields(rollout)
+        self.pi_e.learn(fields, progress, stored_in=self._replay_holding(fields))
+
+    def _replay_holding(self, rollout) -> TrajectoryReplay | None:
+        """pi_g's replay where its newest rollout is ``rollout`` (pi_g stores each of its own),
+        so that pi_e's replay borrows it instead of keeping a copy; else None."""
+        replay = self.pi_g.replay if self.pi_g is not None else None
+        if replay is None or not replay.newest_is(rollout):
+            return None
+        return replay
 
     def goal_outcomes(self):
         return None
@@ -178,8 +189,9 @@ class _State(RunCounters):
 
     def sides(self, method: str) -> tuple[ExplorerSide, ExploitationSide | None]:
         explorer = ExplorerSide(self.collector, self.explorer, "pi_g" if self.pursuit else method)
-        return explorer, ExploitationSide(self.exploit_collector, self.pi_e, self.exploit_rng) if self.pursuit \
-            else None
+        pi_g = getattr(self.explorer, "learner", None)
+        return explorer, ExploitationSide(self.exploit_collector, self.pi_e, self.exploit_rng, pi_g) \
+            if self.pursuit else None
 
     def close(self) -> None:
         self.collector.envs.close()
