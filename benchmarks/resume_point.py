@@ -1,9 +1,10 @@
-"""What a resume point costs: a short novelty-pursuit run with its replays allocated at full
-size (NumPy allocates them whole on the first rollout, so a resume point holds as many bytes
-as at capacity), once with a resume point after its last rollout and once without; prints the
-size of ``resume.pt``, the seconds to write and to load it (on Mario the load replays every
-emulator's buttons since its reset), and each run's peak RSS (the difference is what writing
-the resume point adds).
+"""What a resume point costs: a short novelty-pursuit run, once with a resume point after its
+last rollout and once without; prints the size of ``resume.pt``, the seconds to write and to
+load it (on Mario the load replays every emulator's buttons since its reset), and each run's
+peak RSS (the difference is what writing the resume point adds). A resume point keeps the
+replay positions that have held data (0.4.0's first ones kept the whole allocation, 1,554 MiB
+on Mario whatever the step), so it grows with the run: to pi_g's full replay and half of
+pi_e's (``benchmarks/replay_memory.py``), once the rings are full.
 
     .venv/bin/python benchmarks/resume_point.py [--env mario-1-1] [--steps 640]
 """
