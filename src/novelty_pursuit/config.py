@@ -12,7 +12,7 @@ import dataclasses
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.envs import MARIO_NAMES, MARIO_REWARDS, default_steps, resolve_task
+from novelty_pursuit.envs import MARIO_NAMES, MARIO_REWARD, MARIO_REWARDS, default_steps, resolve_task
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
@@ -170,11 +170,23 @@ class RunSettings(RunRecord):
         "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
         "(docs/environments.md)", 1, 10**7))
     torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
-    mario_reward: str = field(default="clip", metadata=choice(
-        "SuperMarioBros' reward: clip (A.3: the sign of the emulator's x-progress reward), score (Section 5: +1 "
-        "when the game score rises, -1 on death), 50 on the flag in both, or raw (docs/mario.md)", MARIO_REWARDS))
+    mario_reward: str = field(default=MARIO_REWARD, metadata=choice(
+        "SuperMarioBros' reward: score (Section 5: +1 when the game score rises, -1 on death; the default since "
+        "0.5.0), clip (A.3's words read as the sign of the emulator's x-progress reward; 0.4.0's default), 50 on "
+        "the flag in both, or raw (docs/mario.md)", MARIO_REWARDS))
 
     METHODS: typing.ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        """As ``RunRecord.from_dict``; a config written before 0.5.0 read Mario's reward as
+        ``clip`` (its default then, and the only reading before the field existed)."""
+        data = dict(data)
+        if data.get("env") in MARIO_NAMES:
+            data.setdefault("mario_reward", "clip")
+        else:  # the reading does not apply off Mario; 0.4.0 wrote its default, clip, there too
+            data["mario_reward"] = MARIO_REWARD
+        return super().from_dict(data)
 
     def resolved(self):
         """A validated copy with the env's default step budget (Table 3) filled in."""
@@ -187,7 +199,7 @@ class RunSettings(RunRecord):
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
         check(self)
-        if self.mario_reward != "clip" and self.env not in MARIO_NAMES:
+        if self.mario_reward != MARIO_REWARD and self.env not in MARIO_NAMES:
             raise NoveltyPursuitError(f"--mario-reward reads SuperMarioBros' reward; {self.env} has its own")
         task = resolve_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
         if task.layout is None and "oracle" in self.method:

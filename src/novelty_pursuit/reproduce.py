@@ -490,8 +490,9 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
             runs = [v for k, v in level_runs.items() if k[0] == f"{level}/{row['label']}"]
             farthest = [TILE * r["farthest_cell_x"] for r in runs]
             paper = PAPER_TABLE2[level].get(row["label"], (math.nan, math.nan))
+            reading = next(c.mario_reward for k, c in configs.items() if k[0] == f"{level}/{row['label']}")
             rows.append({"level": level, "method": row["label"], "seeds": row["seeds"],
-                         "steps": runs[0]["steps"], "final_return_mean": row["final_return_mean"],
+                         "steps": runs[0]["steps"], "reward": reading, "final_return_mean": row["final_return_mean"],
                          "final_return_std": row["final_return_std"],
                          "farthest_x_pos": max(farthest), "farthest_x_pos_mean": float(np.mean(farthest)),
                          "level_share": max(farthest) / flag_x if flag_x else math.nan,
@@ -550,18 +551,20 @@ def _write_table2(rows: list[dict], out: Path) -> None:
 
 
 def format_table2(rows: list[dict]) -> str:
-    lines = ["| level | method | seeds | steps | final return (pi_e), mean ± std | farthest x_pos (mean over seeds) "
-             "| of the way to the flag | paper (18M steps) |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| level | method | seeds | steps | reward | final return (pi_e), mean ± std | farthest x_pos (mean over "
+             "seeds) | of the way to the flag | paper (18M steps) |", "|---|---|---|---|---|---|---|---|---|"]
 
     def share(r: dict) -> str:
         return "—" if math.isnan(r["level_share"]) else f"{r['level_share']:.0%}"
 
-    lines += [f"| {r['level']} | {r['method']} | {r['seeds']} | {r['steps']:,} | {r['final_return_mean']:+.2f} ± "
+    lines += [f"| {r['level']} | {r['method']} | {r['seeds']} | {r['steps']:,} | {r.get('reward', 'clip')} | "
+              f"{r['final_return_mean']:+.2f} ± "
               f"{r['final_return_std']:.2f} | {r['farthest_x_pos']} ({r['farthest_x_pos_mean']:.0f}) | {share(r)} | "
               f"{r['paper_mean']:.2f} ± {r['paper_std']:.2f} |" for r in rows]
     lines.append("x_pos: the left edge of the farthest 16-pixel tile any env step of the runs reached; of the way to "
                  "the flag: that x_pos over the flag's (where the level picture's scripted run reached it; — where "
-                 "it did not)")
+                 "it did not); reward: the reading of SuperMarioBros' reward (docs/mario.md: score is Section 5's, "
+                 "Table 2's scale)")
     return "\n".join(lines)
 
 

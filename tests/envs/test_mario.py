@@ -52,7 +52,7 @@ def test_same_seed_same_play_and_sticky_actions_repeat_the_last_buttons():
 
 
 def test_recorded_transitions_progress_death_and_time_out():
-    env = MarioEnv("1-1", sticky_prob=0.0, noop_max=0)
+    env = MarioEnv("1-1", sticky_prob=0.0, noop_max=0, reward="clip")
     steps = run(env, [RIGHT] * 200)
     assert all(s[1] == 1.0 and s[4]["frame_reward"] > 0 for s in steps[5:20])  # moving right pays
     ends = [i for i, s in enumerate(steps) if s[2]]
@@ -63,7 +63,7 @@ def test_recorded_transitions_progress_death_and_time_out():
     raw = run(MarioEnv("1-1", sticky_prob=0.0, noop_max=0, reward="raw"), [RIGHT] * (ends[0] + 1))
     assert [s[1] for s in raw] == [s[4]["frame_reward"] for s in steps[: ends[0] + 1]]
     # standing still until the step limit: truncated, not terminated
-    idle = run(MarioEnv("1-1", max_steps=30), [NOOP] * 30)
+    idle = run(MarioEnv("1-1", max_steps=30, reward="clip"), [NOOP] * 30)
     assert idle[-1][3] and not idle[-1][2] and not any(s[3] for s in idle[:-1])
     assert min(s[1] for s in idle) == -1.0  # the clock's ticks cost, clipped to -1
 
@@ -88,8 +88,9 @@ def test_recorded_transitions_under_the_score_reading_a_coin_a_death_and_the_clo
 
 
 def test_reward_reading_of_a3():
-    assert mario_reward(7.0, False) == 1.0 and mario_reward(-23.0, False) == -1.0 and mario_reward(0.0, False) == 0.0
-    assert mario_reward(3.0, True) == 50.0  # the flag's 50 in place of the clipped reward
+    assert mario_reward(7.0, False, "clip") == 1.0 and mario_reward(-23.0, False, "clip") == -1.0
+    assert mario_reward(0.0, False, "clip") == 0.0
+    assert mario_reward(3.0, True, "clip") == 50.0  # the flag's 50 in place of the clipped reward
     assert mario_reward(7.0, False, "raw") == 7.0
     # Section 5's reading: the game score's rises, -1 on death, clipped into [-1, +1]; 50 for the flag
     assert mario_reward(7.0, False, "score", score_gain=0) == 0.0
@@ -99,6 +100,19 @@ def test_reward_reading_of_a3():
     assert mario_reward(3.0, True, "score", score_gain=5000) == 50.0
     with pytest.raises(ValueError):
         mario_reward(1.0, False, "log")
+
+
+def test_section_5s_score_is_the_default_reading_and_configs_of_0_4_0_keep_the_reading_they_ran_with():
+    from novelty_pursuit.config import TrainConfig
+
+    assert MarioEnv("1-1").reward_mode == "score" and TrainConfig(env="mario-1-1").mario_reward == "score"
+    saved = TrainConfig(env="mario-1-3", method="vanilla").to_dict()
+    del saved["mario_reward"]  # a Mario run of 0.4.0 before the option existed: it read clip
+    assert TrainConfig.from_dict(saved).mario_reward == "clip"
+    saved["mario_reward"] = "raw"
+    assert TrainConfig.from_dict(saved).mario_reward == "raw"
+    maze = {**TrainConfig(env="four-rooms", method="vanilla").to_dict(), "mario_reward": "clip"}  # 0.4.0's default
+    TrainConfig.from_dict(maze).validate()  # still reads (the reading does not apply to a maze)
 
 
 def test_an_unknown_level_and_maze_only_options_are_one_line_errors(capsys, tmp_path):
@@ -113,7 +127,7 @@ def test_an_unknown_level_and_maze_only_options_are_one_line_errors(capsys, tmp_
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and words in err and not (tmp_path / "e").exists()
     # a Mario option on a maze
-    assert main(["train", "--env", "four-rooms", "--mario-reward", "score", "--out", str(tmp_path / "t")]) == 2
+    assert main(["train", "--env", "four-rooms", "--mario-reward", "clip", "--out", str(tmp_path / "t")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--mario-reward" in err and not (tmp_path / "t").exists()
     with pytest.raises(ValueError, match="unknown level"):
@@ -220,7 +234,8 @@ def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs
         visited = [int(line.split(",")[0]) for line in
                    (out / "runs" / "1-3" / r["method"] / "seed-0" / "visits.csv").read_text().splitlines()[1:]]
         assert r["farthest_x_pos"] == TILE * max(visited) == TILE * summary["farthest_cell_x"]
-        assert r["steps"] == 320
+        assert r["steps"] == 320 and r["reward"] == "score"
+    assert "| 1-3 | vanilla | 1 | 320 | score |" in (out / "table2.md").read_text()
     for name in ("table2.csv", "table2.md", "figure5-1-3.png", "figure6-1-3.png", "mario-map-1-3.png",
                  "mario-map-1-3.json"):
         assert (out / name).exists(), name

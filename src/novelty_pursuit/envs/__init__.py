@@ -62,6 +62,7 @@ GOAL_ENV_NAMES = {"fetch-reach-spheres": FETCH_SPHERES_ID}
 # Section 5's SuperMarioBros levels (envs/mario.py; needs the mario extra only when made)
 MARIO_LEVELS = ("1-1", "1-2", "1-3")
 MARIO_REWARDS = ("clip", "score", "raw")  # the reward's readings (envs/mario.py, mario_reward)
+MARIO_REWARD = "score"  # the default reading since 0.5.0 (0.4.0: clip); docs/mario.md, "The reward"
 MARIO_MAX_STEPS = 800  # A.3
 MARIO_STEPS = 18_000_000  # Table 3's training steps
 MARIO_NAMES = {f"mario-{level}": f"NoveltyPursuit/SuperMarioBros-{level}-v0" for level in MARIO_LEVELS}
@@ -107,7 +108,7 @@ def default_steps(env: str) -> int:
     return default_step_budget(limit)
 
 
-def resolve_task(env: str, max_steps: int | None = None, mario_reward: str = "clip") -> DiscreteTask:
+def resolve_task(env: str, max_steps: int | None = None, mario_reward: str = MARIO_REWARD) -> DiscreteTask:
     """The adapter (``task.py``) of a discrete-action env by CLI name; unknown names are an error.
     ``mario_reward``: SuperMarioBros' reward reading (``envs/mario.py``, ``mario_reward``)."""
     if env in MARIO_NAMES:

@@ -42,6 +42,7 @@ from PIL import Image
 
 from novelty_pursuit.envs import MARIO_LEVELS as LEVELS
 from novelty_pursuit.envs import MARIO_NAMES  # noqa: F401  (registered there)
+from novelty_pursuit.envs import MARIO_REWARD
 from novelty_pursuit.envs import MARIO_REWARDS as REWARDS
 # nes-py's JoypadSpace bits; SIMPLE_MOVEMENT of gym-super-mario-bros' actions.py
 _BUTTONS = {"right": 0b10000000, "left": 0b01000000, "down": 0b00100000, "up": 0b00010000,
@@ -50,7 +51,7 @@ SIMPLE_MOVEMENT = (("NOOP",), ("right",), ("right", "A"), ("right", "B"), ("righ
 _GREY = np.array([0.299, 0.587, 0.114], np.float32)  # ITU-R 601 luma, as OpenCV's RGB2GRAY
 
 
-def mario_reward(frame_rewards: float, flag_get: bool, mode: str = "clip", flag_reward: float = 50.0,
+def mario_reward(frame_rewards: float, flag_get: bool, mode: str = MARIO_REWARD, flag_reward: float = 50.0,
                  score_gain: int = 0, died: bool = False) -> float:
     """An agent step's reward, read one of three ways (docs/mario.md, "The reward").
 
@@ -118,7 +119,7 @@ class MarioEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
 
     def __init__(self, level: str = "1-1", sticky_prob: float = 0.25, frame_skip: int = 4, max_steps: int = 800,
-                 noop_max: int = 30, frame_stack: int = 4, size: int = 84, reward: str = "clip",
+                 noop_max: int = 30, frame_stack: int = 4, size: int = 84, reward: str = MARIO_REWARD,
                  flag_reward: float = 50.0, render_mode: str | None = None):
         if level not in LEVELS:
             raise ValueError(f"unknown level {level!r}; known: {', '.join(LEVELS)}")
