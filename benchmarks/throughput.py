@@ -177,6 +177,8 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
 
     import gymnasium
 
+    import numpy as np
+
     from novelty_pursuit.config import with_preset
     from novelty_pursuit.learners.acer import ACER
     from novelty_pursuit.novelty import RND
@@ -212,7 +214,9 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     wall = time.perf_counter() - start - eval_time[0]
     rss = peak_rss_mib()
     replays = {id(a.replay): a.replay for a in result.agents.values() if a.replay is not None}.values()
-    capacity = sum(v.nbytes for r in replays for v in r._storage.values()) / 2**20
+    # once full: what a replay's own rollouts take (pi_e's borrowed share lies in pi_g's replay)
+    capacity = sum(sum(v.nbytes for v in r._storage.values()) * (1 - np.mean(r._lending()._lent[: r._size] >= 0))
+                   for r in replays) / 2**20
     floor = recorder.floor_seconds()
     return {"steps": result.steps, "wall_s": wall, "env_s": recorder.env_time, "floor_s": sum(floor.values()),
             "floor_parts": floor, "peak_rss_mib": rss, "replay_capacity_mib": capacity}
@@ -326,7 +330,7 @@ def format_table(results: dict[str, dict], steps: int, env: str = "empty-room") 
     lines = [
         f"{env}:",
         "| run | steps/s | wall s | env share | compute floor s | wall / floor | wall / (env + floor) | peak RSS MiB "
-        "| replays at capacity MiB |",
+        "| replays once full MiB |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, r in results.items():
