@@ -59,7 +59,7 @@ class ReplayACER:
         self.last_stats: dict[str, float] = {}  # of the newest on-policy update, for logging
 
     def policy(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        return self.acer.action_probs(obs_to_torch(obs)).numpy()
+        return self.acer.action_probs(obs_to_torch(obs)).cpu().numpy()
 
     def act(self, obs: dict[str, np.ndarray], rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Actions sampled from pi (one ``rng`` draw per env) and the probabilities they came
@@ -121,12 +121,13 @@ class ReplayDDPG:
     @classmethod
     def for_env(cls, adapter, config, gamma: float, reward_range: tuple[float, float],
                 act_rng: np.random.Generator, replay_rng: np.random.Generator, goal_conditioned: bool = True,
-                env_reward_weight: float = 0.0) -> ReplayDDPG:
+                env_reward_weight: float = 0.0, device: str = "cpu") -> ReplayDDPG:
         """A learner sized for ``adapter``'s env (``envs.goal_env.GoalEnvAdapter``): goal-conditioned
         with HER on the env's ``compute_reward`` (pi_g, DDPG + HER), or reading the observation
         alone and learning from the env's rewards (pi_e on the sphere task)."""
         goal_dim = adapter.goal_dim if goal_conditioned else 0
-        ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config, gamma, reward_range, act_rng)
+        ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config, gamma, reward_range, act_rng,
+                    device)
         replay = EpisodeReplay(config.buffer_size, adapter.horizon, adapter.obs_dim, goal_dim, adapter.action_dim)
         return cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None, env_reward_weight)
 

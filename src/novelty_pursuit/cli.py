@@ -223,6 +223,8 @@ def _build_parser() -> argparse.ArgumentParser:
     for target in (table1, fig7, fig3, fig4, table2):
         target.set_defaults(parser=target)
         _add_grid_options(target)
+    for target in (fig4, table2):
+        target.add_argument("--device", default="cpu", help="torch device of every run: cpu (default), cuda, cuda:N")
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
@@ -318,7 +320,7 @@ def _train_goal_env(args: argparse.Namespace) -> None:
         raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} train runs DDPG + HER on the env's own goals "
                                   "(--method vanilla), keeps no resume point and takes the --ddpg-* options only")
     config = HERConfig(env=args.env, steps=args.steps if args.steps is not None else HERConfig.steps,
-                       seed=args.seed, torch_threads=args.torch_threads,
+                       seed=args.seed, torch_threads=args.torch_threads, device=args.device,
                        ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
     try:
         result = train_her(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
@@ -364,7 +366,7 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
             raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
                                       "it takes the --ddpg-* options only")
         config = GoalTrainConfig(env=args.env, method=args.method, seed=args.seed, torch_threads=args.torch_threads,
-                                 spheres_in_goal=args.spheres_in_goal,
+                                 device=args.device, spheres_in_goal=args.spheres_in_goal,
                                  ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
                                  **({"steps": args.steps} if args.steps is not None else {}),
                                  **({"checkpoint_interval": args.checkpoint_interval}
@@ -436,7 +438,8 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
         raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} pi_g is DDPG + HER and episodes are the env's "
                                   "own; give --ddpg-* options instead")
     config = GoalExploreConfig(env=args.env, method=args.method,
-                               steps=args.steps, seed=args.seed, torch_threads=args.torch_threads, bin_size=args.bin_size,
+                               steps=args.steps, seed=args.seed, torch_threads=args.torch_threads, device=args.device,
+                               bin_size=args.bin_size,
                                rnd_inputs=args.goal_rnd_inputs,
                                pursuit=_dataclass_from_args(NoveltyPursuitConfig, args),
                                ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
@@ -459,7 +462,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
                                    steps=args.steps or rp.TABLE2_STEPS, workers=args.workers,
                                    methods=_train_methods(args),
                                    progress=not args.no_progress, force=args.force, backend=args.backend,
-                                   address=args.address)
+                                   address=args.address, settings={"device": args.device})
         print(rp.format_table2(rows))
         print(f"written: {args.out}/table2.csv, table2.md, " + ", ".join(f"figure5-{lv}.png" for lv in args.levels))
         return
@@ -492,7 +495,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         methods = _train_methods(args)
         check_spheres_in_goal(args.env, args.spheres_in_goal)
         print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=methods, spheres_in_goal=args.spheres_in_goal,
-                                                        **common)))
+                                                        device=args.device, **common)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
 
 

@@ -154,6 +154,29 @@ class RunRecord:
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
 
 
+def device_field():
+    return field(default="cpu", metadata={"help": (
+        "torch device of the networks: cpu (the default), or cuda or cuda:N where this machine has one; "
+        "same-seed and resume bit-identity are promised on cpu (docs/performance.md)")})
+
+
+def check_device(name: str) -> None:
+    """``--device``: a torch device this machine has (nothing needs one but the CPU)."""
+    import torch
+
+    try:
+        device = torch.device(name)
+    except (RuntimeError, TypeError):
+        raise NoveltyPursuitError(f"--device {name!r} is not a torch device: cpu, cuda or cuda:N") from None
+    if device.type not in ("cpu", "cuda"):
+        raise NoveltyPursuitError(f"--device {name!r}: cpu, cuda or cuda:N")
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise NoveltyPursuitError(f"--device {name}: this machine's torch {torch.__version__} sees no CUDA device "
+                                  "(--device cpu runs anywhere)")
+    if device.type == "cuda" and (device.index or 0) >= torch.cuda.device_count():
+        raise NoveltyPursuitError(f"--device {name}: this machine has {torch.cuda.device_count()} CUDA device(s)")
+
+
 @dataclass
 class RunSettings(RunRecord):
     """What explore and train configs share: the env, method (each config names its own,
@@ -174,6 +197,7 @@ class RunSettings(RunRecord):
         "SuperMarioBros' reward: score (Section 5: +1 when the game score rises, -1 on death; the default since "
         "0.5.0), clip (A.3's words read as the sign of the emulator's x-progress reward; 0.4.0's default), 50 on "
         "the flag in both, or raw (docs/mario.md)", MARIO_REWARDS))
+    device: str = device_field()
 
     METHODS: typing.ClassVar[tuple[str, ...]] = ()
 
@@ -199,6 +223,7 @@ class RunSettings(RunRecord):
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
         check(self)
+        check_device(self.device)
         if self.mario_reward != MARIO_REWARD and self.env not in MARIO_NAMES:
             raise NoveltyPursuitError(f"--mario-reward reads SuperMarioBros' reward; {self.env} has its own")
         task = resolve_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
@@ -246,7 +271,8 @@ class TrainConfig(RunSettings):
     def explore_config(self) -> ExploreConfig:
         return ExploreConfig(env=self.env, method=self.method, steps=self.steps, seed=self.seed,
                              max_episode_steps=self.max_episode_steps, torch_threads=self.torch_threads,
-                             mario_reward=self.mario_reward, pursuit=self.pursuit, acer=self.acer)
+                             mario_reward=self.mario_reward, device=self.device, pursuit=self.pursuit,
+                             acer=self.acer)
 
 
 
@@ -353,10 +379,12 @@ class HERConfig(RunRecord):
         "baselines counts them); a test after every n_cycles cycles and after the last", 1, STEPS_MAX))
     seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
     torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    device: str = device_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     def validate(self) -> None:
         check(self)
+        check_device(self.device)
         self.ddpg.validate()
 
 
@@ -372,6 +400,7 @@ class GoalExploreConfig(RunRecord):
         "pi_g's DDPG + HER needs most of them to learn, docs/goal-envs.md)", 1, STEPS_MAX))
     seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
     torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    device: str = device_field()
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
     rnd_inputs: str = field(default="position", metadata=choice(
@@ -382,6 +411,7 @@ class GoalExploreConfig(RunRecord):
 
     def validate(self) -> None:
         check(self)
+        check_device(self.device)
         self.pursuit.validate()
         self.ddpg.validate()
 
@@ -399,6 +429,7 @@ class GoalTrainConfig(RunRecord):
         "environment steps (the paper gives none for this task; docs/goal-envs.md)", 1, STEPS_MAX))
     seed: int = field(default=0, metadata=number("seed", 0, SEED_MAX))
     torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    device: str = device_field()
     eval_interval: int = field(default=5_000, metadata=number("environment steps between evaluations", 1, STEPS_MAX))
     eval_episodes: int = field(default=8, metadata=number("episodes per evaluation (rounded up to num_envs)", 1, 10**6))
     final_eval_episodes: int = field(default=20, metadata=number(
@@ -436,6 +467,7 @@ class GoalTrainConfig(RunRecord):
 
     def validate(self) -> None:
         check(self)
+        check_device(self.device)
         self.ddpg.validate()
         check_spheres_in_goal(self.env, self.spheres_in_goal)
 

@@ -151,7 +151,8 @@ class GoalConditionedLearner(ReplayACER):
     def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance, episode_limit: int,
                  frame_stack: bool = False):
         self.p, self.distance = config.pursuit, distance
-        model = build_model(envs, config.acer.observe_direction, goal_conditioned=True, goal_input=self.p.goal_input)
+        model = build_model(envs, config.acer.observe_direction, goal_conditioned=True,
+                            goal_input=self.p.goal_input).to(config.device)
         acer = dataclasses.replace(config.acer, entropy_coef=self.p.goal_entropy_coef)
         super().__init__(model, acer, replay_rng, to_batch=self.stored_goal_batch, frame_stack=frame_stack)
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
@@ -381,10 +382,11 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
     n_actions = int(envs.single_action_space.n)
 
     def rnd() -> RND:
-        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs, grid=task.grid)
+        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs, grid=task.grid, device=config.device)
 
     if method in ("vanilla", "bonus"):
-        learner = ReplayACER(build_model(envs, cfg.observe_direction), cfg, replay_rng, frame_stack=task.frame_stack)
+        learner = ReplayACER(build_model(envs, cfg.observe_direction).to(config.device), cfg, replay_rng,
+                             frame_stack=task.frame_stack)
         bonus = BonusReward(rnd(), p.bonus_coef, cfg.num_envs, cfg.gamma) if method == "bonus" else None
         return ACERExplorer(learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")

@@ -179,14 +179,14 @@ class _GoalState(RunCounters):
         # pi_e reads the observation alone: the task has no goal of its own
         pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2, random_eps=config.pi_e_random_eps)
         self.pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
-                                       goal_conditioned=False)
+                                       goal_conditioned=False, device=config.device)
         pursue = method == "novelty-pursuit"
         w = config.pi_g_env_reward_weight
         pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0),
                       adapter.reward_range[1] + w * env_range[1])
         pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
-                                  env_reward_weight=w) if pursue else None
-        rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs) \
+                                  env_reward_weight=w, device=config.device) if pursue else None
+        rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs, config.device) \
             if method != "vanilla" else None
         self.collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)  # pi_e and pi_g share the envs
         self.tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)

@@ -73,9 +73,9 @@ class GoalNovelty:
     mazes' cells, which removed the edge bias there, docs/exploration.md; on FetchReach it
     measured mixed, docs/goal-envs.md)."""
 
-    def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position"):
+    def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position", device: str = "cpu"):
         self.space, self.inputs = space, inputs
-        self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=len(space.low))
+        self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=len(space.low), device=device)
 
     def _features(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         goals = np.asarray(obs["achieved_goal"])
@@ -217,11 +217,11 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
     pursue = config.method == "novelty-pursuit"
     goal_policy = ReplayDDPG.for_env(adapter, cfg, cfg.discount(T), adapter.reward_range, act_rng,
-                                     replay_rng) if pursue else None
+                                     replay_rng, device=config.device) if pursue else None
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     explorer = GoalPursuitExplorer(collector, adapter, GoalNovelty(config.seed, p.rnd_learning_rate, space,
-                                                                   config.rnd_inputs),
+                                                                   config.rnd_inputs, config.device),
                                    queue, goal_policy, act_rng, goal_rng, config.method)
     schedule = Schedule(config.steps)
     state = RunCounters(schedule, np.zeros(space.bins, np.int64))

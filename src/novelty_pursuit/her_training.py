@@ -146,7 +146,7 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
     cfg = config.ddpg
     T = adapter.horizon
     gamma = cfg.discount(T)
-    agent = ReplayDDPG.for_env(adapter, cfg, gamma, adapter.reward_range, act_rng, replay_rng)
+    agent = ReplayDDPG.for_env(adapter, cfg, gamma, adapter.reward_range, act_rng, replay_rng, device=config.device)
     ddpg = agent.ddpg
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)

@@ -148,3 +148,15 @@ def build_model(envs_or_env, observe_direction: bool = True, goal_conditioned: b
 
 def obs_to_torch(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
     return {k: torch.as_tensor(v) for k, v in obs.items()}
+
+
+def to_device(batch, device: torch.device):
+    """A tensor, or the tensors of nested dicts, on ``device`` (``--device``); a tensor already
+    there is itself, not a copy, so a CPU run computes exactly as without this."""
+    if isinstance(batch, dict):
+        return {k: to_device(v, device) for k, v in batch.items()}
+    return batch.to(device)
+
+
+def device_of(module: nn.Module) -> torch.device:
+    return next(module.parameters()).device

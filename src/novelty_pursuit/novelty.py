@@ -14,6 +14,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from novelty_pursuit.networks import device_of
+
 _RND_STREAM = 6  # RND's entry in the run's seed sequence (the run's streams use [seed, 1..5])
 
 
@@ -153,7 +155,7 @@ class RND:
     own CNN as Burda et al. score Atari and Mario."""
 
     def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position",
-                 grid: tuple[int, ...] | None = None, goal_dim: int = 2, frame_size: int = 84):
+                 grid: tuple[int, ...] | None = None, goal_dim: int = 2, frame_size: int = 84, device: str = "cpu"):
         if inputs not in RND_INPUTS:
             raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
         if inputs == "position-onehot" and grid is None:
@@ -170,8 +172,8 @@ class RND:
         # The estimator's own stream: seeding torch with the run's seed itself would give the
         # target the very first convolution of the policy network built after it.
         torch.manual_seed(int(np.random.SeedSequence([seed, _RND_STREAM]).generate_state(1)[0]))
-        self.target = net(out_dim, extra_layers=0).requires_grad_(False)
-        self.predictor = net(out_dim, extra_layers=2)
+        self.target = net(out_dim, extra_layers=0).requires_grad_(False).to(device)
+        self.predictor = net(out_dim, extra_layers=2).to(device)
         torch.random.set_rng_state(generator_state)
         self.optimizer = torch.optim.Adam(self.predictor.parameters(), lr=learning_rate)
         self.obs_stats: RunningMeanStd | None = None
@@ -182,14 +184,15 @@ class RND:
         # (without being counted; ``update`` counts every batch exactly once).
         stats = self.obs_stats or RunningMeanStd.of(x)
         z = (x - stats.mean) / np.sqrt(stats.var + 1e-8)
-        return torch.from_numpy(np.clip(z, -5.0, 5.0).astype(np.float32))
+        return torch.from_numpy(np.clip(z, -5.0, 5.0).astype(np.float32)).to(device_of(self.predictor))
 
     def _errors(self, x: torch.Tensor) -> torch.Tensor:
         return (self.predictor(x) - self.target(x)).pow(2).mean(-1)
 
     @torch.no_grad()
     def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        return self._errors(self._normalised(_rnd_features(obs, self.inputs, self.grid))).numpy().astype(np.float64)
+        x = self._normalised(_rnd_features(obs, self.inputs, self.grid))
+        return self._errors(x).cpu().numpy().astype(np.float64)
 
     def update(self, obs: dict[str, np.ndarray]) -> float:
         """One Adam step on this batch; the normalisation statistics take it in first."""

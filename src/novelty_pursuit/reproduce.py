@@ -423,10 +423,11 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
 def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
                    workers: int | None = None, methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"),
                    progress: bool = True, acer: ACERConfig | None = None, force: bool = False,
-                   backend: str = "local", address: str | None = None, spheres_in_goal: bool = False) -> list[dict]:
+                   backend: str = "local", address: str | None = None, spheres_in_goal: bool = False,
+                   device: str = "cpu") -> list[dict]:
     """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
     replaces Table 3's ACER settings in every run; ``spheres_in_goal``: the sphere task's
-    goal space with its flags (``GoalTrainConfig``)."""
+    goal space with its flags (``GoalTrainConfig``); ``device``: every run's torch device."""
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
 
     from novelty_pursuit.envs.goal_env import is_goal_env_id
@@ -434,8 +435,8 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     out = Path(out_dir)
     if is_goal_env_id(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
         return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force, backend, address,
-                                        spheres_in_goal)
-    configs = _train_configs(env, [(m, TrainConfig(method=m)) for m in methods], seeds, steps, acer)
+                                        spheres_in_goal, device)
+    configs = _train_configs(env, [(m, TrainConfig(method=m, device=device)) for m in methods], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
                         address=address)
@@ -581,13 +582,15 @@ def _run_goal_train(config_dict: dict, run_dir: str) -> dict:
 
 def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None, workers: int | None,
                              methods: tuple[str, ...], progress: bool, force: bool, backend: str = "local",
-                             address: str | None = None, spheres_in_goal: bool = False) -> list[dict]:
+                             address: str | None = None, spheres_in_goal: bool = False,
+                             device: str = "cpu") -> list[dict]:
     from novelty_pursuit.goal_env_training import GoalTrainConfig
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
 
     check_number("seeds", seeds, 1, 1000, integer=True)
     budget = {} if steps is None else {"steps": steps}
-    configs = {(m, seed): GoalTrainConfig(env=env, method=m, seed=seed, spheres_in_goal=spheres_in_goal, **budget)
+    configs = {(m, seed): GoalTrainConfig(env=env, method=m, seed=seed, spheres_in_goal=spheres_in_goal, device=device,
+                                          **budget)
                for m in methods for seed in range(seeds)}
     for config in configs.values():
         config.validate()

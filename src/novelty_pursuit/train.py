@@ -173,7 +173,7 @@ class _State(RunCounters):
             exploit_envs = task.make_vector_env(cfg.num_envs)
             self.exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
             self.exploit_rng = np.random.default_rng([config.seed, 4])
-            self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction), cfg,
+            self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction).to(config.device), cfg,
                                    np.random.default_rng([config.seed, 5]), frame_stack=task.frame_stack)
         # read once, as the run starts: every checkpoint stores the maze it was trained on
         self.layout_record = _layout_record(config.env)

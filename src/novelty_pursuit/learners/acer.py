@@ -24,6 +24,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from novelty_pursuit.config import ACERConfig  # defined there; importable from here as before
+from novelty_pursuit.networks import device_of, to_device
 
 _EPS = 1e-6  # baselines ACER's eps inside logs and divisions
 
@@ -147,8 +148,13 @@ class ACER:
         self.optimizer = rmsprop(model.parameters(), lr=config.learning_rate, alpha=config.rmsprop_alpha,
                                  eps=config.rmsprop_eps)
 
+    @property
+    def device(self) -> torch.device:
+        return device_of(self.model)  # where the model was put (--device); inputs follow it
+
     @torch.inference_mode()
     def action_probs(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        obs = to_device(obs, self.device)
         policy_logits = getattr(self.model, "policy_logits", None)  # skips the Q head where the net can
         # oneDNN's per-call set-up is most of a forward pass on 4 observations (~2x slower than
         # PyTorch's own kernels here, docs/performance.md); training's large batches keep it.
@@ -173,6 +179,7 @@ class ACER:
         ``bootstrap_truncated`` says (HER's per-step goals: the goal changes at t + 1).
         """
         cfg = self.config
+        batch = to_device(batch, self.device)
         actions = batch["actions"]
         n, steps = actions.shape
         flat_obs = {k: v.reshape(n * (steps + 1), *v.shape[2:]) for k, v in batch["obs"].items()}

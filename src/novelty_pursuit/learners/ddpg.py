@@ -25,6 +25,7 @@ import torch
 from torch import nn
 
 from novelty_pursuit.config import DDPGConfig  # defined there; importable from here
+from novelty_pursuit.networks import device_of, to_device
 
 
 class Normalizer:
@@ -55,7 +56,8 @@ class Normalizer:
         self.std = np.sqrt(np.maximum(self.eps**2, self.sumsq / self.count - mean**2)).astype(np.float32)
 
     def __call__(self, x: torch.Tensor) -> torch.Tensor:
-        return ((x - torch.from_numpy(self.mean)) / torch.from_numpy(self.std)).clamp(-self.clip, self.clip)
+        mean, std = torch.from_numpy(self.mean).to(x.device), torch.from_numpy(self.std).to(x.device)
+        return ((x - mean) / std).clamp(-self.clip, self.clip)
 
     def state_dict(self) -> dict:
         # mean and std too: before the first update they are baselines' initial 0 and 1, which
@@ -126,22 +128,26 @@ class DDPG:
     batch, ``update_target`` once per cycle, ``observe_inputs`` to feed the normalisers."""
 
     def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, max_u: float, config: DDPGConfig,
-                 gamma: float, reward_range: tuple[float, float], rng: np.random.Generator):
+                 gamma: float, reward_range: tuple[float, float], rng: np.random.Generator, device: str = "cpu"):
         self.config, self.gamma, self.rng = config, gamma, rng
         self.clip_range = return_range(reward_range, gamma)
         self.max_u, self.action_dim = max_u, action_dim
         self.obs_norm = Normalizer(obs_dim, config.norm_eps, config.norm_clip)
         self.goal_norm = Normalizer(goal_dim, config.norm_eps, config.norm_clip)
-        self.main = ActorCritic(obs_dim, goal_dim, action_dim, max_u, config.hidden, config.layers)
+        self.main = ActorCritic(obs_dim, goal_dim, action_dim, max_u, config.hidden, config.layers).to(device)
         self.target = copy.deepcopy(self.main).requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.main.actor.parameters(), lr=config.actor_lr)
         self.critic_opt = torch.optim.Adam(self.main.critic.parameters(), lr=config.critic_lr)
         self.updates = 0
 
+    @property
+    def device(self) -> torch.device:
+        return device_of(self.main)  # where the networks were put (--device); inputs follow them
+
     def _inputs(self, obs, goal) -> torch.Tensor:
-        clip = self.config.clip_obs
-        obs = torch.as_tensor(obs, dtype=torch.float32).clamp(-clip, clip)
-        goal = torch.as_tensor(goal, dtype=torch.float32).clamp(-clip, clip)
+        clip, device = self.config.clip_obs, self.device
+        obs = torch.as_tensor(obs, dtype=torch.float32, device=device).clamp(-clip, clip)
+        goal = torch.as_tensor(goal, dtype=torch.float32, device=device).clamp(-clip, clip)
         return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)
 
     def observe_inputs(self, obs: np.ndarray, goal: np.ndarray) -> None:
@@ -153,7 +159,7 @@ class DDPG:
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, goal: np.ndarray, explore: bool) -> np.ndarray:
-        action = self.main.pi(self._inputs(obs, goal)).numpy().astype(np.float64)
+        action = self.main.pi(self._inputs(obs, goal)).cpu().numpy().astype(np.float64)
         if not explore:
             return action
         noise = self.config.noise_eps * self.max_u * self.rng.standard_normal(action.shape)
@@ -164,6 +170,7 @@ class DDPG:
         return action
 
     def update(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+        batch = to_device(batch, self.device)
         inputs = self._inputs(batch["obs"], batch["goal"])
         with torch.no_grad():
             next_inputs = self._inputs(batch["next_obs"], batch["goal"])
