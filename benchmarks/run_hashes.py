@@ -59,6 +59,8 @@ def main() -> None:
     parser.add_argument("--acting-onednn", action="store_true", help="0.1.0's acting path")
     parser.add_argument("--quick", action="store_true", help="only the lines 0.3.0's script printed")
     parser.add_argument("--mario", action="store_true", help="also a SuperMarioBros run killed and resumed (slow)")
+    parser.add_argument("--mario-reward", default=None,
+                        help="the Mario run's reward reading (0.4.0's lines: clip; the default: the package's)")
     parser.add_argument("--no-goal-envs", action="store_true", help="only the maze lines (0.4.0's set)")
     args = parser.parse_args()
 
@@ -109,7 +111,8 @@ def main() -> None:
     print("novelty-pursuit uninterrupted", whole)
     print("novelty-pursuit resumed", resumed)
     if args.mario:
-        whole, resumed = resumed_run(MARIO_RESUME, kill_at=800)
+        reading = ("--mario-reward", args.mario_reward) if args.mario_reward else ()
+        whole, resumed = resumed_run(MARIO_RESUME + reading, kill_at=800)
         print("mario novelty-pursuit uninterrupted", whole)
         print("mario novelty-pursuit resumed", resumed)
     if args.no_goal_envs:
