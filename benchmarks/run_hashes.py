@@ -9,7 +9,9 @@ Each line hashes one run's training episodes, evaluations and final network para
 custom layout, and one killed after a checkpoint and resumed), or an explore run's visit
 counts, goal successes and the queue's contents (novelty-pursuit, the planning oracle, the
 counts oracle, both oracles), and the DDPG family's runs on the goal envs (Figure 4's three
-methods on the four-sphere task, novelty-pursuit exploring FetchReach-v4). ``--quick`` keeps to the first six lines (0.3.0's set). Bit-level, so compare on one machine only. ``--acting-onednn`` runs
+methods on the four-sphere task, novelty-pursuit exploring FetchReach-v4). ``--quick`` keeps to the first six lines (0.3.0's set).
+``--mario`` adds the SuperMarioBros lines; 0.5.0 reads Mario's reward as ``score``, so they
+differ from 0.4.0's, which ``--mario-reward clip`` prints again. Bit-level, so compare on one machine only. ``--acting-onednn`` runs
 0.1.0's acting path: its hashes equal those of 0.1.0 itself (run this script with
 ``PYTHONPATH`` pointing at a 0.1.0 checkout's ``src`` to see).
 """
