@@ -82,3 +82,20 @@ def test_a_figure7_reproduction_is_a_section_of_its_own(folders, tmp_path):
         f"Figure 7: the queue and the true boundary (maze:{maze})"]
     row = next(csv.DictReader((seven / "figure7.csv").open()))
     assert report.sections[0].tables[0][1][0] == row["seed"]
+
+
+def test_table2s_section_names_the_reward_reading_of_0_4_0_and_of_0_5_0(tmp_path):
+    from novelty_pursuit.report import _table2_section
+
+    columns = ["level", "method", "seeds", "steps", "final_return_mean", "final_return_std", "farthest_x_pos",
+               "level_share", "paper_mean", "paper_std"]
+    row = ["1-1", "vanilla", "3", "60000", "78.47", "14.47", "3152", "0.997", "8.43", "0.14"]
+    for name, extra, reading in (("old", {}, "clip"), ("new", {"reward": "score"}, "score")):
+        folder = tmp_path / name
+        folder.mkdir()
+        with open(folder / "table2.csv", "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(columns + list(extra))
+            writer.writerow(row + list(extra.values()))
+        table = _table2_section(folder, {}).tables[0]
+        assert table[0][4] == "reward" and table[1][4] == reading  # a csv of 0.4.0 has no column: clip
