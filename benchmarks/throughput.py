@@ -215,7 +215,7 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     rss = peak_rss_mib()
     replays = {id(a.replay): a.replay for a in result.agents.values() if a.replay is not None}.values()
     # once full: what a replay's own rollouts take (pi_e's borrowed share lies in pi_g's replay)
-    capacity = sum(sum(v.nbytes for v in r._storage.values()) * (1 - np.mean(r._lending()._lent[: r._size] >= 0))
+    capacity = sum(sum(v.nbytes for v in r._storage.values()) * (1 - np.mean(r._lent[: r._size] >= 0))
                    for r in replays) / 2**20
     floor = recorder.floor_seconds()
     return {"steps": result.steps, "wall_s": wall, "env_s": recorder.env_time, "floor_s": sum(floor.values()),

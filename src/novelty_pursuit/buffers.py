@@ -137,16 +137,10 @@ class TrajectoryReplay:
         self._lent = np.full(self.capacity, -1, np.int64)  # per slot: the lender's rollout number, or -1
         self._lent_at = np.zeros(self.capacity, np.int64)  # per slot: where the lender holds it
 
-    def _lending(self) -> TrajectoryReplay:
-        if not hasattr(self, "_at"):  # pickled by 0.4.0 before borrowing (a resume state): slot = position
-            self._init_lending(claimed=self.capacity)
-            self.added = self._size  # any start will do: only differences of it are read
-        return self
-
     def __getstate__(self) -> dict:
         """A resume point keeps the storage positions that have held data, not the zeros
         beyond them (a run's early resume points, and pi_e's half that borrowing leaves)."""
-        claimed = self._lending()._claimed
+        claimed = self._claimed
         return {**self.__dict__, "_storage": {k: v[:claimed] for k, v in self._storage.items()},
                 "_stored_positions": claimed}
 
@@ -158,13 +152,15 @@ class TrajectoryReplay:
                 state["_storage"][key] = np.zeros((state["capacity"], *values.shape[1:]), values.dtype)
                 state["_storage"][key][:claimed] = values
         self.__dict__.update(state)
+        if "_at" not in state:  # pickled by 0.4.0 before borrowing (a resume state): slot = position
+            self._init_lending(claimed=self.capacity)
+            self.added = self._size  # any start will do: only differences of it are read
 
     @property
     def num_transitions(self) -> int:
         return self._size * self.transitions_per_rollout
 
     def add(self, rollout: Rollout) -> None:
-        self._lending()
         slot = self._next
         at = self._at[slot]
         if at < 0:
@@ -179,8 +175,6 @@ class TrajectoryReplay:
         """Store ``lender``'s newest rollout by reference. It stays valid while it is in this
         ring: the lender must add at least as many rollouts to a ring at least as large
         (pi_g's replay: one per pi_g turn, as pi_e's borrows one); ``_gather`` checks it."""
-        self._lending()
-        lender._lending()
         if self._lender is None:
             if lender.capacity < self.capacity or not set(self._storage) <= set(lender._storage):
                 raise ValueError("a replay borrows from a ring at least as large that stores its keys")
@@ -207,7 +201,7 @@ class TrajectoryReplay:
         its behaviour probabilities: the check that a borrower is lent the right one."""
         if self._size == 0:
             return False
-        at = self._lending()._at[(self._next - 1) % self.capacity]
+        at = self._at[(self._next - 1) % self.capacity]
         return at >= 0 and all(np.array_equal(self._storage[k][at], rollout[k]) for k in ("actions", "behaviour_probs"))
 
     def sample(self, rng: np.random.Generator) -> Rollout:
@@ -221,7 +215,7 @@ class TrajectoryReplay:
 
     def _gather(self, slots: np.ndarray) -> Rollout:
         envs = np.arange(len(slots))
-        at = self._lending()._at[slots]
+        at = self._at[slots]
         sample = {k: store[np.maximum(at, 0), envs] for k, store in self._storage.items()}
         borrowed = self._lent[slots] >= 0
         if borrowed.any():
@@ -240,7 +234,7 @@ class TrajectoryReplay:
         and a mask of which timeline steps exist (the newest stored rollout ends it). Rollouts
         of one env index in consecutive ring slots are consecutive in time, so the future of
         a segment is the next slots'."""
-        if (self._lending()._lent >= 0).any():
+        if self._lender is not None:
             raise ValueError("a replay that borrows rollouts has no timeline of its own")
         slots = self._draw_slots(rng)
         newest = (self._next - 1) % self.capacity

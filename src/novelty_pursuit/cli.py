@@ -14,7 +14,7 @@ import typing
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.config import (EXPLORE_METHODS, TRAIN_METHODS, ACERConfig, DDPGConfig, ExploreConfig,
+from novelty_pursuit.config import (DEVICE_HELP, EXPLORE_METHODS, TRAIN_METHODS, ACERConfig, DDPGConfig, ExploreConfig,
                                     NoveltyPursuitConfig, TrainConfig, check_spheres_in_goal, with_preset)
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.options import flag
@@ -224,7 +224,7 @@ def _build_parser() -> argparse.ArgumentParser:
         target.set_defaults(parser=target)
         _add_grid_options(target)
     for target in (fig4, table2):
-        target.add_argument("--device", default="cpu", help="torch device of every run: cpu (default), cuda, cuda:N")
+        target.add_argument("--device", default="cpu", help=f"every run's {DEVICE_HELP} (default: cpu)")
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")

@@ -154,10 +154,12 @@ class RunRecord:
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
 
 
+DEVICE_HELP = ("torch device of the networks: cpu (the default), or cuda or cuda:N where this machine has one; "
+               "same-seed and resume bit-identity are promised on cpu (docs/performance.md)")
+
+
 def device_field():
-    return field(default="cpu", metadata={"help": (
-        "torch device of the networks: cpu (the default), or cuda or cuda:N where this machine has one; "
-        "same-seed and resume bit-identity are promised on cpu (docs/performance.md)")})
+    return field(default="cpu", metadata={"help": DEVICE_HELP, "check": check_device})
 
 
 def check_device(name: str) -> None:
@@ -223,7 +225,6 @@ class RunSettings(RunRecord):
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
         check(self)
-        check_device(self.device)
         if self.mario_reward != MARIO_REWARD and self.env not in MARIO_NAMES:
             raise NoveltyPursuitError(f"--mario-reward reads SuperMarioBros' reward; {self.env} has its own")
         task = resolve_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
@@ -384,7 +385,6 @@ class HERConfig(RunRecord):
 
     def validate(self) -> None:
         check(self)
-        check_device(self.device)
         self.ddpg.validate()
 
 
@@ -411,7 +411,6 @@ class GoalExploreConfig(RunRecord):
 
     def validate(self) -> None:
         check(self)
-        check_device(self.device)
         self.pursuit.validate()
         self.ddpg.validate()
 
@@ -467,7 +466,6 @@ class GoalTrainConfig(RunRecord):
 
     def validate(self) -> None:
         check(self)
-        check_device(self.device)
         self.ddpg.validate()
         check_spheres_in_goal(self.env, self.spheres_in_goal)
 
