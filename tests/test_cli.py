@@ -41,6 +41,8 @@ TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "
         (("--steps", "ten"), ("invalid int value",)),
         (("--gamma", "1.5"), ("gamma",)),
         (("--env", "maze:/no/such/file.txt"), ("/no/such/file.txt",)),
+        (("--vector-env", "threads"), ("unknown vector env", "threads")),
+        (("--env", "gym:FetchReach-v4", "--vector-env", "subprocess"), ("--vector-env subprocess", "in this process")),
     ],
 )
 def test_train_bad_input(tmp_path, args, words):

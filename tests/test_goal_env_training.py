@@ -104,3 +104,40 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
     assert fingerprint(halted) == fingerprint(tmp_path / "whole")
     assert not (halted / "checkpoints" / "resume.pt").exists()
     assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 2  # finished: nothing to resume
+
+
+def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
+    from novelty_pursuit.agents import ReplayDDPG
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.goal_exploration import GoalPursuitActor
+    from novelty_pursuit.her_training import EpisodeCollector
+
+    adapter = GoalEnvAdapter("fetch-reach-spheres")
+    cfg = DDPGConfig(hidden=32)
+    rng = np.random.default_rng
+
+    def learner(goal_conditioned, seed):
+        return ReplayDDPG.for_env(adapter, cfg, 0.98, (-1.0, 4.0), rng(seed), rng(seed + 1),
+                                  goal_conditioned=goal_conditioned)
+
+    pi_e, pi_g = learner(False, 0), learner(True, 2)
+    goals = np.tile([[1.45, 0.5, 0.55]], (4, 1)).astype(np.float32)  # far from the start: not reached early
+    has_goal = np.array([True, True, True, False])
+    actor = GoalPursuitActor(pi_g.ddpg, adapter, rng(4), leader=pi_e, lead_max=20, lead_rng=rng(5))
+    actor.start(goals, has_goal)
+    lead = actor.lead.copy()
+    assert lead[3] == 0 and lead[:3].max() > 0  # an episode without a goal has no leader
+    seen = []
+    collector = EpisodeCollector(adapter, 4, seed=0)
+    batch = collector.collect(lambda o, ag, g: seen.append(o.copy()) or actor(o, ag, g))
+    for t, obs in enumerate(seen):
+        greedy = pi_e.act(obs, np.zeros((4, 0)), explore=False)
+        for i in range(4):
+            # the leader's greedy action exactly while it leads; pi_g's noisy pursuit or random after
+            assert np.allclose(batch["actions"][i, t], greedy[i]) == (t < lead[i])
+    # lead 0 is the paper's explorer: no leader's action in the episode
+    plain = GoalPursuitActor(pi_g.ddpg, adapter, rng(4), leader=pi_e, lead_max=0, lead_rng=rng(5))
+    plain.start(goals, has_goal)
+    assert not plain.lead.any()
+    collector.close()
+    adapter.close()

@@ -17,6 +17,7 @@ from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupte
 from novelty_pursuit.config import (DEVICE_HELP, EXPLORE_METHODS, TRAIN_METHODS, ACERConfig, DDPGConfig, ExploreConfig,
                                     NoveltyPursuitConfig, TrainConfig, check_spheres_in_goal, with_preset)
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
+from novelty_pursuit.envs.vector import VECTOR_ENVS
 from novelty_pursuit.options import flag
 
 
@@ -225,6 +226,9 @@ def _build_parser() -> argparse.ArgumentParser:
         _add_grid_options(target)
     for target in (fig4, table2):
         target.add_argument("--device", default="cpu", help=f"every run's {DEVICE_HELP} (default: cpu)")
+    table2.add_argument("--vector-env", choices=VECTOR_ENVS, default="sync",
+                        help="where each run's 8 emulators step: in its process, or one worker process each "
+                             "(for a machine with cores to spare; the same numbers; default: sync)")
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
@@ -266,6 +270,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
     if args.resume and _saved_env(args.out) in GOAL_ENV_NAMES:
         return _train_sphere_task(args)  # a Figure 4 run on a goal env continues
     if is_goal_env_id(args.env):
+        _refuse_vector_env(args)
         return _train_goal_env(args)
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX)
     if ddpg:
@@ -331,6 +336,12 @@ def _train_goal_env(args: argparse.Namespace) -> None:
           f"({result.curve[-1]['steps_per_s']:.0f} steps/s, tests included); test success "
           + ", ".join(f"{r['test_success']:.2f}" for r in result.curve)
           + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; results in {args.out}")
+
+
+def _refuse_vector_env(args: argparse.Namespace) -> None:
+    if args.vector_env != "sync":
+        raise NoveltyPursuitError(f"--vector-env {args.vector_env}: on {args.env} the DDPG learners step their envs "
+                                  "in this process; --vector-env applies to ACER's envs (mazes, SuperMarioBros)")
 
 
 def _refuse_options_on_resume(args: argparse.Namespace) -> None:
@@ -408,6 +419,7 @@ def _cmd_explore(args: argparse.Namespace) -> None:
     from novelty_pursuit.exploration import explore
 
     if is_goal_env_id(args.env):
+        _refuse_vector_env(args)
         return _explore_goal_env(args)
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + _changed_names(args, ("bin_size", "goal_rnd_inputs"))
     if ddpg:
@@ -462,7 +474,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
                                    steps=args.steps or rp.TABLE2_STEPS, workers=args.workers,
                                    methods=_train_methods(args),
                                    progress=not args.no_progress, force=args.force, backend=args.backend,
-                                   address=args.address, settings={"device": args.device})
+                                   address=args.address,
+                                   settings={"device": args.device, "vector_env": args.vector_env})
         print(rp.format_table2(rows))
         print(f"written: {args.out}/table2.csv, table2.md, " + ", ".join(f"figure5-{lv}.png" for lv in args.levels))
         return

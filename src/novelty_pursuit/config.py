@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from novelty_pursuit.envs import MARIO_NAMES, MARIO_REWARD, MARIO_REWARDS, default_steps, resolve_task
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
+from novelty_pursuit.envs.vector import VECTOR_ENVS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
 from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, HER_UNITS
@@ -200,6 +201,10 @@ class RunSettings(RunRecord):
         "0.5.0), clip (A.3's words read as the sign of the emulator's x-progress reward; 0.4.0's default), 50 on "
         "the flag in both, or raw (docs/mario.md)", MARIO_REWARDS))
     device: str = device_field()
+    vector_env: str = field(default="sync", metadata=choice(
+        "where the num_envs copies step: sync, in this process, or subprocess, one worker process each "
+        "(pays where the env is slow and cores are spare, as SuperMarioBros on a many-core machine; the same "
+        "numbers either way: docs/performance.md)", VECTOR_ENVS))
 
     METHODS: typing.ClassVar[tuple[str, ...]] = ()
 
@@ -272,8 +277,8 @@ class TrainConfig(RunSettings):
     def explore_config(self) -> ExploreConfig:
         return ExploreConfig(env=self.env, method=self.method, steps=self.steps, seed=self.seed,
                              max_episode_steps=self.max_episode_steps, torch_threads=self.torch_threads,
-                             mario_reward=self.mario_reward, device=self.device, pursuit=self.pursuit,
-                             acer=self.acer)
+                             mario_reward=self.mario_reward, device=self.device, vector_env=self.vector_env,
+                             pursuit=self.pursuit, acer=self.acer)
 
 
 
@@ -460,6 +465,10 @@ class GoalTrainConfig(RunRecord):
     spheres_in_goal: bool = field(default=False, metadata={"help": (
         "the sphere task's achieved goal also holds the four sphere flags, so RND scores them and the queue's "
         "goals name them (ours, not the paper's: docs/goal-envs.md)")})
+    pi_e_leads: int = field(default=0, metadata=number(
+        "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
+        "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
+        "the paper; docs/goal-envs.md)", 0, 10**6))
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS

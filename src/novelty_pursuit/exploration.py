@@ -432,7 +432,7 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     start = time.perf_counter()
 
     task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
-    envs = task.make_vector_env(config.acer.num_envs)
+    envs = task.make_vector_env(config.acer.num_envs, config.vector_env)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
     explorer = make_explorer(config, envs, task, act_rng, replay_rng)
     schedule = Schedule(config.steps)

@@ -193,7 +193,9 @@ class _GoalState(RunCounters):
         if pursue:
             self.explorer = GoalPursuitExplorer(self.collector, adapter, rnd,
                                                 NoveltyQueue(config.queue_size, config.temperature), pi_g,
-                                                rng["pi_g act"], rng["goals"], "pi_g", config.pi_g_reads_pi_e)
+                                                rng["pi_g act"], rng["goals"], "pi_g", config.pi_g_reads_pi_e,
+                                                self.pi_e, config.pi_e_leads,
+                                                np.random.default_rng([config.seed, 6]))
             self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, "pi_e")
         else:
             bonus = (rnd, IntrinsicRewardNormaliser(cfg.num_envs, gamma), config.bonus_coef) \

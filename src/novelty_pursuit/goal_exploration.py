@@ -102,25 +102,41 @@ class GoalNovelty:
 
 
 class GoalPursuitActor:
-    """pi_g towards each env's goal until it is within eps, then uniform random actions."""
+    """pi_g towards each env's goal until it is within eps, then uniform random actions.
 
-    def __init__(self, ddpg: DDPG | None, adapter: GoalEnvAdapter, rng: np.random.Generator):
+    With a ``leader`` (pi_e, ``pi_e_leads``; ours, not the paper's) an episode with a goal
+    first follows the leader's deterministic policy for a number of steps drawn uniformly
+    in 0..``lead_max``, so the pursuit starts from a state the leader reaches, with what it
+    caught on the way."""
+
+    def __init__(self, ddpg: DDPG | None, adapter: GoalEnvAdapter, rng: np.random.Generator,
+                 leader: ReplayDDPG | None = None, lead_max: int = 0, lead_rng: np.random.Generator | None = None):
         self.ddpg, self.adapter, self.rng = ddpg, adapter, rng
+        self.leader, self.lead_max, self.lead_rng = leader, lead_max, lead_rng
         self.goals: np.ndarray | None = None  # [E, g]; None: no goal this episode
         self.has_goal = self.reached = None
+        self.lead = self.t = None
 
     def start(self, goals: np.ndarray, has_goal: np.ndarray) -> None:
         self.goals, self.has_goal = goals, has_goal
         self.reached = np.zeros(len(goals), bool)
+        self.t = 0
+        self.lead = self.lead_rng.integers(0, self.lead_max + 1, len(goals)) * has_goal \
+            if self.leader is not None and self.lead_max > 0 else np.zeros(len(goals), np.int64)
 
     def __call__(self, obs, achieved, desired) -> np.ndarray:
         u = self.adapter.max_u
         action = self.rng.uniform(-u, u, (len(obs), self.adapter.action_dim))
-        self.reached |= self.has_goal & (self.adapter.goal_space.distance(achieved, self.goals)
-                                         <= self.adapter.goal_space.threshold)
-        pursuing = self.has_goal & ~self.reached
+        leading = self.t < self.lead
+        self.t += 1
+        # a goal counts as reached once pi_g has it in hand, not while the leader passes it
+        self.reached |= self.has_goal & ~leading & (self.adapter.goal_space.distance(achieved, self.goals)
+                                                    <= self.adapter.goal_space.threshold)
+        pursuing = self.has_goal & ~self.reached & ~leading
         if self.ddpg is not None and pursuing.any():
             action[pursuing] = self.ddpg.act(obs[pursuing], self.goals[pursuing], explore=True)
+        if leading.any():
+            action[leading] = self.leader.act(obs[leading], np.zeros((int(leading.sum()), 0)), explore=False)
         return action
 
 
@@ -134,10 +150,11 @@ class GoalPursuitExplorer:
 
     def __init__(self, collector: EpisodeCollector, adapter: GoalEnvAdapter, novelty: GoalNovelty,
                  queue: NoveltyQueue, pi_g: ReplayDDPG | None, act_rng: np.random.Generator,
-                 goal_rng: np.random.Generator, name: str, pi_g_reads_pi_e: bool = False):
+                 goal_rng: np.random.Generator, name: str, pi_g_reads_pi_e: bool = False,
+                 leader: ReplayDDPG | None = None, lead_max: int = 0, lead_rng: np.random.Generator | None = None):
         self.collector, self.adapter, self.novelty, self.queue, self.pi_g = collector, adapter, novelty, queue, pi_g
         self.pi_g_reads_pi_e = pi_g_reads_pi_e
-        self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng)
+        self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng, leader, lead_max, lead_rng)
         self.goal_rng, self.name = goal_rng, name
         self.attempts = self.successes = 0
         self._outcomes = None  # each env's GoalOutcome of the last turn (None: no goal)

@@ -101,6 +101,16 @@ def _with_later_defaults(config_type, saved: dict, wanted: dict) -> dict:
         return saved
 
 
+# Settings that say how a run ran, not what it computes: a finished run is reused whatever they were
+NUMBER_NEUTRAL = ("vector_env",)
+
+
+def _same_numbers(saved: dict, wanted: dict) -> bool:
+    def of(config: dict) -> dict:
+        return {k: v for k, v in config.items() if k not in NUMBER_NEUTRAL}
+    return of(saved) == of(wanted)
+
+
 # What reproduce writes at the top of its folder (besides MARKER).
 _OUTPUTS = {"runs", "table1.csv", "table1.md", "table1.json", "figure7.png", "figure7.csv", "figure3.png",
             "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv", ".lock"}
@@ -178,7 +188,7 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
         wanted = json.loads(json.dumps(config.resolved().to_dict()))
         if saved is not None:
             saved = (_with_later_defaults(type(config), saved[0], wanted), saved[1])
-        if saved is not None and saved[0] == wanted:
+        if saved is not None and _same_numbers(saved[0], wanted):
             summaries[key] = saved[1]
             continue
         if saved is not None and not force:

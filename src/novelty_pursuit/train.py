@@ -165,12 +165,12 @@ class _State(RunCounters):
         task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
         super().__init__(schedule(config), np.zeros(task.grid[::-1], np.int64))  # visits: Figures 6 and 8
         self.pursuit = config.method == "novelty-pursuit"
-        envs = task.make_vector_env(cfg.num_envs)
+        envs = task.make_vector_env(cfg.num_envs, config.vector_env)
         self.collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
         self.explorer = make_explorer(config.explore_config(), envs, task, act_rng, replay_rng)
         self.exploit_collector = self.exploit_rng = self.pi_e = None
         if self.pursuit:  # pi_e: its own envs (seeded apart from pi_g's), network, replay and streams
-            exploit_envs = task.make_vector_env(cfg.num_envs)
+            exploit_envs = task.make_vector_env(cfg.num_envs, config.vector_env)
             self.exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
             self.exploit_rng = np.random.default_rng([config.seed, 4])
             self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction).to(config.device), cfg,

@@ -300,8 +300,11 @@ def test_a_pickled_level_plays_on_exactly_as_the_original_mid_episode_and_after_
     copy.close()
 
 
+@pytest.mark.parametrize("vector_env", ["sync", "subprocess"])
 def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch,
-                                                                                      fingerprint):
+                                                                                      fingerprint, vector_env):
+    # the halted run's emulators step in this process or in worker processes (--vector-env): the
+    # uninterrupted in-process run's numbers either way, through a resume point of its emulators
     import importlib
 
     from novelty_pursuit.cli import main
@@ -322,7 +325,7 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
 
     monkeypatch.setattr(train_module, "_save_state", save_then_crash)
     halted = tmp_path / "halted"
-    assert main([*args, "--out", str(halted)]) != 0
+    assert main([*args, "--vector-env", vector_env, "--out", str(halted)]) != 0
     assert not (halted / "checkpoints" / "final.pt").exists()
     monkeypatch.setattr(train_module, "_save_state", save_state)
     assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 0

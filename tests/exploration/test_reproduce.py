@@ -211,3 +211,26 @@ def test_grid_progress_counts_finished_runs_and_the_steps_of_running_ones(tmp_pa
     assert progress.env_steps() == 1000 + steps_so_far(run)
     progress.finished(("a", 1), {"steps": 400})
     assert progress.env_steps() == 1400 and bar.n == 1 and "env_steps=1,400" in bar.postfix
+
+
+def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_settings(tmp_path, corridor):
+    import dataclasses
+
+    from novelty_pursuit import ACERConfig, TrainConfig
+    from novelty_pursuit.reproduce import _run_train, run_all
+
+    base = TrainConfig(env=corridor, steps=160, max_episode_steps=20, eval_interval=80, eval_episodes=1,
+                       final_eval_episodes=1, acer=ACERConfig(replay_start=80))
+
+    def grid(config):
+        return run_all(tmp_path / "grid", {("vanilla", 0): config}, _run_train, "summary.json", 1, False, "t",
+                       slow_first=lambda key: 0)
+
+    first = grid(base)
+    summary = tmp_path / "grid" / "runs" / "vanilla" / "seed-0" / "summary.json"
+    stamp = summary.stat().st_mtime_ns
+    # where the envs step changes no number (tests/reliability/test_run_folders.py): reused
+    assert grid(dataclasses.replace(base, vector_env="subprocess")) == first
+    assert summary.stat().st_mtime_ns == stamp
+    with pytest.raises(NoveltyPursuitError, match="other settings"):
+        grid(dataclasses.replace(base, seed=1, acer=ACERConfig(replay_start=40)))

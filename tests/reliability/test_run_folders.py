@@ -170,6 +170,26 @@ def test_a_run_killed_at_half_its_steps_resumes_bit_identical(tmp_path, corridor
     assert not (halted / "checkpoints" / "resume.pt").exists()
 
 
+def test_envs_in_worker_processes_give_the_same_run_and_resume_to_it(tmp_path, corridor, fingerprint):
+    # --vector-env subprocess steps the same envs with the same seeds in worker processes: the
+    # numbers of the in-process run, also through a kill after a checkpoint and a resume
+    args = ("train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "2000", "--checkpoint-interval",
+            "800", "--eval-interval", "1000", "--no-progress")
+    whole, halted = tmp_path / "whole", tmp_path / "halted"
+    assert main([*args, "--out", str(whole)]) == 0
+    proc = cli(*args, "--vector-env", "subprocess", "--out", str(halted))
+    deadline = time.time() + 300
+    while not (halted / "checkpoints" / "step_00000800.pt").exists() and time.time() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)  # its env workers see their pipes close and end
+    proc.wait()
+    assert not (halted / "checkpoints" / "final.pt").exists()
+    resumed = cli("train", "--resume", "--out", str(halted), "--no-progress")
+    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
+    assert json.loads((halted / "config.json").read_text())["vector_env"] == "subprocess"
+    assert fingerprint(halted) == fingerprint(whole)
+
+
 def test_resume_refuses_other_settings_and_a_finished_run(run, capsys):
     assert main(["train", "--resume", "--out", str(run), "--steps", "999"]) == 2
     assert "drop --steps" in one_line(capsys)

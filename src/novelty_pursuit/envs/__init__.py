@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 import gymnasium as gym
-from gymnasium.vector import SyncVectorEnv
+from gymnasium.vector import VectorEnv
 
 from novelty_pursuit.envs.layout import (LAYOUT_DIR, Layout, LayoutError, default_episode_limit, default_step_budget,
                                          load_layout, parse_layout)
@@ -128,10 +128,11 @@ def make_env(env: str, max_steps: int | None = None, render_mode: str | None = N
     return resolve_task(env, max_steps).make_env(render_mode)
 
 
-def make_vector_env(env: str, num_envs: int, max_steps: int | None = None) -> SyncVectorEnv:
-    """``num_envs`` copies stepped together (the paper uses 4, Table 3); see
-    ``DiscreteTask.make_vector_env``: copy what you keep of its observations."""
-    return resolve_task(env, max_steps).make_vector_env(num_envs)
+def make_vector_env(env: str, num_envs: int, max_steps: int | None = None, kind: str = "sync") -> VectorEnv:
+    """``num_envs`` copies stepped together (the paper uses 4, Table 3), in this process or
+    (``kind="subprocess"``) one worker process each; see ``DiscreteTask.make_vector_env``:
+    copy what you keep of its observations."""
+    return resolve_task(env, max_steps).make_vector_env(num_envs, kind)
 
 
 def describe_envs() -> list[dict]:

@@ -19,9 +19,10 @@ from typing import Callable
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from gymnasium.vector import VectorEnv
 
 from novelty_pursuit.envs.layout import Layout
+from novelty_pursuit.envs.vector import make_vector
 
 
 @dataclass(frozen=True)
@@ -40,14 +41,15 @@ class DiscreteTask:
     def make_env(self, render_mode: str | None = None) -> gym.Env:
         return self.factory(render_mode=render_mode)
 
-    def make_vector_env(self, num_envs: int) -> SyncVectorEnv:
-        """``num_envs`` copies stepped together (4 on the mazes, Table 3).
+    def make_vector_env(self, num_envs: int, kind: str = "sync") -> VectorEnv:
+        """``num_envs`` copies stepped together (4 on the mazes, Table 3), in this process
+        (``sync``) or one worker process each (``subprocess``; ``envs/vector.py``).
 
         SAME_STEP autoreset: a finished env is reset inside ``step``; its last observation is
         in ``info["final_obs"]``, which ACER needs to bootstrap through a time-limit
         truncation. The returned observation arrays are reused by the next ``step``
         (``copy=False``): the rollout collector copies each one into its rollout."""
-        return SyncVectorEnv([self.factory] * num_envs, autoreset_mode=AutoresetMode.SAME_STEP, copy=False)
+        return make_vector(self.factory, num_envs, kind)
 
     def reachable(self) -> np.ndarray:
         """bool ``[height, width]``: the cells an agent can stand on (a maze's floor; every

@@ -1,0 +1,73 @@
+"""Vector envs whose copies step in worker processes, and that a resume point can pickle.
+
+Training steps its ``num_envs`` copies in process by default (gymnasium's ``SyncVectorEnv``).
+On SuperMarioBros the emulator is about three quarters of a run's time (docs/performance.md),
+so on a machine with cores to spare the copies can step in their own processes
+(``--vector-env subprocess``): gymnasium's ``AsyncVectorEnv`` with shared memory. Each copy
+is the same env with the same seed either way and steps the same actions, so a run gives
+the same numbers with either (a test holds it to that).
+
+A run's state is pickled whole for ``--resume``; an ``AsyncVectorEnv`` holds pipes and
+processes, not envs. ``SubprocessVectorEnv`` pickles as its envs' own pickles, fetched from
+the workers (each env as ``pickle`` takes it: Mario's emulator by its buttons, envs/mario.py),
+and unpickles by starting workers that each rebuild their env from those bytes.
+"""
+
+from __future__ import annotations
+
+import functools
+import pickle
+from typing import Callable
+
+import gymnasium as gym
+from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
+
+VECTOR_ENVS = ("sync", "subprocess")
+
+
+class _Pickles(gym.Wrapper):
+    """The env of one worker, able to hand back its own pickle through ``call``."""
+
+    def pickled(self) -> bytes:
+        return pickle.dumps(self.env, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def _made(factory: Callable[[], gym.Env]) -> gym.Env:
+    return _Pickles(factory())
+
+
+def _unpickled(blob: bytes) -> gym.Env:
+    return _Pickles(pickle.loads(blob))
+
+
+class SubprocessVectorEnv(AsyncVectorEnv):
+    """``AsyncVectorEnv`` with SAME_STEP autoreset and shared memory (the in-process vector
+    env's behaviour), that pickles as its envs."""
+
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], copy: bool = False):
+        self._copy = copy
+        # forkserver, as Stable-Baselines3's SubprocVecEnv: forking a process that runs threads
+        # (PyTorch's, the run lock's heartbeat) is not safe
+        super().__init__(env_fns, shared_memory=True, copy=copy, context="forkserver",
+                         autoreset_mode=AutoresetMode.SAME_STEP)
+
+    @classmethod
+    def of(cls, factory: Callable[[], gym.Env], num_envs: int, copy: bool = False) -> SubprocessVectorEnv:
+        return cls([functools.partial(_made, factory)] * num_envs, copy)
+
+    def __getstate__(self) -> dict:
+        return {"envs": list(self.call("pickled")), "copy": self._copy}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__([functools.partial(_unpickled, blob) for blob in state["envs"]], state["copy"])
+
+
+def make_vector(factory: Callable[[], gym.Env], num_envs: int, kind: str = "sync") -> gym.vector.VectorEnv:
+    """``num_envs`` copies of ``factory``'s env, SAME_STEP autoreset, observations not copied
+    (the caller copies what it keeps): in process (``sync``) or one worker each
+    (``subprocess``)."""
+    if kind == "subprocess":
+        return SubprocessVectorEnv.of(factory, num_envs)
+    if kind != "sync":
+        raise ValueError(f"unknown vector env {kind!r}; known: {', '.join(VECTOR_ENVS)}")
+    return SyncVectorEnv([factory] * num_envs, autoreset_mode=AutoresetMode.SAME_STEP, copy=False)
