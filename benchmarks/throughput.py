@@ -49,6 +49,9 @@ from pathlib import Path
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 RUNS = ("env-single", "env-vector", "ours-a2c", "ours-a2c-onednn-acting", "ours-acer", "ours-novelty-pursuit",
         "sb3-a2c")
+# on request only (--runs): our runs with the envs in worker processes (--vector-env subprocess);
+# their peak RSS is the main process's, each worker holding one env besides
+SUBPROCESS_RUNS = ("ours-acer-subprocess", "ours-novelty-pursuit-subprocess")
 
 
 def peak_rss_mib() -> float:
@@ -171,7 +174,8 @@ def _copy(args):
     return copy.deepcopy(args)
 
 
-def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = "empty-room") -> dict:
+def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = "empty-room",
+               vector_env: str = "sync") -> dict:
     import dataclasses
     import importlib
 
@@ -180,6 +184,7 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     import numpy as np
 
     from novelty_pursuit.config import with_preset
+    from novelty_pursuit.envs.vector import SubprocessVectorEnv
     from novelty_pursuit.learners.acer import ACER
     from novelty_pursuit.novelty import RND
     from novelty_pursuit.train import TrainConfig, train
@@ -192,7 +197,7 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     recorder.wrap(ACER, "action_probs", "acting forward")
     recorder.wrap(RND, "novelty", "rnd forward")
     recorder.wrap(RND, "update", "rnd update")
-    recorder.wrap_env_step(gymnasium.vector.SyncVectorEnv)
+    recorder.wrap_env_step(gymnasium.vector.SyncVectorEnv if vector_env == "sync" else SubprocessVectorEnv)
     train_module = importlib.import_module("novelty_pursuit.train")  # the package's name 'train' is the function
     eval_time = [0.0]
     evaluate = train_module.Evaluator.__call__
@@ -206,7 +211,8 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     train_module.Evaluator.__call__ = timed_evaluation
     # evaluation episodes are not training throughput: one episode at the start and the end, timed apart
     config = with_preset(TrainConfig(env=env, method="vanilla" if method in ("a2c", "acer") else method, steps=steps,
-                                     seed=0, eval_interval=10**9, eval_episodes=1, final_eval_episodes=1))
+                                     seed=0, eval_interval=10**9, eval_episodes=1, final_eval_episodes=1,
+                                     vector_env=vector_env))
     config.acer = dataclasses.replace(config.acer, acting_onednn=acting_onednn,
                                       replay_ratio=0.0 if method == "a2c" else config.acer.replay_ratio)
     start = time.perf_counter()
@@ -309,6 +315,8 @@ def run_one(name: str, steps: int, env: str = "empty-room") -> dict:
         return bench_sb3_a2c(steps, env)
     if name == "ours-a2c-onednn-acting":
         return bench_ours("a2c", steps, acting_onednn=True, env=env)
+    if name in SUBPROCESS_RUNS:
+        return bench_ours(name[len("ours-"):-len("-subprocess")], steps, env=env, vector_env="subprocess")
     return bench_ours(name[len("ours-"):], steps, env=env)
 
 
@@ -319,6 +327,8 @@ LABELS = {
     "env-single": "env (single)", "env-vector": "env (4, vector)", "ours-a2c": "ours A2C-equivalent",
     "ours-a2c-onednn-acting": "ours A2C-equivalent, oneDNN acting",
     "ours-acer": "ours ACER", "ours-novelty-pursuit": "ours novelty-pursuit", "sb3-a2c": "SB3 A2C",
+    "ours-acer-subprocess": "ours ACER, envs in worker processes",
+    "ours-novelty-pursuit-subprocess": "ours novelty-pursuit, envs in worker processes",
 }
 
 
@@ -365,7 +375,9 @@ def format_table(results: dict[str, dict], steps: int, env: str = "empty-room") 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=20_000, help="environment steps per run (default 20000)")
-    parser.add_argument("--runs", default=",".join(RUNS), help="comma-separated subset of " + ", ".join(RUNS))
+    parser.add_argument("--runs", default=",".join(RUNS),
+                        help="comma-separated runs of " + ", ".join(RUNS + SUBPROCESS_RUNS) + " (default: all but the "
+                             "last two)")
     parser.add_argument("--out", default=None, help="folder for throughput.json and throughput.md")
     parser.add_argument("--env", default="empty-room", help="env of every row (default empty-room; mario-1-1, ...)")
     parser.add_argument("--one", help=argparse.SUPPRESS)
@@ -375,8 +387,8 @@ def main() -> None:
         return
     results = {}
     for name in args.runs.split(","):
-        if name not in RUNS:
-            parser.error(f"unknown run {name!r}; known: {', '.join(RUNS)}")
+        if name not in RUNS + SUBPROCESS_RUNS:
+            parser.error(f"unknown run {name!r}; known: {', '.join(RUNS + SUBPROCESS_RUNS)}")
         proc = subprocess.run([sys.executable, __file__, "--one", name, "--steps", str(args.steps), "--env", args.env],
                               capture_output=True, text=True)
         if proc.returncode != 0:
