@@ -4,6 +4,7 @@ import pytest
 pytest.importorskip("gymnasium_robotics")
 
 from novelty_pursuit.config import DDPGConfig  # noqa: E402
+from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
 from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env  # noqa: E402
 
 
@@ -141,3 +142,5 @@ def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
     assert not plain.lead.any()
     collector.close()
     adapter.close()
+    with pytest.raises(NoveltyPursuitError, match="pi_e_leads"):
+        GoalTrainConfig(method="vanilla", pi_e_leads=10).validate()

@@ -477,6 +477,9 @@ class GoalTrainConfig(RunRecord):
         check(self)
         self.ddpg.validate()
         check_spheres_in_goal(self.env, self.spheres_in_goal)
+        if self.pi_e_leads and self.method != "novelty-pursuit":
+            raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
+                                      "has no pi_g")
 
     def env_kwargs(self) -> dict:
         return {"spheres_in_goal": True} if self.spheres_in_goal else {}
