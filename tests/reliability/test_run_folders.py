@@ -179,7 +179,7 @@ def test_envs_in_worker_processes_give_the_same_run_and_resume_to_it(tmp_path, c
     assert main([*args, "--out", str(whole)]) == 0
     proc = cli(*args, "--vector-env", "subprocess", "--out", str(halted))
     deadline = time.time() + 300
-    while not (halted / "checkpoints" / "step_00000800.pt").exists() and time.time() < deadline:
+    while not (halted / "checkpoints" / "resume.pt").exists() and time.time() < deadline:  # written whole
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)  # its env workers see their pipes close and end
     proc.wait()
