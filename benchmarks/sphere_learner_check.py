@@ -25,6 +25,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=50_000)
     parser.add_argument("--noise", type=float, default=0.3, help="std of the scripted controller's action noise")
     parser.add_argument("--n-batches", type=int, default=40, help="DDPG updates per cycle (baselines: 40)")
+    parser.add_argument("--twin-critics", action="store_true", help="TD3's changes to DDPG (DDPGConfig.twin_critics)")
     args = parser.parse_args()
 
     import numpy as np
@@ -59,10 +60,12 @@ def main() -> None:
     for seed in args.seeds:
         caught.clear()
         config = GoalTrainConfig(env="fetch-reach-spheres", seed=seed, steps=args.steps,
-                                 ddpg=DDPGConfig(n_batches=args.n_batches))
+                                 ddpg=DDPGConfig(n_batches=args.n_batches,
+                                                 twin_critics=args.twin_critics))
         result = train_goal_env(config, progress=False)
         summary = result.summary()
-        print(json.dumps({"seed": seed, "n_batches": args.n_batches, "final_spheres": summary["final_spheres"],
+        print(json.dumps({"seed": seed, "n_batches": args.n_batches, "twin_critics": args.twin_critics,
+                          "final_spheres": summary["final_spheres"],
                           "final_return": round(summary["final_return"], 3),
                           "test_spheres": [float(np.mean(e.spheres)) for e in result.evaluations],
                           "scripted_episodes_by_spheres": np.bincount(caught, minlength=5).tolist()}), flush=True)

@@ -362,6 +362,10 @@ class DDPGConfig:
         "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
     gamma: float | None = field(default=None, metadata=number(
         "discount; default 1 - 1/T, T the episode length (baselines)", 0, 1, hi_open=True))
+    twin_critics: bool = field(default=False, metadata={"help": (
+        "TD3's changes to DDPG (Fujimoto et al. 2018; not the paper's): two critics and the smaller of their "
+        "targets, target actions smoothed by noise 0.2 clipped at 0.5 (shares of max_u), the actor updated "
+        "every second step (docs/goal-envs.md)")})
 
     def validate(self) -> None:
         check(self)

@@ -90,3 +90,38 @@ def test_an_update_lowers_the_critic_error_on_its_batch_and_state_round_trips():
     copy.load_state_dict(ddpg.state_dict())
     obs, goal = rng.normal(size=(4, 3)), rng.normal(size=(4, 2))
     np.testing.assert_array_equal(copy.act(obs, goal, explore=False), ddpg.act(obs, goal, explore=False))
+
+
+def test_twin_critics_regress_both_to_the_smaller_target_and_move_the_actor_every_second_step(monkeypatch):
+    from novelty_pursuit.learners import ddpg as module
+
+    rng = np.random.default_rng(0)
+    batch = {"obs": torch.tensor(rng.normal(size=(32, 3)), dtype=torch.float32),
+             "next_obs": torch.tensor(rng.normal(size=(32, 3)), dtype=torch.float32),
+             "goal": torch.tensor(rng.normal(size=(32, 2)), dtype=torch.float32),
+             "action": torch.tensor(rng.uniform(-1, 1, size=(32, 2)), dtype=torch.float32),
+             "reward": torch.zeros(32)}
+    plain = _ddpg()
+    assert plain.main.critic2 is None
+    twin = _ddpg(twin_critics=True)
+    # the first critic and the actor are DDPG's own weights: the second is made after them
+    for a, b in zip([*plain.main.actor.parameters(), *plain.main.critic.parameters()],
+                    [*twin.main.actor.parameters(), *twin.main.critic.parameters()]):
+        torch.testing.assert_close(a, b)
+    with torch.no_grad():  # the second target critic says -20 everywhere, far below the first
+        last = twin.target.critic2[-1]
+        last.weight.zero_()
+        last.bias.fill_(-20.0)
+    seen = []
+    original = module.critic_targets
+    monkeypatch.setattr(module, "critic_targets", lambda r, q, g, rr: seen.append(q) or original(r, q, g, rr))
+    actor = [p.clone() for p in twin.main.actor.parameters()]
+    twin.update(batch)  # update 0: critics and actor
+    moved = [not torch.equal(a, p) for a, p in zip(actor, twin.main.actor.parameters())]
+    actor = [p.clone() for p in twin.main.actor.parameters()]
+    twin.update(batch)  # update 1: critics only
+    assert any(moved) and all(torch.equal(a, p) for a, p in zip(actor, twin.main.actor.parameters()))
+    torch.testing.assert_close(seen[0], torch.full((32,), -20.0))  # min(Q1', Q2') = Q2'
+    critic2 = [p.clone() for p in twin.main.critic2.parameters()]
+    twin.update(batch)
+    assert not all(torch.equal(a, p) for a, p in zip(critic2, twin.main.critic2.parameters()))

@@ -88,17 +88,23 @@ class ActorCritic(nn.Module):
     """Baselines' ``ActorCritic``: the actor and critic read the normalised (o, g); the critic
     also the action scaled to [-1, 1]."""
 
-    def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, max_u: float, hidden: int, layers: int):
+    def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, max_u: float, hidden: int, layers: int,
+                 twin: bool = False):
         super().__init__()
         self.max_u = max_u
         self.actor = mlp(obs_dim + goal_dim, action_dim, hidden, layers)
         self.critic = mlp(obs_dim + goal_dim + action_dim, 1, hidden, layers)
+        # TD3's second critic (DDPGConfig.twin_critics), made last so that DDPG's draw no other weights
+        self.critic2 = mlp(obs_dim + goal_dim + action_dim, 1, hidden, layers) if twin else None
 
     def pi(self, inputs: torch.Tensor) -> torch.Tensor:
         return self.max_u * torch.tanh(self.actor(inputs))
 
     def q(self, inputs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self.critic(torch.cat([inputs, action / self.max_u], dim=-1)).squeeze(-1)
+
+    def q2(self, inputs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return self.critic2(torch.cat([inputs, action / self.max_u], dim=-1)).squeeze(-1)
 
 
 def critic_targets(reward: torch.Tensor, next_q: torch.Tensor, gamma: float,
@@ -134,10 +140,12 @@ class DDPG:
         self.max_u, self.action_dim = max_u, action_dim
         self.obs_norm = Normalizer(obs_dim, config.norm_eps, config.norm_clip)
         self.goal_norm = Normalizer(goal_dim, config.norm_eps, config.norm_clip)
-        self.main = ActorCritic(obs_dim, goal_dim, action_dim, max_u, config.hidden, config.layers).to(device)
+        self.main = ActorCritic(obs_dim, goal_dim, action_dim, max_u, config.hidden, config.layers,
+                                config.twin_critics).to(device)
         self.target = copy.deepcopy(self.main).requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.main.actor.parameters(), lr=config.actor_lr)
-        self.critic_opt = torch.optim.Adam(self.main.critic.parameters(), lr=config.critic_lr)
+        critics = [*self.main.critic.parameters(), *(self.main.critic2.parameters() if config.twin_critics else ())]
+        self.critic_opt = torch.optim.Adam(critics, lr=config.critic_lr)
         self.updates = 0
 
     @property
@@ -172,20 +180,31 @@ class DDPG:
     def update(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
         batch = to_device(batch, self.device)
         inputs = self._inputs(batch["obs"], batch["goal"])
+        twin = self.config.twin_critics
         with torch.no_grad():
             next_inputs = self._inputs(batch["next_obs"], batch["goal"])
-            next_q = self.target.q(next_inputs, self.target.pi(next_inputs))
+            next_pi = self.target.pi(next_inputs)
+            if twin:  # TD3: smoothed target action, the smaller of the two target critics
+                u = self.max_u
+                next_pi = (next_pi + (0.2 * u * torch.randn_like(next_pi)).clamp(-0.5 * u, 0.5 * u)).clamp(-u, u)
+                next_q = torch.minimum(self.target.q(next_inputs, next_pi), self.target.q2(next_inputs, next_pi))
+            else:
+                next_q = self.target.q(next_inputs, next_pi)
             y = critic_targets(batch["reward"], next_q, self.gamma, self.clip_range)
         critic_loss = (y - self.main.q(inputs, batch["action"])).pow(2).mean()
+        if twin:
+            critic_loss = critic_loss + (y - self.main.q2(inputs, batch["action"])).pow(2).mean()
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
 
-        pi = self.main.pi(inputs)
-        loss = actor_loss(self.main.q(inputs, pi), pi, self.config.action_l2, self.max_u)
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss.backward()  # reaches the critic too; its gradients are cleared before its next step
-        self.actor_opt.step()
+        loss = torch.zeros(())
+        if not twin or self.updates % 2 == 0:  # TD3 updates the actor every second step
+            pi = self.main.pi(inputs)
+            loss = actor_loss(self.main.q(inputs, pi), pi, self.config.action_l2, self.max_u)
+            self.actor_opt.zero_grad(set_to_none=True)
+            loss.backward()  # reaches the critic too; its gradients are cleared before its next step
+            self.actor_opt.step()
         self.updates += 1
         return {"critic_loss": float(critic_loss.detach()), "actor_loss": float(loss.detach())}
 
