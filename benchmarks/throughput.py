@@ -14,6 +14,7 @@ rollouts of 20 steps, 1 PyTorch thread. Rows:
 - ours A2C-equivalent, oneDNN acting: the same with ``--acting-onednn`` (0.1.0's acting
   path), the baseline for the acting change in docs/performance.md.
 - ours ACER: vanilla ACER with replay (Table 3).
+- ours bonus: the same with RND's bonus in its rewards (A.5).
 - ours novelty-pursuit: pi_g + pi_e + RND + queue.
 - SB3 A2C: Stable-Baselines3's A2C, the same network (on a maze MazeNet's torso: CNN,
   coordinates and direction, 256 hidden units; on Mario PixelNet's: the Nature CNN and the
@@ -47,8 +48,8 @@ from collections import defaultdict
 from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-RUNS = ("env-single", "env-vector", "ours-a2c", "ours-a2c-onednn-acting", "ours-acer", "ours-novelty-pursuit",
-        "sb3-a2c")
+RUNS = ("env-single", "env-vector", "ours-a2c", "ours-a2c-onednn-acting", "ours-acer", "ours-bonus",
+        "ours-novelty-pursuit", "sb3-a2c")
 # on request only (--runs): our runs with the envs in worker processes (--vector-env subprocess);
 # their peak RSS is the main process's, each worker holding one env besides
 SUBPROCESS_RUNS = ("ours-acer-subprocess", "ours-novelty-pursuit-subprocess")
@@ -326,7 +327,8 @@ def run_one(name: str, steps: int, env: str = "empty-room") -> dict:
 LABELS = {
     "env-single": "env (single)", "env-vector": "env (4, vector)", "ours-a2c": "ours A2C-equivalent",
     "ours-a2c-onednn-acting": "ours A2C-equivalent, oneDNN acting",
-    "ours-acer": "ours ACER", "ours-novelty-pursuit": "ours novelty-pursuit", "sb3-a2c": "SB3 A2C",
+    "ours-acer": "ours ACER", "ours-bonus": "ours bonus (ACER + RND bonus)", "ours-novelty-pursuit":
+    "ours novelty-pursuit", "sb3-a2c": "SB3 A2C",
     "ours-acer-subprocess": "ours ACER, envs in worker processes",
     "ours-novelty-pursuit-subprocess": "ours novelty-pursuit, envs in worker processes",
 }
