@@ -146,7 +146,9 @@ class ReplayDDPG:
                                                                env_reward_weight=self.env_reward_weight)))
                   for _ in range(self.ddpg.config.n_batches)]
         self.ddpg.update_target()
-        self.last_stats = {k: float(np.mean([l[k] for l in losses])) for k in losses[0]}
+        # each loss over the updates that report it (TD3's skipped actor steps report none)
+        keys = dict.fromkeys(k for l in losses for k in l)
+        self.last_stats = {k: float(np.mean([l[k] for l in losses if k in l])) for k in keys}
         return self.last_stats
 
     def state_dict(self) -> dict:

@@ -198,15 +198,16 @@ class DDPG:
         critic_loss.backward()
         self.critic_opt.step()
 
-        loss = torch.zeros(())
+        stats = {"critic_loss": float(critic_loss.detach())}
         if not twin or self.updates % 2 == 0:  # TD3 updates the actor every second step
             pi = self.main.pi(inputs)
             loss = actor_loss(self.main.q(inputs, pi), pi, self.config.action_l2, self.max_u)
             self.actor_opt.zero_grad(set_to_none=True)
             loss.backward()  # reaches the critic too; its gradients are cleared before its next step
             self.actor_opt.step()
+            stats["actor_loss"] = float(loss.detach())
         self.updates += 1
-        return {"critic_loss": float(critic_loss.detach()), "actor_loss": float(loss.detach())}
+        return stats
 
     @torch.no_grad()
     def update_target(self) -> None:
