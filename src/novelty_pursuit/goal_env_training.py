@@ -171,7 +171,7 @@ class _GoalState(RunCounters):
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
         torch.manual_seed(config.seed)
         rng = {name: np.random.default_rng([config.seed, i]) for i, name in
-               enumerate(("pi_e act", "pi_e replay", "pi_g act", "pi_g replay", "goals"), start=1)}
+               enumerate(("pi_e act", "pi_e replay", "pi_g act", "pi_g replay", "goals", "pi_e leads"), start=1)}
         cfg, T, method = config.ddpg, adapter.horizon, config.method
         gamma = cfg.discount(T)
         env_range = adapter.task_reward_range
@@ -194,8 +194,7 @@ class _GoalState(RunCounters):
             self.explorer = GoalPursuitExplorer(self.collector, adapter, rnd,
                                                 NoveltyQueue(config.queue_size, config.temperature), pi_g,
                                                 rng["pi_g act"], rng["goals"], "pi_g", config.pi_g_reads_pi_e,
-                                                self.pi_e, config.pi_e_leads,
-                                                np.random.default_rng([config.seed, 6]))
+                                                self.pi_e, config.pi_e_leads, rng["pi_e leads"])
             self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, "pi_e")
         else:
             bonus = (rnd, IntrinsicRewardNormaliser(cfg.num_envs, gamma), config.bonus_coef) \

@@ -41,25 +41,24 @@ def _unpickled(blob: bytes) -> gym.Env:
 
 
 class SubprocessVectorEnv(AsyncVectorEnv):
-    """``AsyncVectorEnv`` with SAME_STEP autoreset and shared memory (the in-process vector
-    env's behaviour), that pickles as its envs."""
+    """``AsyncVectorEnv`` with SAME_STEP autoreset, shared memory and observations not copied
+    (the in-process vector env's behaviour), that pickles as its envs."""
 
-    def __init__(self, env_fns: list[Callable[[], gym.Env]], copy: bool = False):
-        self._copy = copy
+    def __init__(self, env_fns: list[Callable[[], gym.Env]]):
         # forkserver, as Stable-Baselines3's SubprocVecEnv: forking a process that runs threads
         # (PyTorch's, the run lock's heartbeat) is not safe
-        super().__init__(env_fns, shared_memory=True, copy=copy, context="forkserver",
+        super().__init__(env_fns, shared_memory=True, copy=False, context="forkserver",
                          autoreset_mode=AutoresetMode.SAME_STEP)
 
     @classmethod
-    def of(cls, factory: Callable[[], gym.Env], num_envs: int, copy: bool = False) -> SubprocessVectorEnv:
-        return cls([functools.partial(_made, factory)] * num_envs, copy)
+    def of(cls, factory: Callable[[], gym.Env], num_envs: int) -> SubprocessVectorEnv:
+        return cls([functools.partial(_made, factory)] * num_envs)
 
     def __getstate__(self) -> dict:
-        return {"envs": list(self.call("pickled")), "copy": self._copy}
+        return {"envs": list(self.call("pickled"))}
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__([functools.partial(_unpickled, blob) for blob in state["envs"]], state["copy"])
+        self.__init__([functools.partial(_unpickled, blob) for blob in state["envs"]])
 
 
 def make_vector(factory: Callable[[], gym.Env], num_envs: int, kind: str = "sync") -> gym.vector.VectorEnv:
