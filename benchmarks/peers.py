@@ -7,14 +7,19 @@ defaults on our mazes, for the same steps and seeds as Figure 4, evaluated as we
 
 Each run writes ``OUT/runs/sb3-ALGO/seed-S/`` with ``config.json``, ``metrics.csv`` (the
 same columns as ``train``: evaluation rows every ``--eval-interval`` steps, 5 episodes, and
-a final one of 20) and ``summary.json``; ``reproduce fig4`` draws every such folder it
+a final one of 20), ``summary.json`` and ``model.zip`` (SB3's saved model); ``reproduce fig4`` draws every such folder it
 finds beside the paper's methods, marked as a peer, and lists it in ``figure4_final.csv``.
 A finished run (same settings, same version) is reused.
 
 Settings: SB3's defaults for each algorithm, except what makes the comparison fair: the
 Table 3 discount (0.95), 4 parallel envs, the policy an MLP on the flattened observation
 (image, one-hot direction, coordinates; SB3's CNN needs images of 36 pixels or more, ours
-are 7x7), and evaluation by sampling from the policy, as ours.
+are 7x7). Training is a plain ``learn()``, as a user runs it: the evaluations read the
+policy's action probabilities and sample from them with a generator of their own
+([seed, 3, step], as ours), so they draw nothing from SB3's or torch's global generators and
+the evaluation schedule cannot change what PPO or A2C learn. Every evaluation is made twice,
+as ours: sampled from the policy (phase ``eval``) and greedy (``eval-greedy``), on the same
+reset seeds; ``reproduce fig4`` shows each policy at its better mode, labelled.
 """
 
 from __future__ import annotations
@@ -39,9 +44,11 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
 
+    from novelty_pursuit.buffers import sample_categorical
     from novelty_pursuit.envs import make_env
-    from novelty_pursuit.run_dir import MetricsWriter, write_json
     from novelty_pursuit.measure import bootstrap_interval
+    from novelty_pursuit.reproduce import mode_finals
+    from novelty_pursuit.run_dir import MetricsWriter, write_json
     from novelty_pursuit.version import __version__
 
     torch.set_num_threads(1)
@@ -57,21 +64,28 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
     eval_env = flat()
     writer = MetricsWriter(out)
 
-    def evaluate(step: int, episodes: int) -> list[float]:
+    def play(step: int, episodes: int, greedy: bool) -> tuple[list[float], list[int]]:
         rng = np.random.default_rng([seed, 3, step])
         returns, lengths = [], []
         for k in range(episodes):
             obs, _ = eval_env.reset(seed=seed * 1000 + k)
-            model.set_random_seed(int(rng.integers(2**31)))
             total, length, done = 0.0, 0, False
             while not done:
-                action, _ = model.predict(obs, deterministic=False)
-                obs, reward, terminated, truncated, _ = eval_env.step(int(action))
+                with torch.no_grad():
+                    tensor, _ = model.policy.obs_to_tensor(obs)
+                    probs = model.policy.get_distribution(tensor).distribution.probs.numpy()
+                action = int(probs.argmax()) if greedy else int(sample_categorical(probs, rng)[0])
+                obs, reward, terminated, truncated, _ = eval_env.step(action)
                 total, length, done = total + float(reward), length + 1, terminated or truncated
             returns.append(total)
             lengths.append(length)
-        writer.evaluation(step, returns, lengths, config["method"])
-        return returns
+        return returns, lengths
+
+    def evaluate(step: int, episodes: int) -> dict[str, list[float]]:
+        sampled, greedy = play(step, episodes, False), play(step, episodes, True)
+        writer.evaluation(step, *sampled, config["method"])
+        writer.evaluation(step, *greedy, config["method"], "eval-greedy")
+        return {"sampled": sampled[0], "greedy": greedy[0]}
 
     class Evaluations(BaseCallback):
         def __init__(self):
@@ -89,34 +103,38 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
 
     start = time.perf_counter()
     model.learn(total_timesteps=steps, callback=Evaluations())
-    final = evaluate(model.num_timesteps, 20)
+    by_mode = evaluate(model.num_timesteps, 20)
+    final = by_mode["sampled"]
     writer.close()
+    model.save(out / "model.zip")  # the trained policy, loadable with SB3's PPO.load / A2C.load
     low, high = bootstrap_interval(final)
     summary = {"method": config["method"], "seed": seed, "steps": int(model.num_timesteps),
                "final_return": float(np.mean(final)), "final_return_ci": [low, high], "final_episodes": len(final),
-               "final_exit_rate": float(np.mean([r > 0 for r in final])),
+               "final_exit_rate": float(np.mean([r > 0 for r in final])), **mode_finals(by_mode),
                "reached_exit": True, "wall_time_s": round(time.perf_counter() - start, 1), "peer": True}
     from novelty_pursuit.run_dir import read_metrics
 
     summary["reached_exit"] = any(r["episode_return"] > 0 for r in read_metrics(out / "metrics.csv")
-                                  if r["phase"] == "eval")
+                                  if r["phase"] == "eval")  # sampled, as ours
     write_json(out / "summary.json", summary)
     return summary
 
 
 def finished(run_dir: Path, wanted: dict) -> bool:
+    """A finished run of these settings, written since the peers' numbers last changed."""
+    from novelty_pursuit.version import numbers_current
+
     try:
         saved = json.loads((run_dir / "config.json").read_text())
         json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
         return False
-    return all(saved.get(k) == v for k, v in wanted.items())
+    return numbers_current("peers", saved.get("version")) and all(saved.get(k) == v for k, v in wanted.items())
 
 
 def main() -> int:
     from novelty_pursuit.envs import default_steps, resolve_maze
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.version import __version__
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--env", default="empty-room")
@@ -144,8 +162,7 @@ def main() -> int:
     for algo in algos:
         for seed in range(args.seeds):
             run_dir = Path(args.out) / "runs" / f"sb3-{algo}" / f"seed-{seed}"
-            wanted = {"env": args.env, "seed": seed, "steps": steps, "eval_interval": args.eval_interval,
-                      "version": __version__}
+            wanted = {"env": args.env, "seed": seed, "steps": steps, "eval_interval": args.eval_interval}
             if not finished(run_dir, wanted):
                 todo.append((algo, args.env, seed, steps, args.eval_interval, str(run_dir)))
     with ProcessPoolExecutor(args.workers) as pool:

@@ -9,7 +9,9 @@ Each line hashes one run's training episodes, evaluations and final network para
 custom layout, and one killed after a checkpoint and resumed), or an explore run's visit
 counts, goal successes and the queue's contents (novelty-pursuit, the planning oracle, the
 counts oracle, both oracles), and the DDPG family's runs on the goal envs (Figure 4's three
-methods on the four-sphere task, novelty-pursuit exploring FetchReach-v4). ``--quick`` keeps to the first six lines (0.3.0's set).
+methods and the named variant on the four-sphere task, novelty-pursuit exploring FetchReach-v4,
+DDPG + HER on FetchReach-v4's own goals), and two short SuperMarioBros-1-1 runs in which the
+replay runs (novelty-pursuit, bonus). ``--quick`` keeps to the first six lines (0.3.0's set).
 ``--mario`` adds the SuperMarioBros lines; 0.5.0 reads Mario's reward as ``score``, so they
 differ from 0.4.0's, which ``--mario-reward clip`` prints again. Bit-level, so compare on one machine only. ``--acting-onednn`` runs
 0.1.0's acting path: its hashes equal those of 0.1.0 itself (run this script with
@@ -19,6 +21,7 @@ differ from 0.4.0's, which ``--mario-reward clip`` prints again. Bit-level, so c
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import os
 from pathlib import Path
@@ -63,7 +66,9 @@ def main() -> None:
     parser.add_argument("--mario", action="store_true", help="also a SuperMarioBros run killed and resumed (slow)")
     parser.add_argument("--mario-reward", default=None,
                         help="the Mario run's reward reading (0.4.0's lines: clip; the default: the package's)")
-    parser.add_argument("--no-goal-envs", action="store_true", help="only the maze lines (0.4.0's set)")
+    parser.add_argument("--no-goal-envs", action="store_true", help="no goal-env lines (0.4.0's set)")
+    parser.add_argument("--no-mario-lines", action="store_true",
+                        help="without the short SuperMarioBros lines that 0.6.0 added")
     args = parser.parse_args()
 
     from novelty_pursuit.exploration import ExploreConfig, explore
@@ -112,6 +117,9 @@ def main() -> None:
     whole, resumed = resumed_run()
     print("novelty-pursuit uninterrupted", whole)
     print("novelty-pursuit resumed", resumed)
+    if not args.no_mario_lines:
+        for name, config in mario_trains(args.mario_reward).items():
+            print(name, train_digest(train(config, progress=False)))
     if args.mario:
         reading = ("--mario-reward", args.mario_reward) if args.mario_reward else ()
         whole, resumed = resumed_run(MARIO_RESUME + reading, kill_at=800)
@@ -132,10 +140,17 @@ def goal_env_digests():
     from novelty_pursuit.checkpoint import load_checkpoint
     from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
     from novelty_pursuit.goal_exploration import GoalExploreConfig, explore_goal_env
+    from novelty_pursuit.her_training import HERConfig, train_her
 
-    for method in ("vanilla", "bonus", "novelty-pursuit"):
+    try:
+        from novelty_pursuit.config import with_variant
+    except ImportError:  # before 0.6.0: no named variants, and its bonus read the achieved goal
+        def with_variant(config, label):
+            return dataclasses.replace(config, method="bonus" if label == "bonus-achieved-goal" else label)
+
+    for method in ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit"):
         with tempfile.TemporaryDirectory() as tmp:
-            config = GoalTrainConfig(method=method, steps=2000, seed=6, eval_interval=1000, eval_episodes=4)
+            config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4), method)
             r = train_goal_env(config, Path(tmp) / "run", progress=False)
             model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
             yield (f"goal-env {method}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
@@ -143,6 +158,28 @@ def goal_env_digests():
     r = explore_goal_env(GoalExploreConfig(env="gym:FetchReach-v4", method="novelty-pursuit", steps=2000, seed=7),
                          progress=False)
     yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
+    # DDPG + HER alone on FetchReach-v4's own goals (her_training.py): its curve and final actor-critic
+    with tempfile.TemporaryDirectory() as tmp:
+        her = train_her(HERConfig(env="gym:FetchReach-v4", steps=2000, seed=8), Path(tmp) / "run", progress=False)
+        curve = [{k: v for k, v in row.items() if k != "steps_per_s"} for row in her.curve]
+        yield "ddpg+her FetchReach-v4", digest(curve, load_checkpoint(Path(tmp) / "run" / "final.pt")["model"])
+
+
+def mario_trains(reading: str | None) -> dict:
+    """Short SuperMarioBros-1-1 runs long enough for the replay to run (2 envs, rollouts of 20,
+    replay from 200 stored transitions): novelty-pursuit (pi_g, pi_e, RND on the tile) and the
+    bonus (RND on frames)."""
+    from novelty_pursuit.config import ACERConfig, NoveltyPursuitConfig, TrainConfig
+
+    acer = ACERConfig(num_envs=2, rollout_length=20, replay_start=200, buffer_size=2000, learning_rate=2.5e-4,
+                      lr_schedule="constant", entropy_coef=0.10)
+    common = dict(env="mario-1-1", seed=1, max_episode_steps=100, eval_interval=800, eval_episodes=1,
+                  final_eval_episodes=1, acer=acer, **({"mario_reward": reading} if reading else {}))
+    return {
+        "mario novelty-pursuit": TrainConfig(method="novelty-pursuit", steps=1600, **common,
+                                             pursuit=NoveltyPursuitConfig(queue_size=20, env_reward_weight=2.0)),
+        "mario bonus": TrainConfig(method="bonus", steps=800, **common, pursuit=NoveltyPursuitConfig(bonus_coef=1.0)),
+    }
 
 
 # a short SuperMarioBros-1-1 run: 2 envs, episodes of at most 100 steps, a checkpoint every 400

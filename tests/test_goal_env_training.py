@@ -13,16 +13,18 @@ def _config(method, seed=0):
                            final_eval_episodes=4, ddpg=DDPGConfig(n_batches=2, hidden=32))
 
 
-def test_novelty_pursuit_gives_pi_g_every_other_cycle_once_the_queue_holds_states(tmp_path):
+def test_novelty_pursuit_gives_pi_g_every_other_cycle_at_random_until_the_queue_holds_states(tmp_path):
     import csv
 
     result = train_goal_env(_config("novelty-pursuit"), tmp_path / "run", progress=False)
-    # 4 cycles of 4 envs: cycle 0 is pi_e's (and the queue is empty before it), 1 pi_e, 2 pi_g, 3 pi_e
+    # 4 cycles of 4 envs: 0 pi_g at random (the queue is empty: Algorithm 1 fills it with randomly
+    # collected states), 1 pi_e, 2 pi_g pursuing goals, 3 pi_e
     assert result.goal_attempts == 4
     rows = [r for r in csv.DictReader(open(tmp_path / "run" / "metrics.csv")) if r["phase"] == "train"]
-    assert [r["policy"] for r in rows] == ["pi_e"] * 8 + ["pi_g"] * 4 + ["pi_e"] * 4
+    assert [r["policy"] for r in rows] == ["pi_g"] * 4 + ["pi_e"] * 4 + ["pi_g"] * 4 + ["pi_e"] * 4
+    assert all(r["goal_reached"] == "" for r in rows[:4])  # no goal yet
     # pi_g's episodes carry how their goal pursuit ended, as on the mazes
-    assert sum(int(r["goal_reached"]) for r in rows if r["policy"] == "pi_g") == result.goal_successes
+    assert sum(int(r["goal_reached"]) for r in rows[8:12]) == result.goal_successes
     assert all(r["goal_reached"] == "" for r in rows if r["policy"] == "pi_e")
     assert [e.step for e in result.evaluations] == [0, 400, 800]
     assert len(result.evaluations[-1].returns) == 4

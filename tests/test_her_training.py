@@ -25,3 +25,14 @@ def test_same_seed_same_curve_and_the_run_folder_holds_it(tmp_path):
     assert saved["steps"] == 400 and len(saved["curve"]) == 2
     for name in ("config.json", "metrics.csv", "success.png", "final.pt"):
         assert (tmp_path / "a" / name).is_file()
+
+
+def test_cycles_whose_td3_actor_skipped_every_step_report_no_actor_loss():
+    """With TD3's delayed actor and one update a cycle, every other cycle updates no actor:
+    the epoch's actor loss averages the cycles that report one."""
+    import math
+
+    config = HERConfig(env="gym:FetchReach-v4", steps=400, seed=0,
+                       ddpg=DDPGConfig(n_cycles=2, n_batches=1, n_test_rollouts=1, hidden=32, twin_critics=True))
+    row = train_her(config, progress=False).curve[0]
+    assert math.isfinite(row["actor_loss"]) and math.isfinite(row["critic_loss"])

@@ -4,17 +4,16 @@ contract is checked on its own, with sides that record what the loop asks of the
 
 from types import SimpleNamespace
 
+import pytest
+
 from novelty_pursuit.buffers import Episode
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 
 
 class RecordingSide:
-    def __init__(self, name, clock, log, steps_per_turn=10, ready_after=0):
+    def __init__(self, name, clock, log, steps_per_turn=10):
         self.name, self.clock, self.log = name, clock, log
-        self.steps_per_turn, self.ready_after, self.turns = steps_per_turn, ready_after, 0
-
-    def ready(self):
-        return self.clock["steps"] >= self.ready_after
+        self.steps_per_turn, self.turns = steps_per_turn, 0
 
     def collect(self):
         self.turns += 1
@@ -32,9 +31,9 @@ class RecordingSide:
         return None
 
 
-def _run(ready_after=0, with_pi_e=True, steps=60):
+def _run(with_pi_e=True, steps=60):
     clock, log = {"steps": 0}, []
-    explorer = RecordingSide("pi_g", clock, log, ready_after=ready_after)
+    explorer = RecordingSide("pi_g", clock, log)
     pi_e = RecordingSide("pi_e", clock, log) if with_pi_e else None
     schedule = Schedule(steps, eval_interval=20, eval_episodes=2, final_eval_episodes=5)
     state = RunCounters(schedule)
@@ -55,13 +54,6 @@ def test_turns_alternate_explorer_first_and_each_side_learns_from_the_others_tur
     assert [e.episode_return for e in state.episodes] == [1.0, 2.0, 3.0]
 
 
-def test_pi_e_takes_the_explorers_turns_until_it_is_ready():
-    _, log = _run(ready_after=30)
-    acting = [entry[2][0] for entry in log if entry[1] == "learn"]
-    # the explorer's turns 0 and 2 come before step 30: pi_e takes them
-    assert acting == ["pi_e", "pi_e", "pi_e", "pi_e", "pi_g", "pi_e"]
-
-
 def test_an_explorer_alone_takes_every_turn_and_reports_its_own_episodes():
     state, log = _run(with_pi_e=False, steps=30)
     assert [(entry[0], entry[1]) for entry in log] == [("pi_g", "learn")] * 3
@@ -71,3 +63,47 @@ def test_an_explorer_alone_takes_every_turn_and_reports_its_own_episodes():
 def test_evaluations_at_the_start_at_each_interval_and_a_final_one():
     state, _ = _run()
     assert [(e.step, e.episodes) for e in state.evaluations] == [(0, 2), (20, 2), (40, 2), (60, 5)]
+
+
+def _adam_steps(optimizer) -> int:
+    return int(next(iter(optimizer.state.values()))["step"]) if optimizer.state else 0
+
+
+def test_rnd_the_queue_and_pi_g_learn_from_pi_g_s_turns_alone_on_a_maze_and_a_goal_env():
+    """Section 4.1 and Algorithm 1: pi_g's states go to RND and the queue, and pi_g updates
+    with its own steps; pi_e's turns teach them nothing. One rule on every env."""
+    import numpy as np
+
+    from novelty_pursuit.config import ACERConfig, GoalTrainConfig, TrainConfig
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.goal_env_training import _GoalState
+    from novelty_pursuit.loop import run_turns as run
+    from novelty_pursuit.train import _State
+
+    # a maze: ACER's turns are rollouts of 20 x 4 steps
+    config = TrainConfig(method="novelty-pursuit", steps=1600, acer=ACERConfig(replay_start=400)).resolved()
+    state = _State(config)
+    pi_g_side, pi_e_side = state.sides(config.method)
+    run(state, state.total_steps, pi_g_side, pi_e_side, Schedule(config.steps))
+    rnd = state.explorer.tracker.estimator
+    pi_g_steps = state.collector.env_steps
+    assert pi_g_steps == state.exploit_collector.env_steps == 800
+    assert rnd.obs_stats.count == pytest.approx(pi_g_steps, abs=1e-3)
+    assert state.explorer.learner.iterations == pi_g_steps // 80 - 1  # the first rollout, at random: stored only
+    state.close()
+
+    # the sphere task: DDPG's turns are cycles of one episode per env (4 x 50 steps); pi_g's
+    # first cycle acts at random (the queue is empty), then pursues goals
+    adapter = GoalEnvAdapter("fetch-reach-spheres")
+    try:
+        goal = _GoalState(GoalTrainConfig(method="novelty-pursuit", steps=2000), adapter)
+        run(goal, goal.total_steps, goal.explorer, goal.pi_e_side, Schedule(2000))
+        assert goal.iteration == 10  # 5 cycles each
+        assert goal.explorer.novelty.rnd.obs_stats.count == pytest.approx(5 * 200, abs=1e-3)
+        assert goal.explorer.attempts == 4 * 4  # the four cycles after the first
+        assert _adam_steps(goal.explorer.pi_g.ddpg.critic_opt) == 40 * 4  # learns on its own turns alone
+        goal.collector.close()
+        goal.tester.close()
+    finally:
+        adapter.close()
+    assert np.isfinite(rnd.obs_stats.mean).all()

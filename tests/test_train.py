@@ -175,3 +175,24 @@ def test_tf1_rmsprop_learns_the_corridor_far_slower_than_torchs(corridor):
     returns = {form: train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800, rmsprop_form=form),
                            progress=False).final_return() for form in ("torch", "tf1")}
     assert returns["torch"] > 0.3 > -0.5 > returns["tf1"]
+
+
+def test_every_evaluation_is_recorded_sampled_and_greedy_on_the_same_seeds(tmp_path, corridor):
+    """Each policy is evaluated both ways (so that a figure can show each at its better one):
+    the greedy rows of the final evaluation are what ``evaluate --greedy`` of the saved
+    policy plays on the same reset seeds, and the sampled rows stay the run's own."""
+    from novelty_pursuit.evaluate import evaluate
+    from novelty_pursuit.run_dir import read_metrics
+
+    config = TrainConfig(env=corridor, method="vanilla", steps=1600, seed=0, eval_interval=800, eval_episodes=2,
+                         final_eval_episodes=8)
+    result = train(config, tmp_path / "run", progress=False)
+    rows = read_metrics(tmp_path / "run" / "metrics.csv")
+    for phase in ("eval", "eval-greedy"):
+        assert sorted({r["step"] for r in rows if r["phase"] == phase}) == [0, 800, 1600]
+    final = [r["episode_return"] for r in rows if r["phase"] == "eval-greedy" and r["step"] == 1600]
+    replayed = evaluate(tmp_path / "run", episodes=8, seed=0, greedy=True).returns
+    assert final == pytest.approx(replayed, abs=1e-6)
+    last = result.evaluations[-1]
+    assert last.by_mode["greedy"] == pytest.approx(final, abs=1e-6) and last.by_mode["sampled"] == last.returns
+    assert last.by_mode["greedy"] != last.by_mode["sampled"]  # two modes, two sets of episodes

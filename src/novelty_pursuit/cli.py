@@ -14,8 +14,8 @@ import typing
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.config import (DEVICE_HELP, EXPLORE_METHODS, TRAIN_METHODS, ACERConfig, DDPGConfig, ExploreConfig,
-                                    NoveltyPursuitConfig, TrainConfig, check_spheres_in_goal, with_preset)
+from novelty_pursuit.config import (DEVICE_HELP, EXPLORE_METHODS, FIG4_ROWS, TABLE1_ROWS, TRAIN_METHODS, ACERConfig,
+                                    DDPGConfig, ExploreConfig, NoveltyPursuitConfig, TrainConfig, check_spheres_in_goal, with_preset)
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.envs.vector import VECTOR_ENVS
 from novelty_pursuit.options import flag
@@ -164,8 +164,9 @@ def _build_parser() -> argparse.ArgumentParser:
     table1.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
     table1.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
     table1.add_argument("--out", default="runs/table1", help="output folder (default: runs/table1)")
-    table1.add_argument("--methods", default=",".join(EXPLORE_METHODS),
-                        help="comma-separated variants to run (default: all six)")
+    table1.add_argument("--methods", default=",".join(TABLE1_ROWS),
+                        help="comma-separated rows to run: the six variants of Section 5.1 and the named variant "
+                             "bonus-achieved-goal (default: all seven)")
     table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     table1.add_argument("--force", action="store_true", help=FORCE_HELP)
     _add_dataclass_options(table1.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
@@ -204,8 +205,9 @@ def _build_parser() -> argparse.ArgumentParser:
         target.set_defaults(parser=target)
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
     fig4.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
-    fig4.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
-                      help="comma-separated methods to train (default: all three)")
+    fig4.add_argument("--methods", default=",".join(FIG4_ROWS),
+                      help="comma-separated rows to train: vanilla, bonus, novelty-pursuit and the named variant "
+                           "bonus-achieved-goal (default: all four)")
     table2 = targets.add_parser(
         "table2", help="Table 2 and Figure 5: vanilla vs bonus vs novelty-pursuit on SuperMarioBros",
         description="Train vanilla, bonus and novelty-pursuit (pi_e reported) on SuperMarioBros levels with "
@@ -216,7 +218,8 @@ def _build_parser() -> argparse.ArgumentParser:
     table2.add_argument("--steps", type=int, default=None,
                         help="steps per run (default: 60000 on this 2-core machine; the paper's is 18M)")
     table2.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
-                        help="comma-separated methods to train (default: all three)")
+                        help="comma-separated rows to train (default: the paper's three; the named variant "
+                             "bonus-achieved-goal is a fourth)")
     table2.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
     table2.add_argument("--out", default="runs/table2", help="output folder (default: runs/table2)")
     table2.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -491,10 +494,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
     common["acer"] = _dataclass_from_args(ACERConfig, args) if acer else None
     if args.target == "table1":
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-        unknown = [m for m in methods if m not in EXPLORE_METHODS]
+        unknown = [m for m in methods if m not in TABLE1_ROWS]
         if unknown or not methods:
             raise NoveltyPursuitError(f"unknown method(s) {', '.join(unknown) or '(none)'}; known: "
-                                      f"{', '.join(EXPLORE_METHODS)}")
+                                      f"{', '.join(TABLE1_ROWS)}")
         print(rp.format_table1(rp.reproduce_table1(args.out, methods=methods, **common)))
         print(f"written: {args.out}/table1.csv, table1.md" + (", figure7.png" if "random" in methods else ""))
     elif args.target == "fig3":
@@ -513,10 +516,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
 
 
 def _train_methods(args: argparse.Namespace) -> tuple[str, ...]:
-    """``--methods`` of a training grid (fig4, table2): some of ``TRAIN_METHODS``."""
+    """``--methods`` of a training grid (fig4, table2): some of ``FIG4_ROWS`` (the methods and
+    their named variants)."""
     methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-    if not methods or any(m not in TRAIN_METHODS for m in methods):
-        raise NoveltyPursuitError(f"--methods takes some of {', '.join(TRAIN_METHODS)}, got {args.methods!r}")
+    if not methods or any(m not in FIG4_ROWS for m in methods):
+        raise NoveltyPursuitError(f"--methods takes some of {', '.join(FIG4_ROWS)}, got {args.methods!r}")
     return methods
 
 

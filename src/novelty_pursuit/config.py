@@ -12,6 +12,7 @@ import dataclasses
 import typing
 from dataclasses import dataclass, field
 
+from novelty_pursuit.bonus import BONUS_INPUTS
 from novelty_pursuit.envs import MARIO_NAMES, MARIO_REWARD, MARIO_REWARDS, default_steps, resolve_task
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.envs.vector import VECTOR_ENVS
@@ -129,9 +130,54 @@ class NoveltyPursuitConfig:
         "what the policy sees, as A.4; 'frame': a frame stack's newest frame through RND's CNN, A.4 on Mario; "
         "docs/exploration.md, Figure 7)", RND_INPUTS))
     bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
+    bonus_inputs: str = field(default="observation", metadata=choice(
+        "bonus method: what its RND reads: 'observation', the policy's (a maze's image and coordinates, A.3, "
+        "A.4; SuperMarioBros' newest frame), the paper's bonus; or 'achieved-goal', novelty-pursuit's --rnd-inputs "
+        "(ours, the named variant bonus-achieved-goal; before 0.6.0 the only bonus)", BONUS_INPUTS))
 
     def validate(self) -> None:
         check(self)
+
+
+# Named variants: a method plus settings, reported as a row (and run folder) of its own by
+# reproduce, report and sweep. The settings are fields of the config's ``pursuit`` part (ACER
+# envs) or of the config itself (goal envs), whichever holds them.
+NAMED_VARIANTS = {
+    # the bonus baseline with RND on novelty-pursuit's achieved goal (ours; 0.5.0's bonus)
+    "bonus-achieved-goal": ("bonus", {"bonus_inputs": "achieved-goal"}),
+}
+
+
+# the rows of reproduce's grids: the paper's methods, each named variant beside the method it varies
+TABLE1_ROWS = ("random", "bonus", "bonus-achieved-goal", *EXPLORE_METHODS[2:])
+FIG4_ROWS = ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")
+
+
+def variant_method(label: str) -> str:
+    """The method a row's label runs: a named variant's method, else the label itself."""
+    return NAMED_VARIANTS[label][0] if isinstance(label, str) and label in NAMED_VARIANTS else label
+
+
+def with_variant(config, label: str):
+    """``config`` running ``label``: a method, or a named variant's method and settings."""
+    if not isinstance(label, str) or label not in NAMED_VARIANTS:
+        return dataclasses.replace(config, method=label)
+    method, settings = NAMED_VARIANTS[label]
+    part = config.pursuit if hasattr(config, "pursuit") and all(hasattr(config.pursuit, k) for k in settings) \
+        else None
+    if part is not None:
+        return dataclasses.replace(config, method=method, pursuit=dataclasses.replace(part, **settings))
+    return dataclasses.replace(config, method=method, **settings)
+
+
+def variant_label(config: dict) -> str:
+    """A saved config's row label: the named variant it runs, else its method."""
+    for label, (method, settings) in NAMED_VARIANTS.items():
+        holder = config.get("pursuit") if isinstance(config.get("pursuit"), dict) and \
+            all(k in config["pursuit"] for k in settings) else config
+        if config.get("method") == method and all(holder.get(k) == v for k, v in settings.items()):
+            return label
+    return str(config.get("method"))
 
 
 class RunRecord:
@@ -444,7 +490,15 @@ class GoalTrainConfig(RunRecord):
         "episodes of the final evaluation, with a 95% bootstrap interval", 1, 10**6))
     checkpoint_interval: int = field(default=10_000, metadata=number(
         "environment steps between resume points (checkpoints/resume.pt, for --resume)", 1, STEPS_MAX))
+    eval_start_jitter: float = field(default=0.08, metadata=number(
+        "the sphere task's second final evaluation starts each episode with the gripper moved by a seeded offset "
+        "uniform in +-this many metres per axis (never in training; the first, the paper's kind, starts where "
+        "FetchReach does, so its deterministic episodes are all one); 0: none (docs/goal-envs.md)", 0, 0.2))
     bonus_coef: float = field(default=0.01, metadata=number("bonus method: beta (A.5: 0.01 on FetchReach)", 0))
+    bonus_inputs: str = field(default="observation", metadata=choice(
+        "bonus method: what its RND reads: the env's 'observation' vector (the paper's bonus), or the "
+        "'achieved-goal' as novelty-pursuit's --rnd-inputs (ours, the named variant bonus-achieved-goal; before "
+        "0.6.0 the only bonus)", BONUS_INPUTS))
     queue_size: int = field(default=100, metadata=number("priority queue capacity (A.5: 100)", 1, 10**6))
     temperature: float = field(default=0.5, metadata=number(
         "softmax temperature of goal selection over standardised novelty", 0, None, lo_open=True))

@@ -9,7 +9,7 @@ A method is composed of parts:
 - after the goal is reached, uniform random actions until the episode ends.
 The baselines are ``random`` (uniform actions; RND and the queue run alongside, without
 acting, so the run can draw Figure 7 as the paper did from random data) and ``bonus``
-(ACER on the environment reward plus the normalised RND bonus).
+(ACER on the environment reward plus the normalised RND bonus of ``bonus.py``).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import torch
 from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
+from novelty_pursuit.bonus import ExplorationBonus, IntrinsicRewardNormaliser  # noqa: F401  re-exported
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
 from novelty_pursuit.envs import DiscreteTask, make_env, resolve_task
 from novelty_pursuit.goal_distance import make_distance
@@ -37,7 +38,7 @@ from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.measure import (boundary_agreement, count_visits, max_entropy, plot_visit_heatmap, visit_entropy,
                                      write_visits_csv)
 from novelty_pursuit.networks import build_model
-from novelty_pursuit.novelty import RND, RunningMeanStd, VisitCounts
+from novelty_pursuit.novelty import RND, VisitCounts
 from novelty_pursuit.planner import ShortestPathPlanner
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 
@@ -135,8 +136,9 @@ class GoalPursuit:
             novelty = float(self.queue.errors.mean()) if len(self.queue) else math.nan
             for i in np.flatnonzero(ended):
                 done = not self.pursuing[i]
-                self.outcomes.append(GoalOutcome(done, 0.0 if done else float(distance[i]), novelty)
-                                     if self.has_goal[i] else None)
+                # an unknown distance (no experienced path yet) is written as nan
+                left = 0.0 if done else float(distance[i]) if np.isfinite(distance[i]) else math.nan
+                self.outcomes.append(GoalOutcome(done, left, novelty) if self.has_goal[i] else None)
                 self.new_goal(i)
 
     def drain_outcomes(self) -> list[GoalOutcome | None]:
@@ -226,24 +228,6 @@ class ShortestPathReacher:
         return np.eye(self.n_actions)[actions]
 
 
-class IntrinsicRewardNormaliser:
-    """RND's normalisation of the bonus: divide by a running standard deviation of the
-    discounted intrinsic return, accumulated without episode boundaries (non-episodic)."""
-
-    def __init__(self, num_envs: int, gamma: float):
-        self.gamma = gamma
-        self.returns = np.zeros(num_envs)
-        self.stats = RunningMeanStd(())
-
-    def __call__(self, bonus: np.ndarray) -> np.ndarray:  # bonus [N, T]
-        discounted = np.empty_like(bonus)
-        for t in range(bonus.shape[1]):
-            self.returns = self.returns * self.gamma + bonus[:, t]
-            discounted[:, t] = self.returns
-        self.stats.update(discounted.reshape(-1))
-        return bonus / np.sqrt(self.stats.var + 1e-8)
-
-
 class NoveltyTracker:
     """Algorithm 1's "store new states and update the predictor network", once per rollout:
     score the fresh states, queue the novel ones, then train the estimator on them (once).
@@ -261,17 +245,16 @@ class NoveltyTracker:
 
 
 class BonusReward:
-    """The bonus baseline's reward: r + beta * b / sigma, b the RND error of the next state."""
+    """The bonus baseline's reward on ACER's rollouts: r + the exploration bonus of each next
+    state (``bonus.ExplorationBonus``)."""
 
-    def __init__(self, rnd: RND, beta: float, num_envs: int, gamma: float):
-        self.rnd, self.beta = rnd, beta
-        self.normalise = IntrinsicRewardNormaliser(num_envs, gamma)
+    def __init__(self, bonus: ExplorationBonus):
+        self.bonus = bonus
 
     def __call__(self, rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        nxt = {k: next_values(rollout, k).reshape(-1, *rollout[f"obs/{k}"].shape[2:]) for k in ("image", "position")}
-        bonus = self.rnd.novelty(nxt).reshape(rollout["rewards"].shape)
-        self.rnd.update(nxt)
-        rewards = rollout["rewards"] + self.beta * self.normalise(bonus)
+        keys = [k[len("obs/"):] for k in rollout if k.startswith("obs/")]
+        nxt = {k: next_values(rollout, k).reshape(-1, *rollout[f"obs/{k}"].shape[2:]) for k in keys}
+        rewards = rollout["rewards"] + self.bonus(nxt, rollout["rewards"].shape)
         return {**rollout, "rewards": rewards.astype(np.float32)}
 
 
@@ -353,13 +336,11 @@ class NoveltyPursuitExplorer(Explorer):
 class ExplorerSide:
     """An explorer in its vector envs, as the run's loop drives it (``loop.Side``): one rollout
     of T steps a turn, learnt from by ``observe``; pi_e's rollouts are not its to learn from
-    (pi_g learns from its own experience, Section 4.2)."""
+    (pi_g learns from its own experience, Section 4.2). Before the queue holds states, pi_g's
+    envs act at random (Algorithm 1 starts the queue with randomly collected states)."""
 
     def __init__(self, collector: RolloutCollector, explorer: Explorer, name: str):
         self.collector, self.explorer, self.name = collector, explorer, name
-
-    def ready(self) -> bool:
-        return True  # before the queue holds states, pi_g's envs act at random
 
     def collect(self):
         return self.collector.collect(self.explorer.act, self.explorer.after_step)
@@ -374,6 +355,15 @@ class ExplorerSide:
         return self.explorer.goal_outcomes()
 
 
+def bonus_rnd_inputs(p: NoveltyPursuitConfig, task: DiscreteTask) -> str:
+    """What the bonus's RND reads (``bonus.py``): the policy's observation, RND's view of it per
+    env (the maze's image and coordinates, a frame stack's newest frame), or with
+    ``achieved-goal`` novelty-pursuit's own ``rnd_inputs``."""
+    if p.bonus_inputs == "achieved-goal":
+        return p.rnd_inputs
+    return "frame" if task.frame_stack else "image+position"
+
+
 def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.random.Generator,
                   replay_rng: np.random.Generator) -> Explorer:
     """The parts of ``config.method`` on ``task``'s envs ``envs``, composed (see the module
@@ -381,13 +371,14 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
     cfg, p, method = config.acer, config.pursuit, config.method
     n_actions = int(envs.single_action_space.n)
 
-    def rnd() -> RND:
-        return RND(config.seed, p.rnd_learning_rate, inputs=p.rnd_inputs, grid=task.grid, device=config.device)
+    def rnd(inputs: str = p.rnd_inputs) -> RND:
+        return RND(config.seed, p.rnd_learning_rate, inputs=inputs, grid=task.grid, device=config.device)
 
     if method in ("vanilla", "bonus"):
         learner = ReplayACER(build_model(envs, cfg.observe_direction).to(config.device), cfg, replay_rng,
                              frame_stack=task.frame_stack)
-        bonus = BonusReward(rnd(), p.bonus_coef, cfg.num_envs, cfg.gamma) if method == "bonus" else None
+        bonus = BonusReward(ExplorationBonus(rnd(bonus_rnd_inputs(p, task)), p.bonus_coef, cfg.num_envs, cfg.gamma)) \
+            if method == "bonus" else None
         return ACERExplorer(learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
     estimator = VisitCounts(*task.grid) if counts_oracle else rnd()

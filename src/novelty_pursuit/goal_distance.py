@@ -10,7 +10,9 @@ goal (docs/exploration.md, "pi_g behind walls").
 agent has itself experienced (ag_t -> ag_{t+1} of every stored step): on a maze it is the
 number of moves along a path the agent has walked, so it knows the walls without being told
 the layout, and it equals the l1 distance in an open room once the room has been walked. A
-goal is always a state from the queue, hence a visited one, so it lies in the graph.
+goal is always a state from the queue, hence a visited one, so it lies in the graph; a state
+may still have no experienced path to it (a cell never left, a one-way step), and then its
+distance is unknown: ``inf``, which ``goal_rewards`` reads so that every reward stays bounded.
 """
 
 from __future__ import annotations
@@ -45,15 +47,19 @@ class MetricDistance:
     def observe(self, achieved: np.ndarray, next_achieved: np.ndarray) -> None:
         pass
 
+    def farthest(self, goal: np.ndarray) -> np.ndarray:
+        """No bound of its own: a metric distance is finite everywhere."""
+        return np.full(np.shape(goal)[:-1], np.inf)
+
 
 class ExperienceDistance:
     """d(ag, g) = the fewest experienced transitions leading from ag to g.
 
     Achieved goals are keyed by their integer coordinates (a maze cell). Edges are directed,
     as experienced: an env whose moves cannot be undone gets no path back. ``d(g, g) = 0``;
-    a pair with no experienced path gets ``len(graph)``, more than any path in it. Distances
-    to a goal come from one breadth-first search over the reversed edges, cached until the
-    graph gains an edge.
+    a pair with no experienced path is unknown, ``inf``. Distances to a goal come from one
+    breadth-first search over the reversed edges, cached until the graph gains an edge;
+    ``farthest(g)`` is the largest finite distance to g, at most the graph's diameter.
     """
 
     def __init__(self):
@@ -85,34 +91,41 @@ class ExperienceDistance:
         for key in map(tuple, a[~moved].tolist()):  # a state never left is still a node
             self._node(key)
 
-    def _distances_to(self, goal: int) -> np.ndarray:
-        dist = self._to_goal.get(goal)
-        if dist is None:
-            dist = np.full(len(self._index), len(self._index), np.float64)
+    def _distances_to(self, goal: int) -> tuple[np.ndarray, float]:
+        """Every node's distance to ``goal`` and the largest finite one."""
+        found = self._to_goal.get(goal)
+        if found is None:
+            dist = np.full(len(self._index), np.inf)
             dist[goal] = 0.0
             frontier = deque([goal])
             while frontier:
                 j = frontier.popleft()
                 for i in self._into[j]:
-                    if dist[i] == len(self._index):
+                    if dist[i] == np.inf:
                         dist[i] = dist[j] + 1.0
                         frontier.append(i)
-            self._to_goal[goal] = dist
-        return dist
+            found = self._to_goal[goal] = (dist, float(dist[np.isfinite(dist)].max()))
+        return found
+
+    def farthest(self, goal: np.ndarray) -> np.ndarray:
+        """The largest finite distance to each goal (0 for a goal not in the graph)."""
+        goal = np.asarray(goal)
+        keys = goal.reshape(-1, goal.shape[-1]).tolist()
+        out = np.array([0.0 if (j := self._index.get(tuple(k))) is None else self._distances_to(j)[1] for k in keys])
+        return out.reshape(goal.shape[:-1])
 
     def __call__(self, achieved: np.ndarray, goal: np.ndarray) -> np.ndarray:
         achieved, goal = np.asarray(achieved), np.asarray(goal)
         shape = np.broadcast_shapes(achieved.shape, goal.shape)
         a = np.broadcast_to(achieved, shape).reshape(-1, shape[-1]).tolist()
         g = np.broadcast_to(goal, shape).reshape(-1, shape[-1]).tolist()
-        unknown = float(len(self._index))
         out = np.empty(len(a))
         for k, (src, dst) in enumerate(zip(map(tuple, a), map(tuple, g))):
             if src == dst:
                 out[k] = 0.0
                 continue
             i, j = self._index.get(src), self._index.get(dst)
-            out[k] = unknown if i is None or j is None else self._distances_to(j)[i]
+            out[k] = np.inf if i is None or j is None else self._distances_to(j)[0][i]
         return out.reshape(shape[:-1])
 
 

@@ -4,8 +4,8 @@ in what collects its experience.
 
 - ``vanilla``: pi_e collects everything, with DDPG's Gaussian action noise (Section 5.3), the
   exploration pi_e has in every method (``pi_e_random_eps`` adds baselines' random actions);
-- ``bonus``: the same, its rewards r + beta * b / sigma with b the RND error of the next
-  state's achieved goal and sigma the running std of its discounted sum (A.5: beta = 0.01);
+- ``bonus``: the same, its rewards r + the exploration bonus of ``bonus.py`` (RND on the next
+  observation, normalised and clipped; A.5: beta = 0.01);
 - ``novelty-pursuit``: cycles alternate between pi_e and the goal-conditioned pi_g (DDPG + HER,
   goals from the queue of novel achieved goals, random actions past the boundary), so pi_e
   interacts for half the samples and learns off-policy from all of them (Section 4.2).
@@ -32,11 +32,12 @@ from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-from novelty_pursuit.exploration import IntrinsicRewardNormaliser
+from novelty_pursuit.bonus import BONUS_CLIP, ExplorationBonus
 from novelty_pursuit.goal_exploration import GoalNovelty, GoalPursuitExplorer
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
+from novelty_pursuit.novelty import RND
 from novelty_pursuit.train import Evaluation as _Evaluation
 from novelty_pursuit.train import check_unfinished, resume_config
 from novelty_pursuit.options import SEED_MAX
@@ -44,14 +45,15 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run_dir import MetricsWriter, RunLock, write_json
 
 ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
-BONUS_CLIP = 5.0  # normalised bonuses above this are cut, so that the critic's return range is known
 
 
 @dataclass
 class Evaluation(_Evaluation):
-    """The mazes' evaluation record, with the spheres each episode caught."""
+    """The mazes' evaluation record, with the spheres each episode caught and where each
+    episode's gripper started."""
 
     spheres: list[int] = field(default_factory=list)
+    starts: list[list[float]] = field(default_factory=list)
 
 
 @dataclass
@@ -62,10 +64,17 @@ class GoalTrainResult:
     goal_attempts: int = 0
     goal_successes: int = 0
     out_dir: Path | None = None
+    perturbed: Evaluation | None = None  # the final evaluation from perturbed starts (the sphere task)
 
     def summary(self) -> dict:
         final = self.evaluations[-1]
-        return {"method": self.config.method, "seed": self.config.seed, "steps": final.step,
+        extra = {}
+        if self.perturbed is not None:
+            p = self.perturbed
+            extra = {"final_return_perturbed": p.mean, "final_return_perturbed_ci": list(p.interval),
+                     "final_spheres_perturbed": float(np.mean(p.spheres)),
+                     "start_jitter": self.config.eval_start_jitter}
+        return {**extra, "method": self.config.method, "seed": self.config.seed, "steps": final.step,
                 "final_return": final.mean, "final_return_ci": list(final.interval),
                 "final_episodes": len(final.returns), "final_spheres": float(np.mean(final.spheres)),
                 "final_exit_rate": float(np.mean([s > 0 for s in final.spheres])),
@@ -109,15 +118,21 @@ def _resume(config: GoalTrainConfig, out_dir, progress: bool) -> GoalTrainResult
         lock.release()
 
 
-def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int) -> Evaluation:
-    returns, spheres = [], []
-    rounds = -(-episodes // len(collector.envs))
-    for _ in range(rounds):
-        batch = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False))
+def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int,
+              offsets: np.ndarray | None = None) -> Evaluation:
+    """pi_e's deterministic episodes; ``offsets`` ``[episodes, 3]``: each episode's start moved
+    by its gripper offset (the perturbed starts)."""
+    returns, spheres, starts = [], [], []
+    n = len(collector.envs)
+    for start in range(0, episodes, n):
+        options = None if offsets is None else \
+            [{"gripper_offset": offsets[k]} if k < len(offsets) else None for k in range(start, start + n)]
+        batch = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False), options)
         returns += batch["returns"].tolist()
         spheres += batch["spheres"].tolist()
+        starts += batch["achieved"][:, 0].tolist()
     return Evaluation(step, returns[:episodes], [collector.adapter.horizon] * len(returns[:episodes]),
-                      spheres=spheres[:episodes])
+                      spheres=spheres[:episodes], starts=starts[:episodes])
 
 
 class RewardLearnerSide:
@@ -125,17 +140,15 @@ class RewardLearnerSide:
     of its own), with Gaussian action noise (Section 5.3), as the run's loop drives it
     (``loop.Side``): vanilla and bonus as the explorer, novelty-pursuit's pi_e as the other
     side. Off-policy, it stores and learns from every turn alike, its own or pi_g's. With
-    ``bonus`` (the bonus method) its rewards are r + beta * b / sigma, b the RND error of the
-    next state's achieved goal, sigma the running std of its discounted sum (A.5)."""
+    ``bonus`` (the bonus method, ``bonus.ExplorationBonus``) its rewards are r + the bonus of
+    each next state; ``bonus_inputs`` names what the bonus's RND reads."""
 
-    def __init__(self, collector: EpisodeCollector, learner: ReplayDDPG, name: str, bonus: tuple | None = None):
+    def __init__(self, collector: EpisodeCollector, learner: ReplayDDPG, name: str,
+                 bonus: ExplorationBonus | None = None, bonus_inputs: str = "observation"):
         self.collector, self.learner, self.name = collector, learner, name
-        self.bonus = bonus  # (GoalNovelty, IntrinsicRewardNormaliser, beta)
+        self.bonus, self.bonus_inputs = bonus, bonus_inputs
         n, T = len(collector.envs), collector.adapter.horizon
         self._no_goal = np.zeros((n, T, 0), np.float32)
-
-    def ready(self) -> bool:
-        return True
 
     def collect(self):
         batch = self.collector.collect(lambda o, ag, g: self.learner.act(o, np.zeros((len(o), 0)), explore=True))
@@ -144,13 +157,11 @@ class RewardLearnerSide:
     def _rewards(self, batch) -> np.ndarray:
         if self.bonus is None:
             return batch["rewards"]
-        novelty, normalise, beta = self.bonus
-        achieved, g = batch["achieved"], self.collector.adapter.goal_dim
-        # the next state's novelty, before RND learns from the turn
-        bonus = novelty.novelty({"achieved_goal": achieved[:, 1:].reshape(-1, g)})
-        scaled = np.minimum(normalise(bonus.reshape(batch["rewards"].shape)), BONUS_CLIP)
-        novelty.update({"achieved_goal": achieved[:, :-1].reshape(-1, g)})
-        return batch["rewards"] + beta * scaled.astype(np.float32)
+        if self.bonus_inputs == "observation":
+            nxt = {"observation": batch["obs"][:, 1:].reshape(-1, batch["obs"].shape[-1])}
+        else:
+            nxt = {"achieved_goal": batch["achieved"][:, 1:].reshape(-1, batch["achieved"].shape[-1])}
+        return batch["rewards"] + self.bonus(nxt, batch["rewards"].shape).astype(np.float32)
 
     def learn(self, batch, progress: float) -> None:
         self.learner.store(batch["obs"], batch["achieved"][:, :, :0], self._no_goal, batch["actions"],
@@ -187,7 +198,10 @@ class _GoalState(RunCounters):
         pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
                                   env_reward_weight=w, device=config.device) if pursue else None
         rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs, config.device) \
-            if method != "vanilla" else None
+            if pursue or (method == "bonus" and config.bonus_inputs == "achieved-goal") else None
+        if method == "bonus" and config.bonus_inputs == "observation":  # the paper's bonus: RND on the observation
+            rnd = RND(config.seed, config.rnd_learning_rate, inputs="observation", goal_dim=adapter.obs_dim,
+                      device=config.device)
         self.collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)  # pi_e and pi_g share the envs
         self.tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
         if pursue:
@@ -197,9 +211,9 @@ class _GoalState(RunCounters):
                                                 self.pi_e, config.pi_e_leads, rng["pi_e leads"])
             self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, "pi_e")
         else:
-            bonus = (rnd, IntrinsicRewardNormaliser(cfg.num_envs, gamma), config.bonus_coef) \
-                if method == "bonus" else None
-            self.explorer, self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, method, bonus), None
+            bonus = ExplorationBonus(rnd, config.bonus_coef, cfg.num_envs, gamma) if method == "bonus" else None
+            self.explorer = RewardLearnerSide(self.collector, self.pi_e, method, bonus, config.bonus_inputs)
+            self.pi_e_side = None
         super().__init__(schedule(config))
         self.resumable = adapter.resumable
         self.wall_time = 0.0  # seconds the run had taken at its last resume point
@@ -207,6 +221,27 @@ class _GoalState(RunCounters):
 
     def total_steps(self) -> int:
         return self.collector.env_steps
+
+
+def _evaluate_perturbed(config: GoalTrainConfig, state: _GoalState, writer: MetricsWriter | None) -> Evaluation | None:
+    """The sphere task's second final evaluation: pi_e's deterministic episodes from starts
+    moved by seeded gripper offsets, uniform in +-``eval_start_jitter`` per axis (drawn from the
+    run's stream [seed, 7], in envs of their own made after training, so nothing of training or
+    of the first evaluation changes). None where the env has no such start (other goal envs)."""
+    adapter = state.collector.adapter
+    if config.eval_start_jitter == 0 or config.env != "fetch-reach-spheres":
+        return None
+    rng = np.random.default_rng([config.seed, 7])
+    offsets = rng.uniform(-config.eval_start_jitter, config.eval_start_jitter,
+                          (config.final_eval_episodes, 3))
+    collector = EpisodeCollector(adapter, config.ddpg.num_envs, config.seed + SEED_MAX // 2 + 1)
+    try:
+        evaluation = _evaluate(collector, state.pi_e, config.final_eval_episodes, state.total_steps(), offsets)
+    finally:
+        collector.close()
+    if writer is not None:
+        writer.evaluation(evaluation.step, evaluation.returns, evaluation.lengths, "pi_e", "eval-perturbed")
+    return evaluation
 
 
 def schedule(config: GoalTrainConfig) -> Schedule:
@@ -235,12 +270,13 @@ def _train(config: GoalTrainConfig, state: _GoalState, out: Path | None, progres
     start = time.perf_counter()
     bar = tqdm(total=config.steps, initial=state.total_steps(), unit="step", unit_scale=True,
                disable=not progress, dynamic_ncols=True, desc=f"{config.method} {config.env}")
-    finished_run = False
+    finished_run, perturbed = False, None
     try:
         run_turns(state, state.total_steps, state.explorer, state.pi_e_side, schedule(config),
                   lambda episodes: _evaluate(state.tester, state.pi_e, episodes, state.total_steps()),
                   outputs=outputs, bar=bar,
                   postfix=lambda: {"spheres": f"{np.mean(state.evaluations[-1].spheres):.1f}"})
+        perturbed = _evaluate_perturbed(config, state, writer)
         finished_run = True
     finally:
         bar.close()
@@ -251,7 +287,7 @@ def _train(config: GoalTrainConfig, state: _GoalState, out: Path | None, progres
     pursuit = state.pi_e_side is not None
     attempts, successes = (state.explorer.attempts, state.explorer.successes) if pursuit else (0, 0)
     result = GoalTrainResult(config, state.evaluations, earlier + time.perf_counter() - start, attempts,
-                             successes, out)
+                             successes, out, perturbed)
     if out is not None and finished_run:
         save_checkpoint(out / "final.pt", config.to_dict(), state.evaluations[-1].step,
                         {"kind": "goal-env-pi_e", "model": state.pi_e.state_dict()})

@@ -144,9 +144,11 @@ class GoalPursuitExplorer:
     """Novelty-pursuit's explorer on a goal env, as the run's loop drives it (``loop.Side``):
     each turn every env draws a goal from the queue (softmax over novelty, footnote 4) and
     runs one whole episode, pi_g towards the goal and random actions past it (uniform
-    actions throughout while the queue is empty, and for ``random``, which has no pi_g). RND
-    and the queue see every turn, pi_e's too; pi_g stores its own episodes with the pursued
-    goals as desired goals (HER relabels them) and learns once a turn, pi_e's included."""
+    actions throughout while the queue is empty, as Algorithm 1 starts the queue with randomly
+    collected states, and for ``random``, which has no pi_g). RND,
+    the queue and pi_g learn from pi_g's own turns (Section 4.1, Algorithm 1): pi_g stores its
+    episodes with the pursued goals as desired goals (HER relabels them) and learns once a
+    turn; pi_e's turns teach them nothing."""
 
     def __init__(self, collector: EpisodeCollector, adapter: GoalEnvAdapter, novelty: GoalNovelty,
                  queue: NoveltyQueue, pi_g: ReplayDDPG | None, act_rng: np.random.Generator,
@@ -158,9 +160,6 @@ class GoalPursuitExplorer:
         self.goal_rng, self.name = goal_rng, name
         self.attempts = self.successes = 0
         self._outcomes = None  # each env's GoalOutcome of the last turn (None: no goal)
-
-    def ready(self) -> bool:
-        return len(self.queue) > 0  # before that, pi_e takes pi_g's turns (train)
 
     def collect(self):
         n = len(self.collector.envs)
@@ -191,14 +190,13 @@ class GoalPursuitExplorer:
             self.pi_g.learn()
 
     def learn_from_other(self, batch, progress: float) -> None:
-        self._observe(batch)
+        # Section 4.1, Algorithm 1: RND, the queue and pi_g's updates follow pi_g's own steps
+        # alone, on every env; with pi_g_reads_pi_e (ours) pi_e's episodes only join pi_g's replay
         if self.pi_g is not None and self.pi_g_reads_pi_e:
             # pi_e pursued no goal: its episodes enter with the goal they ended at (HER's
             # "final"), and "future" relabels them as it does pi_g's own
             final = np.repeat(batch["achieved"][:, -1:], self.adapter.horizon, axis=1)
             self.pi_g.store(batch["obs"], batch["achieved"], final, batch["actions"], batch["rewards"])
-        if self.pi_g is not None and self.pi_g.replay.num_episodes:
-            self.pi_g.learn()
 
     def goal_outcomes(self):
         outcomes, self._outcomes = self._outcomes, None

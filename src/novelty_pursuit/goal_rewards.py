@@ -17,6 +17,16 @@ Rewards for the transition s_t -> s_{t+1} (ag_t -> ag_{t+1}):
 - ``sparse``    Eq. 2: 1 if d(ag_{t+1}, g) < epsilon else 0;
 - ``her``       the sparse reward on goals relabelled with achieved ones (Andrychowicz et al.).
 Reaching the goal ends pi_g's episode for learning (no bootstrap past it).
+
+Bounded whatever the distance has seen. The experienced distance (``goal_distance.py``) is
+unknown (``inf``) from a state with no experienced path to g yet (the last step of a
+rollout into a new cell, an episode that ends in a fresh cell, a pit death on Mario), and
+its graph is directed, so a step may lengthen a finite path by more than one move where the
+way back was never walked. An unknown d(ag_{t+1}, g) is read as d(ag_t, g) + 1 (one move
+further, the most a single move can add on a grid), the shaping term of Eq. 3 is clipped to
+[-1, +1] (a move along a shortest path gains +1 exactly, as on the open grid), and the
+distance reward is clipped to the farthest experienced distance to g (at most the graph's
+diameter). ``potential`` takes the same reading of an unknown distance.
 """
 
 from __future__ import annotations
@@ -39,15 +49,28 @@ def goal_rewards(
     reached = d_next < epsilon
     if kind in ("sparse", "her"):
         reward = reached.astype(np.float64)
-    elif kind == "shaping":
-        reward = distance(achieved, goal) - d_next
+        return reward, reached
+    d_now = distance(achieved, goal)
+    d_next = np.where(np.isinf(d_next), d_now + 1.0, d_next)  # unknown: one move further
+    if kind == "shaping":
+        with np.errstate(invalid="ignore"):  # inf - inf: neither distance known, no gain
+            gain = d_now - d_next
+        reward = np.clip(np.nan_to_num(gain, nan=0.0), -1.0, 1.0)
     elif kind == "potential":
-        reward = distance(achieved, goal) - gamma * np.where(reached, 0.0, d_next) + reached
+        with np.errstate(invalid="ignore"):
+            reward = np.nan_to_num(d_now - gamma * np.where(reached, 0.0, d_next), nan=0.0, posinf=1.0) + reached
     elif kind == "distance":
-        reward = -d_next
+        reward = -np.minimum(d_next, distance_bound(distance, goal))
     else:
         raise ValueError(f"unknown goal reward {kind!r}; known: {', '.join(GOAL_REWARDS)}")
     return reward, reached
+
+
+def distance_bound(distance: Distance, goal: np.ndarray) -> np.ndarray:
+    """The largest distance the distance reward pays: the farthest experienced distance to g
+    (``ExperienceDistance.farthest``); none for a metric distance, finite everywhere."""
+    farthest = getattr(distance, "farthest", None)
+    return farthest(goal) if farthest is not None else np.inf
 
 
 HER_FUTURES = ("segment", "episode")

@@ -54,13 +54,15 @@ class EpisodeCollector:
         self._seeds = [seed * 10_000 + i for i in range(num_envs)]  # the first reset only
         self.env_steps = 0
 
-    def _reset(self) -> list[dict]:
+    def _reset(self, options: list[dict | None] | None = None) -> list[dict]:
         seeds, self._seeds = self._seeds, [None] * len(self.envs)
-        return [env.reset(seed=s)[0] for env, s in zip(self.envs, seeds)]
+        options = options or [None] * len(self.envs)
+        return [env.reset(seed=s, options=o)[0] for env, s, o in zip(self.envs, seeds, options)]
 
-    def collect(self, act) -> dict[str, np.ndarray]:
+    def collect(self, act, reset_options: list[dict | None] | None = None) -> dict[str, np.ndarray]:
         """``act(obs [E, o], achieved [E, g], desired [E, g]) -> actions [E, u]``; returns the
-        episode batch."""
+        episode batch. ``reset_options``: each env's reset options (the sphere task's perturbed
+        starts)."""
         T, n = self.adapter.horizon, len(self.envs)
         a = self.adapter
         obs = np.zeros((n, T + 1, a.obs_dim), np.float32)
@@ -70,7 +72,7 @@ class EpisodeCollector:
         rewards = np.zeros((n, T), np.float32)
         spheres = np.zeros(n, np.int64)  # caught, where the env counts them (the four-sphere task)
         success = np.zeros(n, bool)
-        current = self._reset()
+        current = self._reset(reset_options)
         for t in range(T + 1):
             obs[:, t] = [o["observation"] for o in current]
             achieved[:, t] = [o["achieved_goal"] for o in current]
@@ -182,7 +184,8 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
             row = {"epoch": epoch, "env_steps": env_steps, "test_success": float(np.mean(tests)),
                    "train_success": float(np.mean(train_success)),
                    "critic_loss": float(np.mean([l["critic_loss"] for l in losses])),
-                   "actor_loss": float(np.mean([l["actor_loss"] for l in losses])),
+                   # with TD3's delayed actor a cycle may report no actor loss (learners/ddpg.py)
+                   "actor_loss": float(np.mean([l["actor_loss"] for l in losses if "actor_loss" in l] or [np.nan])),
                    "steps_per_s": env_steps / (time.perf_counter() - start)}
             curve.append(row)
             bar.set_postfix(test_success=f"{row['test_success']:.2f}", refresh=False)

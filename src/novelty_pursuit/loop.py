@@ -4,9 +4,10 @@ families of learners.
 A run has an *explorer*, the side whose behaviour is the method's own (uniform random actions;
 ACER or DDPG, with or without the RND bonus; novelty-pursuit's goal pursuit by pi_g), and, for
 novelty-pursuit, the *exploitation policy* pi_e. Their turns alternate, so that pi_e
-interacts for half the samples (A.5), and each side learns from the other's turns as well:
-pi_e off-policy from pi_g's experience with the environment's rewards (Section 4.2), and the
-explorer's novelty estimator (and on the goal envs pi_g's updates) from pi_e's. The loop also
+interacts for half the samples (A.5). pi_e learns off-policy from pi_g's turns as well, with
+the environment's rewards (Section 4.3); the explorer's novelty estimator, its queue and pi_g
+learn from pi_g's own turns alone, on every env (Section 4.1 and Algorithm 1 put pi_g's states
+in the queue). The loop also
 evaluates the reported policy (pi_e, or the explorer's own learner), counts the achieved goals
 visited, writes metrics and checkpoints. ``explore`` runs it with the explorer alone.
 
@@ -32,9 +33,6 @@ class Side(Protocol):
     """One policy's share of a run's interactions."""
 
     name: str  # its label in metrics.csv: "pi_g", "pi_e", or the method's name
-
-    def ready(self) -> bool:
-        """Whether it can take its turn now (pi_g on a goal env: once the queue holds a goal)."""
 
     def collect(self) -> tuple[Any, list[Episode]]:
         """One turn's experience (a rollout, or a cycle of whole episodes) and the episodes
@@ -102,13 +100,16 @@ def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side
         state.evaluations.append(evaluation)
         if outputs is not None:
             outputs.writer.evaluation(evaluation.step, evaluation.returns, evaluation.lengths, reported.name)
+            if getattr(evaluation, "alternate", None):  # the other mode, where the policy has one
+                outputs.writer.evaluation(evaluation.step, evaluation.alternate, evaluation.alternate_lengths,
+                                          reported.name, "eval-sampled" if evaluation.greedy else "eval-greedy")
 
     while total_steps() < schedule.steps:
         if evaluate is not None and total_steps() >= state.next_eval:
             evaluate_now(schedule.eval_episodes)
             state.next_eval += schedule.eval_interval
         # pi_g's turn and pi_e's turn alternate (A.5: half of the interactions each)
-        own_turn = pi_e is not None and (state.iteration % 2 == 1 or not explorer.ready())
+        own_turn = pi_e is not None and state.iteration % 2 == 1
         acting, other = (pi_e, explorer) if own_turn else (explorer, pi_e)
         batch, finished = acting.collect()
         progress = total_steps() / schedule.steps

@@ -99,9 +99,11 @@ class MazeNet(_ACERNet):
 class PixelNet(_ACERNet):
     """baselines' Nature CNN for ACER on frames (A.4, Table 3's SuperMarioBros column): three
     convolutions (32 8x8 stride 4, 64 4x4 stride 2, 64 3x3 stride 1) over the uint8
-    ``[B, 84, 84, k]`` stack scaled to [0, 1], then 512 units, joined (as MazeNet) with the
-    achieved goal ``obs["position"]`` and for pi_g the goal, each axis divided by its largest
-    value. Outputs ``(logits, q)``."""
+    ``[B, 84, 84, k]`` stack scaled to [0, 1], then 512 units. The policies read the raw
+    frames alone (Section 5: "a Mario agent with raw image inputs"); only pi_g's network also
+    reads its desired goal (Section 4.2), as ``goal_input`` says: g, g - ag (ag from
+    ``obs["position"]``, the achieved goal), or both, each axis divided by its largest value.
+    Outputs ``(logits, q)``."""
 
     def __init__(self, n_actions: int, coordinate_high, goal_conditioned: bool = False, frames: int = 4,
                  size: int = 84, hidden: int = 512, goal_input: str = "absolute"):
@@ -121,14 +123,15 @@ class PixelNet(_ACERNet):
             width = self.cnn(torch.zeros(1, frames, size, size)).shape[1]  # 3,136 at 84 x 84
         dims = len(coordinate_high)
         goal_width = ((2 if goal_input == "both" else 1) * dims) if goal_conditioned else 0
-        self.torso = nn.Sequential(nn.Linear(width + dims + goal_width, hidden), nn.ReLU())
+        self.torso = nn.Sequential(nn.Linear(width + goal_width, hidden), nn.ReLU())
         self.policy_head = nn.Linear(hidden, n_actions)
         self.q_head = nn.Linear(hidden, n_actions)
 
     def _hidden(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         frames = obs["image"].float().permute(0, 3, 1, 2) / 255.0
-        position = obs["position"].float() / self.coordinate_scale
-        features = [self.cnn(frames), position, *self._goal_features(obs, position)]
+        features = [self.cnn(frames)]
+        if self.goal_conditioned:
+            features += self._goal_features(obs, obs["position"].float() / self.coordinate_scale)
         return self.torso(torch.cat(features, dim=-1))
 
 

@@ -50,10 +50,14 @@ class RunningMeanStd:
 
 
 RND_INPUTS = ("position-onehot", "position", "image+position", "frame")
+# what RND may read besides: a goal env's observation vector (the bonus baseline's, bonus.py)
+_VECTOR_INPUTS = ("observation",)
 
 
 def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
                   grid: tuple[int, ...] | None = None) -> np.ndarray:
+    if inputs == "observation":
+        return np.asarray(obs["observation"], np.float32)
     # the achieved goal: a maze observation's "position", a goal env's "achieved_goal"
     goal = obs["achieved_goal"] if "achieved_goal" in obs else obs["position"]
     position = np.asarray(goal, np.float32)
@@ -152,11 +156,12 @@ class RND:
     achieved goal as one one-hot vector per coordinate, which needs the ``grid`` of
     integer goals (a maze's (width, height); a goal env's voxel counts per axis); ``frame``
     the newest ``frame_size`` x ``frame_size`` frame of a frame stack (Mario), through RND's
-    own CNN as Burda et al. score Atari and Mario."""
+    own CNN as Burda et al. score Atari and Mario; ``observation`` a goal env's observation
+    vector of ``goal_dim`` numbers, through the MLP of ``position``."""
 
     def __init__(self, seed: int, learning_rate: float = 5e-4, out_dim: int = 64, inputs: str = "image+position",
                  grid: tuple[int, ...] | None = None, goal_dim: int = 2, frame_size: int = 84, device: str = "cpu"):
-        if inputs not in RND_INPUTS:
+        if inputs not in RND_INPUTS + _VECTOR_INPUTS:
             raise ValueError(f"unknown RND inputs {inputs!r}; known: {', '.join(RND_INPUTS)}")
         if inputs == "position-onehot" and grid is None:
             raise ValueError("RND on one-hot positions needs the grid of integer goals (a maze's width, height)")
@@ -166,7 +171,7 @@ class RND:
         elif inputs == "frame":
             net = functools.partial(_FrameRNDNet, size=frame_size)
         else:
-            in_dim = goal_dim if inputs == "position" else sum(grid)
+            in_dim = sum(grid) if inputs == "position-onehot" else goal_dim
             net = functools.partial(_CoordinateRNDNet, in_dim=in_dim)
         generator_state = torch.random.get_rng_state()
         # The estimator's own stream: seeding torch with the run's seed itself would give the

@@ -62,12 +62,16 @@ def run_label(config: dict, group_by: str) -> str:
         return f"{config['method']} (peer)"
     if group_by == "goal_reward":
         return f"{config['method']} ({config['pursuit']['goal_reward']})"
-    return config["method"]
+    from novelty_pursuit.config import variant_label
+
+    return variant_label(config)
 
 
-def grouped_curves(run_dirs, group_by: str = "method") -> dict[str, dict]:
+def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | None = None) -> dict[str, dict]:
     """Evaluation curves of run folders grouped by label: for each group the common
-    evaluation steps, the per-seed curves ``[seeds, steps]``, mean and std across seeds."""
+    evaluation steps, the per-seed curves ``[seeds, steps]``, mean and std across seeds.
+    ``modes``: label -> the evaluation mode (sampled, greedy) to draw for it; a run's own mode
+    where unnamed."""
     import json
 
     from novelty_pursuit.errors import NoveltyPursuitError
@@ -80,13 +84,17 @@ def grouped_curves(run_dirs, group_by: str = "method") -> dict[str, dict]:
                 raise NoveltyPursuitError(f"{run} is not a training run folder: it has no {name}")
         try:
             config = json.loads((run / "config.json").read_text())
-            steps, means = evaluation_curve(read_metrics(run / "metrics.csv"))
+            label = run_label(config, group_by)
+            mode = (modes or {}).get(label)
+            own = "greedy" if config.get("eval_greedy") else "sampled"
+            phase = "eval" if mode in (None, own) else f"eval-{mode}"
+            steps, means = evaluation_curve(read_metrics(run / "metrics.csv"), phase)
         except (OSError, ValueError, KeyError) as exc:
             raise NoveltyPursuitError(f"{run} holds an unreadable config.json or metrics.csv "
                                       f"({type(exc).__name__})") from None
         if not steps.size:
             raise NoveltyPursuitError(f"{run} has no evaluation rows in metrics.csv")
-        groups.setdefault(run_label(config, group_by), []).append((steps, means))
+        groups.setdefault(label, []).append((steps, means))
     curves = {}
     for label, runs in groups.items():
         common = runs[0][0]

@@ -19,13 +19,13 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.config import EXPLORE_METHODS, ACERConfig, ExploreConfig, TrainConfig
+from novelty_pursuit.config import FIG4_ROWS, TABLE1_ROWS, ACERConfig, ExploreConfig, TrainConfig, with_variant
 from novelty_pursuit.exploration import explore
 from novelty_pursuit.grid_ray import BACKENDS
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
 from novelty_pursuit.run_dir import RunLock, write_json
-from novelty_pursuit.version import __version__
+from novelty_pursuit.version import __version__, numbers_current
 
 # Table 1 of the paper: Empty Room, 5 seeds, mean and standard deviation.
 PAPER_TABLE1 = {
@@ -57,9 +57,19 @@ def _run_train(config_dict: dict, run_dir: str) -> dict:
                "final_episodes": len(final.returns), "final_exit_rate": final.exit_rate,
                "reached_exit": any(e.exit_rate > 0 for e in result.evaluations),
                "farthest_cell_x": result.farthest_cell(),
-               "visited_cells": int((result.visits > 0).sum()) if result.visits is not None else None}
+               "visited_cells": int((result.visits > 0).sum()) if result.visits is not None else None,
+               **mode_finals(final.by_mode)}
     write_json(Path(run_dir) / "summary.json", summary)
     return summary
+
+
+def mode_finals(by_mode: dict[str, list[float]]) -> dict:
+    """The final evaluation per mode (``final_return_sampled``, ``final_exit_rate_greedy``, ...)."""
+    out = {}
+    for mode, returns in by_mode.items():
+        out[f"final_return_{mode}"] = float(np.mean(returns))
+        out[f"final_exit_rate_{mode}"] = float(np.mean([r > 0 for r in returns]))
+    return out
 
 
 # Written into every reproduction folder: a folder with files but without it is the user's,
@@ -88,12 +98,27 @@ def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
     return ""
 
 
+def run_family(config: dict) -> str:
+    """The family of runs whose numbers a config's env belongs to (``version.NUMBERS_SINCE``)."""
+    from novelty_pursuit.envs import MARIO_NAMES
+    from novelty_pursuit.envs.goal_env import is_goal_env_id
+
+    env = str(config.get("env", ""))
+    return "mario" if env in MARIO_NAMES else "goal-envs" if is_goal_env_id(env) else "mazes"
+
+
+def _current(saved: dict) -> bool:
+    """Whether a saved run has this version's numbers: written since its family's last change."""
+    return numbers_current(run_family(saved), saved.get("version"))
+
+
 def _with_later_defaults(config_type, saved: dict, wanted: dict) -> dict:
-    """A saved config of this version with the settings added since it was written filled in
-    with their defaults: a setting added without a version bump keeps the old numbers at its
-    default (``benchmarks/run_hashes.py``), so such a run is still this version's run. A
-    config of another version, or one this version cannot read, is compared as written."""
-    if saved.get("version") != wanted.get("version"):
+    """A saved config with this version's numbers with the settings added since it was
+    written filled in with their defaults: a setting added without a change of numbers keeps
+    the old numbers at its default (``benchmarks/run_hashes.py``), so such a run is still a
+    current run. A config of older numbers, or one this version cannot read, is compared as
+    written."""
+    if not _current(saved):
         return saved
     try:
         return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
@@ -106,9 +131,11 @@ NUMBER_NEUTRAL = ("vector_env",)
 
 
 def _same_numbers(saved: dict, wanted: dict) -> bool:
+    """Same settings, and the saved run written since its family's numbers last changed (the
+    version a config names is not compared otherwise)."""
     def of(config: dict) -> dict:
-        return {k: v for k, v in config.items() if k not in NUMBER_NEUTRAL}
-    return of(saved) == of(wanted)
+        return {k: v for k, v in config.items() if k not in NUMBER_NEUTRAL and k != "version"}
+    return _current(saved) and of(saved) == of(wanted)
 
 
 # What reproduce writes at the top of its folder (besides MARKER).
@@ -279,7 +306,7 @@ def _run_local(todo: list, runner, workers: int | None, bar, summaries: dict, ou
 
 def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = None, workers: int | None = None,
                      env: str = "empty-room", base: ExploreConfig | None = None,
-                     methods: tuple[str, ...] = EXPLORE_METHODS, progress: bool = True,
+                     methods: tuple[str, ...] = TABLE1_ROWS, progress: bool = True,
                      acer: ACERConfig | None = None, figure7_only: bool = False, force: bool = False,
                      backend: str = "local", address: str | None = None):
     """Run every variant for ``seeds`` seeds (reusing finished runs) and write
@@ -294,7 +321,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     configs = {}
     for method in methods:
         for seed in range(seeds):
-            config = dataclasses.replace(base, env=env, method=method, seed=seed, steps=steps)
+            config = dataclasses.replace(with_variant(base, method), env=env, seed=seed, steps=steps)
             config.validate()
             configs[(method, seed)] = config
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
@@ -425,13 +452,14 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
                                    for g in goal_rewards], seeds, steps, acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig3", force=force,
                         backend=backend, address=address)
-    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "goal_reward")
+    curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)],
+                                   {(f"novelty-pursuit ({k[0]})", k[1]): v for k, v in summaries.items()}, "goal_reward")
     plot_grouped_curves(curves, out / "figure3.png", f"Figure 3: training pi_g on {env} (pi_e evaluated)")
     return write_final_returns(summaries, out / "figure3_final.csv")
 
 
 def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
-                   workers: int | None = None, methods: tuple[str, ...] = ("vanilla", "bonus", "novelty-pursuit"),
+                   workers: int | None = None, methods: tuple[str, ...] = FIG4_ROWS,
                    progress: bool = True, acer: ACERConfig | None = None, force: bool = False,
                    backend: str = "local", address: str | None = None, spheres_in_goal: bool = False,
                    device: str = "cpu") -> list[dict]:
@@ -446,16 +474,29 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     if is_goal_env_id(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
         return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force, backend, address,
                                         spheres_in_goal, device)
-    configs = _train_configs(env, [(m, TrainConfig(method=m, device=device)) for m in methods], seeds, steps, acer)
+    configs = _train_configs(env, [(m, with_variant(TrainConfig(device=device), m)) for m in methods], seeds, steps,
+                             acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
                         address=address)
     peers = _peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
     for run_dir, summary in peers.items():
         summaries[(f"{summary['method']} (peer)", summary["seed"])] = summary
-    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)] + list(peers), "method")
+    curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)] + list(peers),
+                                   summaries, "method")
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env}")
     return write_final_returns(summaries, out / "figure4_final.csv")
+
+
+def curves_at_better_mode(run_dirs: list[Path], summaries: dict, group_by: str) -> dict[str, dict]:
+    """Each label's evaluation curves in its better mode (``better_mode``), the mode named in
+    the label: every policy is drawn as evaluated at its best, and says which that is."""
+    from novelty_pursuit.plotting import grouped_curves
+
+    labels = {k[0] for k in summaries}
+    modes = {label: better_mode([s for k, s in summaries.items() if k[0] == label]) for label in labels}
+    curves = grouped_curves(run_dirs, group_by, {label: mode for label, mode in modes.items() if mode})
+    return {(f"{label}, {modes[label]}" if modes.get(label) else label): c for label, c in curves.items()}
 
 
 # Table 2 of the paper: final return, mean ± std over 3 seeds, after 18M steps
@@ -487,7 +528,7 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
     out = Path(out_dir)
     configs = {}
     for level in levels:
-        templates = [(m, TrainConfig(method=m, **(settings or {}))) for m in methods]
+        templates = [(m, with_variant(TrainConfig(**(settings or {})), m)) for m in methods]
         for (method, seed), config in _train_configs(f"mario-{level}", templates, seeds, steps, None).items():
             configs[(f"{level}/{method}", seed)] = config
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "table2",
@@ -508,7 +549,8 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
                          "farthest_x_pos": max(farthest), "farthest_x_pos_mean": float(np.mean(farthest)),
                          "level_share": max(farthest) / flag_x if flag_x else math.nan,
                          "paper_mean": paper[0], "paper_std": paper[1]})
-        curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(level_runs)], "method")
+        curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(level_runs)],
+                                       {(k[0].split("/", 1)[1], k[1]): v for k, v in level_runs.items()}, "method")
         plot_grouped_curves(curves, out / f"figure5-{level}.png",
                             f"Figure 5: SuperMarioBros-{level}, {rows[-1]['steps']:,} steps (paper: 18M)",
                             return_range=None)
@@ -599,8 +641,8 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
 
     check_number("seeds", seeds, 1, 1000, integer=True)
     budget = {} if steps is None else {"steps": steps}
-    configs = {(m, seed): GoalTrainConfig(env=env, method=m, seed=seed, spheres_in_goal=spheres_in_goal, device=device,
-                                          **budget)
+    configs = {(m, seed): with_variant(GoalTrainConfig(env=env, seed=seed, spheres_in_goal=spheres_in_goal,
+                                                       device=device, **budget), m)
                for m in methods for seed in range(seeds)}
     for config in configs.values():
         config.validate()
@@ -612,20 +654,9 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
     return write_final_returns(summaries, out / "figure4_final.csv")
 
 
-# Peer runs depend on the mazes and benchmarks/peers.py alone, unchanged since this version.
-PEERS_SINCE = "0.3.0"
-
-
-def _version_tuple(version) -> tuple[int, ...]:
-    try:
-        return tuple(int(part) for part in str(version).split("."))
-    except ValueError:
-        return ()
-
-
 def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
     """Finished runs of Stable-Baselines3's algorithms that ``benchmarks/peers.py`` wrote into
-    ``out`` for this env, budget and seed range, by a version from ``PEERS_SINCE`` on:
+    ``out`` for this env, budget and seed range, with the peers' current numbers:
     {run folder: summary}."""
     peers = {}
     for run_dir in sorted(out.glob("runs/sb3-*/seed-*")):
@@ -635,7 +666,7 @@ def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
         except (OSError, ValueError):
             continue
         if (config.get("env"), config.get("steps")) == (env, steps) and config.get("seed", seeds) < seeds \
-                and _version_tuple(PEERS_SINCE) <= _version_tuple(config.get("version")) <= _version_tuple(__version__):
+                and numbers_current("peers", config.get("version")):
             peers[run_dir] = summary
     return peers
 
@@ -647,44 +678,88 @@ def write_final_returns(summaries: dict, path: Path) -> list[dict]:
     return rows
 
 
+def better_mode(runs: list[dict]) -> str | None:
+    """The evaluation mode (sampled, greedy) whose final return is higher on average over a
+    label's runs, where every run has both; else None (one mode: the run's own)."""
+    from novelty_pursuit.train import EVAL_MODES
+
+    modes = [m for m in EVAL_MODES if all(f"final_return_{m}" in s for s in runs)]
+    if len(modes) < 2:
+        return None
+    return max(modes, key=lambda m: np.mean([s[f"final_return_{m}"] for s in runs]))
+
+
 def final_return_rows(summaries: dict) -> list[dict]:
-    """Per label: final evaluation return mean ± std over seeds, and the fraction of seeds
-    whose reported policy reached the exit in an evaluation (ever, and at the end)."""
+    """Per label: final evaluation return mean ± std over seeds, at the label's better
+    evaluation mode where it has two (``evaluation`` names it; both means are kept), and the
+    fraction of seeds whose reported policy reached the exit in an evaluation (ever, and at
+    the end)."""
     rows = []
     for label in dict.fromkeys(k[0] for k in sorted(summaries, key=lambda k: (k[0], k[1]))):
         runs = [s for k, s in summaries.items() if k[0] == label]
-        finals = np.array([s["final_return"] for s in runs])
+        mode = better_mode(runs)
+        suffix = f"_{mode}" if mode else ""
+        finals = np.array([s[f"final_return{suffix}"] for s in runs])
         low, high = bootstrap_interval(finals)
-        rows.append({"label": label, "seeds": len(runs), "final_return_mean": float(finals.mean()),
+        rows.append({"label": label, "seeds": len(runs), "evaluation": mode or "own",
+                     "final_return_mean": float(finals.mean()),
                      "final_return_std": float(finals.std()),
                      "final_return_ci_low": low, "final_return_ci_high": high,
                      "final_episodes": int(min(s.get("final_episodes", 0) for s in runs)),
                      "seeds_reached_exit": float(np.mean([s["reached_exit"] for s in runs])),
-                     "seeds_exit_at_end": float(np.mean([s["final_exit_rate"] > 0 for s in runs]))})
+                     "seeds_exit_at_end": float(np.mean([s[f"final_exit_rate{suffix}"] > 0 for s in runs]))})
+        if mode:
+            for m in ("sampled", "greedy"):
+                rows[-1][f"final_return_{m}_mean"] = float(np.mean([s[f"final_return_{m}"] for s in runs]))
         if all("final_spheres" in s for s in runs):  # the four-sphere task: spheres caught per final episode
             spheres = np.array([s["final_spheres"] for s in runs])
             rows[-1].update(final_spheres_mean=float(spheres.mean()), final_spheres_std=float(spheres.std()))
+            if all("final_return_perturbed" in s for s in runs):  # and from perturbed starts
+                perturbed = np.array([s["final_return_perturbed"] for s in runs])
+                caught = np.array([s["final_spheres_perturbed"] for s in runs])
+                rows[-1].update(perturbed_return_mean=float(perturbed.mean()), perturbed_return_std=float(perturbed.std()),
+                                perturbed_spheres_mean=float(caught.mean()), perturbed_spheres_std=float(caught.std()),
+                                start_jitter=float(runs[0]["start_jitter"]))
     return rows
 
 
 def format_final_returns(rows: list[dict]) -> str:
     if all("final_spheres_mean" in r for r in rows):
         return _format_sphere_returns(rows)
-    lines = ["| run | seeds | final return, mean ± std over seeds | 95% CI over seeds | seeds that reached the exit "
-             "| exit at the end |", "|---|---|---|---|---|---|"]
-    lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
-              f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | "
+    def other(r: dict) -> str:
+        if "final_return_sampled_mean" not in r:
+            return "—"
+        mode = "greedy" if r["evaluation"] == "sampled" else "sampled"
+        return f"{r[f'final_return_{mode}_mean']:+.3f} ({mode})"
+
+    lines = ["| run | evaluation | seeds | final return, mean ± std over seeds | 95% CI over seeds | the other mode "
+             "| seeds that reached the exit | exit at the end |", "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['label']} | {r.get('evaluation', 'own')} | {r['seeds']} | "
+              f"{r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
+              f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | {other(r)} | "
               f"{r['seeds_reached_exit']:.0%} | {r['seeds_exit_at_end']:.0%} |" for r in rows]
-    lines.append(f"final evaluation: {rows[0]['final_episodes']} episodes per seed; CI: percentile bootstrap of "
-                 "the mean over seeds")
+    lines.append(f"final evaluation: {rows[0]['final_episodes']} episodes per seed, each policy shown at its better "
+                 "mode (sampled from pi, or greedy), the other mode's mean beside it; CI: percentile bootstrap of the "
+                 "mean over seeds")
     return "\n".join(lines)
 
 
 def _format_sphere_returns(rows: list[dict]) -> str:
+    def perturbed(r: dict) -> str:
+        if "perturbed_return_mean" not in r:
+            return "— | —"
+        return (f"{r['perturbed_return_mean']:+.3f} ± {r['perturbed_return_std']:.3f} | "
+                f"{r['perturbed_spheres_mean']:.2f} ± {r['perturbed_spheres_std']:.2f}")
+
     lines = ["| method | seeds | final return, mean ± std over seeds | 95% CI over seeds | spheres caught per "
-             "episode, mean ± std over seeds |", "|---|---|---|---|---|"]
+             "episode, mean ± std over seeds | from perturbed starts: final return | spheres |",
+             "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
               f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | "
-              f"{r['final_spheres_mean']:.2f} ± {r['final_spheres_std']:.2f} |" for r in rows]
-    lines.append(f"final evaluation: {rows[0]['final_episodes']} deterministic episodes of pi_e per seed")
+              f"{r['final_spheres_mean']:.2f} ± {r['final_spheres_std']:.2f} | {perturbed(r)} |" for r in rows]
+    jitter = next((r["start_jitter"] for r in rows if "start_jitter" in r), None)
+    lines.append(f"final evaluation: {rows[0]['final_episodes']} deterministic episodes of pi_e per seed from "
+                 "FetchReach's start (the paper's kind: one trajectory repeated)"
+                 + (f", and as many from starts with the gripper moved by a seeded offset in ±{jitter:.2f} m per axis"
+                    if jitter is not None else ""))
     return "\n".join(lines)

@@ -204,11 +204,15 @@ class MetricsWriter:
         self.tensorboard.add_scalar(f"train/{policy}/episode_return", episode_return, step)
         self.tensorboard.add_scalar(f"train/{policy}/episode_length", episode_length, step)
 
-    def evaluation(self, step: int, returns: list[float], lengths: list[int], policy: str) -> None:
+    def evaluation(self, step: int, returns: list[float], lengths: list[int], policy: str,
+                   phase: str = "eval") -> None:
+        """One evaluation's episodes: phase ``eval`` in the run's own mode, ``eval-greedy`` or
+        ``eval-sampled`` in the other one (``EVAL_PHASES``)."""
         for r, n in zip(returns, lengths):
-            self._csv.writerow((step, "eval", policy, f"{r:.6f}", n, "", "", ""))
-        self.tensorboard.add_scalar(f"eval/{policy}/mean_return", sum(returns) / len(returns), step)
-        self.tensorboard.add_scalar(f"eval/{policy}/exit_rate", sum(r > 0 for r in returns) / len(returns), step)
+            self._csv.writerow((step, phase, policy, f"{r:.6f}", n, "", "", ""))
+        tag = "eval" if phase == "eval" else phase.replace("-", "_")
+        self.tensorboard.add_scalar(f"{tag}/{policy}/mean_return", sum(returns) / len(returns), step)
+        self.tensorboard.add_scalar(f"{tag}/{policy}/exit_rate", sum(r > 0 for r in returns) / len(returns), step)
 
     def scalars(self, step: int, values: dict[str, float], prefix: str) -> None:
         for key, value in values.items():
@@ -241,11 +245,16 @@ def read_metrics(path: str | Path) -> list[dict]:
              "queue_novelty": number(r.get("queue_novelty"), float)} for r in rows]
 
 
-def evaluation_curve(rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
-    """(steps, mean evaluation return at each step) from ``read_metrics`` rows."""
+# a run's evaluations in its own mode, in the other mode (greedy or sampled) where it has one, and
+# the sphere task's final one from perturbed starts
+EVAL_PHASES = ("eval", "eval-greedy", "eval-sampled", "eval-perturbed")
+
+
+def evaluation_curve(rows: list[dict], phase: str = "eval") -> tuple[np.ndarray, np.ndarray]:
+    """(steps, mean evaluation return at each step) from ``read_metrics`` rows of ``phase``."""
     by_step: dict[int, list[float]] = {}
     for r in rows:
-        if r["phase"] == "eval":
+        if r["phase"] == phase:
             by_step.setdefault(r["step"], []).append(r["episode_return"])
     steps = np.array(sorted(by_step), dtype=np.int64)
     return steps, np.array([np.mean(by_step[s]) for s in steps])

@@ -12,7 +12,9 @@ The grid is a JSON file::
 
 Each variant's settings are ``base`` with the variant's entries merged in (nested sections
 such as ``pursuit`` and ``acer`` key by key), in the field names of ``ExploreConfig`` /
-``TrainConfig`` (a run's ``config.json`` shows them); ``seed`` is set per run. Runs go to
+``TrainConfig`` (a run's ``config.json`` shows them); ``seed`` is set per run. A ``method`` may
+be a named variant (``bonus-achieved-goal``: the bonus on the achieved goal), which brings its
+settings. Runs go to
 ``OUT/runs/VARIANT/seed-S``; ``sweep.csv`` and ``sweep.md`` hold per variant the mean and
 standard deviation over seeds of the entropy (explore) or pi_e's final return (train).
 """
@@ -24,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from novelty_pursuit.config import ExploreConfig, TrainConfig
+from novelty_pursuit.config import ExploreConfig, TrainConfig, variant_method, with_variant
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
 from novelty_pursuit.reproduce import _run_explore, _run_train, run_all, write_rows_csv
@@ -72,9 +74,11 @@ def load_sweep(path: str | Path) -> tuple[str, dict]:
     configs = {}
     for name, changes in variants.items():
         settings = _merge(_merge(defaults, base), changes)
+        label = settings.get("method")  # a method, or a named variant (NAMED_VARIANTS): its method and settings
         for seed in range(seeds):
             try:
-                config = config_type.from_dict({**settings, "seed": seed})
+                config = config_type.from_dict({**settings, "seed": seed, "method": variant_method(label)})
+                config = with_variant(config, label)
                 config.validate()
             except NoveltyPursuitError as exc:
                 raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: {exc}") from None

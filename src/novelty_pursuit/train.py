@@ -48,11 +48,27 @@ _ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated"
 _STATS_EVERY = 10
 
 
+EVAL_MODES = ("sampled", "greedy")
+
+
 @dataclass
 class Evaluation:
+    """One evaluation of the reported policy: ``returns`` in the run's own mode (sampled from
+    pi, or ``greedy`` with --eval-greedy) and, where the policy has two modes, ``alternate``
+    in the other one, on the same episodes' seeds."""
+
     step: int
     returns: list[float]
     lengths: list[int] = field(default_factory=list)
+    greedy: bool = False
+    alternate: list[float] = field(default_factory=list)
+    alternate_lengths: list[int] = field(default_factory=list)
+
+    @property
+    def by_mode(self) -> dict[str, list[float]]:
+        """Returns per evaluation mode: ``sampled``, ``greedy`` (those evaluated)."""
+        own, other = ("greedy", "sampled") if self.greedy else ("sampled", "greedy")
+        return {own: self.returns, **({other: self.alternate} if self.alternate else {})}
 
     @property
     def mean(self) -> float:
@@ -101,9 +117,13 @@ class Evaluator:
         self.greedy, self.seed = config.eval_greedy, config.seed
 
     def __call__(self, model: torch.nn.Module, step: int, episodes: int) -> Evaluation:
-        returns, lengths = play_episodes(model, self.env, [self.seed * 1000 + k for k in range(episodes)],
-                                         np.random.default_rng([self.seed, 3, step]), self.greedy)
-        return Evaluation(step, returns, lengths)
+        """The run's own mode, then the other one on the same reset seeds (each episode's
+        reset reseeds the env, and greedy acting draws nothing, so neither changes the other)."""
+        seeds = [self.seed * 1000 + k for k in range(episodes)]
+        rng = np.random.default_rng([self.seed, 3, step])
+        returns, lengths = play_episodes(model, self.env, seeds, rng, self.greedy)
+        alternate, alternate_lengths = play_episodes(model, self.env, seeds, rng, not self.greedy)
+        return Evaluation(step, returns, lengths, self.greedy, alternate, alternate_lengths)
 
 
 def _acer_fields(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -126,9 +146,6 @@ class ExploitationSide:
                  pi_g: ReplayACER | None = None):
         self.collector, self.pi_e, self.rng = collector, pi_e, rng
         self.pi_g = pi_g  # whose replay already holds pi_g's rollouts (None: the planning oracle has none)
-
-    def ready(self) -> bool:
-        return True
 
     def collect(self):
         return self.collector.collect(lambda obs: self.pi_e.act(obs, self.rng))

@@ -1,4 +1,27 @@
-"""The package version, stored in every run's config.json: ``reproduce`` reuses a finished
-run only if the same version wrote it, since numbers change between versions."""
+"""The package version, stored in every run's config.json, and per family of runs the
+version in which its numbers last changed: ``reproduce`` reuses a finished run written by
+that version or a later one (up to this one), so a version that changes one family's numbers
+leaves the other families' finished runs valid."""
 
-__version__ = "0.5.0"
+__version__ = "0.6.0"
+
+# family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py)
+NUMBERS_SINCE = {
+    "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
+    "mario": "0.6.0",  # the policies on raw frames, bounded goal rewards, the bonus on frames
+    "goal-envs": "0.6.0",  # the bonus on observations, pi_g and RND on pi_g's turns alone
+    "peers": "0.6.0",  # SB3's peers evaluated on their own generator
+}
+
+
+def version_tuple(version) -> tuple[int, ...]:
+    """``"0.6.0"`` as ``(0, 6, 0)``; ``()`` (before every version) for anything else."""
+    try:
+        return tuple(int(part) for part in str(version).split("."))
+    except ValueError:
+        return ()
+
+
+def numbers_current(family: str, version) -> bool:
+    """Whether a run of ``family`` written by ``version`` has this version's numbers."""
+    return version_tuple(NUMBERS_SINCE[family]) <= version_tuple(version) <= version_tuple(__version__)

@@ -96,3 +96,36 @@ def test_spheres_in_goal_adds_the_flags_to_the_achieved_goal_and_a_goal_needs_it
     plain = GoalEnvAdapter("fetch-reach-spheres")
     assert plain.goal_dim == 3 and plain.goal_space.low.tolist() == [1.0, 0.45, 0.45]  # the paper's goal space
     plain.close()
+
+
+def test_a_gripper_offset_moves_the_start_and_a_plain_reset_restores_fetchreach_s(env):
+    """The perturbed starts of the second evaluation: the gripper begins near start + offset."""
+    start = env.reset(seed=0)[0]["achieved_goal"]
+    for offset in ([0.06, -0.06, 0.06], [-0.06, 0.06, -0.06]):
+        moved = env.reset(options={"gripper_offset": np.array(offset)})[0]["achieved_goal"]
+        assert np.allclose(moved - start, offset, atol=0.03)
+        assert np.all(np.sign(moved - start) == np.sign(offset))
+    assert np.array_equal(env.reset()[0]["achieved_goal"], start)
+
+
+def test_the_perturbed_evaluation_varies_and_the_fixed_one_does_not(tmp_path):
+    """The paper's evaluation of the sphere task is one trajectory 20 times (a fixed start, a
+    deterministic pi_e); the perturbed one starts each episode elsewhere, seeded, after
+    training: the same run gives the same perturbed returns, and the fixed ones are untouched."""
+    from novelty_pursuit.config import DDPGConfig, GoalTrainConfig
+    from novelty_pursuit.goal_env_training import train_goal_env
+
+    def run(jitter, name):
+        config = GoalTrainConfig(method="vanilla", steps=400, eval_interval=400, eval_episodes=4,
+                                 final_eval_episodes=8, eval_start_jitter=jitter, ddpg=DDPGConfig(n_batches=2, hidden=32))
+        return train_goal_env(config, tmp_path / name, progress=False)
+
+    a, b, plain = run(0.08, "a"), run(0.08, "b"), run(0.0, "plain")
+    assert len(set(a.evaluations[-1].returns)) == 1  # the paper's kind: one trajectory, repeated
+    assert a.perturbed is not None and plain.perturbed is None
+    assert a.perturbed.returns == b.perturbed.returns
+    assert [e.returns for e in a.evaluations] == [e.returns for e in plain.evaluations]
+    assert a.summary()["start_jitter"] == 0.08 and len(a.perturbed.returns) == 8
+    fixed, moved = np.array(a.evaluations[-1].starts), np.array(a.perturbed.starts)
+    assert len(np.unique(fixed, axis=0)) == 1 and len(np.unique(moved, axis=0)) == 8
+    assert np.abs(moved - fixed[0]).max() < 0.08 + 0.03 and np.linalg.norm(moved - fixed[0], axis=1).mean() > 0.03

@@ -350,3 +350,19 @@ def test_rnd_on_frames_learns_what_it_has_seen_and_not_another_level():
     for _ in range(40):
         rnd.update(seen)
     assert rnd.novelty(seen).mean() < 0.5 * rnd.novelty(other).mean()
+
+
+def test_a_checkpoint_of_0_5_0_whose_policy_read_mario_s_position_is_refused_in_one_line(tmp_path):
+    import torch
+
+    from novelty_pursuit.checkpoint import save_checkpoint
+    from novelty_pursuit.config import TrainConfig
+    from novelty_pursuit.networks import PixelNet
+    from tests.test_cli import assert_one_line_error, run_cli
+
+    config = {**TrainConfig(env="mario-1-1", method="vanilla").to_dict(), "version": "0.5.0"}
+    # 0.5.0's torso read the Nature CNN's 3,136 features and Mario's tile (x, y)
+    old = PixelNet(7, np.array([255, 15])).state_dict()
+    old["torso.0.weight"] = torch.zeros(512, 3136 + 2)
+    save_checkpoint(tmp_path / "final.pt", config, 1000, {"model": old})
+    assert_one_line_error(run_cli("evaluate", "--checkpoint", str(tmp_path / "final.pt")), "0.5.0", "frames alone")

@@ -17,14 +17,16 @@ def test_experience_distance_goes_around_a_wall():
     assert d(cells, np.array([3, 1])).tolist() == [4, 3, 2, 1, 0]
 
 
-def test_experience_distance_is_directed_and_unknown_pairs_are_far():
+def test_experience_distance_is_directed_and_unknown_pairs_are_unknown():
     d = ExperienceDistance()
     d.observe(np.array([[1, 1], [2, 1]]), np.array([[2, 1], [3, 1]]))  # 1 -> 2 -> 3, never back
     assert d(np.array([1, 1]), np.array([3, 1])) == 2
-    assert d(np.array([3, 1]), np.array([1, 1])) == len(d) == 3  # no experienced way back
-    assert d(np.array([9, 9]), np.array([1, 1])) == 3  # never seen
+    assert d(np.array([3, 1]), np.array([1, 1])) == np.inf  # no experienced way back
+    assert d(np.array([9, 9]), np.array([1, 1])) == np.inf  # never seen
+    assert d.farthest(np.array([3, 1])) == 2 and d.farthest(np.array([1, 1])) == 0
     d.observe(np.array([[3, 1]]), np.array([[1, 1]]))  # a new edge: cached searches are redone
     assert d(np.array([3, 1]), np.array([1, 1])) == 1
+    assert d.farthest(np.array([1, 1])) == 2
 
 
 def test_experience_distance_of_a_random_walk_equals_the_maze_path_length_where_walked():
@@ -49,7 +51,7 @@ def test_experience_distance_of_a_random_walk_equals_the_maze_path_length_where_
     cells = np.array(list(truth))
     measured = d(cells, np.array(goal))
     exact = np.array([truth[tuple(c)] for c in cells])
-    known = measured < len(d)
+    known = np.isfinite(measured)
     assert known.mean() > 0.9
     assert (measured[known] >= exact[known]).all()
     assert (measured[known] == exact[known]).mean() > 0.95

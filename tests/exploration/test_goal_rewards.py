@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from novelty_pursuit.goal_distance import MetricDistance, metric_distance
+from novelty_pursuit.goal_distance import ExperienceDistance, MetricDistance, metric_distance
 from novelty_pursuit.goal_rewards import goal_rewards, her_relabel
 
 L1 = MetricDistance("l1")
@@ -16,7 +16,8 @@ def test_distances():
 def test_shaping_rewards_telescope(metric):
     # A.1: sum_t d(ag_t, g) - d(ag_{t+1}, g) = d(ag_1, g) - d(ag_{T+1}, g)
     rng = np.random.default_rng(0)
-    path = np.cumsum(rng.integers(-1, 2, size=(40, 2)), axis=0) + 9
+    moves = np.array([(1, 0), (-1, 0), (0, 1), (0, -1), (0, 0)])  # a maze's moves: one cell at most
+    path = np.cumsum(moves[rng.integers(5, size=40)], axis=0) + 9
     goal = np.array([3, 14])
     reward, _ = goal_rewards("shaping", path[:-1], path[1:], np.broadcast_to(goal, path[:-1].shape),
                              MetricDistance(metric))
@@ -166,3 +167,71 @@ def test_her_cuts_where_the_goal_changes_inside_an_episode_only():
     ends = np.array([[False, False, True, False, False]])
     # 1 -> 2 after step 1 is a cut; 2 -> 3 after step 2 is an episode end, not a cut
     assert her_cuts(goals, ends).tolist() == [[False, True, False, False, False]]
+
+
+def _one_way_loop() -> ExperienceDistance:
+    """A -> B in one move, back from B to A only around a loop of five moves."""
+    d = ExperienceDistance()
+    loop = np.array([(1, 1), (2, 1), (2, 2), (2, 3), (1, 3), (1, 2), (1, 1)])  # A=(1,1), B=(2,1)
+    d.observe(loop[:-1], loop[1:])
+    return d
+
+
+def test_a_step_whose_way_back_was_never_walked_costs_one_move_not_the_loop():
+    d, a, b = _one_way_loop(), np.array([[1, 1]]), np.array([[2, 1]])
+    assert d(b, a[0]) == 5  # the experienced path lengthened by 5 in one move
+    reward, reached = goal_rewards("shaping", a, b, a, d)
+    assert reward.tolist() == [-1.0] and not reached.any()
+    back, reached = goal_rewards("shaping", np.array([[1, 2]]), a, a, d)
+    assert back.tolist() == [1.0] and reached.all()
+
+
+def test_a_step_into_a_cell_with_no_path_to_the_goal_reads_as_one_move_further():
+    d = _one_way_loop()
+    g = np.array([[2, 2]])
+    fresh = np.array([[9, 9]])  # a new cell, never left: no experienced path from it
+    d.observe(np.array([[2, 2]]), fresh)
+    for kind in ("shaping", "distance", "potential"):
+        reward, _ = goal_rewards(kind, np.array([[2, 2]]), fresh, g, d)  # at g, then out of it
+        assert np.isfinite(reward).all()
+    shaping, _ = goal_rewards("shaping", np.array([[1, 1]]), fresh, g, d)
+    assert shaping.tolist() == [-1.0]
+    unknown_both, _ = goal_rewards("shaping", fresh, fresh + 1, g, d)
+    assert unknown_both.tolist() == [0.0]
+    distance, _ = goal_rewards("distance", np.array([[1, 1]]), fresh, g, d)
+    assert distance.tolist() == [-3.0]  # d(ag_t, g) + 1
+    lost, _ = goal_rewards("distance", fresh, fresh + 1, g, d)
+    assert lost.tolist() == [-5.0] == [-float(d.farthest(g[0]))]  # nothing known: the farthest distance to g
+
+
+def _diameter(d: ExperienceDistance) -> float:
+    keys = np.array(list(d._index))
+    finite = [d(keys, k)[np.isfinite(d(keys, k))].max() for k in keys]
+    return float(max(finite))
+
+
+def test_goal_rewards_stay_bounded_on_any_experienced_graph():
+    """Rollouts of a walk on a grid with one-way cells, observed a rollout at a time as pi_g
+    sees them (the last step of a rollout leads to a cell not yet left): every shaping term
+    lies in [-1, +1] and every distance reward in [-diameter, 0]."""
+    rng = np.random.default_rng(0)
+    d = ExperienceDistance()
+    cell = np.array([5, 5])
+    shaping, distance, seen = [], [], [cell]
+    for _ in range(60):
+        path = [cell]
+        for _ in range(20):
+            move = [(1, 0), (-1, 0), (0, 1), (0, 1)][rng.integers(4)]  # down more often: many one-way steps
+            path.append(np.clip(path[-1] + move, 0, 12))
+        path = np.array(path)
+        d.observe(path[:-1], path[1:])
+        seen += list(path)
+        goals = np.array(seen)[rng.integers(len(seen), size=len(path) - 1)]
+        shaping += goal_rewards("shaping", path[:-1], path[1:], goals, d)[0].tolist()
+        nxt = np.clip(path[1:] + rng.integers(-1, 2, path[1:].shape), 0, 13)  # now and then a cell never seen
+        distance += goal_rewards("distance", path[:-1], nxt, goals, d)[0].tolist()
+        shaping += goal_rewards("shaping", path[:-1], nxt, goals, d)[0].tolist()
+        cell = path[-1]
+    shaping, distance = np.array(shaping), np.array(distance)
+    assert np.abs(shaping).max() <= 1.0 and (shaping == -1.0).any() and (shaping == 1.0).any()
+    assert np.isfinite(distance).all() and distance.min() >= -_diameter(d) and distance.max() <= 0.0

@@ -3,6 +3,7 @@ import json
 import pytest
 
 from novelty_pursuit.cli import main
+from novelty_pursuit.config import TABLE1_ROWS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.exploration import EXPLORE_METHODS
 from novelty_pursuit.reproduce import PAPER_TABLE1, reproduce_table1
@@ -11,13 +12,18 @@ from novelty_pursuit.reproduce import PAPER_TABLE1, reproduce_table1
 def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
     out = tmp_path / "t1"
     rows = reproduce_table1(out, seeds=2, steps=320, workers=2, env=corridor, progress=False)
-    assert [r["method"] for r in rows] == list(EXPLORE_METHODS)
+    assert [r["method"] for r in rows] == list(TABLE1_ROWS)
+    assert set(EXPLORE_METHODS) < set(TABLE1_ROWS)
     assert all(r["seeds"] == 2 for r in rows)
+    # the named variant: the bonus method with the achieved goal's RND, a folder and row of its own
+    for label, inputs in (("bonus", "observation"), ("bonus-achieved-goal", "achieved-goal")):
+        config = json.loads((out / "runs" / label / "seed-0" / "config.json").read_text())
+        assert (config["method"], config["pursuit"]["bonus_inputs"]) == ("bonus", inputs)
     assert rows[0]["gap_closed"] == pytest.approx(0.0)  # random closes none of its own gap
     for name in ("table1.csv", "table1.md", "table1.json", "figure7.png"):
         assert (out / name).exists(), name
     results = sorted(out.glob("runs/*/seed-*/result.json"))
-    assert len(results) == 12
+    assert len(results) == 14
     stamps = {p: p.stat().st_mtime_ns for p in results}
 
     # an interrupted reproduction: one run lost its result; only it runs again
@@ -160,15 +166,16 @@ def test_the_papers_numbers_stand_only_beside_its_own_maze(tmp_path, corridor):
 
 
 def test_fig4_draws_and_lists_peer_runs_of_the_same_env_budget_and_version(tmp_path, corridor):
-    """A folder as benchmarks/peers.py writes it (SB3 is a bench extra, absent in CI) joins
-    Figure 4 as "(peer)", also when an older version whose mazes were the same wrote it; one
-    of another budget, or of a version before PEERS_SINCE, does not."""
-    from novelty_pursuit.reproduce import PEERS_SINCE, reproduce_fig4
+    """A folder as benchmarks/peers.py writes it joins Figure 4 as "(peer)", also when an
+    older version whose peer numbers were the same wrote it; one of another budget, or of a
+    version before the peers' numbers last changed (NUMBERS_SINCE), does not."""
+    from novelty_pursuit.reproduce import reproduce_fig4
     from novelty_pursuit.run_dir import MetricsWriter, write_json
+    from novelty_pursuit.version import NUMBERS_SINCE
 
     out = tmp_path / "f4"
-    for seed, steps, final, version in ((0, 320, 0.5, PEERS_SINCE), (1, 999, -1.0, PEERS_SINCE),
-                                        (2, 320, 1.0, "0.2.0")):
+    since = NUMBERS_SINCE["peers"]
+    for seed, steps, final, version in ((0, 320, 0.5, since), (1, 999, -1.0, since), (2, 320, 1.0, "0.5.0")):
         run = out / "runs" / "sb3-ppo" / f"seed-{seed}"
         run.mkdir(parents=True)
         write_json(run / "config.json", {"method": "sb3-ppo", "env": corridor, "seed": seed, "steps": steps,
@@ -234,3 +241,24 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
     assert summary.stat().st_mtime_ns == stamp
     with pytest.raises(NoveltyPursuitError, match="other settings"):
         grid(dataclasses.replace(base, seed=1, acer=ACERConfig(replay_start=40)))
+
+
+def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_runs(tmp_path, corridor, monkeypatch):
+    import novelty_pursuit.config as config_module
+    import novelty_pursuit.version as version
+
+    out = tmp_path / "t1"
+    reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
+    result = out / "runs" / "random" / "seed-0" / "result.json"
+    stamp = result.stat().st_mtime_ns
+    # a later version whose changes altered SuperMarioBros' numbers only: the maze run stays
+    monkeypatch.setattr(version, "__version__", "0.6.1")
+    monkeypatch.setattr(config_module, "__version__", "0.6.1")
+    monkeypatch.setattr(version, "NUMBERS_SINCE", {**version.NUMBERS_SINCE, "mario": "0.6.1"})
+    reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
+    assert result.stat().st_mtime_ns == stamp
+    # one that altered the mazes' numbers: the run is of other numbers, refused without --force
+    monkeypatch.setattr(version, "NUMBERS_SINCE", {**version.NUMBERS_SINCE, "mazes": "0.6.1"})
+    with pytest.raises(NoveltyPursuitError, match="version 0.6.0"):
+        reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
+    assert version.numbers_current("goal-envs", "0.6.0") and not version.numbers_current("mazes", "0.5.0")

@@ -43,3 +43,34 @@ def test_relative_goals_look_the_same_wherever_the_agent_stands():
         with torch.no_grad():
             model(obs_to_torch(moved))
     assert torch.allclose(seen[0], seen[1])
+
+
+def _pixel_batch(position, goal=None, seed=0):
+    rng = np.random.default_rng(seed)
+    batch = {"image": rng.integers(0, 256, (2, 84, 84, 4), dtype=np.uint8), "position": np.array(position)}
+    if goal is not None:
+        batch["goal"] = np.array(goal)
+    return obs_to_torch(batch)
+
+
+def test_mario_s_policies_read_the_frames_alone_and_only_pi_g_reads_its_goal():
+    """Section 5: "a Mario agent with raw image inputs": vanilla's, bonus's and pi_e's network
+    is blind to Mario's position; pi_g's reads the desired goal (Section 4.2), and with
+    goal_input "absolute" nothing of the position either."""
+    from novelty_pursuit.networks import PixelNet
+
+    high = np.array([255, 15])
+    plain = PixelNet(7, high)
+    with torch.no_grad():
+        a = plain(_pixel_batch([[3, 4], [10, 2]]))
+        b = plain(_pixel_batch([[200, 12], [0, 0]]))
+    assert all(torch.equal(x, y) for x, y in zip(a, b))
+    assert plain.torso[0].in_features == 3136  # the Nature CNN's features, nothing beside them
+    for goal_input in ("absolute", "both"):
+        pi_g = PixelNet(7, high, goal_conditioned=True, goal_input=goal_input)
+        with torch.no_grad():
+            near = pi_g.policy_logits(_pixel_batch([[3, 4]] * 2, [[5, 4]] * 2))
+            far = pi_g.policy_logits(_pixel_batch([[3, 4]] * 2, [[90, 9]] * 2))
+            moved = pi_g.policy_logits(_pixel_batch([[60, 8]] * 2, [[5, 4]] * 2))
+        assert not torch.allclose(near, far)  # the goal is read
+        assert torch.equal(near, moved) == (goal_input == "absolute")  # the position only through g - ag

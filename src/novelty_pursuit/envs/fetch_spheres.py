@@ -78,9 +78,24 @@ class FetchReachSpheresEnv(MujocoFetchReachEnv):
     def _sample_goal(self):
         return np.zeros(3)
 
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """``options={"gripper_offset": xyz}`` starts the episode with the gripper moved by xyz
+        (metres) from FetchReach's start, as ``_env_setup`` places it: the perturbed starts of
+        the sphere task's second evaluation (goal_env_training.py), never used in training."""
+        self._gripper_offset = None if not options else options.get("gripper_offset")
+        return super().reset(seed=seed, options=options)
+
     def _reset_sim(self):
         self.remaining = np.ones(len(SPHERES), bool)
-        return super()._reset_sim()
+        done = super()._reset_sim()
+        offset = getattr(self, "_gripper_offset", None)
+        if offset is not None:  # move the mocap, let the arm follow as FetchEnv's setup does
+            target = self.initial_gripper_xpos + np.asarray(offset, np.float64)
+            self._utils.set_mocap_pos(self.model, self.data, "robot0:mocap", target)
+            for _ in range(10):
+                self._mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
+            self._mujoco.mj_forward(self.model, self.data)
+        return done
 
     def _get_obs(self):
         obs = super()._get_obs()
