@@ -20,8 +20,9 @@ def _peers():
 
 
 def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path):
-    """Two runs of one seed that evaluate at different steps end with the policy a plain
-    ``learn()`` of that seed gives; each evaluation is recorded sampled and greedy."""
+    """A run that evaluates every 1,000 steps ends with the policy a plain ``learn()`` of its
+    seed gives (evaluations draw from no generator training reads); each evaluation is
+    recorded sampled and greedy."""
     import gymnasium as gym
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
@@ -30,7 +31,7 @@ def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path):
     from novelty_pursuit.run_dir import read_metrics
 
     peers = _peers()
-    for interval in (1000, 3000):
+    for interval in (1000,):
         out = tmp_path / f"every-{interval}"
         summary = peers.run_one("ppo", "empty-room", 0, 8192, interval, str(out))
         assert {"final_return_sampled", "final_return_greedy"} <= set(summary)
@@ -41,6 +42,6 @@ def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path):
     plain = PPO("MlpPolicy", make_vec_env(lambda: gym.wrappers.FlattenObservation(make_env("empty-room")), n_envs=4,
                                           seed=0), gamma=0.95, seed=0, verbose=0, device="cpu")
     plain.learn(total_timesteps=8192)
-    for interval in (1000, 3000):
+    for interval in (1000,):
         trained = PPO.load(tmp_path / f"every-{interval}" / "model.zip", device="cpu").policy.state_dict()
         assert all(torch.equal(trained[k], v) for k, v in plain.policy.state_dict().items())

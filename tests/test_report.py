@@ -38,7 +38,10 @@ def test_the_report_holds_each_folders_numbers_and_names_what_is_missing(folders
     for row in rows:  # every method's entropy, as the reproduction wrote it
         assert f"| {row['method']} | {row['entropy_mean']:.3f} ± {row['entropy_std']:.3f} |" in text
     final = list(csv.DictReader((fig4 / "figure4_final.csv").open()))[0]
-    assert f"| vanilla | 2 | {float(final['final_return_mean']):+.3f} ± {float(final['final_return_std']):.3f} |" in text
+    # each row at its better evaluation mode (sampled or greedy), which the row names
+    assert final["evaluation"] in ("sampled", "greedy")
+    assert (f"| vanilla | {final['evaluation']} | 2 | {float(final['final_return_mean']):+.3f} ± "
+            f"{float(final['final_return_std']):.3f} |") in text
     assert "320 steps a run, 2 seed(s)" in text
     assert {str(f) for f, _ in report.skipped} == {str(broken), str(root / "nowhere")}
     assert f"`{broken}`: table1.json unreadable" in text  # the broken folder is named with its reason

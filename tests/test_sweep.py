@@ -49,3 +49,14 @@ def test_a_bad_sweep_file_is_one_line_and_writes_nothing(tmp_path, capsys, text,
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_named_variant_is_a_method_of_a_sweep_and_brings_its_settings(tmp_path):
+    grid = tmp_path / "grid.json"
+    grid.write_text(json.dumps({"command": "train", "seeds": 1, "base": {"env": "empty-room", "steps": 800},
+                                "variants": {"paper": {"method": "bonus"},
+                                             "ours": {"method": "bonus-achieved-goal"}}}))
+    _, configs = load_sweep(grid)
+    paper, ours = configs[("paper", 0)], configs[("ours", 0)]
+    assert (paper.method, paper.pursuit.bonus_inputs) == ("bonus", "observation")
+    assert (ours.method, ours.pursuit.bonus_inputs) == ("bonus", "achieved-goal")

@@ -181,22 +181,34 @@ def _figure7_section(folder: Path, settings: dict) -> Section:
 def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: str) -> Section:
     rows = _read_csv(folder / csv_name)
     spheres = "final_spheres_mean" in rows[0]
-    head = ["run", "seeds", "final return, mean ± std over seeds", "95% CI over seeds"]
-    head += ["spheres caught per episode"] if spheres else ["seeds that reached the exit", "exit at the end"]
+    perturbed = spheres and "perturbed_return_mean" in rows[0]
+    modes = "evaluation" in rows[0]  # 0.6.0 on: each row at its better evaluation mode
+    head = ["run", *(["evaluation"] if modes else []), "seeds", "final return, mean ± std over seeds",
+            "95% CI over seeds"]
+    head += (["spheres caught per episode"] + (["from perturbed starts: return", "spheres"] if perturbed else [])
+             if spheres else ["seeds that reached the exit", "exit at the end"])
     table = [head]
     for r in rows:
-        line = [r["label"], r["seeds"], f"{_number(r, 'final_return_mean'):+.3f} ± {_number(r, 'final_return_std'):.3f}",
+        line = [r["label"], *([r["evaluation"]] if modes else []), r["seeds"],
+                f"{_number(r, 'final_return_mean'):+.3f} ± {_number(r, 'final_return_std'):.3f}",
                 f"{_number(r, 'final_return_ci_low'):+.3f} to {_number(r, 'final_return_ci_high'):+.3f}"]
-        line += ([f"{_number(r, 'final_spheres_mean'):.2f} ± {_number(r, 'final_spheres_std'):.2f}"] if spheres else
-                 [f"{_number(r, 'seeds_reached_exit'):.0%}", f"{_number(r, 'seeds_exit_at_end'):.0%}"])
+        if spheres:
+            line.append(f"{_number(r, 'final_spheres_mean'):.2f} ± {_number(r, 'final_spheres_std'):.2f}")
+            if perturbed:
+                line += [f"{_number(r, 'perturbed_return_mean'):+.3f} ± {_number(r, 'perturbed_return_std'):.3f}",
+                         f"{_number(r, 'perturbed_spheres_mean'):.2f} ± {_number(r, 'perturbed_spheres_std'):.2f}"]
+        else:
+            line += [f"{_number(r, 'seeds_reached_exit'):.0%}", f"{_number(r, 'seeds_exit_at_end'):.0%}"]
         table.append(line)
     env = settings.get("env", "?")
     if figure == "figure3":
         key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env} (pi_e evaluated)"
     else:
         key, title = f"figure4:{env}", f"Figure 4: {env}"
-    notes = [f"final evaluation: {rows[0].get('final_episodes', '?')} episodes per seed; the paper draws curves "
-             "only, so there are no printed numbers to set beside these"]
+    notes = [f"final evaluation: {rows[0].get('final_episodes', '?')} episodes per seed"
+             + ("; each row at its better mode (sampled from pi, or greedy; own: the run's only mode)" if modes else "")
+             + ("; perturbed starts: the gripper moved by a seeded offset before each episode" if perturbed else "")
+             + "; the paper draws curves only, so there are no printed numbers to set beside these"]
     image = folder / csv_name.replace("_final.csv", ".png")
     return Section(key, title, folder, settings, [table], notes, [image] if image.is_file() else [])
 
