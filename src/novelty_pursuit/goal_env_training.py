@@ -197,11 +197,14 @@ class _GoalState(RunCounters):
                       adapter.reward_range[1] + w * env_range[1])
         pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
                                   env_reward_weight=w, device=config.device) if pursue else None
-        rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs, config.device) \
-            if pursue or (method == "bonus" and config.bonus_inputs == "achieved-goal") else None
-        if method == "bonus" and config.bonus_inputs == "observation":  # the paper's bonus: RND on the observation
+        if pursue or (method == "bonus" and config.bonus_inputs == "achieved-goal"):
+            rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs,
+                              config.device)
+        elif method == "bonus":  # the paper's bonus: RND on the observation (bonus.py)
             rnd = RND(config.seed, config.rnd_learning_rate, inputs="observation", goal_dim=adapter.obs_dim,
                       device=config.device)
+        else:
+            rnd = None
         self.collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)  # pi_e and pi_g share the envs
         self.tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
         if pursue:
