@@ -1,6 +1,8 @@
 import os
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # minigrid imports pygame; no display here
+# the key that signs resume points: the tests' own, not the user's ~/.config (checkpoint.py)
+os.environ.setdefault("NOVELTY_PURSUIT_KEY", os.path.join(__import__("tempfile").mkdtemp(), "resume.key"))
 
 import pytest  # noqa: E402
 

@@ -1,10 +1,21 @@
 """Checkpoints: the run's config plus tensors, loaded with ``weights_only=True`` (no pickled
-code runs on load); anything else at the path is reported as one error line."""
+code runs on load); anything else at the path is reported as one error line.
+
+Resume points (``train --resume``) are whole pickled run states, and unpickling can run code.
+So each is signed when written, with an HMAC-SHA256 under a key of this user's (created on
+first use outside every run folder: ``~/.config/novelty-pursuit/resume.key``, or the file
+``$NOVELTY_PURSUIT_KEY`` names), and verified before anything of it is unpickled: a resume
+point from elsewhere (a shared folder, a download, a file swapped in) is refused in one line.
+``NOVELTY_PURSUIT_TRUST_RESUME=1`` loads one signed under another key, for a folder you trust.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import os
 import pickle
+import secrets
 import struct
 from pathlib import Path
 
@@ -48,10 +59,42 @@ def load_checkpoint(path: str | Path) -> dict:
 
 RESUME_FORMAT = "novelty-pursuit-resume"
 # A resume file: this line, the pickle's length and the pickle (protocol 5), then each large
-# array's bytes out of band (a length, then the bytes). torch.save builds the whole pickle in
-# memory first: for SuperMarioBros' two 750 MiB replays that took 6.8 GiB of RSS on top of the
-# run (benchmarks/resume_point.py); out of band, the arrays are written from where they are.
-_RESUME_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"
+# array's bytes out of band (a length, then the bytes), then the HMAC-SHA256 of everything
+# before it. torch.save builds the whole pickle in memory first: for SuperMarioBros' two
+# 750 MiB replays that took 6.8 GiB of RSS on top of the run (benchmarks/resume_point.py); out
+# of band, the arrays are written from where they are.
+_RESUME_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers, HMAC-SHA256\n"
+_UNSIGNED_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"  # before 0.6.0
+KEY_ENV, TRUST_ENV = "NOVELTY_PURSUIT_KEY", "NOVELTY_PURSUIT_TRUST_RESUME"
+
+
+def key_path() -> Path:
+    """Where this user's signing key lives: ``$NOVELTY_PURSUIT_KEY``, else under the config home."""
+    if os.environ.get(KEY_ENV):
+        return Path(os.environ[KEY_ENV])
+    return Path(os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config") / "novelty-pursuit" / "resume.key"
+
+
+def signing_key() -> bytes:
+    """This user's key (32 random bytes, readable by the user alone), created on first use."""
+    path = key_path()
+    try:
+        if not path.exists():
+            path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+            try:
+                fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            except FileExistsError:  # another run made it first
+                pass
+            else:
+                with os.fdopen(fd, "wb") as f:
+                    f.write(secrets.token_bytes(32))
+        key = path.read_bytes()
+    except OSError as exc:
+        raise NoveltyPursuitError(f"cannot read or create the key that signs resume points, {path}: "
+                                  f"{exc.strerror or exc} (set {KEY_ENV} to a file of your own)") from None
+    if len(key) < 32:
+        raise NoveltyPursuitError(f"the key that signs resume points, {path}, is shorter than 32 bytes")
+    return key
 
 
 def save_resume_state(path: Path, state) -> None:
@@ -60,43 +103,78 @@ def save_resume_state(path: Path, state) -> None:
     state.torch_rng = torch.get_rng_state()
     tmp = path.with_suffix(path.suffix + ".tmp")
     buffers: list[pickle.PickleBuffer] = []
+    mac = hmac.new(signing_key(), digestmod=hashlib.sha256)
     try:
         head = pickle.dumps({"format": RESUME_FORMAT, "version": __version__, "state": state}, protocol=5,
                             buffer_callback=buffers.append)
         with open(tmp, "wb") as f:
-            f.write(_RESUME_MAGIC + struct.pack("<Q", len(head)))
-            f.write(head)
-            f.write(struct.pack("<Q", len(buffers)))
+            def write(data) -> None:
+                mac.update(data)
+                f.write(data)
+
+            write(_RESUME_MAGIC + struct.pack("<Q", len(head)))
+            write(head)
+            write(struct.pack("<Q", len(buffers)))
             for buffer in buffers:
                 raw = buffer.raw()
-                f.write(struct.pack("<Q", raw.nbytes))
-                f.write(raw)
+                write(struct.pack("<Q", raw.nbytes))
+                write(raw)
+            f.write(mac.digest())
     except BaseException:  # Ctrl-C mid-write: keep the previous state, leave no half file
         tmp.unlink(missing_ok=True)
         raise
     os.replace(tmp, path)
 
 
+class _Unsigned(Exception):
+    """A resume file that is not signed by this user's key (nothing of it was unpickled)."""
+
+
 def _read_resume_file(path: Path) -> dict:
+    """The saved dict, unpickled only once its signature checks out (``_Unsigned`` else)."""
+    mac = hmac.new(signing_key(), digestmod=hashlib.sha256)
     with open(path, "rb") as f:
-        if f.read(len(_RESUME_MAGIC)) != _RESUME_MAGIC:  # a torch.save file (0.4.0's first resume states)
-            return torch.load(path, map_location="cpu", weights_only=False)
-        head = f.read(struct.unpack("<Q", f.read(8))[0])
+        def read(size: int) -> bytes:
+            data = f.read(size)
+            if len(data) != size:
+                raise EOFError("truncated")
+            mac.update(data)
+            return data
+
+        magic = f.read(len(_RESUME_MAGIC))
+        if magic != _RESUME_MAGIC:
+            raise _Unsigned("unsigned (written before 0.6.0)" if magic.startswith(_UNSIGNED_MAGIC[:30])
+                            else "not a signed resume point")
+        mac.update(magic)
+        head = read(struct.unpack("<Q", read(8))[0])
         buffers = []
-        for _ in range(struct.unpack("<Q", f.read(8))[0]):
-            size = struct.unpack("<Q", f.read(8))[0]
+        for _ in range(struct.unpack("<Q", read(8))[0]):
+            size = struct.unpack("<Q", read(8))[0]
             buffer = bytearray(size)  # writable: the arrays go on being written after the resume
             if f.readinto(buffer) != size:
                 raise EOFError("truncated")
+            mac.update(buffer)
             buffers.append(buffer)
+        tag = f.read(mac.digest_size)
+        if len(tag) != mac.digest_size or f.read(1):
+            raise EOFError("truncated or extended")
+        if not hmac.compare_digest(tag, mac.digest()) and os.environ.get(TRUST_ENV) != "1":
+            raise _Unsigned("signed under another key")
         return pickle.loads(head, buffers=buffers)
 
 
 def load_resume_state(path: Path, kind: type):
-    """The state ``save_resume_state`` wrote, if it is a ``kind`` of this version. Unlike a
-    checkpoint (tensors only) it is a pickle: load only resume files of your own runs."""
+    """The state ``save_resume_state`` wrote, if it is a ``kind`` of this version, signed with
+    this user's key (verified before anything is unpickled: unpickling can run code)."""
     try:
         saved = _read_resume_file(path)
+    except _Unsigned as why:
+        raise NoveltyPursuitError(
+            f"resume state {path} is {why}: a resume point is a pickle, which can run code when loaded, so only "
+            f"those signed by this user's key ({key_path()}) load; start the run again with --force, or, if you "
+            f"trust the folder, resume with {TRUST_ENV}=1") from None
+    except NoveltyPursuitError:
+        raise
     except Exception as exc:  # a truncated or foreign file raises many types
         raise NoveltyPursuitError(f"resume state {path} is corrupted ({type(exc).__name__})") from None
     if not isinstance(saved, dict) or saved.get("format") != RESUME_FORMAT or not isinstance(saved.get("state"), kind):

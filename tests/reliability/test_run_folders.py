@@ -245,9 +245,79 @@ def test_a_resume_state_round_trips_its_arrays_and_a_damaged_or_foreign_one_is_r
     path.write_bytes(data[: len(data) // 2])  # a kill mid-copy, a full disk
     with pytest.raises(NoveltyPursuitError, match="corrupted"):
         load_resume_state(path, RunCounters)
-    # the torch.save files of 0.4.0's first resume states still load; another version's are refused
-    torch.save({"format": "novelty-pursuit-resume", "version": __version__, "state": state}, path)
-    assert load_resume_state(path, RunCounters).iteration == 7
-    torch.save({"format": "novelty-pursuit-resume", "version": "0.3.0", "state": state}, path)
+    # a signed state of another version is refused; torch.save files (0.4.0's first) no longer load at all
+    save_resume_state(path, state)
+    signed = path.read_bytes()
+    import novelty_pursuit.checkpoint as checkpoint
+
+    old_version = checkpoint.__version__
+    checkpoint.__version__ = "0.3.0"
+    try:
+        save_resume_state(path, state)
+    finally:
+        checkpoint.__version__ = old_version
     with pytest.raises(NoveltyPursuitError, match="another version"):
         load_resume_state(path, RunCounters)
+    torch.save({"format": "novelty-pursuit-resume", "version": __version__, "state": state}, path)
+    with pytest.raises(NoveltyPursuitError, match="not a signed resume point"):
+        load_resume_state(path, RunCounters)
+    path.write_bytes(signed)
+    assert load_resume_state(path, RunCounters).iteration == 7
+
+
+class _Payload:
+    """A pickle that runs a command when loaded: what a swapped-in resume point could hold."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        import os
+
+        return os.system, (f"touch {self.marker}",)
+
+
+def _crafted(path, marker, form):
+    """``path`` holding the payload, as 0.5.0's unsigned format, as 0.6.0's format signed
+    under another key, or as a torch.save file (0.4.0's first resume points)."""
+    import hashlib
+    import hmac
+    import pickle
+    import struct
+
+    import torch
+
+    from novelty_pursuit.checkpoint import _RESUME_MAGIC, _UNSIGNED_MAGIC
+
+    head = pickle.dumps({"format": "novelty-pursuit-resume", "state": _Payload(marker)}, protocol=5)
+    if form == "torch":
+        torch.save({"state": _Payload(marker)}, path)
+        return
+    magic = _UNSIGNED_MAGIC if form == "unsigned" else _RESUME_MAGIC
+    body = magic + struct.pack("<Q", len(head)) + head + struct.pack("<Q", 0)
+    tag = hmac.new(b"another user's key, 32 bytes....", body, hashlib.sha256).digest() if form == "other-key" else b""
+    path.write_bytes(body + tag)
+
+
+@pytest.mark.parametrize("form", ["unsigned", "other-key", "torch"])
+def test_a_resume_point_that_would_run_code_is_refused_without_running_it(tmp_path, form, monkeypatch):
+    from novelty_pursuit.checkpoint import TRUST_ENV, load_resume_state
+    from novelty_pursuit.loop import RunCounters
+    from tests.test_cli import assert_one_line_error, run_cli
+
+    out = tmp_path / "run"
+    assert run_cli("train", "--env", "empty-room", "--steps", "1600", "--checkpoint-interval", "800",
+                   "--eval-interval", "800", "--eval-episodes", "1", "--final-eval-episodes", "1", "--out",
+                   str(out), "--no-progress").returncode == 0
+    (out / "checkpoints" / "final.pt").unlink()  # as if interrupted after its resume point
+    marker = tmp_path / "payload-ran"
+    _crafted(out / "checkpoints" / "resume.pt", marker, form)
+    assert_one_line_error(run_cli("train", "--resume", "--out", str(out)), "can run code", TRUST_ENV)
+    with pytest.raises(NoveltyPursuitError, match="resume state"):
+        load_resume_state(out / "checkpoints" / "resume.pt", RunCounters)
+    assert not marker.exists()
+    if form == "other-key":  # trusted explicitly, a file signed elsewhere loads (and here runs its payload)
+        monkeypatch.setenv(TRUST_ENV, "1")
+        with pytest.raises(NoveltyPursuitError):
+            load_resume_state(out / "checkpoints" / "resume.pt", RunCounters)
+        assert marker.exists()
