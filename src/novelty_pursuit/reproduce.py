@@ -180,9 +180,32 @@ def _prepare(out: Path, force: bool) -> None:
         raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
 
 
-def _ignore_sigint() -> None:
-    # Workers leave Ctrl-C to the driver, which cancels the grid (run_all).
+def _worker_init() -> None:
+    """A pool worker: Ctrl-C is the driver's to handle (it cancels the grid, run_all), and the
+    worker ends when its driver does, even by SIGKILL, so no run writes into a folder whose
+    lock names a dead process (Linux: the kernel's parent-death signal; elsewhere a thread
+    that watches the parent)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, signal.SIGKILL, 0, 0, 0) == 0:  # PR_SET_PDEATHSIG
+            if os.getppid() != parent:  # the driver died before the signal was armed
+                os._exit(1)
+            return
+    except (OSError, AttributeError):
+        pass
+    import threading
+    import time
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
@@ -277,7 +300,7 @@ def _run_local(todo: list, runner, workers: int | None, bar, summaries: dict, ou
     if not todo:
         return
     pool = ProcessPoolExecutor(max_workers=workers or max(1, min(len(todo), os.cpu_count() or 1)),
-                               initializer=_ignore_sigint)
+                               initializer=_worker_init)
     progress = GridProgress(bar, todo, summaries)
     try:
         futures = {pool.submit(runner, c.to_dict(), str(d)): key for key, c, d in todo}

@@ -321,3 +321,39 @@ def test_a_resume_point_that_would_run_code_is_refused_without_running_it(tmp_pa
         with pytest.raises(NoveltyPursuitError):
             load_resume_state(out / "checkpoints" / "resume.pt", RunCounters)
         assert marker.exists()
+
+
+def test_a_killed_driver_leaves_no_live_worker(tmp_path):
+    """SIGKILL the driver of a local grid: its pool workers end with it (they would otherwise
+    write on into a folder whose lock names a dead process)."""
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "grid"
+    proc = subprocess.Popen([sys.executable, "-m", "novelty_pursuit.cli", "reproduce", "table1", "--seeds", "2",
+                             "--methods", "novelty-pursuit", "--steps", "200000", "--workers", "2", "--no-progress",
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while len(list(out.glob("runs/*/seed-*/.lock"))) < 2 and time.time() < deadline:
+        time.sleep(0.2)
+    workers = [json.loads(p.read_text())["pid"] for p in out.glob("runs/*/seed-*/.lock")]
+    assert len(workers) == 2 and proc.pid not in workers
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+    def alive(pid):
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                return f.read().split(")")[-1].split()[0] != "Z"  # a zombie has ended
+        except FileNotFoundError:
+            return False
+
+    deadline = time.time() + 10
+    while any(alive(pid) for pid in workers) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not any(alive(pid) for pid in workers)
