@@ -73,3 +73,21 @@ def test_ctrl_c_cancels_the_ray_grid_promptly_and_keeps_nothing_half_done(interr
     assert err.strip().splitlines()[-1].startswith("novelty-pursuit: interrupted; kept 0 finished run(s) of 4")
     assert not list(out.glob("runs/*/seed-*/result.json"))  # nothing reads as finished
     assert len(list(out.glob("runs/*/seed-*"))) <= 1  # one CPU: the queued runs never started
+
+
+def test_an_address_where_nothing_listens_fails_in_one_line_within_the_timeout_and_writes_nothing(tmp_path, corridor):
+    import socket
+    import time
+
+    from novelty_pursuit.grid_ray import CONNECT_TIMEOUT
+    from tests.test_cli import assert_one_line_error, run_cli
+
+    with socket.socket() as probe:  # a port nothing listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    start = time.time()
+    proc = run_cli("reproduce", "table1", "--env", corridor, "--seeds", "1", "--steps", "320", "--methods", "random",
+                   "--backend", "ray", "--address", f"127.0.0.1:{port}", "--out", str(tmp_path / "grid"))
+    assert_one_line_error(proc, f"127.0.0.1:{port}", "nothing answers")
+    assert time.time() - start < CONNECT_TIMEOUT + 30  # interpreter start-up included
+    assert not (tmp_path / "grid").exists()

@@ -12,7 +12,9 @@ A task whose worker dies (killed, out of memory) or whose run raises is retried 
 that fails every try is reported by name with its error after the rest of the grid has
 finished; it is never dropped silently. Ctrl-C cancels the pending tasks and stops the
 running ones. Without ``address`` a local Ray instance is started for the grid (and stopped
-after it); with one, the grid joins that cluster (``ray start --head`` on the head node).
+after it; ``RAY_ADDRESS`` is not read); with one, the grid joins that cluster (``ray start
+--head`` on the head node), once its address has answered within ``CONNECT_TIMEOUT`` seconds:
+Ray itself retries an address that does not answer for ever.
 """
 
 from __future__ import annotations
@@ -25,6 +27,22 @@ from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupte
 
 BACKENDS = ("local", "ray")  # where reproduce's and sweep's grids run: worker processes, or Ray tasks
 RETRIES = 2  # tries after the first
+CONNECT_TIMEOUT = 10.0  # seconds a cluster's address has to answer before anything is written
+
+
+def check_reachable(address: str) -> None:
+    """A one-line error unless something listens at ``address`` (HOST:PORT, or ray://HOST:PORT)."""
+    import socket
+
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise NoveltyPursuitError(f"--address {address!r} is not HOST:PORT (the head's GCS address, e.g. HEAD:6379)")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        raise NoveltyPursuitError(f"nothing answers at {address} within {CONNECT_TIMEOUT:.0f} s "
+                                  f"({exc.strerror or type(exc).__name__}); start the cluster there with "
+                                  "'ray start --head', or check the address") from None
 
 
 def _one_line(exc: BaseException) -> str:
@@ -46,7 +64,7 @@ def _connect(address: str | None, workers: int | None):
     main_thread = threading.current_thread() is threading.main_thread()
     handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
     try:
-        ray.init(address=address, num_cpus=workers if address is None else None, include_dashboard=False,
+        ray.init(address=address or "local", num_cpus=workers if address is None else None, include_dashboard=False,
                  log_to_driver=False, configure_logging=False)
     except Exception as exc:  # ConnectionError, a bad address, a port in use: one line
         where = f" at {address}" if address else ""

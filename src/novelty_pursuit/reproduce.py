@@ -223,6 +223,10 @@ def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, 
         raise NoveltyPursuitError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
     if address is not None and backend != "ray":
         raise NoveltyPursuitError("--address names a Ray cluster; it needs --backend ray")
+    if address is not None:  # before anything is written: Ray would wait for ever on a dead address
+        from novelty_pursuit.grid_ray import check_reachable
+
+        check_reachable(address)
     _prepare(out, force)
     with RunLock(out):  # one reproduction per folder at a time
         return _run_all(out, configs, runner, marker, workers, progress, desc, slow_first, force, backend, address)
