@@ -102,3 +102,43 @@ def test_table2s_section_names_the_reward_reading_of_0_4_0_and_of_0_5_0(tmp_path
             writer.writerow(row + list(extra.values()))
         table = _table2_section(folder, {}).tables[0]
         assert table[0][4] == "reward" and table[1][4] == reading  # a csv of 0.4.0 has no column: clip
+
+
+def test_force_replaces_only_the_images_a_report_wrote_and_links_out_of_a_folder_are_left_out(folders, tmp_path):
+    import shutil
+
+    root, table, fig4 = folders
+    out = tmp_path / "r"
+    write_report([table], out)
+    mine = out / "images" / "01-my-own-plot.png"
+    mine.write_bytes(b"\x89PNG\r\n\x1a\n mine")
+    # a folder whose figure4.png is a link to a file outside it, and one whose figure is no PNG
+    linked, fake = tmp_path / "linked", tmp_path / "fake"
+    shutil.copytree(fig4, linked)
+    shutil.copytree(fig4, fake)
+    secret = tmp_path / "secret.txt"
+    secret.write_text("not for the report")
+    (linked / "figure4.png").unlink()
+    (linked / "figure4.png").symlink_to(secret)
+    (fake / "figure4.png").write_text("<script>")
+    report = write_report([table, linked, fake], out, force=True)
+    assert mine.read_bytes().endswith(b" mine")  # the user's own file survives --force
+    page = (out / "report.html").read_text()
+    assert "not for the report" not in page and "<script>" not in page
+    notes = [n for s in report.sections if s.source in (linked, fake) for n in s.notes]
+    assert any("a link that leaves its folder" in n for n in notes) and any("not a PNG file" in n for n in notes)
+
+
+def test_odd_markers_corrupted_run_configs_and_html_in_names(folders, tmp_path):
+    import shutil
+
+    root, table, _ = folders
+    odd = tmp_path / "<b>odd|name</b>"
+    shutil.copytree(table, odd)
+    (odd / "reproduction.json").write_text("[1, 2]")  # valid JSON, not an object
+    (odd / "runs" / "random" / "seed-1" / "config.json").write_text("{cut")
+    report = write_report([odd], tmp_path / "r")
+    assert report.skipped == [] and report.sections[0].settings["machine"].startswith("not recorded")
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "skipped, config.json unreadable: random/seed-1" in text
+    assert "<b>" not in text and "&lt;b&gt;odd\\|name&lt;/b&gt;" in text

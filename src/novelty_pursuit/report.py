@@ -116,14 +116,19 @@ def _short(value: str) -> str:
 def run_settings(folder: Path) -> dict:
     """The settings behind a reproduction: from its runs' ``config.json`` files, what they
     share (env, steps, version) and what they span (methods, seeds)."""
-    configs = []
+    configs, unreadable = [], []
     for path in sorted((folder / "runs").glob("**/seed-*/config.json")):  # Table 2 nests LEVEL/METHOD
+        run = path.parent.relative_to(folder / "runs").as_posix()
         try:
-            configs.append((path.parent.parent.relative_to(folder / "runs").as_posix(), json.loads(path.read_text())))
+            config = json.loads(path.read_text())
         except (OSError, ValueError):
-            continue  # an unfinished run; the tables say what finished
+            config = None
+        if not isinstance(config, dict):
+            unreadable.append(run)  # named in the section, not dropped silently
+            continue
+        configs.append((path.parent.parent.relative_to(folder / "runs").as_posix(), config))
     if not configs:
-        return {}
+        return {"unreadable": unreadable} if unreadable else {}
 
     def shared(key):
         values = {json.dumps(c.get(key), sort_keys=True) for _, c in configs}
@@ -134,7 +139,9 @@ def run_settings(folder: Path) -> dict:
         marker = json.loads((folder / MARKER).read_text())
     except (OSError, ValueError):
         pass
-    return {"env": shared("env"), "steps": shared("steps"), "version": shared("version"),
+    if not isinstance(marker, dict):  # valid JSON of another shape: as if not recorded
+        marker = {}
+    return {"unreadable": unreadable, "env": shared("env"), "steps": shared("steps"), "version": shared("version"),
             "runs": sorted({label for label, _ in configs}),
             "seeds": max(sum(1 for label2, _ in configs if label2 == label) for label, _ in configs),
             "machine": marker.get("machine", "not recorded (reproductions written before the report existed)")}
@@ -241,6 +248,23 @@ def _table2_section(folder: Path, settings: dict) -> Section:
     return Section("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros", folder, settings, [table], notes, images)
 
 
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _own_png(folder: Path, image: Path) -> str | None:
+    """Why ``image`` may not go into the report, or None: it must be a PNG file inside
+    ``folder`` (a link to anywhere else could carry any readable file into the page)."""
+    try:
+        inside = image.resolve().is_relative_to(folder.resolve())
+        with open(image, "rb") as f:
+            png = f.read(len(_PNG_SIGNATURE)) == _PNG_SIGNATURE
+    except OSError as exc:
+        return f"unreadable ({exc.strerror or exc})"
+    if not inside:
+        return "a link that leaves its folder"
+    return None if png else "not a PNG file"
+
+
 def read_folder(folder: Path) -> list[Section]:
     """The sections one reproduction folder supplies; ``FolderError`` if it cannot be read."""
     if not folder.is_dir():
@@ -263,6 +287,15 @@ def read_folder(folder: Path) -> list[Section]:
         sections.append(_table2_section(folder, settings))
     if not sections:
         raise FolderError("holds no finished table or figure (still running, or interrupted before its tables)")
+    for section in sections:
+        kept = []
+        for image in section.images:
+            why = _own_png(folder, image)
+            if why is None:
+                kept.append(image)
+            else:
+                section.notes.append(f"image {image.name} left out: {why}")
+        section.images = kept
     return sections
 
 
@@ -287,11 +320,12 @@ def build_report(folders: list[str | Path]) -> Report:
 
 def _settings_line(section: Section) -> str:
     s = section.settings
-    if not s:
-        return f"source `{section.source}`; settings not recorded"
+    skipped = (f"; skipped, config.json unreadable: {', '.join(s['unreadable'])}" if s.get("unreadable") else "")
+    if "env" not in s:
+        return f"source `{section.source}`; settings not recorded{skipped}"
     return (f"source `{section.source}`; env {s['env']}, {s['steps'] if s['steps'] is not None else 'default'} "
             f"steps a run, {s['seeds']} seed(s), runs: {', '.join(s['runs'])}; version {s['version']}; "
-            f"machine: {s['machine']}")
+            f"machine: {s['machine']}{skipped}")
 
 
 def _deviations(section: Section) -> list[str]:
@@ -300,17 +334,23 @@ def _deviations(section: Section) -> list[str]:
     return DEVIATIONS.get(section.key, [])
 
 
+def _md(text) -> str:
+    """Text from folder, variant and maze names as Markdown shows it: no raw HTML, no broken
+    table cells or lines."""
+    return html.escape(str(text), quote=False).replace("|", "\\|").replace("\n", " ").replace("\r", " ")
+
+
 def to_markdown(report: Report, image_names: dict[Path, str]) -> str:
     out = [f"# novelty-pursuit report\n\nWritten by novelty-pursuit {__version__} from {len(report.sections)} "
            f"table(s) and figure(s).\n"]
     for section in report.sections:
-        out.append(f"## {section.title}\n\n{_settings_line(section)}\n")
+        out.append(f"## {_md(section.title)}\n\n{_md(_settings_line(section))}\n")
         for table in section.tables:
-            out.append("| " + " | ".join(table[0]) + " |\n|" + "---|" * len(table[0]))
-            out += ["| " + " | ".join(map(str, row)) + " |" for row in table[1:]]
+            out.append("| " + " | ".join(map(_md, table[0])) + " |\n|" + "---|" * len(table[0]))
+            out += ["| " + " | ".join(map(_md, row)) + " |" for row in table[1:]]
             out.append("")
-        out += [f"{note}\n" for note in section.notes]
-        out += [f"![{section.title}]({image_names[image]})\n" for image in section.images]
+        out += [f"{_md(note)}\n" for note in section.notes]
+        out += [f"![{_md(section.title)}]({image_names[image]})\n" for image in section.images]
         deviations = _deviations(section)
         if deviations:
             out.append("Deviations from the paper's printed setting:\n")
@@ -320,7 +360,7 @@ def to_markdown(report: Report, image_names: dict[Path, str]) -> str:
     out += [f"- {title}" for title in report.missing] or ["- nothing: every table and figure of the paper is here"]
     if report.skipped:
         out.append("\n## Skipped folders\n")
-        out += [f"- `{folder}`: {why}" for folder, why in report.skipped]
+        out += [f"- `{_md(folder)}`: {_md(why)}" for folder, why in report.skipped]
     return "\n".join(out) + "\n"
 
 
@@ -357,6 +397,9 @@ def to_html(report: Report) -> str:
     return "\n".join(parts)
 
 
+WRITTEN = ".report-images.json"  # the images a report wrote, which --force may replace
+
+
 def write_report(folders: list[str | Path], out_dir: str | Path, force: bool = False) -> Report:
     """Write ``report.md`` (with its images copied beside it) and ``report.html`` into
     ``out_dir``; an existing report there is replaced only with ``force``."""
@@ -374,18 +417,25 @@ def write_report(folders: list[str | Path], out_dir: str | Path, force: bool = F
         for image in section.images:
             names[image] = f"images/{i:02d}-{image.name}"
     markdown, page = to_markdown(report, names), to_html(report)
+    written = out / WRITTEN
     try:
         (out / "images").mkdir(parents=True, exist_ok=True)
-        for stale in (out / "images").glob("[0-9][0-9]-*.png") if force else ():  # the replaced report's
-            stale.unlink()
+        # the replaced report's images, as it listed them: never a file of the user's own
+        earlier = json.loads(written.read_text()) if force and written.is_file() else []
+        for name in earlier if isinstance(earlier, list) else []:
+            stale = out / "images" / Path(str(name)).name
+            if stale.is_file() and not stale.is_symlink():
+                stale.unlink()
         for image, name in names.items():
             (out / name).write_bytes(image.read_bytes())
+        written.write_text(json.dumps(sorted(Path(n).name for n in names.values())) + "\n")
         for name, text in (("report.md", markdown), ("report.html", page)):
             tmp = out / f".{name}.tmp"
             tmp.write_text(text)
             tmp.replace(out / name)
-    except OSError as exc:
-        raise NoveltyPursuitError(f"cannot write the report into {out}: {exc.strerror or exc}") from None
+    except (OSError, ValueError) as exc:
+        raise NoveltyPursuitError(f"cannot write the report into {out}: {getattr(exc, 'strerror', None) or exc}") \
+            from None
     return report
 
 
