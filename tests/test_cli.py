@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from novelty_pursuit.cli import main
+from novelty_pursuit.errors import NoveltyPursuitError
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
@@ -184,3 +185,42 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
     out = tmp_path / "r"
     assert_one_line_error(run_cli("reproduce", target, *args, "--out", str(out)), words)
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (("explore", "--env", "gym:nosuchmod:Foo-v0", "--steps", "100"), ("nosuchmod", "cannot import its module")),
+        (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1"), ("goal env", "explore, train")),
+        (("explore", "--env", "empty-room", "--goal-rnd-inputs", "position"), ("--goal-rnd-inputs", "empty-room")),
+        (("explore", "--env", "empty-room", "--bin-size", "0.05"), ("--bin-size", "empty-room")),
+    ],
+)
+def test_goal_env_names_and_options_where_they_do_not_belong_are_one_line(tmp_path, args, words):
+    out = tmp_path / "out"
+    assert_one_line_error(run_cli(*args, "--out", str(out)), *words)
+    assert not out.exists()
+
+
+def test_a_run_with_no_finished_episode_says_so_and_one_cell_has_entropy_plus_zero(tmp_path):
+    from novelty_pursuit.measure import visit_entropy
+
+    proc = run_cli("train", "--env", "empty-room", "--steps", "80", "--eval-episodes", "1", "--final-eval-episodes",
+                   "1", "--no-progress", "--out", str(tmp_path / "run"))
+    assert proc.returncode == 0 and "no training episode finished" in proc.stdout and "nan" not in proc.stdout
+    assert f"{visit_entropy(__import__('numpy').array([[0, 7], [0, 0]])):.3f}" == "0.000"
+
+
+def test_the_maze_constructor_checks_its_step_limit_and_a_layout_may_start_with_a_byte_order_mark(tmp_path):
+    import gymnasium as gym
+
+    import novelty_pursuit  # noqa: F401  registers the ids
+    from novelty_pursuit.envs.layout import load_layout
+
+    layout = tmp_path / "bom.txt"
+    layout.write_text("\ufeff#####\n#S.G#\n#####\n", encoding="utf-8")
+    assert load_layout(layout).width == 5
+    for bad in (0, -5, 2.5):
+        with pytest.raises(NoveltyPursuitError, match="max-steps"):
+            gym.make("NoveltyPursuit/Maze-v0", layout=str(layout), max_steps=bad)
+    assert gym.make("NoveltyPursuit/Maze-v0", layout=str(layout), max_steps=7).unwrapped.max_steps == 7

@@ -144,10 +144,11 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(explore.add_argument_group("ACER (Table 3)"), ACERConfig)
     explore.set_defaults(parser=explore)
     goal_env = explore.add_argument_group("goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md)")
-    goal_env.add_argument("--bin-size", type=float, default=DEFAULT_BIN_SIZE, metavar="FLOAT",
+    # default None: given on a maze at all (its default value too), they are refused, not ignored
+    goal_env.add_argument("--bin-size", type=float, default=None, metavar="FLOAT",
                           help="side of the voxels of achieved goals that key the queue and the entropy "
                                f"(default: {DEFAULT_BIN_SIZE})")
-    goal_env.add_argument("--goal-rnd-inputs", choices=("position", "position-onehot"), default="position",
+    goal_env.add_argument("--goal-rnd-inputs", choices=("position", "position-onehot"), default=None,
                           help="what RND scores on a goal env: the achieved goal's coordinates (default) or its "
                                "voxel, one one-hot vector per axis")
     _add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
@@ -258,7 +259,7 @@ def _build_parser() -> argparse.ArgumentParser:
                                              "beside the paper's numbers, with settings, seeds, budget, version "
                                              "and machine: DIR/report.md (images in DIR/images) and a "
                                              "self-contained DIR/report.html.")
-    report.add_argument("folders", nargs="+", metavar="RUN_DIR", help="folders written by reproduce")
+    report.add_argument("folders", nargs="+", metavar="REPRO_DIR", help="folders written by reproduce or sweep")
     report.add_argument("--out", required=True, help="where report.md and report.html go")
     report.add_argument("--force", action="store_true", help="replace a report already in --out")
     return parser
@@ -305,8 +306,10 @@ def _cmd_train(args: argparse.Namespace) -> None:
     print(f"{result.config.method} on {result.config.env}: {result.steps} steps (episodes of at most "
           f"{result.config.max_episode_steps}{resumed}) in {wall:.0f} s "
           f"({(result.steps - result.resumed_at) / wall:.0f} steps/s); reported policy: {len(result.episodes)} training "
-          f"episodes, {how_far}, mean return of the last 20 {result.final_return():+.3f}; "
-          f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
+          f"episodes, {how_far}, "
+          + (f"mean return of the last 20 {result.final_return():+.3f}; " if result.episodes
+             else "no training episode finished; ")
+          + f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
           f"over {len(final.returns)} episodes"
           + ("" if result.config.env in MARIO_NAMES else f" (exit in {final.exit_rate:.0%})")
           + f"; results in {result.out_dir}")
@@ -454,8 +457,8 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
                                   "own; give --ddpg-* options instead")
     config = GoalExploreConfig(env=args.env, method=args.method,
                                steps=args.steps, seed=args.seed, torch_threads=args.torch_threads, device=args.device,
-                               bin_size=args.bin_size,
-                               rnd_inputs=args.goal_rnd_inputs,
+                               bin_size=DEFAULT_BIN_SIZE if args.bin_size is None else args.bin_size,
+                               rnd_inputs=args.goal_rnd_inputs or "position",
                                pursuit=_dataclass_from_args(NoveltyPursuitConfig, args),
                                ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
     result = explore_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)

@@ -83,6 +83,10 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
     else:
         if env in MARIO_NAMES:
             raise NoveltyPursuitError(f"{env} is a SuperMarioBros level, not a maze: it has no layout")
+        if isinstance(env, str) and (env.startswith("gym:") or env in GOAL_ENV_NAMES):
+            raise NoveltyPursuitError(
+                f"{env} is a goal env with continuous actions; this command runs ACER on the mazes and "
+                "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/goal-envs.md)")
         known = ", ".join([*PAPER_MAZES, "maze:PATH", *GOAL_ENV_NAMES, "gym:ID", *MARIO_NAMES])
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known}")
     return layout, _episode_limit(limit, max_steps)

@@ -62,6 +62,8 @@ def make_goal_env(env: str, **kwargs) -> gym.Env:
         return gym.make(env_id, **kwargs)
     except gym.error.Error as exc:
         raise NoveltyPursuitError(f"unknown gymnasium environment {env_id!r} ({exc})") from None
+    except ImportError as exc:  # gymnasium's module:id form names a module to import first
+        raise NoveltyPursuitError(f"gymnasium environment {env_id!r}: cannot import its module ({exc})") from None
 
 
 def _is_mujoco(env) -> bool:

@@ -75,7 +75,7 @@ def shortest_distances(walls: np.ndarray, source: tuple[int, int]) -> dict[tuple
 
 def parse_layout(text: str, source: str = "<layout>") -> Layout:
     """Parse a layout, raising :class:`LayoutError` naming the first problem and its line."""
-    lines = text.replace("\r\n", "\n").split("\n")
+    lines = text.removeprefix("\ufeff").replace("\r\n", "\n").split("\n")  # a UTF-8 byte-order mark is no cell
     while lines and lines[-1].strip() == "":
         lines.pop()
     if not lines:

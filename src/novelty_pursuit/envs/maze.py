@@ -22,6 +22,7 @@ from minigrid.core.mission import MissionSpace
 from minigrid.core.world_object import Goal, Wall
 from minigrid.minigrid_env import MiniGridEnv
 
+from novelty_pursuit.options import check_number
 from novelty_pursuit.envs.layout import Layout, default_episode_limit, load_layout
 
 # minigrid's DIR_TO_VEC: 0 east, 1 south, 2 west, 3 north.
@@ -54,6 +55,9 @@ class MazeEnv(MiniGridEnv):
         self.layout = layout if isinstance(layout, Layout) else load_layout(layout)
         if max_steps is None:
             max_steps = default_episode_limit(self.layout)
+        # the CLI's check of --max-episode-steps, for gym.make(..., max_steps=N) too: the time
+        # penalty is 1/max_steps (A.3)
+        check_number("max_steps", max_steps, 1, 10**7, integer=True)
         super().__init__(
             mission_space=MissionSpace(mission_func=lambda: "reach the exit"),
             width=self.layout.width,
