@@ -75,7 +75,7 @@ def test_reproduce_fig4_on_the_sphere_task_reuses_finished_runs(tmp_path):
     assert (out / "figure4.png").is_file() and (out / "figure4_final.csv").is_file()
 
 
-def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch):
+def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys):
     import importlib
 
     from novelty_pursuit.checkpoint import load_checkpoint
@@ -98,7 +98,9 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
     assert main([*args, "--out", str(halted)]) != 0
     assert saved == [400, 800] and not (halted / "final.pt").exists()
     monkeypatch.setattr(module, "save_resume_state", save)
+    capsys.readouterr()
     assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 0
+    assert "novelty-pursuit on fetch-reach-spheres:" in capsys.readouterr().out  # the run's env, not the default
 
     def fingerprint(out):
         model = load_checkpoint(out / "final.pt")["model"]
@@ -146,3 +148,13 @@ def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
     adapter.close()
     with pytest.raises(NoveltyPursuitError, match="pi_e_leads"):
         GoalTrainConfig(method="vanilla", pi_e_leads=10).validate()
+
+
+def test_a_ddpg_her_run_cannot_be_resumed_or_plotted_and_says_so_in_one_line(tmp_path):
+    from tests.test_cli import assert_one_line_error, run_cli
+
+    out = tmp_path / "her"
+    assert run_cli("train", "--env", "gym:FetchReach-v4", "--steps", "400", "--ddpg-n-batches", "2", "--ddpg-hidden",
+                   "32", "--no-progress", "--out", str(out)).returncode == 0
+    assert_one_line_error(run_cli("train", "--resume", "--out", str(out)), "keep no resume point", "--force")
+    assert_one_line_error(run_cli("plot", str(out), "--out", str(tmp_path / "c.png")), "DDPG + HER", "success.png")

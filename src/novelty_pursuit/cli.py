@@ -271,8 +271,12 @@ def _cmd_train(args: argparse.Namespace) -> None:
     from novelty_pursuit.train import resume_config, train
 
     check_spheres_in_goal(args.env, args.spheres_in_goal)
-    if args.resume and _saved_env(args.out) in GOAL_ENV_NAMES:
+    saved = _saved_env(args.out) if args.resume else None
+    if saved in GOAL_ENV_NAMES:
         return _train_sphere_task(args)  # a Figure 4 run on a goal env continues
+    if is_goal_env_id(saved):
+        raise NoveltyPursuitError(f"the run in {args.out} is DDPG + HER on {saved}, and those runs keep no resume "
+                                  "point; start it again with --force")
     if is_goal_env_id(args.env):
         _refuse_vector_env(args)
         return _train_goal_env(args)
@@ -378,12 +382,13 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
         _refuse_options_on_resume(args)
         config = resume_config(args.out, GoalTrainConfig)
     else:
-        maze_only = _maze_options_given(args)
+        maze_only = _maze_options_given(args, allowed=("--bonus-inputs",))
         if maze_only:
             raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
-                                      "it takes the --ddpg-* options only")
+                                      "it takes the --ddpg-* options (and --bonus-inputs) only")
         config = GoalTrainConfig(env=args.env, method=args.method, seed=args.seed, torch_threads=args.torch_threads,
                                  device=args.device, spheres_in_goal=args.spheres_in_goal,
+                                 bonus_inputs=args.bonus_inputs,
                                  ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
                                  **({"steps": args.steps} if args.steps is not None else {}),
                                  **({"checkpoint_interval": args.checkpoint_interval}
@@ -396,9 +401,11 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
         raise NoveltyPursuitInterrupted(_interrupted_train(args.out)) from None
     s = result.summary()
     low, high = s["final_return_ci"]
-    print(f"{s['method']} on {args.env}: {s['steps']} steps in {s['wall_time_s']:.0f} s; pi_e's final evaluation "
+    perturbed = (f"; from perturbed starts {s['final_return_perturbed']:+.3f}, {s['final_spheres_perturbed']:.2f} "
+                 "spheres" if "final_return_perturbed" in s else "")
+    print(f"{s['method']} on {config.env}: {s['steps']} steps in {s['wall_time_s']:.0f} s; pi_e's final evaluation "
           f"{s['final_return']:+.3f} (95% CI {low:+.3f} to {high:+.3f}) over {s['final_episodes']} episodes, "
-          f"{s['final_spheres']:.2f} spheres caught per episode; results in {args.out}")
+          f"{s['final_spheres']:.2f} spheres caught per episode{perturbed}; results in {args.out}")
 
 
 def _interrupted_train(out: str) -> str:

@@ -84,6 +84,9 @@ def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | N
                 raise NoveltyPursuitError(f"{run} is not a training run folder: it has no {name}")
         try:
             config = json.loads((run / "config.json").read_text())
+            if isinstance(config, dict) and "ddpg" in config and "method" not in config:
+                raise NoveltyPursuitError(f"{run} is a DDPG + HER run on {config.get('env')}'s own goals: plot draws "
+                                          "evaluation curves of train runs; this run's curve is its success.png")
             label = run_label(config, group_by)
             mode = (modes or {}).get(label)
             own = "greedy" if config.get("eval_greedy") else "sampled"
