@@ -39,6 +39,13 @@ def test_each_variant_is_its_settings_merged_into_the_base_and_runs_as_explore_w
     ('{"variants": {"../up": {}}}', "variant names become folders"),
     ('{"seeds": 0}', "seeds"),
     ('{"colour": 1}', "unknown key(s) colour"),
+    ('{"variants": {"a\\u0000b": {}}}', "control character"),
+    ('{"variants": {"a\\nb": {}}}', "control character"),
+    ('{"variants": {"a|b": {}}}', "'|'"),
+    ('{"variants": {"' + "x" * 300 + '": {}}}', "longer than 100"),
+    ('{"variants": {"x": {"env": ["empty-room"]}}}', "variant 'x': its settings do not fit"),
+    ('{"variants": {"x": {}, "x": {"seed": 1}}}', "appears twice"),
+    ('{"seeds": 1000, "variants": {"a": {}, "b": {}}}', "pass --yes"),
 ])
 def test_a_bad_sweep_file_is_one_line_and_writes_nothing(tmp_path, capsys, text, words):
     spec = tmp_path / "sweep.json"

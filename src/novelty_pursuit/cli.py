@@ -254,6 +254,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_grid_options(sweep)
     sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sweep.add_argument("--force", action="store_true", help=FORCE_HELP)
+    sweep.add_argument("--yes", action="store_true", help="run a sweep of more than 1,000 runs (refused without)")
     report = commands.add_parser("report", help="gather reproduction folders into one Markdown and HTML report",
                                  description="Every table and figure that the given reproduction folders hold, "
                                              "beside the paper's numbers, with settings, seeds, budget, version "
@@ -578,6 +579,7 @@ def _cmd_sweep(args: argparse.Namespace) -> None:
     from novelty_pursuit.sweep import format_sweep, run_sweep
 
     rows = run_sweep(args.file, args.out, workers=args.workers, progress=not args.no_progress, force=args.force,
+                     yes=args.yes,
                      backend=args.backend, address=args.address)
     print(format_sweep(rows))
     print(f"written: {args.out}/sweep.csv, sweep.md")

@@ -42,11 +42,35 @@ def _merge(base: dict, changes: dict) -> dict:
     return merged
 
 
-def load_sweep(path: str | Path) -> tuple[str, dict]:
-    """The sweep file's command and its configs {(variant, seed): config}; one-line errors."""
+CONFIRM_ABOVE = 1000  # a sweep of more runs than this needs --yes (it is started only on purpose)
+NAME_MAX = 100  # characters of a variant name: a folder's name, and a cell of sweep.md
+
+
+def _no_duplicates(pairs: list) -> dict:
+    keys = [k for k, _ in pairs]
+    twice = sorted({k for k in keys if keys.count(k) > 1})
+    if twice:
+        raise ValueError(f"the key {twice[0]!r} appears twice in one object")
+    return dict(pairs)
+
+
+def _bad_name(name: str) -> str | None:
+    """Why a variant name cannot be a run folder's name and a table cell, or None."""
+    if not name or name.startswith("."):
+        return "empty or starting with '.'"
+    if len(name) > NAME_MAX:
+        return f"longer than {NAME_MAX} characters"
+    if any(c in name for c in '/\\|') or not name.isprintable():
+        return "holding '/', '\\', '|' or a control character"
+    return None
+
+
+def load_sweep(path: str | Path, yes: bool = False) -> tuple[str, dict]:
+    """The sweep file's command and its configs {(variant, seed): config}; one-line errors.
+    A sweep of more than ``CONFIRM_ABOVE`` runs needs ``yes``."""
     path = Path(path)
     try:
-        spec = json.loads(path.read_text())
+        spec = json.loads(path.read_text(), object_pairs_hook=_no_duplicates)
     except OSError as exc:
         raise NoveltyPursuitError(f"cannot read sweep file {path}: {exc.strerror or exc}") from None
     except ValueError as exc:
@@ -66,9 +90,14 @@ def load_sweep(path: str | Path) -> tuple[str, dict]:
     if not isinstance(base, dict) or not isinstance(variants, dict) or not variants \
             or not all(isinstance(v, dict) for v in variants.values()):
         raise NoveltyPursuitError(f"sweep file {path}: base must be an object and variants an object of objects")
-    bad = [name for name in variants if not name or "/" in name or name.startswith(".")]
+    bad = [(name, why) for name in variants if (why := _bad_name(name))]
     if bad:
-        raise NoveltyPursuitError(f"sweep file {path}: variant names become folders; not {', '.join(map(repr, bad))}")
+        raise NoveltyPursuitError(f"sweep file {path}: variant names become folders and table cells; "
+                                  f"{bad[0][0][:40]!r} is {bad[0][1]}")
+    runs = len(variants) * seeds
+    if runs > CONFIRM_ABOVE and not yes:
+        raise NoveltyPursuitError(f"sweep file {path} asks for {runs:,} runs ({len(variants):,} variants x {seeds} "
+                                  f"seeds); pass --yes to run more than {CONFIRM_ABOVE:,}")
     config_type = COMMANDS[command][0]
     defaults = config_type().to_dict()
     configs = {}
@@ -82,13 +111,16 @@ def load_sweep(path: str | Path) -> tuple[str, dict]:
                 config.validate()
             except NoveltyPursuitError as exc:
                 raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: {exc}") from None
+            except (TypeError, ValueError, AttributeError) as exc:  # a setting of the wrong kind, e.g. a list
+                raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: its settings do not fit the "
+                                          f"{command} config ({type(exc).__name__}: {exc})") from None
             configs[(name, seed)] = config
     return command, configs
 
 
 def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None, progress: bool = True,
-              force: bool = False, backend: str = "local", address: str | None = None) -> list[dict]:
-    command, configs = load_sweep(path)
+              force: bool = False, backend: str = "local", address: str | None = None, yes: bool = False) -> list[dict]:
+    command, configs = load_sweep(path, yes)
     _, runner, marker, measure = COMMANDS[command]
     out = Path(out_dir)
     summaries = run_all(out, configs, runner, marker, workers, progress, "sweep", force=force, backend=backend,
