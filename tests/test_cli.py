@@ -194,6 +194,9 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
         (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1"), ("goal env", "explore, train")),
         (("explore", "--env", "empty-room", "--goal-rnd-inputs", "position"), ("--goal-rnd-inputs", "empty-room")),
         (("explore", "--env", "empty-room", "--bin-size", "0.05"), ("--bin-size", "empty-room")),
+        (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "1e9"), ("--bin-size", "must be in")),
+        (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "1e-6"), ("--bin-size", "must be in")),
+        (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "0.001"), ("1,000,000 voxels",)),
     ],
 )
 def test_goal_env_names_and_options_where_they_do_not_belong_are_one_line(tmp_path, args, words):

@@ -28,7 +28,7 @@ import torch
 from tqdm import tqdm
 
 from novelty_pursuit.config import GOAL_ENV_METHODS, GoalExploreConfig  # defined there; importable from here
-from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter
 from novelty_pursuit.exploration import GoalOutcome
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
@@ -216,7 +216,8 @@ def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = Non
     """Run ``config.method`` on a goal env and measure the entropy of the achieved goals it
     visits; with ``out_dir`` write ``config.json``, ``result.json`` and ``visits.csv``."""
     config.validate()
-    with goal_run(config.env, config.bin_size, out_dir, force, GOAL_EXPLORE_ARTIFACTS) as (adapter, out):
+    with goal_run(config.env, config.bin_size, out_dir, force, GOAL_EXPLORE_ARTIFACTS,
+                  max_voxels=MAX_VOXELS) as (adapter, out):
         result = _explore(config.resolved(adapter.horizon), adapter, progress)
         if out is not None:
             _write(result, adapter, out)

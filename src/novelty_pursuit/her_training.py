@@ -17,8 +17,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit.envs.goal_env import (DEFAULT_BIN_SIZE, GoalEnvAdapter, episode_boundary_state,
-                                           restore_episode_boundary_state)
+from novelty_pursuit.envs.goal_env import (DEFAULT_BIN_SIZE, GoalEnvAdapter, check_bin_size,
+                                           episode_boundary_state, restore_episode_boundary_state)
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.buffers import Episode
 from novelty_pursuit.checkpoint import save_checkpoint
@@ -124,11 +124,14 @@ def train_her(config: HERConfig, out_dir: str | Path | None = None, force: bool 
 
 @contextlib.contextmanager
 def goal_run(env: str, bin_size: float, out_dir, force: bool, artifacts: tuple[str, ...],
-             env_kwargs: dict | None = None):
+             env_kwargs: dict | None = None, max_voxels: int | None = None):
     """A goal env's adapter and the run's prepared, locked folder (None without ``out_dir``).
-    The env is checked first, so a bad one writes nothing."""
+    The env (and with ``max_voxels`` the voxel count of its goal space) is checked first, so a
+    bad one writes nothing."""
     adapter = GoalEnvAdapter(env, bin_size, env_kwargs)
     try:
+        if max_voxels is not None:
+            check_bin_size(adapter.goal_space, env, max_voxels)
         lock = RunLock(Path(out_dir)) if out_dir is not None else None
         out = prepare_out_dir(out_dir, force, artifacts, lock=lock) if out_dir is not None else None
         try:

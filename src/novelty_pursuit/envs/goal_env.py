@@ -126,6 +126,26 @@ class GoalSpace:
         return tuple(int(n) for n in np.ceil((self.high - self.low) / self.bin_size - 1e-9))
 
 
+MAX_BINS_PER_AXIS = 10_000  # one-hot RND inputs hold one entry per bin of each axis
+MAX_VOXELS = 10**6  # explore's visit histogram holds one entry per voxel
+
+
+def check_bin_size(space: GoalSpace, env: str, max_voxels: int | None = None) -> None:
+    """``--bin-size`` in the range the goal space allows: at most its widest side, at least the
+    size that gives ``MAX_BINS_PER_AXIS`` bins along it, and with ``max_voxels`` (explore's
+    histogram) at least the size that gives that many voxels; a one-line error else."""
+    extent = space.high - space.low
+    widest = float(extent.max())
+    smallest = widest / MAX_BINS_PER_AXIS
+    if max_voxels is not None:
+        smallest = max(smallest, float(np.prod(extent) / max_voxels) ** (1.0 / len(extent)))
+    too_many = max_voxels is not None and float(np.prod(np.array(space.bins, np.float64))) > max_voxels
+    if not smallest <= space.bin_size <= widest or too_many:
+        cap = f" and explore's histogram at most {max_voxels:,} voxels" if max_voxels is not None else ""
+        raise NoveltyPursuitError(f"--bin-size {space.bin_size:g} on {env}: the goal space spans {widest:g} at its "
+                                  f"widest{cap}, so the bin size must be in [{smallest:.3g}, {widest:g}]")
+
+
 class GoalEnvAdapter:
     """The dimensions, goal space and goal reward of one goal-based env."""
 
@@ -158,6 +178,7 @@ class GoalEnvAdapter:
             self.goal_space = GoalSpace(*self._goal_bounds(probe, space["achieved_goal"]),
                                         float(getattr(probe.unwrapped, "distance_threshold", DEFAULT_THRESHOLD)),
                                         bin_size)
+            check_bin_size(self.goal_space, env)
             self._reward = probe.unwrapped.compute_reward
         except NoveltyPursuitError:
             probe.close()
