@@ -227,3 +227,9 @@ def test_the_maze_constructor_checks_its_step_limit_and_a_layout_may_start_with_
         with pytest.raises(NoveltyPursuitError, match="max-steps"):
             gym.make("NoveltyPursuit/Maze-v0", layout=str(layout), max_steps=bad)
     assert gym.make("NoveltyPursuit/Maze-v0", layout=str(layout), max_steps=7).unwrapped.max_steps == 7
+
+
+def test_a_goal_env_budget_rounded_up_to_whole_cycles_is_said(tmp_path):
+    proc = run_cli("explore", "--env", "gym:PointMaze_UMaze-v3", "--steps", "1000", "--no-progress")
+    assert proc.returncode == 0
+    assert "--steps 1000 ran as 1200" in proc.stderr and "1200 steps" in proc.stdout

@@ -343,10 +343,19 @@ def _train_goal_env(args: argparse.Namespace) -> None:
     except KeyboardInterrupt:
         raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run") from None
     reached = result.steps_to_success(0.95)
+    _say_rounded(config.steps, result.curve[-1]["env_steps"], config.ddpg.num_envs)
     print(f"ddpg+her on {config.env}: {result.curve[-1]['env_steps']} steps in {result.wall_time:.0f} s "
           f"({result.curve[-1]['steps_per_s']:.0f} steps/s, tests included); test success "
           + ", ".join(f"{r['test_success']:.2f}" for r in result.curve)
           + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; results in {args.out}")
+
+
+def _say_rounded(asked: int, ran: int, num_envs: int) -> None:
+    """A goal env's budget runs in whole cycles (one episode in each env): say where that
+    rounded ``--steps`` up."""
+    if ran != asked:
+        print(f"note: --steps {asked} ran as {ran}: goal envs run whole cycles of one episode in each of the "
+              f"{num_envs} envs", file=sys.stderr)
 
 
 def _refuse_vector_env(args: argparse.Namespace) -> None:
@@ -401,6 +410,7 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
     except KeyboardInterrupt:
         raise NoveltyPursuitInterrupted(_interrupted_train(args.out)) from None
     s = result.summary()
+    _say_rounded(config.steps, s["steps"], config.ddpg.num_envs)
     low, high = s["final_return_ci"]
     perturbed = (f"; from perturbed starts {s['final_return_perturbed']:+.3f}, {s['final_spheres_perturbed']:.2f} "
                  "spheres" if "final_return_perturbed" in s else "")
@@ -471,6 +481,7 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
                                ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
     result = explore_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()
+    _say_rounded(result.config.steps, s["steps"], config.ddpg.num_envs)
     if args.json:
         print(json.dumps(s, sort_keys=True))
     else:
