@@ -85,6 +85,15 @@ def _saved_settings(run_dir: Path, marker: str) -> tuple[dict, dict] | None:
         return None
 
 
+def _saved_config(run_dir: Path) -> dict | None:
+    """The config.json a run folder holds (finished or not), or None."""
+    try:
+        config = json.loads((run_dir / "config.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return config if isinstance(config, dict) else None
+
+
 def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
     """The first setting in which two configs differ, as 'name saved -> wanted'."""
     for key in sorted(set(saved) | set(wanted)):
@@ -249,6 +258,13 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
             raise NoveltyPursuitError(
                 f"{run_dir} holds a finished run of other settings ({_difference(saved[0], wanted)}); pass --force "
                 "to replace such runs, or choose another --out")
+        if saved is None and not force:  # unfinished: continued if it is this run, else not replaced
+            begun = _saved_config(run_dir)
+            if begun is not None and not _same_numbers(_with_later_defaults(type(config), begun, wanted), wanted):
+                raise NoveltyPursuitError(
+                    f"{run_dir} holds a run of other settings or of another kind, unfinished here "
+                    f"({_difference(begun, wanted) or 'another config'}); pass --force to replace it, or choose "
+                    "another --out")
         todo.append((key, config, run_dir))
     todo.sort(key=lambda item: slow_first(item[0]))  # the pool finishes together
     bar = tqdm(total=len(configs), initial=len(summaries), unit="run", disable=not progress, desc=desc)

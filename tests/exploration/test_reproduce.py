@@ -262,3 +262,18 @@ def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_r
     with pytest.raises(NoveltyPursuitError, match="version 0.6.0"):
         reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
     assert version.numbers_current("goal-envs", "0.6.0") and not version.numbers_current("mazes", "0.5.0")
+
+
+def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_path, corridor):
+    from novelty_pursuit.config import TrainConfig
+    from novelty_pursuit.train import train
+
+    out = tmp_path / "t1"
+    reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
+    slot = out / "runs" / "random" / "seed-0"
+    train(TrainConfig(env=corridor, steps=160, eval_episodes=1, final_eval_episodes=1), slot, force=True,
+          progress=False)
+    (slot / "result.json").unlink(missing_ok=True)
+    with pytest.raises(NoveltyPursuitError, match="of another kind"):
+        reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
+    assert (slot / "summary.json").is_file() or (slot / "checkpoints" / "final.pt").is_file()
