@@ -452,21 +452,28 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     return result
 
 
-def cell_novelty(estimator, env: str, reachable: np.ndarray) -> np.ndarray:
+def cell_novelty(estimator, env: str, reachable: np.ndarray, chunk: int = 4096) -> np.ndarray:
     """The estimator's novelty of every reachable cell, the mean over its four facing
-    directions' observations (the boundary is a set of cells; RND scores observations)."""
+    directions' observations (the boundary is a set of cells; RND scores observations),
+    scored ``chunk`` observations at a time so that a large maze needs little memory."""
     maze = make_env(env)
     maze.reset(seed=0)
     ys, xs = np.nonzero(reachable)
-    observations = []
-    for x, y in zip(xs, ys):
-        for direction in range(4):
-            maze.agent_pos, maze.agent_dir = (int(x), int(y)), direction
-            observations.append(maze.gen_obs())
+    scores = []
+    cells = list(zip(xs, ys))
+    per_chunk = max(1, chunk // 4)
+    for start in range(0, len(cells), per_chunk):
+        observations = []
+        for x, y in cells[start:start + per_chunk]:
+            for direction in range(4):
+                maze.agent_pos, maze.agent_dir = (int(x), int(y)), direction
+                observations.append(maze.gen_obs())
+        batch = {k: np.stack([o[k] for o in observations]) for k in ("image", "position", "direction")}
+        scores.append(estimator.novelty(batch).reshape(-1, 4).mean(axis=1))
     maze.close()
-    batch = {k: np.stack([o[k] for o in observations]) for k in ("image", "position", "direction")}
     novelty = np.full(reachable.shape, np.nan)
-    novelty[ys, xs] = estimator.novelty(batch).reshape(-1, 4).mean(axis=1)
+    if cells:
+        novelty[ys, xs] = np.concatenate(scores)
     return novelty
 
 

@@ -133,3 +133,23 @@ def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_t
     assert len(where) > 0
     # the goals the rollout was collected with change only at episode ends: nothing is cut
     assert "cut" not in learner.goal_batch(stored, rollout["goal"])
+
+
+def test_cell_novelty_scored_in_chunks_is_the_whole_batch_s():
+    """Figure 7's per-cell novelty is scored a chunk at a time (a 200 x 200 maze needed 2 GB at
+    once): the chunks give the numbers of one batch."""
+    import numpy as np
+
+    from novelty_pursuit.envs import resolve_task
+    from novelty_pursuit.exploration import cell_novelty
+    from novelty_pursuit.novelty import RND
+
+    task = resolve_task("four-rooms")
+    rnd = RND(0, inputs="image+position")
+    rng = np.random.default_rng(0)
+    rnd.update({"image": rng.integers(0, 6, (80, 7, 7, 3)).astype(np.uint8),
+                "position": rng.integers(1, 18, (80, 2))})
+    whole = cell_novelty(rnd, "four-rooms", task.reachable())
+    chunked = cell_novelty(rnd, "four-rooms", task.reachable(), chunk=12)
+    assert np.isfinite(whole[task.reachable()]).all()
+    np.testing.assert_allclose(chunked, whole, rtol=1e-5)
