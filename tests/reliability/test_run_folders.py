@@ -96,17 +96,19 @@ def test_ctrl_c_stops_a_reproduction_promptly_and_keeps_nothing_half_done(interr
     assert len(list(out.glob("runs/*/seed-*"))) <= 1  # the queued runs never started
 
 
-def test_ctrl_c_during_train_leaves_no_final_checkpoint(tmp_path, corridor, capsys):
+@pytest.mark.parametrize("vector_env", ["sync", "subprocess"])
+def test_ctrl_c_during_train_leaves_no_final_checkpoint(tmp_path, corridor, capsys, vector_env):
     out = tmp_path / "t"
     proc = cli("train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "200000",
-               "--checkpoint-interval", "480", "--no-progress", "--out", str(out), start_new_session=True)
+               "--checkpoint-interval", "480", "--vector-env", vector_env, "--no-progress", "--out", str(out),
+               start_new_session=True)
     deadline = time.time() + 120
     while not (out / "checkpoints" / "resume.pt").exists() and time.time() < deadline:
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
-    assert "train --resume --out" in err.strip().splitlines()[-1]
+    assert len(err.strip().splitlines()) == 1 and "train --resume --out" in err  # no worker's traceback
     assert not (out / "checkpoints" / "final.pt").exists() and (out / "checkpoints" / "resume.pt").exists()
     assert main(["evaluate", "--checkpoint", str(out)]) == 2
     assert "is a folder, not a checkpoint" in one_line(capsys)

@@ -16,11 +16,14 @@ and unpickles by starting workers that each rebuild their env from those bytes.
 from __future__ import annotations
 
 import functools
+import multiprocessing
 import pickle
+import signal
 from typing import Callable
 
 import gymnasium as gym
 from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
+from gymnasium.vector.async_vector_env import AsyncState
 
 VECTOR_ENVS = ("sync", "subprocess")
 
@@ -32,11 +35,21 @@ class _Pickles(gym.Wrapper):
         return pickle.dumps(self.env, protocol=pickle.HIGHEST_PROTOCOL)
 
 
+def _in_worker() -> None:
+    """Ctrl-C reaches the terminal's whole process group; the driver handles it and closes the
+    workers, so a worker ignores it (else each prints its own traceback). AsyncVectorEnv also
+    makes one env in the driver, to read its spaces: the driver keeps its handler."""
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _made(factory: Callable[[], gym.Env]) -> gym.Env:
+    _in_worker()
     return _Pickles(factory())
 
 
 def _unpickled(blob: bytes) -> gym.Env:
+    _in_worker()
     return _Pickles(pickle.loads(blob))
 
 
@@ -49,6 +62,13 @@ class SubprocessVectorEnv(AsyncVectorEnv):
         # (PyTorch's, the run lock's heartbeat) is not safe
         super().__init__(env_fns, shared_memory=True, copy=False, context="forkserver",
                          autoreset_mode=AutoresetMode.SAME_STEP)
+
+    def close_extras(self, timeout: float | None = None, terminate: bool = False) -> None:
+        # a call interrupted midway (Ctrl-C while the workers step) leaves its answer unread on
+        # the pipes: abandon it and end the workers, instead of waiting on it
+        if self._state != AsyncState.DEFAULT:
+            self._state, terminate = AsyncState.DEFAULT, True
+        super().close_extras(timeout, terminate)
 
     @classmethod
     def of(cls, factory: Callable[[], gym.Env], num_envs: int) -> SubprocessVectorEnv:
