@@ -3,8 +3,10 @@ against this checkout; prints a Markdown table (row | command | exit status | la
 
     .venv/bin/python benchmarks/reliability_table.py
 
-Works in a temporary folder (about 3 minutes on 2 cores). The rows are issue 10's; each is
-also a test under tests/reliability/. Ctrl-C is sent from Python to a new session's process
+Works in temporary folders (about 5 minutes on 2 cores). The first table's rows are the first review of bad
+inputs and interruptions, the second's the review of the newer parts (signed resume points, a Ray
+address that does not answer, pool workers and a killed driver, report, sweep, goal envs); each is
+also a test under tests/. Ctrl-C is sent from Python to a new session's process
 group, as a terminal does (a shell's background jobs ignore SIGINT).
 """
 import json, os, shutil, signal, subprocess, sys, tempfile, time
@@ -77,3 +79,83 @@ p = subprocess.run([*NP, "plot", "run", "run", "--out", "c.png"], capture_output
 print(f"| 15 | `novelty-pursuit plot run run --out c.png` | {p.returncode} | {p.stdout.splitlines()[0]} |")
 print(f"| 15 | eval rows of metrics.csv | | `{next(l for l in Path('run/metrics.csv').read_text().splitlines() if ',eval,' in l)}` |")
 shutil.rmtree(W, ignore_errors=True)
+
+# --- the rows of the newer parts' review (resume points, Ray, pool workers, report, sweep, goal envs) ---
+W2 = Path(tempfile.mkdtemp(prefix="reliability-2-")); os.chdir(W2)
+ENV["NOVELTY_PURSUIT_KEY"] = str(W2 / "key")  # a key of this table's own, not the user's
+Path("corr.txt").write_text("#####\n#S.G#\n#####\n")
+print("\n| row | command | exit | last line |\n|---|---|---|---|")
+quiet("train", "--env", "maze:corr.txt", "--steps", "800", "--checkpoint-interval", "400", "--eval-interval", "400",
+      "--no-progress", "--out", "r1")
+Path("r1/checkpoints/final.pt").unlink()
+import pickle
+class Payload:
+    def __reduce__(self): return (os.system, (f"touch {W2 / 'payload-ran'}",))
+magic = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"
+head = pickle.dumps({"state": Payload()}, protocol=5)
+import struct
+Path("r1/checkpoints/resume.pt").write_bytes(magic + struct.pack("<Q", len(head)) + head + struct.pack("<Q", 0))
+row(1, "train", "--resume", "--out", "r1", show="(resume.pt swapped for a pickle that runs `touch`) novelty-pursuit train --resume --out r1")
+print(f"|  | (the payload ran: {(W2 / 'payload-ran').exists()}) | | |")
+import socket
+with socket.socket() as s_:
+    s_.bind(("127.0.0.1", 0)); port = s_.getsockname()[1]
+t = time.time()
+row(2, "reproduce", "table1", "--env", "maze:corr.txt", "--seeds", "1", "--steps", "320", "--methods", "random", "--backend",
+    "ray", "--address", f"127.0.0.1:{port}", "--out", "r2")
+print(f"|  | ({time.time() - t:.1f} s; r2 written: {Path('r2').exists()}) | | |")
+p = subprocess.Popen([*NP, "reproduce", "table1", "--env", "maze:corr.txt", "--seeds", "2", "--methods", "novelty-pursuit",
+                      "--steps", "200000", "--workers", "2", "--no-progress", "--out", "r3"], stdout=subprocess.DEVNULL,
+                     stderr=subprocess.DEVNULL, env=ENV, start_new_session=True)
+while len(list(Path("r3").glob("runs/*/seed-*/.lock"))) < 2: time.sleep(0.2)
+pids = [json.loads(x.read_text())["pid"] for x in Path("r3").glob("runs/*/seed-*/.lock")]
+os.kill(p.pid, signal.SIGKILL); p.wait(); time.sleep(3)
+alive = [q for q in pids if Path(f"/proc/{q}").exists() and open(f"/proc/{q}/stat").read().split(")")[-1].split()[0] != "Z"]
+print(f"| 3 | `novelty-pursuit reproduce table1 ... --workers 2 --out r3`, SIGKILL to the driver | -9 | workers {pids}, alive 3 s later: {alive} |")
+quiet("reproduce", "table1", "--env", "maze:corr.txt", "--seeds", "1", "--steps", "320", "--methods", "random", "--no-progress", "--out", "r4")
+quiet("report", "r4", "--out", "rep")
+Path("rep/images/01-mine.png").write_bytes(b"\x89PNG\r\n\x1a\nmine")
+row(4, "report", "r4", "--out", "rep", "--force")
+print(f"|  | (rep/images/01-mine.png afterwards: {Path('rep/images/01-mine.png').exists()}) | | |")
+Path("secret.txt").write_text("secret"); os.remove("r4/figure7.png"); os.symlink(W2 / "secret.txt", "r4/figure7.png")
+row(5, "report", "r4", "--out", "rep5")
+print(f"|  | (the secret in the page: {'secret' in Path('rep5/report.html').read_text()}) | | |")
+for size in ("1e9", "1e-6", "1e-3"):
+    row(6, "explore", "--env", "gym:FetchReach-v4", "--bin-size", size, "--steps", "200", "--no-progress")
+for name in ("a\\u0000b", "x" * 300, "a|b"):
+    Path("s.json").write_text('{"variants": {"' + name + '": {}}}')
+    row(7, "sweep", "s.json", "--out", "s7", show=f"(variant {name[:12]!r}...) novelty-pursuit sweep s.json --out s7")
+Path("s.json").write_text('{"variants": {"x": {"env": ["empty-room"]}}}'); row(7, "sweep", "s.json", "--out", "s7", show='(env ["empty-room"]) novelty-pursuit sweep s.json --out s7')
+Path("s.json").write_text('{"variants": {"x": {}, "x": {"seed": 1}}}'); row(7, "sweep", "s.json", "--out", "s7", show="(a name twice) novelty-pursuit sweep s.json --out s7")
+print(f"|  | (s7 written: {Path('s7').exists()}) | | |")
+Path("s.json").write_text(json.dumps({"seeds": 1000, "variants": {str(i): {} for i in range(1000)}}))
+t = time.time(); row(8, "sweep", "s.json", "--out", "s8", show="(10^6 runs) novelty-pursuit sweep s.json --out s8")
+print(f"|  | ({time.time() - t:.1f} s) | | |")
+row(9, "explore", "--env", "gym:nosuchmod:Foo-v0", "--steps", "100")
+Path("r10").mkdir(); Path("r10/runs").mkdir(); Path("r10/reproduction.json").write_text("[1, 2]"); shutil.copy("r4/table1.json", "r10/")
+row(10, "report", "r10", "--out", "rep10")
+row(13, "reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1")
+p = subprocess.Popen([*NP, "train", "--env", "maze:corr.txt", "--method", "novelty-pursuit", "--steps", "200000", "--checkpoint-interval", "480",
+                      "--vector-env", "subprocess", "--no-progress", "--out", "t14"], stderr=subprocess.PIPE, text=True, env=ENV,
+                     start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+while not Path("t14/checkpoints/resume.pt").exists(): time.sleep(0.2)
+os.killpg(p.pid, signal.SIGINT); _, err = p.communicate(timeout=120)
+print(f"| 14 | `novelty-pursuit train ... --vector-env subprocess --out t14`, SIGINT to the group | {p.returncode} | {last(err)} ({len(err.strip().splitlines())} line(s) on stderr) |")
+row(15, "explore", "--env", "maze:corr.txt", "--goal-rnd-inputs", "position", "--steps", "100")
+row(16, "train", "--env", "maze:corr.txt", "--steps", "20", "--max-episode-steps", "100", "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress", "--out", "t16")
+quiet("train", "--env", "gym:FetchReach-v4", "--steps", "400", "--ddpg-n-batches", "2", "--no-progress", "--out", "her")
+row(12, "train", "--resume", "--out", "her")
+row(17, "plot", "her", "--out", "her.png")
+code = "import gymnasium as gym, novelty_pursuit; gym.make('NoveltyPursuit/Maze-v0', layout='corr.txt', max_steps={})"
+for n in (0, -5):
+    p = subprocess.run([PY, "-c", code.format(n)], capture_output=True, text=True, env=ENV)
+    print(f"| 19 | `gym.make('NoveltyPursuit/Maze-v0', layout='corr.txt', max_steps={n})` | {p.returncode} | {last(p.stderr)} |")
+Path("bom.txt").write_text("\ufeff#####\n#S.G#\n#####\n", encoding="utf-8")
+row(22, "explore", "--env", "maze:bom.txt", "--method", "random", "--steps", "100", "--no-progress")
+quiet("reproduce", "table1", "--env", "maze:corr.txt", "--seeds", "1", "--steps", "320", "--methods", "random", "--no-progress", "--out", "r23")
+(Path("r23/runs/random/seed-0/result.json")).unlink()
+quiet("train", "--env", "maze:corr.txt", "--steps", "160", "--no-progress", "--force", "--out", "r23/runs/random/seed-0")
+row(23, "reproduce", "table1", "--env", "maze:corr.txt", "--seeds", "1", "--steps", "320", "--methods", "random", "--no-progress", "--out", "r23")
+p = subprocess.run([*NP, "explore", "--env", "gym:PointMaze_UMaze-v3", "--steps", "1000", "--no-progress"], capture_output=True, text=True, env=ENV)
+print(f"| 26 | `novelty-pursuit explore --env gym:PointMaze_UMaze-v3 --steps 1000` | {p.returncode} | {last(p.stderr)} |")
+os.chdir("/"); shutil.rmtree(W2, ignore_errors=True)
