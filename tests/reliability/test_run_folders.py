@@ -301,17 +301,30 @@ def _crafted(path, marker, form):
     path.write_bytes(body + tag)
 
 
+@pytest.fixture(scope="module")
+def interrupted_run(tmp_path_factory):
+    """A finished run's folder without its final.pt: as if interrupted after its resume point."""
+    from tests.test_cli import run_cli
+
+    out = tmp_path_factory.mktemp("interrupted") / "run"
+    assert run_cli("train", "--env", "empty-room", "--steps", "1600", "--checkpoint-interval", "800",
+                   "--eval-interval", "800", "--eval-episodes", "1", "--final-eval-episodes", "1", "--out",
+                   str(out), "--no-progress").returncode == 0
+    (out / "checkpoints" / "final.pt").unlink()
+    return out
+
+
 @pytest.mark.parametrize("form", ["unsigned", "other-key", "torch"])
-def test_a_resume_point_that_would_run_code_is_refused_without_running_it(tmp_path, form, monkeypatch):
+def test_a_resume_point_that_would_run_code_is_refused_without_running_it(tmp_path, form, monkeypatch,
+                                                                         interrupted_run):
+    import shutil
+
     from novelty_pursuit.checkpoint import TRUST_ENV, load_resume_state
     from novelty_pursuit.loop import RunCounters
     from tests.test_cli import assert_one_line_error, run_cli
 
     out = tmp_path / "run"
-    assert run_cli("train", "--env", "empty-room", "--steps", "1600", "--checkpoint-interval", "800",
-                   "--eval-interval", "800", "--eval-episodes", "1", "--final-eval-episodes", "1", "--out",
-                   str(out), "--no-progress").returncode == 0
-    (out / "checkpoints" / "final.pt").unlink()  # as if interrupted after its resume point
+    shutil.copytree(interrupted_run, out)
     marker = tmp_path / "payload-ran"
     _crafted(out / "checkpoints" / "resume.pt", marker, form)
     assert_one_line_error(run_cli("train", "--resume", "--out", str(out)), "can run code", TRUST_ENV)
