@@ -7,7 +7,8 @@ Works in temporary folders (about 5 minutes on 2 cores). The first table's rows 
 inputs and interruptions, the second's the review of the newer parts (signed resume points, a Ray
 address that does not answer, pool workers and a killed driver, report, sweep, goal envs); each is
 also a test under tests/. Ctrl-C is sent from Python to a new session's process
-group, as a terminal does (a shell's background jobs ignore SIGINT).
+group, as a terminal does, with SIGINT at its default in the commands even when this script runs in
+the background (a shell's background jobs ignore SIGINT).
 """
 import json, os, shutil, signal, subprocess, sys, tempfile, time
 from pathlib import Path
@@ -17,6 +18,9 @@ ENV = {**os.environ, "PYTHONPATH": str(REPO / "src"), "SDL_VIDEODRIVER": "dummy"
 PY = sys.executable
 NP = [PY, "-m", "novelty_pursuit.cli"]
 def last(s): return (s.strip().splitlines() or [""])[-1]
+# Ctrl-C's SIGINT at its default in the commands, as in a terminal's foreground job (a background
+# job, such as this script started with &, ignores it, and its children would inherit that)
+def DEFAULT_SIGINT(): signal.signal(signal.SIGINT, signal.SIG_DFL)
 def row(n, *args, cwd=None, show=None):
     p = subprocess.run([*NP, *args], capture_output=True, text=True, env=ENV, cwd=cwd)
     print(f"| {n} | `{show or 'novelty-pursuit ' + ' '.join(args)}` | {p.returncode} | {last(p.stderr) or last(p.stdout)} |", flush=True)
@@ -42,12 +46,14 @@ quiet("reproduce", "table1", "--env", "maze:corr.txt", "--out", "r8", "--seeds",
 row(8, "reproduce", "table1", "--env", "maze:corr.txt", "--out", "r8", "--seeds", "1", "--steps", "3000", "--methods", "random", "--no-progress")
 # 9: Ctrl-C (SIGINT to the process group) during a reproduction
 p = subprocess.Popen([*NP, "reproduce", "table1", "--out", "r9", "--seeds", "4", "--methods", "novelty-pursuit", "--steps", "200000",
-                      "--workers", "1", "--no-progress"], stderr=subprocess.PIPE, text=True, env=ENV, start_new_session=True)
+                      "--workers", "1", "--no-progress"], stderr=subprocess.PIPE, text=True, env=ENV, start_new_session=True,
+                     preexec_fn=DEFAULT_SIGINT)
 time.sleep(15); os.killpg(p.pid, signal.SIGINT); t = time.time(); _, err = p.communicate(timeout=120)
 print(f"| 9 | `novelty-pursuit reproduce table1 --out r9 --seeds 4 --methods novelty-pursuit --steps 200000 --workers 1`, SIGINT to the group after 15 s | {p.returncode} | {last(err)} (exit {time.time() - t:.1f} s after the signal; result.json files: {len(list(Path('r9').glob('runs/*/seed-*/result.json')))}; run folders started: {len(list(Path('r9').glob('runs/*/seed-*')))}) |")
 # 10: Ctrl-C during train
 p = subprocess.Popen([*NP, "train", "--env", "maze:corr.txt", "--method", "novelty-pursuit", "--steps", "20000", "--checkpoint-interval", "2000",
-                      "--no-progress", "--out", "t10"], stderr=subprocess.PIPE, text=True, env=ENV, start_new_session=True)
+                      "--no-progress", "--out", "t10"], stderr=subprocess.PIPE, text=True, env=ENV, start_new_session=True,
+                     preexec_fn=DEFAULT_SIGINT)
 while not Path("t10/checkpoints/resume.pt").exists(): time.sleep(0.2)
 time.sleep(1); os.killpg(p.pid, signal.SIGINT); _, err = p.communicate(timeout=120)
 print(f"| 10 | `novelty-pursuit train --env maze:corr.txt --method novelty-pursuit --steps 20000 --checkpoint-interval 2000 --out t10`, SIGINT after its first checkpoint | {p.returncode} | {last(err)} (checkpoints: {sorted(x.name for x in Path('t10/checkpoints').iterdir())}) |")
@@ -137,7 +143,7 @@ row(10, "report", "r10", "--out", "rep10")
 row(13, "reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1")
 p = subprocess.Popen([*NP, "train", "--env", "maze:corr.txt", "--method", "novelty-pursuit", "--steps", "200000", "--checkpoint-interval", "480",
                       "--vector-env", "subprocess", "--no-progress", "--out", "t14"], stderr=subprocess.PIPE, text=True, env=ENV,
-                     start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                     start_new_session=True, preexec_fn=DEFAULT_SIGINT)
 while not Path("t14/checkpoints/resume.pt").exists(): time.sleep(0.2)
 os.killpg(p.pid, signal.SIGINT); _, err = p.communicate(timeout=120)
 print(f"| 14 | `novelty-pursuit train ... --vector-env subprocess --out t14`, SIGINT to the group | {p.returncode} | {last(err)} ({len(err.strip().splitlines())} line(s) on stderr) |")
