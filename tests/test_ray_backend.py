@@ -71,6 +71,7 @@ def test_ctrl_c_cancels_the_ray_grid_promptly_and_keeps_nothing_half_done(interr
     code, err, seconds, out = interrupt_grid("--env", corridor, "--backend", "ray", start_timeout=180)
     assert code == 130 and seconds < 60, err
     assert err.strip().splitlines()[-1].startswith("novelty-pursuit: interrupted; kept 0 finished run(s) of 4")
+    assert "Token authentication" not in err  # Ray's notice about its local instance's default is not shown
     assert not list(out.glob("runs/*/seed-*/result.json"))  # nothing reads as finished
     assert len(list(out.glob("runs/*/seed-*"))) <= 1  # one CPU: the queued runs never started
 

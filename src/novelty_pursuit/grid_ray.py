@@ -19,6 +19,7 @@ Ray itself retries an address that does not answer for ever.
 
 from __future__ import annotations
 
+import logging
 import signal
 import threading
 from pathlib import Path
@@ -58,11 +59,17 @@ def _connect(address: str | None, workers: int | None):
         raise NoveltyPursuitError("--backend ray needs Ray: pip install -e \".[ray]\"") from None
     if ray.is_initialized():  # a driver that connected itself (tests, notebooks) keeps its session
         return ray, False
-    # Ray's own processes (GCS, raylet, and through it the workers) inherit an ignored SIGINT:
-    # Ctrl-C in a terminal reaches the whole process group, and the driver needs them alive
-    # to cancel the grid's tasks and shut the instance down
-    main_thread = threading.current_thread() is threading.main_thread()
-    handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+    # A local instance's processes (GCS, raylet, and through it the workers) inherit an ignored
+    # SIGINT: Ctrl-C in a terminal reaches the whole process group, and the driver needs them
+    # alive to cancel the grid's tasks and shut the instance down. Joining a cluster starts no
+    # such process here, so Ctrl-C stays live while it connects.
+    ignore = threading.current_thread() is threading.main_thread() and address is None
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if ignore else None
+    # a local instance keeps Ray's default, token authentication, without its notice on stderr
+    notice = logging.getLogger("ray._private.authentication.authentication_token_setup")
+    level = notice.level
+    if address is None:
+        notice.setLevel(logging.ERROR)
     try:
         ray.init(address=address or "local", num_cpus=workers if address is None else None, include_dashboard=False,
                  log_to_driver=False, configure_logging=False)
@@ -70,7 +77,8 @@ def _connect(address: str | None, workers: int | None):
         where = f" at {address}" if address else ""
         raise NoveltyPursuitError(f"cannot start or reach Ray{where}: {_one_line(exc)}") from None
     finally:
-        if main_thread:
+        notice.setLevel(level)
+        if ignore:
             signal.signal(signal.SIGINT, handler)
     return ray, True
 
