@@ -177,11 +177,8 @@ class GoalPursuitExplorer:
                           for given, reached, d in zip(has_goal, self.actor.reached, left)]
         return {**batch, "goals": goals, "has_goal": has_goal}, self.collector.episodes(batch)
 
-    def _observe(self, batch) -> None:
-        self.novelty.observe(batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim), self.queue)
-
     def learn(self, batch, progress: float) -> None:
-        self._observe(batch)
+        self.novelty.observe(batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim), self.queue)
         has_goal = batch["has_goal"]
         if has_goal.any():
             pursued = np.repeat(batch["goals"][has_goal][:, None], self.adapter.horizon, axis=1)
