@@ -10,10 +10,37 @@ from novelty_pursuit.cli import main
 from novelty_pursuit.errors import NoveltyPursuitError
 
 
-def run_cli(*args: str) -> subprocess.CompletedProcess:
+def run_cli_process(*args: str) -> subprocess.CompletedProcess:
+    """The command as a user types it: a fresh interpreter running ``python -m novelty_pursuit.cli``."""
     env = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
     return subprocess.run([sys.executable, "-m", "novelty_pursuit.cli", *args], capture_output=True, text=True,
                           env=env, timeout=300)
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    """``main(args)`` in this process, read as the process would be: its exit status, stdout and
+    stderr, with warnings printed to stderr (not recorded by pytest) and any exception that
+    escapes ``main`` written as the interpreter would write it (a traceback, exit 1). A fresh
+    interpreter per command costs seconds of imports; ``run_cli_process`` keeps one for the
+    tests of the entry point itself."""
+    import contextlib
+    import io
+    import traceback
+    import warnings
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = lambda message, category, filename, lineno, file=None, line=None: err.write(
+            warnings.formatwarning(message, category, filename, lineno, line))
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # argparse: --help (0) and its usage errors (2)
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        except BaseException:  # noqa: BLE001  what the interpreter would print and exit with
+            traceback.print_exc(file=err)
+            code = 1
+    return subprocess.CompletedProcess(["novelty-pursuit", *args], code, out.getvalue(), err.getvalue())
 
 
 def assert_one_line_error(proc: subprocess.CompletedProcess, *words: str) -> None:
@@ -134,6 +161,13 @@ def test_envs_lists_the_paper_mazes(capsys):
 @pytest.mark.parametrize("command", ["train", "evaluate", "explore", "reproduce", "plot", "envs"])
 def test_help(command):
     proc = run_cli(command, "--help")
+    assert proc.returncode == 0 and "usage" in proc.stdout
+
+
+def test_the_installed_command_gives_one_line_errors_and_help():
+    # the entry point itself, in a fresh interpreter: what every in-process test above stands for
+    assert_one_line_error(run_cli_process("explore", "--env", "nowhere"), "unknown environment", "nowhere")
+    proc = run_cli_process("--help")
     assert proc.returncode == 0 and "usage" in proc.stdout
 
 

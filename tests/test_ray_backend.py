@@ -81,7 +81,7 @@ def test_an_address_where_nothing_listens_fails_in_one_line_within_the_timeout_a
     import time
 
     from novelty_pursuit.grid_ray import CONNECT_TIMEOUT
-    from tests.test_cli import assert_one_line_error, run_cli
+    from tests.test_cli import assert_one_line_error, run_cli_process as run_cli
 
     with socket.socket() as probe:  # a port nothing listens on
         probe.bind(("127.0.0.1", 0))

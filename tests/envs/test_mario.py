@@ -300,9 +300,27 @@ def test_a_pickled_level_plays_on_exactly_as_the_original_mid_episode_and_after_
     copy.close()
 
 
+MARIO_RUN = ["train", "--env", "mario-1-1", "--method", "novelty-pursuit", "--steps", "240", "--num-envs", "2",
+             "--rollout-length", "20", "--checkpoint-interval", "80", "--max-episode-steps", "30",
+             "--replay-start", "80", "--replay-ratio", "1", "--buffer-size", "400", "--eval-interval", "120",
+             "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted_mario_run(tmp_path_factory):
+    """One uninterrupted in-process run of ``MARIO_RUN``, shared by the resume tests."""
+    from novelty_pursuit.cli import main
+    from tests.conftest import run_fingerprint
+
+    out = tmp_path_factory.mktemp("mario") / "whole"
+    assert main([*MARIO_RUN, "--out", str(out)]) == 0
+    return run_fingerprint(out)
+
+
 @pytest.mark.parametrize("vector_env", ["sync", "subprocess"])
 def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch,
-                                                                                      fingerprint, vector_env):
+                                                                                      fingerprint, vector_env,
+                                                                                      uninterrupted_mario_run):
     # the halted run's emulators step in this process or in worker processes (--vector-env): the
     # uninterrupted in-process run's numbers either way, through a resume point of its emulators
     import importlib
@@ -310,11 +328,7 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
     from novelty_pursuit.cli import main
 
     train_module = importlib.import_module("novelty_pursuit.train")
-    args = ["train", "--env", "mario-1-1", "--method", "novelty-pursuit", "--steps", "240", "--num-envs", "2",
-            "--rollout-length", "20", "--checkpoint-interval", "80", "--max-episode-steps", "30",
-            "--replay-start", "80", "--replay-ratio", "1", "--buffer-size", "400", "--eval-interval", "120",
-            "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress"]
-    assert main([*args, "--out", str(tmp_path / "whole")]) == 0
+    args = MARIO_RUN
     save_state, saved = train_module._save_state, []
 
     def save_then_crash(path, state):  # the process dies right after its second resume point
@@ -329,7 +343,7 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
     assert not (halted / "checkpoints" / "final.pt").exists()
     monkeypatch.setattr(train_module, "_save_state", save_state)
     assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 0
-    assert fingerprint(halted) == fingerprint(tmp_path / "whole")
+    assert fingerprint(halted) == uninterrupted_mario_run
     assert not (halted / "checkpoints" / "resume.pt").exists()
 
 

@@ -154,31 +154,41 @@ def test_a_checkpoint_evaluates_the_maze_it_was_trained_on(tmp_path, monkeypatch
     assert evaluate(out, episodes=3, seed=2).returns == before.returns  # a run folder names its final.pt
 
 
-def test_a_run_killed_at_half_its_steps_resumes_bit_identical(tmp_path, corridor, fingerprint):
-    args = ("train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "4000", "--checkpoint-interval",
-            "960", "--eval-interval", "1000", "--no-progress")
-    whole, halted = tmp_path / "whole", tmp_path / "halted"
-    assert cli(*args, "--out", str(whole)).wait(timeout=300) == 0
+@pytest.fixture(scope="module")
+def corridor_run(tmp_path_factory):
+    """``(args, fingerprint)`` of one uninterrupted in-process novelty-pursuit run on the 1x6
+    corridor, which the interrupted runs below must end equal to."""
+    from tests.conftest import CORRIDOR, run_fingerprint
+
+    root = tmp_path_factory.mktemp("corridor-run")
+    (root / "corridor.txt").write_text(CORRIDOR)
+    args = ("train", "--env", f"maze:{root / 'corridor.txt'}", "--method", "novelty-pursuit", "--steps", "2000",
+            "--checkpoint-interval", "480", "--eval-interval", "1000", "--no-progress")
+    assert main([*args, "--out", str(root / "whole")]) == 0
+    return args, run_fingerprint(root / "whole")
+
+
+def test_a_run_killed_at_half_its_steps_resumes_bit_identical(tmp_path, corridor_run, fingerprint):
+    args, whole = corridor_run
+    halted = tmp_path / "halted"
     proc = cli(*args, "--out", str(halted))
     deadline = time.time() + 300
-    while not (halted / "checkpoints" / "step_00001920.pt").exists() and time.time() < deadline:
+    while not (halted / "checkpoints" / "step_00000960.pt").exists() and time.time() < deadline:
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)  # no handler runs: what a crash or an OOM kill does
     proc.wait()
     assert not (halted / "checkpoints" / "final.pt").exists()
     resumed = cli("train", "--resume", "--out", str(halted), "--no-progress")
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
-    assert fingerprint(halted) == fingerprint(whole)
+    assert fingerprint(halted) == whole
     assert not (halted / "checkpoints" / "resume.pt").exists()
 
 
-def test_envs_in_worker_processes_give_the_same_run_and_resume_to_it(tmp_path, corridor, fingerprint):
+def test_envs_in_worker_processes_give_the_same_run_and_resume_to_it(tmp_path, corridor_run, fingerprint):
     # --vector-env subprocess steps the same envs with the same seeds in worker processes: the
     # numbers of the in-process run, also through a kill after a checkpoint and a resume
-    args = ("train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "2000", "--checkpoint-interval",
-            "800", "--eval-interval", "1000", "--no-progress")
-    whole, halted = tmp_path / "whole", tmp_path / "halted"
-    assert main([*args, "--out", str(whole)]) == 0
+    args, whole = corridor_run
+    halted = tmp_path / "halted"
     proc = cli(*args, "--vector-env", "subprocess", "--out", str(halted))
     deadline = time.time() + 300
     while not (halted / "checkpoints" / "resume.pt").exists() and time.time() < deadline:  # written whole
@@ -189,7 +199,7 @@ def test_envs_in_worker_processes_give_the_same_run_and_resume_to_it(tmp_path, c
     resumed = cli("train", "--resume", "--out", str(halted), "--no-progress")
     assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
     assert json.loads((halted / "config.json").read_text())["vector_env"] == "subprocess"
-    assert fingerprint(halted) == fingerprint(whole)
+    assert fingerprint(halted) == whole
 
 
 def test_resume_refuses_other_settings_and_a_finished_run(run, capsys):
