@@ -231,12 +231,41 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
         (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "1e9"), ("--bin-size", "must be in")),
         (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "1e-6"), ("--bin-size", "must be in")),
         (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "0.001"), ("1,000,000 voxels",)),
+        (("explore", "--env", "gym:PointMaze_UMaze-v3", "--env-kwargs", "{bad"), ("--env-kwargs", "not JSON")),
+        (("explore", "--env", "gym:PointMaze_UMaze-v3", "--env-kwargs", "[1]"), ("--env-kwargs", "JSON object")),
+        (("explore", "--env", "gym:PointMaze_UMaze-v3", "--env-kwargs", '{"nope": 1}'), ("refuses", "'nope'")),
+        (("train", "--env", "gym:FetchReach-v4", "--env-kwargs", '{"nope": 1}'), ("refuses", "'nope'")),
+        (("explore", "--env", "empty-room", "--env-kwargs", '{"size": 1}'), ("--env-kwargs", "empty-room")),
+        (("train", "--env", "four-rooms", "--env-kwargs", '{"size": 1}'), ("--env-kwargs", "four-rooms")),
     ],
 )
 def test_goal_env_names_and_options_where_they_do_not_belong_are_one_line(tmp_path, args, words):
     out = tmp_path / "out"
     assert_one_line_error(run_cli(*args, "--out", str(out)), *words)
     assert not out.exists()
+
+
+def test_env_kwargs_reach_the_goal_env_and_its_runs_config(tmp_path):
+    import json
+
+    import numpy as np
+
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+
+    # PointMaze's U-maze with the ball's start fixed in one cell ("r") and the goal in another
+    fixed = {"maze_map": [[1, 1, 1, 1, 1], [1, "r", 0, 0, 1], [1, 1, 1, 0, 1], [1, "g", 0, 0, 1], [1, 1, 1, 1, 1]]}
+    out = tmp_path / "fixed"
+    proc = run_cli("explore", "--env", "gym:PointMaze_UMaze-v3", "--method", "random", "--steps", "1200",
+                   "--env-kwargs", json.dumps(fixed), "--no-progress", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((out / "config.json").read_text())["env_kwargs"] == fixed
+    # the adapter makes its envs with them: every reset starts the ball in the r cell, never elsewhere
+    adapter = GoalEnvAdapter("gym:PointMaze_UMaze-v3", env_kwargs=fixed)
+    env = adapter.make()
+    starts = np.array([env.reset(seed=k)[0]["achieved_goal"] for k in range(8)])
+    env.close()
+    adapter.close()
+    assert np.abs(starts - starts[0]).max() < 0.5  # within one cell (PointMaze jitters by 0.25 at most)
 
 
 def test_a_run_with_no_finished_episode_says_so_and_one_cell_has_entropy_plus_zero(tmp_path):

@@ -81,13 +81,21 @@ def signing_key() -> bytes:
     try:
         if not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+            # written whole under another name, then linked into place (which fails if another
+            # run made it first): no run ever reads a key that is still being written
+            tmp = path.with_name(f"{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
             try:
-                fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-            except FileExistsError:  # another run made it first
-                pass
-            else:
                 with os.fdopen(fd, "wb") as f:
                     f.write(secrets.token_bytes(32))
+                    f.flush()
+                    os.fsync(f.fileno())
+                try:
+                    os.link(tmp, path)
+                except FileExistsError:  # another run made it first: its key is the key
+                    pass
+            finally:
+                tmp.unlink(missing_ok=True)
         key = path.read_bytes()
     except OSError as exc:
         raise NoveltyPursuitError(f"cannot read or create the key that signs resume points, {path}: "

@@ -84,6 +84,33 @@ def _maze_options_given(args: argparse.Namespace, allowed: tuple[str, ...] = ())
     return [f for f in _changed(args, ACERConfig) + _changed(args, NoveltyPursuitConfig) if f not in allowed]
 
 
+def _json_object(text: str) -> dict:
+    """``--env-kwargs``' value: a JSON object (argparse turns the error into one line)."""
+    import json
+
+    try:
+        value = json.loads(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"not JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"a JSON object of keyword arguments, got {text}")
+    return value
+
+
+def _add_env_kwargs(group) -> None:
+    from novelty_pursuit.config import ENV_KWARGS_HELP
+
+    group.add_argument("--env-kwargs", type=_json_object, default={}, metavar="JSON",
+                       help=f"goal envs (gym:ID): {ENV_KWARGS_HELP}, e.g. "
+                            "'{\"continuing_task\": false}' (default: none)".replace("%", "%%"))
+
+
+def _refuse_env_kwargs(args: argparse.Namespace) -> None:
+    if args.env_kwargs:
+        raise NoveltyPursuitError(f"--env-kwargs are a goal env's (--env gym:ID) constructor options; {args.env} "
+                                  "takes the project's own options")
+
+
 SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four sphere flags, so RND scores them "
                 "and pi_g's goals name them (ours, not the paper's: docs/goal-envs.md)")
 
@@ -121,6 +148,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(train.add_argument_group("DDPG + HER, for --env gym:ID (A.5; baselines' HER where "
                                                     "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
     train.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
+    _add_env_kwargs(train)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
     evaluate.add_argument("--checkpoint", required=True, help="a .pt file from a run's checkpoints/ folder")
@@ -152,6 +180,7 @@ def _build_parser() -> argparse.ArgumentParser:
                           help="what RND scores on a goal env: the achieved goal's coordinates (default) or its "
                                "voxel, one one-hot vector per axis")
     _add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
+    _add_env_kwargs(goal_env)
 
     reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")
     targets = reproduce.add_subparsers(dest="target", required=True, metavar="TARGET")
@@ -281,6 +310,8 @@ def _cmd_train(args: argparse.Namespace) -> None:
     if is_goal_env_id(args.env):
         _refuse_vector_env(args)
         return _train_goal_env(args)
+    if not args.resume:
+        _refuse_env_kwargs(args)
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX)
     if ddpg:
         raise NoveltyPursuitError(f"{', '.join(ddpg)}: DDPG options apply to continuous goal envs (--env gym:ID), "
@@ -335,7 +366,8 @@ def _train_goal_env(args: argparse.Namespace) -> None:
         given = maze_only + unresumable + ([f"--method {args.method}"] if args.method != "vanilla" else [])
         raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} train runs DDPG + HER on the env's own goals "
                                   "(--method vanilla), keeps no resume point and takes the --ddpg-* options only")
-    config = HERConfig(env=args.env, steps=args.steps if args.steps is not None else HERConfig.steps,
+    config = HERConfig(env=args.env, env_kwargs=args.env_kwargs,
+                       steps=args.steps if args.steps is not None else HERConfig.steps,
                        seed=args.seed, torch_threads=args.torch_threads, device=args.device,
                        ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
     try:
@@ -396,7 +428,8 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
         if maze_only:
             raise NoveltyPursuitError(f"{', '.join(maze_only)}: on {args.env} every method learns with DDPG (A.5); "
                                       "it takes the --ddpg-* options (and --bonus-inputs) only")
-        config = GoalTrainConfig(env=args.env, method=args.method, seed=args.seed, torch_threads=args.torch_threads,
+        config = GoalTrainConfig(env=args.env, env_kwargs=args.env_kwargs, method=args.method, seed=args.seed,
+                                 torch_threads=args.torch_threads,
                                  device=args.device, spheres_in_goal=args.spheres_in_goal,
                                  bonus_inputs=args.bonus_inputs,
                                  ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
@@ -445,6 +478,7 @@ def _cmd_explore(args: argparse.Namespace) -> None:
     if is_goal_env_id(args.env):
         _refuse_vector_env(args)
         return _explore_goal_env(args)
+    _refuse_env_kwargs(args)
     ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + _changed_names(args, ("bin_size", "goal_rnd_inputs"))
     if ddpg:
         raise NoveltyPursuitError(f"{', '.join(ddpg)}: goal-env options apply to --env gym:ID, not to {args.env}")
@@ -473,7 +507,7 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
         given = acer + (["--max-episode-steps"] if args.max_episode_steps is not None else [])
         raise NoveltyPursuitError(f"{', '.join(given)}: on {args.env} pi_g is DDPG + HER and episodes are the env's "
                                   "own; give --ddpg-* options instead")
-    config = GoalExploreConfig(env=args.env, method=args.method,
+    config = GoalExploreConfig(env=args.env, env_kwargs=args.env_kwargs, method=args.method,
                                steps=args.steps, seed=args.seed, torch_threads=args.torch_threads, device=args.device,
                                bin_size=DEFAULT_BIN_SIZE if args.bin_size is None else args.bin_size,
                                rnd_inputs=args.goal_rnd_inputs or "position",

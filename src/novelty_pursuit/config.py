@@ -427,9 +427,30 @@ GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
 GOAL_RND_INPUTS = ("position-onehot", "position")
 
 
+ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
+                   "maze_map, continuing_task, reward_type); recorded in the run's config")
+
+
+def check_env_kwargs(value) -> None:
+    """``--env-kwargs``: a JSON object of the env's own keyword arguments."""
+    import json
+
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise NoveltyPursuitError(f"--env-kwargs must be a JSON object of keyword arguments, got {value!r}")
+    try:
+        json.dumps(value)
+    except (TypeError, ValueError):
+        raise NoveltyPursuitError("--env-kwargs must hold JSON values only (a run's config records them)") from None
+
+
+def env_kwargs_field():
+    return field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs})
+
+
 @dataclass
 class HERConfig(RunRecord):
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    env_kwargs: dict = env_kwargs_field()
     steps: int = field(default=10_000, metadata=number(
         "environment steps of collection, in whole cycles of one episode per env (tests not counted, as "
         "baselines counts them); a test after every n_cycles cycles and after the last", 1, STEPS_MAX))
@@ -449,6 +470,7 @@ GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a
 @dataclass
 class GoalExploreConfig(RunRecord):
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    env_kwargs: dict = env_kwargs_field()
     method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
     steps: int | None = field(default=None, metadata=number(
         f"environment steps; default {GOAL_EXPLORE_EPISODES:,} episodes of the env's horizon (50K on FetchReach: "
@@ -478,6 +500,7 @@ class GoalExploreConfig(RunRecord):
 @dataclass
 class GoalTrainConfig(RunRecord):
     env: str = field(default="fetch-reach-spheres", metadata={"help": "a continuous env with an achieved goal"})
+    env_kwargs: dict = env_kwargs_field()
     method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
     steps: int = field(default=50_000, metadata=number(
         "environment steps (the paper gives none for this task; docs/goal-envs.md)", 1, STEPS_MAX))
@@ -539,8 +562,9 @@ class GoalTrainConfig(RunRecord):
             raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
                                       "has no pi_g")
 
-    def env_kwargs(self) -> dict:
-        return {"spheres_in_goal": True} if self.spheres_in_goal else {}
+    def make_kwargs(self) -> dict:
+        """What the env is made with: ``env_kwargs`` and the sphere task's ``spheres_in_goal``."""
+        return {**self.env_kwargs, **({"spheres_in_goal": True} if self.spheres_in_goal else {})}
 
     def resolved(self) -> GoalTrainConfig:
         self.validate()

@@ -119,7 +119,7 @@ def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResul
 
     her = state["kind"] == "ddpg-her"
     config = (HERConfig if her else GoalTrainConfig).from_dict(state["config"])
-    adapter = GoalEnvAdapter(config.env)
+    adapter = GoalEnvAdapter(config.env, env_kwargs=config.env_kwargs if her else config.make_kwargs())
     goal_dim = adapter.goal_dim if her else 0
     # acting only: the discount and the return range matter to the critic's targets, not here
     ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config.ddpg, 0.98, (-1.0, 0.0),

@@ -93,7 +93,7 @@ def train_goal_env(config: GoalTrainConfig, out_dir: str | Path | None = None, f
     config.validate()
     if resume:
         return _resume(config, out_dir, progress)
-    with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS, config.env_kwargs()) as (adapter, out):
+    with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS, config.make_kwargs()) as (adapter, out):
         return _train(config, _GoalState(config, adapter), out, progress)
 
 

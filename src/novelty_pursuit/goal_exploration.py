@@ -213,7 +213,7 @@ def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = Non
     """Run ``config.method`` on a goal env and measure the entropy of the achieved goals it
     visits; with ``out_dir`` write ``config.json``, ``result.json`` and ``visits.csv``."""
     config.validate()
-    with goal_run(config.env, config.bin_size, out_dir, force, GOAL_EXPLORE_ARTIFACTS,
+    with goal_run(config.env, config.bin_size, out_dir, force, GOAL_EXPLORE_ARTIFACTS, config.env_kwargs,
                   max_voxels=MAX_VOXELS) as (adapter, out):
         result = _explore(config.resolved(adapter.horizon), adapter, progress)
         if out is not None:

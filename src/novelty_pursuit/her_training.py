@@ -118,7 +118,7 @@ def train_her(config: HERConfig, out_dir: str | Path | None = None, force: bool 
     ``config.json``, ``metrics.csv`` (one row per epoch), ``success.png``, ``result.json`` and
     ``final.pt``."""
     config.validate()
-    with goal_run(config.env, DEFAULT_BIN_SIZE, out_dir, force, HER_ARTIFACTS) as (adapter, out):
+    with goal_run(config.env, DEFAULT_BIN_SIZE, out_dir, force, HER_ARTIFACTS, config.env_kwargs) as (adapter, out):
         return _train_her(config, adapter, out, progress)
 
 

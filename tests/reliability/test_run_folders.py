@@ -16,7 +16,8 @@ from novelty_pursuit.run_dir import LOCK, RunLock
 
 TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "--eval-interval", "80",
         "--no-progress")
-ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
+# PYTHONFAULTHANDLER: a child that hangs dumps every thread's stack on SIGABRT (communicate below)
+ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONFAULTHANDLER": "1"}
 
 
 def _as_in_a_terminal() -> None:
@@ -28,6 +29,17 @@ def _as_in_a_terminal() -> None:
 def cli(*args, **kwargs) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "novelty_pursuit.cli", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_as_in_a_terminal, **kwargs)
+
+
+def communicate(proc: subprocess.Popen, timeout: float) -> tuple[str, str]:
+    """``proc.communicate``; a child still running after ``timeout`` is aborted and the test fails
+    with the stacks it was in (faulthandler), so that a hang says where it hung."""
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        _, err = proc.communicate()
+        pytest.fail(f"still running {timeout:g} s later; its stacks:\n{err[-6000:]}")
 
 
 def one_line(capsys) -> str:
@@ -105,8 +117,9 @@ def test_ctrl_c_during_train_leaves_no_final_checkpoint(tmp_path, corridor, caps
     deadline = time.time() + 120
     while not (out / "checkpoints" / "resume.pt").exists() and time.time() < deadline:
         time.sleep(0.2)
+    assert (out / "checkpoints" / "resume.pt").exists(), communicate(proc, 1)
     os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = communicate(proc, 60)
     assert proc.returncode == 130
     assert len(err.strip().splitlines()) == 1 and "train --resume --out" in err  # no worker's traceback
     assert not (out / "checkpoints" / "final.pt").exists() and (out / "checkpoints" / "resume.pt").exists()
@@ -275,6 +288,32 @@ def test_a_resume_state_round_trips_its_arrays_and_a_damaged_or_foreign_one_is_r
         load_resume_state(path, RunCounters)
     path.write_bytes(signed)
     assert load_resume_state(path, RunCounters).iteration == 7
+
+
+def _first_use(path, results):
+    import os
+
+    os.environ["NOVELTY_PURSUIT_KEY"] = str(path)
+    from novelty_pursuit.checkpoint import signing_key
+
+    results.put(signing_key())
+
+
+def test_runs_that_use_the_key_first_at_once_all_get_the_whole_same_key(tmp_path):
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork")
+    results = ctx.Queue()
+    procs = [ctx.Process(target=_first_use, args=(tmp_path / "keys" / "resume.key", results)) for _ in range(8)]
+    for proc in procs:
+        proc.start()
+    keys = [results.get(timeout=60) for _ in procs]
+    for proc in procs:
+        proc.join()
+    assert all(proc.exitcode == 0 for proc in procs)
+    assert len(set(keys)) == 1 and len(keys[0]) == 32 and keys[0] == (tmp_path / "keys" / "resume.key").read_bytes()
+    assert [f.name for f in (tmp_path / "keys").iterdir()] == ["resume.key"]  # no temporary file left
+    assert (tmp_path / "keys" / "resume.key").stat().st_mode & 0o077 == 0  # the user's alone
 
 
 class _Payload:

@@ -7,11 +7,14 @@ The adapter states
 - the goal space: its bounds (the env's own where ``achieved_goal`` is bounded; FetchReach's
   is unbounded, so ``FETCH_GOAL_BOUNDS``, A.3's table box; other unbounded goals get the
   range random episodes reach, widened), used to bin achieved goals into voxels;
-- the distance d (Euclidean) and success threshold eps (the env's ``distance_threshold``,
-  Fetch's 0.05, else ``DEFAULT_THRESHOLD``);
+- the distance d (Euclidean) and success threshold eps, read from the env's own
+  ``compute_reward`` (``read_goal_reward``): the distance at which it stops paying success
+  (Fetch's 0.05, PointMaze's and AntMaze's 0.45), so that the test which ends pi_g's pursuit is
+  the one its reward pays for;
 - the queue key of a goal: its voxel of side ``bin_size``;
 - the goal reward: the env's own vectorised ``compute_reward(achieved, desired, info)``, and the
-  range rewards lie in (gymnasium-robotics' sparse rewards: [-1, 0]).
+  range it pays in, read likewise (Fetch: [-1, 0]; the mazes: [0, 1]), which bounds the
+  critic's targets (A.5's clip).
 """
 
 from __future__ import annotations
@@ -27,12 +30,11 @@ from novelty_pursuit.envs import GOAL_ENV_NAMES
 from novelty_pursuit.errors import NoveltyPursuitError
 
 PREFIX = "gym:"
-DEFAULT_THRESHOLD = 0.05  # Fetch's distance_threshold, for envs that name none
 DEFAULT_BIN_SIZE = 0.05  # voxels of Fetch's success radius
 # A.3: "goals outside the table box (x 1.0-1.5, y 0.45-1.05, z 0.45-0.65) are resampled"
 FETCH_GOAL_BOUNDS = (np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65]))
-SPARSE_REWARD_RANGE = (-1.0, 0.0)
 BOUNDS_EPISODES = 10
+PROBE_DISTANCES = 1025  # distances at which read_goal_reward asks compute_reward, per direction
 
 
 def is_goal_env_id(env: str) -> bool:
@@ -64,6 +66,9 @@ def make_goal_env(env: str, **kwargs) -> gym.Env:
         raise NoveltyPursuitError(f"unknown gymnasium environment {env_id!r} ({exc})") from None
     except ImportError as exc:  # gymnasium's module:id form names a module to import first
         raise NoveltyPursuitError(f"gymnasium environment {env_id!r}: cannot import its module ({exc})") from None
+    except TypeError as exc:  # a keyword of --env-kwargs the env's constructor does not take
+        raise NoveltyPursuitError(f"gymnasium environment {env_id!r} refuses its keyword arguments "
+                                  f"{sorted(kwargs)} ({str(exc).split(' was raised')[0]})") from None
 
 
 def _is_mujoco(env) -> bool:
@@ -92,6 +97,69 @@ def restore_episode_boundary_state(env: gym.Env, state: dict) -> None:
     u = env.unwrapped
     u.np_random = state["np_random"]
     mujoco.mj_setState(u.model, u.data, state["physics"], mujoco.mjtState.mjSTATE_INTEGRATION)
+
+
+def read_goal_reward(reward, low: np.ndarray, high: np.ndarray, declared: float | None = None,
+                     env: str = "the env") -> tuple[float, tuple[float, float]]:
+    """The success threshold and the reward range of a goal reward ``reward(achieved, desired,
+    info)``, read from the reward itself: asked from the goal space's centre along each axis and
+    one seeded direction, at distances 0 to the space's diagonal, a sparse reward pays its success
+    value up to a distance and its failure value beyond, and the threshold is that distance,
+    found by bisection. An env's declared ``distance_threshold`` must agree (and is then used
+    as it is written, so that a float's last bit never moves pi_g's success test). A dense
+    reward (no such step) takes the declared threshold, and without one it is refused in one line;
+    so is a reward that pays the same everywhere, more for being farther, or differently by
+    direction. The range is the least and the most it paid."""
+    low, high = np.asarray(low, np.float64), np.asarray(high, np.float64)
+    centre, diagonal = (low + high) / 2, float(np.linalg.norm(high - low))
+    dim = len(centre)
+    spoke = np.random.default_rng(0).normal(size=dim)
+    directions = [*np.eye(dim), spoke / np.linalg.norm(spoke)]
+    distances = np.linspace(0.0, diagonal, PROBE_DISTANCES)
+
+    def pay(direction: np.ndarray, d: np.ndarray) -> np.ndarray:
+        achieved = centre + np.asarray(d, np.float64)[:, None] * direction
+        paid = np.asarray(reward(achieved, np.broadcast_to(centre, achieved.shape).copy(), None), np.float64)
+        if paid.shape != (len(d),):
+            raise NoveltyPursuitError(f"{env}'s compute_reward is not vectorised: {len(d)} goals gave rewards of shape "
+                                      f"{paid.shape}; HER relabels goals in batches")
+        return paid
+
+    paid = [pay(u, distances) for u in directions]
+    # + 0.0: a zero reward is +0.0 (Fetch pays -(d > eps), whose success is -0.0)
+    lowest, highest = min(float(p.min()) for p in paid) + 0.0, max(float(p.max()) for p in paid) + 0.0
+    if not np.isfinite([lowest, highest]).all() or lowest == highest:
+        raise NoveltyPursuitError(f"{env}'s compute_reward pays {lowest:g} at every distance of an achieved goal from "
+                                  "its desired goal: it says nothing of reaching a goal")
+    if not all(set(np.unique(p)) <= {highest, lowest} for p in paid):
+        if declared is None:
+            raise NoveltyPursuitError(
+                f"{env}'s compute_reward pays no success value up to a distance (a dense reward) and the env names no "
+                "distance_threshold, so pi_g cannot tell a goal reached; use its sparse reward (e.g. --env-kwargs "
+                "'{\"reward_type\": \"sparse\"}')")
+        return float(declared), (lowest, highest)
+    thresholds = []
+    for u, p in zip(directions, paid):
+        first_fail = int(np.argmax(p != highest))
+        if p[0] != highest or np.any(p[first_fail:] == highest):
+            raise NoveltyPursuitError(f"{env}'s compute_reward pays success ({highest:g}) elsewhere than up to a "
+                                      "distance from the goal: no threshold of distance describes it")
+        inside, outside = distances[first_fail - 1], distances[first_fail]
+        for _ in range(60):  # to float64's resolution of the distance
+            middle = 0.5 * (inside + outside)
+            inside, outside = (middle, outside) if pay(u, np.array([middle]))[0] == highest else (inside, middle)
+        thresholds.append(inside)
+    threshold = float(np.median(thresholds))
+    tolerance = 1e-6 * max(diagonal, 1.0)
+    if max(thresholds) - min(thresholds) > tolerance:
+        raise NoveltyPursuitError(f"{env}'s compute_reward pays success within {min(thresholds):g} to "
+                                  f"{max(thresholds):g} by direction: the goal test here is a Euclidean distance")
+    if declared is not None:
+        if abs(float(declared) - threshold) > tolerance:
+            raise NoveltyPursuitError(f"{env} names distance_threshold {float(declared):g}, but its compute_reward pays "
+                                      f"success within {threshold:.6g}")
+        threshold = float(declared)
+    return threshold, (lowest, highest)
 
 
 @dataclass
@@ -175,18 +243,19 @@ class GoalEnvAdapter:
             self.horizon = int(probe.spec.max_episode_steps or 0)
             if self.horizon <= 0:
                 raise NoveltyPursuitError(f"{env} has no episode limit (max_episode_steps); HER stores whole episodes")
-            self.goal_space = GoalSpace(*self._goal_bounds(probe, space["achieved_goal"]),
-                                        float(getattr(probe.unwrapped, "distance_threshold", DEFAULT_THRESHOLD)),
-                                        bin_size)
-            check_bin_size(self.goal_space, env)
+            low, high = self._goal_bounds(probe, space["achieved_goal"])
             self._reward = probe.unwrapped.compute_reward
+            threshold, self.reward_range = read_goal_reward(  # of the goal reward compute_reward gives (HER)
+                self._reward, low, high, getattr(probe.unwrapped, "distance_threshold", None), env)
+            self.goal_space = GoalSpace(low, high, threshold, bin_size)
+            check_bin_size(self.goal_space, env)
         except NoveltyPursuitError:
             probe.close()
             raise
         self._probe = probe
-        self.reward_range = SPARSE_REWARD_RANGE  # of the goal reward compute_reward gives (HER)
-        # of the env's own step rewards: a task may state them (the four-sphere task does)
-        self.task_reward_range = tuple(getattr(probe.unwrapped, "reward_bounds", SPARSE_REWARD_RANGE))
+        # of the env's own step rewards: a task may state them (the four-sphere task does); a goal
+        # env's step reward is its goal reward for the desired goal
+        self.task_reward_range = tuple(getattr(probe.unwrapped, "reward_bounds", self.reward_range))
 
     @staticmethod
     def _goal_bounds(env: gym.Env, space: gym.spaces.Box) -> tuple[np.ndarray, np.ndarray]:
