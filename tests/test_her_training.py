@@ -36,3 +36,25 @@ def test_cycles_whose_td3_actor_skipped_every_step_report_no_actor_loss():
                        ddpg=DDPGConfig(n_cycles=2, n_batches=1, n_test_rollouts=1, hidden=32, twin_critics=True))
     row = train_her(config, progress=False).curve[0]
     assert math.isfinite(row["actor_loss"]) and math.isfinite(row["critic_loss"])
+
+
+def test_the_test_success_is_what_each_env_reports_and_else_the_goal_test():
+    import numpy as np
+
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter, GoalSpace
+    from novelty_pursuit.her_training import _succeeded
+
+    space = GoalSpace(np.zeros(2), np.ones(2), 0.45)
+    near, far = np.array([0.5, 0.5]), np.array([0.9, 0.9])
+    assert _succeeded({"is_success": 1.0}, far, near, space)  # Fetch's word, whatever the distance
+    assert not _succeeded({"success": False}, near, near, space)  # the mazes' word
+    assert _succeeded({}, np.array([0.8, 0.5]), near, space) and not _succeeded({}, far, near, space)
+    # PointMaze says "success", never "is_success": read as Fetch's alone, every episode failed
+    adapter = GoalEnvAdapter("gym:PointMaze_UMaze-v3")
+    env = adapter.make()
+    obs, _ = env.reset(seed=0)
+    obs, reward, *_, info = env.step(np.zeros(2))
+    env.close()
+    adapter.close()
+    assert "success" in info and "is_success" not in info
+    assert _succeeded(info, obs["achieved_goal"], obs["desired_goal"], space) == (reward == 1.0)

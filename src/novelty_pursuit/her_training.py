@@ -2,7 +2,8 @@
 (A.5): per epoch ``n_cycles`` cycles, each one episode in every env, stored whole, then
 ``n_batches`` updates on HER batches and one Polyak step of the target networks; after each
 epoch ``n_test_rollouts`` test episodes per env with the deterministic actor. The success rate
-is the share of episodes whose last step has ``info["is_success"]``.
+is the share of episodes whose last step reached the desired goal: ``info["is_success"]``
+(Fetch), ``info["success"]`` (PointMaze, AntMaze), else the goal test of the env's threshold.
 """
 
 from __future__ import annotations
@@ -45,6 +46,16 @@ class HERResult:
         return next((row["env_steps"] for row in self.curve if row["test_success"] >= level), None)
 
 
+def _succeeded(info: dict, achieved: np.ndarray, desired: np.ndarray, space) -> bool:
+    """Whether an episode's last step reached its desired goal, as the env reports it: Fetch's
+    ``is_success``, the mazes' ``success`` (PointMaze, AntMaze), else the goal test of the
+    threshold read from the env's reward."""
+    for key in ("is_success", "success"):
+        if key in info:
+            return bool(info[key])
+    return bool(space.distance(achieved, desired) <= space.threshold)
+
+
 class EpisodeCollector:
     """One whole episode in each of ``num_envs`` envs per call, as baselines' RolloutWorker."""
 
@@ -85,7 +96,8 @@ class EpisodeCollector:
             rewards[:, t] = [s[1] for s in stepped]
             spheres += [s[4].get("spheres_caught", 0) for s in stepped]
             if t == T - 1:
-                success = np.array([bool(s[4].get("is_success", False)) for s in stepped])
+                success = np.array([_succeeded(s[4], o["achieved_goal"], o["desired_goal"], a.goal_space)
+                                    for s, o in zip(stepped, current)])
         self.env_steps += n * T
         return {"obs": obs, "achieved": achieved, "desired": desired, "actions": actions, "rewards": rewards,
                 "returns": rewards.sum(1), "spheres": spheres, "success": success}

@@ -3,13 +3,16 @@ version in which its numbers last changed: ``reproduce`` reuses a finished run w
 that version or a later one (up to this one), so a version that changes one family's numbers
 leaves the other families' finished runs valid."""
 
-__version__ = "0.6.0"
+__version__ = "0.6.1"
 
 # family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py)
 NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     "mario": "0.6.0",  # the policies on raw frames, bounded goal rewards, the bonus on frames
-    "goal-envs": "0.6.0",  # the bonus on observations, pi_g and RND on pi_g's turns alone
+    # 0.6.1: the success threshold and reward range read from the env's reward (envs that name no
+    # distance_threshold: PointMaze, AntMaze), the mazes' "success" read as test success;
+    # FetchReach's and the sphere task's bits are 0.6.0's (benchmarks/run_hashes.py)
+    "goal-envs": "0.6.1",
     "peers": "0.6.0",  # SB3's peers evaluated on their own generator
 }
 

@@ -252,16 +252,18 @@ def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_r
     result = out / "runs" / "random" / "seed-0" / "result.json"
     stamp = result.stat().st_mtime_ns
     # a later version whose changes altered SuperMarioBros' numbers only: the maze run stays
-    monkeypatch.setattr(version, "__version__", "0.6.1")
-    monkeypatch.setattr(config_module, "__version__", "0.6.1")
-    monkeypatch.setattr(version, "NUMBERS_SINCE", {**version.NUMBERS_SINCE, "mario": "0.6.1"})
+    written = version.__version__
+    later = ".".join(map(str, (*version.version_tuple(written)[:-1], version.version_tuple(written)[-1] + 1)))
+    monkeypatch.setattr(version, "__version__", later)
+    monkeypatch.setattr(config_module, "__version__", later)
+    monkeypatch.setattr(version, "NUMBERS_SINCE", {**version.NUMBERS_SINCE, "mario": later})
     reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
     assert result.stat().st_mtime_ns == stamp
     # one that altered the mazes' numbers: the run is of other numbers, refused without --force
-    monkeypatch.setattr(version, "NUMBERS_SINCE", {**version.NUMBERS_SINCE, "mazes": "0.6.1"})
-    with pytest.raises(NoveltyPursuitError, match="version 0.6.0"):
+    monkeypatch.setattr(version, "NUMBERS_SINCE", {**version.NUMBERS_SINCE, "mazes": later})
+    with pytest.raises(NoveltyPursuitError, match=f"version {written}"):
         reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
-    assert version.numbers_current("goal-envs", "0.6.0") and not version.numbers_current("mazes", "0.5.0")
+    assert version.numbers_current("goal-envs", later) and not version.numbers_current("mazes", written)
 
 
 def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_path, corridor):
