@@ -237,6 +237,10 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
         (("train", "--env", "gym:FetchReach-v4", "--env-kwargs", '{"nope": 1}'), ("refuses", "'nope'")),
         (("explore", "--env", "empty-room", "--env-kwargs", '{"size": 1}'), ("--env-kwargs", "empty-room")),
         (("train", "--env", "four-rooms", "--env-kwargs", '{"size": 1}'), ("--env-kwargs", "four-rooms")),
+        (("explore", "--env", "empty-room", "--pi-g-shaping", "experience"), ("--pi-g-shaping", "empty-room")),
+        (("explore", "--env", "gym:FetchReach-v4", "--shaping-bin-size", "0.1"), ("--shaping-bin-size", "off")),
+        (("explore", "--env", "gym:FetchReach-v4", "--pi-g-shaping", "experience", "--shaping-bin-size", "-1"),
+         ("--shaping-bin-size", "positive")),
     ],
 )
 def test_goal_env_names_and_options_where_they_do_not_belong_are_one_line(tmp_path, args, words):

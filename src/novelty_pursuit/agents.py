@@ -112,16 +112,17 @@ class ReplayDDPG:
 
     def __init__(self, ddpg: DDPG, replay: EpisodeReplay, replay_rng: np.random.Generator,
                  compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
-                 env_reward_weight: float = 0.0):
+                 env_reward_weight: float = 0.0, shaping=None):
         self.ddpg, self.replay, self.rng = ddpg, replay, replay_rng
         self.compute_reward, self.env_reward_weight = compute_reward, env_reward_weight
+        self.shaping = shaping  # a shaping term added to the goal reward (goal_rewards.VoxelShaping)
         self.replay_k = ddpg.config.replay_k if compute_reward is not None else 0
         self.last_stats: dict[str, float] = {}  # of the newest learn call, for logging
 
     @classmethod
     def for_env(cls, adapter, config, gamma: float, reward_range: tuple[float, float],
                 act_rng: np.random.Generator, replay_rng: np.random.Generator, goal_conditioned: bool = True,
-                env_reward_weight: float = 0.0, device: str = "cpu") -> ReplayDDPG:
+                env_reward_weight: float = 0.0, device: str = "cpu", shaping=None) -> ReplayDDPG:
         """A learner sized for ``adapter``'s env (``envs.goal_env.GoalEnvAdapter``): goal-conditioned
         with HER on the env's ``compute_reward`` (pi_g, DDPG + HER), or reading the observation
         alone and learning from the env's rewards (pi_e on the sphere task)."""
@@ -129,21 +130,25 @@ class ReplayDDPG:
         ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config, gamma, reward_range, act_rng,
                     device)
         replay = EpisodeReplay(config.buffer_size, adapter.horizon, adapter.obs_dim, goal_dim, adapter.action_dim)
-        return cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None, env_reward_weight)
+        return cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None, env_reward_weight,
+                   shaping)
 
     def act(self, obs: np.ndarray, goal: np.ndarray, explore: bool) -> np.ndarray:
         return self.ddpg.act(obs, goal, explore)
 
     def store(self, obs, achieved, desired, actions, rewards=None) -> None:
         slots = self.replay.add(obs, achieved, desired, actions, rewards)
+        if self.shaping is not None:  # the graph knows the stored moves before any is sampled
+            self.shaping.observe(achieved)
         stats = self.replay.sample(len(obs) * self.replay.horizon, self.rng, self.replay_k, self.compute_reward, slots,
-                                   self.env_reward_weight)
+                                   self.env_reward_weight, self.shaping)
         self.ddpg.observe_inputs(stats["obs"], stats["goal"])
 
     def learn(self) -> dict[str, float]:
         losses = [self.ddpg.update(to_torch(self.replay.sample(self.ddpg.config.batch_size, self.rng, self.replay_k,
                                                                self.compute_reward,
-                                                               env_reward_weight=self.env_reward_weight)))
+                                                               env_reward_weight=self.env_reward_weight,
+                                                               shaping=self.shaping)))
                   for _ in range(self.ddpg.config.n_batches)]
         self.ddpg.update_target()
         # each loss over the updates that report it (TD3's skipped actor steps report none)

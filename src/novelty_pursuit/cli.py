@@ -176,6 +176,13 @@ def _build_parser() -> argparse.ArgumentParser:
     goal_env.add_argument("--bin-size", type=float, default=None, metavar="FLOAT",
                           help="side of the voxels of achieved goals that key the queue and the entropy "
                                f"(default: {DEFAULT_BIN_SIZE})")
+    from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
+
+    goal_env.add_argument("--pi-g-shaping", choices=GOAL_ENV_SHAPINGS, default=None,
+                          help="pi_g's reward beside the env's goal reward: none (default, A.5), or experience: "
+                               "Eq. 3's shaping over experienced paths between voxels (ours, for walls)")
+    goal_env.add_argument("--shaping-bin-size", type=float, default=None, metavar="FLOAT",
+                          help="with --pi-g-shaping experience: the voxels' side (default: the env's threshold)")
     goal_env.add_argument("--goal-rnd-inputs", choices=("position", "position-onehot"), default=None,
                           help="what RND scores on a goal env: the achieved goal's coordinates (default) or its "
                                "voxel, one one-hot vector per axis")
@@ -479,7 +486,8 @@ def _cmd_explore(args: argparse.Namespace) -> None:
         _refuse_vector_env(args)
         return _explore_goal_env(args)
     _refuse_env_kwargs(args)
-    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + _changed_names(args, ("bin_size", "goal_rnd_inputs"))
+    ddpg = _changed(args, DDPGConfig, DDPGConfig.FLAG_PREFIX) + _changed_names(
+        args, ("bin_size", "goal_rnd_inputs", "pi_g_shaping", "shaping_bin_size"))
     if ddpg:
         raise NoveltyPursuitError(f"{', '.join(ddpg)}: goal-env options apply to --env gym:ID, not to {args.env}")
     config = _nested_from_args(ExploreConfig, args)
@@ -511,6 +519,7 @@ def _explore_goal_env(args: argparse.Namespace) -> None:
                                steps=args.steps, seed=args.seed, torch_threads=args.torch_threads, device=args.device,
                                bin_size=DEFAULT_BIN_SIZE if args.bin_size is None else args.bin_size,
                                rnd_inputs=args.goal_rnd_inputs or "position",
+                               pi_g_shaping=args.pi_g_shaping or "none", shaping_bin_size=args.shaping_bin_size,
                                pursuit=_dataclass_from_args(NoveltyPursuitConfig, args),
                                ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
     result = explore_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)

@@ -18,7 +18,7 @@ from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.envs.vector import VECTOR_ENVS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
-from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, HER_UNITS
+from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS, GOAL_REWARDS, HER_FUTURES, HER_UNITS
 from novelty_pursuit.networks import GOAL_INPUTS
 from novelty_pursuit.novelty import RND_INPUTS
 from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
@@ -483,6 +483,13 @@ class GoalExploreConfig(RunRecord):
     rnd_inputs: str = field(default="position", metadata=choice(
         "what RND scores: the achieved goal's coordinates, or its voxel as one one-hot vector per axis "
         "(measured mixed on FetchReach, docs/goal-envs.md)", GOAL_RND_INPUTS))
+    pi_g_shaping: str = field(default="none", metadata=choice(
+        "pi_g's goal reward beside the env's: none (A.5: HER on the env's compute_reward), or experience: "
+        "Eq. 3's shaping over the experienced paths between voxels of --shaping-bin-size, as on the grid mazes "
+        "(ours, for goal envs with walls: docs/goal-envs.md)", GOAL_ENV_SHAPINGS))
+    shaping_bin_size: float | None = field(default=None, metadata=number(
+        "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
+        lo_open=True))
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
@@ -490,6 +497,8 @@ class GoalExploreConfig(RunRecord):
         check(self)
         self.pursuit.validate()
         self.ddpg.validate()
+        if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
+            raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of --pi-g-shaping experience, which is off")
 
     def resolved(self, horizon: int) -> GoalExploreConfig:
         """A validated copy with the default budget filled in for an env of ``horizon`` steps."""

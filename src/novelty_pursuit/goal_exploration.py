@@ -32,6 +32,7 @@ from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter
 from novelty_pursuit.exploration import GoalOutcome
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
+from novelty_pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.learners.ddpg import DDPG
@@ -229,8 +230,12 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     goal_rng = np.random.default_rng([config.seed, 3])
     cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
     pursue = config.method == "novelty-pursuit"
-    goal_policy = ReplayDDPG.for_env(adapter, cfg, cfg.discount(T), adapter.reward_range, act_rng,
-                                     replay_rng, device=config.device) if pursue else None
+    shaping, reward_range = None, adapter.reward_range
+    if config.pi_g_shaping == "experience":  # Eq. 3 over experienced paths between voxels: +-1 a step
+        shaping = VoxelShaping(space.low, config.shaping_bin_size or space.threshold)
+        reward_range = (reward_range[0] - 1.0, reward_range[1] + 1.0)
+    goal_policy = ReplayDDPG.for_env(adapter, cfg, cfg.discount(T), reward_range, act_rng,
+                                     replay_rng, device=config.device, shaping=shaping) if pursue else None
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     explorer = GoalPursuitExplorer(collector, adapter, GoalNovelty(config.seed, p.rnd_learning_rate, space,

@@ -131,3 +131,36 @@ def her_cuts(goals: np.ndarray, episode_end: np.ndarray) -> np.ndarray:
     changes = np.zeros(episode_end.shape, bool)
     changes[:, :-1] = (goals[:, 1:] != goals[:, :-1]).any(-1)
     return changes & ~episode_end
+
+
+GOAL_ENV_SHAPINGS = ("none", "experience")
+
+
+class VoxelShaping:
+    """Eq. 3's shaping on a continuous goal space, for pi_g behind walls (ours; the paper's
+    continuous task, FetchReach, has none): the term d(ag_t, g) - d(ag_{t+1}, g) with d the
+    experienced distance (``goal_distance.ExperienceDistance``) between voxels of side
+    ``bin_size`` of the goal space, so that a move along an experienced path towards g gains and
+    a move into the wall nearest g, which the Euclidean distance would reward, does not. It is
+    added to the env's own goal reward, bounded as on the grid mazes ([-1, +1] a step; an
+    unknown distance reads as one voxel further). The graph learns from the achieved goals of
+    pi_g's episodes (``observe``), as the queue and RND do."""
+
+    def __init__(self, low: np.ndarray, bin_size: float):
+        from novelty_pursuit.goal_distance import ExperienceDistance
+
+        self.low, self.bin_size = np.asarray(low, np.float64), float(bin_size)
+        self.distance = ExperienceDistance()
+
+    def key(self, goals: np.ndarray) -> np.ndarray:
+        return np.floor((np.asarray(goals, np.float64) - self.low) / self.bin_size).astype(np.int64)
+
+    def observe(self, achieved: np.ndarray) -> None:
+        """Episodes' achieved goals ``[E, T+1, g]``: each step's move between voxels."""
+        keys = self.key(achieved)
+        self.distance.observe(keys[:, :-1], keys[:, 1:])
+
+    def __call__(self, achieved: np.ndarray, next_achieved: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        reward, _ = goal_rewards("shaping", self.key(achieved), self.key(next_achieved), self.key(goal),
+                                 self.distance)
+        return reward.astype(np.float32)

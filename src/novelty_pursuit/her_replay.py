@@ -58,14 +58,17 @@ class EpisodeReplay:
 
     def sample(self, batch_size: int, rng: np.random.Generator, replay_k: int,
                compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None,
-               episodes: np.ndarray | None = None, env_reward_weight: float = 0.0) -> dict[str, np.ndarray]:
+               episodes: np.ndarray | None = None, env_reward_weight: float = 0.0,
+               shaping: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
+               ) -> dict[str, np.ndarray]:
         """HER transitions: ``obs``, ``next_obs``, ``action``, ``goal``, ``reward`` and (for
         tests and statistics) ``t``, ``goal_t`` (the step whose achieved goal is the goal, -1
         where the desired goal was kept) and ``episode``. ``episodes`` restricts the draw to
         those stored episodes (baselines normalises on the batch just stored). Without
         ``compute_reward`` (a learner on the env's rewards) the stored rewards are returned and
         ``replay_k`` must be 0. ``env_reward_weight`` adds that share of the stored env rewards
-        to the goal reward (A.5: pi_g learns from both)."""
+        to the goal reward (A.5: pi_g learns from both); ``shaping(ag_t, ag_{t+1}, goal)`` adds a
+        shaping term to it (``goal_rewards.VoxelShaping``)."""
         if compute_reward is None and replay_k:
             raise ValueError("relabelled goals need compute_reward")
         pool = np.arange(self.num_episodes) if episodes is None else np.asarray(episodes)
@@ -82,6 +85,8 @@ class EpisodeReplay:
             reward = np.asarray(compute_reward(self.achieved[episode, t + 1], goal), np.float32)
             if env_reward_weight:
                 reward = reward + np.float32(env_reward_weight) * self.rewards[episode, t]
+            if shaping is not None:
+                reward = reward + shaping(self.achieved[episode, t], self.achieved[episode, t + 1], goal)
         return {"obs": self.obs[episode, t], "next_obs": self.obs[episode, t + 1], "action": self.actions[episode, t],
                 "goal": goal, "reward": reward,
                 "t": t, "goal_t": np.where(relabel, future, -1), "episode": episode}

@@ -235,3 +235,46 @@ def test_goal_rewards_stay_bounded_on_any_experienced_graph():
     shaping, distance = np.array(shaping), np.array(distance)
     assert np.abs(shaping).max() <= 1.0 and (shaping == -1.0).any() and (shaping == 1.0).any()
     assert np.isfinite(distance).all() and distance.min() >= -_diameter(d) and distance.max() <= 0.0
+
+
+def test_voxel_shaping_follows_the_walked_path_around_a_wall_not_the_straight_line():
+    from novelty_pursuit.goal_rewards import VoxelShaping
+
+    # a U walked in a continuous plane of unit voxels: up the left arm, across the top, down the
+    # right arm; the two arms' bottoms are side by side (a wall between them was never crossed)
+    path = [(0.5, 0.5), (0.5, 1.5), (0.5, 2.5), (1.5, 2.5), (2.5, 2.5), (2.5, 1.5), (2.5, 0.5)]
+    shaping = VoxelShaping(np.zeros(2), 1.0)
+    shaping.observe(np.array([path + path[::-1]], np.float32))
+    goal = np.array([2.6, 0.4])  # the right arm's bottom, the voxel of path[-1]
+    start = np.array([0.5, 0.5])
+    up, into_wall = np.array([0.5, 1.5]), np.array([1.5, 0.5])  # along the U; towards the goal through the wall
+    assert shaping(start, up, goal) == 1.0  # the experienced path to the goal shortens by one voxel
+    assert shaping(start, into_wall, goal) == -1.0  # never walked there: one voxel further, not nearer
+    # a move inside one voxel gains nothing, and every step's term lies in [-1, +1]
+    assert shaping(start, start + 0.3, goal) == 0.0
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(0, 3, (2, 500, 2))
+    terms = shaping(a, b, np.broadcast_to(goal, a.shape))
+    assert terms.dtype == np.float32 and terms.min() >= -1.0 and terms.max() <= 1.0
+
+
+def test_pi_g_samples_the_env_reward_plus_the_shaping_term():
+    from novelty_pursuit.goal_rewards import VoxelShaping
+    from novelty_pursuit.her_replay import EpisodeReplay
+
+    T = 4
+    replay = EpisodeReplay(100, T, 1, 2, 1)
+    achieved = np.array([[[0.5, 0.5], [0.5, 1.5], [0.5, 2.5], [1.5, 2.5], [2.5, 2.5]]], np.float32)
+    replay.add(np.zeros((1, T + 1, 1)), achieved, np.broadcast_to(achieved[:, -1:], (1, T, 2)), np.zeros((1, T, 1)))
+    shaping = VoxelShaping(np.zeros(2), 1.0)
+    shaping.observe(achieved)
+
+    def sparse(ag, g):
+        return (np.linalg.norm(ag - g, axis=-1) <= 0.45).astype(np.float32)
+
+    batch = replay.sample(64, np.random.default_rng(1), 0, sparse, shaping=shaping)  # the desired goal kept
+    last = batch["t"] == T - 1
+    # every step walks one voxel along the path to the desired goal: +1, and the last one also pays success
+    np.testing.assert_array_equal(batch["reward"], np.where(last, 2.0, 1.0))
+    plain = replay.sample(64, np.random.default_rng(1), 0, sparse)
+    np.testing.assert_array_equal(plain["reward"], last.astype(np.float32))
