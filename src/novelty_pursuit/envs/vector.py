@@ -23,7 +23,7 @@ from typing import Callable
 
 import gymnasium as gym
 from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
-from gymnasium.vector.async_vector_env import AsyncState
+from gymnasium.vector.async_vector_env import AsyncState, _async_worker
 
 VECTOR_ENVS = ("sync", "subprocess")
 
@@ -53,6 +53,19 @@ def _unpickled(blob: bytes) -> gym.Env:
     return _Pickles(pickle.loads(blob))
 
 
+CLOSE_WAIT_S = 10.0  # how long closing waits for the workers to close their envs and exit, then ends them
+
+
+def _worker(*args, **kwargs) -> None:
+    """gymnasium's worker, silent once the driver has gone (a Ctrl-C or a crash closed its
+    end of the pipe while the worker answered): nothing is left to answer, and each worker would
+    print its own traceback."""
+    try:
+        _async_worker(*args, **kwargs)
+    except (BrokenPipeError, ConnectionResetError, EOFError):
+        pass
+
+
 class SubprocessVectorEnv(AsyncVectorEnv):
     """``AsyncVectorEnv`` with SAME_STEP autoreset, shared memory and observations not copied
     (the in-process vector env's behaviour), that pickles as its envs."""
@@ -61,14 +74,32 @@ class SubprocessVectorEnv(AsyncVectorEnv):
         # forkserver, as Stable-Baselines3's SubprocVecEnv: forking a process that runs threads
         # (PyTorch's, the run lock's heartbeat) is not safe
         super().__init__(env_fns, shared_memory=True, copy=False, context="forkserver",
-                         autoreset_mode=AutoresetMode.SAME_STEP)
+                         autoreset_mode=AutoresetMode.SAME_STEP, worker=_worker)
 
     def close_extras(self, timeout: float | None = None, terminate: bool = False) -> None:
-        # a call interrupted midway (Ctrl-C while the workers step) leaves its answer unread on
-        # the pipes: abandon it and end the workers, instead of waiting on it
-        if self._state != AsyncState.DEFAULT:
+        """Ask every worker to close its env, wait up to ``CLOSE_WAIT_S`` for each to exit, end
+        those still running. Unlike gymnasium's, it reads no answer: a call interrupted midway
+        (Ctrl-C inside a step, its command half sent or its answer unread) leaves the pipes out
+        of step, and waiting on an answer there can wait for ever."""
+        if self._state != AsyncState.DEFAULT:  # interrupted while the workers stepped
             self._state, terminate = AsyncState.DEFAULT, True
-        super().close_extras(timeout, terminate)
+        if not terminate:
+            for pipe in self.parent_pipes:
+                if pipe is not None and not pipe.closed:
+                    try:
+                        pipe.send(("close", None))
+                    except OSError:  # the worker has gone already
+                        pass
+            for process in self.processes:
+                process.join(CLOSE_WAIT_S if timeout is None else timeout)
+        for process in self.processes:
+            if process.is_alive():
+                process.terminate()
+        for pipe in self.parent_pipes:
+            if pipe is not None:
+                pipe.close()
+        for process in self.processes:
+            process.join()
 
     @classmethod
     def of(cls, factory: Callable[[], gym.Env], num_envs: int) -> SubprocessVectorEnv:
