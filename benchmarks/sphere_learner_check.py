@@ -1,6 +1,7 @@
 """Can pi_e learn the sphere task when its data holds every sphere? A diagnostic for issue 11.
 
     .venv/bin/python benchmarks/sphere_learner_check.py [--seeds 0 2] [--steps 50000] [--noise 0.3]
+        [--twin-critics] [--ddpg target_update=step value_bound=state ...]
 
 Novelty-pursuit's run on ``fetch-reach-spheres`` as ``reproduce fig4`` trains it (pi_e's
 settings, half the interactions, off-policy from all of them), except that pi_g's turns are
@@ -16,6 +17,7 @@ scripted episodes caught.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 
 
@@ -26,6 +28,8 @@ def main() -> None:
     parser.add_argument("--noise", type=float, default=0.3, help="std of the scripted controller's action noise")
     parser.add_argument("--n-batches", type=int, default=40, help="DDPG updates per cycle (baselines: 40)")
     parser.add_argument("--twin-critics", action="store_true", help="TD3's changes to DDPG (DDPGConfig.twin_critics)")
+    parser.add_argument("--ddpg", nargs="*", default=[], metavar="FIELD=VALUE",
+                        help="more DDPGConfig fields for every learner, e.g. target_update=step value_bound=state")
     args = parser.parse_args()
 
     import numpy as np
@@ -57,14 +61,20 @@ def main() -> None:
                 self.collector.episodes(batch))
 
     goal_exploration.GoalPursuitExplorer.collect = scripted_collect
+    fields = {f.name: f.type for f in dataclasses.fields(DDPGConfig)}
+    extra = {}
+    for item in args.ddpg:
+        name, _, value = item.partition("=")
+        kind = fields[name]  # an unknown field is a KeyError: this is a benchmark, not the CLI
+        extra[name] = value if "str" in str(kind) else type(getattr(DDPGConfig(), name))(value)
     for seed in args.seeds:
         caught.clear()
         config = GoalTrainConfig(env="fetch-reach-spheres", seed=seed, steps=args.steps,
                                  ddpg=DDPGConfig(n_batches=args.n_batches,
-                                                 twin_critics=args.twin_critics))
+                                                 twin_critics=args.twin_critics, **extra))
         result = train_goal_env(config, progress=False)
         summary = result.summary()
-        print(json.dumps({"seed": seed, "n_batches": args.n_batches, "twin_critics": args.twin_critics,
+        print(json.dumps({"seed": seed, "n_batches": args.n_batches, "twin_critics": args.twin_critics, **extra,
                           "final_spheres": summary["final_spheres"],
                           "final_return": round(summary["final_return"], 3),
                           "test_spheres": [float(np.mean(e.spheres)) for e in result.evaluations],

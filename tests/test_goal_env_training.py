@@ -158,3 +158,33 @@ def test_a_ddpg_her_run_cannot_be_resumed_or_plotted_and_says_so_in_one_line(tmp
                    "32", "--no-progress", "--out", str(out)).returncode == 0
     assert_one_line_error(run_cli("train", "--resume", "--out", str(out)), "keep no resume point", "--force")
     assert_one_line_error(run_cli("plot", str(out), "--out", str(tmp_path / "c.png")), "DDPG + HER", "success.png")
+
+
+def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_add(tmp_path, capsys):
+    import pickle
+
+    from novelty_pursuit.bonus import BONUS_CLIP
+    from novelty_pursuit.cli import main
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.goal_env_training import _GoalState
+
+    adapter = GoalEnvAdapter("fetch-reach-spheres")
+    obs = np.zeros((3, adapter.obs_dim))
+    obs[0, -4:], obs[1, -4:] = 1.0, [1.0, 0.0, 0.0, 1.0]  # the flags of the spheres left
+    gamma = 1.0 - 1.0 / adapter.horizon
+    for method, slack in (("vanilla", 0.0), ("bonus", 0.01 * BONUS_CLIP / (1.0 - gamma))):
+        state = _GoalState(GoalTrainConfig(method=method, ddpg=DDPGConfig(value_bound="state")), adapter)
+        pi_e = pickle.loads(pickle.dumps(state.pi_e))  # as a resume point holds it
+        bound = pi_e.return_bound(obs) + pi_e.bound_slack
+        np.testing.assert_allclose(bound, np.array([4.0, 2.0, 0.0]) + slack, rtol=1e-6)
+    # DDPG + HER learns the goal reward; FetchReach's own return has no bound per state: one line
+    # each, nothing written
+    out = tmp_path / "refused"
+    assert main(["train", "--env", "gym:FetchReach-v4", "--ddpg-value-bound", "state", "--steps", "400",
+                 "--no-progress", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "DDPG + HER learns the goal reward" in err[0], err
+    with pytest.raises(NoveltyPursuitError, match="FetchReach-v4 states no bound"):
+        train_goal_env(GoalTrainConfig(env="gym:FetchReach-v4", method="vanilla", ddpg=DDPGConfig(value_bound="state")),
+                       out, progress=False)
+    assert not out.exists()

@@ -20,6 +20,7 @@ import numpy as np
 
 from novelty_pursuit.buffers import (FrameStackReplay, Rollout, TrajectoryReplay, rollout_to_torch,
                                      sample_categorical)
+from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.her_replay import EpisodeReplay, to_torch
 from novelty_pursuit.learners.acer import ACER, ACERConfig
 from novelty_pursuit.learners.ddpg import DDPG
@@ -102,13 +103,25 @@ class ReplayACER:
         return self.acer.state_dict()
 
 
+def check_value_bound(config, adapter) -> None:
+    """``DDPGConfig.value_bound`` "state" needs an env that states its return bound per state."""
+    if config.value_bound == "state" and not adapter.has_return_bound:
+        raise NoveltyPursuitError(f"--ddpg-value-bound state: {adapter.env_id} states no bound on what an episode can "
+                                  "still collect from a state (the sphere task does)")
+
+
 class ReplayDDPG:
     """DDPG with its replay of whole episodes, per cycle as baselines' HER (``her/her.py``):
     ``store`` the cycle's episodes and feed the normalisers HER transitions of them, then
-    ``learn``: ``n_batches`` updates and one Polyak step. With ``compute_reward`` the goals are
-    relabelled (HER, k = ``replay_k``), plus ``env_reward_weight`` times the env's stored
-    rewards; without, the learner uses the env's stored rewards (pi_e, vanilla and bonus on
-    the sphere task)."""
+    ``learn``: ``n_batches`` updates and one Polyak step (or one after each update,
+    ``target_update``). With ``compute_reward`` the goals are relabelled (HER, k =
+    ``replay_k``), plus ``env_reward_weight`` times the env's stored rewards; without, the
+    learner uses the env's stored rewards (pi_e, vanilla and bonus on the sphere task)."""
+
+    # DDPGConfig.value_bound "state": obs -> the most an episode can still collect, plus what a
+    # bonus can add (class attributes: resume points written before them load unbounded, as written)
+    return_bound: Callable[[np.ndarray], np.ndarray] | None = None
+    bound_slack = np.float32(0.0)
 
     def __init__(self, ddpg: DDPG, replay: EpisodeReplay, replay_rng: np.random.Generator,
                  compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
@@ -122,16 +135,24 @@ class ReplayDDPG:
     @classmethod
     def for_env(cls, adapter, config, gamma: float, reward_range: tuple[float, float],
                 act_rng: np.random.Generator, replay_rng: np.random.Generator, goal_conditioned: bool = True,
-                env_reward_weight: float = 0.0, device: str = "cpu", shaping=None) -> ReplayDDPG:
+                env_reward_weight: float = 0.0, device: str = "cpu", shaping=None,
+                bound_slack: float = 0.0) -> ReplayDDPG:
         """A learner sized for ``adapter``'s env (``envs.goal_env.GoalEnvAdapter``): goal-conditioned
         with HER on the env's ``compute_reward`` (pi_g, DDPG + HER), or reading the observation
-        alone and learning from the env's rewards (pi_e on the sphere task)."""
+        alone and learning from the env's rewards (pi_e on the sphere task). ``bound_slack``: what
+        rewards beside the env's (a bonus) can add to the return bound of ``value_bound`` "state"."""
         goal_dim = adapter.goal_dim if goal_conditioned else 0
         ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config, gamma, reward_range, act_rng,
                     device)
         replay = EpisodeReplay(config.buffer_size, adapter.horizon, adapter.obs_dim, goal_dim, adapter.action_dim)
-        return cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None, env_reward_weight,
-                   shaping)
+        learner = cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None,
+                      env_reward_weight, shaping)
+        if config.value_bound == "state":
+            if goal_conditioned:
+                config.refuse_value_bound("a goal-conditioned critic")
+            check_value_bound(config, adapter)
+            learner.return_bound, learner.bound_slack = adapter.return_bound, np.float32(bound_slack)
+        return learner
 
     def act(self, obs: np.ndarray, goal: np.ndarray, explore: bool) -> np.ndarray:
         return self.ddpg.act(obs, goal, explore)
@@ -144,12 +165,15 @@ class ReplayDDPG:
                                    self.env_reward_weight, self.shaping)
         self.ddpg.observe_inputs(stats["obs"], stats["goal"])
 
+    def _batch(self) -> dict:
+        batch = self.replay.sample(self.ddpg.config.batch_size, self.rng, self.replay_k, self.compute_reward,
+                                   env_reward_weight=self.env_reward_weight, shaping=self.shaping)
+        if self.return_bound is not None:
+            batch["return_bound"] = self.return_bound(batch["next_obs"]) + self.bound_slack
+        return to_torch(batch)
+
     def learn(self) -> dict[str, float]:
-        losses = [self.ddpg.update(to_torch(self.replay.sample(self.ddpg.config.batch_size, self.rng, self.replay_k,
-                                                               self.compute_reward,
-                                                               env_reward_weight=self.env_reward_weight,
-                                                               shaping=self.shaping)))
-                  for _ in range(self.ddpg.config.n_batches)]
+        losses = [self.ddpg.update(self._batch()) for _ in range(self.ddpg.config.n_batches)]
         self.ddpg.update_target()
         # each loss over the updates that report it (TD3's skipped actor steps report none)
         keys = dict.fromkeys(k for l in losses for k in l)

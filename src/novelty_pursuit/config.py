@@ -367,6 +367,11 @@ def with_preset(config, keep: typing.Iterable[str] = ()):
         changes[part] = dataclasses.replace(nested, **wanted)
     return dataclasses.replace(config, **changes) if changes else config
 
+
+TARGET_UPDATES = ("cycle", "step")
+VALUE_BOUNDS = ("range", "state")
+
+
 @dataclass
 class DDPGConfig:
     """Baselines' HER defaults (``baselines/her/experiment/config.py``, DEFAULT_PARAMS), the
@@ -412,12 +417,29 @@ class DDPGConfig:
         "TD3's changes to DDPG (Fujimoto et al. 2018; not the paper's): two critics and the smaller of their "
         "targets, target actions smoothed by noise 0.2 clipped at 0.5 (shares of max_u), the actor updated "
         "every second step (docs/goal-envs.md)")})
+    target_update: str = field(default="cycle", metadata=choice(
+        "when the target networks move: 'cycle' (baselines: by --ddpg-polyak once per cycle) or 'step' (after every "
+        "gradient step by --ddpg-step-polyak, as TD3; not the paper's: docs/goal-envs.md)", TARGET_UPDATES))
+    step_polyak: float = field(default=0.995, metadata=number(
+        "with --ddpg-target-update step: the share of their weights the targets keep per gradient step (TD3: "
+        "0.995)", 0, 1))
+    value_bound: str = field(default="range", metadata=choice(
+        "the critic's targets clipped to 'range' (baselines: the returns the reward range allows) or also to "
+        "'state': the next state's own bound on what an episode can still collect, where the env states one "
+        "(the sphere task: one per sphere left; not the paper's: docs/goal-envs.md)", VALUE_BOUNDS))
 
     def validate(self) -> None:
         check(self)
 
     def discount(self, horizon: int) -> float:
         return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
+
+    def refuse_value_bound(self, learner: str) -> None:
+        """``value_bound`` "state" bounds the env's own return; a goal-conditioned critic learns
+        the goal reward, which has no such bound."""
+        if self.value_bound == "state":
+            raise NoveltyPursuitError(f"--ddpg-value-bound state bounds a learner of the env's own reward (the sphere "
+                                      f"task's pi_e, vanilla and bonus); {learner} learns the goal reward")
 
 
 # --- goal envs (docs/goal-envs.md): DDPG learners, A.5 ------------------------------------
@@ -462,6 +484,7 @@ class HERConfig(RunRecord):
     def validate(self) -> None:
         check(self)
         self.ddpg.validate()
+        self.ddpg.refuse_value_bound("DDPG + HER")
 
 
 GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
@@ -497,6 +520,7 @@ class GoalExploreConfig(RunRecord):
         check(self)
         self.pursuit.validate()
         self.ddpg.validate()
+        self.ddpg.refuse_value_bound("explore's pi_g")
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
             raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of --pi-g-shaping experience, which is off")
 

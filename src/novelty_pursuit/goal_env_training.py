@@ -20,6 +20,7 @@ reported returns are pi_e's deterministic test episodes.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +29,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit.agents import ReplayDDPG
+from novelty_pursuit.agents import ReplayDDPG, check_value_bound
 from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
@@ -93,7 +94,8 @@ def train_goal_env(config: GoalTrainConfig, out_dir: str | Path | None = None, f
     config.validate()
     if resume:
         return _resume(config, out_dir, progress)
-    with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS, config.make_kwargs()) as (adapter, out):
+    with goal_run(config.env, config.bin_size, out_dir, force, ARTIFACTS, config.make_kwargs(),
+                  check=functools.partial(check_value_bound, config.ddpg)) as (adapter, out):
         return _train(config, _GoalState(config, adapter), out, progress)
 
 
@@ -190,7 +192,11 @@ class _GoalState(RunCounters):
         # pi_e reads the observation alone: the task has no goal of its own
         pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2, random_eps=config.pi_e_random_eps)
         self.pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
-                                       goal_conditioned=False, device=config.device)
+                                       goal_conditioned=False, device=config.device,
+                                       bound_slack=(reward_range[1] - env_range[1]) / (1.0 - gamma))
+        # value_bound is of the env's return, which pi_e, vanilla and bonus learn; pi_g's critic
+        # learns its goal reward, bounded by that reward's range
+        cfg = dataclasses.replace(cfg, value_bound="range")
         pursue = method == "novelty-pursuit"
         w = config.pi_g_env_reward_weight
         pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0),

@@ -93,4 +93,5 @@ class EpisodeReplay:
 
 
 def to_torch(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
-    return {k: torch.from_numpy(np.ascontiguousarray(batch[k])) for k in ("obs", "next_obs", "action", "goal", "reward")}
+    keys = ("obs", "next_obs", "action", "goal", "reward", "return_bound")
+    return {k: torch.from_numpy(np.ascontiguousarray(batch[k])) for k in keys if k in batch}

@@ -136,14 +136,16 @@ def train_her(config: HERConfig, out_dir: str | Path | None = None, force: bool 
 
 @contextlib.contextmanager
 def goal_run(env: str, bin_size: float, out_dir, force: bool, artifacts: tuple[str, ...],
-             env_kwargs: dict | None = None, max_voxels: int | None = None):
+             env_kwargs: dict | None = None, max_voxels: int | None = None, check=None):
     """A goal env's adapter and the run's prepared, locked folder (None without ``out_dir``).
-    The env (and with ``max_voxels`` the voxel count of its goal space) is checked first, so a
-    bad one writes nothing."""
+    The env (with ``max_voxels`` the voxel count of its goal space, with ``check(adapter)``
+    whatever else the run needs of it) is checked first, so a bad one writes nothing."""
     adapter = GoalEnvAdapter(env, bin_size, env_kwargs)
     try:
         if max_voxels is not None:
             check_bin_size(adapter.goal_space, env, max_voxels)
+        if check is not None:
+            check(adapter)
         lock = RunLock(Path(out_dir)) if out_dir is not None else None
         out = prepare_out_dir(out_dir, force, artifacts, lock=lock) if out_dir is not None else None
         try:

@@ -125,3 +125,45 @@ def test_twin_critics_regress_both_to_the_smaller_target_and_move_the_actor_ever
     critic2 = [p.clone() for p in twin.main.critic2.parameters()]
     twin.update(batch)
     assert not all(torch.equal(a, p) for a, p in zip(critic2, twin.main.critic2.parameters()))
+
+
+def _batch(n=32, seed=0):
+    rng = np.random.default_rng(seed)
+    return {"obs": torch.tensor(rng.normal(size=(n, 3)), dtype=torch.float32),
+            "next_obs": torch.tensor(rng.normal(size=(n, 3)), dtype=torch.float32),
+            "goal": torch.tensor(rng.normal(size=(n, 2)), dtype=torch.float32),
+            "action": torch.tensor(rng.uniform(-1, 1, size=(n, 2)), dtype=torch.float32),
+            "reward": torch.zeros(n)}
+
+
+def test_targets_move_after_every_gradient_step_with_target_update_step():
+    for how in ("cycle", "step"):
+        ddpg = _ddpg(target_update=how, step_polyak=0.9)
+        before = [p.clone() for p in ddpg.target.parameters()]
+        ddpg.update(_batch())
+        after = [p.clone() for p in ddpg.target.parameters()]
+        if how == "cycle":  # baselines: only update_target moves them, by polyak 0.95
+            assert all(torch.equal(a, b) for a, b in zip(before, after))
+        else:
+            for old, new, main in zip(before, after, ddpg.main.parameters()):
+                torch.testing.assert_close(new, 0.9 * old + 0.1 * main)
+        ddpg.update_target()
+        moved = [not torch.equal(a, b) for a, b in zip(after, ddpg.target.parameters())]
+        assert any(moved) == (how == "cycle")  # the per-cycle step is not taken twice
+
+
+def test_a_state_bound_caps_the_next_states_value_before_discounting():
+    # Q' says 10 everywhere, Q says 0; reward 0, gamma 0.98, returns allowed up to 50
+    losses = {}
+    for bound in (None, 0.0, 2.0):
+        ddpg = DDPG(3, 2, 2, 1.0, DDPGConfig(hidden=16, layers=2), 0.98, (-1.0, 1.0), np.random.default_rng(0))
+        with torch.no_grad():
+            for net, value in ((ddpg.target.critic, 10.0), (ddpg.main.critic, 0.0)):
+                net[-1].weight.zero_()
+                net[-1].bias.fill_(value)
+        batch = _batch()
+        if bound is not None:
+            batch["return_bound"] = torch.full((32,), bound)
+        losses[bound] = ddpg.update(batch)["critic_loss"]
+    assert losses[None] == pytest.approx(9.8 ** 2, rel=1e-5)  # y = 0.98 x 10
+    assert losses[0.0] == pytest.approx(0.0, abs=1e-10) and losses[2.0] == pytest.approx(1.96 ** 2, rel=1e-5)

@@ -48,6 +48,13 @@ class FetchReachSpheresEnv(MujocoFetchReachEnv):
         practice; one bounds the critic's targets well enough, A.5's clipping idea)."""
         return (-self.time_penalty, 1.0)
 
+    @staticmethod
+    def return_bound(observation: np.ndarray) -> np.ndarray:
+        """The most an episode can still collect from each observation's state: +1 for each
+        sphere left (the flags that end the observation), every other step paying
+        -time_penalty. A learner may bound its value by it (``DDPGConfig.value_bound``)."""
+        return np.asarray(observation)[..., -len(SPHERES):].sum(-1)
+
     @property
     def goal_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """A.3's table box for the gripper; [0, 1] for each sphere flag of ``spheres_in_goal``."""

@@ -288,6 +288,15 @@ class GoalEnvAdapter:
         return np.asarray(self._reward(achieved, desired, None), np.float32)
 
     @property
+    def has_return_bound(self) -> bool:
+        """Whether the env states, per observation, the most an episode can still collect
+        (``return_bound``; the sphere task does)."""
+        return hasattr(self._probe.unwrapped, "return_bound")
+
+    def return_bound(self, obs: np.ndarray) -> np.ndarray:
+        return np.asarray(self._probe.unwrapped.return_bound(obs), np.float32)
+
+    @property
     def resumable(self) -> bool:
         """Whether a run's envs can be saved between episodes (``episode_boundary_state``)."""
         return _is_mujoco(self._probe.unwrapped)

@@ -9,6 +9,9 @@ the HER algorithm implemented in OpenAI baselines, except that the actor learnin
   (``critic_targets``), the actor minimises -Q(o, g, pi(o, g)) + action_l2 mean((pi / max_u)^2)
   (``actor_loss``); both with Adam;
 - target networks move by Polyak averaging, once per cycle (``update_target``);
+- two options that are not the paper's, for pi_e on the sphere task: the targets moved after
+  every gradient step instead (``target_update``), and Q(s') bounded by what an episode can still
+  collect from s' (``value_bound``, a batch's ``return_bound``);
 - acting: Gaussian noise of noise_eps * max_u, clipped, then with probability random_eps a
   uniformly random action (``act``).
 
@@ -190,6 +193,8 @@ class DDPG:
                 next_q = torch.minimum(self.target.q(next_inputs, next_pi), self.target.q2(next_inputs, next_pi))
             else:
                 next_q = self.target.q(next_inputs, next_pi)
+            if "return_bound" in batch:  # DDPGConfig.value_bound "state": no more than s' can still collect
+                next_q = torch.minimum(next_q, batch["return_bound"])
             y = critic_targets(batch["reward"], next_q, self.gamma, self.clip_range)
         critic_loss = (y - self.main.q(inputs, batch["action"])).pow(2).mean()
         if twin:
@@ -207,12 +212,20 @@ class DDPG:
             self.actor_opt.step()
             stats["actor_loss"] = float(loss.detach())
         self.updates += 1
+        if self.config.target_update == "step":
+            self._move_target(self.config.step_polyak)
         return stats
 
-    @torch.no_grad()
     def update_target(self) -> None:
+        """The once-per-cycle Polyak step (baselines); nothing where the targets move every
+        gradient step (``target_update`` "step")."""
+        if self.config.target_update == "cycle":
+            self._move_target(self.config.polyak)
+
+    @torch.no_grad()
+    def _move_target(self, polyak: float) -> None:
         for target, main in zip(self.target.parameters(), self.main.parameters()):
-            target.mul_(self.config.polyak).add_(main, alpha=1.0 - self.config.polyak)
+            target.mul_(polyak).add_(main, alpha=1.0 - polyak)
 
     def state_dict(self) -> dict:
         return {"main": self.main.state_dict(), "target": self.target.state_dict(),
