@@ -160,7 +160,7 @@ def test_a_ddpg_her_run_cannot_be_resumed_or_plotted_and_says_so_in_one_line(tmp
     assert_one_line_error(run_cli("plot", str(out), "--out", str(tmp_path / "c.png")), "DDPG + HER", "success.png")
 
 
-def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_add(tmp_path, capsys):
+def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_add_and_her_refuses_it(tmp_path, capsys):
     import pickle
 
     from novelty_pursuit.bonus import BONUS_CLIP
@@ -180,10 +180,13 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
     # DDPG + HER learns the goal reward; FetchReach's own return has no bound per state: one line
     # each, nothing written
     out = tmp_path / "refused"
-    assert main(["train", "--env", "gym:FetchReach-v4", "--ddpg-value-bound", "state", "--steps", "400",
-                 "--no-progress", "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "DDPG + HER learns the goal reward" in err[0], err
+    for command, option, says in (("train", ["--ddpg-value-bound", "state"], "DDPG + HER learns the goal reward"),
+                                  ("train", ["--ddpg-n-step", "3"], "DDPG + HER learns the goal reward, relabelled"),
+                                  ("explore", ["--ddpg-n-step", "3"], "explore's pi_g learns the goal reward")):
+        assert main([command, "--env", "gym:FetchReach-v4", *option, "--steps", "400", "--no-progress",
+                     "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and says in err[0], err
     with pytest.raises(NoveltyPursuitError, match="FetchReach-v4 states no bound"):
         train_goal_env(GoalTrainConfig(env="gym:FetchReach-v4", method="vanilla", ddpg=DDPGConfig(value_bound="state")),
                        out, progress=False)

@@ -147,9 +147,9 @@ class ReplayDDPG:
         replay = EpisodeReplay(config.buffer_size, adapter.horizon, adapter.obs_dim, goal_dim, adapter.action_dim)
         learner = cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None,
                       env_reward_weight, shaping)
+        if goal_conditioned:
+            config.refuse_value_bound("a goal-conditioned critic")
         if config.value_bound == "state":
-            if goal_conditioned:
-                config.refuse_value_bound("a goal-conditioned critic")
             check_value_bound(config, adapter)
             learner.return_bound, learner.bound_slack = adapter.return_bound, np.float32(bound_slack)
         return learner
@@ -166,8 +166,10 @@ class ReplayDDPG:
         self.ddpg.observe_inputs(stats["obs"], stats["goal"])
 
     def _batch(self) -> dict:
-        batch = self.replay.sample(self.ddpg.config.batch_size, self.rng, self.replay_k, self.compute_reward,
-                                   env_reward_weight=self.env_reward_weight, shaping=self.shaping)
+        config = self.ddpg.config
+        batch = self.replay.sample(config.batch_size, self.rng, self.replay_k, self.compute_reward,
+                                   env_reward_weight=self.env_reward_weight, shaping=self.shaping,
+                                   n_step=config.n_step, gamma=self.ddpg.gamma)
         if self.return_bound is not None:
             batch["return_bound"] = self.return_bound(batch["next_obs"]) + self.bound_slack
         return to_torch(batch)

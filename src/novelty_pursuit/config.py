@@ -427,6 +427,10 @@ class DDPGConfig:
         "the critic's targets clipped to 'range' (baselines: the returns the reward range allows) or also to "
         "'state': the next state's own bound on what an episode can still collect, where the env states one "
         "(the sphere task: one per sphere left; not the paper's: docs/goal-envs.md)", VALUE_BOUNDS))
+    n_step: int = field(default=1, metadata=number(
+        "a learner of the env's reward (the sphere task's pi_e, vanilla, bonus) regresses to n-step returns of "
+        "the stored rewards, uncorrected for the behaviour policy (as D4PG; not the paper's: docs/goal-envs.md); "
+        "1: one-step, A.5's", 1, 1000))
 
     def validate(self) -> None:
         check(self)
@@ -435,11 +439,19 @@ class DDPGConfig:
         return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
 
     def refuse_value_bound(self, learner: str) -> None:
-        """``value_bound`` "state" bounds the env's own return; a goal-conditioned critic learns
-        the goal reward, which has no such bound."""
+        """``value_bound`` "state" and ``n_step`` are of the env's own return; a goal-conditioned
+        critic learns the goal reward, relabelled by HER."""
         if self.value_bound == "state":
             raise NoveltyPursuitError(f"--ddpg-value-bound state bounds a learner of the env's own reward (the sphere "
                                       f"task's pi_e, vanilla and bonus); {learner} learns the goal reward")
+        if self.n_step > 1:
+            raise NoveltyPursuitError(f"--ddpg-n-step sums the env's own rewards (the sphere task's pi_e, vanilla and "
+                                      f"bonus); {learner} learns the goal reward, relabelled by HER")
+
+    def for_goal_reward(self) -> DDPGConfig:
+        """This learner's settings for a goal-conditioned critic (pi_g beside pi_e): the options
+        of the env's own return off."""
+        return dataclasses.replace(self, value_bound="range", n_step=1)
 
 
 # --- goal envs (docs/goal-envs.md): DDPG learners, A.5 ------------------------------------

@@ -194,9 +194,9 @@ class _GoalState(RunCounters):
         self.pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
                                        goal_conditioned=False, device=config.device,
                                        bound_slack=(reward_range[1] - env_range[1]) / (1.0 - gamma))
-        # value_bound is of the env's return, which pi_e, vanilla and bonus learn; pi_g's critic
-        # learns its goal reward, bounded by that reward's range
-        cfg = dataclasses.replace(cfg, value_bound="range")
+        # value_bound and n_step are of the env's return, which pi_e, vanilla and bonus learn;
+        # pi_g's critic learns its goal reward, relabelled by HER
+        cfg = cfg.for_goal_reward()
         pursue = method == "novelty-pursuit"
         w = config.pi_g_env_reward_weight
         pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0),

@@ -59,8 +59,8 @@ class EpisodeReplay:
     def sample(self, batch_size: int, rng: np.random.Generator, replay_k: int,
                compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray] | None,
                episodes: np.ndarray | None = None, env_reward_weight: float = 0.0,
-               shaping: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
-               ) -> dict[str, np.ndarray]:
+               shaping: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
+               n_step: int = 1, gamma: float = 1.0) -> dict[str, np.ndarray]:
         """HER transitions: ``obs``, ``next_obs``, ``action``, ``goal``, ``reward`` and (for
         tests and statistics) ``t``, ``goal_t`` (the step whose achieved goal is the goal, -1
         where the desired goal was kept) and ``episode``. ``episodes`` restricts the draw to
@@ -68,9 +68,14 @@ class EpisodeReplay:
         ``compute_reward`` (a learner on the env's rewards) the stored rewards are returned and
         ``replay_k`` must be 0. ``env_reward_weight`` adds that share of the stored env rewards
         to the goal reward (A.5: pi_g learns from both); ``shaping(ag_t, ag_{t+1}, goal)`` adds a
-        shaping term to it (``goal_rewards.VoxelShaping``)."""
+        shaping term to it (``goal_rewards.VoxelShaping``). ``n_step`` > 1 (the env's rewards
+        only): ``reward`` is the discounted sum of the stored rewards of steps t .. t + n - 1
+        (fewer where the episode ends first), ``next_obs`` the state after them and
+        ``discount`` gamma to the power of the steps summed, for the critic's bootstrap."""
         if compute_reward is None and replay_k:
             raise ValueError("relabelled goals need compute_reward")
+        if n_step > 1 and compute_reward is not None:
+            raise ValueError("n-step returns are of the env's stored rewards, not of relabelled goals")
         pool = np.arange(self.num_episodes) if episodes is None else np.asarray(episodes)
         episode = pool[rng.integers(0, len(pool), batch_size)]
         t = rng.integers(0, self.horizon, batch_size)
@@ -87,11 +92,20 @@ class EpisodeReplay:
                 reward = reward + np.float32(env_reward_weight) * self.rewards[episode, t]
             if shaping is not None:
                 reward = reward + shaping(self.achieved[episode, t], self.achieved[episode, t + 1], goal)
-        return {"obs": self.obs[episode, t], "next_obs": self.obs[episode, t + 1], "action": self.actions[episode, t],
-                "goal": goal, "reward": reward,
-                "t": t, "goal_t": np.where(relabel, future, -1), "episode": episode}
+        batch = {"obs": self.obs[episode, t], "next_obs": self.obs[episode, t + 1], "action": self.actions[episode, t],
+                 "goal": goal, "reward": reward,
+                 "t": t, "goal_t": np.where(relabel, future, -1), "episode": episode}
+        if n_step > 1:
+            steps = np.minimum(n_step, self.horizon - t)  # the episode's end cuts the sum
+            k = np.arange(n_step)
+            index = np.minimum(t[:, None] + k, self.horizon - 1)
+            weights = np.where(k < steps[:, None], np.float64(gamma) ** k, 0.0)
+            batch["reward"] = (self.rewards[episode[:, None], index] * weights).sum(1).astype(np.float32)
+            batch["next_obs"] = self.obs[episode, t + steps]
+            batch["discount"] = (np.float64(gamma) ** steps).astype(np.float32)
+        return batch
 
 
 def to_torch(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
-    keys = ("obs", "next_obs", "action", "goal", "reward", "return_bound")
+    keys = ("obs", "next_obs", "action", "goal", "reward", "return_bound", "discount")
     return {k: torch.from_numpy(np.ascontiguousarray(batch[k])) for k in keys if k in batch}

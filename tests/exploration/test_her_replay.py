@@ -50,3 +50,25 @@ def test_the_ring_overwrites_the_oldest_whole_episode():
     replay.add(more, more, np.full((1, 5, 1), -1.0, np.float32), np.zeros((1, 5, 1), np.float32))
     assert replay.num_episodes == 3 and replay.stored == 4
     assert sorted(replay.achieved[:, 0, 0] // 100) == [1, 2, 3]
+
+
+def test_n_step_sums_the_episodes_own_discounted_rewards_and_stops_at_its_end():
+    import pytest
+
+    horizon, gamma = 5, 0.5
+    replay = EpisodeReplay(capacity=2 * horizon, horizon=horizon, obs_dim=1, goal_dim=0, action_dim=1)
+    for e in range(2):
+        obs = (np.arange(horizon + 1, dtype=np.float32) + 100 * e)[None, :, None]
+        rewards = (np.arange(horizon, dtype=np.float32) + 1 + 10 * e)[None]  # episode 1 pays 11..15
+        replay.add(obs, np.zeros((1, horizon + 1, 0)), np.zeros((1, horizon, 0)), np.zeros((1, horizon, 1)), rewards)
+    one = replay.sample(400, np.random.default_rng(3), 0, None)
+    batch = replay.sample(400, np.random.default_rng(3), 0, None, n_step=3, gamma=gamma)
+    np.testing.assert_array_equal(batch["t"], one["t"])  # the same draw as one-step
+    for e, t, r, nxt, d in zip(batch["episode"], batch["t"], batch["reward"], batch["next_obs"][:, 0],
+                               batch["discount"]):
+        steps = min(3, horizon - t)
+        assert r == pytest.approx(sum(gamma ** k * (t + k + 1 + 10 * e) for k in range(steps)))
+        assert nxt == t + steps + 100 * e and d == pytest.approx(gamma ** steps)
+    assert {int(t) for t in batch["t"]} == set(range(horizon))  # the end of the episode cuts some sums
+    with pytest.raises(ValueError, match="n-step"):
+        _replay().sample(4, np.random.default_rng(0), 4, _reward, n_step=3, gamma=gamma)

@@ -167,3 +167,14 @@ def test_a_state_bound_caps_the_next_states_value_before_discounting():
         losses[bound] = ddpg.update(batch)["critic_loss"]
     assert losses[None] == pytest.approx(9.8 ** 2, rel=1e-5)  # y = 0.98 x 10
     assert losses[0.0] == pytest.approx(0.0, abs=1e-10) and losses[2.0] == pytest.approx(1.96 ** 2, rel=1e-5)
+
+
+def test_an_n_step_batch_bootstraps_with_its_own_discount():
+    ddpg = DDPG(3, 2, 2, 1.0, DDPGConfig(hidden=16, layers=2), 0.98, (-1.0, 1.0), np.random.default_rng(0))
+    with torch.no_grad():  # Q' says 10 everywhere, Q says 0
+        for net, value in ((ddpg.target.critic, 10.0), (ddpg.main.critic, 0.0)):
+            net[-1].weight.zero_()
+            net[-1].bias.fill_(value)
+    batch = {**_batch(), "discount": torch.tensor([0.5, 0.25]).repeat(16)}
+    # y = 0.5 x 10 and 0.25 x 10, half the batch each
+    assert ddpg.update(batch)["critic_loss"] == pytest.approx((25.0 + 6.25) / 2, rel=1e-5)

@@ -9,9 +9,10 @@ the HER algorithm implemented in OpenAI baselines, except that the actor learnin
   (``critic_targets``), the actor minimises -Q(o, g, pi(o, g)) + action_l2 mean((pi / max_u)^2)
   (``actor_loss``); both with Adam;
 - target networks move by Polyak averaging, once per cycle (``update_target``);
-- two options that are not the paper's, for pi_e on the sphere task: the targets moved after
-  every gradient step instead (``target_update``), and Q(s') bounded by what an episode can still
-  collect from s' (``value_bound``, a batch's ``return_bound``);
+- options that are not the paper's, for pi_e on the sphere task: the targets moved after every
+  gradient step instead (``target_update``), Q(s') bounded by what an episode can still collect
+  from s' (``value_bound``, a batch's ``return_bound``), and n-step returns (``n_step``, a
+  batch's ``discount``);
 - acting: Gaussian noise of noise_eps * max_u, clipped, then with probability random_eps a
   uniformly random action (``act``).
 
@@ -195,7 +196,8 @@ class DDPG:
                 next_q = self.target.q(next_inputs, next_pi)
             if "return_bound" in batch:  # DDPGConfig.value_bound "state": no more than s' can still collect
                 next_q = torch.minimum(next_q, batch["return_bound"])
-            y = critic_targets(batch["reward"], next_q, self.gamma, self.clip_range)
+            # an n-step batch (DDPGConfig.n_step) states the discount of its bootstrap per transition
+            y = critic_targets(batch["reward"], next_q, batch.get("discount", self.gamma), self.clip_range)
         critic_loss = (y - self.main.q(inputs, batch["action"])).pow(2).mean()
         if twin:
             critic_loss = critic_loss + (y - self.main.q2(inputs, batch["action"])).pow(2).mean()
