@@ -191,3 +191,24 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
         train_goal_env(GoalTrainConfig(env="gym:FetchReach-v4", method="vanilla", ddpg=DDPGConfig(value_bound="state")),
                        out, progress=False)
     assert not out.exists()
+
+
+def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_option(capsys):
+    from novelty_pursuit.cli import main
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.goal_env_training import _GoalState
+
+    adapter = GoalEnvAdapter("fetch-reach-spheres")
+    for learner, twin, update in (("paper", False, "cycle"), ("td3", True, "step")):
+        for method in ("vanilla", "novelty-pursuit"):
+            state = _GoalState(GoalTrainConfig(method=method, pi_e_learner=learner), adapter)
+            pi_e = state.pi_e.ddpg
+            assert (pi_e.config.twin_critics, pi_e.config.target_update) == (twin, update)
+            assert pi_e.main.critic2 is not None if twin else pi_e.main.critic2 is None
+            assert pi_e.config.action_l2 == 0.02  # the task's action penalty either way
+            if method == "novelty-pursuit":  # pi_g keeps A.5's DDPG + HER
+                pi_g = state.explorer.pi_g.ddpg.config
+                assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 1.0)
+    for args in (["train", "--env", "four-rooms"], ["reproduce", "fig4", "--env", "four-rooms"]):
+        assert main([*args, "--pi-e-learner", "td3", "--out", "unused"]) == 2
+        assert "--pi-e-learner is the four-sphere task's option, not four-rooms's" in capsys.readouterr().err

@@ -15,7 +15,8 @@ from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.config import (DEVICE_HELP, EXPLORE_METHODS, FIG4_ROWS, TABLE1_ROWS, TRAIN_METHODS, ACERConfig,
-                                    DDPGConfig, ExploreConfig, NoveltyPursuitConfig, TrainConfig, check_spheres_in_goal, with_preset)
+                                    DDPGConfig, ExploreConfig, NoveltyPursuitConfig, PI_E_LEARNERS, TrainConfig,
+                                    check_pi_e_learner, check_spheres_in_goal, with_preset)
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.envs.vector import VECTOR_ENVS
 from novelty_pursuit.options import flag
@@ -111,6 +112,8 @@ def _refuse_env_kwargs(args: argparse.Namespace) -> None:
                                   "takes the project's own options")
 
 
+PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'paper' (A.5's DDPG, the "
+                     "default) or 'td3' (TD3's changes and targets moved every gradient step; ours, docs/goal-envs.md)")
 SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four sphere flags, so RND scores them "
                 "and pi_g's goals name them (ours, not the paper's: docs/goal-envs.md)")
 
@@ -148,6 +151,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_dataclass_options(train.add_argument_group("DDPG + HER, for --env gym:ID (A.5; baselines' HER where "
                                                     "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
     train.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
+    train.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
     _add_env_kwargs(train)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
@@ -242,6 +246,7 @@ def _build_parser() -> argparse.ArgumentParser:
         target.set_defaults(parser=target)
         _add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
     fig4.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
+    fig4.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
     fig4.add_argument("--methods", default=",".join(FIG4_ROWS),
                       help="comma-separated rows to train: vanilla, bonus, novelty-pursuit and the named variant "
                            "bonus-achieved-goal (default: all four)")
@@ -308,6 +313,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
     from novelty_pursuit.train import resume_config, train
 
     check_spheres_in_goal(args.env, args.spheres_in_goal)
+    check_pi_e_learner(args.env, args.pi_e_learner)
     saved = _saved_env(args.out) if args.resume else None
     if saved in GOAL_ENV_NAMES:
         return _train_sphere_task(args)  # a Figure 4 run on a goal env continues
@@ -438,7 +444,7 @@ def _train_sphere_task(args: argparse.Namespace) -> None:
         config = GoalTrainConfig(env=args.env, env_kwargs=args.env_kwargs, method=args.method, seed=args.seed,
                                  torch_threads=args.torch_threads,
                                  device=args.device, spheres_in_goal=args.spheres_in_goal,
-                                 bonus_inputs=args.bonus_inputs,
+                                 bonus_inputs=args.bonus_inputs, pi_e_learner=args.pi_e_learner or "paper",
                                  ddpg=_dataclass_from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX),
                                  **({"steps": args.steps} if args.steps is not None else {}),
                                  **({"checkpoint_interval": args.checkpoint_interval}
@@ -575,7 +581,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
             raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
         methods = _train_methods(args)
         check_spheres_in_goal(args.env, args.spheres_in_goal)
+        check_pi_e_learner(args.env, args.pi_e_learner)
         print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=methods, spheres_in_goal=args.spheres_in_goal,
+                                                        pi_e_learner=args.pi_e_learner or "paper",
                                                         device=args.device, **common)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
 

@@ -334,6 +334,12 @@ def check_spheres_in_goal(env: str, spheres_in_goal: bool) -> None:
         raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {env}'s")
 
 
+def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
+    """``--pi-e-learner`` belongs to the four-sphere task, whose pi_e learns the env's reward."""
+    if pi_e_learner is not None and env != "fetch-reach-spheres":
+        raise NoveltyPursuitError(f"--pi-e-learner is the four-sphere task's option, not {env}'s")
+
+
 # --- per-env presets -----------------------------------------------------------------------
 
 # A.5: the bonus weight beta on SuperMarioBros, per level
@@ -458,6 +464,9 @@ class DDPGConfig:
 
 GOAL_ENV_METHODS = ("random", "novelty-pursuit")  # explore on a goal env: the oracles need a maze's grid
 GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
+# the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
+PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_update": "step"}}
+PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
 GOAL_RND_INPUTS = ("position-onehot", "position")
 
 
@@ -595,9 +604,21 @@ class GoalTrainConfig(RunRecord):
         "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
         "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
         "the paper; docs/goal-envs.md)", 0, 10**6))
+    pi_e_learner: str = field(default="paper", metadata=choice(
+        "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'paper', A.5's DDPG as "
+        "baselines runs it, or 'td3', the same with TD3's twin critics, target smoothing and delayed actor "
+        "(--ddpg-twin-critics) and targets moved after every gradient step (--ddpg-target-update step), measured "
+        "on scripted four-sphere data (ours: docs/goal-envs.md); pi_g keeps A.5's DDPG + HER", PI_E_LEARNERS))
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
+
+    def pi_e_ddpg(self) -> DDPGConfig:
+        """pi_e's DDPG settings: ``ddpg`` with the task's action penalty and random actions
+        (``pi_e_action_l2``, ``pi_e_random_eps``) and ``pi_e_learner``'s changes."""
+        learner = PI_E_LEARNER_SETTINGS[self.pi_e_learner]
+        return dataclasses.replace(self.ddpg, action_l2=self.pi_e_action_l2, random_eps=self.pi_e_random_eps,
+                                   **learner)
 
     def validate(self) -> None:
         check(self)

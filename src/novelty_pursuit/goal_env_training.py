@@ -19,7 +19,6 @@ reported returns are pi_e's deterministic test episodes.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import time
 from dataclasses import dataclass, field
@@ -190,7 +189,7 @@ class _GoalState(RunCounters):
         env_range = adapter.task_reward_range
         reward_range = (env_range[0], env_range[1] + (config.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
         # pi_e reads the observation alone: the task has no goal of its own
-        pi_e_cfg = dataclasses.replace(cfg, action_l2=config.pi_e_action_l2, random_eps=config.pi_e_random_eps)
+        pi_e_cfg = config.pi_e_ddpg()
         self.pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
                                        goal_conditioned=False, device=config.device,
                                        bound_slack=(reward_range[1] - env_range[1]) / (1.0 - gamma))

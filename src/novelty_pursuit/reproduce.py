@@ -19,7 +19,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.config import FIG4_ROWS, TABLE1_ROWS, ACERConfig, ExploreConfig, TrainConfig, with_variant
+from novelty_pursuit.config import (FIG4_ROWS, TABLE1_ROWS, ACERConfig, ExploreConfig, TrainConfig, check_pi_e_learner,
+                                    with_variant)
 from novelty_pursuit.exploration import explore
 from novelty_pursuit.grid_ray import BACKENDS
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap, read_visits_csv
@@ -505,10 +506,11 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
                    workers: int | None = None, methods: tuple[str, ...] = FIG4_ROWS,
                    progress: bool = True, acer: ACERConfig | None = None, force: bool = False,
                    backend: str = "local", address: str | None = None, spheres_in_goal: bool = False,
-                   device: str = "cpu") -> list[dict]:
+                   device: str = "cpu", pi_e_learner: str = "paper") -> list[dict]:
     """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
-    replaces Table 3's ACER settings in every run; ``spheres_in_goal``: the sphere task's
-    goal space with its flags (``GoalTrainConfig``); ``device``: every run's torch device."""
+    replaces Table 3's ACER settings in every run; ``spheres_in_goal`` and ``pi_e_learner``: the
+    sphere task's goal space with its flags and pi_e's learner (``GoalTrainConfig``);
+    ``device``: every run's torch device."""
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
 
     from novelty_pursuit.envs.goal_env import is_goal_env_id
@@ -516,7 +518,8 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     out = Path(out_dir)
     if is_goal_env_id(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
         return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force, backend, address,
-                                        spheres_in_goal, device)
+                                        spheres_in_goal, device, pi_e_learner)
+    check_pi_e_learner(env, None if pi_e_learner == "paper" else pi_e_learner)
     configs = _train_configs(env, [(m, with_variant(TrainConfig(device=device), m)) for m in methods], seeds, steps,
                              acer)
     summaries = run_all(out, configs, _run_train, "summary.json", workers, progress, "fig4",
@@ -678,14 +681,14 @@ def _run_goal_train(config_dict: dict, run_dir: str) -> dict:
 def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None, workers: int | None,
                              methods: tuple[str, ...], progress: bool, force: bool, backend: str = "local",
                              address: str | None = None, spheres_in_goal: bool = False,
-                             device: str = "cpu") -> list[dict]:
+                             device: str = "cpu", pi_e_learner: str = "paper") -> list[dict]:
     from novelty_pursuit.goal_env_training import GoalTrainConfig
     from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
 
     check_number("seeds", seeds, 1, 1000, integer=True)
     budget = {} if steps is None else {"steps": steps}
     configs = {(m, seed): with_variant(GoalTrainConfig(env=env, seed=seed, spheres_in_goal=spheres_in_goal,
-                                                       device=device, **budget), m)
+                                                       device=device, pi_e_learner=pi_e_learner, **budget), m)
                for m in methods for seed in range(seeds)}
     for config in configs.values():
         config.validate()
