@@ -148,9 +148,9 @@ class ReplayDDPG:
         learner = cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None,
                       env_reward_weight, shaping)
         if goal_conditioned:
-            config.refuse_value_bound("a goal-conditioned critic")
+            config.refuse_env_return_options("a goal-conditioned critic")
+        check_value_bound(config, adapter)
         if config.value_bound == "state":
-            check_value_bound(config, adapter)
             learner.return_bound, learner.bound_slack = adapter.return_bound, np.float32(bound_slack)
         return learner
 

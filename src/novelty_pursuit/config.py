@@ -444,7 +444,7 @@ class DDPGConfig:
     def discount(self, horizon: int) -> float:
         return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
 
-    def refuse_value_bound(self, learner: str) -> None:
+    def refuse_env_return_options(self, learner: str) -> None:
         """``value_bound`` "state" and ``n_step`` are of the env's own return; a goal-conditioned
         critic learns the goal reward, relabelled by HER."""
         if self.value_bound == "state":
@@ -505,7 +505,7 @@ class HERConfig(RunRecord):
     def validate(self) -> None:
         check(self)
         self.ddpg.validate()
-        self.ddpg.refuse_value_bound("DDPG + HER")
+        self.ddpg.refuse_env_return_options("DDPG + HER")
 
 
 GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
@@ -541,7 +541,7 @@ class GoalExploreConfig(RunRecord):
         check(self)
         self.pursuit.validate()
         self.ddpg.validate()
-        self.ddpg.refuse_value_bound("explore's pi_g")
+        self.ddpg.refuse_env_return_options("explore's pi_g")
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
             raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of --pi-g-shaping experience, which is off")
 
