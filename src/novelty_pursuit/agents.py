@@ -142,6 +142,7 @@ class ReplayDDPG:
         alone and learning from the env's rewards (pi_e on the sphere task). ``bound_slack``: what
         rewards beside the env's (a bonus) can add to the return bound of ``value_bound`` "state"."""
         goal_dim = adapter.goal_dim if goal_conditioned else 0
+        config = config.for_horizon(adapter.horizon)
         ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config, gamma, reward_range, act_rng,
                     device)
         replay = EpisodeReplay(config.buffer_size, adapter.horizon, adapter.obs_dim, goal_dim, adapter.action_dim)

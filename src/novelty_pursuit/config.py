@@ -415,6 +415,11 @@ class DDPGConfig:
     n_cycles: int = field(default=10, metadata=number(
         "cycles per epoch (baselines: 50; its FetchReach preset: 10)", 1, 10**6))
     n_batches: int = field(default=40, metadata=number("updates per cycle (baselines: 40)", 1, 10**6))
+    schedule_horizon: int = field(default=50, metadata=number(
+        "the episode length that n_batches and polyak are sized for (baselines': FetchReach's 50); a cycle of "
+        "episodes of T steps takes n_batches*T/H updates and moves the targets by polyak^(T/H), so that updates "
+        "and the targets' pace per environment step stay baselines' on longer episodes (ours; docs/goal-envs.md); "
+        "0: per cycle whatever T, as baselines' code", 0, 10**6))
     n_test_rollouts: int = field(default=10, metadata=number(
         "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
     gamma: float | None = field(default=None, metadata=number(
@@ -453,6 +458,14 @@ class DDPGConfig:
         if self.n_step > 1:
             raise NoveltyPursuitError(f"--ddpg-n-step sums the env's own rewards (the sphere task's pi_e, vanilla and "
                                       f"bonus); {learner} learns the goal reward, relabelled by HER")
+
+    def for_horizon(self, horizon: int) -> DDPGConfig:
+        """The per-cycle schedule for episodes of ``horizon`` steps (``schedule_horizon``): the
+        same settings where T is the schedule's own."""
+        if self.schedule_horizon == 0 or horizon == self.schedule_horizon:
+            return self
+        scale = horizon / self.schedule_horizon
+        return dataclasses.replace(self, n_batches=max(1, round(self.n_batches * scale)), polyak=self.polyak ** scale)
 
     def for_goal_reward(self) -> DDPGConfig:
         """This learner's settings for a goal-conditioned critic (pi_g beside pi_e): the options

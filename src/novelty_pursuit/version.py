@@ -3,16 +3,19 @@ version in which its numbers last changed: ``reproduce`` reuses a finished run w
 that version or a later one (up to this one), so a version that changes one family's numbers
 leaves the other families' finished runs valid."""
 
-__version__ = "0.6.1"
+__version__ = "0.6.2"
 
 # family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py)
 NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     "mario": "0.6.0",  # the policies on raw frames, bounded goal rewards, the bonus on frames
-    # 0.6.1: the success threshold and reward range read from the env's reward (envs that name no
-    # distance_threshold: PointMaze, AntMaze), the mazes' "success" read as test success;
-    # FetchReach's and the sphere task's bits are 0.6.0's (benchmarks/run_hashes.py)
-    "goal-envs": "0.6.1",
+    # the Fetch envs and the sphere task (50-step episodes, a declared distance_threshold): 0.6.1's
+    # and 0.6.2's changes leave their bits as 0.6.0's (benchmarks/run_hashes.py)
+    "fetch": "0.6.0",
+    # other goal envs (PointMaze, AntMaze): 0.6.1 read the success threshold and reward range from
+    # the env's reward and the mazes' "success" as test success; 0.6.2 keeps DDPG's updates and
+    # target pace per environment step on episodes longer than 50 steps (DDPGConfig.schedule_horizon)
+    "goal-envs": "0.6.2",
     "peers": "0.6.0",  # SB3's peers evaluated on their own generator
 }
 

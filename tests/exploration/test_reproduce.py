@@ -279,3 +279,4 @@ def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_p
     with pytest.raises(NoveltyPursuitError, match="of another kind"):
         reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
     assert (slot / "summary.json").is_file() or (slot / "checkpoints" / "final.pt").is_file()
+

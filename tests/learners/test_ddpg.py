@@ -178,3 +178,36 @@ def test_an_n_step_batch_bootstraps_with_its_own_discount():
     batch = {**_batch(), "discount": torch.tensor([0.5, 0.25]).repeat(16)}
     # y = 0.5 x 10 and 0.25 x 10, half the batch each
     assert ddpg.update(batch)["critic_loss"] == pytest.approx((25.0 + 6.25) / 2, rel=1e-5)
+
+
+def test_the_cycle_schedule_keeps_baselines_pace_per_environment_step_on_longer_episodes():
+    fetch = DDPGConfig()
+    assert fetch.for_horizon(50) is fetch  # FetchReach's 50 steps: baselines' schedule as written
+    maze = fetch.for_horizon(300)  # PointMaze's U-maze: a cycle is 6 times as many steps
+    assert maze.n_batches == 240
+    # per environment step, the targets keep what baselines' keep on FetchReach: 0.95 per 4 x 50 steps
+    assert maze.polyak ** (1 / (4 * 300)) == pytest.approx(fetch.polyak ** (1 / (4 * 50)))
+    assert DDPGConfig(schedule_horizon=0).for_horizon(300) == DDPGConfig(schedule_horizon=0)
+    assert DDPGConfig(n_batches=1).for_horizon(20).n_batches == 1  # never below one update
+
+
+def test_a_learner_built_for_an_env_takes_the_horizons_updates_per_cycle():
+    from novelty_pursuit.agents import ReplayDDPG
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+
+    counts = {}
+    for schedule in (50, 0):
+        adapter = GoalEnvAdapter("gym:PointMaze_UMaze-v3")
+        try:
+            cfg = DDPGConfig(hidden=16, layers=1, batch_size=8, n_batches=4, schedule_horizon=schedule)
+            agent = ReplayDDPG.for_env(adapter, cfg, 0.98, adapter.reward_range, np.random.default_rng(0),
+                                       np.random.default_rng(1))
+            rng = np.random.default_rng(2)
+            T = adapter.horizon
+            agent.store(rng.normal(size=(1, T + 1, adapter.obs_dim)), rng.normal(size=(1, T + 1, 2)),
+                        rng.normal(size=(1, T, 2)), rng.uniform(-1, 1, (1, T, 2)))
+            agent.learn()
+            counts[schedule] = agent.ddpg.updates
+        finally:
+            adapter.close()
+    assert counts == {50: 24, 0: 4}  # T = 300: 4 x 300 / 50
