@@ -262,7 +262,14 @@ def test_env_kwargs_reach_the_goal_env_and_its_runs_config(tmp_path):
     proc = run_cli("explore", "--env", "gym:PointMaze_UMaze-v3", "--method", "random", "--steps", "1200",
                    "--env-kwargs", json.dumps(fixed), "--no-progress", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
-    assert json.loads((out / "config.json").read_text())["env_kwargs"] == fixed
+    saved = json.loads((out / "config.json").read_text())
+    assert saved["env_kwargs"] == fixed
+    # explore's pi_g moves its targets after every gradient step; baselines' cycle is one option away
+    assert (saved["ddpg"]["target_update"], saved["ddpg"]["schedule_horizon"]) == ("step", 50)
+    proc = run_cli("explore", "--env", "gym:PointMaze_UMaze-v3", "--method", "random", "--steps", "1200",
+                   "--ddpg-target-update", "cycle", "--no-progress", "--out", str(tmp_path / "cycle"))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "cycle" / "config.json").read_text())["ddpg"]["target_update"] == "cycle"
     # the adapter makes its envs with them: every reset starts the ball in the r cell, never elsewhere
     adapter = GoalEnvAdapter("gym:PointMaze_UMaze-v3", env_kwargs=fixed)
     env = adapter.make()

@@ -15,8 +15,8 @@ from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.config import (DEVICE_HELP, EXPLORE_METHODS, FIG4_ROWS, TABLE1_ROWS, TRAIN_METHODS, ACERConfig,
-                                    DDPGConfig, ExploreConfig, NoveltyPursuitConfig, PI_E_LEARNERS, TrainConfig,
-                                    check_pi_e_learner, check_spheres_in_goal, with_preset)
+                                    DDPGConfig, ExploreConfig, NoveltyPursuitConfig, PI_E_LEARNERS, PI_G_DDPG,
+                                    TrainConfig, check_pi_e_learner, check_spheres_in_goal, with_preset)
 from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
 from novelty_pursuit.envs.vector import VECTOR_ENVS
 from novelty_pursuit.options import flag
@@ -33,9 +33,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str = "") -> None:
-    """One ``--option`` per field of ``cls``: the field's help text, type and default;
-    ``prefix`` keeps apart the fields of two configs that share names (``--ddpg-batch-size``)."""
+def _add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str = "",
+                           defaults: dict | None = None) -> None:
+    """One ``--option`` per field of ``cls``: the field's help text, type and default (or this
+    command's, from ``defaults``); ``prefix`` keeps apart the fields of two configs that share
+    names (``--ddpg-batch-size``)."""
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
         if f.name in skip or dataclasses.is_dataclass(hints[f.name]):
@@ -43,6 +45,7 @@ def _add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str =
         name = flag(prefix + f.name)
         kind = hints[f.name]
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        default = (defaults or {}).get(f.name, default)
         help_text = f"{f.metadata.get('help', '')} (default: {default})".replace("%", "%%")  # argparse formats help
         if kind is bool:
             group.add_argument(name, action=argparse.BooleanOptionalAction, default=default, help=help_text)
@@ -190,7 +193,8 @@ def _build_parser() -> argparse.ArgumentParser:
     goal_env.add_argument("--goal-rnd-inputs", choices=("position", "position-onehot"), default=None,
                           help="what RND scores on a goal env: the achieved goal's coordinates (default) or its "
                                "voxel, one one-hot vector per axis")
-    _add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
+    # explore's only learner is pi_g, whose targets move after every gradient step (PI_G_DDPG)
+    _add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX, defaults=PI_G_DDPG)
     _add_env_kwargs(goal_env)
 
     reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")

@@ -480,6 +480,11 @@ GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
 # the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
 PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_update": "step"}}
 PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
+# explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
+# Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
+# walls a goal is a hundred steps away and pi_g, so starved, reaches fewer goals than random
+# actions (ours: docs/goal-envs.md); --ddpg-target-update cycle gives baselines' schedule
+PI_G_DDPG = {"target_update": "step"}
 GOAL_RND_INPUTS = ("position-onehot", "position")
 
 
@@ -548,7 +553,7 @@ class GoalExploreConfig(RunRecord):
         "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
         lo_open=True))
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
-    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+    ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(**PI_G_DDPG))  # pi_g's
 
     def validate(self) -> None:
         check(self)

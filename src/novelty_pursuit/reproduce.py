@@ -111,10 +111,16 @@ def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
 def run_family(config: dict) -> str:
     """The family of runs whose numbers a config's env belongs to (``version.NUMBERS_SINCE``)."""
     from novelty_pursuit.envs import MARIO_NAMES
-    from novelty_pursuit.envs.goal_env import is_goal_env_id
+    from novelty_pursuit.envs.goal_env import gym_id, is_goal_env_id
 
     env = str(config.get("env", ""))
-    return "mario" if env in MARIO_NAMES else "goal-envs" if is_goal_env_id(env) else "mazes"
+    if env in MARIO_NAMES:
+        return "mario"
+    if is_goal_env_id(env):
+        # the Fetch robotics envs and the sphere task, built on FetchReach: 50-step episodes and
+        # a declared distance_threshold
+        return "fetch" if gym_id(env).split("/")[-1].startswith("Fetch") else "goal-envs"
+    return "mazes"
 
 
 def _current(saved: dict) -> bool:

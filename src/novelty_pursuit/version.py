@@ -10,11 +10,12 @@ NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     "mario": "0.6.0",  # the policies on raw frames, bounded goal rewards, the bonus on frames
     # the Fetch envs and the sphere task (50-step episodes, a declared distance_threshold): 0.6.1's
-    # and 0.6.2's changes leave their bits as 0.6.0's (benchmarks/run_hashes.py)
+    # and 0.6.2's changes leave their train runs' bits as 0.6.0's (benchmarks/run_hashes.py)
     "fetch": "0.6.0",
     # other goal envs (PointMaze, AntMaze): 0.6.1 read the success threshold and reward range from
-    # the env's reward and the mazes' "success" as test success; 0.6.2 keeps DDPG's updates and
-    # target pace per environment step on episodes longer than 50 steps (DDPGConfig.schedule_horizon)
+    # the env's reward and the mazes' "success" as test success; 0.6.2 keeps DDPG's updates per
+    # environment step on episodes longer than 50 steps (DDPGConfig.schedule_horizon). 0.6.2's
+    # pi_g_target_update changes explore on every goal env; no reproduce target reuses those runs
     "goal-envs": "0.6.2",
     "peers": "0.6.0",  # SB3's peers evaluated on their own generator
 }

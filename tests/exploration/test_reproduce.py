@@ -280,3 +280,17 @@ def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_p
         reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
     assert (slot / "summary.json").is_file() or (slot / "checkpoints" / "final.pt").is_file()
 
+
+
+def test_fetch_runs_keep_their_family_apart_from_other_goal_envs():
+    from novelty_pursuit import version
+    from novelty_pursuit.reproduce import run_family
+
+    families = {env: run_family({"env": env}) for env in
+                ("gym:FetchReach-v4", "fetch-reach-spheres", "gym:PointMaze_UMaze-v3", "gym:AntMaze_UMaze-v5",
+                 "four-rooms", "mario-1-1")}
+    assert families == {"gym:FetchReach-v4": "fetch", "fetch-reach-spheres": "fetch",
+                        "gym:PointMaze_UMaze-v3": "goal-envs", "gym:AntMaze_UMaze-v5": "goal-envs",
+                        "four-rooms": "mazes", "mario-1-1": "mario"}
+    # a sphere-task run written at 0.6.1 keeps its numbers; a PointMaze run of 0.6.1 took fewer updates
+    assert version.numbers_current("fetch", "0.6.1") and not version.numbers_current("goal-envs", "0.6.1")
