@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import dataclasses
 import json
 
 
@@ -35,6 +34,7 @@ def main() -> None:
 
     from novelty_pursuit import goal_exploration
     from novelty_pursuit.config import PI_G_DDPG, DDPGConfig, GoalExploreConfig
+    from novelty_pursuit.options import field_values
 
     attempts = []  # (start, goal, reached) of every pursued goal
     collect = goal_exploration.GoalPursuitExplorer.collect
@@ -46,12 +46,7 @@ def main() -> None:
         return batch, episodes
 
     goal_exploration.GoalPursuitExplorer.collect = recording_collect
-    fields = {f.name: f.type for f in dataclasses.fields(DDPGConfig)}
-    extra = dict(PI_G_DDPG)
-    for item in args.ddpg:
-        name, _, value = item.partition("=")
-        kind = fields[name]  # an unknown field is a KeyError: this is a benchmark, not the CLI
-        extra[name] = value if "str" in str(kind) else type(getattr(DDPGConfig(), name))(value)
+    extra = {**PI_G_DDPG, **field_values(DDPGConfig, args.ddpg)}  # an unknown field: KeyError
     for seed in args.seeds:
         attempts.clear()
         config = GoalExploreConfig(env=args.env, env_kwargs=args.env_kwargs, steps=args.steps, seed=seed,

@@ -17,7 +17,6 @@ scripted episodes caught.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 
 
@@ -36,6 +35,7 @@ def main() -> None:
 
     from novelty_pursuit import goal_exploration
     from novelty_pursuit.config import DDPGConfig
+    from novelty_pursuit.options import field_values
     from novelty_pursuit.envs.fetch_spheres import SPHERES
     from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
 
@@ -61,12 +61,7 @@ def main() -> None:
                 self.collector.episodes(batch))
 
     goal_exploration.GoalPursuitExplorer.collect = scripted_collect
-    fields = {f.name: f.type for f in dataclasses.fields(DDPGConfig)}
-    extra = {}
-    for item in args.ddpg:
-        name, _, value = item.partition("=")
-        kind = fields[name]  # an unknown field is a KeyError: this is a benchmark, not the CLI
-        extra[name] = value if "str" in str(kind) else type(getattr(DDPGConfig(), name))(value)
+    extra = field_values(DDPGConfig, args.ddpg)  # an unknown field is a KeyError: a benchmark, not the CLI
     for seed in args.seeds:
         caught.clear()
         config = GoalTrainConfig(env="fetch-reach-spheres", seed=seed, steps=args.steps,

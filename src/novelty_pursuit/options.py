@@ -92,3 +92,16 @@ def check(config) -> None:
         if "range" not in f.metadata:
             raise TypeError(f"{type(config).__name__}.{f.name} declares no range (options.number)")
         check_number(prefix + f.name, value, *f.metadata["range"], integer=kind is int)
+
+
+def field_values(cls, items) -> dict:
+    """``NAME=VALUE`` strings (a benchmark's ``--ddpg FIELD=VALUE``) as values of ``cls``'s
+    fields, each read as its field's type; an unknown name raises KeyError, a bad value
+    ValueError."""
+    hints = typing.get_type_hints(cls)
+    values = {}
+    for item in items:
+        name, _, text = item.partition("=")
+        base = next((t for t in typing.get_args(hints[name]) if t is not type(None)), hints[name])
+        values[name] = text.lower() in ("1", "true", "yes") if base is bool else base(text)
+    return values

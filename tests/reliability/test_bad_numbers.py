@@ -82,3 +82,16 @@ def test_goal_env_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, arg
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0], err
     assert not out.exists()
+
+
+def test_a_benchmarks_field_values_take_each_fields_type():
+    from novelty_pursuit.config import DDPGConfig
+    from novelty_pursuit.options import field_values
+
+    values = field_values(DDPGConfig, ["gamma=0.98", "schedule_horizon=0", "twin_critics=false", "target_update=cycle"])
+    assert values == {"gamma": 0.98, "schedule_horizon": 0, "twin_critics": False, "target_update": "cycle"}
+    assert type(values["schedule_horizon"]) is int  # gamma's default is None: its type comes from the hint
+    with pytest.raises(KeyError):
+        field_values(DDPGConfig, ["no_such_field=1"])
+    with pytest.raises(ValueError):
+        field_values(DDPGConfig, ["n_batches=many"])
