@@ -9,8 +9,8 @@ Each line hashes one run's training episodes, evaluations and final network para
 custom layout, and one killed after a checkpoint and resumed), or an explore run's visit
 counts, goal successes and the queue's contents (novelty-pursuit, the planning oracle, the
 counts oracle, both oracles), and the DDPG family's runs on the goal envs (Figure 4's three
-methods and the named variant on the four-sphere task, novelty-pursuit exploring FetchReach-v4,
-DDPG + HER on FetchReach-v4's own goals), and two short SuperMarioBros-1-1 runs in which the
+methods and the named variant on the four-sphere task, novelty-pursuit exploring FetchReach-v4
+and PointMaze's U-maze, DDPG + HER on FetchReach-v4's own goals), and two short SuperMarioBros-1-1 runs in which the
 replay runs (novelty-pursuit, bonus). ``--quick`` keeps to the first six lines (0.3.0's set).
 ``--mario`` adds the SuperMarioBros lines; 0.5.0 reads Mario's reward as ``score``, so they
 differ from 0.4.0's, which ``--mario-reward clip`` prints again. Bit-level, so compare on one machine only. ``--acting-onednn`` runs
@@ -134,7 +134,7 @@ def main() -> None:
 def goal_env_digests():
     """The DDPG family: Figure 4's three methods on the four-sphere task (pi_e's evaluations,
     pi_g's goal outcomes, pi_e's final parameters) and novelty-pursuit exploring FetchReach-v4
-    (visits, goal outcomes, the queue's goals)."""
+    and PointMaze's U-maze (visits, goal outcomes, the queue's goals)."""
     import tempfile
 
     from novelty_pursuit.checkpoint import load_checkpoint
@@ -158,6 +158,10 @@ def goal_env_digests():
     r = explore_goal_env(GoalExploreConfig(env="gym:FetchReach-v4", method="novelty-pursuit", steps=2000, seed=7),
                          progress=False)
     yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
+    # a goal env with walls and 300-step episodes (DDPGConfig.schedule_horizon scales the cycle)
+    r = explore_goal_env(GoalExploreConfig(env="gym:PointMaze_UMaze-v3", method="novelty-pursuit", steps=2400,
+                                           seed=9), progress=False)
+    yield "goal-env explore PointMaze", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
     # DDPG + HER alone on FetchReach-v4's own goals (her_training.py): its curve and final actor-critic
     with tempfile.TemporaryDirectory() as tmp:
         her = train_her(HERConfig(env="gym:FetchReach-v4", steps=2000, seed=8), Path(tmp) / "run", progress=False)
