@@ -159,7 +159,7 @@ def goal_env_digests():
                          progress=False)
     yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
     # a goal env with walls and 300-step episodes (DDPGConfig.schedule_horizon scales the cycle)
-    r = explore_goal_env(GoalExploreConfig(env="gym:PointMaze_UMaze-v3", method="novelty-pursuit", steps=2400,
+    r = explore_goal_env(GoalExploreConfig(env="gym:PointMaze_UMaze-v3", method="novelty-pursuit", steps=4800,
                                            seed=9), progress=False)
     yield "goal-env explore PointMaze", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
     # DDPG + HER alone on FetchReach-v4's own goals (her_training.py): its curve and final actor-critic
