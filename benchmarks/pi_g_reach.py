@@ -56,7 +56,8 @@ def main() -> None:
         maze = env.unwrapped.maze
         paths = [_cells_apart(maze, start, goal) for start, goal, _ in attempts]
         reached = np.array([r for _, _, r in attempts])
-        rand = _random_reach(env, attempts[:args.random_attempts], seed)
+        threshold = result.summary()["goal_space"]["threshold"]  # the env's own, as pi_g's pursuit used
+        rand = _random_reach(env, attempts[:args.random_attempts], threshold, seed)
         env.close()
         print(json.dumps({"seed": seed, "steps": args.steps, "ddpg": extra, "entropy": round(result.entropy, 4),
                           "reached": f"{int(reached.sum())}/{len(reached)}",
@@ -93,12 +94,11 @@ def _cells_apart(maze, start, goal) -> int:
     return -1
 
 
-def _random_reach(env, attempts, seed: int):
+def _random_reach(env, attempts, threshold: float, seed: int):
     """Each attempt's start and goal, one episode of uniform random actions from a standstill."""
     import numpy as np
 
     rng = np.random.default_rng([seed, 99])
-    threshold = 0.45  # PointMaze's compute_reward pays within 0.45 (read_goal_reward finds the same)
     hits = []
     for start, goal, _ in attempts:
         env.reset(seed=int(rng.integers(2**31)))

@@ -35,9 +35,9 @@ def main() -> None:
 
     from novelty_pursuit import goal_exploration
     from novelty_pursuit.config import DDPGConfig
-    from novelty_pursuit.options import field_values
     from novelty_pursuit.envs.fetch_spheres import SPHERES
     from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
+    from novelty_pursuit.options import field_values
 
     caught = []
 

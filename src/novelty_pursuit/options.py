@@ -103,5 +103,10 @@ def field_values(cls, items) -> dict:
     for item in items:
         name, _, text = item.partition("=")
         base = next((t for t in typing.get_args(hints[name]) if t is not type(None)), hints[name])
-        values[name] = text.lower() in ("1", "true", "yes") if base is bool else base(text)
+        if base is bool:
+            if text.lower() not in ("true", "false"):
+                raise ValueError(f"{name}={text}: true or false")
+            values[name] = text.lower() == "true"
+        else:
+            values[name] = base(text)
     return values

@@ -281,7 +281,6 @@ def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_p
     assert (slot / "summary.json").is_file() or (slot / "checkpoints" / "final.pt").is_file()
 
 
-
 def test_fetch_runs_keep_their_family_apart_from_other_goal_envs():
     from novelty_pursuit import version
     from novelty_pursuit.reproduce import run_family

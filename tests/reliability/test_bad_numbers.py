@@ -95,3 +95,5 @@ def test_a_benchmarks_field_values_take_each_fields_type():
         field_values(DDPGConfig, ["no_such_field=1"])
     with pytest.raises(ValueError):
         field_values(DDPGConfig, ["n_batches=many"])
+    with pytest.raises(ValueError):  # not read as False
+        field_values(DDPGConfig, ["twin_critics=ture"])
