@@ -1,4 +1,4 @@
-"""Can pi_e learn the sphere task when its data holds every sphere? A diagnostic for issue 11.
+"""Can pi_e learn the sphere task when its data holds every sphere? A diagnostic of pi_e's learner.
 
     .venv/bin/python benchmarks/sphere_learner_check.py [--seeds 0 2] [--steps 50000] [--noise 0.3]
         [--twin-critics] [--ddpg target_update=step value_bound=state ...]
