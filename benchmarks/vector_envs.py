@@ -1,7 +1,7 @@
 """Does stepping SuperMarioBros' envs in subprocesses pay here? Agent steps/s of N envs under
 uniform random actions, stepped in this process (gymnasium's ``SyncVectorEnv``, what training
 uses) and in N worker processes (``AsyncVectorEnv``, shared memory), measured in one run,
-alternating, with the ratio (issue 12: "8 parallel envs, in subprocesses where that pays").
+alternating, with the ratio: 8 parallel envs run in subprocesses only where that pays.
 
     .venv/bin/python benchmarks/vector_envs.py [--env mario-1-1] [--num-envs 8] [--steps 400] [--rounds 2]
 

@@ -29,7 +29,7 @@ from novelty_pursuit.networks import obs_to_torch
 
 @runtime_checkable
 class Learner(Protocol):
-    """What every method asks of a learner (issue 11): actions for a batch of observations,
+    """What every method asks of a learner: actions for a batch of observations,
     learning from the experience just collected (and its replay), and its state for
     checkpoints. ``ReplayACER`` (discrete actions) and ``ReplayDDPG`` (continuous) are the
     two; pi_g is a learner with the goal in its input and a goal reward, pi_e a learner on

@@ -111,7 +111,7 @@ class TrajectoryReplay:
 
     A slot of the ring can also hold a rollout by reference to another replay's newest one
     (``borrow``): pi_e learns from every rollout of pi_g, which pi_g's replay already stores,
-    so pi_e's replay points at them instead of keeping a copy (issue 12). A slot's data lie at
+    so pi_e's replay points at them instead of keeping a copy of its own. A slot's data lie at
     a position of the storage that only its own rollouts take, reused as the ring turns, so
     the storage fills only as far as the most rollouts of its own it has held at once (about
     half, as the turns alternate; NumPy backs large arrays with 2 MiB pages, so positions left
