@@ -29,6 +29,23 @@ def fingerprint():
     return run_fingerprint
 
 
+def load_benchmark(name):
+    """``benchmarks/NAME.py`` as a module: the scripts are not a package."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture
+def benchmark_module():
+    return load_benchmark
+
+
 @pytest.fixture
 def corridor(tmp_path):
     """A 1x6 corridor: the shortest path to the exit is 5 forward moves."""

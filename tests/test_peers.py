@@ -1,9 +1,7 @@
 """benchmarks/peers.py: Stable-Baselines3's PPO trained as a user's ``learn()`` trains it, its
 evaluations (greedy and sampled) on a generator of their own."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 import torch
@@ -11,15 +9,7 @@ import torch
 pytest.importorskip("stable_baselines3")
 
 
-def _peers():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "peers.py"
-    spec = importlib.util.spec_from_file_location("peers", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path):
+def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path, benchmark_module):
     """A run that evaluates every 1,000 steps ends with the policy a plain ``learn()`` of its
     seed gives (evaluations draw from no generator training reads); each evaluation is
     recorded sampled and greedy."""
@@ -30,7 +20,7 @@ def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path):
     from novelty_pursuit.envs import make_env
     from novelty_pursuit.run_dir import read_metrics
 
-    peers = _peers()
+    peers = benchmark_module("peers")
     for interval in (1000,):
         out = tmp_path / f"every-{interval}"
         summary = peers.run_one("ppo", "empty-room", 0, 8192, interval, str(out))

@@ -1,28 +1,18 @@
 """benchmarks/walls_explore.py: its PointMaze layouts start the ball where they say, and a
 finished run is reused only for its own settings."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
 pytest.importorskip("gymnasium_robotics")
 
 
-def _walls():
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "walls_explore.py"
-    spec = importlib.util.spec_from_file_location("walls_explore", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.mark.parametrize("layout", ["pillar", "two-rooms"])
-def test_a_fixed_start_is_the_r_cell_and_random_starts_spread_over_free_cells(layout):
+def test_a_fixed_start_is_the_r_cell_and_random_starts_spread_over_free_cells(layout, benchmark_module):
     from novelty_pursuit.envs.goal_env import make_goal_env
 
-    walls = _walls()
+    walls = benchmark_module("walls_explore")
     fixed = make_goal_env(walls.ENV, **walls.env_kwargs(layout, "fixed"))
     maze = fixed.unwrapped.maze
     r_cell = next((i, j) for i, row in enumerate(walls.LAYOUTS[layout]) for j, c in enumerate(row) if c == "r")
@@ -40,10 +30,10 @@ def test_a_fixed_start_is_the_r_cell_and_random_starts_spread_over_free_cells(la
     assert cells <= free  # the walls stay: only the r cell became free
 
 
-def test_the_u_mazes_random_starts_are_the_registered_env_and_reuse_checks_settings(tmp_path):
+def test_the_u_mazes_random_starts_are_the_registered_env_and_reuse_checks_settings(tmp_path, benchmark_module):
     from novelty_pursuit.version import NUMBERS_SINCE
 
-    walls = _walls()
+    walls = benchmark_module("walls_explore")
     assert walls.env_kwargs("u-maze", "random") == {}
     run_dir = tmp_path / "run"
     run_dir.mkdir()
