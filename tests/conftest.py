@@ -30,13 +30,16 @@ def fingerprint():
 
 
 def load_benchmark(name):
-    """``benchmarks/NAME.py`` as a module: the scripts are not a package."""
+    """``benchmarks/NAME.py`` as a module: the scripts are not a package. Registered in
+    ``sys.modules`` so that worker processes find the functions a script hands them."""
     import importlib.util
+    import sys
     from pathlib import Path
 
     path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
 

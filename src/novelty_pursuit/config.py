@@ -563,10 +563,19 @@ class GoalExploreConfig(RunRecord):
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
             raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of --pi-g-shaping experience, which is off")
 
-    def resolved(self, horizon: int) -> GoalExploreConfig:
-        """A validated copy with the default budget filled in for an env of ``horizon`` steps."""
+    @classmethod
+    def from_dict(cls, data: dict):
+        """As ``RunRecord.from_dict``; explore writes the goal space it measured in (its fixed
+        bounds, a description of the env, not a setting) beside the settings in config.json."""
+        return super().from_dict({k: v for k, v in data.items() if k != "goal_space"})
+
+    def resolved(self, horizon: int | None = None) -> GoalExploreConfig:
+        """A validated copy with the default budget filled in for an env of ``horizon`` steps;
+        without a horizon the budget stays as given (None: the env's, filled in when it runs)."""
         self.validate()
-        return dataclasses.replace(self, steps=self.steps if self.steps is not None else GOAL_EXPLORE_EPISODES * horizon)
+        if self.steps is not None or horizon is None:
+            return dataclasses.replace(self)
+        return dataclasses.replace(self, steps=GOAL_EXPLORE_EPISODES * horizon)
 
 
 @dataclass

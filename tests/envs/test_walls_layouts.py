@@ -1,7 +1,5 @@
 """benchmarks/walls_explore.py: its PointMaze layouts start the ball where they say, and a
-finished run is reused only for its own settings."""
-
-import json
+finished run is reused only for its own settings (``reproduce.run_all``)."""
 
 import pytest
 
@@ -30,20 +28,21 @@ def test_a_fixed_start_is_the_r_cell_and_random_starts_spread_over_free_cells(la
     assert cells <= free  # the walls stay: only the r cell became free
 
 
-def test_the_u_mazes_random_starts_are_the_registered_env_and_reuse_checks_settings(tmp_path, benchmark_module):
-    from novelty_pursuit.version import NUMBERS_SINCE
-
+def test_the_u_mazes_random_starts_are_the_registered_env_and_finished_runs_are_reused(tmp_path, benchmark_module,
+                                                                                        capsys):
     walls = benchmark_module("walls_explore")
     assert walls.env_kwargs("u-maze", "random") == {}
-    run_dir = tmp_path / "run"
-    run_dir.mkdir()
-    config = {"env": walls.ENV, "env_kwargs": walls.env_kwargs("pillar", "fixed"), "method": "random", "seed": 1,
-              "steps": 1200, "version": NUMBERS_SINCE["goal-envs"]}
-    (run_dir / "config.json").write_text(json.dumps(config))
-    (run_dir / "result.json").write_text(json.dumps({"entropy": 1.0}))
-    assert walls.finished(run_dir, "pillar", "fixed", "random", 1, 1200) == {"entropy": 1.0}
-    assert walls.finished(run_dir, "pillar", "random", "random", 1, 1200) is None  # another start
-    assert walls.finished(run_dir, "pillar", "fixed", "random", 2, 1200) is None  # another seed
-    assert walls.finished(run_dir, "pillar", "fixed", "random", 1, None) is None  # the default budget
-    (run_dir / "config.json").write_text(json.dumps({**config, "version": "0.5.0"}))
-    assert walls.finished(run_dir, "pillar", "fixed", "random", 1, 1200) is None  # older numbers
+    grid = ["--out", str(tmp_path), "--layouts", "pillar", "--starts", "fixed", "--methods", "random",
+            "--seeds", "1", "--workers", "1", "--no-progress"]
+    assert walls.main([*grid, "--steps", "1200"]) == 0
+    result = tmp_path / "runs" / "pillar-fixed" / "random" / "seed-0" / "result.json"
+    written = result.stat().st_mtime_ns
+    assert "| random |" in capsys.readouterr().out
+    # explore's config.json carries the goal space beside the settings: still the same run
+    assert walls.main([*grid, "--steps", "1200"]) == 0
+    assert result.stat().st_mtime_ns == written
+    # another budget in the same folder is refused in one line, the finished run kept
+    assert walls.main([*grid, "--steps", "2400"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("walls_explore: error:") and "steps" in err and err.count("\n") == 1
+    assert result.stat().st_mtime_ns == written
