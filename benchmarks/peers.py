@@ -133,7 +133,8 @@ def finished(run_dir: Path, wanted: dict) -> bool:
 
 
 def main() -> int:
-    from novelty_pursuit.envs import default_steps, resolve_maze
+    from novelty_pursuit.envs import resolve_maze
+    from novelty_pursuit.registry import default_steps
     from novelty_pursuit.errors import NoveltyPursuitError
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

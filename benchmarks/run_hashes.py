@@ -97,7 +97,7 @@ def main() -> None:
         print("explore", method, digest(r.visits, r.goal_attempts, r.goal_successes))
     if args.quick:
         return
-    from novelty_pursuit.exploration import NoveltyPursuitConfig
+    from novelty_pursuit.config import NoveltyPursuitConfig
 
     layouts = Path(__file__).resolve().parents[1] / "src" / "novelty_pursuit" / "envs" / "layouts"
     more = {

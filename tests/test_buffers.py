@@ -63,7 +63,7 @@ def _acting(value, n=2, steps=3, extra=False, width=1):
 
 
 def test_a_borrowing_replay_samples_what_a_copying_one_samples_and_writes_nothing_it_borrows():
-    """pi_e's replay (issue 12): pi_g's rollouts by reference, its own copied; alternating
+    """pi_e's replay: pi_g's rollouts by reference, its own copied; alternating
     turns, rings of 4 rollouts through several wraps. Same draws, same samples, and the
     borrowed slots of its storage stay zero (never written)."""
     lender = TrajectoryReplay(4 * 2 * 3, _acting(0, extra=True))

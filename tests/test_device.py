@@ -1,4 +1,4 @@
-"""--device (issue 12): networks on a torch device, nothing that needs one. On a machine
+"""--device: networks on a torch device, nothing that needs one. On a machine
 without CUDA a CUDA device is refused in one line before anything is written; where CUDA
 exists the last tests train on it (they skip here)."""
 

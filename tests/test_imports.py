@@ -1,5 +1,7 @@
-"""The package's modules import each other without a cycle (issue 11: train.py <-> evaluate.py
-was one), counting the imports a module makes when it is loaded, not those inside functions."""
+"""The package's modules import each other without a cycle (train.py <-> evaluate.py was one),
+counting the imports a module makes when it is loaded, not those inside functions; and the
+learners import nothing of the envs or of the run configs, and the run configs nothing of the
+envs (the registry names the envs; what needs an env is looked up when asked)."""
 
 import ast
 from pathlib import Path
@@ -64,3 +66,29 @@ def test_the_walk_finds_a_cycle_when_there_is_one():
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) is not None
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
 
+
+
+def _reached(graph: dict[str, set[str]], start: str) -> set[str]:
+    seen, todo = set(), [start]
+    while todo:
+        for nxt in graph[todo.pop()] - seen:
+            seen.add(nxt)
+            todo.append(nxt)
+    return seen
+
+
+def test_the_learners_import_nothing_of_the_envs_or_the_run_configs():
+    graph = _graph()
+    for learner in ("novelty_pursuit.learners.acer", "novelty_pursuit.learners.ddpg"):
+        reached = _reached(graph, learner)
+        assert "novelty_pursuit.networks" in reached  # the walk follows the learner's own imports
+        assert not {m for m in reached if m.startswith("novelty_pursuit.envs")}, learner
+        assert "novelty_pursuit.config" not in reached, learner
+
+
+def test_the_run_configs_and_the_registry_import_no_env():
+    graph = _graph()
+    for module in ("novelty_pursuit.config", "novelty_pursuit.registry"):
+        reached = _reached(graph, module)
+        assert not {m for m in reached if m.startswith("novelty_pursuit.envs")}, module
+    assert "novelty_pursuit.registry" in _reached(graph, "novelty_pursuit.config")

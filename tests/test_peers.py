@@ -1,7 +1,6 @@
 """benchmarks/peers.py: Stable-Baselines3's PPO trained as a user's ``learn()`` trains it, its
 evaluations (greedy and sampled) on a generator of their own."""
 
-import json
 
 import pytest
 import torch

@@ -14,11 +14,10 @@ import typing
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.config import (DEVICE_HELP, EXPLORE_METHODS, FIG4_ROWS, TABLE1_ROWS, TRAIN_METHODS, ACERConfig,
+from novelty_pursuit.config import (DEVICE_HELP, FIG4_ROWS, TABLE1_ROWS, ACERConfig,
                                     DDPGConfig, ExploreConfig, NoveltyPursuitConfig, PI_E_LEARNERS, PI_G_DDPG,
                                     TrainConfig, check_pi_e_learner, check_spheres_in_goal, with_preset)
-from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
-from novelty_pursuit.envs.vector import VECTOR_ENVS
+from novelty_pursuit.registry import DEFAULT_BIN_SIZE, GOAL_ENV_NAMES, MARIO_NAMES, VECTOR_ENVS, is_goal_env, is_mario
 from novelty_pursuit.options import flag
 
 
@@ -61,7 +60,7 @@ def _dataclass_from_args(cls, args: argparse.Namespace, prefix: str = ""):
 
 
 def _nested_from_args(cls, args: argparse.Namespace):
-    """An explore or train config from the options, its env's preset (``config.env_preset``:
+    """An explore or train config from the options, its env's preset (``registry.env_preset``:
     Mario's Table 3 column) in every ACER and novelty-pursuit setting the user left alone."""
     config = _dataclass_from_args(cls, args)
     config.pursuit = _dataclass_from_args(NoveltyPursuitConfig, args)
@@ -312,8 +311,6 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_train(args: argparse.Namespace) -> None:
-    from novelty_pursuit.envs import GOAL_ENV_NAMES
-    from novelty_pursuit.envs.goal_env import is_goal_env_id
     from novelty_pursuit.train import resume_config, train
 
     check_spheres_in_goal(args.env, args.spheres_in_goal)
@@ -321,10 +318,10 @@ def _cmd_train(args: argparse.Namespace) -> None:
     saved = _saved_env(args.out) if args.resume else None
     if saved in GOAL_ENV_NAMES:
         return _train_sphere_task(args)  # a Figure 4 run on a goal env continues
-    if is_goal_env_id(saved):
+    if is_goal_env(saved):
         raise NoveltyPursuitError(f"the run in {args.out} is DDPG + HER on {saved}, and those runs keep no resume "
                                   "point; start it again with --force")
-    if is_goal_env_id(args.env):
+    if is_goal_env(args.env):
         _refuse_vector_env(args)
         return _train_goal_env(args)
     if not args.resume:
@@ -348,9 +345,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
     reached = sum(e.episode_return > 0 for e in result.episodes)
     final = result.evaluations[-1]
     resumed = f", resumed at step {result.resumed_at}" if result.resumed_at else ""
-    from novelty_pursuit.envs import MARIO_NAMES
-
-    if result.config.env in MARIO_NAMES:
+    if is_mario(result.config.env):
         from novelty_pursuit.envs.mario import TILE
 
         how_far = f"farthest x_pos of any step {TILE * result.farthest_cell()}"
@@ -364,14 +359,13 @@ def _cmd_train(args: argparse.Namespace) -> None:
              else "no training episode finished; ")
           + f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
           f"over {len(final.returns)} episodes"
-          + ("" if result.config.env in MARIO_NAMES else f" (exit in {final.exit_rate:.0%})")
+          + ("" if is_mario(result.config.env) else f" (exit in {final.exit_rate:.0%})")
           + f"; results in {result.out_dir}")
 
 
 def _train_goal_env(args: argparse.Namespace) -> None:
     """DDPG + HER on a goal-based gymnasium env's own desired goals: the standard learner there
     (``her_training``); the maze methods' options do not apply."""
-    from novelty_pursuit.envs import GOAL_ENV_NAMES
     from novelty_pursuit.her_training import HERConfig, train_her
 
     if args.env in GOAL_ENV_NAMES:  # a task with its own rewards and no desired goal: Figure 4's methods
@@ -489,10 +483,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
 def _cmd_explore(args: argparse.Namespace) -> None:
     import json
 
-    from novelty_pursuit.envs.goal_env import is_goal_env_id
     from novelty_pursuit.exploration import explore
 
-    if is_goal_env_id(args.env):
+    if is_goal_env(args.env):
         _refuse_vector_env(args)
         return _explore_goal_env(args)
     _refuse_env_kwargs(args)
@@ -579,9 +572,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
     else:
-        from novelty_pursuit.envs.goal_env import is_goal_env_id
-
-        if is_goal_env_id(args.env) and acer:
+        if is_goal_env(args.env) and acer:
             raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
         methods = _train_methods(args)
         check_spheres_in_goal(args.env, args.spheres_in_goal)
@@ -634,8 +625,6 @@ def _cmd_envs(args: argparse.Namespace) -> None:
           "FetchReach with four spheres to catch, +1 each, -0.02 a step otherwise (Section 5, A.3)")
     print("gym:ID       any goal-based gymnasium env   dict observations with achieved_goal (FetchReach-v4, ...); "
           "entropy over voxels of achieved goals (docs/goal-envs.md)")
-    from novelty_pursuit.envs import MARIO_NAMES
-
     for name, gym_id in MARIO_NAMES.items():
         print(f"{name:<12} {gym_id:<30} {'':<6} {'':>5} {800:>9} {'':>11}  SuperMarioBros {name[len('mario-'):]}, "
               "A.3's preprocessing, ACER with Table 3's Mario column (docs/mario.md)")

@@ -13,78 +13,19 @@ import typing
 from dataclasses import dataclass, field
 
 from novelty_pursuit.bonus import BONUS_INPUTS
-from novelty_pursuit.envs import MARIO_NAMES, MARIO_REWARD, MARIO_REWARDS, default_steps, resolve_task
-from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE
-from novelty_pursuit.envs.vector import VECTOR_ENVS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
 from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS, GOAL_REWARDS, HER_FUTURES, HER_UNITS
+from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.networks import GOAL_INPUTS
 from novelty_pursuit.novelty import RND_INPUTS
 from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
+from novelty_pursuit.registry import (DEFAULT_BIN_SIZE, MARIO_REWARD, MARIO_REWARDS, VECTOR_ENVS, default_steps,
+                                      discrete_task, env_preset, is_mario)
 from novelty_pursuit.version import __version__
 
-RMSPROP_FORMS = ("tf1", "torch")
 TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
-
-
-@dataclass
-class ACERConfig:
-    """ACER settings; Table 3 of the paper where it gives them, baselines' ACER otherwise."""
-
-    rollout_length: int = field(default=20, metadata=number("on-policy rollout length T (Table 3)", 1, 10**4))
-    num_envs: int = field(default=4, metadata=number("parallel environments N (Table 3)", 1, 1024))
-    learning_rate: float = field(default=7e-4, metadata=number("RMSProp learning rate (Table 3)", 0, None,
-                                                               lo_open=True))
-    lr_schedule: str = field(default="linear", metadata=choice(
-        "'linear' decay to 0 over the run, or 'constant' (Table 3)", ("linear", "constant")))
-    gamma: float = field(default=0.95, metadata=number("discount factor (Table 3)", 0, 1, hi_open=True))
-    entropy_coef: float = field(default=0.01, metadata=number(
-        "entropy bonus weight of pi_e and the baselines (Table 3 prints 0.10, which keeps them near "
-        "uniform under the mazes' -1/limit rewards: docs/training.md); pi_g has its own", 0))
-    q_coef: float = field(default=0.5, metadata=number("weight of the Q regression loss (baselines)", 0))
-    truncation_c: float = field(default=10.0, metadata=number(
-        "importance weight truncation c (baselines)", 0, None, lo_open=True))
-    trust_region: bool = field(default=True, metadata={"help": "use the efficient trust-region update"})
-    trust_region_delta: float = field(default=1.0, metadata=number(
-        "trust-region bound delta (baselines)", 0, None, lo_open=True))
-    average_decay: float = field(default=0.99, metadata=number(
-        "Polyak decay of the average policy network (baselines)", 0, 1, hi_open=True))
-    replay_ratio: float = field(default=4.0, metadata=number(
-        "mean number of replay updates per on-policy update, Poisson (baselines)", 0, 1000))
-    buffer_size: int = field(default=50_000, metadata=number(
-        "replay capacity in transitions, all envs together (baselines' 50,000 counts per env: "
-        "200,000 at 4 envs; docs/acer.md)", 1, 10**7))
-    replay_start: int = field(default=10_000, metadata=number(
-        "transitions stored, all envs together, before replay updates begin (baselines' 10,000 counts "
-        "per env: 40,000 at 4 envs)", 0, 10**7))
-    max_grad_norm: float = field(default=10.0, metadata=number("gradient norm clip (baselines)", 0, None,
-                                                               lo_open=True))
-    rmsprop_alpha: float = field(default=0.99, metadata=number("RMSProp smoothing constant (baselines)", 0, 1,
-                                                               hi_open=True))
-    rmsprop_eps: float = field(default=1e-5, metadata=number("RMSProp epsilon (baselines)", 0, None, lo_open=True))
-    rmsprop_form: str = field(default="torch", metadata=choice(
-        "'torch': torch.optim.RMSprop (mean square starts at 0, epsilon outside the root); 'tf1': "
-        "TensorFlow 1's, as baselines' ACER ran it (starts at 1, epsilon inside the root), which learns "
-        "too slowly on the mazes' small gradients (docs/acer.md)", RMSPROP_FORMS))
-    observe_direction: bool = field(
-        default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
-    )
-    acting_onednn: bool = field(
-        default=False,
-        metadata={"help": "run acting's small-batch forward passes through oneDNN (slower on CPU; "
-                          "the default before 0.2.0, and what the docs' earlier figures used)",
-                  "before": True},
-    )
-    bootstrap_truncated: bool = field(
-        default=True,
-        metadata={"help": "bootstrap Q_ret from V(final obs) at a time-limit truncation (baselines cuts it)"},
-    )
-
-    def validate(self) -> None:
-        check(self)
-        if self.buffer_size < self.rollout_length * self.num_envs:
-            raise NoveltyPursuitError("buffer-size must hold at least one rollout (rollout-length x num-envs)")
 
 
 EXPLORE_METHODS = (
@@ -259,7 +200,7 @@ class RunSettings(RunRecord):
         """As ``RunRecord.from_dict``; a config written before 0.5.0 read Mario's reward as
         ``clip`` (its default then, and the only reading before the field existed)."""
         data = dict(data)
-        if data.get("env") in MARIO_NAMES:
+        if is_mario(data.get("env")):
             data.setdefault("mario_reward", "clip")
         else:  # the reading does not apply off Mario; 0.4.0 wrote its default, clip, there too
             data["mario_reward"] = MARIO_REWARD
@@ -269,16 +210,16 @@ class RunSettings(RunRecord):
         """A validated copy with the env's default step budget (Table 3) filled in."""
         self.validate()
         steps = self.steps if self.steps is not None else default_steps(self.env)
-        limit = resolve_task(self.env, self.max_episode_steps).episode_limit
+        limit = discrete_task(self.env, self.max_episode_steps).episode_limit
         return dataclasses.replace(self, steps=steps, max_episode_steps=limit)
 
     def validate(self) -> None:
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
         check(self)
-        if self.mario_reward != MARIO_REWARD and self.env not in MARIO_NAMES:
+        if self.mario_reward != MARIO_REWARD and not is_mario(self.env):
             raise NoveltyPursuitError(f"--mario-reward reads SuperMarioBros' reward; {self.env} has its own")
-        task = resolve_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
+        task = discrete_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
         if task.layout is None and "oracle" in self.method:
             raise NoveltyPursuitError(f"method {self.method!r} plans on a maze's map or counts its cells; {self.env} "
                                       "has no map")
@@ -342,26 +283,6 @@ def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
 
 # --- per-env presets -----------------------------------------------------------------------
 
-# A.5: the bonus weight beta on SuperMarioBros, per level
-MARIO_BONUS_COEF = {"1-1": 1.0, "1-2": 0.1, "1-3": 1.0}
-
-
-def env_preset(env: str) -> dict[str, dict]:
-    """The settings an env takes in place of the mazes' defaults, as nested dicts
-    (``{"acer": {...}, "pursuit": {...}}``); empty for the mazes."""
-    from novelty_pursuit.envs import MARIO_NAMES
-
-    if env not in MARIO_NAMES:
-        return {}
-    return {
-        # Table 3's SuperMarioBros column: 8 envs, constant lr 2.5e-4, entropy 0.10 (Mario's clipped
-        # rewards are of order 1 a step, so Table 3's entropy weight is not the mazes' problem)
-        "acer": {"num_envs": 8, "learning_rate": 2.5e-4, "lr_schedule": "constant", "entropy_coef": 0.10},
-        # Table 3: queue of 20; A.5: pi_g's env-reward weight 2, the bonus's beta per level
-        "pursuit": {"queue_size": 20, "env_reward_weight": 2.0, "bonus_coef": MARIO_BONUS_COEF[env[len("mario-"):]]},
-    }
-
-
 def with_preset(config, keep: typing.Iterable[str] = ()):
     """``config`` with its env's preset (``env_preset``) in every setting not named in ``keep``
     (dotted names such as ``"acer.num_envs"``: what the user set themselves)."""
@@ -372,105 +293,6 @@ def with_preset(config, keep: typing.Iterable[str] = ()):
         wanted = {k: v for k, v in values.items() if f"{part}.{k}" not in keep}
         changes[part] = dataclasses.replace(nested, **wanted)
     return dataclasses.replace(config, **changes) if changes else config
-
-
-TARGET_UPDATES = ("cycle", "step")
-VALUE_BOUNDS = ("range", "state")
-
-
-@dataclass
-class DDPGConfig:
-    """Baselines' HER defaults (``baselines/her/experiment/config.py``, DEFAULT_PARAMS), the
-    paper's actor learning rate (A.5) and 4 parallel envs (A.5). On the command line each
-    field is ``--ddpg-NAME``."""
-
-    FLAG_PREFIX: typing.ClassVar[str] = "ddpg_"
-
-    num_envs: int = field(default=4, metadata=number("parallel environments (A.5: 4)", 1, 1024))
-    hidden: int = field(default=256, metadata=number("units per hidden layer (baselines: 256)", 1, 65536))
-    layers: int = field(default=3, metadata=number("hidden layers of actor and critic (baselines: 3)", 1, 16))
-    actor_lr: float = field(default=5e-4, metadata=number(
-        "actor Adam learning rate (A.5: 0.0005; baselines: 0.001)", 0, None, lo_open=True))
-    critic_lr: float = field(default=1e-3, metadata=number(
-        "critic Adam learning rate (baselines: 0.001)", 0, None, lo_open=True))
-    polyak: float = field(default=0.95, metadata=number(
-        "target networks keep this share of their weights per cycle (baselines: 0.95)", 0, 1))
-    batch_size: int = field(default=256, metadata=number("transitions per update (baselines: 256)", 1, 10**6))
-    buffer_size: int = field(default=10**6, metadata=number(
-        "replay capacity in transitions (baselines: 10^6)", 1, 10**9))
-    action_l2: float = field(default=1.0, metadata=number(
-        "weight of the actor's quadratic action penalty (baselines: 1.0)", 0))
-    clip_obs: float = field(default=200.0, metadata=number(
-        "observations and goals are clipped to +-this before normalising (baselines: 200)", 0, None, lo_open=True))
-    norm_clip: float = field(default=5.0, metadata=number(
-        "normalised inputs are clipped to +-this (baselines: 5)", 0, None, lo_open=True))
-    norm_eps: float = field(default=0.01, metadata=number(
-        "smallest standard deviation of the normaliser (baselines: 0.01)", 0, None, lo_open=True))
-    noise_eps: float = field(default=0.2, metadata=number(
-        "std of the Gaussian action noise, a share of max_u (baselines: 0.2)", 0))
-    random_eps: float = field(default=0.3, metadata=number(
-        "chance of a uniformly random action while collecting (baselines: 0.3)", 0, 1))
-    replay_k: int = field(default=4, metadata=number(
-        "HER 'future': relabelled goals per real one, so a share k/(k+1) is relabelled (baselines: 4)", 0, 1000))
-    n_cycles: int = field(default=10, metadata=number(
-        "cycles per epoch (baselines: 50; its FetchReach preset: 10)", 1, 10**6))
-    n_batches: int = field(default=40, metadata=number("updates per cycle (baselines: 40)", 1, 10**6))
-    schedule_horizon: int = field(default=50, metadata=number(
-        "the episode length that n_batches and polyak are sized for (baselines': FetchReach's 50); a cycle of "
-        "episodes of T steps takes n_batches*T/H updates and moves the targets by polyak^(T/H), so that updates "
-        "and the targets' pace per environment step stay baselines' on longer episodes (ours; docs/goal-envs.md); "
-        "0: per cycle whatever T, as baselines' code", 0, 10**6))
-    n_test_rollouts: int = field(default=10, metadata=number(
-        "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
-    gamma: float | None = field(default=None, metadata=number(
-        "discount; default 1 - 1/T, T the episode length (baselines)", 0, 1, hi_open=True))
-    twin_critics: bool = field(default=False, metadata={"help": (
-        "TD3's changes to DDPG (Fujimoto et al. 2018; not the paper's): two critics and the smaller of their "
-        "targets, target actions smoothed by noise 0.2 clipped at 0.5 (shares of max_u), the actor updated "
-        "every second step (docs/goal-envs.md)")})
-    target_update: str = field(default="cycle", metadata=choice(
-        "when the target networks move: 'cycle' (baselines: by --ddpg-polyak once per cycle) or 'step' (after every "
-        "gradient step by --ddpg-step-polyak, as TD3; not the paper's: docs/goal-envs.md)", TARGET_UPDATES))
-    step_polyak: float = field(default=0.995, metadata=number(
-        "with --ddpg-target-update step: the share of their weights the targets keep per gradient step (TD3: "
-        "0.995)", 0, 1))
-    value_bound: str = field(default="range", metadata=choice(
-        "the critic's targets clipped to 'range' (baselines: the returns the reward range allows) or also to "
-        "'state': the next state's own bound on what an episode can still collect, where the env states one "
-        "(the sphere task: one per sphere left; not the paper's: docs/goal-envs.md)", VALUE_BOUNDS))
-    n_step: int = field(default=1, metadata=number(
-        "a learner of the env's reward (the sphere task's pi_e, vanilla, bonus) regresses to n-step returns of "
-        "the stored rewards, uncorrected for the behaviour policy (as D4PG; not the paper's: docs/goal-envs.md); "
-        "1: one-step, A.5's", 1, 1000))
-
-    def validate(self) -> None:
-        check(self)
-
-    def discount(self, horizon: int) -> float:
-        return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
-
-    def refuse_env_return_options(self, learner: str) -> None:
-        """``value_bound`` "state" and ``n_step`` are of the env's own return; a goal-conditioned
-        critic learns the goal reward, relabelled by HER."""
-        if self.value_bound == "state":
-            raise NoveltyPursuitError(f"--ddpg-value-bound state bounds a learner of the env's own reward (the sphere "
-                                      f"task's pi_e, vanilla and bonus); {learner} learns the goal reward")
-        if self.n_step > 1:
-            raise NoveltyPursuitError(f"--ddpg-n-step sums the env's own rewards (the sphere task's pi_e, vanilla and "
-                                      f"bonus); {learner} learns the goal reward, relabelled by HER")
-
-    def for_horizon(self, horizon: int) -> DDPGConfig:
-        """The per-cycle schedule for episodes of ``horizon`` steps (``schedule_horizon``): the
-        same settings where T is the schedule's own."""
-        if self.schedule_horizon == 0 or horizon == self.schedule_horizon:
-            return self
-        scale = horizon / self.schedule_horizon
-        return dataclasses.replace(self, n_batches=max(1, round(self.n_batches * scale)), polyak=self.polyak ** scale)
-
-    def for_goal_reward(self) -> DDPGConfig:
-        """This learner's settings for a goal-conditioned critic (pi_g beside pi_e): the options
-        of the env's own return off."""
-        return dataclasses.replace(self, value_bound="range", n_step=1)
 
 
 # --- goal envs (docs/goal-envs.md): DDPG learners, A.5 ------------------------------------

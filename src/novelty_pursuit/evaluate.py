@@ -17,6 +17,7 @@ from novelty_pursuit.envs.maze import MazeEnv
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.networks import build_model, obs_to_torch
 from novelty_pursuit.options import SEED_MAX, check_number
+from novelty_pursuit.registry import MAZE_PREFIX
 
 
 
@@ -39,8 +40,8 @@ class EvaluationResult:
 def checkpoint_env(config: TrainConfig, state: dict) -> MazeEnv:
     """The env a checkpoint's policy was trained on: a custom maze from the layout text the
     checkpoint stores (not from its file, which may have changed or be elsewhere)."""
-    if config.env.startswith("maze:") and "layout_text" in state:
-        return MazeEnv(parse_layout(state["layout_text"], source=config.env[len("maze:"):]),
+    if config.env.startswith(MAZE_PREFIX) and "layout_text" in state:
+        return MazeEnv(parse_layout(state["layout_text"], source=config.env[len(MAZE_PREFIX):]),
                        max_steps=config.max_episode_steps)
     return make_env(config.env, config.max_episode_steps)
 
@@ -68,11 +69,11 @@ MARIO_FRAMES_ONLY_SINCE = "0.6.0"
 
 
 def _maze_policy(state: dict, checkpoint) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
-    from novelty_pursuit.envs import MARIO_NAMES
+    from novelty_pursuit.registry import is_mario
     from novelty_pursuit.version import version_tuple
 
     saved = state["config"].get("version") if isinstance(state["config"], dict) else None
-    if isinstance(state["config"], dict) and state["config"].get("env") in MARIO_NAMES \
+    if isinstance(state["config"], dict) and is_mario(state["config"].get("env")) \
             and version_tuple(saved) < version_tuple(MARIO_FRAMES_ONLY_SINCE):
         raise NoveltyPursuitError(f"checkpoint {checkpoint} was written by novelty-pursuit {saved}, whose "
                                   f"SuperMarioBros policies also read Mario's position; since "

@@ -15,7 +15,6 @@ acting, so the run can draw Figure 7 as the paper did from random data) and ``bo
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -26,15 +25,14 @@ import torch
 from tqdm.auto import tqdm
 
 from novelty_pursuit.agents import ReplayACER
-from novelty_pursuit.bonus import ExplorationBonus, IntrinsicRewardNormaliser  # noqa: F401  re-exported
+from novelty_pursuit.bonus import ExplorationBonus
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
 from novelty_pursuit.envs import DiscreteTask, make_env, resolve_task
 from novelty_pursuit.goal_distance import make_distance
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import goal_rewards, her_cuts, her_relabel
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
-from novelty_pursuit.config import EXPLORE_METHODS, NoveltyPursuitConfig, RunSettings  # noqa: F401  re-exported
-from novelty_pursuit.config import ExploreConfig
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.measure import (boundary_agreement, count_visits, max_entropy, plot_visit_heatmap, visit_entropy,
                                      write_visits_csv)
 from novelty_pursuit.networks import build_model
@@ -488,6 +486,3 @@ def write_exploration(result: ExplorationResult, out: Path) -> None:
                        f"{s['method']} on {s['env']}, seed {s['seed']}: entropy {s['entropy']:.3f} "
                        f"of {s['max_entropy']:.3f}")
 
-
-def load_summary(path: str | Path) -> dict:
-    return json.loads(Path(path).read_text())

@@ -2,13 +2,12 @@
 
 Both score a batch of observations (dicts of NumPy arrays ``[B, ...]``, keys ``image`` and
 ``position``): a larger score is a more novel state. ``update`` takes each fresh batch once
-(Algorithm 1, line 88: no past data is reused).
+(Algorithm 1 updates the predictor on the states it has just stored: no past data is reused).
 """
 
 from __future__ import annotations
 
 import functools
-from typing import Protocol
 
 import numpy as np
 import torch
@@ -17,12 +16,6 @@ from torch import nn
 from novelty_pursuit.networks import device_of
 
 _RND_STREAM = 6  # RND's entry in the run's seed sequence (the run's streams use [seed, 1..5])
-
-
-class NoveltyEstimator(Protocol):
-    def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray: ...
-
-    def update(self, obs: dict[str, np.ndarray]) -> None: ...
 
 
 class RunningMeanStd:

@@ -25,6 +25,7 @@ from novelty_pursuit.exploration import explore
 from novelty_pursuit.grid_ray import BACKENDS
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
+from novelty_pursuit.registry import MARIO_LEVELS, is_goal_env, kind_of
 from novelty_pursuit.run_dir import RunLock, write_json
 from novelty_pursuit.version import __version__, numbers_current
 
@@ -109,18 +110,10 @@ def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
 
 
 def run_family(config: dict) -> str:
-    """The family of runs whose numbers a config's env belongs to (``version.NUMBERS_SINCE``)."""
-    from novelty_pursuit.envs import MARIO_NAMES
-    from novelty_pursuit.envs.goal_env import gym_id, is_goal_env_id
-
-    env = str(config.get("env", ""))
-    if env in MARIO_NAMES:
-        return "mario"
-    if is_goal_env_id(env):
-        # the Fetch robotics envs and the sphere task, built on FetchReach: 50-step episodes and
-        # a declared distance_threshold
-        return "fetch" if gym_id(env).split("/")[-1].startswith("Fetch") else "goal-envs"
-    return "mazes"
+    """The family of runs whose numbers a config's env belongs to (``version.NUMBERS_SINCE``);
+    a name no kind claims is read as a maze's (a layout file's path before ``maze:`` existed)."""
+    kind = kind_of(str(config.get("env", "")))
+    return "mazes" if kind is None else kind.family
 
 
 def _current(saved: dict) -> bool:
@@ -494,7 +487,7 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
     """Figure 3: novelty-pursuit's pi_e on Empty Room with each way of training pi_g; ``acer``
     replaces Table 3's ACER settings in every run."""
     from novelty_pursuit.config import NoveltyPursuitConfig
-    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+    from novelty_pursuit.plotting import plot_grouped_curves
 
     out = Path(out_dir)
     configs = _train_configs(env, [(g, TrainConfig(method="novelty-pursuit",
@@ -517,12 +510,11 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     replaces Table 3's ACER settings in every run; ``spheres_in_goal`` and ``pi_e_learner``: the
     sphere task's goal space with its flags and pi_e's learner (``GoalTrainConfig``);
     ``device``: every run's torch device."""
-    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+    from novelty_pursuit.plotting import plot_grouped_curves
 
-    from novelty_pursuit.envs.goal_env import is_goal_env_id
 
     out = Path(out_dir)
-    if is_goal_env_id(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
+    if is_goal_env(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
         return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force, backend, address,
                                         spheres_in_goal, device, pi_e_learner)
     check_pi_e_learner(env, None if pi_e_learner == "paper" else pi_e_learner)
@@ -570,9 +562,8 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
     numbers, ``figure5-LEVEL.png`` (pi_e's evaluation return against steps) and Figure 6/8's
     trajectories per level. ``settings``: TrainConfig fields for every run (``eval_episodes``,
     ``max_episode_steps``, ...); ``map_episodes``: tries of the level picture's scripted run."""
-    from novelty_pursuit.envs import MARIO_LEVELS
     from novelty_pursuit.envs.mario import TILE
-    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+    from novelty_pursuit.plotting import plot_grouped_curves
 
     unknown = [level for level in levels if level not in MARIO_LEVELS]
     if unknown:

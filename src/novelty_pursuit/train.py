@@ -32,13 +32,13 @@ from novelty_pursuit.checkpoint import (load_resume_state, refuse_other_version,
                                         save_resume_state)
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
-from novelty_pursuit.config import TRAIN_METHODS as METHODS  # noqa: F401  re-exported
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.exploration import ExplorerSide, make_explorer
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
 from novelty_pursuit.measure import bootstrap_interval, count_visits, write_visits_csv
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
+from novelty_pursuit.registry import MAZE_PREFIX
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run_dir import MetricsWriter, RunLock, prepare_out_dir, read_metrics, write_json
 
@@ -361,6 +361,6 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
 def _layout_record(env: str) -> dict:
     """A custom maze's layout text, stored in its checkpoints: ``evaluate`` then plays the
     maze the policy was trained on, wherever it runs and whatever became of the file."""
-    if not env.startswith("maze:"):
+    if not env.startswith(MAZE_PREFIX):
         return {}
-    return {"layout_text": Path(env[len("maze:"):]).read_text(encoding="utf-8")}
+    return {"layout_text": Path(env[len(MAZE_PREFIX):]).read_text(encoding="utf-8")}

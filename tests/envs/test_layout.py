@@ -68,7 +68,8 @@ def test_a_custom_mazes_step_limit_and_budget_follow_its_size(tmp_path):
     import gymnasium as gym
 
     import novelty_pursuit  # noqa: F401  (registers the ids)
-    from novelty_pursuit.envs import default_steps, resolve_maze
+    from novelty_pursuit.envs import resolve_maze
+    from novelty_pursuit.registry import default_steps
     from novelty_pursuit.envs.layout import LAYOUT_DIR, shortest_distances
 
     limits = {}

@@ -5,7 +5,7 @@ import pytest
 from novelty_pursuit.cli import main
 from novelty_pursuit.config import TABLE1_ROWS
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.exploration import EXPLORE_METHODS
+from novelty_pursuit.config import EXPLORE_METHODS
 from novelty_pursuit.reproduce import PAPER_TABLE1, reproduce_table1
 
 

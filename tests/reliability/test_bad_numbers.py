@@ -1,4 +1,4 @@
-"""Issue 10, rows 1-5: every numeric option is checked in one place (options.py)."""
+"""Bad numbers: every numeric option is checked in one place (options.py)."""
 
 import dataclasses
 
@@ -6,7 +6,7 @@ import pytest
 
 from novelty_pursuit.cli import main
 from novelty_pursuit.config import DDPGConfig, GoalExploreConfig, GoalTrainConfig, HERConfig
-from novelty_pursuit.exploration import ExploreConfig, NoveltyPursuitConfig
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.options import numeric_fields
 from novelty_pursuit.train import TrainConfig

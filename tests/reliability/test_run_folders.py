@@ -1,4 +1,4 @@
-"""Issue 10, rows 6-15: output folders, interruptions, concurrent runs, resuming a run."""
+"""Output folders, interruptions, concurrent runs, resuming a run."""
 
 import json
 import os

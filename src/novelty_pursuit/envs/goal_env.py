@@ -26,23 +26,12 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from novelty_pursuit.envs import GOAL_ENV_NAMES
 from novelty_pursuit.errors import NoveltyPursuitError
-
-PREFIX = "gym:"
-DEFAULT_BIN_SIZE = 0.05  # voxels of Fetch's success radius
+from novelty_pursuit.registry import DEFAULT_BIN_SIZE, gym_id
 # A.3: "goals outside the table box (x 1.0-1.5, y 0.45-1.05, z 0.45-0.65) are resampled"
 FETCH_GOAL_BOUNDS = (np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65]))
 BOUNDS_EPISODES = 10
 PROBE_DISTANCES = 1025  # distances at which read_goal_reward asks compute_reward, per direction
-
-
-def is_goal_env_id(env: str) -> bool:
-    return isinstance(env, str) and (env.startswith(PREFIX) or env in GOAL_ENV_NAMES)
-
-
-def gym_id(env: str) -> str:
-    return GOAL_ENV_NAMES.get(env, env[len(PREFIX):] if env.startswith(PREFIX) else env)
 
 
 def _register_robotics() -> None:

@@ -40,10 +40,9 @@ import gymnasium as gym
 import numpy as np
 from PIL import Image
 
-from novelty_pursuit.envs import MARIO_LEVELS as LEVELS
-from novelty_pursuit.envs import MARIO_NAMES  # noqa: F401  (registered there)
-from novelty_pursuit.envs import MARIO_REWARD
-from novelty_pursuit.envs import MARIO_REWARDS as REWARDS
+from novelty_pursuit.registry import MARIO_LEVELS as LEVELS
+from novelty_pursuit.registry import MARIO_REWARD
+from novelty_pursuit.registry import MARIO_REWARDS as REWARDS
 # nes-py's JoypadSpace bits; SIMPLE_MOVEMENT of gym-super-mario-bros' actions.py
 _BUTTONS = {"right": 0b10000000, "left": 0b01000000, "down": 0b00100000, "up": 0b00010000,
             "start": 0b00001000, "select": 0b00000100, "B": 0b00000010, "A": 0b00000001, "NOOP": 0}

@@ -25,7 +25,7 @@ import gymnasium as gym
 from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
 from gymnasium.vector.async_vector_env import AsyncState, _async_worker
 
-VECTOR_ENVS = ("sync", "subprocess")
+from novelty_pursuit.registry import VECTOR_ENVS
 
 
 class _Pickles(gym.Wrapper):

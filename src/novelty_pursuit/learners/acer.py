@@ -18,15 +18,80 @@ from __future__ import annotations
 
 import contextlib
 import copy
+from dataclasses import dataclass, field
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-from novelty_pursuit.config import ACERConfig  # defined there; importable from here as before
+from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.networks import device_of, to_device
+from novelty_pursuit.options import check, choice, number
 
 _EPS = 1e-6  # baselines ACER's eps inside logs and divisions
+
+RMSPROP_FORMS = ("tf1", "torch")
+
+
+@dataclass
+class ACERConfig:
+    """ACER settings; Table 3 of the paper where it gives them, baselines' ACER otherwise."""
+
+    rollout_length: int = field(default=20, metadata=number("on-policy rollout length T (Table 3)", 1, 10**4))
+    num_envs: int = field(default=4, metadata=number("parallel environments N (Table 3)", 1, 1024))
+    learning_rate: float = field(default=7e-4, metadata=number("RMSProp learning rate (Table 3)", 0, None,
+                                                               lo_open=True))
+    lr_schedule: str = field(default="linear", metadata=choice(
+        "'linear' decay to 0 over the run, or 'constant' (Table 3)", ("linear", "constant")))
+    gamma: float = field(default=0.95, metadata=number("discount factor (Table 3)", 0, 1, hi_open=True))
+    entropy_coef: float = field(default=0.01, metadata=number(
+        "entropy bonus weight of pi_e and the baselines (Table 3 prints 0.10, which keeps them near "
+        "uniform under the mazes' -1/limit rewards: docs/training.md); pi_g has its own", 0))
+    q_coef: float = field(default=0.5, metadata=number("weight of the Q regression loss (baselines)", 0))
+    truncation_c: float = field(default=10.0, metadata=number(
+        "importance weight truncation c (baselines)", 0, None, lo_open=True))
+    trust_region: bool = field(default=True, metadata={"help": "use the efficient trust-region update"})
+    trust_region_delta: float = field(default=1.0, metadata=number(
+        "trust-region bound delta (baselines)", 0, None, lo_open=True))
+    average_decay: float = field(default=0.99, metadata=number(
+        "Polyak decay of the average policy network (baselines)", 0, 1, hi_open=True))
+    replay_ratio: float = field(default=4.0, metadata=number(
+        "mean number of replay updates per on-policy update, Poisson (baselines)", 0, 1000))
+    buffer_size: int = field(default=50_000, metadata=number(
+        "replay capacity in transitions, all envs together (baselines' 50,000 counts per env: "
+        "200,000 at 4 envs; docs/acer.md)", 1, 10**7))
+    replay_start: int = field(default=10_000, metadata=number(
+        "transitions stored, all envs together, before replay updates begin (baselines' 10,000 counts "
+        "per env: 40,000 at 4 envs)", 0, 10**7))
+    max_grad_norm: float = field(default=10.0, metadata=number("gradient norm clip (baselines)", 0, None,
+                                                               lo_open=True))
+    rmsprop_alpha: float = field(default=0.99, metadata=number("RMSProp smoothing constant (baselines)", 0, 1,
+                                                               hi_open=True))
+    rmsprop_eps: float = field(default=1e-5, metadata=number("RMSProp epsilon (baselines)", 0, None, lo_open=True))
+    rmsprop_form: str = field(default="torch", metadata=choice(
+        "'torch': torch.optim.RMSprop (mean square starts at 0, epsilon outside the root); 'tf1': "
+        "TensorFlow 1's, as baselines' ACER ran it (starts at 1, epsilon inside the root), which learns "
+        "too slowly on the mazes' small gradients (docs/acer.md)", RMSPROP_FORMS))
+    observe_direction: bool = field(
+        default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
+    )
+    acting_onednn: bool = field(
+        default=False,
+        metadata={"help": "run acting's small-batch forward passes through oneDNN (slower on CPU; "
+                          "the default before 0.2.0, and what the docs' earlier figures used)",
+                  "before": True},
+    )
+    bootstrap_truncated: bool = field(
+        default=True,
+        metadata={"help": "bootstrap Q_ret from V(final obs) at a time-limit truncation (baselines cuts it)"},
+    )
+
+    def validate(self) -> None:
+        check(self)
+        if self.buffer_size < self.rollout_length * self.num_envs:
+            raise NoveltyPursuitError("buffer-size must hold at least one rollout (rollout-length x num-envs)")
+
+
 
 
 class TF1RMSprop(torch.optim.Optimizer):

@@ -23,13 +23,117 @@ relabelled goal is the same for both states of a transition).
 from __future__ import annotations
 
 import copy
+import dataclasses
+import typing
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from torch import nn
 
-from novelty_pursuit.config import DDPGConfig  # defined there; importable from here
+from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.networks import device_of, to_device
+from novelty_pursuit.options import check, choice, number
+
+TARGET_UPDATES = ("cycle", "step")
+VALUE_BOUNDS = ("range", "state")
+
+
+@dataclass
+class DDPGConfig:
+    """Baselines' HER defaults (``baselines/her/experiment/config.py``, DEFAULT_PARAMS), the
+    paper's actor learning rate (A.5) and 4 parallel envs (A.5). On the command line each
+    field is ``--ddpg-NAME``."""
+
+    FLAG_PREFIX: typing.ClassVar[str] = "ddpg_"
+
+    num_envs: int = field(default=4, metadata=number("parallel environments (A.5: 4)", 1, 1024))
+    hidden: int = field(default=256, metadata=number("units per hidden layer (baselines: 256)", 1, 65536))
+    layers: int = field(default=3, metadata=number("hidden layers of actor and critic (baselines: 3)", 1, 16))
+    actor_lr: float = field(default=5e-4, metadata=number(
+        "actor Adam learning rate (A.5: 0.0005; baselines: 0.001)", 0, None, lo_open=True))
+    critic_lr: float = field(default=1e-3, metadata=number(
+        "critic Adam learning rate (baselines: 0.001)", 0, None, lo_open=True))
+    polyak: float = field(default=0.95, metadata=number(
+        "target networks keep this share of their weights per cycle (baselines: 0.95)", 0, 1))
+    batch_size: int = field(default=256, metadata=number("transitions per update (baselines: 256)", 1, 10**6))
+    buffer_size: int = field(default=10**6, metadata=number(
+        "replay capacity in transitions (baselines: 10^6)", 1, 10**9))
+    action_l2: float = field(default=1.0, metadata=number(
+        "weight of the actor's quadratic action penalty (baselines: 1.0)", 0))
+    clip_obs: float = field(default=200.0, metadata=number(
+        "observations and goals are clipped to +-this before normalising (baselines: 200)", 0, None, lo_open=True))
+    norm_clip: float = field(default=5.0, metadata=number(
+        "normalised inputs are clipped to +-this (baselines: 5)", 0, None, lo_open=True))
+    norm_eps: float = field(default=0.01, metadata=number(
+        "smallest standard deviation of the normaliser (baselines: 0.01)", 0, None, lo_open=True))
+    noise_eps: float = field(default=0.2, metadata=number(
+        "std of the Gaussian action noise, a share of max_u (baselines: 0.2)", 0))
+    random_eps: float = field(default=0.3, metadata=number(
+        "chance of a uniformly random action while collecting (baselines: 0.3)", 0, 1))
+    replay_k: int = field(default=4, metadata=number(
+        "HER 'future': relabelled goals per real one, so a share k/(k+1) is relabelled (baselines: 4)", 0, 1000))
+    n_cycles: int = field(default=10, metadata=number(
+        "cycles per epoch (baselines: 50; its FetchReach preset: 10)", 1, 10**6))
+    n_batches: int = field(default=40, metadata=number("updates per cycle (baselines: 40)", 1, 10**6))
+    schedule_horizon: int = field(default=50, metadata=number(
+        "the episode length that n_batches and polyak are sized for (baselines': FetchReach's 50); a cycle of "
+        "episodes of T steps takes n_batches*T/H updates and moves the targets by polyak^(T/H), so that updates "
+        "and the targets' pace per environment step stay baselines' on longer episodes (ours; docs/goal-envs.md); "
+        "0: per cycle whatever T, as baselines' code", 0, 10**6))
+    n_test_rollouts: int = field(default=10, metadata=number(
+        "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
+    gamma: float | None = field(default=None, metadata=number(
+        "discount; default 1 - 1/T, T the episode length (baselines)", 0, 1, hi_open=True))
+    twin_critics: bool = field(default=False, metadata={"help": (
+        "TD3's changes to DDPG (Fujimoto et al. 2018; not the paper's): two critics and the smaller of their "
+        "targets, target actions smoothed by noise 0.2 clipped at 0.5 (shares of max_u), the actor updated "
+        "every second step (docs/goal-envs.md)")})
+    target_update: str = field(default="cycle", metadata=choice(
+        "when the target networks move: 'cycle' (baselines: by --ddpg-polyak once per cycle) or 'step' (after every "
+        "gradient step by --ddpg-step-polyak, as TD3; not the paper's: docs/goal-envs.md)", TARGET_UPDATES))
+    step_polyak: float = field(default=0.995, metadata=number(
+        "with --ddpg-target-update step: the share of their weights the targets keep per gradient step (TD3: "
+        "0.995)", 0, 1))
+    value_bound: str = field(default="range", metadata=choice(
+        "the critic's targets clipped to 'range' (baselines: the returns the reward range allows) or also to "
+        "'state': the next state's own bound on what an episode can still collect, where the env states one "
+        "(the sphere task: one per sphere left; not the paper's: docs/goal-envs.md)", VALUE_BOUNDS))
+    n_step: int = field(default=1, metadata=number(
+        "a learner of the env's reward (the sphere task's pi_e, vanilla, bonus) regresses to n-step returns of "
+        "the stored rewards, uncorrected for the behaviour policy (as D4PG; not the paper's: docs/goal-envs.md); "
+        "1: one-step, A.5's", 1, 1000))
+
+    def validate(self) -> None:
+        check(self)
+
+    def discount(self, horizon: int) -> float:
+        return self.gamma if self.gamma is not None else 1.0 - 1.0 / horizon
+
+    def refuse_env_return_options(self, learner: str) -> None:
+        """``value_bound`` "state" and ``n_step`` are of the env's own return; a goal-conditioned
+        critic learns the goal reward, relabelled by HER."""
+        if self.value_bound == "state":
+            raise NoveltyPursuitError(f"--ddpg-value-bound state bounds a learner of the env's own reward (the sphere "
+                                      f"task's pi_e, vanilla and bonus); {learner} learns the goal reward")
+        if self.n_step > 1:
+            raise NoveltyPursuitError(f"--ddpg-n-step sums the env's own rewards (the sphere task's pi_e, vanilla and "
+                                      f"bonus); {learner} learns the goal reward, relabelled by HER")
+
+    def for_horizon(self, horizon: int) -> DDPGConfig:
+        """The per-cycle schedule for episodes of ``horizon`` steps (``schedule_horizon``): the
+        same settings where T is the schedule's own."""
+        if self.schedule_horizon == 0 or horizon == self.schedule_horizon:
+            return self
+        scale = horizon / self.schedule_horizon
+        return dataclasses.replace(self, n_batches=max(1, round(self.n_batches * scale)), polyak=self.polyak ** scale)
+
+    def for_goal_reward(self) -> DDPGConfig:
+        """This learner's settings for a goal-conditioned critic (pi_g beside pi_e): the options
+        of the env's own return off."""
+        return dataclasses.replace(self, value_bound="range", n_step=1)
+
+
 
 
 class Normalizer:

@@ -1,0 +1,165 @@
+"""The envs a run can name, one entry per kind: how a name is recognised, whose numbers a run
+of it makes (``version.NUMBERS_SINCE``), which learner acts in it, what an episode's success
+is there, its default budget and step limit (Table 3, A.3, A.5) and the settings it takes in
+place of the mazes' (Table 3's SuperMarioBros column, A.5).
+
+Loading this module imports no env, no learner and no gymnasium: what needs an env (a layout
+file's size, an unknown gym id) is looked up when asked, by the functions below.
+
+Names: the paper's mazes (``empty-room``, ``four-rooms``), ``maze:PATH`` for any ASCII layout
+file (``envs/layout.py``), Section 5's SuperMarioBros levels (``mario-1-1`` ...), the
+four-sphere FetchReach task (``fetch-reach-spheres``) and ``gym:ID`` for any goal-based
+gymnasium env (``envs/goal_env.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from novelty_pursuit.errors import NoveltyPursuitError
+
+MAZE_PREFIX = "maze:"
+GOAL_ENV_PREFIX = "gym:"
+
+
+@dataclass(frozen=True)
+class MazeSpec:
+    name: str
+    gym_id: str
+    layout_file: str
+    max_steps: int  # A.3: 190 for Empty Room, 500 for Four Rooms
+    steps: int  # Table 3: total training steps, 200K and 500K
+    summary: str
+
+
+PAPER_MAZES = {
+    "empty-room": MazeSpec(
+        "empty-room", "NoveltyPursuit/EmptyRoom-v0", "empty-room.txt", 190, 200_000,
+        "17x17 open room, start top-left, exit bottom-right (Section 5, A.3)",
+    ),
+    "four-rooms": MazeSpec(
+        "four-rooms", "NoveltyPursuit/FourRooms-v0", "four-rooms.txt", 500, 500_000,
+        "17x17 four rooms joined by four doors, start top-left, exit bottom-right (A.3)",
+    ),
+}
+# Section 5's MuJoCo task (envs/fetch_spheres.py; needs the fetch extra only when made)
+FETCH_SPHERES_ID = "NoveltyPursuit/FetchReachSpheres-v0"
+# Goal envs by the names the CLI lists; any other goal env is gym:ID
+GOAL_ENV_NAMES = {"fetch-reach-spheres": FETCH_SPHERES_ID}
+# Section 5's SuperMarioBros levels (envs/mario.py; needs the mario extra only when made)
+MARIO_LEVELS = ("1-1", "1-2", "1-3")
+MARIO_REWARDS = ("clip", "score", "raw")  # the reward's readings (envs/mario.py, mario_reward)
+MARIO_REWARD = "score"  # the default reading since 0.5.0 (0.4.0: clip); docs/mario.md, "The reward"
+MARIO_MAX_STEPS = 800  # A.3
+MARIO_STEPS = 18_000_000  # Table 3's training steps
+MARIO_NAMES = {f"mario-{level}": f"NoveltyPursuit/SuperMarioBros-{level}-v0" for level in MARIO_LEVELS}
+# A.5: the bonus weight beta on SuperMarioBros, per level
+MARIO_BONUS_COEF = {"1-1": 1.0, "1-2": 0.1, "1-3": 1.0}
+DEFAULT_BIN_SIZE = 0.05  # goal envs' voxels: Fetch's success radius
+
+
+@dataclass(frozen=True)
+class EnvKind:
+    """What every run on an env of this kind shares."""
+
+    name: str  # in messages: "maze", "SuperMarioBros level", "goal env"
+    family: str  # whose numbers its runs make (version.NUMBERS_SINCE)
+    actions: str  # "discrete" (ACER, the mazes' and Mario's learner) or "continuous" (DDPG, A.5)
+    success: str  # what a successful episode reaches: "exit", "flag", "spheres" or "goal"
+
+    @property
+    def continuous(self) -> bool:
+        return self.actions == "continuous"
+
+
+PAPER_MAZE = EnvKind("maze", "mazes", "discrete", "exit")
+MAZE_FILE = EnvKind("maze", "mazes", "discrete", "exit")
+MARIO = EnvKind("SuperMarioBros level", "mario", "discrete", "flag")
+# the four-sphere task: its own rewards (+1 a sphere) and no desired goal: Figure 4's methods
+SPHERE_TASK = EnvKind("four-sphere task", "fetch", "continuous", "spheres")
+# the Fetch robotics envs: 50-step episodes and a declared distance_threshold
+FETCH_GOAL_ENV = EnvKind("goal env", "fetch", "continuous", "goal")
+GOAL_ENV = EnvKind("goal env", "goal-envs", "continuous", "goal")
+
+
+def known_names() -> str:
+    return ", ".join([*PAPER_MAZES, "maze:PATH", *GOAL_ENV_NAMES, "gym:ID", *MARIO_NAMES])
+
+
+def kind_of(env: str) -> EnvKind | None:
+    """The kind of a name, or None for a name no kind claims."""
+    if not isinstance(env, str):
+        return None
+    if env in PAPER_MAZES:
+        return PAPER_MAZE
+    if env.startswith(MAZE_PREFIX):
+        return MAZE_FILE
+    if env in MARIO_NAMES:
+        return MARIO
+    if env in GOAL_ENV_NAMES:
+        return SPHERE_TASK
+    if env.startswith(GOAL_ENV_PREFIX):
+        return FETCH_GOAL_ENV if gym_id(env).split("/")[-1].startswith("Fetch") else GOAL_ENV
+    return None
+
+
+def env_kind(env: str) -> EnvKind:
+    """As ``kind_of``; an unknown name is a one-line error."""
+    kind = kind_of(env)
+    if kind is None:
+        raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known_names()}")
+    return kind
+
+
+def is_goal_env(env: str) -> bool:
+    """A goal env, by name or ``gym:ID``: continuous actions, DDPG's learners (A.5)."""
+    kind = kind_of(env)
+    return kind is not None and kind.continuous
+
+
+def is_mario(env: str) -> bool:
+    return kind_of(env) is MARIO
+
+
+def gym_id(env: str) -> str:
+    """The gymnasium id behind a goal env's name."""
+    return GOAL_ENV_NAMES.get(env, env[len(GOAL_ENV_PREFIX):] if env.startswith(GOAL_ENV_PREFIX) else env)
+
+
+def default_steps(env: str) -> int:
+    """A discrete env's default step budget: Table 3's for the paper's mazes and Mario, else the
+    rule of ``layout.default_step_budget`` (about 1,000 episodes, as the paper's budgets are)."""
+    if env in PAPER_MAZES:
+        return PAPER_MAZES[env].steps
+    if env in MARIO_NAMES:
+        return MARIO_STEPS
+    from novelty_pursuit.envs import resolve_maze
+    from novelty_pursuit.envs.layout import default_step_budget
+
+    layout, limit = resolve_maze(env)
+    return default_step_budget(limit)
+
+
+def env_preset(env: str) -> dict[str, dict]:
+    """The settings a discrete env takes in place of the mazes' defaults, as nested dicts
+    (``{"acer": {...}, "pursuit": {...}}``); empty for the mazes."""
+    if env not in MARIO_NAMES:
+        return {}
+    return {
+        # Table 3's SuperMarioBros column: 8 envs, constant lr 2.5e-4, entropy 0.10 (Mario's clipped
+        # rewards are of order 1 a step, so Table 3's entropy weight is not the mazes' problem)
+        "acer": {"num_envs": 8, "learning_rate": 2.5e-4, "lr_schedule": "constant", "entropy_coef": 0.10},
+        # Table 3: queue of 20; A.5: pi_g's env-reward weight 2, the bonus's beta per level
+        "pursuit": {"queue_size": 20, "env_reward_weight": 2.0, "bonus_coef": MARIO_BONUS_COEF[env[len("mario-"):]]},
+    }
+
+
+VECTOR_ENVS = ("sync", "subprocess")  # where a discrete env's copies step (envs/vector.py)
+
+
+def discrete_task(env: str, max_steps: int | None = None, mario_reward: str = MARIO_REWARD):
+    """The adapter of a discrete-action env (``envs.resolve_task``), made when asked: an
+    unknown name or a malformed layout file is a one-line error."""
+    from novelty_pursuit.envs import resolve_task
+
+    return resolve_task(env, max_steps, mario_reward)
