@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 import time
 import typing
@@ -17,7 +18,8 @@ from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupte
 from novelty_pursuit.config import (DEVICE_HELP, FIG4_ROWS, TABLE1_ROWS, ACERConfig,
                                     DDPGConfig, ExploreConfig, NoveltyPursuitConfig, PI_E_LEARNERS, PI_G_DDPG,
                                     TrainConfig, check_pi_e_learner, check_spheres_in_goal, with_preset)
-from novelty_pursuit.registry import DEFAULT_BIN_SIZE, GOAL_ENV_NAMES, MARIO_NAMES, VECTOR_ENVS, is_goal_env, is_mario
+from novelty_pursuit.registry import (DEFAULT_BIN_SIZE, GOAL_ENV_NAMES, MARIO_NAMES, VECTOR_ENVS, env_kind,
+                                      is_goal_env, is_mario)
 from novelty_pursuit.options import flag
 
 
@@ -350,7 +352,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
 
         how_far = f"farthest x_pos of any step {TILE * result.farthest_cell()}"
     else:
-        how_far = f"{reached} reached the exit"
+        how_far = f"{reached} reached the {env_kind(result.config.env).success}"
     print(f"{result.config.method} on {result.config.env}: {result.steps} steps (episodes of at most "
           f"{result.config.max_episode_steps}{resumed}) in {wall:.0f} s "
           f"({(result.steps - result.resumed_at) / wall:.0f} steps/s); reported policy: {len(result.episodes)} training "
@@ -359,7 +361,7 @@ def _cmd_train(args: argparse.Namespace) -> None:
              else "no training episode finished; ")
           + f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
           f"over {len(final.returns)} episodes"
-          + ("" if is_mario(result.config.env) else f" (exit in {final.exit_rate:.0%})")
+          + ("" if is_mario(result.config.env) else f" ({env_kind(result.config.env).success} in {final.exit_rate:.0%})")
           + f"; results in {result.out_dir}")
 
 
@@ -566,8 +568,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> None:
         if unknown or not methods:
             raise NoveltyPursuitError(f"unknown method(s) {', '.join(unknown) or '(none)'}; known: "
                                       f"{', '.join(TABLE1_ROWS)}")
-        print(rp.format_table1(rp.reproduce_table1(args.out, methods=methods, **common)))
-        print(f"written: {args.out}/table1.csv, table1.md" + (", figure7.png" if "random" in methods else ""))
+        rows = rp.reproduce_table1(args.out, methods=methods, **common)
+        print(rp.format_table1(rows))
+        figure7 = "random" in methods and math.isfinite(rows[0]["max_entropy"])  # an env with a map
+        print(f"written: {args.out}/table1.csv, table1.md" + (", figure7.png" if figure7 else ""))
     elif args.target == "fig3":
         print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
@@ -625,6 +629,8 @@ def _cmd_envs(args: argparse.Namespace) -> None:
           "FetchReach with four spheres to catch, +1 each, -0.02 a step otherwise (Section 5, A.3)")
     print("gym:ID       any goal-based gymnasium env   dict observations with achieved_goal (FetchReach-v4, ...); "
           "entropy over voxels of achieved goals (docs/goal-envs.md)")
+    print("minigrid:ID  any MiniGrid env               its 7x7 view, seven actions and reward, the agent's cell as the "
+          "achieved goal; minigrid:ID@SEED: one layout, every reset seed SEED's (docs/environments.md)")
     for name, gym_id in MARIO_NAMES.items():
         print(f"{name:<12} {gym_id:<30} {'':<6} {'':>5} {800:>9} {'':>11}  SuperMarioBros {name[len('mario-'):]}, "
               "A.3's preprocessing, ACER with Table 3's Mario column (docs/mario.md)")

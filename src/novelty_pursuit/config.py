@@ -223,6 +223,8 @@ class RunSettings(RunRecord):
         if task.layout is None and "oracle" in self.method:
             raise NoveltyPursuitError(f"method {self.method!r} plans on a maze's map or counts its cells; {self.env} "
                                       "has no map")
+        if self.method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles"):
+            task.require_planner()  # a map whose doors its moves cannot open
         if task.network != "maze" and self.pursuit.rnd_inputs == "image+position":
             raise NoveltyPursuitError(f"--rnd-inputs image+position reads a maze's 7x7 view; on {self.env}: "
                                       "position-onehot, position or frame")

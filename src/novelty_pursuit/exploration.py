@@ -217,8 +217,8 @@ class ShortestPathReacher:
     """The planning oracle as a goal reacher: a one-hot behaviour distribution on a
     shortest-path action."""
 
-    def __init__(self, layout, n_actions: int):
-        self.planner = ShortestPathPlanner(layout)
+    def __init__(self, planner: ShortestPathPlanner, n_actions: int):
+        self.planner = planner
         self.n_actions = n_actions
 
     def __call__(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
@@ -385,7 +385,7 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
         return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
     distance = make_distance(p.goal_distance)
     if method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles"):
-        learner, reach = None, ShortestPathReacher(task.require_layout("the planning oracle"), n_actions)
+        learner, reach = None, ShortestPathReacher(task.require_planner(), n_actions)
     else:
         learner = GoalConditionedLearner(envs, config, replay_rng, distance, task.episode_limit, task.frame_stack)
         reach = learner.goal_policy
@@ -463,9 +463,7 @@ def cell_novelty(estimator, env: str, reachable: np.ndarray, chunk: int = 4096) 
     for start in range(0, len(cells), per_chunk):
         observations = []
         for x, y in cells[start:start + per_chunk]:
-            for direction in range(4):
-                maze.agent_pos, maze.agent_dir = (int(x), int(y)), direction
-                observations.append(maze.gen_obs())
+            observations += [maze.observe_at((int(x), int(y)), direction) for direction in range(4)]
         batch = {k: np.stack([o[k] for o in observations]) for k in ("image", "position", "direction")}
         scores.append(estimator.novelty(batch).reshape(-1, 4).mean(axis=1))
     maze.close()

@@ -17,16 +17,20 @@ _UNREACHABLE = np.iinfo(np.int64).max // 4
 
 
 class ShortestPathPlanner:
-    def __init__(self, layout: Layout):
+    """``backward``: the fourth action steps back (A.3's mazes); without it the moves are
+    minigrid's first three (turn left, turn right, forward)."""
+
+    def __init__(self, layout: Layout, backward: bool = True):
         self.layout = layout
         h, w = layout.walls.shape
         self.num_states = h * w * 4
         ys, xs, ds = np.meshgrid(np.arange(h), np.arange(w), np.arange(4), indexing="ij")
         ys, xs, ds = ys.ravel(), xs.ravel(), ds.ravel()
-        nxt = np.empty((self.num_states, 4), np.int64)
+        moves = ((2, 1), (3, -1)) if backward else ((2, 1),)  # (action, sign): forward, backward
+        nxt = np.empty((self.num_states, 2 + len(moves)), np.int64)
         nxt[:, 0] = self._index(xs, ys, (ds - 1) % 4)  # turn left
         nxt[:, 1] = self._index(xs, ys, (ds + 1) % 4)  # turn right
-        for action, sign in ((2, 1), (3, -1)):  # forward, backward: blocked by walls
+        for action, sign in moves:  # blocked by walls
             tx = np.clip(xs + sign * _DIR_TO_VEC[ds, 0], 0, w - 1)
             ty = np.clip(ys + sign * _DIR_TO_VEC[ds, 1], 0, h - 1)
             free = ~layout.walls[ty, tx]

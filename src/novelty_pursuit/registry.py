@@ -7,19 +7,22 @@ Loading this module imports no env, no learner and no gymnasium: what needs an e
 file's size, an unknown gym id) is looked up when asked, by the functions below.
 
 Names: the paper's mazes (``empty-room``, ``four-rooms``), ``maze:PATH`` for any ASCII layout
-file (``envs/layout.py``), Section 5's SuperMarioBros levels (``mario-1-1`` ...), the
-four-sphere FetchReach task (``fetch-reach-spheres``) and ``gym:ID`` for any goal-based
-gymnasium env (``envs/goal_env.py``).
+file (``envs/layout.py``), Section 5's SuperMarioBros levels (``mario-1-1`` ...), ``minigrid:ID``
+for any registered MiniGrid env (``envs/minigrid_env.py``), the four-sphere FetchReach task
+(``fetch-reach-spheres``) and ``gym:ID`` for any goal-based gymnasium env (``envs/goal_env.py``).
+A new kind of env is one entry of ``KINDS`` and the module its ``task`` names.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 from novelty_pursuit.errors import NoveltyPursuitError
 
 MAZE_PREFIX = "maze:"
 GOAL_ENV_PREFIX = "gym:"
+MINIGRID_PREFIX = "minigrid:"
 
 
 @dataclass(frozen=True)
@@ -60,47 +63,50 @@ DEFAULT_BIN_SIZE = 0.05  # goal envs' voxels: Fetch's success radius
 
 @dataclass(frozen=True)
 class EnvKind:
-    """What every run on an env of this kind shares."""
+    """What every run on an env of this kind shares: one entry of the registry."""
 
     name: str  # in messages: "maze", "SuperMarioBros level", "goal env"
     family: str  # whose numbers its runs make (version.NUMBERS_SINCE)
     actions: str  # "discrete" (ACER, the mazes' and Mario's learner) or "continuous" (DDPG, A.5)
     success: str  # what a successful episode reaches: "exit", "flag", "spheres" or "goal"
+    claims: Callable[[str], bool]  # whether a name is of this kind
+    # "module:function" that makes a discrete env's adapter (envs/task.py) from (name, max_steps,
+    # mario_reward), imported when asked; None for the goal envs, whose adapter is goal_env.py's
+    task: str | None = None
 
     @property
     def continuous(self) -> bool:
         return self.actions == "continuous"
 
 
-PAPER_MAZE = EnvKind("maze", "mazes", "discrete", "exit")
-MAZE_FILE = EnvKind("maze", "mazes", "discrete", "exit")
-MARIO = EnvKind("SuperMarioBros level", "mario", "discrete", "flag")
-# the four-sphere task: its own rewards (+1 a sphere) and no desired goal: Figure 4's methods
-SPHERE_TASK = EnvKind("four-sphere task", "fetch", "continuous", "spheres")
-# the Fetch robotics envs: 50-step episodes and a declared distance_threshold
-FETCH_GOAL_ENV = EnvKind("goal env", "fetch", "continuous", "goal")
-GOAL_ENV = EnvKind("goal env", "goal-envs", "continuous", "goal")
+def _is_fetch_id(env: str) -> bool:
+    return env.startswith(GOAL_ENV_PREFIX) and gym_id(env).split("/")[-1].startswith("Fetch")
+
+
+KINDS = (
+    EnvKind("maze", "mazes", "discrete", "exit", lambda env: env in PAPER_MAZES or env.startswith(MAZE_PREFIX),
+            task="novelty_pursuit.envs:maze_task"),
+    EnvKind("SuperMarioBros level", "mario", "discrete", "flag", lambda env: env in MARIO_NAMES,
+            task="novelty_pursuit.envs.mario:mario_task"),
+    EnvKind("MiniGrid env", "minigrid", "discrete", "goal", lambda env: env.startswith(MINIGRID_PREFIX),
+            task="novelty_pursuit.envs.minigrid_env:minigrid_task"),
+    # the four-sphere task: its own rewards (+1 a sphere) and no desired goal: Figure 4's methods
+    EnvKind("four-sphere task", "fetch", "continuous", "spheres", lambda env: env in GOAL_ENV_NAMES),
+    # the Fetch robotics envs: 50-step episodes and a declared distance_threshold
+    EnvKind("goal env", "fetch", "continuous", "goal", _is_fetch_id),
+    EnvKind("goal env", "goal-envs", "continuous", "goal", lambda env: env.startswith(GOAL_ENV_PREFIX)),
+)
 
 
 def known_names() -> str:
-    return ", ".join([*PAPER_MAZES, "maze:PATH", *GOAL_ENV_NAMES, "gym:ID", *MARIO_NAMES])
+    return ", ".join([*PAPER_MAZES, "maze:PATH", *GOAL_ENV_NAMES, "gym:ID", "minigrid:ID", *MARIO_NAMES])
 
 
 def kind_of(env: str) -> EnvKind | None:
-    """The kind of a name, or None for a name no kind claims."""
+    """The kind of a name (the first entry that claims it), or None for a name none claims."""
     if not isinstance(env, str):
         return None
-    if env in PAPER_MAZES:
-        return PAPER_MAZE
-    if env.startswith(MAZE_PREFIX):
-        return MAZE_FILE
-    if env in MARIO_NAMES:
-        return MARIO
-    if env in GOAL_ENV_NAMES:
-        return SPHERE_TASK
-    if env.startswith(GOAL_ENV_PREFIX):
-        return FETCH_GOAL_ENV if gym_id(env).split("/")[-1].startswith("Fetch") else GOAL_ENV
-    return None
+    return next((kind for kind in KINDS if kind.claims(env)), None)
 
 
 def env_kind(env: str) -> EnvKind:
@@ -118,7 +124,7 @@ def is_goal_env(env: str) -> bool:
 
 
 def is_mario(env: str) -> bool:
-    return kind_of(env) is MARIO
+    return isinstance(env, str) and env in MARIO_NAMES
 
 
 def gym_id(env: str) -> str:
@@ -128,16 +134,15 @@ def gym_id(env: str) -> str:
 
 def default_steps(env: str) -> int:
     """A discrete env's default step budget: Table 3's for the paper's mazes and Mario, else the
-    rule of ``layout.default_step_budget`` (about 1,000 episodes, as the paper's budgets are)."""
+    rule of ``layout.default_step_budget`` for the env's step limit (about 1,000 episodes, as the
+    paper's budgets are)."""
     if env in PAPER_MAZES:
         return PAPER_MAZES[env].steps
     if env in MARIO_NAMES:
         return MARIO_STEPS
-    from novelty_pursuit.envs import resolve_maze
     from novelty_pursuit.envs.layout import default_step_budget
 
-    layout, limit = resolve_maze(env)
-    return default_step_budget(limit)
+    return default_step_budget(discrete_task(env).episode_limit)
 
 
 def env_preset(env: str) -> dict[str, dict]:
@@ -158,8 +163,14 @@ VECTOR_ENVS = ("sync", "subprocess")  # where a discrete env's copies step (envs
 
 
 def discrete_task(env: str, max_steps: int | None = None, mario_reward: str = MARIO_REWARD):
-    """The adapter of a discrete-action env (``envs.resolve_task``), made when asked: an
-    unknown name or a malformed layout file is a one-line error."""
-    from novelty_pursuit.envs import resolve_task
+    """The adapter of a discrete-action env (``envs/task.py``), made by its kind's ``task`` when
+    asked: an unknown name, a goal env or a malformed layout file is a one-line error."""
+    import importlib
 
-    return resolve_task(env, max_steps, mario_reward)
+    kind = env_kind(env)
+    if kind.task is None:
+        raise NoveltyPursuitError(
+            f"{env} is a {kind.name} with continuous actions; this command runs ACER on the mazes, MiniGrid and "
+            "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/goal-envs.md)")
+    module, function = kind.task.split(":")
+    return getattr(importlib.import_module(module), function)(env, max_steps, mario_reward)

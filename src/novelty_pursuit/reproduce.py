@@ -25,7 +25,7 @@ from novelty_pursuit.exploration import explore
 from novelty_pursuit.grid_ray import BACKENDS
 from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
-from novelty_pursuit.registry import MARIO_LEVELS, is_goal_env, kind_of
+from novelty_pursuit.registry import MARIO_LEVELS, discrete_task, is_goal_env, kind_of
 from novelty_pursuit.run_dir import RunLock, write_json
 from novelty_pursuit.version import __version__, numbers_current
 
@@ -367,21 +367,28 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
             config = dataclasses.replace(with_variant(base, method), env=env, seed=seed, steps=steps)
             config.validate()
             configs[(method, seed)] = config
+    # an env without a map (a MiniGrid env that draws a layout per reset) has no boundary to
+    # compare the queue with and no maximum entropy to close a gap to
+    mapped = discrete_task(env).layout is not None
+    if figure7_only and not mapped:
+        raise NoveltyPursuitError(f"Figure 7 compares the queue with the boundary of a maze's map; {env} has none")
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
     summaries = run_all(out, configs, _run_explore, "result.json", workers, progress, "table1",
                         slow_first=lambda key: key[0] in fast, force=force, backend=backend, address=address)
     randoms = [out / "runs" / "random" / f"seed-{s}" for s in range(seeds)]
-    numbers = figure7(randoms, out / "figure7.png") if "random" in methods else None
+    numbers = figure7(randoms, out / "figure7.png") if "random" in methods and mapped else None
     if figure7_only:
         return numbers
-    rows = table1_rows(summaries, methods, paper=env == "empty-room")
+    rows = table1_rows(summaries, methods, paper=env == "empty-room", mapped=mapped)
     write_table1(rows, out)
     return rows
 
 
-def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = True) -> list[dict]:
-    """Table 1's rows; the paper's numbers beside them only for its maze (``paper``)."""
-    h_max = next(iter(summaries.values()))["max_entropy"]
+def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = True,
+                mapped: bool = True) -> list[dict]:
+    """Table 1's rows; the paper's numbers beside them only for its maze (``paper``); without a
+    map (``mapped``) the entropy is over the grid's cells and no gap is closed."""
+    h_max = next(iter(summaries.values()))["max_entropy"] if mapped else math.nan
     random_mean = np.mean([s["entropy"] for (m, _), s in summaries.items() if m == "random"] or [math.nan])
     rows = []
     for method in methods:
@@ -417,12 +424,16 @@ def write_table1(rows: list[dict], out: Path) -> None:
 def format_table1(rows: list[dict]) -> str:
     head = ("| method | entropy (ours) | gap closed | entropy (paper) | gap closed (paper) | cells visited |\n"
             "|---|---|---|---|---|---|")
-    body = [f"| {r['method']} | {r['entropy_mean']:.3f} ± {r['entropy_std']:.3f} | {100 * r['gap_closed']:.0f}% | "
+    body = [f"| {r['method']} | {r['entropy_mean']:.3f} ± {r['entropy_std']:.3f} | "
+            + (f"{100 * r['gap_closed']:.0f}% | " if math.isfinite(r["gap_closed"]) else "— | ")
             + (f"{r['paper_mean']:.3f} ± {r['paper_std']:.3f} | {100 * r['paper_gap_closed']:.0f}% | "
                if math.isfinite(r["paper_mean"]) else "— | — | ")
             + f"{r['visited_cells']:.0f} |" for r in rows]
     seeds = rows[0]["seeds"]
     paper = f" (paper {PAPER_MAX_ENTROPY})" if math.isfinite(rows[0]["paper_mean"]) else ""
+    if not math.isfinite(rows[0]["max_entropy"]):
+        return "\n".join([head, *body]) + (f"\n{seeds} seed(s); a new layout every episode: the entropy is over the "
+                                           "grid's cells, with no map to take a maximum from, so no gap closed")
     foot = (f"\nmaximum entropy ln(reachable cells) = {rows[0]['max_entropy']:.3f}{paper}; "
             f"{seeds} seed(s); gap closed = (H - H_random) / (H_max - H_random)")
     return "\n".join([head, *body]) + foot

@@ -3,7 +3,7 @@ version in which its numbers last changed: ``reproduce`` reuses a finished run w
 that version or a later one (up to this one), so a version that changes one family's numbers
 leaves the other families' finished runs valid."""
 
-__version__ = "0.6.2"
+__version__ = "0.6.3"
 
 # family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py)
 NUMBERS_SINCE = {
@@ -18,6 +18,7 @@ NUMBERS_SINCE = {
     # per-step targets of explore's pi_g (config.PI_G_DDPG) change explore on every goal env, the
     # Fetch envs too; no reproduce target reuses goal-env explore runs
     "goal-envs": "0.6.2",
+    "minigrid": "0.6.3",  # minigrid:ID, new in 0.6.3
     "peers": "0.6.0",  # SB3's peers evaluated on their own generator
 }
 

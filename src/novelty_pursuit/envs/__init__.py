@@ -11,10 +11,10 @@ from gymnasium.vector import VectorEnv
 
 from novelty_pursuit.envs.layout import LAYOUT_DIR, Layout, LayoutError, default_episode_limit, load_layout, parse_layout
 from novelty_pursuit.envs.maze import MazeAction, MazeEnv
-from novelty_pursuit.envs.task import DiscreteTask
+from novelty_pursuit.envs.task import DiscreteTask, episode_limit
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.registry import (FETCH_SPHERES_ID, MARIO_MAX_STEPS, MAZE_PREFIX, MARIO_NAMES, MARIO_REWARD, PAPER_MAZES,
-                                      is_goal_env, known_names)
+from novelty_pursuit.registry import (FETCH_SPHERES_ID, MAZE_PREFIX, MARIO_NAMES, MARIO_REWARD, PAPER_MAZES,
+                                      discrete_task, is_goal_env, known_names)
 
 for _spec in PAPER_MAZES.values():
     if _spec.gym_id not in gym.registry:
@@ -50,28 +50,18 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
                 f"{env} is a goal env with continuous actions; this command runs ACER on the mazes and "
                 "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/goal-envs.md)")
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known_names()}")
-    return layout, _episode_limit(limit, max_steps)
-
-
-def _episode_limit(default: int, max_steps: int | None) -> int:
-    """An env's step limit: its own, or the user's ``max_steps`` (positive)."""
-    if max_steps is None:
-        return default
-    if max_steps <= 0:
-        raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
-    return max_steps
+    return layout, episode_limit(limit, max_steps)
 
 
 def resolve_task(env: str, max_steps: int | None = None, mario_reward: str = MARIO_REWARD) -> DiscreteTask:
-    """The adapter (``task.py``) of a discrete-action env by CLI name; unknown names are an error.
-    ``mario_reward``: SuperMarioBros' reward reading (``envs/mario.py``, ``mario_reward``)."""
-    if env in MARIO_NAMES:
-        from novelty_pursuit.envs import mario
+    """The adapter (``task.py``) of a discrete-action env by CLI name, as its registry entry
+    makes it; unknown names are an error. ``mario_reward``: SuperMarioBros' reward reading
+    (``envs/mario.py``, ``mario_reward``)."""
+    return discrete_task(env, max_steps, mario_reward)
 
-        limit = _episode_limit(MARIO_MAX_STEPS, max_steps)
-        return DiscreteTask(env, limit, mario.GRID, functools.partial(mario.MarioAgentEnv, env[len("mario-"):],
-                                                                       max_steps=limit, reward=mario_reward),
-                            network="nature-cnn", frame_stack=True)
+
+def maze_task(env: str, max_steps: int | None = None, mario_reward: str = MARIO_REWARD) -> DiscreteTask:
+    """A maze's adapter: its layout (the oracles plan on it) and step limit (A.3)."""
     layout, limit = resolve_maze(env, max_steps)
     return DiscreteTask(env, limit, (layout.width, layout.height),
                         functools.partial(MazeEnv, layout, max_steps=limit), layout=layout)

@@ -33,6 +33,7 @@ and ``achieved_goal`` = (x_pos, y_pos), the goal space novelty-pursuit explores 
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import warnings
 
@@ -40,8 +41,9 @@ import gymnasium as gym
 import numpy as np
 from PIL import Image
 
+from novelty_pursuit.envs.task import DiscreteTask, episode_limit
 from novelty_pursuit.registry import MARIO_LEVELS as LEVELS
-from novelty_pursuit.registry import MARIO_REWARD
+from novelty_pursuit.registry import MARIO_MAX_STEPS, MARIO_REWARD
 from novelty_pursuit.registry import MARIO_REWARDS as REWARDS
 # nes-py's JoypadSpace bits; SIMPLE_MOVEMENT of gym-super-mario-bros' actions.py
 _BUTTONS = {"right": 0b10000000, "left": 0b01000000, "down": 0b00100000, "up": 0b00010000,
@@ -248,6 +250,15 @@ class MarioAgentEnv(gym.Wrapper):
     def step(self, action):
         frames, reward, terminated, truncated, info = self.env.step(action)
         return self._observe(frames, info), reward, terminated, truncated, info
+
+
+def mario_task(env: str, max_steps: int | None = None, mario_reward: str = MARIO_REWARD) -> DiscreteTask:
+    """A level's adapter (``mario-1-1`` ...): its tiles as the achieved goals' grid, A.3's step
+    limit, Nature-CNN policies on the frame stack."""
+    limit = episode_limit(MARIO_MAX_STEPS, max_steps)
+    return DiscreteTask(env, limit, GRID, functools.partial(MarioAgentEnv, env[len("mario-"):], max_steps=limit,
+                                                            reward=mario_reward),
+                        network="nature-cnn", frame_stack=True)
 
 
 def level_map(level: str, max_episodes: int = 40, seed: int = 0) -> tuple[np.ndarray, int | None]:

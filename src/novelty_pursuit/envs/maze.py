@@ -103,6 +103,11 @@ class MazeEnv(MiniGridEnv):
             view.flags.writeable = False
         return view
 
+    def observe_at(self, cell: tuple[int, int], direction: int) -> dict[str, Any]:
+        """The observation of the agent standing in ``cell`` facing ``direction`` (it stays there)."""
+        self.agent_pos, self.agent_dir = cell, direction
+        return self.gen_obs()
+
     def gen_obs(self) -> dict[str, Any]:
         return {
             "image": self.egocentric_view().copy(),

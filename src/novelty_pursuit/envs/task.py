@@ -23,6 +23,20 @@ from gymnasium.vector import VectorEnv
 
 from novelty_pursuit.envs.layout import Layout
 from novelty_pursuit.envs.vector import make_vector
+from novelty_pursuit.errors import NoveltyPursuitError
+
+
+def episode_limit(default: int, max_steps: int | None) -> int:
+    """An env's step limit: its own, or the user's ``max_steps`` (positive)."""
+    if max_steps is None:
+        return default
+    if max_steps <= 0:
+        raise NoveltyPursuitError(f"max episode steps must be positive, got {max_steps}")
+    return max_steps
+
+
+# the moves the planning oracle plans with (planner.py): A.3's four maze actions
+MAZE_MOVES = ("left", "right", "forward", "backward")
 
 
 @dataclass(frozen=True)
@@ -37,6 +51,9 @@ class DiscreteTask:
     # a run's state pickles whole for --resume (nes-py's emulator, whose state lives in C, by replaying
     # its buttons: envs/mario.py); an env that cannot be pickled so says False
     resumable: bool = True
+    # the env's first actions as the planning oracle's moves (turns and steps through free cells);
+    # None where they are not the env's moves or the map does not hold what blocks them
+    planner_moves: tuple[str, ...] | None = MAZE_MOVES
 
     def make_env(self, render_mode: str | None = None) -> gym.Env:
         return self.factory(render_mode=render_mode)
@@ -68,3 +85,14 @@ class DiscreteTask:
         if self.layout is None:
             raise NoveltyPursuitError(f"{what} needs a maze's map; {self.name} has none")
         return self.layout
+
+    def require_planner(self):
+        """The planning oracle's planner on this env's map and moves (Section 5.1)."""
+        from novelty_pursuit.errors import NoveltyPursuitError
+        from novelty_pursuit.planner import ShortestPathPlanner
+
+        layout = self.require_layout("the planning oracle")
+        if self.planner_moves is None:
+            raise NoveltyPursuitError(f"the planning oracle plans on walls alone; {self.name}'s grid has doors, "
+                                      "which its moves cannot open")
+        return ShortestPathPlanner(layout, backward="backward" in self.planner_moves)
