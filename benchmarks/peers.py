@@ -47,7 +47,7 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
     from novelty_pursuit.buffers import sample_categorical
     from novelty_pursuit.envs import make_env
     from novelty_pursuit.measure import bootstrap_interval
-    from novelty_pursuit.reproduce import mode_finals
+    from novelty_pursuit.grid import mode_finals
     from novelty_pursuit.run_dir import MetricsWriter, write_json
     from novelty_pursuit.version import __version__
 
@@ -152,9 +152,9 @@ def main() -> int:
         algos = [a for a in args.algos.split(",") if a]
         if any(a not in ALGOS for a in algos) or args.seeds <= 0 or args.workers <= 0:
             raise NoveltyPursuitError(f"algos must be among {', '.join(ALGOS)}; seeds and workers positive")
-        from novelty_pursuit.reproduce import _prepare
+        from novelty_pursuit.grid import prepare
 
-        _prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects; after the checks
+        prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects; after the checks
     except NoveltyPursuitError as exc:
         print(f"peers: error: {exc}", file=sys.stderr)
         return 2

@@ -9,7 +9,7 @@ run has the U-maze's horizon (300 steps) and its default budget (1,000 episodes,
 ``fixed`` puts the ball's start in the layout's ``r`` cell every episode; ``random`` drops the
 ``r`` so PointMaze starts it in a random free cell, which spreads random actions evenly by
 construction (docs/goal-envs.md). Every run is ``explore`` on the library, run as
-``reproduce``'s grids run (``reproduce.run_all``: worker processes, one folder lock) into
+``reproduce``'s grids run (``grid.run_all``: worker processes, one folder lock) into
 ``OUT/runs/LAYOUT-START/METHOD/seed-S`` and reused when finished with the same settings since
 the goal envs' numbers last changed, so a stopped grid continues. Prints per layout and start:
 the entropy of the visited voxels per seed for each method, their means, the seeds' spread and
@@ -44,7 +44,7 @@ def env_kwargs(layout: str, start: str) -> dict:
 
 
 def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
-    """{("LAYOUT-START/METHOD", seed): explore's config} for ``reproduce.run_all``."""
+    """{("LAYOUT-START/METHOD", seed): explore's config} for ``grid.run_all``."""
     from novelty_pursuit.config import GOAL_EXPLORE_EPISODES, GoalExploreConfig
 
     steps = steps or GOAL_EXPLORE_EPISODES * HORIZON  # explore's default, named so that reuse compares it
@@ -63,7 +63,7 @@ def run_one(config: dict, run_dir: str) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.reproduce import run_all
+    from novelty_pursuit.grid import run_all
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder of the runs; finished runs in it are reused")

@@ -10,7 +10,8 @@ ray = pytest.importorskip("ray", reason="the ray extra is not installed (pip ins
 from novelty_pursuit.cli import main  # noqa: E402
 from novelty_pursuit.config import ExploreConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
-from novelty_pursuit.reproduce import reproduce_table1, run_all  # noqa: E402
+from novelty_pursuit.grid import run_all  # noqa: E402
+from novelty_pursuit.reproduce import reproduce_table1  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def test_a_killed_worker_is_retried_and_a_run_that_always_fails_is_named(ray_ses
     flags = str(tmp_path)
 
     def runner(config_dict, run_dir):
-        from novelty_pursuit.reproduce import _run_explore
+        from novelty_pursuit.grid import run_explore
 
         if config_dict["method"] == "random" and config_dict["seed"] == 0:
             flag = Path(flags) / "killed-once"
@@ -47,7 +48,7 @@ def test_a_killed_worker_is_retried_and_a_run_that_always_fails_is_named(ray_ses
                 os._exit(1)  # the worker dies in the middle of the grid
         if config_dict["method"] == "novelty-pursuit" and config_dict["seed"] == 1:
             raise RuntimeError("this run always fails")
-        return _run_explore(config_dict, run_dir)
+        return run_explore(config_dict, run_dir)
 
     configs = {(m, s): ExploreConfig(env=corridor, method=m, seed=s, steps=320)
                for m in ("random", "novelty-pursuit") for s in (0, 1)}

@@ -43,7 +43,8 @@ def test_each_variant_is_its_settings_merged_into_the_base_and_runs_as_explore_w
     ('{"variants": {"a\\nb": {}}}', "control character"),
     ('{"variants": {"a|b": {}}}', "'|'"),
     ('{"variants": {"' + "x" * 300 + '": {}}}', "longer than 100"),
-    ('{"variants": {"x": {"env": ["empty-room"]}}}', "variant 'x': its settings do not fit"),
+    ('{"variants": {"x": {"env": ["empty-room"]}}}', "variant 'x': unknown environment ['empty-room']"),
+    ('{"variants": {"x": {"pursuit": {"queue_size": [5]}}}}', "variant 'x': "),
     ('{"variants": {"x": {}, "x": {"seed": 1}}}', "appears twice"),
     ('{"seeds": 1000, "variants": {"a": {}, "b": {}}}', "pass --yes"),
 ])

@@ -8,7 +8,7 @@ and reused by the driver before anything is submitted, as locally.
 
 A task whose worker dies (killed, out of memory) or whose run raises is retried up to
 ``RETRIES`` times; a training run's retry resumes from its last checkpoint
-(``reproduce._run_train``), an exploration run starts again (it keeps no checkpoint). A run
+(``grid.run_train``), an exploration run starts again (it keeps no checkpoint). A run
 that fails every try is reported by name with its error after the rest of the grid has
 finished; it is never dropped silently. Ctrl-C cancels the pending tasks and stops the
 running ones. Without ``address`` a local Ray instance is started for the grid (and stopped

@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.reproduce import MARKER, PAPER_MAX_ENTROPY, PAPER_TABLE1, _is_reproduction
+from novelty_pursuit.grid import MARKER, is_reproduction
+from novelty_pursuit.reproduce import PAPER_MAX_ENTROPY, PAPER_TABLE1
 from novelty_pursuit.version import __version__
 
 # What the paper holds, in its order; a report lists those no folder supplied.
@@ -269,7 +270,7 @@ def read_folder(folder: Path) -> list[Section]:
     """The sections one reproduction folder supplies; ``FolderError`` if it cannot be read."""
     if not folder.is_dir():
         raise FolderError("not a folder")
-    if not _is_reproduction(folder):
+    if not is_reproduction(folder):
         raise FolderError("not a reproduction folder (no reproduction.json or runs/)")
     settings = run_settings(folder)
     sections = []

@@ -29,10 +29,11 @@ import numpy as np
 from novelty_pursuit.config import ExploreConfig, TrainConfig, variant_method, with_variant
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
-from novelty_pursuit.reproduce import _run_explore, _run_train, run_all, write_rows_csv
+from novelty_pursuit.grid import run_all, run_explore, run_train
+from novelty_pursuit.reproduce import write_rows_csv
 
-COMMANDS = {"explore": (ExploreConfig, _run_explore, "result.json", "entropy"),
-            "train": (TrainConfig, _run_train, "summary.json", "final_return")}
+COMMANDS = {"explore": (ExploreConfig, run_explore, "result.json", "entropy"),
+            "train": (TrainConfig, run_train, "summary.json", "final_return")}
 
 
 def _merge(base: dict, changes: dict) -> dict:

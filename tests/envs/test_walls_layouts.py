@@ -1,5 +1,5 @@
 """benchmarks/walls_explore.py: its PointMaze layouts start the ball where they say, and a
-finished run is reused only for its own settings (``reproduce.run_all``)."""
+finished run is reused only for its own settings (``grid.run_all``)."""
 
 import pytest
 

@@ -197,7 +197,7 @@ def test_grid_progress_counts_finished_runs_and_the_steps_of_running_ones(tmp_pa
     from tqdm import tqdm
 
     from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.reproduce import GridProgress, steps_so_far
+    from novelty_pursuit.grid import GridProgress, steps_so_far
     from novelty_pursuit.run_dir import read_metrics
     from novelty_pursuit.train import train
 
@@ -224,13 +224,13 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
     import dataclasses
 
     from novelty_pursuit import ACERConfig, TrainConfig
-    from novelty_pursuit.reproduce import _run_train, run_all
+    from novelty_pursuit.grid import run_all, run_train
 
     base = TrainConfig(env=corridor, steps=160, max_episode_steps=20, eval_interval=80, eval_episodes=1,
                        final_eval_episodes=1, acer=ACERConfig(replay_start=80))
 
     def grid(config):
-        return run_all(tmp_path / "grid", {("vanilla", 0): config}, _run_train, "summary.json", 1, False, "t",
+        return run_all(tmp_path / "grid", {("vanilla", 0): config}, run_train, "summary.json", 1, False, "t",
                        slow_first=lambda key: 0)
 
     first = grid(base)
@@ -283,7 +283,7 @@ def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_p
 
 def test_fetch_runs_keep_their_family_apart_from_other_goal_envs():
     from novelty_pursuit import version
-    from novelty_pursuit.reproduce import run_family
+    from novelty_pursuit.grid import run_family
 
     families = {env: run_family({"env": env}) for env in
                 ("gym:FetchReach-v4", "fetch-reach-spheres", "gym:PointMaze_UMaze-v3", "gym:AntMaze_UMaze-v5",
