@@ -24,6 +24,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from novelty_pursuit import streams
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.bonus import ExplorationBonus
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
@@ -416,8 +417,7 @@ def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: boo
 def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> ExplorationResult:
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
-    act_rng = np.random.default_rng([config.seed, 1])
-    replay_rng = np.random.default_rng([config.seed, 2])
+    act_rng, replay_rng = streams.rng(config.seed, streams.ACTIONS), streams.rng(config.seed, streams.REPLAY)
     start = time.perf_counter()
 
     task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)

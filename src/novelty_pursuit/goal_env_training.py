@@ -28,6 +28,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from novelty_pursuit import streams
 from novelty_pursuit.agents import ReplayDDPG, check_value_bound
 from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
@@ -182,8 +183,7 @@ class _GoalState(RunCounters):
 
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
         torch.manual_seed(config.seed)
-        rng = {name: np.random.default_rng([config.seed, i]) for i, name in
-               enumerate(("pi_e act", "pi_e replay", "pi_g act", "pi_g replay", "goals", "pi_e leads"), start=1)}
+        rng = {name: streams.rng(config.seed, entry) for name, entry in streams.GOAL_TRAIN.items()}
         cfg, T, method = config.ddpg, adapter.horizon, config.method
         gamma = cfg.discount(T)
         env_range = adapter.task_reward_range
@@ -239,7 +239,7 @@ def _evaluate_perturbed(config: GoalTrainConfig, state: _GoalState, writer: Metr
     adapter = state.collector.adapter
     if config.eval_start_jitter == 0 or config.env != "fetch-reach-spheres":
         return None
-    rng = np.random.default_rng([config.seed, 7])
+    rng = streams.rng(config.seed, streams.EVAL_STARTS)
     offsets = rng.uniform(-config.eval_start_jitter, config.eval_start_jitter,
                           (config.final_eval_episodes, 3))
     collector = EpisodeCollector(adapter, config.ddpg.num_envs, config.seed + SEED_MAX // 2 + 1)

@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from novelty_pursuit import streams
 from novelty_pursuit.config import GOAL_ENV_METHODS, GoalExploreConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter
 from novelty_pursuit.exploration import GoalOutcome
@@ -225,9 +226,9 @@ def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = Non
 def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool) -> GoalExplorationResult:
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
-    act_rng = np.random.default_rng([config.seed, 1])
-    replay_rng = np.random.default_rng([config.seed, 2])
-    goal_rng = np.random.default_rng([config.seed, 3])
+    act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
+    replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
+    goal_rng = streams.rng(config.seed, streams.GOALS)
     cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
     pursue = config.method == "novelty-pursuit"
     shaping, reward_range = None, adapter.reward_range

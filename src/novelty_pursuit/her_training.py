@@ -18,6 +18,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from novelty_pursuit import streams
 from novelty_pursuit.envs.goal_env import (DEFAULT_BIN_SIZE, GoalEnvAdapter, check_bin_size,
                                            episode_boundary_state, restore_episode_boundary_state)
 from novelty_pursuit.agents import ReplayDDPG
@@ -160,8 +161,8 @@ def goal_run(env: str, bin_size: float, out_dir, force: bool, artifacts: tuple[s
 def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, progress: bool) -> HERResult:
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
-    act_rng = np.random.default_rng([config.seed, 1])
-    replay_rng = np.random.default_rng([config.seed, 2])
+    act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
+    replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
     cfg = config.ddpg
     T = adapter.horizon
     gamma = cfg.discount(T)

@@ -13,9 +13,9 @@ import numpy as np
 import torch
 from torch import nn
 
+from novelty_pursuit import streams
 from novelty_pursuit.networks import device_of
 
-_RND_STREAM = 6  # RND's entry in the run's seed sequence (the run's streams use [seed, 1..5])
 
 
 class RunningMeanStd:
@@ -169,7 +169,7 @@ class RND:
         generator_state = torch.random.get_rng_state()
         # The estimator's own stream: seeding torch with the run's seed itself would give the
         # target the very first convolution of the policy network built after it.
-        torch.manual_seed(int(np.random.SeedSequence([seed, _RND_STREAM]).generate_state(1)[0]))
+        torch.manual_seed(streams.torch_seed(seed, streams.RND))
         self.target = net(out_dim, extra_layers=0).requires_grad_(False).to(device)
         self.predictor = net(out_dim, extra_layers=2).to(device)
         torch.random.set_rng_state(generator_state)

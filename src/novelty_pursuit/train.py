@@ -26,6 +26,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from novelty_pursuit import streams
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import Episode, RolloutCollector, TrajectoryReplay
 from novelty_pursuit.checkpoint import (load_resume_state, refuse_other_version, save_checkpoint,
@@ -120,7 +121,7 @@ class Evaluator:
         """The run's own mode, then the other one on the same reset seeds (each episode's
         reset reseeds the env, and greedy acting draws nothing, so neither changes the other)."""
         seeds = [self.seed * 1000 + k for k in range(episodes)]
-        rng = np.random.default_rng([self.seed, 3, step])
+        rng = streams.rng(self.seed, streams.EVALUATION, step)
         returns, lengths = play_episodes(model, self.env, seeds, rng, self.greedy)
         alternate, alternate_lengths = play_episodes(model, self.env, seeds, rng, not self.greedy)
         return Evaluation(step, returns, lengths, self.greedy, alternate, alternate_lengths)
@@ -177,8 +178,7 @@ class _State(RunCounters):
     def __init__(self, config: TrainConfig):
         cfg = config.acer
         torch.manual_seed(config.seed)
-        act_rng = np.random.default_rng([config.seed, 1])
-        replay_rng = np.random.default_rng([config.seed, 2])
+        act_rng, replay_rng = streams.rng(config.seed, streams.ACTIONS), streams.rng(config.seed, streams.REPLAY)
         task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
         super().__init__(schedule(config), np.zeros(task.grid[::-1], np.int64))  # visits: Figures 6 and 8
         self.pursuit = config.method == "novelty-pursuit"
@@ -189,9 +189,9 @@ class _State(RunCounters):
         if self.pursuit:  # pi_e: its own envs (seeded apart from pi_g's), network, replay and streams
             exploit_envs = task.make_vector_env(cfg.num_envs, config.vector_env)
             self.exploit_collector = RolloutCollector(exploit_envs, cfg.rollout_length, seed=config.seed + 10_000)
-            self.exploit_rng = np.random.default_rng([config.seed, 4])
+            self.exploit_rng = streams.rng(config.seed, streams.PI_E_ACTIONS)
             self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction).to(config.device), cfg,
-                                   np.random.default_rng([config.seed, 5]), frame_stack=task.frame_stack)
+                                   streams.rng(config.seed, streams.PI_E_REPLAY), frame_stack=task.frame_stack)
         # read once, as the run starts: every checkpoint stores the maze it was trained on
         self.layout_record = _layout_record(config.env)
         self.resumable = task.resumable
