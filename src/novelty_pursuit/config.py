@@ -1,6 +1,6 @@
-"""Every run's settings in one module: ACER's (Table 3, baselines' where the paper is silent),
-novelty-pursuit's (A.5), the explore and train configs that hold them, and DDPG + HER's
-(A.5, baselines' HER where the paper is silent) for continuous goal envs. Each numeric
+"""The runs' settings: novelty-pursuit's (A.5), the explore and train configs that hold them with
+a learner's (ACER's, Table 3, in ``learners/acer.py``; DDPG's, A.5 and baselines' HER, in
+``learners/ddpg.py``), and the goal envs' explore, train and DDPG + HER configs. Each numeric
 field declares its range (``options.number``), each choice its choices, so ``validate``
 checks everything by construction. The paper's values are the defaults except where
 measurement here says otherwise; the docs give the measurements.

@@ -1,5 +1,5 @@
-"""What novelty-pursuit's discrete-action methods (ACER's: the mazes, SuperMarioBros) need from
-an environment, stated once: the env adapter of the core.
+"""What novelty-pursuit's discrete-action methods (ACER's: the mazes, MiniGrid, SuperMarioBros)
+need from an environment, stated once: the env adapter of the core.
 
 An env's agent observations are dicts holding ``position``, the **achieved goal** of the state
 as an integer cell ``(x, y)`` of a ``grid`` (a maze's cell; Mario's 16-pixel tile). That cell

@@ -1,4 +1,5 @@
-"""Learners: ACER for discrete actions (mazes, Mario)."""
+"""Learners, each with its config: ACER for discrete actions (mazes, MiniGrid, Mario), DDPG for
+continuous ones (goal envs, A.5)."""
 
 from novelty_pursuit.learners.acer import ACER, ACERConfig
 
