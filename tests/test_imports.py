@@ -92,3 +92,13 @@ def test_the_run_configs_and_the_registry_import_no_env():
         reached = _reached(graph, module)
         assert not {m for m in reached if m.startswith("novelty_pursuit.envs")}, module
     assert "novelty_pursuit.registry" in _reached(graph, "novelty_pursuit.config")
+
+
+def test_no_module_imports_another_s_private_name():
+    private = []
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("novelty_pursuit"):
+                private += [f"{_module_name(path)}: {node.module}.{a.name}" for a in node.names
+                            if a.name.startswith("_") and not a.name.startswith("__")]
+    assert not private, private
