@@ -24,7 +24,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from novelty_pursuit import streams
+import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.bonus import ExplorationBonus
 from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical

@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit import streams
+import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayDDPG, check_value_bound
 from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here

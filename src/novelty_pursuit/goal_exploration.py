@@ -27,7 +27,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit import streams
+import novelty_pursuit.streams as streams
 from novelty_pursuit.config import GOAL_ENV_METHODS, GoalExploreConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter
 from novelty_pursuit.exploration import GoalOutcome

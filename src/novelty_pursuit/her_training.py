@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from novelty_pursuit import streams
+import novelty_pursuit.streams as streams
 from novelty_pursuit.envs.goal_env import (DEFAULT_BIN_SIZE, GoalEnvAdapter, check_bin_size,
                                            episode_boundary_state, restore_episode_boundary_state)
 from novelty_pursuit.agents import ReplayDDPG

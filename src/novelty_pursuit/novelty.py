@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from novelty_pursuit import streams
+import novelty_pursuit.streams as streams
 from novelty_pursuit.networks import device_of
 
 

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from novelty_pursuit import streams
+import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.buffers import Episode, RolloutCollector, TrajectoryReplay
 from novelty_pursuit.checkpoint import (load_resume_state, refuse_other_version, save_checkpoint,
