@@ -161,14 +161,16 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
         paper_row = PAPER_TABLE1.get(method) if paper else None
         paper_gap = ((paper_row[0] - PAPER_TABLE1["random"][0]) / (PAPER_MAX_ENTROPY - PAPER_TABLE1["random"][0])
                      if paper_row else math.nan)
-        table.append([method, f"{mean:.3f} ± {std:.3f}", f"{100 * gap:.0f}%",
+        table.append([method, f"{mean:.3f} ± {std:.3f}", f"{100 * gap:.0f}%" if math.isfinite(gap) else "—",
                       f"{paper_row[0]:.3f} ± {paper_row[1]:.3f}" if paper_row else "—",
                       f"{100 * paper_gap:.0f}%" if paper_row else "—", f"{_number(r, 'visited_cells'):.0f}"])
     key = "table1" if paper else f"table1:{env}"
     title = "Table 1: entropy of visited states" + ("" if paper else f" on {env} (not in the paper)")
-    notes = [f"maximum entropy ln(reachable cells) = {_number(rows[0], 'max_entropy'):.3f}"
-             + (f" (paper {PAPER_MAX_ENTROPY})" if paper else "")
-             + "; gap closed = (H - H_random) / (H_max - H_random)"]
+    h_max = _number(rows[0], "max_entropy")
+    notes = [f"maximum entropy ln(reachable cells) = {h_max:.3f}" + (f" (paper {PAPER_MAX_ENTROPY})" if paper else "")
+             + "; gap closed = (H - H_random) / (H_max - H_random)" if math.isfinite(h_max) else
+             "a new layout every episode: the entropy is over the grid's cells, with no map to take a maximum "
+             "from, so no gap closed"]
     sections = [Section(key, title, folder, settings, [table], notes)]
     if (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
         sections.append(_figure7_section(folder, settings))

@@ -133,6 +133,11 @@ def test_table1_on_a_layout_per_reset_gives_the_entropy_without_a_gap_or_figure_
     assert rows[0]["entropy_mean"] > 0 and math.isnan(rows[0]["gap_closed"]) and math.isnan(rows[0]["max_entropy"])
     assert "| random |" in format_table1(rows) and "no gap closed" in format_table1(rows)
     assert not (tmp_path / "t1" / "figure7.png").exists()
+    from novelty_pursuit.cli import main
+
+    assert main(["report", str(tmp_path / "t1"), "--out", str(tmp_path / "report")]) == 0
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "| random |" in report and "nan" not in report and "no gap closed" in report
     with pytest.raises(NoveltyPursuitError, match="has none"):
         reproduce_table1(tmp_path / "t1", env=MULTIROOM, seeds=1, steps=800, workers=1, methods=("random",),
                          progress=False, figure7_only=True)
