@@ -15,6 +15,8 @@ A new kind of env is one entry of ``KINDS`` and the module its ``task`` names.
 
 from __future__ import annotations
 
+import functools
+import os
 from dataclasses import dataclass
 from typing import Callable
 
@@ -165,12 +167,31 @@ VECTOR_ENVS = ("sync", "subprocess")  # where a discrete env's copies step (envs
 def discrete_task(env: str, max_steps: int | None = None, mario_reward: str = MARIO_REWARD):
     """The adapter of a discrete-action env (``envs/task.py``), made by its kind's ``task`` when
     asked: an unknown name, a goal env or a malformed layout file is a one-line error."""
-    import importlib
-
     kind = env_kind(env)
     if kind.task is None:
         raise NoveltyPursuitError(
             f"{env} is a {kind.name} with continuous actions; this command runs ACER on the mazes, MiniGrid and "
             "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/goal-envs.md)")
-    module, function = kind.task.split(":")
+    return _made_task(kind.task, env, max_steps, mario_reward, _file_stamp(env))
+
+
+@functools.lru_cache(maxsize=64)
+def _made_task(task: str, env: str, max_steps: int | None, mario_reward: str, stamp):
+    """A run asks for its env's adapter several times (its config's checks, its budget, its
+    envs, its evaluator): made once, and again only when a layout file changed (``stamp``).
+    A refusal is raised anew each time (a cache keeps no exception)."""
+    import importlib
+
+    module, function = task.split(":")
     return getattr(importlib.import_module(module), function)(env, max_steps, mario_reward)
+
+
+def _file_stamp(env: str):
+    """What tells a layout file's versions apart: its size and modification time."""
+    if not env.startswith(MAZE_PREFIX):
+        return None
+    try:
+        stat = os.stat(env[len(MAZE_PREFIX):])
+    except OSError:
+        return None  # the adapter's own reading of the path gives the one-line error
+    return stat.st_mtime_ns, stat.st_size

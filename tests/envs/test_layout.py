@@ -84,3 +84,18 @@ def test_a_custom_mazes_step_limit_and_budget_follow_its_size(tmp_path):
     assert default_steps("empty-room") == 200_000 and resolve_maze("four-rooms")[1] == 500  # the paper's stay
     env = gym.make("NoveltyPursuit/Maze-v0", layout=str(LAYOUT_DIR / "spiral.txt"))  # no max_steps needed
     assert env.unwrapped.max_steps == limits["spiral"]
+
+
+def test_a_maze_s_adapter_is_made_once_and_again_when_its_file_changes(tmp_path):
+    import os
+
+    from novelty_pursuit.registry import discrete_task
+
+    path = tmp_path / "room.txt"
+    path.write_text("#####\n#S..#\n#..G#\n#####\n")
+    first = discrete_task(f"maze:{path}")
+    assert discrete_task(f"maze:{path}") is first  # config, budget, envs and evaluator share one
+    path.write_text("######\n#S...#\n#...G#\n######\n")
+    os.utime(path, ns=(first_ns := path.stat().st_mtime_ns, first_ns + 10**9))  # a later edit, whatever the clock
+    second = discrete_task(f"maze:{path}")
+    assert second is not first and second.layout.width == 6
