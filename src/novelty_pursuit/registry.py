@@ -69,7 +69,7 @@ class EnvKind:
 
     name: str  # in messages: "maze", "SuperMarioBros level", "goal env"
     family: str  # whose numbers its runs make (version.NUMBERS_SINCE)
-    actions: str  # "discrete" (ACER, the mazes' and Mario's learner) or "continuous" (DDPG, A.5)
+    actions: str  # "discrete" (ACER: mazes, MiniGrid, Mario) or "continuous" (DDPG, A.5)
     success: str  # what a successful episode reaches: "exit", "flag", "spheres" or "goal"
     claims: Callable[[str], bool]  # whether a name is of this kind
     # "module:function" that makes a discrete env's adapter (envs/task.py) from (name, max_steps,
