@@ -43,7 +43,7 @@ from novelty_pursuit.train import Evaluation as _Evaluation
 from novelty_pursuit.train import check_unfinished, resume_config
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.run_dir import MetricsWriter, RunLock, write_json
+from novelty_pursuit.run_dir import MetricsWriter, RunLock, open_run_outputs, write_json
 
 ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
 
@@ -260,12 +260,7 @@ def schedule(config: GoalTrainConfig) -> Schedule:
 def _train(config: GoalTrainConfig, state: _GoalState, out: Path | None, progress: bool,
            resume: bool = False) -> GoalTrainResult:
     torch.set_num_threads(config.torch_threads)
-    writer = None
-    if out is not None:
-        if not resume:
-            write_json(out / "config.json", config.to_dict())
-        (out / "checkpoints").mkdir(exist_ok=True)
-        writer = MetricsWriter(out, resume_at=(state.metrics_bytes, state.total_steps()) if resume else None)
+    writer = open_run_outputs(out, config.to_dict(), (state.metrics_bytes, state.total_steps()) if resume else None)
 
     earlier = state.wall_time  # seconds of the run's earlier sessions
 

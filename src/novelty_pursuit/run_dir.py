@@ -258,3 +258,15 @@ def evaluation_curve(rows: list[dict], phase: str = "eval") -> tuple[np.ndarray,
             by_step.setdefault(r["step"], []).append(r["episode_return"])
     steps = np.array(sorted(by_step), dtype=np.int64)
     return steps, np.array([np.mean(by_step[s]) for s in steps])
+
+
+def open_run_outputs(out: Path | None, config: dict, resume_at: tuple[int, int] | None) -> MetricsWriter | None:
+    """A training run's outputs as it starts: ``config.json`` (a fresh run's), the checkpoint
+    folder and the metrics writer, continued from ``resume_at`` (``MetricsWriter``) on a
+    resume; None without an output folder."""
+    if out is None:
+        return None
+    if resume_at is None:
+        write_json(out / "config.json", config)
+    (out / "checkpoints").mkdir(exist_ok=True)
+    return MetricsWriter(out, resume_at=resume_at)

@@ -41,7 +41,7 @@ from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.registry import MAZE_PREFIX
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.run_dir import MetricsWriter, RunLock, prepare_out_dir, read_metrics, write_json
+from novelty_pursuit.run_dir import RunLock, open_run_outputs, prepare_out_dir, read_metrics
 
 # The fields ACER reads from a rollout; pi_e learns from pi_g's rollouts through these only.
 _ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated")
@@ -308,12 +308,7 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
     evaluator = Evaluator(config)
     learners = {"pi_e": state.pi_e, "pi_g": explorer.learner} if pursuit else {config.method: reported}
 
-    writer = None
-    if out is not None:
-        if not resume:
-            write_json(out / "config.json", config.to_dict())
-        (out / "checkpoints").mkdir(exist_ok=True)
-        writer = MetricsWriter(out, resume_at=(state.metrics_bytes, state.total_steps()) if resume else None)
+    writer = open_run_outputs(out, config.to_dict(), (state.metrics_bytes, state.total_steps()) if resume else None)
     bar = tqdm(total=config.steps, initial=state.total_steps(), unit="step", unit_scale=True,
                disable=not progress, dynamic_ncols=True, desc=f"{config.method} {config.env}")
 
