@@ -18,10 +18,12 @@ _UNREACHABLE = np.iinfo(np.int64).max // 4
 
 class ShortestPathPlanner:
     """``backward``: the fourth action steps back (A.3's mazes); without it the moves are
-    minigrid's first three (turn left, turn right, forward)."""
+    minigrid's first three (turn left, turn right, forward). ``terminal``: a cell whose entry
+    ends the episode (minigrid's goal square), never crossed on the way to another goal."""
 
-    def __init__(self, layout: Layout, backward: bool = True):
+    def __init__(self, layout: Layout, backward: bool = True, terminal: tuple[int, int] | None = None):
         self.layout = layout
+        self.terminal = terminal
         h, w = layout.walls.shape
         self.num_states = h * w * 4
         ys, xs, ds = np.meshgrid(np.arange(h), np.arange(w), np.arange(4), indexing="ij")
@@ -48,8 +50,13 @@ class ShortestPathPlanner:
         if goal not in self._cache:
             dist = np.full(self.num_states, _UNREACHABLE, np.int64)
             dist[(self._cell[:, 0] == goal[0]) & (self._cell[:, 1] == goal[1])] = 0
+            blocked = None
+            if self.terminal is not None and tuple(self.terminal) != goal:
+                blocked = (self._cell[:, 0] == self.terminal[0]) & (self._cell[:, 1] == self.terminal[1])
             while True:  # Bellman-Ford over unit-cost actions: at most (#states) sweeps, ~60 here
                 relaxed = np.minimum(dist, self.next_state_dist(dist) + 1)
+                if blocked is not None:
+                    relaxed[blocked] = _UNREACHABLE
                 if np.array_equal(relaxed, dist):
                     break
                 dist = relaxed

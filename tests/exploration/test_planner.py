@@ -46,3 +46,21 @@ def test_planner_reaches_every_cell_in_the_fewest_steps(name):
             taken += 1
             assert taken <= steps
         assert taken == steps
+
+
+def test_a_terminal_cell_is_walked_around_on_the_way_to_another_goal_and_still_reachable():
+    from novelty_pursuit.envs.layout import parse_layout
+
+    # a 3-wide room: the straight way from S to the far corner runs over the exit G
+    layout = parse_layout("#######\n#S.G..#\n#.....#\n#.....#\n#######\n")
+    plain, around = ShortestPathPlanner(layout), ShortestPathPlanner(layout, terminal=layout.exit)
+    goal, start, east = (5, 1), layout.start, 0
+    assert around.steps_to(start, east, goal) > plain.steps_to(start, east, goal)  # the detour costs steps
+    pos, d = np.array(start), east
+    for _ in range(around.steps_to(start, east, goal)):  # walk the plan with the planner's own model
+        state = around._index(int(pos[0]), int(pos[1]), d)
+        nxt = around.next_state[state][around.actions(pos[None], np.array([d]), np.array([goal]))[0]]
+        pos, d = around._cell[nxt], int(nxt % 4)
+        assert tuple(pos) != layout.exit
+    assert tuple(pos) == goal
+    assert around.steps_to(start, east, layout.exit) == plain.steps_to(start, east, layout.exit)  # the exit itself

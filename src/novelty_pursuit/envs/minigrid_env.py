@@ -10,7 +10,8 @@ count a map) are refused. ``minigrid:ID@SEED`` fixes the layout: every reset is 
 seed SEED, so the agent starts in one grid whose walls are the map (``Layout``: the cells
 holding a wall; doors, keys and the like count as floor), its reachable cells the maximum
 entropy's, and the counts oracle applies. The planning oracle plans with minigrid's moves
-(turn left, turn right, forward; no backward) on grids without doors, which it cannot open.
+(turn left, turn right, forward; no backward) on grids without doors, which it cannot open,
+and around the goal square, whose entry ends the episode.
 """
 
 from __future__ import annotations
@@ -96,10 +97,10 @@ class MiniGridAgentEnv(gym.Wrapper):
         return self._observe(grid.gen_obs())
 
 
-def grid_layout(env: MiniGridAgentEnv, name: str) -> tuple[Layout, bool]:
+def grid_layout(env: MiniGridAgentEnv, name: str) -> tuple[Layout, bool, bool]:
     """The map of a fixed layout, read after a reset: walls where minigrid's grid holds a
     wall, the agent's start, its goal square as the exit (the start where it has none); and
-    whether the grid holds doors."""
+    whether the grid holds doors, and a goal square."""
     grid = env.unwrapped.grid
     walls = np.zeros((grid.height, grid.width), bool)
     goal, doors = None, False
@@ -112,7 +113,7 @@ def grid_layout(env: MiniGridAgentEnv, name: str) -> tuple[Layout, bool]:
             if kind == "goal":
                 goal = (x, y)
     start = tuple(int(v) for v in env.unwrapped.agent_pos)
-    return Layout(walls, start, goal or start, name), doors
+    return Layout(walls, start, goal or start, name), doors, goal is not None
 
 
 def minigrid_task(env: str, max_steps: int | None = None, mario_reward=None) -> DiscreteTask:
@@ -123,9 +124,10 @@ def minigrid_task(env: str, max_steps: int | None = None, mario_reward=None) -> 
         probe.reset(seed=layout_seed if layout_seed is not None else 0)
         unwrapped = probe.unwrapped
         limit = episode_limit(int(unwrapped.max_steps), max_steps)
-        layout, doors = grid_layout(probe, env) if layout_seed is not None else (None, False)
+        layout, doors, goal = grid_layout(probe, env) if layout_seed is not None else (None, False, False)
         grid = (unwrapped.width, unwrapped.height)
     finally:
         probe.close()
     return DiscreteTask(env, limit, grid, functools.partial(MiniGridAgentEnv, env_id, limit, layout_seed),
-                        layout=layout, planner_moves=None if layout is None or doors else MINIGRID_MOVES)
+                        layout=layout, planner_moves=None if layout is None or doors else MINIGRID_MOVES,
+                        planner_avoids_exit=goal)

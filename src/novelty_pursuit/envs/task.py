@@ -54,6 +54,9 @@ class DiscreteTask:
     # the env's first actions as the planning oracle's moves (turns and steps through free cells);
     # None where they are not the env's moves or the map does not hold what blocks them
     planner_moves: tuple[str, ...] | None = MAZE_MOVES
+    # the planner keeps out of the layout's exit on the way to other goals, since entering it ends
+    # the episode (minigrid's goal square; the mazes' planning oracle, as measured, does not)
+    planner_avoids_exit: bool = False
 
     def make_env(self, render_mode: str | None = None) -> gym.Env:
         return self.factory(render_mode=render_mode)
@@ -95,4 +98,5 @@ class DiscreteTask:
         if self.planner_moves is None:
             raise NoveltyPursuitError(f"the planning oracle plans on walls alone; {self.name}'s grid has doors, "
                                       "which its moves cannot open")
-        return ShortestPathPlanner(layout, backward="backward" in self.planner_moves)
+        return ShortestPathPlanner(layout, backward="backward" in self.planner_moves,
+                                   terminal=layout.exit if self.planner_avoids_exit else None)
