@@ -114,7 +114,7 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
 def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
     from novelty_pursuit.agents import ReplayDDPG
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_exploration import GoalPursuitActor
+    from novelty_pursuit.goal_pursuit import GoalPursuitActor
     from novelty_pursuit.her_training import EpisodeCollector
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")

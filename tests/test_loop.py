@@ -99,7 +99,7 @@ def test_rnd_the_queue_and_pi_g_learn_from_pi_g_s_turns_alone_on_a_maze_and_a_go
         goal = _GoalState(GoalTrainConfig(method="novelty-pursuit", steps=2000), adapter)
         run(goal, goal.total_steps, goal.explorer, goal.pi_e_side, Schedule(2000))
         assert goal.iteration == 10  # 5 cycles each
-        assert goal.explorer.novelty.rnd.obs_stats.count == pytest.approx(5 * 200, abs=1e-3)
+        assert goal.explorer.tracker.estimator.rnd.obs_stats.count == pytest.approx(5 * 200, abs=1e-3)
         assert goal.explorer.attempts == 4 * 4  # the four cycles after the first
         assert _adam_steps(goal.explorer.pi_g.ddpg.critic_opt) == 40 * 4  # learns on its own turns alone
         goal.collector.close()

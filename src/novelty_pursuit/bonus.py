@@ -18,9 +18,16 @@ which makes the bonus close to a count bonus over the goal space.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from novelty_pursuit.buffers import next_values
 from novelty_pursuit.novelty import RunningMeanStd
+
+if TYPE_CHECKING:
+    from novelty_pursuit.config import NoveltyPursuitConfig
+    from novelty_pursuit.envs.task import DiscreteTask
 
 BONUS_INPUTS = ("observation", "achieved-goal")
 BONUS_CLIP = 5.0  # normalised bonuses above this many standard deviations are cut
@@ -56,3 +63,26 @@ class ExplorationBonus:
         bonus = self.estimator.novelty(next_states).reshape(shape)
         self.estimator.update(next_states)
         return self.beta * np.minimum(self.normalise(bonus), self.clip)
+
+
+class BonusReward:
+    """The bonus baseline's reward on ACER's rollouts: r + the exploration bonus of each next
+    state (``ExplorationBonus``)."""
+
+    def __init__(self, bonus: ExplorationBonus):
+        self.bonus = bonus
+
+    def __call__(self, rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        keys = [k[len("obs/"):] for k in rollout if k.startswith("obs/")]
+        nxt = {k: next_values(rollout, k).reshape(-1, *rollout[f"obs/{k}"].shape[2:]) for k in keys}
+        rewards = rollout["rewards"] + self.bonus(nxt, rollout["rewards"].shape)
+        return {**rollout, "rewards": rewards.astype(np.float32)}
+
+
+def bonus_rnd_inputs(p: NoveltyPursuitConfig, task: DiscreteTask) -> str:
+    """What the bonus's RND reads: the policy's observation, RND's view of it per
+    env (the maze's image and coordinates, a frame stack's newest frame), or with
+    ``achieved-goal`` novelty-pursuit's own ``rnd_inputs``."""
+    if p.bonus_inputs == "achieved-goal":
+        return p.rnd_inputs
+    return "frame" if task.frame_stack else "image+position"

@@ -14,8 +14,6 @@ acting, so the run can draw Figure 7 as the paper did from random data) and ``bo
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,19 +24,20 @@ from tqdm.auto import tqdm
 
 import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayACER
-from novelty_pursuit.bonus import ExplorationBonus
-from novelty_pursuit.buffers import RolloutCollector, next_values, rollout_to_torch, sample_categorical
+from novelty_pursuit.bonus import BonusReward, ExplorationBonus, bonus_rnd_inputs
+from novelty_pursuit.buffers import RolloutCollector, next_values, sample_categorical
 from novelty_pursuit.envs import DiscreteTask, make_env, resolve_task
 from novelty_pursuit.goal_distance import make_distance
+from novelty_pursuit.goal_policy import GoalConditionedLearner
+from novelty_pursuit.goal_pursuit import GoalOutcome, GoalPursuit, ShortestPathReacher
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.goal_rewards import goal_rewards, her_cuts, her_relabel
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
-from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
+from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.measure import (boundary_agreement, count_visits, max_entropy, plot_visit_heatmap, visit_entropy,
                                      write_visits_csv)
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.novelty import RND, VisitCounts
-from novelty_pursuit.planner import ShortestPathPlanner
+from novelty_pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 
 EXPLORE_ARTIFACTS = ("result.json", "visits.csv", "visits.png", "config.json")
@@ -84,177 +83,11 @@ class ExplorationResult:
 # --- parts ---------------------------------------------------------------------------------
 
 
-@dataclass
-class GoalOutcome:
-    """How one episode's pursuit of its goal ended (pi_g's diagnostics)."""
-
-    reached: bool
-    distance_left: float  # d(ag, g) when the episode ended; 0 if the goal was reached
-    queue_novelty: float  # mean novelty of the queue's entries at the episode's end
-
-
-class GoalPursuit:
-    """Per-env goal state of Algorithm 1: pursue the episode's goal with ``reach``, then act
-    uniformly at random once it is reached (or while there is no goal yet)."""
-
-    def __init__(self, num_envs: int, n_actions: int, queue: NoveltyQueue, reach, epsilon: float, distance,
-                 rng: np.random.Generator):
-        self.queue, self.reach, self.rng = queue, reach, rng
-        self.epsilon, self.distance, self.n_actions = epsilon, distance, n_actions
-        self.goals = np.zeros((num_envs, 2), np.int64)
-        self.pursuing = np.zeros(num_envs, bool)
-        self.has_goal = np.zeros(num_envs, bool)  # this episode was given a goal (reached: has_goal & ~pursuing)
-        self.attempts = 0
-        self.successes = 0
-        self.outcomes: list[GoalOutcome | None] = []  # per ended episode, in the collector's order
-
-    def new_goal(self, i: int) -> None:
-        if len(self.queue):
-            self.goals[i] = self.queue.sample(self.rng)
-            self.pursuing[i] = self.has_goal[i] = True
-            self.attempts += 1
-        else:
-            self.pursuing[i] = self.has_goal[i] = False
-
-    def act(self, obs: dict[str, np.ndarray]):
-        probs = np.full((len(self.goals), self.n_actions), 1.0 / self.n_actions)
-        if self.pursuing.any():
-            probs[self.pursuing] = self.reach({k: v[self.pursuing] for k, v in obs.items()},
-                                              self.goals[self.pursuing])
-        actions = sample_categorical(probs, self.rng)
-        return actions, probs, {"goal": self.goals.copy(), "pursuing": self.pursuing.copy()}
-
-    def after_step(self, obs, terminated, truncated, final_obs) -> None:
-        ended = terminated | truncated
-        position = np.where(ended[:, None], final_obs["position"], obs["position"])
-        distance = self.distance(position, self.goals)
-        reached = self.pursuing & (distance < self.epsilon)
-        self.successes += int(reached.sum())
-        self.pursuing &= ~reached
-        if ended.any():
-            novelty = float(self.queue.errors.mean()) if len(self.queue) else math.nan
-            for i in np.flatnonzero(ended):
-                done = not self.pursuing[i]
-                # an unknown distance (no experienced path yet) is written as nan
-                left = 0.0 if done else float(distance[i]) if np.isfinite(distance[i]) else math.nan
-                self.outcomes.append(GoalOutcome(done, left, novelty) if self.has_goal[i] else None)
-                self.new_goal(i)
-
-    def drain_outcomes(self) -> list[GoalOutcome | None]:
-        outcomes, self.outcomes = self.outcomes, []
-        return outcomes
-
-
-class GoalConditionedLearner(ReplayACER):
-    """pi_g(s, g): ACER with the goal as an extra input (Section 4.2), learning from its
-    rollouts and from replay with the goal reward plus the weighted environment reward."""
-
-    def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance, episode_limit: int,
-                 frame_stack: bool = False):
-        self.p, self.distance = config.pursuit, distance
-        model = build_model(envs, config.acer.observe_direction, goal_conditioned=True,
-                            goal_input=self.p.goal_input).to(config.device)
-        acer = dataclasses.replace(config.acer, entropy_coef=self.p.goal_entropy_coef)
-        super().__init__(model, acer, replay_rng, to_batch=self.stored_goal_batch, frame_stack=frame_stack)
-        # a replayed segment's goal may come from this many later rollouts (an episode's length)
-        self.future_rollouts = math.ceil(episode_limit / config.acer.rollout_length)
-
-    def goal_policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
-        return self.policy({**obs, "goal": goals})
-
-    def stored_goal_batch(self, rollout: dict[str, np.ndarray]) -> dict:
-        """The batch under the goals the rollout was collected with (a method, not a lambda:
-        ``train --resume`` pickles the learner)."""
-        return self.goal_batch(rollout, rollout["goal"])
-
-    def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
-        """ACER's batch for pi_g under ``goals`` ``[N, T, 2]``: rewards recomputed from the
-        stored positions (``observe`` adds ``next_position`` to every rollout it stores), and
-        reaching the goal ends pi_g's episode."""
-        achieved = rollout["obs/position"][:, :-1]
-        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_position"], goals, self.distance,
-                                       self.p.goal_epsilon, self.config.gamma)
-        ended = rollout["terminated"] | rollout["truncated"] | reached
-        cut = her_cuts(goals, ended)
-        if cut.any():  # only HER's per-step goals change inside an episode
-            obs_keys = [k.removeprefix("obs/") for k in rollout if k.startswith("obs/")]
-            rollout = {**rollout, **{f"final_obs/{k}": np.where(
-                cut.reshape(*cut.shape, *([1] * (rollout[f"obs/{k}"].ndim - 2))),
-                rollout[f"obs/{k}"][:, 1:], rollout[f"final_obs/{k}"]) for k in obs_keys}}
-        batch = {
-            **{k: v for k, v in rollout.items() if k.startswith(("obs/", "final_obs/"))},
-            "obs/goal": np.concatenate([goals, goals[:, -1:]], axis=1),
-            "final_obs/goal": goals,
-            "actions": rollout["actions"], "behaviour_probs": rollout["behaviour_probs"],
-            "rewards": (reward + self.p.env_reward_weight * rollout["rewards"]).astype(np.float32),
-            "terminated": rollout["terminated"] | reached,
-            "truncated": rollout["truncated"] & ~reached,
-            **({"cut": cut} if cut.any() else {}),
-        }
-        return rollout_to_torch(batch)
-
-    def observe(self, rollout: dict[str, np.ndarray], progress: float) -> None:
-        """Store every rollout (HER's future goals need the replay's true timeline), and take
-        an ACER iteration on those in which some env pursued a goal."""
-        # HER reads each step's next position from replay, beyond the segment too
-        rollout = {**rollout, "next_position": next_values(rollout, "position")}
-        if rollout["pursuing"].any():
-            self.learn(rollout, progress)
-        else:
-            self.remember(rollout)
-
-    def sample_replay(self) -> dict:
-        if self.p.goal_reward != "her":
-            return super().sample_replay()
-        sample, timeline, valid = self.replay.sample_timeline(
-            self.replay_rng, ("next_position", "terminated", "truncated"), self.future_rollouts)
-        ended = timeline["terminated"] | timeline["truncated"]
-        goals = her_relabel(sample["goal"], timeline["next_position"], ended, valid, sample["actions"].shape[1],
-                            self.p.her_relabel_prob, self.replay_rng, self.p.her_future, self.p.her_unit)
-        return self.goal_batch(sample, goals)
-
-
-class ShortestPathReacher:
-    """The planning oracle as a goal reacher: a one-hot behaviour distribution on a
-    shortest-path action."""
-
-    def __init__(self, planner: ShortestPathPlanner, n_actions: int):
-        self.planner = planner
-        self.n_actions = n_actions
-
-    def __call__(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
-        actions = self.planner.actions(obs["position"], obs["direction"], goals)
-        return np.eye(self.n_actions)[actions]
-
-
-class NoveltyTracker:
-    """Algorithm 1's "store new states and update the predictor network", once per rollout:
-    score the fresh states, queue the novel ones, then train the estimator on them (once).
-    Queued errors are refreshed first, so old and new errors come from the same predictor."""
-
-    def __init__(self, estimator, queue: NoveltyQueue):
-        self.estimator, self.queue = estimator, queue
-
-    def observe(self, rollout: dict[str, np.ndarray]) -> None:
-        states = {k[len("obs/"):]: v[:, :-1].reshape(-1, *v.shape[2:]) for k, v in rollout.items()
-                  if k in ("obs/image", "obs/position")}
-        self.queue.refresh(self.estimator.novelty)
-        self.queue.push(states["position"], self.estimator.novelty(states), states)
-        self.estimator.update(states)
-
-
-class BonusReward:
-    """The bonus baseline's reward on ACER's rollouts: r + the exploration bonus of each next
-    state (``bonus.ExplorationBonus``)."""
-
-    def __init__(self, bonus: ExplorationBonus):
-        self.bonus = bonus
-
-    def __call__(self, rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        keys = [k[len("obs/"):] for k in rollout if k.startswith("obs/")]
-        nxt = {k: next_values(rollout, k).reshape(-1, *rollout[f"obs/{k}"].shape[2:]) for k in keys}
-        rewards = rollout["rewards"] + self.bonus(nxt, rollout["rewards"].shape)
-        return {**rollout, "rewards": rewards.astype(np.float32)}
+def fresh_states(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """What the novelty tracker scores of a rollout: each step's image and achieved goal (the
+    maze's cell, Mario's tile, MiniGrid's cell), ``[N * T, ...]``."""
+    return {k[len("obs/"):]: v[:, :-1].reshape(-1, *v.shape[2:]) for k, v in rollout.items()
+            if k in ("obs/image", "obs/position")}
 
 
 class Explorer:
@@ -289,7 +122,7 @@ class RandomExplorer(Explorer):
 
     def observe(self, rollout, progress):
         if self.tracker is not None:  # passive: for Figure 7, as the paper drew it from random data
-            self.tracker.observe(rollout)
+            self.tracker.observe(fresh_states(rollout))
 
 
 class ACERExplorer(Explorer):
@@ -323,7 +156,7 @@ class NoveltyPursuitExplorer(Explorer):
         return self.pursuit.drain_outcomes()
 
     def observe(self, rollout, progress):
-        self.tracker.observe(rollout)
+        self.tracker.observe(fresh_states(rollout))
         self.pursuit.distance.observe(rollout["obs/position"][:, :-1], next_values(rollout, "position"))
         if self.pursuit.attempts == 0:
             for i in range(len(self.pursuit.goals)):  # the first goals, once the queue holds random states
@@ -352,15 +185,6 @@ class ExplorerSide:
 
     def goal_outcomes(self):
         return self.explorer.goal_outcomes()
-
-
-def bonus_rnd_inputs(p: NoveltyPursuitConfig, task: DiscreteTask) -> str:
-    """What the bonus's RND reads (``bonus.py``): the policy's observation, RND's view of it per
-    env (the maze's image and coordinates, a frame stack's newest frame), or with
-    ``achieved-goal`` novelty-pursuit's own ``rnd_inputs``."""
-    if p.bonus_inputs == "achieved-goal":
-        return p.rnd_inputs
-    return "frame" if task.frame_stack else "image+position"
 
 
 def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.random.Generator,

@@ -34,7 +34,8 @@ from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_
 from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.bonus import BONUS_CLIP, ExplorationBonus
-from novelty_pursuit.goal_exploration import GoalNovelty, GoalPursuitExplorer
+from novelty_pursuit.goal_exploration import GoalPursuitExplorer
+from novelty_pursuit.novelty import GoalNovelty
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns

@@ -30,16 +30,16 @@ from tqdm import tqdm
 import novelty_pursuit.streams as streams
 from novelty_pursuit.config import GOAL_ENV_METHODS, GoalExploreConfig  # defined there; importable from here
 from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter
-from novelty_pursuit.exploration import GoalOutcome
+from novelty_pursuit.goal_pursuit import GoalOutcome, GoalPursuitActor
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
-from novelty_pursuit.learners.ddpg import DDPG
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 from novelty_pursuit.measure import visit_entropy
-from novelty_pursuit.novelty import RND
+from novelty_pursuit.novelty import GoalNovelty
+from novelty_pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run_dir import write_json
 
 GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
@@ -69,79 +69,6 @@ class GoalExplorationResult:
                 "wall_time_s": round(self.wall_time, 2)}
 
 
-class GoalNovelty:
-    """RND on the achieved goal of a continuous goal space: on its coordinates (``position``,
-    the default), or on its voxel as one one-hot vector per axis (``position-onehot``, as the
-    mazes' cells, which removed the edge bias there, docs/exploration.md; on FetchReach it
-    measured mixed, docs/goal-envs.md)."""
-
-    def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position", device: str = "cpu"):
-        self.space, self.inputs = space, inputs
-        self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=len(space.low), device=device)
-
-    def _features(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        goals = np.asarray(obs["achieved_goal"])
-        if self.inputs == "position":
-            return {"achieved_goal": goals}
-        return {"achieved_goal": self.space.voxel(goals)}
-
-    def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        return self.rnd.novelty(self._features(obs))
-
-    def update(self, obs: dict[str, np.ndarray]) -> None:
-        self.rnd.update(self._features(obs))
-
-    def observe(self, states: np.ndarray, queue: NoveltyQueue) -> None:
-        """Algorithm 1's "store new states and update the predictor", once per cycle: refresh
-        the queue's errors, offer the fresh achieved goals ``[B, g]`` that lie in the goal
-        space (so every goal drawn is valid, A.3), then train RND on all of them once."""
-        queue.refresh(self.novelty)
-        inside = self.space.contains(states)
-        if inside.any():
-            queue.push(self.space.key(states[inside]), self.novelty({"achieved_goal": states[inside]}),
-                       {"achieved_goal": states[inside]})
-        self.update({"achieved_goal": states})
-
-
-class GoalPursuitActor:
-    """pi_g towards each env's goal until it is within eps, then uniform random actions.
-
-    With a ``leader`` (pi_e, ``pi_e_leads``; ours, not the paper's) an episode with a goal
-    first follows the leader's deterministic policy for a number of steps drawn uniformly
-    in 0..``lead_max``, so the pursuit starts from a state the leader reaches, with what it
-    caught on the way."""
-
-    def __init__(self, ddpg: DDPG | None, adapter: GoalEnvAdapter, rng: np.random.Generator,
-                 leader: ReplayDDPG | None = None, lead_max: int = 0, lead_rng: np.random.Generator | None = None):
-        self.ddpg, self.adapter, self.rng = ddpg, adapter, rng
-        self.leader, self.lead_max, self.lead_rng = leader, lead_max, lead_rng
-        self.goals: np.ndarray | None = None  # [E, g]; None: no goal this episode
-        self.has_goal = self.reached = None
-        self.lead = self.t = None
-
-    def start(self, goals: np.ndarray, has_goal: np.ndarray) -> None:
-        self.goals, self.has_goal = goals, has_goal
-        self.reached = np.zeros(len(goals), bool)
-        self.t = 0
-        self.lead = self.lead_rng.integers(0, self.lead_max + 1, len(goals)) * has_goal \
-            if self.leader is not None and self.lead_max > 0 else np.zeros(len(goals), np.int64)
-
-    def __call__(self, obs, achieved, desired) -> np.ndarray:
-        u = self.adapter.max_u
-        action = self.rng.uniform(-u, u, (len(obs), self.adapter.action_dim))
-        leading = self.t < self.lead
-        self.t += 1
-        # a goal counts as reached once pi_g has it in hand, not while the leader passes it
-        self.reached |= self.has_goal & ~leading & (self.adapter.goal_space.distance(achieved, self.goals)
-                                                    <= self.adapter.goal_space.threshold)
-        pursuing = self.has_goal & ~self.reached & ~leading
-        if self.ddpg is not None and pursuing.any():
-            action[pursuing] = self.ddpg.act(obs[pursuing], self.goals[pursuing], explore=True)
-        if leading.any():
-            action[leading] = self.leader.act(obs[leading], np.zeros((int(leading.sum()), 0)), explore=False)
-        return action
-
-
 class GoalPursuitExplorer:
     """Novelty-pursuit's explorer on a goal env, as the run's loop drives it (``loop.Side``):
     each turn every env draws a goal from the queue (softmax over novelty, footnote 4) and
@@ -156,7 +83,10 @@ class GoalPursuitExplorer:
                  queue: NoveltyQueue, pi_g: ReplayDDPG | None, act_rng: np.random.Generator,
                  goal_rng: np.random.Generator, name: str, pi_g_reads_pi_e: bool = False,
                  leader: ReplayDDPG | None = None, lead_max: int = 0, lead_rng: np.random.Generator | None = None):
-        self.collector, self.adapter, self.novelty, self.queue, self.pi_g = collector, adapter, novelty, queue, pi_g
+        self.collector, self.adapter, self.queue, self.pi_g = collector, adapter, queue, pi_g
+        # only achieved goals inside the goal space are queued, so every goal drawn is valid (A.3)
+        space = adapter.goal_space
+        self.tracker = NoveltyTracker(novelty, queue, "achieved_goal", space.key, space.contains)
         self.pi_g_reads_pi_e = pi_g_reads_pi_e
         self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng, leader, lead_max, lead_rng)
         self.goal_rng, self.name = goal_rng, name
@@ -180,7 +110,7 @@ class GoalPursuitExplorer:
         return {**batch, "goals": goals, "has_goal": has_goal}, self.collector.episodes(batch)
 
     def learn(self, batch, progress: float) -> None:
-        self.novelty.observe(batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim), self.queue)
+        self.tracker.observe({"achieved_goal": batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim)})
         has_goal = batch["has_goal"]
         if has_goal.any():
             pursued = np.repeat(batch["goals"][has_goal][:, None], self.adapter.horizon, axis=1)

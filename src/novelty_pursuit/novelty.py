@@ -205,6 +205,29 @@ class RND:
         return float(loss.detach())
 
 
+class GoalNovelty:
+    """RND on the achieved goal of a continuous goal space: on its coordinates (``position``,
+    the default), or on its voxel as one one-hot vector per axis (``position-onehot``, as the
+    mazes' cells, which removed the edge bias there, docs/exploration.md; on FetchReach it
+    measured mixed, docs/goal-envs.md)."""
+
+    def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position", device: str = "cpu"):
+        self.space, self.inputs = space, inputs
+        self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=len(space.low), device=device)
+
+    def _features(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        goals = np.asarray(obs["achieved_goal"])
+        if self.inputs == "position":
+            return {"achieved_goal": goals}
+        return {"achieved_goal": self.space.voxel(goals)}
+
+    def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self.rnd.novelty(self._features(obs))
+
+    def update(self, obs: dict[str, np.ndarray]) -> None:
+        self.rnd.update(self._features(obs))
+
+
 class VisitCounts:
     """True visit counts of (x, y) cells (the counts oracle of Section 5.1): novelty is
     1/sqrt(n + 1), decreasing in the count n as a count-based bonus is."""

@@ -7,7 +7,8 @@ from novelty_pursuit.envs import make_vector_env
 from novelty_pursuit.buffers import RolloutCollector
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
-from novelty_pursuit.exploration import GoalPursuit, explore
+from novelty_pursuit.exploration import explore
+from novelty_pursuit.goal_pursuit import GoalPursuit
 from novelty_pursuit.goal_distance import MetricDistance
 from novelty_pursuit.goal_queue import NoveltyQueue
 

@@ -1,0 +1,44 @@
+"""Algorithm 1's "store new states and update the predictor network": the novelty tracker
+joins a novelty estimator (RND, or the counts oracle) and the priority queue of the most
+novel states, for every env.
+
+Once per turn of pi_g it is given the turn's fresh states (what the estimator scores: a maze's
+image and achieved goal, a goal env's achieved goal): it refreshes the queued errors, so that
+old and new errors come from the same predictor; offers the fresh states to the queue, keyed
+by their achieved goal (a maze's cell, a goal env's voxel) and, where the env says so, only
+those whose achieved goal is a valid goal (A.3: a goal env's goal space); then trains the
+estimator on all of them, once (Eq. 1 on every fresh batch, no past data reused).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from novelty_pursuit.goal_queue import NoveltyQueue
+
+States = dict[str, np.ndarray]  # arrays [B, ...] of one batch of states
+
+
+class NoveltyTracker:
+    """``achieved_goal``: the states' key that holds their achieved goal; ``key(goals)``: the
+    queue's key of each achieved goal (None: the goal itself, a maze's cell); ``valid(goals)``:
+    which are valid goals (None: all)."""
+
+    def __init__(self, estimator, queue: NoveltyQueue, achieved_goal: str = "position",
+                 key: Callable[[np.ndarray], np.ndarray] | None = None,
+                 valid: Callable[[np.ndarray], np.ndarray] | None = None):
+        self.estimator, self.queue, self.achieved_goal = estimator, queue, achieved_goal
+        self.key, self.valid = key, valid
+
+    def observe(self, states: States) -> None:
+        self.queue.refresh(self.estimator.novelty)
+        offered = states
+        if self.valid is not None:
+            inside = self.valid(states[self.achieved_goal])
+            offered = {k: v[inside] for k, v in states.items()} if inside.any() else None
+        if offered is not None:
+            goals = offered[self.achieved_goal]
+            self.queue.push(goals if self.key is None else self.key(goals), self.estimator.novelty(offered), offered)
+        self.estimator.update(states)
