@@ -147,7 +147,7 @@ p = subprocess.Popen([*NP, "train", "--env", "maze:corr.txt", "--method", "novel
 while not Path("t14/checkpoints/resume.pt").exists(): time.sleep(0.2)
 os.killpg(p.pid, signal.SIGINT); _, err = p.communicate(timeout=120)
 print(f"| 14 | `novelty-pursuit train ... --vector-env subprocess --out t14`, SIGINT to the group | {p.returncode} | {last(err)} ({len(err.strip().splitlines())} line(s) on stderr) |")
-row(15, "explore", "--env", "maze:corr.txt", "--goal-rnd-inputs", "position", "--steps", "100")
+row(15, "explore", "--env", "maze:corr.txt", "--bin-size", "0.05", "--steps", "100")
 row(16, "train", "--env", "maze:corr.txt", "--steps", "20", "--max-episode-steps", "100", "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress", "--out", "t16")
 quiet("train", "--env", "gym:FetchReach-v4", "--steps", "400", "--ddpg-n-batches", "2", "--no-progress", "--out", "her")
 row(12, "train", "--resume", "--out", "her")

@@ -70,7 +70,8 @@ TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "
         (("--gamma", "1.5"), ("gamma",)),
         (("--env", "maze:/no/such/file.txt"), ("/no/such/file.txt",)),
         (("--vector-env", "threads"), ("unknown vector env", "threads")),
-        (("--env", "gym:FetchReach-v4", "--vector-env", "subprocess"), ("--vector-env subprocess", "in this process")),
+        (("--env", "gym:FetchReach-v4", "--vector-env", "subprocess"), ("--vector-env", "DDPG + HER")),
+        (("--env", "fetch-reach-spheres", "--vector-env", "subprocess"), ("--vector-env", "learns with DDPG")),
     ],
 )
 def test_train_bad_input(tmp_path, args, words):
@@ -226,7 +227,9 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
     [
         (("explore", "--env", "gym:nosuchmod:Foo-v0", "--steps", "100"), ("nosuchmod", "cannot import its module")),
         (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1"), ("goal env", "explore, train")),
-        (("explore", "--env", "empty-room", "--goal-rnd-inputs", "position"), ("--goal-rnd-inputs", "empty-room")),
+        (("explore", "--env", "empty-room", "--ddpg-polyak", "0.9"), ("--ddpg-polyak", "empty-room", "ACER")),
+        (("explore", "--env", "gym:FetchReach-v4", "--rnd-inputs", "frame"), ("--rnd-inputs frame", "goal env")),
+        (("explore", "--env", "gym:FetchReach-v4", "--max-episode-steps", "9"), ("--max-episode-steps", "env's own")),
         (("explore", "--env", "empty-room", "--bin-size", "0.05"), ("--bin-size", "empty-room")),
         (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "1e9"), ("--bin-size", "must be in")),
         (("explore", "--env", "gym:FetchReach-v4", "--bin-size", "1e-6"), ("--bin-size", "must be in")),

@@ -3,7 +3,7 @@ import pytest
 
 pytest.importorskip("gymnasium_robotics")
 
-from novelty_pursuit.config import DDPGConfig  # noqa: E402
+from novelty_pursuit.config import DDPGConfig, NoveltyPursuitConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
 from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env  # noqa: E402
 
@@ -212,3 +212,27 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
     for args in (["train", "--env", "four-rooms"], ["reproduce", "fig4", "--env", "four-rooms"]):
         assert main([*args, "--pi-e-learner", "td3", "--out", "unused"]) == 2
         assert "--pi-e-learner is the four-sphere task's option, not four-rooms's" in capsys.readouterr().err
+
+
+def test_goal_env_configs_written_flat_before_0_6_4_read_into_their_pursuit_part():
+    """0.6.3's goal-env configs held the queue's, RND's and the bonus's settings at their top
+    (explore's RND input beside an unread maze default in ``pursuit``): they read so that a
+    finished run's settings equal today's config of the same run."""
+    from novelty_pursuit.config import GoalExploreConfig
+
+    today = GoalTrainConfig(method="bonus", seed=3).to_dict()
+    flat = {k: v for k, v in today.items() if k != "pursuit"}
+    flat.update(queue_size=100, temperature=0.5, rnd_learning_rate=5e-4, rnd_inputs="position", bonus_coef=0.01,
+                bonus_inputs="observation", pi_g_env_reward_weight=1.0)
+    assert GoalTrainConfig.from_dict(flat).to_dict() == today
+    flat["pi_g_env_reward_weight"] = 0.5
+    assert GoalTrainConfig.from_dict(flat).pursuit.env_reward_weight == 0.5
+
+    explore = GoalExploreConfig(steps=300).to_dict()
+    old = {**explore, "rnd_inputs": "position-onehot",
+           "pursuit": {**explore["pursuit"], "rnd_inputs": "position-onehot", "bonus_coef": 0.1},
+           "goal_space": {"low": [0, 0, 0]}}
+    read = GoalExploreConfig.from_dict(old)
+    assert read.pursuit.rnd_inputs == "position-onehot" and read.pursuit.bonus_coef == 0.01
+    with pytest.raises(NoveltyPursuitError, match="--rnd-inputs frame"):
+        GoalExploreConfig(pursuit=NoveltyPursuitConfig(rnd_inputs="frame")).validate()

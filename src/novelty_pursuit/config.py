@@ -310,6 +310,38 @@ PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
 # actions (ours: docs/goal-envs.md); --ddpg-target-update cycle gives baselines' schedule
 PI_G_DDPG = {"target_update": "step"}
 GOAL_RND_INPUTS = ("position-onehot", "position")
+# novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND on
+# the achieved goal's coordinates, the bonus's beta 0.01 (FetchReach)
+GOAL_PURSUIT = {"rnd_inputs": "position", "bonus_coef": 0.01}
+# the flat settings of goal-env configs written before 0.6.4, now their ``pursuit`` part's
+_FLAT_PURSUIT = {"queue_size": "queue_size", "temperature": "temperature", "rnd_learning_rate": "rnd_learning_rate",
+                 "rnd_inputs": "rnd_inputs", "bonus_coef": "bonus_coef", "bonus_inputs": "bonus_inputs",
+                 "pi_g_env_reward_weight": "env_reward_weight"}
+
+
+def goal_pursuit_field():
+    return field(default_factory=lambda: NoveltyPursuitConfig(**GOAL_PURSUIT), metadata={"help": (
+        "novelty-pursuit's settings that a goal env reads: the queue's size and temperature, what RND scores "
+        "and its learning rate, the bonus's beta and inputs, the env reward's weight in pi_g's reward")})
+
+
+class GoalRunRecord(RunRecord):
+    """A goal-env config as written: the shared pursuit settings in ``pursuit`` (configs written
+    before 0.6.4 held them flat, and are read so)."""
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        data = dict(data)
+        flat = {new: data.pop(old) for old, new in _FLAT_PURSUIT.items() if old in data}
+        if flat:
+            data["pursuit"] = {**GOAL_PURSUIT, **data.get("pursuit", {}), **flat}
+        return super().from_dict(data)
+
+    def validate_pursuit(self) -> None:
+        self.pursuit.validate()
+        if self.pursuit.rnd_inputs not in GOAL_RND_INPUTS:
+            raise NoveltyPursuitError(f"--rnd-inputs {self.pursuit.rnd_inputs}: on a goal env RND scores the achieved "
+                                      f"goal: {', '.join(GOAL_RND_INPUTS)}")
 
 
 ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
@@ -354,7 +386,7 @@ GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a
 
 
 @dataclass
-class GoalExploreConfig(RunRecord):
+class GoalExploreConfig(GoalRunRecord):
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
     env_kwargs: dict = env_kwargs_field()
     method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
@@ -366,9 +398,6 @@ class GoalExploreConfig(RunRecord):
     device: str = device_field()
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position", metadata=choice(
-        "what RND scores: the achieved goal's coordinates, or its voxel as one one-hot vector per axis "
-        "(measured mixed on FetchReach, docs/goal-envs.md)", GOAL_RND_INPUTS))
     pi_g_shaping: str = field(default="none", metadata=choice(
         "pi_g's goal reward beside the env's: none (A.5: HER on the env's compute_reward), or experience: "
         "Eq. 3's shaping over the experienced paths between voxels of --shaping-bin-size, as on the grid mazes "
@@ -376,12 +405,12 @@ class GoalExploreConfig(RunRecord):
     shaping_bin_size: float | None = field(default=None, metadata=number(
         "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
         lo_open=True))
-    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)  # queue size, temperature, RND lr
+    pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(**PI_G_DDPG))  # pi_g's
 
     def validate(self) -> None:
         check(self)
-        self.pursuit.validate()
+        self.validate_pursuit()
         self.ddpg.validate()
         self.ddpg.refuse_env_return_options("explore's pi_g")
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
@@ -389,9 +418,14 @@ class GoalExploreConfig(RunRecord):
 
     @classmethod
     def from_dict(cls, data: dict):
-        """As ``RunRecord.from_dict``; explore writes the goal space it measured in (its fixed
-        bounds, a description of the env, not a setting) beside the settings in config.json."""
-        return super().from_dict({k: v for k, v in data.items() if k != "goal_space"})
+        """As ``GoalRunRecord.from_dict``; explore writes the goal space it measured in (its fixed
+        bounds, a description of the env, not a setting) beside the settings in config.json.
+        Before 0.6.4 the top-level ``rnd_inputs`` was what RND scored, and ``pursuit`` held the
+        mazes' default beside it."""
+        data = {k: v for k, v in data.items() if k != "goal_space"}
+        if "rnd_inputs" in data:  # explore on a goal env never read the bonus's beta
+            data["pursuit"] = {**data.get("pursuit", {}), **GOAL_PURSUIT, "rnd_inputs": data.pop("rnd_inputs")}
+        return super().from_dict(data)
 
     def resolved(self, horizon: int | None = None) -> GoalExploreConfig:
         """A validated copy with the default budget filled in for an env of ``horizon`` steps;
@@ -403,7 +437,7 @@ class GoalExploreConfig(RunRecord):
 
 
 @dataclass
-class GoalTrainConfig(RunRecord):
+class GoalTrainConfig(GoalRunRecord):
     env: str = field(default="fetch-reach-spheres", metadata={"help": "a continuous env with an achieved goal"})
     env_kwargs: dict = env_kwargs_field()
     method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
@@ -422,29 +456,14 @@ class GoalTrainConfig(RunRecord):
         "the sphere task's second final evaluation starts each episode with the gripper moved by a seeded offset "
         "uniform in +-this many metres per axis (never in training; the first, the paper's kind, starts where "
         "FetchReach does, so its deterministic episodes are all one); 0: none (docs/goal-envs.md)", 0, 0.2))
-    bonus_coef: float = field(default=0.01, metadata=number("bonus method: beta (A.5: 0.01 on FetchReach)", 0))
-    bonus_inputs: str = field(default="observation", metadata=choice(
-        "bonus method: what its RND reads: the env's 'observation' vector (the paper's bonus), or the "
-        "'achieved-goal' as novelty-pursuit's --rnd-inputs (ours, the named variant bonus-achieved-goal; before "
-        "0.6.0 the only bonus)", BONUS_INPUTS))
-    queue_size: int = field(default=100, metadata=number("priority queue capacity (A.5: 100)", 1, 10**6))
-    temperature: float = field(default=0.5, metadata=number(
-        "softmax temperature of goal selection over standardised novelty", 0, None, lo_open=True))
-    rnd_learning_rate: float = field(default=5e-4, metadata=number("RND Adam learning rate (A.5)", 0, None,
-                                                                   lo_open=True))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position", metadata=choice(
-        "what RND scores: the achieved goal's coordinates, or its voxel as one one-hot vector per axis",
-        GOAL_RND_INPUTS))
     pi_e_random_eps: float = field(default=0.0, metadata=number(
         "chance of a uniformly random action in pi_e's own interactions (Section 5.3: vanilla is DDPG with "
         "Gaussian action noise, and pi_e explores so in every method; pi_g keeps baselines' 0.3)", 0, 1))
     pi_e_action_l2: float = field(default=0.02, metadata=number(
         "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
         "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
-    pi_g_env_reward_weight: float = field(default=1.0, metadata=number(
-        "weight of the env's reward in pi_g's reward, beside the goal reward (A.5: 1)", 0))
     pi_g_reads_pi_e: bool = field(default=False, metadata={"help": (
         "pi_g's replay also holds pi_e's episodes (desired goal: the goal each ended at, then HER), so pi_g "
         "learns to reach what pi_e reaches (ours; the paper does not say what pi_g learns from: docs/goal-envs.md)")})
@@ -460,6 +479,7 @@ class GoalTrainConfig(RunRecord):
         "baselines runs it, or 'td3', the same with TD3's twin critics, target smoothing and delayed actor "
         "(--ddpg-twin-critics) and targets moved after every gradient step (--ddpg-target-update step), measured "
         "on scripted four-sphere data (ours: docs/goal-envs.md); pi_g keeps A.5's DDPG + HER", PI_E_LEARNERS))
+    pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
@@ -473,6 +493,7 @@ class GoalTrainConfig(RunRecord):
 
     def validate(self) -> None:
         check(self)
+        self.validate_pursuit()
         self.ddpg.validate()
         check_spheres_in_goal(self.env, self.spheres_in_goal)
         if self.pi_e_leads and self.method != "novelty-pursuit":

@@ -185,10 +185,10 @@ class _GoalState(RunCounters):
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
         torch.manual_seed(config.seed)
         rng = {name: streams.rng(config.seed, entry) for name, entry in streams.GOAL_TRAIN.items()}
-        cfg, T, method = config.ddpg, adapter.horizon, config.method
+        cfg, p, T, method = config.ddpg, config.pursuit, adapter.horizon, config.method
         gamma = cfg.discount(T)
         env_range = adapter.task_reward_range
-        reward_range = (env_range[0], env_range[1] + (config.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
+        reward_range = (env_range[0], env_range[1] + (p.bonus_coef * BONUS_CLIP if method == "bonus" else 0.0))
         # pi_e reads the observation alone: the task has no goal of its own
         pi_e_cfg = config.pi_e_ddpg()
         self.pi_e = ReplayDDPG.for_env(adapter, pi_e_cfg, gamma, reward_range, rng["pi_e act"], rng["pi_e replay"],
@@ -198,16 +198,15 @@ class _GoalState(RunCounters):
         # pi_g's critic learns its goal reward, relabelled by HER
         cfg = cfg.for_goal_reward()
         pursue = method == "novelty-pursuit"
-        w = config.pi_g_env_reward_weight
+        w = p.env_reward_weight
         pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0),
                       adapter.reward_range[1] + w * env_range[1])
         pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
                                   env_reward_weight=w, device=config.device) if pursue else None
-        if pursue or (method == "bonus" and config.bonus_inputs == "achieved-goal"):
-            rnd = GoalNovelty(config.seed, config.rnd_learning_rate, adapter.goal_space, config.rnd_inputs,
-                              config.device)
+        if pursue or (method == "bonus" and p.bonus_inputs == "achieved-goal"):
+            rnd = GoalNovelty(config.seed, p.rnd_learning_rate, adapter.goal_space, p.rnd_inputs, config.device)
         elif method == "bonus":  # the paper's bonus: RND on the observation (bonus.py)
-            rnd = RND(config.seed, config.rnd_learning_rate, inputs="observation", goal_dim=adapter.obs_dim,
+            rnd = RND(config.seed, p.rnd_learning_rate, inputs="observation", goal_dim=adapter.obs_dim,
                       device=config.device)
         else:
             rnd = None
@@ -215,13 +214,13 @@ class _GoalState(RunCounters):
         self.tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
         if pursue:
             self.explorer = GoalPursuitExplorer(self.collector, adapter, rnd,
-                                                NoveltyQueue(config.queue_size, config.temperature), pi_g,
+                                                NoveltyQueue(p.queue_size, p.temperature), pi_g,
                                                 rng["pi_g act"], rng["goals"], "pi_g", config.pi_g_reads_pi_e,
                                                 self.pi_e, config.pi_e_leads, rng["pi_e leads"])
             self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, "pi_e")
         else:
-            bonus = ExplorationBonus(rnd, config.bonus_coef, cfg.num_envs, gamma) if method == "bonus" else None
-            self.explorer = RewardLearnerSide(self.collector, self.pi_e, method, bonus, config.bonus_inputs)
+            bonus = ExplorationBonus(rnd, p.bonus_coef, cfg.num_envs, gamma) if method == "bonus" else None
+            self.explorer = RewardLearnerSide(self.collector, self.pi_e, method, bonus, p.bonus_inputs)
             self.pi_e_side = None
         super().__init__(schedule(config))
         self.resumable = adapter.resumable

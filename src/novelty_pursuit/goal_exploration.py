@@ -170,7 +170,7 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     queue = NoveltyQueue(p.queue_size, p.temperature)
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     explorer = GoalPursuitExplorer(collector, adapter, GoalNovelty(config.seed, p.rnd_learning_rate, space,
-                                                                   config.rnd_inputs, config.device),
+                                                                   p.rnd_inputs, config.device),
                                    queue, goal_policy, act_rng, goal_rng, config.method)
     schedule = Schedule(config.steps)
     state = RunCounters(schedule, np.zeros(space.bins, np.int64))

@@ -72,6 +72,9 @@ class EnvKind:
     actions: str  # "discrete" (ACER: mazes, MiniGrid, Mario) or "continuous" (DDPG, A.5)
     success: str  # what a successful episode reaches: "exit", "flag", "spheres" or "goal"
     claims: Callable[[str], bool]  # whether a name is of this kind
+    # what ``train`` runs there: "acer", every method with ACER (Table 3); "ddpg", Figure 4's
+    # methods with DDPG on the env's own reward (A.5); "her", DDPG + HER on its desired goals
+    trains: str
     # "module:function" that makes a discrete env's adapter (envs/task.py) from (name, max_steps,
     # mario_reward), imported when asked; None for the goal envs, whose adapter is goal_env.py's
     task: str | None = None
@@ -86,17 +89,17 @@ def _is_fetch_id(env: str) -> bool:
 
 
 KINDS = (
-    EnvKind("maze", "mazes", "discrete", "exit", lambda env: env in PAPER_MAZES or env.startswith(MAZE_PREFIX),
+    EnvKind("maze", "mazes", "discrete", "exit", lambda env: env in PAPER_MAZES or env.startswith(MAZE_PREFIX), "acer",
             task="novelty_pursuit.envs:maze_task"),
-    EnvKind("SuperMarioBros level", "mario", "discrete", "flag", lambda env: env in MARIO_NAMES,
+    EnvKind("SuperMarioBros level", "mario", "discrete", "flag", lambda env: env in MARIO_NAMES, "acer",
             task="novelty_pursuit.envs.mario:mario_task"),
-    EnvKind("MiniGrid env", "minigrid", "discrete", "goal", lambda env: env.startswith(MINIGRID_PREFIX),
+    EnvKind("MiniGrid env", "minigrid", "discrete", "goal", lambda env: env.startswith(MINIGRID_PREFIX), "acer",
             task="novelty_pursuit.envs.minigrid_env:minigrid_task"),
     # the four-sphere task: its own rewards (+1 a sphere) and no desired goal: Figure 4's methods
-    EnvKind("four-sphere task", "fetch", "continuous", "spheres", lambda env: env in GOAL_ENV_NAMES),
+    EnvKind("four-sphere task", "fetch", "continuous", "spheres", lambda env: env in GOAL_ENV_NAMES, "ddpg"),
     # the Fetch robotics envs: 50-step episodes and a declared distance_threshold
-    EnvKind("goal env", "fetch", "continuous", "goal", _is_fetch_id),
-    EnvKind("goal env", "goal-envs", "continuous", "goal", lambda env: env.startswith(GOAL_ENV_PREFIX)),
+    EnvKind("goal env", "fetch", "continuous", "goal", _is_fetch_id, "her"),
+    EnvKind("goal env", "goal-envs", "continuous", "goal", lambda env: env.startswith(GOAL_ENV_PREFIX), "her"),
 )
 
 

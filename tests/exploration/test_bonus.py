@@ -28,7 +28,8 @@ def test_the_bonus_reads_the_policys_observation_and_the_variant_the_achieved_go
     variant = with_variant(ExploreConfig(), "bonus-achieved-goal")
     assert (variant.method, variant.pursuit.bonus_inputs) == ("bonus", "achieved-goal")
     goal = with_variant(GoalTrainConfig(), "bonus-achieved-goal")
-    assert (goal.method, goal.bonus_inputs) == ("bonus", "achieved-goal")
+    assert (goal.method, goal.pursuit.bonus_inputs) == ("bonus", "achieved-goal")
+    assert (goal.pursuit.rnd_inputs, goal.pursuit.bonus_coef) == ("position", 0.01)  # A.5's on goal envs
 
 
 def test_on_observations_two_views_of_one_cell_are_two_states_for_the_bonus():
@@ -80,7 +81,8 @@ def test_the_sphere_tasks_bonus_reads_its_observation_and_its_reward_is_r_plus_t
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     try:
         for inputs, kind in (("observation", "observation"), ("achieved-goal", "achieved_goal")):
-            state = _GoalState(GoalTrainConfig(method="bonus", bonus_inputs=inputs, steps=400), adapter)
+            state = _GoalState(with_variant(GoalTrainConfig(steps=400), "bonus" if inputs == "observation"
+                                            else "bonus-achieved-goal"), adapter)
             side = state.explorer
             batch, _ = side.collect()
             rewards = side._rewards(batch)

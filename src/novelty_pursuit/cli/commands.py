@@ -1,0 +1,375 @@
+"""The subcommands: each turns its options into the library's configs and calls one library
+function. Which options a run reads follows from its env's kind (``registry.EnvKind.trains``):
+an option given that the run would not read is refused in one line, never ignored."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from novelty_pursuit.config import (FIG4_ROWS, GOAL_PURSUIT, TABLE1_ROWS, ACERConfig, DDPGConfig, ExploreConfig,
+                                    GoalExploreConfig, GoalTrainConfig, HERConfig, NoveltyPursuitConfig, TrainConfig,
+                                    check_pi_e_learner, check_spheres_in_goal, with_preset)
+from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
+from novelty_pursuit.options import flag
+from novelty_pursuit.registry import MARIO_NAMES, env_kind, is_mario
+
+
+def _names(*classes, prefix: str = "") -> set[str]:
+    return {prefix + f.name for cls in classes for f in dataclasses.fields(cls)}
+
+
+# Options every run takes, or that say how the command runs rather than what the run computes
+_ALWAYS = {"env", "seed", "steps", "torch_threads", "device", "out", "force", "json", "no_progress", "resume",
+           "parser", "command"}
+_DDPG = _names(DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
+# novelty-pursuit's settings that a goal env reads (config.GOAL_PURSUIT's part)
+_GOAL_PURSUIT = {"queue_size", "temperature", "rnd_learning_rate", "rnd_inputs"}
+_GOAL_BONUS = {"bonus_coef", "bonus_inputs", "env_reward_weight"}
+_GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
+
+# (command, what train runs on the env) -> (the options such a run reads, what it is, for the refusal)
+RUNS = {
+    ("explore", "acer"): (_names(ExploreConfig, NoveltyPursuitConfig, ACERConfig),
+                          "on {env} the methods act with ACER (Table 3); --ddpg-*, --bin-size, --pi-g-shaping, "
+                          f"--shaping-bin-size and --env-kwargs apply to {_GOAL_ENVS}"),
+    ("explore", "goal"): (_DDPG | _GOAL_PURSUIT | {"method", "env_kwargs", "bin_size", "pi_g_shaping",
+                                                   "shaping_bin_size"},
+                          "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes the --ddpg-* "
+                          "options, the queue's and RND's"),
+    ("train", "acer"): (_names(TrainConfig, NoveltyPursuitConfig, ACERConfig),
+                        "on {env} every method learns with ACER (Table 3); DDPG options apply to " + _GOAL_ENVS),
+    ("train", "her"): (_DDPG | {"env_kwargs"},
+                       "on {env} train runs DDPG + HER on the env's own goals (--method vanilla), keeps no resume "
+                       "point and takes the --ddpg-* options only"),
+    ("train", "ddpg"): (_DDPG | _GOAL_PURSUIT | _GOAL_BONUS | {"method", "env_kwargs", "checkpoint_interval",
+                                                               "eval_interval", "eval_episodes",
+                                                               "final_eval_episodes", "spheres_in_goal",
+                                                               "pi_e_learner"},
+                        "on {env} every method learns with DDPG (A.5); it takes the --ddpg-* options, the "
+                        "queue's, RND's and the bonus's"),
+}
+
+
+def given(args: argparse.Namespace, names=None) -> list[str]:
+    """The options (their dest names) given other values than their defaults."""
+    values = vars(args)
+    names = values if names is None else names
+    return [n for n in names if n in values and n != "parser" and values[n] != args.parser.get_default(n)]
+
+
+def _refuse_unread(args: argparse.Namespace, command: str, runs: str) -> set[str]:
+    """The options of the run given; any that ``RUNS[(command, runs)]`` does not read is refused."""
+    reads, what = RUNS[(command, runs)]
+    changed = given(args)
+    unread = [n for n in changed if n not in reads and n not in _ALWAYS]
+    if unread:
+        shown = [f"--method {args.method}" if n == "method" else flag(n) for n in unread]
+        raise NoveltyPursuitError(f"{', '.join(shown)}: {what.format(env=args.env)}")
+    return set(changed)
+
+
+def from_args(cls, args: argparse.Namespace, prefix: str = ""):
+    values = vars(args)
+    return cls(**{f.name: values[prefix + f.name] for f in dataclasses.fields(cls) if prefix + f.name in values})
+
+
+def _acer_config(cls, args: argparse.Namespace):
+    """An ACER run's config from the options, its env's preset (``registry.env_preset``: Mario's
+    Table 3 column) in every ACER and novelty-pursuit setting the user left alone."""
+    config = from_args(cls, args)
+    config.pursuit = from_args(NoveltyPursuitConfig, args)
+    config.acer = from_args(ACERConfig, args)
+    changed = set(given(args))
+    return with_preset(config, {f"{part}.{f.name}" for part, kind in (("acer", ACERConfig),
+                                                                     ("pursuit", NoveltyPursuitConfig))
+                                for f in dataclasses.fields(kind) if f.name in changed})
+
+
+def _goal_config(cls, args: argparse.Namespace, changed: set[str]):
+    """A goal env's config: the settings given, the class's defaults for the rest (a goal env's
+    own: ``GOAL_PURSUIT``'s in the pursuit part, explore's pi_g DDPG)."""
+    values = vars(args)
+    fields = {f.name for f in dataclasses.fields(cls)}
+    kwargs = {name: values[name] for name in fields & (changed | {"env", "method", "seed", "torch_threads", "device"})
+              if name in values and name not in ("pursuit", "ddpg")}
+    if "pursuit" in fields:
+        kwargs["pursuit"] = NoveltyPursuitConfig(**{**GOAL_PURSUIT, **{k: values[k] for k in changed
+                                                                       if k in _GOAL_PURSUIT | _GOAL_BONUS}})
+    return cls(**kwargs, ddpg=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
+
+
+def _say_rounded(asked: int, ran: int, num_envs: int) -> None:
+    """A goal env's budget runs in whole cycles (one episode in each env): say where that
+    rounded ``--steps`` up."""
+    if ran != asked:
+        print(f"note: --steps {asked} ran as {ran}: goal envs run whole cycles of one episode in each of the "
+              f"{num_envs} envs", file=sys.stderr)
+
+
+def _refuse_options_on_resume(args: argparse.Namespace) -> None:
+    """--resume takes the run's own settings: any other run option given is refused, not ignored."""
+    others = [k for k in given(args) if k not in ("out", "resume", "no_progress", "command")]
+    if others:
+        raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
+                                  + ", ".join(flag(k) for k in others))
+
+
+def _saved_env(out: str | None) -> str | None:
+    """The env of the run saved in ``out`` (its config.json), or None where there is none."""
+    try:
+        return json.loads((Path(out) / "config.json").read_text()).get("env")
+    except (OSError, ValueError, TypeError, AttributeError):
+        return None
+
+
+def _interrupted_train(out: str) -> str:
+    resume = Path(out) / "checkpoints" / "resume.pt"
+    if resume.is_file():
+        return (f"interrupted; {out} keeps the run up to its last checkpoint: continue it with "
+                f"'novelty-pursuit train --resume --out {out}'")
+    return f"interrupted before the first checkpoint; {out} holds no finished or resumable run"
+
+
+def cmd_train(args: argparse.Namespace) -> None:
+    saved = _saved_env(args.out) if args.resume else None
+    runs = env_kind(saved if saved is not None else args.env).trains
+    changed = None
+    if args.resume and runs == "her":
+        raise NoveltyPursuitError(f"the run in {args.out} is DDPG + HER on {saved}, and those runs keep no resume "
+                                  "point; start it again with --force" if saved else
+                                  f"--resume: {RUNS[('train', 'her')][1].format(env=args.env)}")
+    if args.resume:
+        _refuse_options_on_resume(args)
+    else:
+        check_spheres_in_goal(args.env, args.spheres_in_goal)
+        check_pi_e_learner(args.env, args.pi_e_learner)
+        changed = _refuse_unread(args, "train", runs)
+    {"acer": _train_acer, "her": _train_her, "ddpg": _train_ddpg}[runs](args, changed)
+
+
+def _train_acer(args: argparse.Namespace, changed: set[str] | None) -> None:
+    from novelty_pursuit.train import resume_config, train
+
+    config = resume_config(args.out) if args.resume else _acer_config(TrainConfig, args)
+    start = time.perf_counter()
+    try:
+        result = train(config, out_dir=args.out, force=args.force, progress=not args.no_progress,
+                       resume=args.resume)
+    except KeyboardInterrupt:
+        raise NoveltyPursuitInterrupted(_interrupted_train(args.out)) from None
+    wall = time.perf_counter() - start
+    reached = sum(e.episode_return > 0 for e in result.episodes)
+    final, env = result.evaluations[-1], result.config.env
+    resumed = f", resumed at step {result.resumed_at}" if result.resumed_at else ""
+    if is_mario(env):
+        from novelty_pursuit.envs.mario import TILE
+
+        how_far = f"farthest x_pos of any step {TILE * result.farthest_cell()}"
+    else:
+        how_far = f"{reached} reached the {env_kind(env).success}"
+    print(f"{result.config.method} on {env}: {result.steps} steps (episodes of at most "
+          f"{result.config.max_episode_steps}{resumed}) in {wall:.0f} s "
+          f"({(result.steps - result.resumed_at) / wall:.0f} steps/s); reported policy: {len(result.episodes)} training "
+          f"episodes, {how_far}, "
+          + (f"mean return of the last 20 {result.final_return():+.3f}; " if result.episodes
+             else "no training episode finished; ")
+          + f"final evaluation {final.mean:+.3f} (95% CI {final.interval[0]:+.3f} to {final.interval[1]:+.3f}) "
+          f"over {len(final.returns)} episodes"
+          + ("" if is_mario(env) else f" ({env_kind(env).success} in {final.exit_rate:.0%})")
+          + f"; results in {result.out_dir}")
+
+
+def _train_her(args: argparse.Namespace, changed: set[str]) -> None:
+    """DDPG + HER on a goal-based gymnasium env's own desired goals: the standard learner there
+    (``her_training``); these runs are short (FetchReach: 10K steps in about a minute)."""
+    from novelty_pursuit.her_training import train_her
+
+    config = _goal_config(HERConfig, args, changed)
+    try:
+        result = train_her(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run") from None
+    reached = result.steps_to_success(0.95)
+    _say_rounded(config.steps, result.curve[-1]["env_steps"], config.ddpg.num_envs)
+    print(f"ddpg+her on {config.env}: {result.curve[-1]['env_steps']} steps in {result.wall_time:.0f} s "
+          f"({result.curve[-1]['steps_per_s']:.0f} steps/s, tests included); test success "
+          + ", ".join(f"{r['test_success']:.2f}" for r in result.curve)
+          + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; results in {args.out}")
+
+
+def _train_ddpg(args: argparse.Namespace, changed: set[str] | None) -> None:
+    """Figure 4's methods on a continuous task with its own reward (the four-sphere task)."""
+    from novelty_pursuit.goal_env_training import train_goal_env
+    from novelty_pursuit.train import resume_config
+
+    if args.resume:
+        config = resume_config(args.out, GoalTrainConfig)
+    else:
+        config = _goal_config(GoalTrainConfig, args, changed)
+    try:
+        result = train_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress,
+                                resume=args.resume)
+    except KeyboardInterrupt:
+        raise NoveltyPursuitInterrupted(_interrupted_train(args.out)) from None
+    s = result.summary()
+    _say_rounded(config.steps, s["steps"], config.ddpg.num_envs)
+    low, high = s["final_return_ci"]
+    perturbed = (f"; from perturbed starts {s['final_return_perturbed']:+.3f}, {s['final_spheres_perturbed']:.2f} "
+                 "spheres" if "final_return_perturbed" in s else "")
+    print(f"{s['method']} on {config.env}: {s['steps']} steps in {s['wall_time_s']:.0f} s; pi_e's final evaluation "
+          f"{s['final_return']:+.3f} (95% CI {low:+.3f} to {high:+.3f}) over {s['final_episodes']} episodes, "
+          f"{s['final_spheres']:.2f} spheres caught per episode{perturbed}; results in {args.out}")
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    from novelty_pursuit.evaluate import evaluate
+
+    result = evaluate(args.checkpoint, episodes=args.episodes, seed=args.seed, greedy=args.greedy)
+    policy = "greedy" if result.greedy else "sampled"
+    print(f"return {result.mean:+.3f} ± {result.std:.3f} over {len(result.returns)} episodes "
+          f"({policy} policy, checkpoint at step {result.checkpoint_step})")
+
+
+def cmd_explore(args: argparse.Namespace) -> None:
+    goal_env = env_kind(args.env).continuous
+    changed = _refuse_unread(args, "explore", "goal" if goal_env else "acer")
+    if goal_env:
+        from novelty_pursuit.goal_exploration import check_goal_env_method, explore_goal_env
+
+        check_goal_env_method(args.method, args.env)
+        config = _goal_config(GoalExploreConfig, args, changed)
+        result = explore_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    else:
+        from novelty_pursuit.exploration import explore
+
+        result = explore(_acer_config(ExploreConfig, args), out_dir=args.out, force=args.force,
+                         progress=not args.no_progress)
+    s = result.summary()
+    if goal_env:
+        _say_rounded(result.config.steps, s["steps"], config.ddpg.num_envs)
+    if args.json:
+        print(json.dumps(s, sort_keys=True))
+        return
+    where = (f"{s['steps']} steps): entropy {s['entropy']:.3f} of max {s['max_entropy']:.3f} over voxels of "
+             f"{s['bin_size']:g}; {s['visited_voxels']}/{s['voxels']} voxels visited" if goal_env else
+             f"{s['steps']} steps, episodes of at most {s['max_episode_steps']}): entropy {s['entropy']:.3f} of max "
+             f"{s['max_entropy']:.3f}; {s['visited_cells']}/{s['reachable_cells']} cells visited")
+    print(f"{s['method']} on {s['env']} (seed {s['seed']}, {where}"
+          + (f"; goals reached {s['goal_successes']}/{s['goal_attempts']}" if s["goal_attempts"] else "")
+          + (f"; results in {args.out}" if args.out else ""))
+
+
+def _methods(args: argparse.Namespace, known: tuple[str, ...]) -> tuple[str, ...]:
+    """``--methods``: some of ``known`` (the methods and their named variants)."""
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    unknown = [m for m in methods if m not in known]
+    if unknown or not methods:
+        raise NoveltyPursuitError(f"unknown method(s) {', '.join(unknown) or '(none)'}: --methods takes some of "
+                                  f"{', '.join(known)}")
+    return methods
+
+
+def cmd_reproduce(args: argparse.Namespace) -> None:
+    from novelty_pursuit import reproduce as rp
+
+    grid = {"workers": args.workers, "progress": not args.no_progress, "force": args.force, "backend": args.backend,
+            "address": args.address}
+    if args.target == "table2":
+        rows = rp.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
+                                   steps=args.steps or rp.TABLE2_STEPS, methods=_methods(args, FIG4_ROWS),
+                                   settings={"device": args.device, "vector_env": args.vector_env}, **grid)
+        print(rp.format_table2(rows))
+        print(f"written: {args.out}/table2.csv, table2.md, " + ", ".join(f"figure5-{lv}.png" for lv in args.levels))
+        return
+    common = {"seeds": args.seeds, "steps": args.steps, "env": args.env, **grid}
+    if args.target == "fig7":
+        numbers = rp.reproduce_table1(args.out, methods=("random",), figure7_only=True, **common)
+        print(rp.format_figure7(numbers))
+        print(f"written: {args.out}/figure7.png, figure7.csv")
+        return
+    # ACER's options replace the env's preset only where given (on a maze: the same defaults)
+    acer = [flag(n) for n in given(args, _names(ACERConfig))]
+    common["acer"] = from_args(ACERConfig, args) if acer else None
+    if args.target == "table1":
+        methods = _methods(args, TABLE1_ROWS)
+        rows = rp.reproduce_table1(args.out, methods=methods, **common)
+        print(rp.format_table1(rows))
+        figure7 = "random" in methods and math.isfinite(rows[0]["max_entropy"])  # an env with a map
+        print(f"written: {args.out}/table1.csv, table1.md" + (", figure7.png" if figure7 else ""))
+    elif args.target == "fig3":
+        print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
+        print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
+    else:
+        if env_kind(args.env).continuous and acer:
+            raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
+        check_spheres_in_goal(args.env, args.spheres_in_goal)
+        check_pi_e_learner(args.env, args.pi_e_learner)
+        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=_methods(args, FIG4_ROWS),
+                                                        spheres_in_goal=args.spheres_in_goal,
+                                                        pi_e_learner=args.pi_e_learner or "paper",
+                                                        device=args.device, **common)))
+        print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
+
+
+def cmd_plot(args: argparse.Namespace) -> None:
+    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise NoveltyPursuitError(f"--out must name a .png file, got {out}")
+    if not args.force and (out.exists() or out.with_suffix(".csv").exists()):
+        raise NoveltyPursuitError(f"{out} or its CSV exists; pass --force to overwrite")
+    if not out.parent.is_dir():
+        raise NoveltyPursuitError(f"folder {out.parent} does not exist")
+    curves = grouped_curves(args.runs, args.group_by)
+    try:
+        plot_grouped_curves(curves, out, args.title)
+    except OSError as exc:
+        raise NoveltyPursuitError(f"cannot write {out}: {exc.strerror or exc}") from None
+    for label, c in curves.items():
+        print(f"{label}: {len(c['runs'])} runs, final evaluation return {c['mean'][-1]:+.3f} ± {c['std'][-1]:.3f}")
+    print(f"written: {out}, {out.with_suffix('.csv')}")
+
+
+def cmd_envs(args: argparse.Namespace) -> None:
+    from novelty_pursuit.envs import describe_envs
+
+    print(f"{'name':<12} {'gymnasium id':<30} {'size':<6} {'cells':>5} {'max steps':>9} {'max entropy':>11}  summary")
+    for row in describe_envs():
+        print(f"{row['name']:<12} {row['gym_id']:<30} {row['size']:<6} {row['reachable_cells']:>5} "
+              f"{row['max_steps']:>9} {row['max_entropy']:>11.3f}  {row['summary']}")
+    print("maze:PATH    NoveltyPursuit/Maze-v0         any ASCII layout file ('#' wall, '.' floor, 'S' start, "
+          "'G' exit); step limit by its size (docs/environments.md)")
+    print(f"{'fetch-reach-spheres':<12} {'NoveltyPursuit/FetchReachSpheres-v0':<30} {'':<6} {'':>5} {50:>9} {'':>11}  "
+          "FetchReach with four spheres to catch, +1 each, -0.02 a step otherwise (Section 5, A.3)")
+    print("gym:ID       any goal-based gymnasium env   dict observations with achieved_goal (FetchReach-v4, ...); "
+          "entropy over voxels of achieved goals (docs/goal-envs.md)")
+    print("minigrid:ID  any MiniGrid env               its 7x7 view, seven actions and reward, the agent's cell as the "
+          "achieved goal; minigrid:ID@SEED: one layout, every reset seed SEED's (docs/environments.md)")
+    for name, gym_id in MARIO_NAMES.items():
+        print(f"{name:<12} {gym_id:<30} {'':<6} {'':>5} {800:>9} {'':>11}  SuperMarioBros {name[len('mario-'):]}, "
+              "A.3's preprocessing, ACER with Table 3's Mario column (docs/mario.md)")
+
+
+def cmd_sweep(args: argparse.Namespace) -> None:
+    from novelty_pursuit.sweep import format_sweep, run_sweep
+
+    rows = run_sweep(args.file, args.out, workers=args.workers, progress=not args.no_progress, force=args.force,
+                     yes=args.yes, backend=args.backend, address=args.address)
+    print(format_sweep(rows))
+    print(f"written: {args.out}/sweep.csv, sweep.md")
+
+
+def cmd_report(args: argparse.Namespace) -> None:
+    from novelty_pursuit.report import write_report
+
+    report = write_report(args.folders, args.out, force=args.force)
+    print(f"report of {len(report.sections)} table(s) and figure(s) in {args.out}/report.md and report.html"
+          + (f"; missing: {len(report.missing)}" if report.missing else "")
+          + "".join(f"\nskipped {folder}: {why}" for folder, why in report.skipped))

@@ -1,0 +1,265 @@
+"""The command line's options: one ``--option`` per field of the library's config dataclasses
+(their help, type, default and range), grouped by the part of the method they set."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import typing
+
+from novelty_pursuit.config import (DEVICE_HELP, FIG4_ROWS, TABLE1_ROWS, ACERConfig, DDPGConfig, ExploreConfig,
+                                    NoveltyPursuitConfig, PI_E_LEARNERS, PI_G_DDPG, TrainConfig)
+from novelty_pursuit.options import flag
+from novelty_pursuit.registry import DEFAULT_BIN_SIZE, VECTOR_ENVS
+
+
+FORCE_HELP = ("write into a folder that holds other files, and replace finished runs of other settings "
+              "(only reproduce's own files are replaced)")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (argparse prints the usage block too)."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str = "",
+                           defaults: dict | None = None) -> None:
+    """One ``--option`` per field of ``cls``: the field's help text, type and default (or this
+    command's, from ``defaults``); ``prefix`` keeps apart the fields of two configs that share
+    names (``--ddpg-batch-size``)."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.name in skip or dataclasses.is_dataclass(hints[f.name]):
+            continue
+        name = flag(prefix + f.name)
+        kind = hints[f.name]
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        default = (defaults or {}).get(f.name, default)
+        help_text = f"{f.metadata.get('help', '')} (default: {default})".replace("%", "%%")  # argparse formats help
+        if kind is bool:
+            group.add_argument(name, action=argparse.BooleanOptionalAction, default=default, help=help_text)
+        else:
+            base = next((t for t in typing.get_args(kind) if t is not type(None)), kind)
+            group.add_argument(name, type=base, default=default, help=help_text, metavar=base.__name__.upper())
+
+
+
+
+def json_object(text: str) -> dict:
+    """``--env-kwargs``' value: a JSON object (argparse turns the error into one line)."""
+    import json
+
+    try:
+        value = json.loads(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"not JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"a JSON object of keyword arguments, got {text}")
+    return value
+
+
+def add_env_kwargs(group) -> None:
+    from novelty_pursuit.config import ENV_KWARGS_HELP
+
+    group.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON",
+                       help=f"goal envs (gym:ID): {ENV_KWARGS_HELP}, e.g. "
+                            "'{\"continuing_task\": false}' (default: none)".replace("%", "%%"))
+
+
+
+
+PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'paper' (A.5's DDPG, the "
+                     "default) or 'td3' (TD3's changes and targets moved every gradient step; ours, docs/goal-envs.md)")
+SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four sphere flags, so RND scores them "
+                "and pi_g's goals name them (ours, not the paper's: docs/goal-envs.md)")
+
+
+def add_grid_options(parser) -> None:
+    """Where a grid (``reproduce``, ``sweep``) runs: ``grid_ray.BACKENDS``."""
+    from novelty_pursuit.grid_ray import BACKENDS
+
+    parser.add_argument("--backend", choices=BACKENDS, default="local",
+                        help="run the grid in local worker processes (default) or as Ray tasks (the ray extra)")
+    parser.add_argument("--address", default=None,
+                        help="with --backend ray: the Ray cluster to join (default: a local instance for the grid)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(prog="novelty-pursuit", description="Efficient exploration by novelty-pursuit (Li & Chen).")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    train = commands.add_parser("train", help="train a policy and write its results",
+                                description="Train a policy with ACER (Table 3 defaults) and write "
+                                            "config.json, metrics.csv, TensorBoard events, checkpoints "
+                                            "and learning_curve.png to --out.")
+    run = train.add_argument_group("run")
+    add_dataclass_options(run, TrainConfig)
+    run.add_argument("--out", required=True, help="output folder (created; must be empty unless --force)")
+    run.add_argument("--force", action="store_true", help="overwrite the results of an earlier run in --out")
+    run.add_argument("--resume", action="store_true",
+                     help="continue the interrupted run in --out from its last checkpoint, with its own settings")
+    run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    train.set_defaults(parser=train)
+    add_dataclass_options(train.add_argument_group("novelty-pursuit and bonus (A.5; docs/exploration.md)"),
+                           NoveltyPursuitConfig)
+    add_dataclass_options(train.add_argument_group("ACER (Table 3; baselines' ACER where the paper is silent)"),
+                           ACERConfig)
+    add_dataclass_options(train.add_argument_group("DDPG + HER, for --env gym:ID (A.5; baselines' HER where "
+                                                    "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
+    train.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
+    train.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
+    add_env_kwargs(train)
+
+    evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
+    evaluate.add_argument("--checkpoint", required=True, help="a .pt file from a run's checkpoints/ folder")
+    evaluate.add_argument("--episodes", type=int, default=10, help="episodes to run (default: 10)")
+    evaluate.add_argument("--seed", type=int, default=0, help="seed of the envs and action sampling (default: 0)")
+    evaluate.add_argument("--greedy", action="store_true", help="take the most probable action instead of sampling")
+
+    explore = commands.add_parser(
+        "explore", help="run an exploration method and measure the entropy of visited states",
+        description="Run one exploration method (Section 5.1) and report the entropy of the (x, y) "
+                    "positions its exploring policy visits. With --out, writes config.json, result.json, "
+                    "visits.csv and visits.png (Figure 7's heatmap).")
+    run = explore.add_argument_group("run")
+    add_dataclass_options(run, ExploreConfig)
+    run.add_argument("--out", help="output folder (created; must be empty unless --force)")
+    run.add_argument("--force", action="store_true", help="overwrite the results of an earlier run in --out")
+    run.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
+    run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_dataclass_options(explore.add_argument_group("novelty-pursuit (A.5; docs/exploration.md)"),
+                           NoveltyPursuitConfig)
+    add_dataclass_options(explore.add_argument_group("ACER (Table 3)"), ACERConfig)
+    explore.set_defaults(parser=explore)
+    goal_env = explore.add_argument_group(
+        "goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md): the queue's and RND's options above serve "
+        "them too, RND scoring the achieved goal's coordinates unless --rnd-inputs position-onehot")
+    # default None: given on a maze at all (its default value too), they are refused, not ignored
+    goal_env.add_argument("--bin-size", type=float, default=None, metavar="FLOAT",
+                          help="side of the voxels of achieved goals that key the queue and the entropy "
+                               f"(default: {DEFAULT_BIN_SIZE})")
+    from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
+
+    goal_env.add_argument("--pi-g-shaping", choices=GOAL_ENV_SHAPINGS, default=None,
+                          help="pi_g's reward beside the env's goal reward: none (default, A.5), or experience: "
+                               "Eq. 3's shaping over experienced paths between voxels (ours, for walls)")
+    goal_env.add_argument("--shaping-bin-size", type=float, default=None, metavar="FLOAT",
+                          help="with --pi-g-shaping experience: the voxels' side (default: the env's threshold)")
+    # explore's only learner is pi_g, whose targets move after every gradient step (PI_G_DDPG)
+    add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX, defaults=PI_G_DDPG)
+    add_env_kwargs(goal_env)
+
+    reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")
+    targets = reproduce.add_subparsers(dest="target", required=True, metavar="TARGET")
+    table1 = targets.add_parser(
+        "table1", help="Table 1 (entropy of visited states) and Figure 7",
+        description="Run the six exploration variants for several seeds in parallel processes, print "
+                    "Table 1 beside the paper's numbers and write table1.csv, table1.md and figure7.png. "
+                    "Finished runs in --out are reused.")
+    table1.add_argument("--seeds", type=int, default=5, help="seeds per variant (default: 5, as the paper)")
+    table1.add_argument("--steps", type=int, default=None, help="steps per run (default: Table 3's, 200K)")
+    table1.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
+    table1.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    table1.add_argument("--out", default="runs/table1", help="output folder (default: runs/table1)")
+    table1.add_argument("--methods", default=",".join(TABLE1_ROWS),
+                        help="comma-separated rows to run: the six variants of Section 5.1 and the named variant "
+                             "bonus-achieved-goal (default: all seven)")
+    table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    table1.add_argument("--force", action="store_true", help=FORCE_HELP)
+    add_dataclass_options(table1.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
+
+    fig7 = targets.add_parser(
+        "fig7", help="Figure 7: the queue against the true exploration boundary, from random data",
+        description="Run the random policy with RND and the queue alongside for several seeds, draw Figure 7 "
+                    "and report how well the queue matches the true boundary (A.2): the share of the queue's k "
+                    "most novel cells inside it, queued cells among the 10%% most visited, and the rank "
+                    "correlation of RND error and visit count. Finished runs in --out are reused.")
+    fig7.add_argument("--seeds", type=int, default=5, help="seeds (default: 5)")
+    fig7.add_argument("--steps", type=int, default=100_000, help="random steps per run (default: 100000)")
+    fig7.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
+    fig7.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    fig7.add_argument("--out", default="runs/fig7", help="output folder (default: runs/fig7)")
+    fig7.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    fig7.add_argument("--force", action="store_true", help=FORCE_HELP)
+
+    fig3 = targets.add_parser(
+        "fig3", help="Figure 3: HER, shaping, distance and sparse goal rewards (pi_e's curves)",
+        description="Train novelty-pursuit on Empty Room with each goal reward for several seeds in parallel "
+                    "and plot pi_e's evaluation return (mean ± std over seeds). Finished runs in --out are reused.")
+    fig4 = targets.add_parser(
+        "fig4", help="Figure 4: vanilla vs bonus vs novelty-pursuit on a maze",
+        description="Train vanilla, bonus and novelty-pursuit with the same budget for several seeds in "
+                    "parallel, plot their evaluation returns and write the final returns as CSV. Finished runs "
+                    "in --out are reused.")
+    for target, default_out in ((fig3, "runs/fig3"), (fig4, "runs/fig4")):
+        target.add_argument("--env", default="empty-room", help="empty-room (default), four-rooms or maze:PATH")
+        target.add_argument("--seeds", type=int, default=5, help="seeds per curve (default: 5)")
+        target.add_argument("--steps", type=int, default=None, help="steps per run (default: Table 3's)")
+        target.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+        target.add_argument("--out", default=default_out, help=f"output folder (default: {default_out})")
+        target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+        target.add_argument("--force", action="store_true", help=FORCE_HELP)
+        target.set_defaults(parser=target)
+        add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
+    fig4.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
+    fig4.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
+    fig4.add_argument("--methods", default=",".join(FIG4_ROWS),
+                      help="comma-separated rows to train: vanilla, bonus, novelty-pursuit and the named variant "
+                           "bonus-achieved-goal (default: all four)")
+    table2 = targets.add_parser(
+        "table2", help="Table 2 and Figure 5: vanilla vs bonus vs novelty-pursuit on SuperMarioBros",
+        description="Train vanilla, bonus and novelty-pursuit (pi_e reported) on SuperMarioBros levels with "
+                    "Table 3's Mario settings and one budget, print Table 2 beside the paper's and write "
+                    "table2.csv, table2.md and figure5-LEVEL.png. Finished runs in --out are reused.")
+    table2.add_argument("--levels", nargs="+", default=["1-1", "1-2", "1-3"], help="levels (default: 1-1 1-2 1-3)")
+    table2.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3, as the paper)")
+    table2.add_argument("--steps", type=int, default=None,
+                        help="steps per run (default: 60000 on this 2-core machine; the paper's is 18M)")
+    table2.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
+                        help="comma-separated rows to train (default: the paper's three; the named variant "
+                             "bonus-achieved-goal is a fourth)")
+    table2.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    table2.add_argument("--out", default="runs/table2", help="output folder (default: runs/table2)")
+    table2.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    table2.add_argument("--force", action="store_true", help=FORCE_HELP)
+    for target in (table1, fig7, fig3, fig4, table2):
+        target.set_defaults(parser=target)
+        add_grid_options(target)
+    for target in (fig4, table2):
+        target.add_argument("--device", default="cpu", help=f"every run's {DEVICE_HELP} (default: cpu)")
+    table2.add_argument("--vector-env", choices=VECTOR_ENVS, default="sync",
+                        help="where each run's 8 emulators step: in its process, or one worker process each "
+                             "(for a machine with cores to spare; the same numbers; default: sync)")
+
+    plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
+    plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
+    plot.add_argument("--out", default="curves.png", help="PNG to write, with a CSV beside it (default: curves.png)")
+    plot.add_argument("--group-by", choices=("method", "goal_reward"), default="method",
+                      help="what makes a curve (default: method)")
+    plot.add_argument("--title", default="evaluation return", help="figure title")
+    plot.add_argument("--force", action="store_true", help="overwrite an existing --out")
+
+    commands.add_parser("envs", help="list the environments with their sizes and step limits")
+    sweep = commands.add_parser("sweep", help="run a grid of your own settings x seeds from a JSON file",
+                                description="Run every variant of a sweep file (settings merged into a base, "
+                                            "for several seeds) like reproduce's grids: finished runs in --out "
+                                            "are reused; sweep.csv and sweep.md summarise each variant. The "
+                                            "file's format is in docs/cluster.md.")
+    sweep.add_argument("file", help="the sweep's JSON file")
+    sweep.add_argument("--out", required=True, help="output folder (runs/VARIANT/seed-S inside)")
+    sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    add_grid_options(sweep)
+    sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    sweep.add_argument("--force", action="store_true", help=FORCE_HELP)
+    sweep.add_argument("--yes", action="store_true", help="run a sweep of more than 1,000 runs (refused without)")
+    report = commands.add_parser("report", help="gather reproduction folders into one Markdown and HTML report",
+                                 description="Every table and figure that the given reproduction folders hold, "
+                                             "beside the paper's numbers, with settings, seeds, budget, version "
+                                             "and machine: DIR/report.md (images in DIR/images) and a "
+                                             "self-contained DIR/report.html.")
+    report.add_argument("folders", nargs="+", metavar="REPRO_DIR", help="folders written by reproduce or sweep")
+    report.add_argument("--out", required=True, help="where report.md and report.html go")
+    report.add_argument("--force", action="store_true", help="replace a report already in --out")
+    return parser
