@@ -27,7 +27,8 @@ TEST_EPISODES = 40
 
 
 def ours(seed: int, steps: int) -> tuple[list[tuple[int, float]], float]:
-    from novelty_pursuit.her_training import HERConfig, train_her
+    from novelty_pursuit.goal_config import HERConfig
+    from novelty_pursuit.her_training import train_her
 
     start = time.perf_counter()
     result = train_her(HERConfig(env="gym:FetchReach-v4", steps=steps, seed=seed), progress=False)

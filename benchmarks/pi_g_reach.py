@@ -33,7 +33,8 @@ def main() -> None:
     import numpy as np
 
     from novelty_pursuit import goal_exploration
-    from novelty_pursuit.config import PI_G_DDPG, DDPGConfig, GoalExploreConfig
+    from novelty_pursuit.goal_config import GoalExploreConfig, PI_G_DDPG
+    from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.options import field_values
 
     attempts = []  # (start, goal, reached) of every pursued goal

@@ -138,12 +138,13 @@ def goal_env_digests():
     import tempfile
 
     from novelty_pursuit.checkpoint import load_checkpoint
-    from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
-    from novelty_pursuit.goal_exploration import GoalExploreConfig, explore_goal_env
-    from novelty_pursuit.her_training import HERConfig, train_her
+    from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+    from novelty_pursuit.goal_env_training import train_goal_env
+    from novelty_pursuit.goal_exploration import explore_goal_env
+    from novelty_pursuit.her_training import train_her
 
     try:
-        from novelty_pursuit.config import with_variant
+        from novelty_pursuit.variants import with_variant
     except ImportError:  # before 0.6.0: no named variants, and its bonus read the achieved goal
         def with_variant(config, label):
             return dataclasses.replace(config, method="bonus" if label == "bonus-achieved-goal" else label)
@@ -173,7 +174,8 @@ def mario_trains(reading: str | None) -> dict:
     """Short SuperMarioBros-1-1 runs long enough for the replay to run (2 envs, rollouts of 20,
     replay from 200 stored transitions): novelty-pursuit (pi_g, pi_e, RND on the tile) and the
     bonus (RND on frames)."""
-    from novelty_pursuit.config import ACERConfig, NoveltyPursuitConfig, TrainConfig
+    from novelty_pursuit.config import NoveltyPursuitConfig, TrainConfig
+    from novelty_pursuit.learners.acer import ACERConfig
 
     acer = ACERConfig(num_envs=2, rollout_length=20, replay_start=200, buffer_size=2000, learning_rate=2.5e-4,
                       lr_schedule="constant", entropy_coef=0.10)

@@ -34,9 +34,10 @@ def main() -> None:
     import numpy as np
 
     from novelty_pursuit import goal_exploration
-    from novelty_pursuit.config import DDPGConfig
+    from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.envs.fetch_spheres import SPHERES
-    from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
+    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.goal_env_training import train_goal_env
     from novelty_pursuit.options import field_values
 
     caught = []

@@ -63,7 +63,7 @@ def peak_rss_mib() -> float:
 
 
 def _num_envs(env: str) -> int:
-    from novelty_pursuit.config import ACERConfig
+    from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.registry import env_preset
 
     return env_preset(env).get("acer", {}).get("num_envs", ACERConfig().num_envs)

@@ -45,7 +45,7 @@ def env_kwargs(layout: str, start: str) -> dict:
 
 def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
     """{("LAYOUT-START/METHOD", seed): explore's config} for ``grid.run_all``."""
-    from novelty_pursuit.config import GOAL_EXPLORE_EPISODES, GoalExploreConfig
+    from novelty_pursuit.goal_config import GoalExploreConfig, GOAL_EXPLORE_EPISODES
 
     steps = steps or GOAL_EXPLORE_EPISODES * HORIZON  # explore's default, named so that reuse compares it
     return {(f"{layout}-{start}/{method}", seed): GoalExploreConfig(
@@ -55,7 +55,7 @@ def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
 
 def run_one(config: dict, run_dir: str) -> dict:
     """One grid run in a worker (``run_all``'s runner): explore, its summary."""
-    from novelty_pursuit.config import GoalExploreConfig
+    from novelty_pursuit.goal_config import GoalExploreConfig
     from novelty_pursuit.goal_exploration import explore_goal_env
 
     return explore_goal_env(GoalExploreConfig.from_dict(config), run_dir, force=True, progress=False).summary()

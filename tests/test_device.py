@@ -65,7 +65,8 @@ def test_novelty_pursuit_trains_on_cuda_with_its_networks_there(corridor):
 @CUDA
 def test_the_sphere_task_trains_on_cuda():
     pytest.importorskip("gymnasium_robotics")
-    from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
+    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.goal_env_training import train_goal_env
 
     config = GoalTrainConfig(method="novelty-pursuit", steps=800, eval_interval=400, eval_episodes=4,
                              final_eval_episodes=4, device="cuda")

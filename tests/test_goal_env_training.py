@@ -3,9 +3,11 @@ import pytest
 
 pytest.importorskip("gymnasium_robotics")
 
-from novelty_pursuit.config import DDPGConfig, NoveltyPursuitConfig  # noqa: E402
+from novelty_pursuit.config import NoveltyPursuitConfig  # noqa: E402
+from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
-from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env  # noqa: E402
+from novelty_pursuit.goal_config import GoalTrainConfig  # noqa: E402
+from novelty_pursuit.goal_env_training import train_goal_env  # noqa: E402
 
 
 def _config(method, seed=0):
@@ -218,7 +220,7 @@ def test_goal_env_configs_written_flat_before_0_6_4_read_into_their_pursuit_part
     """0.6.3's goal-env configs held the queue's, RND's and the bonus's settings at their top
     (explore's RND input beside an unread maze default in ``pursuit``): they read so that a
     finished run's settings equal today's config of the same run."""
-    from novelty_pursuit.config import GoalExploreConfig
+    from novelty_pursuit.goal_config import GoalExploreConfig
 
     today = GoalTrainConfig(method="bonus", seed=3).to_dict()
     flat = {k: v for k, v in today.items() if k != "pursuit"}
@@ -236,3 +238,23 @@ def test_goal_env_configs_written_flat_before_0_6_4_read_into_their_pursuit_part
     assert read.pursuit.rnd_inputs == "position-onehot" and read.pursuit.bonus_coef == 0.01
     with pytest.raises(NoveltyPursuitError, match="--rnd-inputs frame"):
         GoalExploreConfig(pursuit=NoveltyPursuitConfig(rnd_inputs="frame")).validate()
+
+
+def test_the_package_s_train_and_explore_take_every_env_s_config(tmp_path):
+    """``novelty_pursuit.train`` and ``explore`` run a goal env's configs as its own drivers do:
+    the same numbers."""
+    import novelty_pursuit
+    from novelty_pursuit.goal_config import GoalExploreConfig, HERConfig
+    from novelty_pursuit.goal_exploration import explore_goal_env
+    from novelty_pursuit.her_training import train_her
+
+    config = _config("vanilla")
+    assert novelty_pursuit.train(config, progress=False).summary() | {"wall_time_s": 0} == \
+        train_goal_env(config, progress=False).summary() | {"wall_time_s": 0}
+    explore = GoalExploreConfig(method="random", steps=200)
+    assert novelty_pursuit.explore(explore, progress=False).entropy == explore_goal_env(explore, progress=False).entropy
+    her = HERConfig(steps=200)
+    assert novelty_pursuit.train(her, progress=False).curve[-1]["test_success"] == \
+        train_her(her, progress=False).curve[-1]["test_success"]
+    with pytest.raises(NoveltyPursuitError, match="no resume point"):
+        novelty_pursuit.train(her, tmp_path / "her", resume=True)

@@ -2,7 +2,8 @@ import json
 
 import pytest
 
-from novelty_pursuit.her_training import HERConfig, train_her
+from novelty_pursuit.goal_config import HERConfig
+from novelty_pursuit.her_training import train_her
 from novelty_pursuit.learners.ddpg import DDPGConfig
 
 pytest.importorskip("gymnasium_robotics")

@@ -74,7 +74,9 @@ def test_rnd_the_queue_and_pi_g_learn_from_pi_g_s_turns_alone_on_a_maze_and_a_go
     with its own steps; pi_e's turns teach them nothing. One rule on every env."""
     import numpy as np
 
-    from novelty_pursuit.config import ACERConfig, GoalTrainConfig, TrainConfig
+    from novelty_pursuit.config import TrainConfig
+    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
     from novelty_pursuit.goal_env_training import _GoalState
     from novelty_pursuit.loop import run_turns as run

@@ -6,7 +6,8 @@ import json
 import pytest
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.report import build_report, write_report
+from novelty_pursuit.report import build_report
+from novelty_pursuit.report_page import write_report
 from novelty_pursuit.reproduce import reproduce_fig4, reproduce_table1
 
 

@@ -4,7 +4,8 @@ Importing the package registers the mazes with gymnasium
 (``gymnasium.make("NoveltyPursuit/EmptyRoom-v0")``).
 """
 
-from novelty_pursuit.config import ACERConfig, ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.envs import make_env, make_vector_env
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.evaluate import evaluate

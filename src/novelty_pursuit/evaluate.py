@@ -114,7 +114,7 @@ def play_episodes(model: torch.nn.Module, env, reset_seeds, rng: np.random.Gener
 def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResult:
     """A DDPG checkpoint of a goal env run: its deterministic actor for ``episodes`` episodes
     (DDPG + HER on the env's goals, or the sphere task's pi_e, which reads no goal)."""
-    from novelty_pursuit.config import GoalTrainConfig, HERConfig
+    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
     from novelty_pursuit.learners.ddpg import DDPG
 

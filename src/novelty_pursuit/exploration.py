@@ -33,6 +33,7 @@ from novelty_pursuit.goal_pursuit import GoalOutcome, GoalPursuit, ShortestPathR
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 from novelty_pursuit.config import ExploreConfig
+from novelty_pursuit.goal_config import GoalExploreConfig
 from novelty_pursuit.measure import (boundary_agreement, count_visits, max_entropy, plot_visit_heatmap, visit_entropy,
                                      write_visits_csv)
 from novelty_pursuit.networks import build_model
@@ -221,13 +222,19 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
 # --- the run -------------------------------------------------------------------------------
 
 
-def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: bool = False,
+def explore(config: ExploreConfig | GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
             progress: bool = True) -> ExplorationResult:
-    """Run ``config.method`` for ``config.steps`` environment steps and measure its visits.
+    """Run ``config.method`` for ``config.steps`` environment steps and measure its visits:
+    an ``ExploreConfig`` on a discrete env (a maze, MiniGrid, SuperMarioBros), a
+    ``GoalExploreConfig`` on a goal env (``goal_exploration.explore_goal_env``).
 
     With ``out_dir``, writes ``config.json``, ``result.json``, ``visits.csv`` (x, y, count)
     and ``visits.png`` (Figure 7's heatmap).
     """
+    if isinstance(config, GoalExploreConfig):
+        from novelty_pursuit.goal_exploration import explore_goal_env
+
+        return explore_goal_env(config, out_dir, force, progress)
     config = config.resolved()
     lock = RunLock(Path(out_dir)) if out_dir is not None else None
     out = prepare_out_dir(out_dir, force, EXPLORE_ARTIFACTS, lock=lock) if out_dir is not None else None

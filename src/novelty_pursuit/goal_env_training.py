@@ -31,7 +31,7 @@ from tqdm import tqdm
 import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayDDPG, check_value_bound
 from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_resume_state
-from novelty_pursuit.config import GOAL_TRAIN_METHODS, GoalTrainConfig  # defined there; importable from here
+from novelty_pursuit.goal_config import GoalTrainConfig
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.bonus import BONUS_CLIP, ExplorationBonus
 from novelty_pursuit.goal_exploration import GoalPursuitExplorer
@@ -298,5 +298,3 @@ def _train(config: GoalTrainConfig, state: _GoalState, out: Path | None, progres
         write_json(out / "summary.json", result.summary())
     return result
 
-
-__all__ = ["GoalTrainConfig", "GoalTrainResult", "train_goal_env", "GOAL_TRAIN_METHODS"]

@@ -28,7 +28,7 @@ import torch
 from tqdm import tqdm
 
 import novelty_pursuit.streams as streams
-from novelty_pursuit.config import GOAL_ENV_METHODS, GoalExploreConfig  # defined there; importable from here
+from novelty_pursuit.goal_config import GOAL_ENV_METHODS, GoalExploreConfig
 from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter
 from novelty_pursuit.goal_pursuit import GoalOutcome, GoalPursuitActor
 from novelty_pursuit.errors import NoveltyPursuitError
@@ -237,5 +237,3 @@ def check_goal_env_method(method: str, env: str) -> None:
         raise NoveltyPursuitError(f"method {method!r} needs a maze (the oracles plan on its grid; vanilla and bonus "
                                   f"run ACER on discrete actions); on {env}: {', '.join(GOAL_ENV_METHODS)}")
 
-
-__all__ = ["GoalExploreConfig", "GoalExplorationResult", "explore_goal_env", "GOAL_ENV_METHODS"]

@@ -61,7 +61,8 @@ def mode_finals(by_mode: dict[str, list[float]]) -> dict:
 
 
 def run_goal_train(config_dict: dict, run_dir: str) -> dict:
-    from novelty_pursuit.goal_env_training import GoalTrainConfig, train_goal_env
+    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.goal_env_training import train_goal_env
 
     config = GoalTrainConfig.from_dict(config_dict)
     try:  # a run interrupted after a resume point continues from it

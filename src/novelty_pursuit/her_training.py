@@ -24,7 +24,7 @@ from novelty_pursuit.envs.goal_env import (DEFAULT_BIN_SIZE, GoalEnvAdapter, che
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.buffers import Episode
 from novelty_pursuit.checkpoint import save_checkpoint
-from novelty_pursuit.config import HERConfig  # defined there; importable from here
+from novelty_pursuit.goal_config import HERConfig
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 
@@ -244,5 +244,3 @@ def _plot_success(curve: list[dict], path: Path, title: str) -> None:
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
-
-__all__ = ["HERConfig", "HERResult", "train_her"]

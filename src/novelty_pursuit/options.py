@@ -83,7 +83,7 @@ def check(config) -> None:
         if "choices" in f.metadata and value not in f.metadata["choices"]:
             raise NoveltyPursuitError(f"unknown {f.name.replace('_', ' ')} {value!r}; known: "
                                       f"{', '.join(f.metadata['choices'])}")
-        if "check" in f.metadata:  # a field's own check (config.check_device)
+        if "check" in f.metadata:  # a field's own check (run_record.check_device)
             f.metadata["check"](value)
     for f, kind in numeric_fields(type(config)):
         value = getattr(config, f.name)

@@ -62,7 +62,7 @@ def run_label(config: dict, group_by: str) -> str:
         return f"{config['method']} (peer)"
     if group_by == "goal_reward":
         return f"{config['method']} ({config['pursuit']['goal_reward']})"
-    from novelty_pursuit.config import variant_label
+    from novelty_pursuit.variants import variant_label
 
     return variant_label(config)
 

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from novelty_pursuit.config import ExploreConfig, TrainConfig, variant_method, with_variant
+from novelty_pursuit.config import ExploreConfig, TrainConfig
+from novelty_pursuit.variants import variant_method, with_variant
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
 from novelty_pursuit.grid import run_all, run_explore, run_train

@@ -34,6 +34,7 @@ from novelty_pursuit.checkpoint import (load_resume_state, refuse_other_version,
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TrainConfig
+from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
 from novelty_pursuit.exploration import ExplorerSide, make_explorer
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
 from novelty_pursuit.measure import bootstrap_interval, count_visits, write_visits_csv
@@ -247,13 +248,16 @@ def check_unfinished(out: Path, final: Path, checkpoint_interval: int) -> None:
 
 
 def train(
-    config: TrainConfig,
+    config: TrainConfig | GoalTrainConfig | HERConfig,
     out_dir: str | Path | None = None,
     force: bool = False,
     progress: bool = True,
     resume: bool = False,
 ) -> TrainResult:
-    """Train ``config.method`` on ``config.env``; with ``out_dir``, write the run's files.
+    """Train ``config.method`` on ``config.env``; with ``out_dir``, write the run's files. A
+    ``TrainConfig`` runs on a discrete env with ACER; a ``GoalTrainConfig`` runs Figure 4's
+    methods on the four-sphere task (``goal_env_training.train_goal_env``), a ``HERConfig``
+    DDPG + HER on a goal env's own goals (``her_training.train_her``, no resume).
 
     ``out_dir`` gets ``config.json``, ``metrics.csv`` (step, phase, policy, episode_return,
     episode_length per finished training episode and per evaluation episode),
@@ -263,6 +267,16 @@ def train(
     checkpoint (``config`` must be its settings, ``resume_config``); it ends as the
     uninterrupted run would have, bit for bit.
     """
+    if isinstance(config, GoalTrainConfig):
+        from novelty_pursuit.goal_env_training import train_goal_env
+
+        return train_goal_env(config, out_dir, force, progress, resume)
+    if isinstance(config, HERConfig):
+        from novelty_pursuit.her_training import train_her
+
+        if resume:
+            raise NoveltyPursuitError("DDPG + HER runs keep no resume point; start the run again with force")
+        return train_her(config, out_dir, force, progress)
     config = config.resolved()
     lock = RunLock(Path(out_dir)) if out_dir is not None else None
     if resume:

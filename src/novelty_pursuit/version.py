@@ -15,7 +15,7 @@ NUMBERS_SINCE = {
     # other goal envs (PointMaze, AntMaze): 0.6.1 read the success threshold and reward range from
     # the env's reward and the mazes' "success" as test success; 0.6.2 keeps DDPG's updates per
     # environment step on episodes longer than 50 steps (DDPGConfig.schedule_horizon). 0.6.2's
-    # per-step targets of explore's pi_g (config.PI_G_DDPG) change explore on every goal env, the
+    # per-step targets of explore's pi_g (goal_config.PI_G_DDPG) change explore on every goal env, the
     # Fetch envs too; no reproduce target reuses goal-env explore runs
     "goal-envs": "0.6.2",
     "minigrid": "0.6.3",  # minigrid:ID, new in 0.6.3

@@ -112,7 +112,8 @@ def test_the_perturbed_evaluation_varies_and_the_fixed_one_does_not(tmp_path):
     """The paper's evaluation of the sphere task is one trajectory 20 times (a fixed start, a
     deterministic pi_e); the perturbed one starts each episode elsewhere, seeded, after
     training: the same run gives the same perturbed returns, and the fixed ones are untouched."""
-    from novelty_pursuit.config import DDPGConfig, GoalTrainConfig
+    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.goal_env_training import train_goal_env
 
     def run(jitter, name):

@@ -220,7 +220,7 @@ def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs
 
     from novelty_pursuit.cli import main
     from novelty_pursuit.envs.mario import TILE
-    from novelty_pursuit.reproduce import PAPER_TABLE2, reproduce_table2
+    from novelty_pursuit.table2 import PAPER_TABLE2, reproduce_table2
 
     out = tmp_path / "t2"
     kwargs = dict(levels=("1-3",), seeds=1, steps=320, workers=2, methods=("vanilla", "novelty-pursuit"),

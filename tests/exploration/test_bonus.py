@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 from novelty_pursuit.bonus import BONUS_CLIP, ExplorationBonus
-from novelty_pursuit.config import ExploreConfig, GoalTrainConfig, NoveltyPursuitConfig, with_variant
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
+from novelty_pursuit.goal_config import GoalTrainConfig
+from novelty_pursuit.variants import with_variant
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.exploration import make_explorer
 from novelty_pursuit.novelty import RND

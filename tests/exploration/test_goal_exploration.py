@@ -3,8 +3,9 @@ import pytest
 
 pytest.importorskip("gymnasium_robotics")
 
-from novelty_pursuit.config import DDPGConfig  # noqa: E402
-from novelty_pursuit.goal_exploration import GoalExploreConfig, explore_goal_env  # noqa: E402
+from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
+from novelty_pursuit.goal_config import GoalExploreConfig  # noqa: E402
+from novelty_pursuit.goal_exploration import explore_goal_env  # noqa: E402
 
 
 def _config(method="novelty-pursuit", seed=0):
@@ -38,7 +39,7 @@ def test_random_pursues_no_goal_and_the_folder_holds_the_visits(tmp_path):
 def test_the_default_budget_is_episodes_of_the_envs_horizon_and_is_recorded(tmp_path, monkeypatch):
     import json
 
-    import novelty_pursuit.config as config
+    import novelty_pursuit.goal_config as config
 
     assert GoalExploreConfig().resolved(horizon=50).steps == config.GOAL_EXPLORE_EPISODES * 50 == 50_000
     assert GoalExploreConfig(steps=300).resolved(horizon=50).steps == 300

@@ -3,7 +3,7 @@ import json
 import pytest
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.config import TABLE1_ROWS
+from novelty_pursuit.variants import TABLE1_ROWS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import EXPLORE_METHODS
 from novelty_pursuit.reproduce import PAPER_TABLE1, reproduce_table1
@@ -244,7 +244,7 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
 
 
 def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_runs(tmp_path, corridor, monkeypatch):
-    import novelty_pursuit.config as config_module
+    import novelty_pursuit.run_record as run_record
     import novelty_pursuit.version as version
 
     out = tmp_path / "t1"
@@ -255,7 +255,7 @@ def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_r
     written = version.__version__
     later = ".".join(map(str, (*version.version_tuple(written)[:-1], version.version_tuple(written)[-1] + 1)))
     monkeypatch.setattr(version, "__version__", later)
-    monkeypatch.setattr(config_module, "__version__", later)
+    monkeypatch.setattr(run_record, "__version__", later)
     monkeypatch.setattr(version, "NUMBERS_SINCE", {**version.NUMBERS_SINCE, "mario": later})
     reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
     assert result.stat().st_mtime_ns == stamp

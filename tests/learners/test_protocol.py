@@ -4,7 +4,8 @@ def test_both_learners_meet_the_learner_protocol():
     import numpy as np
 
     from novelty_pursuit.agents import Learner, ReplayACER, ReplayDDPG
-    from novelty_pursuit.config import ACERConfig, DDPGConfig
+    from novelty_pursuit.learners.acer import ACERConfig
+    from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.her_replay import EpisodeReplay
     from novelty_pursuit.learners.ddpg import DDPG
     from novelty_pursuit.networks import MazeNet

@@ -5,7 +5,8 @@ import dataclasses
 import pytest
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.config import DDPGConfig, GoalExploreConfig, GoalTrainConfig, HERConfig
+from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.options import numeric_fields
@@ -85,7 +86,7 @@ def test_goal_env_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, arg
 
 
 def test_a_benchmarks_field_values_take_each_fields_type():
-    from novelty_pursuit.config import DDPGConfig
+    from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.options import field_values
 
     values = field_values(DDPGConfig, ["gamma=0.98", "schedule_horizon=0", "twin_critics=false", "target_update=cycle"])

@@ -12,9 +12,12 @@ import sys
 import time
 from pathlib import Path
 
-from novelty_pursuit.config import (FIG4_ROWS, GOAL_PURSUIT, TABLE1_ROWS, ACERConfig, DDPGConfig, ExploreConfig,
-                                    GoalExploreConfig, GoalTrainConfig, HERConfig, NoveltyPursuitConfig, TrainConfig,
-                                    check_pi_e_learner, check_spheres_in_goal, with_preset)
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig, with_preset
+from novelty_pursuit.goal_config import (GOAL_PURSUIT, GoalExploreConfig, GoalTrainConfig, HERConfig,
+                                         check_pi_e_learner, check_spheres_in_goal)
+from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.learners.ddpg import DDPGConfig
+from novelty_pursuit.variants import FIG4_ROWS, TABLE1_ROWS
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.options import flag
 from novelty_pursuit.registry import MARIO_NAMES, env_kind, is_mario
@@ -28,7 +31,7 @@ def _names(*classes, prefix: str = "") -> set[str]:
 _ALWAYS = {"env", "seed", "steps", "torch_threads", "device", "out", "force", "json", "no_progress", "resume",
            "parser", "command"}
 _DDPG = _names(DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
-# novelty-pursuit's settings that a goal env reads (config.GOAL_PURSUIT's part)
+# novelty-pursuit's settings that a goal env reads (goal_config.GOAL_PURSUIT's part)
 _GOAL_PURSUIT = {"queue_size", "temperature", "rnd_learning_rate", "rnd_inputs"}
 _GOAL_BONUS = {"bonus_coef", "bonus_inputs", "env_reward_weight"}
 _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
@@ -281,10 +284,12 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
     grid = {"workers": args.workers, "progress": not args.no_progress, "force": args.force, "backend": args.backend,
             "address": args.address}
     if args.target == "table2":
-        rows = rp.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
-                                   steps=args.steps or rp.TABLE2_STEPS, methods=_methods(args, FIG4_ROWS),
-                                   settings={"device": args.device, "vector_env": args.vector_env}, **grid)
-        print(rp.format_table2(rows))
+        from novelty_pursuit import table2
+
+        rows = table2.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
+                                       steps=args.steps or table2.TABLE2_STEPS, methods=_methods(args, FIG4_ROWS),
+                                       settings={"device": args.device, "vector_env": args.vector_env}, **grid)
+        print(table2.format_table2(rows))
         print(f"written: {args.out}/table2.csv, table2.md, " + ", ".join(f"figure5-{lv}.png" for lv in args.levels))
         return
     common = {"seeds": args.seeds, "steps": args.steps, "env": args.env, **grid}
@@ -367,7 +372,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> None:
-    from novelty_pursuit.report import write_report
+    from novelty_pursuit.report_page import write_report
 
     report = write_report(args.folders, args.out, force=args.force)
     print(f"report of {len(report.sections)} table(s) and figure(s) in {args.out}/report.md and report.html"

@@ -7,8 +7,12 @@ import argparse
 import dataclasses
 import typing
 
-from novelty_pursuit.config import (DEVICE_HELP, FIG4_ROWS, TABLE1_ROWS, ACERConfig, DDPGConfig, ExploreConfig,
-                                    NoveltyPursuitConfig, PI_E_LEARNERS, PI_G_DDPG, TrainConfig)
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.goal_config import PI_E_LEARNERS, PI_G_DDPG
+from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.learners.ddpg import DDPGConfig
+from novelty_pursuit.run_record import DEVICE_HELP
+from novelty_pursuit.variants import FIG4_ROWS, TABLE1_ROWS
 from novelty_pursuit.options import flag
 from novelty_pursuit.registry import DEFAULT_BIN_SIZE, VECTOR_ENVS
 
@@ -61,7 +65,7 @@ def json_object(text: str) -> dict:
 
 
 def add_env_kwargs(group) -> None:
-    from novelty_pursuit.config import ENV_KWARGS_HELP
+    from novelty_pursuit.goal_config import ENV_KWARGS_HELP
 
     group.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON",
                        help=f"goal envs (gym:ID): {ENV_KWARGS_HELP}, e.g. "

@@ -1,0 +1,242 @@
+"""The goal envs' run configs (docs/goal-envs.md): explore's (pi_g a DDPG + HER learner, A.5),
+train's on the four-sphere task (Figure 4's methods with DDPG), and DDPG + HER on an env's own
+goals. Novelty-pursuit's settings that a goal env reads are the mazes' ``NoveltyPursuitConfig``,
+with A.5's goal-env values as defaults (``GOAL_PURSUIT``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+
+from novelty_pursuit.config import NoveltyPursuitConfig
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
+from novelty_pursuit.learners.ddpg import DDPGConfig
+from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
+from novelty_pursuit.registry import DEFAULT_BIN_SIZE
+from novelty_pursuit.run_record import RunRecord, device_field
+
+
+def check_spheres_in_goal(env: str, spheres_in_goal: bool) -> None:
+    """``--spheres-in-goal`` belongs to the four-sphere task alone."""
+    if spheres_in_goal and env != "fetch-reach-spheres":
+        raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {env}'s")
+
+
+def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
+    """``--pi-e-learner`` belongs to the four-sphere task, whose pi_e learns the env's reward."""
+    if pi_e_learner is not None and env != "fetch-reach-spheres":
+        raise NoveltyPursuitError(f"--pi-e-learner is the four-sphere task's option, not {env}'s")
+
+
+
+GOAL_ENV_METHODS = ("random", "novelty-pursuit")  # explore on a goal env: the oracles need a maze's grid
+GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
+# the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
+PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_update": "step"}}
+PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
+# explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
+# Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
+# walls a goal is a hundred steps away and pi_g, so starved, reaches fewer goals than random
+# actions (ours: docs/goal-envs.md); --ddpg-target-update cycle gives baselines' schedule
+PI_G_DDPG = {"target_update": "step"}
+GOAL_RND_INPUTS = ("position-onehot", "position")
+# novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND on
+# the achieved goal's coordinates, the bonus's beta 0.01 (FetchReach)
+GOAL_PURSUIT = {"rnd_inputs": "position", "bonus_coef": 0.01}
+# the flat settings of goal-env configs written before 0.6.4, now their ``pursuit`` part's
+_FLAT_PURSUIT = {"queue_size": "queue_size", "temperature": "temperature", "rnd_learning_rate": "rnd_learning_rate",
+                 "rnd_inputs": "rnd_inputs", "bonus_coef": "bonus_coef", "bonus_inputs": "bonus_inputs",
+                 "pi_g_env_reward_weight": "env_reward_weight"}
+
+
+def goal_pursuit_field():
+    return field(default_factory=lambda: NoveltyPursuitConfig(**GOAL_PURSUIT), metadata={"help": (
+        "novelty-pursuit's settings that a goal env reads: the queue's size and temperature, what RND scores "
+        "and its learning rate, the bonus's beta and inputs, the env reward's weight in pi_g's reward")})
+
+
+class GoalRunRecord(RunRecord):
+    """A goal-env config as written: the shared pursuit settings in ``pursuit`` (configs written
+    before 0.6.4 held them flat, and are read so)."""
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        data = dict(data)
+        flat = {new: data.pop(old) for old, new in _FLAT_PURSUIT.items() if old in data}
+        if flat:
+            data["pursuit"] = {**GOAL_PURSUIT, **data.get("pursuit", {}), **flat}
+        return super().from_dict(data)
+
+    def validate_pursuit(self) -> None:
+        self.pursuit.validate()
+        if self.pursuit.rnd_inputs not in GOAL_RND_INPUTS:
+            raise NoveltyPursuitError(f"--rnd-inputs {self.pursuit.rnd_inputs}: on a goal env RND scores the achieved "
+                                      f"goal: {', '.join(GOAL_RND_INPUTS)}")
+
+
+ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
+                   "maze_map, continuing_task, reward_type); recorded in the run's config")
+
+
+def check_env_kwargs(value) -> None:
+    """``--env-kwargs``: a JSON object of the env's own keyword arguments."""
+    import json
+
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise NoveltyPursuitError(f"--env-kwargs must be a JSON object of keyword arguments, got {value!r}")
+    try:
+        json.dumps(value)
+    except (TypeError, ValueError):
+        raise NoveltyPursuitError("--env-kwargs must hold JSON values only (a run's config records them)") from None
+
+
+def env_kwargs_field():
+    return field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs})
+
+
+@dataclass
+class HERConfig(RunRecord):
+    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    env_kwargs: dict = env_kwargs_field()
+    steps: int = field(default=10_000, metadata=number(
+        "environment steps of collection, in whole cycles of one episode per env (tests not counted, as "
+        "baselines counts them); a test after every n_cycles cycles and after the last", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    device: str = device_field()
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    def validate(self) -> None:
+        check(self)
+        self.ddpg.validate()
+        self.ddpg.refuse_env_return_options("DDPG + HER")
+
+
+GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
+
+
+@dataclass
+class GoalExploreConfig(GoalRunRecord):
+    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    env_kwargs: dict = env_kwargs_field()
+    method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
+    steps: int | None = field(default=None, metadata=number(
+        f"environment steps; default {GOAL_EXPLORE_EPISODES:,} episodes of the env's horizon (50K on FetchReach: "
+        "pi_g's DDPG + HER needs most of them to learn, docs/goal-envs.md)", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    device: str = device_field()
+    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
+        "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
+    pi_g_shaping: str = field(default="none", metadata=choice(
+        "pi_g's goal reward beside the env's: none (A.5: HER on the env's compute_reward), or experience: "
+        "Eq. 3's shaping over the experienced paths between voxels of --shaping-bin-size, as on the grid mazes "
+        "(ours, for goal envs with walls: docs/goal-envs.md)", GOAL_ENV_SHAPINGS))
+    shaping_bin_size: float | None = field(default=None, metadata=number(
+        "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
+        lo_open=True))
+    pursuit: NoveltyPursuitConfig = goal_pursuit_field()
+    ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(**PI_G_DDPG))  # pi_g's
+
+    def validate(self) -> None:
+        check(self)
+        self.validate_pursuit()
+        self.ddpg.validate()
+        self.ddpg.refuse_env_return_options("explore's pi_g")
+        if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
+            raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of --pi-g-shaping experience, which is off")
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        """As ``GoalRunRecord.from_dict``; explore writes the goal space it measured in (its fixed
+        bounds, a description of the env, not a setting) beside the settings in config.json.
+        Before 0.6.4 the top-level ``rnd_inputs`` was what RND scored, and ``pursuit`` held the
+        mazes' default beside it."""
+        data = {k: v for k, v in data.items() if k != "goal_space"}
+        if "rnd_inputs" in data:  # explore on a goal env never read the bonus's beta
+            data["pursuit"] = {**data.get("pursuit", {}), **GOAL_PURSUIT, "rnd_inputs": data.pop("rnd_inputs")}
+        return super().from_dict(data)
+
+    def resolved(self, horizon: int | None = None) -> GoalExploreConfig:
+        """A validated copy with the default budget filled in for an env of ``horizon`` steps;
+        without a horizon the budget stays as given (None: the env's, filled in when it runs)."""
+        self.validate()
+        if self.steps is not None or horizon is None:
+            return dataclasses.replace(self)
+        return dataclasses.replace(self, steps=GOAL_EXPLORE_EPISODES * horizon)
+
+
+@dataclass
+class GoalTrainConfig(GoalRunRecord):
+    env: str = field(default="fetch-reach-spheres", metadata={"help": "a continuous env with an achieved goal"})
+    env_kwargs: dict = env_kwargs_field()
+    method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
+    steps: int = field(default=50_000, metadata=number(
+        "environment steps (the paper gives none for this task; docs/goal-envs.md)", 1, STEPS_MAX))
+    seed: int = field(default=0, metadata=number("seed", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
+    device: str = device_field()
+    eval_interval: int = field(default=5_000, metadata=number("environment steps between evaluations", 1, STEPS_MAX))
+    eval_episodes: int = field(default=8, metadata=number("episodes per evaluation (rounded up to num_envs)", 1, 10**6))
+    final_eval_episodes: int = field(default=20, metadata=number(
+        "episodes of the final evaluation, with a 95% bootstrap interval", 1, 10**6))
+    checkpoint_interval: int = field(default=10_000, metadata=number(
+        "environment steps between resume points (checkpoints/resume.pt, for --resume)", 1, STEPS_MAX))
+    eval_start_jitter: float = field(default=0.08, metadata=number(
+        "the sphere task's second final evaluation starts each episode with the gripper moved by a seeded offset "
+        "uniform in +-this many metres per axis (never in training; the first, the paper's kind, starts where "
+        "FetchReach does, so its deterministic episodes are all one); 0: none (docs/goal-envs.md)", 0, 0.2))
+    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
+        "side of the voxels that key the queue", 0, None, lo_open=True))
+    pi_e_random_eps: float = field(default=0.0, metadata=number(
+        "chance of a uniformly random action in pi_e's own interactions (Section 5.3: vanilla is DDPG with "
+        "Gaussian action noise, and pi_e explores so in every method; pi_g keeps baselines' 0.3)", 0, 1))
+    pi_e_action_l2: float = field(default=0.02, metadata=number(
+        "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
+        "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
+    pi_g_reads_pi_e: bool = field(default=False, metadata={"help": (
+        "pi_g's replay also holds pi_e's episodes (desired goal: the goal each ended at, then HER), so pi_g "
+        "learns to reach what pi_e reaches (ours; the paper does not say what pi_g learns from: docs/goal-envs.md)")})
+    spheres_in_goal: bool = field(default=False, metadata={"help": (
+        "the sphere task's achieved goal also holds the four sphere flags, so RND scores them and the queue's "
+        "goals name them (ours, not the paper's: docs/goal-envs.md)")})
+    pi_e_leads: int = field(default=0, metadata=number(
+        "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
+        "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
+        "the paper; docs/goal-envs.md)", 0, 10**6))
+    pi_e_learner: str = field(default="paper", metadata=choice(
+        "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'paper', A.5's DDPG as "
+        "baselines runs it, or 'td3', the same with TD3's twin critics, target smoothing and delayed actor "
+        "(--ddpg-twin-critics) and targets moved after every gradient step (--ddpg-target-update step), measured "
+        "on scripted four-sphere data (ours: docs/goal-envs.md); pi_g keeps A.5's DDPG + HER", PI_E_LEARNERS))
+    pursuit: NoveltyPursuitConfig = goal_pursuit_field()
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
+
+    def pi_e_ddpg(self) -> DDPGConfig:
+        """pi_e's DDPG settings: ``ddpg`` with the task's action penalty and random actions
+        (``pi_e_action_l2``, ``pi_e_random_eps``) and ``pi_e_learner``'s changes."""
+        learner = PI_E_LEARNER_SETTINGS[self.pi_e_learner]
+        return dataclasses.replace(self.ddpg, action_l2=self.pi_e_action_l2, random_eps=self.pi_e_random_eps,
+                                   **learner)
+
+    def validate(self) -> None:
+        check(self)
+        self.validate_pursuit()
+        self.ddpg.validate()
+        check_spheres_in_goal(self.env, self.spheres_in_goal)
+        if self.pi_e_leads and self.method != "novelty-pursuit":
+            raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
+                                      "has no pi_g")
+
+    def make_kwargs(self) -> dict:
+        """What the env is made with: ``env_kwargs`` and the sphere task's ``spheres_in_goal``."""
+        return {**self.env_kwargs, **({"spheres_in_goal": True} if self.spheres_in_goal else {})}
+
+    def resolved(self) -> GoalTrainConfig:
+        self.validate()
+        return self

@@ -1,0 +1,57 @@
+"""How a run's settings are written into its folder and checkpoints and read back, and the
+settings every kind of run shares the checks of (the torch device)."""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import field
+
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.version import __version__
+
+
+class RunRecord:
+    """How a run's settings are written into its folder and checkpoints and read back: the
+    settings and the version that ran them (``reproduce`` reuses only its own), nested
+    settings (ACER's, DDPG's, ...) rebuilt from their own dicts."""
+
+    def to_dict(self) -> dict:
+        return {**dataclasses.asdict(self), "version": __version__}
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        """The config ``to_dict`` wrote (the version it names is not a setting)."""
+        data = {k: v for k, v in data.items() if k != "version"}
+        hints = typing.get_type_hints(cls)
+        try:
+            nested = {f.name: hints[f.name](**data.get(f.name, {})) for f in dataclasses.fields(cls)
+                      if dataclasses.is_dataclass(hints[f.name])}
+            return cls(**{**data, **nested})
+        except TypeError as exc:
+            raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
+
+DEVICE_HELP = ("torch device of the networks: cpu (the default), or cuda or cuda:N where this machine has one; "
+               "same-seed and resume bit-identity are promised on cpu (docs/performance.md)")
+
+
+def device_field():
+    return field(default="cpu", metadata={"help": DEVICE_HELP, "check": check_device})
+
+
+def check_device(name: str) -> None:
+    """``--device``: a torch device this machine has (nothing needs one but the CPU)."""
+    import torch
+
+    try:
+        device = torch.device(name)
+    except (RuntimeError, TypeError):
+        raise NoveltyPursuitError(f"--device {name!r} is not a torch device: cpu, cuda or cuda:N") from None
+    if device.type not in ("cpu", "cuda"):
+        raise NoveltyPursuitError(f"--device {name!r}: cpu, cuda or cuda:N")
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise NoveltyPursuitError(f"--device {name}: this machine's torch {torch.__version__} sees no CUDA device "
+                                  "(--device cpu runs anywhere)")
+    if device.type == "cuda" and (device.index or 0) >= torch.cuda.device_count():
+        raise NoveltyPursuitError(f"--device {name}: this machine has {torch.cuda.device_count()} CUDA device(s)")
