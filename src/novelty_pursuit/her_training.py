@@ -1,5 +1,5 @@
-"""DDPG + HER on a goal-based gymnasium env, the loop of baselines' ``her/her.py`` ``train``
-(A.5): per epoch ``n_cycles`` cycles, each one episode in every env, stored whole, then
+"""DDPG + HER on a goal-based gymnasium env, baselines' ``her/her.py`` ``train`` (A.5) through
+the run's one loop (``loop.run_turns``): per epoch ``n_cycles`` cycles, each one episode in every env, stored whole, then
 ``n_batches`` updates on HER batches and one Polyak step of the target networks; after each
 epoch ``n_test_rollouts`` test episodes per env with the deterministic actor. The success rate
 is the share of episodes whose last step reached the desired goal: ``info["is_success"]``
@@ -25,6 +25,7 @@ from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.buffers import Episode
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.goal_config import HERConfig
+from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 
@@ -158,6 +159,42 @@ def goal_run(env: str, bin_size: float, out_dir, force: bool, artifacts: tuple[s
         adapter.close()
 
 
+class HERSide:
+    """DDPG + HER as the run's loop drives it (``loop.Side``): a turn is one cycle, an episode in
+    every env with exploration noise and random actions, stored whole, then ``n_batches``
+    updates on HER batches and the cycle's Polyak step. It keeps the cycles' train success and
+    losses until the next test."""
+
+    name = "ddpg+her"
+
+    def __init__(self, collector: EpisodeCollector, agent: ReplayDDPG):
+        self.collector, self.agent = collector, agent
+        self.success: list[float] = []
+        self.losses: list[dict] = []
+
+    def collect(self):
+        return self.collector.collect(lambda o, ag, g: self.agent.ddpg.act(o, g, explore=True)), []
+
+    def learn(self, episode, progress: float) -> None:
+        self.agent.store(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
+        self.success.append(episode["success"].mean())
+        self.losses.append(self.agent.learn())
+
+    def learn_from_other(self, batch, progress: float) -> None:
+        pass
+
+    def goal_outcomes(self):
+        return None
+
+
+@dataclass
+class _Test:
+    """An epoch's test as the loop keeps an evaluation: its success rate as the mean."""
+
+    step: int
+    mean: float
+
+
 def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, progress: bool) -> HERResult:
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
@@ -167,12 +204,12 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
     T = adapter.horizon
     gamma = cfg.discount(T)
     agent = ReplayDDPG.for_env(adapter, cfg, gamma, adapter.reward_range, act_rng, replay_rng, device=config.device)
-    ddpg = agent.ddpg
-    collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
+    side = HERSide(EpisodeCollector(adapter, cfg.num_envs, config.seed), agent)
     tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
     # cycles until the budget is spent (the last one may pass it by less than a cycle); an
     # epoch (a test) every n_cycles, and one after the last cycle
-    cycles = -(-config.steps // (T * cfg.num_envs))
+    cycle = T * cfg.num_envs
+    cycles = -(-config.steps // cycle)
     epochs = -(-cycles // cfg.n_cycles)
     if out is not None:
         write_json(out / "config.json", {**config.to_dict(), "gamma": gamma, "horizon": T, "epochs": epochs,
@@ -182,44 +219,44 @@ def _train_her(config: HERConfig, adapter: GoalEnvAdapter, out: Path | None, pro
         metrics.writerow(METRIC_COLUMNS)
     curve: list[dict] = []
     start = time.perf_counter()
-    bar = tqdm(total=cycles * T * cfg.num_envs, unit="step", unit_scale=True, disable=not progress,
-               dynamic_ncols=True, desc=f"ddpg+her {config.env}")
-    env_steps = 0
+
+    def test(episodes: int) -> _Test:
+        """An epoch's end: the deterministic actor's success over n_test_rollouts per env."""
+        tests = [tester.collect(lambda o, ag, g: agent.ddpg.act(o, g, explore=False))["success"]
+                 for _ in range(cfg.n_test_rollouts)]
+        steps = side.collector.env_steps
+        row = {"epoch": len(curve), "env_steps": steps, "test_success": float(np.mean(tests)),
+               "train_success": float(np.mean(side.success)),
+               "critic_loss": float(np.mean([l["critic_loss"] for l in side.losses])),
+               # with TD3's delayed actor a cycle may report no actor loss (learners/ddpg.py)
+               "actor_loss": float(np.mean([l["actor_loss"] for l in side.losses if "actor_loss" in l] or [np.nan])),
+               "steps_per_s": steps / (time.perf_counter() - start)}
+        side.success, side.losses = [], []
+        curve.append(row)
+        if out is not None:
+            metrics.writerow([f"{row[k]:.6g}" if isinstance(row[k], float) else row[k] for k in METRIC_COLUMNS])
+            metrics_file.flush()
+        return _Test(steps, row["test_success"])
+
+    schedule = Schedule(cycles * cycle, eval_interval=cfg.n_cycles * cycle)
+    state = RunCounters(schedule)
+    state.next_eval = schedule.eval_interval  # baselines tests after each epoch, not before the first
+    bar = tqdm(total=schedule.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
+               desc=f"ddpg+her {config.env}")
     try:
-        for epoch in range(epochs):
-            train_success, losses = [], []
-            for _ in range(min(cfg.n_cycles, cycles - epoch * cfg.n_cycles)):
-                # collect: one episode per env with noise and random actions
-                episode = collector.collect(lambda o, ag, g: ddpg.act(o, g, explore=True))
-                agent.store(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
-                env_steps += cfg.num_envs * T
-                train_success.append(episode["success"].mean())
-                losses.append(agent.learn())
-                bar.update(cfg.num_envs * T)
-            # test: the deterministic actor
-            tests = [tester.collect(lambda o, ag, g: ddpg.act(o, g, explore=False))["success"]
-                     for _ in range(cfg.n_test_rollouts)]
-            row = {"epoch": epoch, "env_steps": env_steps, "test_success": float(np.mean(tests)),
-                   "train_success": float(np.mean(train_success)),
-                   "critic_loss": float(np.mean([l["critic_loss"] for l in losses])),
-                   # with TD3's delayed actor a cycle may report no actor loss (learners/ddpg.py)
-                   "actor_loss": float(np.mean([l["actor_loss"] for l in losses if "actor_loss" in l] or [np.nan])),
-                   "steps_per_s": env_steps / (time.perf_counter() - start)}
-            curve.append(row)
-            bar.set_postfix(test_success=f"{row['test_success']:.2f}", refresh=False)
-            if out is not None:
-                metrics.writerow([f"{row[k]:.6g}" if isinstance(row[k], float) else row[k] for k in METRIC_COLUMNS])
-                metrics_file.flush()
+        run_turns(state, lambda: side.collector.env_steps, side, None, schedule, test, bar=bar,
+                  postfix=lambda: {"test_success": f"{curve[-1]['test_success']:.2f}"} if curve else {})
     finally:
         bar.close()
-        collector.close()
+        side.collector.close()
         tester.close()
         if out is not None:
             metrics_file.close()
+    env_steps = side.collector.env_steps
     result = HERResult(config, curve, time.perf_counter() - start, out)
     if out is not None:
         save_checkpoint(out / "final.pt", config.to_dict(), env_steps,
-                        {"kind": "ddpg-her", "model": ddpg.state_dict()})
+                        {"kind": "ddpg-her", "model": agent.ddpg.state_dict()})
         write_json(out / "result.json", {"env": config.env, "seed": config.seed, "steps": env_steps,
                                          "final_test_success": result.final_success,
                                          "steps_to_95": result.steps_to_success(0.95),
