@@ -88,27 +88,31 @@ def _maze_policy(state: dict, checkpoint) -> tuple[TrainConfig, torch.nn.Module,
     return config, model.eval(), int(state["step"]), env
 
 
-@torch.no_grad()
-def play_episodes(model: torch.nn.Module, env, reset_seeds, rng: np.random.Generator,
-                  greedy: bool = False) -> tuple[list[float], list[int]]:
-    """Returns and lengths of one episode per reset seed, acting with ``model``'s policy:
-    sampled from pi with ``rng``, or ``greedy`` (argmax). Used by ``evaluate`` and by the
-    periodic evaluations during training."""
+def play(env, act, reset_seeds) -> tuple[list[float], list[int]]:
+    """Returns and lengths of one episode per reset seed, ``act(obs)`` choosing each action."""
     returns, lengths = [], []
     for reset_seed in reset_seeds:
         obs, _ = env.reset(seed=reset_seed)
         total, length, done = 0.0, 0, False
         while not done:
-            batch = obs_to_torch({key: np.asarray(value)[None] for key, value in obs.items()})
-            probs = torch.softmax(model(batch)[0], -1).numpy()
-            action = int(probs.argmax()) if greedy else int(sample_categorical(probs, rng)[0])
-            obs, reward, terminated, truncated, _ = env.step(action)
-            total += float(reward)
-            length += 1
-            done = terminated or truncated
+            obs, reward, terminated, truncated, _ = env.step(act(obs))
+            total, length, done = total + float(reward), length + 1, terminated or truncated
         returns.append(total)
         lengths.append(length)
     return returns, lengths
+
+
+@torch.no_grad()
+def play_episodes(model: torch.nn.Module, env, reset_seeds, rng: np.random.Generator,
+                  greedy: bool = False) -> tuple[list[float], list[int]]:
+    """``play`` with ``model``'s policy: sampled from pi with ``rng``, or ``greedy`` (argmax).
+    Used by ``evaluate`` and by the periodic evaluations during training."""
+    def act(obs) -> int:
+        probs = torch.softmax(model(obs_to_torch({key: np.asarray(value)[None] for key, value in obs.items()}))[0],
+                              -1).numpy()
+        return int(probs.argmax()) if greedy else int(sample_categorical(probs, rng)[0])
+
+    return play(env, act, reset_seeds)
 
 
 def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResult:
@@ -130,16 +134,8 @@ def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResul
     except (RuntimeError, KeyError, TypeError):
         raise NoveltyPursuitError("checkpoint holds weights that do not fit its network") from None
     env = adapter.make()
-    returns, lengths = [], []
-    for k in range(episodes):
-        obs, _ = env.reset(seed=seed + k)
-        total, length, done = 0.0, 0, False
-        while not done:
-            goal = obs["desired_goal"][None] if her else np.zeros((1, 0))
-            obs, reward, terminated, truncated, _ = env.step(ddpg.act(obs["observation"][None], goal, False)[0])
-            total, length, done = total + float(reward), length + 1, terminated or truncated
-        returns.append(total)
-        lengths.append(length)
+    returns, lengths = play(env, lambda obs: ddpg.act(obs["observation"][None], obs["desired_goal"][None] if her
+                                                      else np.zeros((1, 0)), False)[0], range(seed, seed + episodes))
     env.close()
     adapter.close()
     return EvaluationResult(returns, lengths, int(state["step"]), greedy=True)

@@ -34,7 +34,7 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.goal_config import GoalExploreConfig
-from novelty_pursuit.measure import (boundary_agreement, count_visits, max_entropy, plot_visit_heatmap, visit_entropy,
+from novelty_pursuit.measure import (boundary_agreement, max_entropy, plot_visit_heatmap, visit_counter, visit_entropy,
                                      write_visits_csv)
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.novelty import RND, VisitCounts
@@ -89,6 +89,11 @@ def fresh_states(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     maze's cell, Mario's tile, MiniGrid's cell), ``[N * T, ...]``."""
     return {k[len("obs/"):]: v[:, :-1].reshape(-1, *v.shape[2:]) for k, v in rollout.items()
             if k in ("obs/image", "obs/position")}
+
+
+def rollout_goals(rollout: dict[str, np.ndarray], key: str = "position") -> np.ndarray:
+    """A rollout's achieved goals ``[N * T, 2]`` (its last step is the next rollout's first)."""
+    return rollout[f"obs/{key}"][:, :-1].reshape(-1, 2)
 
 
 class Explorer:
@@ -206,7 +211,7 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
         return ACERExplorer(learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
     estimator = VisitCounts(*task.grid) if counts_oracle else rnd()
-    tracker = NoveltyTracker(estimator, NoveltyQueue(p.queue_size, p.temperature))
+    tracker = NoveltyTracker(estimator, NoveltyQueue(p.queue_size, p.temperature), task.achieved_goal, task.goal_space)
     if method == "random":
         return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
     distance = make_distance(p.goal_distance)
@@ -256,12 +261,12 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
     explorer = make_explorer(config, envs, task, act_rng, replay_rng)
     schedule = Schedule(config.steps)
-    state = RunCounters(schedule, np.zeros(task.grid[::-1], np.int64))
+    state = RunCounters(schedule, np.zeros(task.goal_space.visit_shape, np.int64))
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{config.method} {config.env}")
     try:
         run_turns(state, lambda: collector.env_steps, ExplorerSide(collector, explorer, config.method), None,
-                  schedule, count_visits=count_visits, bar=bar,
+                  schedule, count_visits=visit_counter(task.goal_space, rollout_goals), bar=bar,
                   postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}"})
     finally:
         bar.close()

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,7 +36,7 @@ from novelty_pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
-from novelty_pursuit.measure import visit_entropy
+from novelty_pursuit.measure import visit_counter, visit_entropy
 from novelty_pursuit.novelty import GoalNovelty
 from novelty_pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run_dir import write_json
@@ -85,8 +84,7 @@ class GoalPursuitExplorer:
                  leader: ReplayDDPG | None = None, lead_max: int = 0, lead_rng: np.random.Generator | None = None):
         self.collector, self.adapter, self.queue, self.pi_g = collector, adapter, queue, pi_g
         # only achieved goals inside the goal space are queued, so every goal drawn is valid (A.3)
-        space = adapter.goal_space
-        self.tracker = NoveltyTracker(novelty, queue, "achieved_goal", space.key, space.contains)
+        self.tracker = NoveltyTracker(novelty, queue, adapter.achieved_goal, adapter.goal_space)
         self.pi_g_reads_pi_e = pi_g_reads_pi_e
         self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng, leader, lead_max, lead_rng)
         self.goal_rng, self.name = goal_rng, name
@@ -132,14 +130,6 @@ class GoalPursuitExplorer:
         return outcomes
 
 
-def count_voxels(space) -> Callable[[np.ndarray, dict], None]:
-    """The loop's visit counter on a goal env: a turn's achieved goals, by voxel of ``space``."""
-    def count(visits: np.ndarray, batch: dict) -> None:
-        states = batch["achieved"][:, :-1].reshape(-1, len(space.low))
-        np.add.at(visits, tuple(space.voxel(states).T), 1)
-    return count
-
-
 def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
                      progress: bool = True) -> GoalExplorationResult:
     """Run ``config.method`` on a goal env and measure the entropy of the achieved goals it
@@ -173,14 +163,15 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
                                                                    p.rnd_inputs, config.device),
                                    queue, goal_policy, act_rng, goal_rng, config.method)
     schedule = Schedule(config.steps)
-    state = RunCounters(schedule, np.zeros(space.bins, np.int64))
+    state = RunCounters(schedule, np.zeros(space.visit_shape, np.int64))
+    count = visit_counter(space, lambda batch: batch["achieved"][:, :-1].reshape(-1, adapter.goal_dim))
     start = time.perf_counter()
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{config.method} {config.env}")
     try:
-        run_turns(state, lambda: collector.env_steps, explorer, None, schedule, count_visits=count_voxels(space),
-                  bar=bar, postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}",
-                                            "goals_reached": f"{explorer.successes}/{explorer.attempts}"})
+        run_turns(state, lambda: collector.env_steps, explorer, None, schedule, count_visits=count, bar=bar,
+                  postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}",
+                                   "goals_reached": f"{explorer.successes}/{explorer.attempts}"})
     finally:
         bar.close()
         collector.close()

@@ -10,11 +10,13 @@ from pathlib import Path
 import numpy as np
 
 
-def count_visits(visits: np.ndarray, rollout: dict[str, np.ndarray]) -> None:
-    """Add a rollout's states (``obs/position`` cells, ``[N, T + 1, 2]``, the last one the next
-    rollout's first) to the ``[height, width]`` counts ``visits``."""
-    cells = rollout["obs/position"][:, :-1].reshape(-1, 2)
-    np.add.at(visits, (cells[:, 1], cells[:, 0]), 1)
+def visit_counter(space, achieved):
+    """The loop's visit counter on an env of goal space ``space`` (the env adapter's): a turn's
+    achieved goals ``achieved(batch)`` ``[B, g]``, counted where ``space.visit_index`` puts them
+    (a cell ``[y, x]``, a voxel)."""
+    def count(visits: np.ndarray, batch: dict) -> None:
+        np.add.at(visits, space.visit_index(achieved(batch)), 1)
+    return count
 
 
 def write_visits_csv(path: Path, visits: np.ndarray, cells: np.ndarray) -> None:

@@ -12,8 +12,6 @@ estimator on all of them, once (Eq. 1 on every fresh batch, no past data reused)
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from novelty_pursuit.goal_queue import NoveltyQueue
@@ -22,23 +20,19 @@ States = dict[str, np.ndarray]  # arrays [B, ...] of one batch of states
 
 
 class NoveltyTracker:
-    """``achieved_goal``: the states' key that holds their achieved goal; ``key(goals)``: the
-    queue's key of each achieved goal (None: the goal itself, a maze's cell); ``valid(goals)``:
-    which are valid goals (None: all)."""
+    """``achieved_goal``: the states' key that holds their achieved goal (the env adapter's);
+    ``space``: the env's goal space, whose ``key`` is the queue's key of an achieved goal and,
+    where it is ``bounded``, whose ``contains`` says which are valid goals."""
 
-    def __init__(self, estimator, queue: NoveltyQueue, achieved_goal: str = "position",
-                 key: Callable[[np.ndarray], np.ndarray] | None = None,
-                 valid: Callable[[np.ndarray], np.ndarray] | None = None):
-        self.estimator, self.queue, self.achieved_goal = estimator, queue, achieved_goal
-        self.key, self.valid = key, valid
+    def __init__(self, estimator, queue: NoveltyQueue, achieved_goal: str, space):
+        self.estimator, self.queue, self.achieved_goal, self.space = estimator, queue, achieved_goal, space
 
     def observe(self, states: States) -> None:
         self.queue.refresh(self.estimator.novelty)
         offered = states
-        if self.valid is not None:
-            inside = self.valid(states[self.achieved_goal])
+        if self.space.bounded:
+            inside = self.space.contains(states[self.achieved_goal])
             offered = {k: v[inside] for k, v in states.items()} if inside.any() else None
         if offered is not None:
-            goals = offered[self.achieved_goal]
-            self.queue.push(goals if self.key is None else self.key(goals), self.estimator.novelty(offered), offered)
+            self.queue.push(self.space.key(offered[self.achieved_goal]), self.estimator.novelty(offered), offered)
         self.estimator.update(states)

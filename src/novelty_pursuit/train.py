@@ -35,9 +35,9 @@ from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
-from novelty_pursuit.exploration import ExplorerSide, make_explorer
+from novelty_pursuit.exploration import ExplorerSide, make_explorer, rollout_goals
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
-from novelty_pursuit.measure import bootstrap_interval, count_visits, write_visits_csv
+from novelty_pursuit.measure import bootstrap_interval, visit_counter, write_visits_csv
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.plotting import plot_learning_curve
 from novelty_pursuit.registry import MAZE_PREFIX
@@ -181,7 +181,8 @@ class _State(RunCounters):
         torch.manual_seed(config.seed)
         act_rng, replay_rng = streams.rng(config.seed, streams.ACTIONS), streams.rng(config.seed, streams.REPLAY)
         task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
-        super().__init__(schedule(config), np.zeros(task.grid[::-1], np.int64))  # visits: Figures 6 and 8
+        self.goal_space = task.goal_space
+        super().__init__(schedule(config), np.zeros(self.goal_space.visit_shape, np.int64))  # Figures 6 and 8
         self.pursuit = config.method == "novelty-pursuit"
         envs = task.make_vector_env(cfg.num_envs, config.vector_env)
         self.collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
@@ -343,7 +344,7 @@ def _train(config: TrainConfig, out: Path | None, progress: bool, resume: bool) 
     try:
         run_turns(state, state.total_steps, explorer_side, pi_e_side, schedule(config),
                   lambda episodes: evaluator(reported.acer.model, state.total_steps(), episodes),
-                  count_visits, outputs, bar)
+                  visit_counter(state.goal_space, rollout_goals), outputs, bar)
         finished_run = True
     finally:
         bar.close()

@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import io
 from dataclasses import dataclass
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -174,6 +175,15 @@ class GoalSpace:
         counts and one-hot RND inputs index)."""
         return np.clip(self.key(goals), 0, np.array(self.bins) - 1)
 
+    bounded: ClassVar[bool] = True  # achieved goals outside the bounds are no valid goals (A.3)
+
+    def visit_index(self, goals: np.ndarray) -> tuple[np.ndarray, ...]:
+        return tuple(self.voxel(goals).T)
+
+    @property
+    def visit_shape(self) -> tuple[int, ...]:
+        return self.bins
+
     def describe(self) -> dict:
         """The goal space as a run's config.json records it."""
         return {"low": self.low.tolist(), "high": self.high.tolist(), "threshold": self.threshold}
@@ -205,6 +215,8 @@ def check_bin_size(space: GoalSpace, env: str, max_voxels: int | None = None) ->
 
 class GoalEnvAdapter:
     """The dimensions, goal space and goal reward of one goal-based env."""
+
+    achieved_goal: ClassVar[str] = "achieved_goal"  # the observation's key that holds its achieved goal
 
     def __init__(self, env: str, bin_size: float = DEFAULT_BIN_SIZE, env_kwargs: dict | None = None):
         self.env_kwargs = dict(env_kwargs or {})  # the env's own options (the sphere task's spheres_in_goal)

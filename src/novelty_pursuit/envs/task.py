@@ -9,13 +9,17 @@ entropy is taken over. ``layout`` is a maze's map, which only the oracles and th
 cells need; an env without one (Mario) counts every cell of its grid as reachable.
 
 The continuous goal envs (FetchReach, ``gym:ID``) have their own adapter with the same role
-(``goal_env.GoalEnvAdapter``: goal space, distance and threshold, voxel key).
+(``goal_env.GoalEnvAdapter``: goal space, distance and threshold, voxel key). Both name the
+observation's key of the achieved goal (``achieved_goal``) and have a ``goal_space`` with
+``key`` (the queue's key), ``bounded`` and ``contains`` (which achieved goals are valid
+goals), ``visit_index`` and ``visit_shape`` (the visit counts): what the novelty tracker and
+the visit entropy need, the same on every env.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -40,6 +44,26 @@ MAZE_MOVES = ("left", "right", "forward", "backward")
 
 
 @dataclass(frozen=True)
+class CellSpace:
+    """A discrete env's goal space: the integer cells (x, y) of a ``grid`` (a maze's cell,
+    Mario's tile, MiniGrid's cell). Every achieved goal is a valid goal; the queue keys a state
+    by its cell; visit counts are ``[height, width]``, indexed ``[y, x]``."""
+
+    grid: tuple[int, int]
+    bounded: ClassVar[bool] = False  # no achieved goal lies outside it
+
+    def key(self, goals: np.ndarray) -> np.ndarray:
+        return goals
+
+    def visit_index(self, goals: np.ndarray) -> tuple[np.ndarray, ...]:
+        return goals[:, 1], goals[:, 0]
+
+    @property
+    def visit_shape(self) -> tuple[int, int]:
+        return self.grid[::-1]
+
+
+@dataclass(frozen=True)
 class DiscreteTask:
     name: str  # the CLI's name of the env
     episode_limit: int  # agent steps before truncation
@@ -57,6 +81,11 @@ class DiscreteTask:
     # the planner keeps out of the layout's exit on the way to other goals, since entering it ends
     # the episode (minigrid's goal square; the mazes' planning oracle, as measured, does not)
     planner_avoids_exit: bool = False
+    achieved_goal: ClassVar[str] = "position"  # the observation's key that holds its achieved goal
+
+    @property
+    def goal_space(self) -> CellSpace:
+        return CellSpace(self.grid)
 
     def make_env(self, render_mode: str | None = None) -> gym.Env:
         return self.factory(render_mode=render_mode)
