@@ -17,7 +17,6 @@ from novelty_pursuit.goal_config import (GOAL_PURSUIT, GoalExploreConfig, GoalTr
                                          check_pi_e_learner, check_spheres_in_goal)
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
-from novelty_pursuit.variants import FIG4_ROWS, TABLE1_ROWS
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.options import flag
 from novelty_pursuit.registry import MARIO_NAMES, env_kind, is_mario
@@ -268,8 +267,9 @@ def cmd_explore(args: argparse.Namespace) -> None:
           + (f"; results in {args.out}" if args.out else ""))
 
 
-def _methods(args: argparse.Namespace, known: tuple[str, ...]) -> tuple[str, ...]:
-    """``--methods``: some of ``known`` (the methods and their named variants)."""
+def _methods(args: argparse.Namespace) -> tuple[str, ...]:
+    """``--methods``: some of the target's rows (``targets.TARGETS``: methods and named variants)."""
+    known = args.rows
     methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
     unknown = [m for m in methods if m not in known]
     if unknown or not methods:
@@ -287,7 +287,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
         from novelty_pursuit import table2
 
         rows = table2.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
-                                       steps=args.steps or table2.TABLE2_STEPS, methods=_methods(args, FIG4_ROWS),
+                                       steps=args.steps or table2.TABLE2_STEPS, methods=_methods(args),
                                        settings={"device": args.device, "vector_env": args.vector_env}, **grid)
         print(table2.format_table2(rows))
         print(f"written: {args.out}/table2.csv, table2.md, " + ", ".join(f"figure5-{lv}.png" for lv in args.levels))
@@ -302,7 +302,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
     acer = [flag(n) for n in given(args, _names(ACERConfig))]
     common["acer"] = from_args(ACERConfig, args) if acer else None
     if args.target == "table1":
-        methods = _methods(args, TABLE1_ROWS)
+        methods = _methods(args)
         rows = rp.reproduce_table1(args.out, methods=methods, **common)
         print(rp.format_table1(rows))
         figure7 = "random" in methods and math.isfinite(rows[0]["max_entropy"])  # an env with a map
@@ -315,7 +315,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
             raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
         check_spheres_in_goal(args.env, args.spheres_in_goal)
         check_pi_e_learner(args.env, args.pi_e_learner)
-        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=_methods(args, FIG4_ROWS),
+        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=_methods(args),
                                                         spheres_in_goal=args.spheres_in_goal,
                                                         pi_e_learner=args.pi_e_learner or "paper",
                                                         device=args.device, **common)))

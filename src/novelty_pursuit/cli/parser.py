@@ -12,9 +12,9 @@ from novelty_pursuit.goal_config import PI_E_LEARNERS, PI_G_DDPG
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.run_record import DEVICE_HELP
-from novelty_pursuit.variants import FIG4_ROWS, TABLE1_ROWS
 from novelty_pursuit.options import flag
 from novelty_pursuit.registry import DEFAULT_BIN_SIZE, VECTOR_ENVS
+from novelty_pursuit.targets import TARGETS
 
 
 FORCE_HELP = ("write into a folder that holds other files, and replace finished runs of other settings "
@@ -157,85 +157,34 @@ def build_parser() -> argparse.ArgumentParser:
 
     reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")
     targets = reproduce.add_subparsers(dest="target", required=True, metavar="TARGET")
-    table1 = targets.add_parser(
-        "table1", help="Table 1 (entropy of visited states) and Figure 7",
-        description="Run the six exploration variants for several seeds in parallel processes, print "
-                    "Table 1 beside the paper's numbers and write table1.csv, table1.md and figure7.png. "
-                    "Finished runs in --out are reused.")
-    table1.add_argument("--seeds", type=int, default=5, help="seeds per variant (default: 5, as the paper)")
-    table1.add_argument("--steps", type=int, default=None, help="steps per run (default: Table 3's, 200K)")
-    table1.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
-    table1.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
-    table1.add_argument("--out", default="runs/table1", help="output folder (default: runs/table1)")
-    table1.add_argument("--methods", default=",".join(TABLE1_ROWS),
-                        help="comma-separated rows to run: the six variants of Section 5.1 and the named variant "
-                             "bonus-achieved-goal (default: all seven)")
-    table1.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    table1.add_argument("--force", action="store_true", help=FORCE_HELP)
-    add_dataclass_options(table1.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
-
-    fig7 = targets.add_parser(
-        "fig7", help="Figure 7: the queue against the true exploration boundary, from random data",
-        description="Run the random policy with RND and the queue alongside for several seeds, draw Figure 7 "
-                    "and report how well the queue matches the true boundary (A.2): the share of the queue's k "
-                    "most novel cells inside it, queued cells among the 10%% most visited, and the rank "
-                    "correlation of RND error and visit count. Finished runs in --out are reused.")
-    fig7.add_argument("--seeds", type=int, default=5, help="seeds (default: 5)")
-    fig7.add_argument("--steps", type=int, default=100_000, help="random steps per run (default: 100000)")
-    fig7.add_argument("--env", default="empty-room", help="environment (default: empty-room, as the paper)")
-    fig7.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
-    fig7.add_argument("--out", default="runs/fig7", help="output folder (default: runs/fig7)")
-    fig7.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    fig7.add_argument("--force", action="store_true", help=FORCE_HELP)
-
-    fig3 = targets.add_parser(
-        "fig3", help="Figure 3: HER, shaping, distance and sparse goal rewards (pi_e's curves)",
-        description="Train novelty-pursuit on Empty Room with each goal reward for several seeds in parallel "
-                    "and plot pi_e's evaluation return (mean ± std over seeds). Finished runs in --out are reused.")
-    fig4 = targets.add_parser(
-        "fig4", help="Figure 4: vanilla vs bonus vs novelty-pursuit on a maze",
-        description="Train vanilla, bonus and novelty-pursuit with the same budget for several seeds in "
-                    "parallel, plot their evaluation returns and write the final returns as CSV. Finished runs "
-                    "in --out are reused.")
-    for target, default_out in ((fig3, "runs/fig3"), (fig4, "runs/fig4")):
-        target.add_argument("--env", default="empty-room", help="empty-room (default), four-rooms or maze:PATH")
-        target.add_argument("--seeds", type=int, default=5, help="seeds per curve (default: 5)")
-        target.add_argument("--steps", type=int, default=None, help="steps per run (default: Table 3's)")
+    for t in TARGETS:
+        target = targets.add_parser(t.name, help=t.help, description=t.description)
+        target.set_defaults(parser=target, rows=t.rows)
+        if t.name == "table2":
+            target.add_argument("--levels", nargs="+", default=["1-1", "1-2", "1-3"],
+                                help="levels (default: 1-1 1-2 1-3)")
+        if t.env_help is not None:
+            target.add_argument("--env", default="empty-room", help=t.env_help)
+        target.add_argument("--seeds", type=int, default=t.seeds, help=t.seeds_help)
+        target.add_argument("--steps", type=int, default=t.steps, help=t.steps_help)
         target.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
-        target.add_argument("--out", default=default_out, help=f"output folder (default: {default_out})")
+        target.add_argument("--out", default=f"runs/{t.name}", help=f"output folder (default: runs/{t.name})")
+        if t.rows:
+            target.add_argument("--methods", default=",".join(t.default_rows or t.rows), help=t.rows_help)
         target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
         target.add_argument("--force", action="store_true", help=FORCE_HELP)
-        target.set_defaults(parser=target)
-        add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
-    fig4.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
-    fig4.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
-    fig4.add_argument("--methods", default=",".join(FIG4_ROWS),
-                      help="comma-separated rows to train: vanilla, bonus, novelty-pursuit and the named variant "
-                           "bonus-achieved-goal (default: all four)")
-    table2 = targets.add_parser(
-        "table2", help="Table 2 and Figure 5: vanilla vs bonus vs novelty-pursuit on SuperMarioBros",
-        description="Train vanilla, bonus and novelty-pursuit (pi_e reported) on SuperMarioBros levels with "
-                    "Table 3's Mario settings and one budget, print Table 2 beside the paper's and write "
-                    "table2.csv, table2.md and figure5-LEVEL.png. Finished runs in --out are reused.")
-    table2.add_argument("--levels", nargs="+", default=["1-1", "1-2", "1-3"], help="levels (default: 1-1 1-2 1-3)")
-    table2.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3, as the paper)")
-    table2.add_argument("--steps", type=int, default=None,
-                        help="steps per run (default: 60000 on this 2-core machine; the paper's is 18M)")
-    table2.add_argument("--methods", default="vanilla,bonus,novelty-pursuit",
-                        help="comma-separated rows to train (default: the paper's three; the named variant "
-                             "bonus-achieved-goal is a fourth)")
-    table2.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
-    table2.add_argument("--out", default="runs/table2", help="output folder (default: runs/table2)")
-    table2.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    table2.add_argument("--force", action="store_true", help=FORCE_HELP)
-    for target in (table1, fig7, fig3, fig4, table2):
-        target.set_defaults(parser=target)
         add_grid_options(target)
-    for target in (fig4, table2):
-        target.add_argument("--device", default="cpu", help=f"every run's {DEVICE_HELP} (default: cpu)")
-    table2.add_argument("--vector-env", choices=VECTOR_ENVS, default="sync",
-                        help="where each run's 8 emulators step: in its process, or one worker process each "
-                             "(for a machine with cores to spare; the same numbers; default: sync)")
+        if t.device:
+            target.add_argument("--device", default="cpu", help=f"every run's {DEVICE_HELP} (default: cpu)")
+        if t.acer:
+            add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
+        if t.name == "fig4":
+            target.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
+            target.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
+        if t.name == "table2":
+            target.add_argument("--vector-env", choices=VECTOR_ENVS, default="sync",
+                                help="where each run's 8 emulators step: in its process, or one worker process "
+                                     "each (for a machine with cores to spare; the same numbers; default: sync)")
 
     plot = commands.add_parser("plot", help="plot the evaluation curves of run folders, grouped by method")
     plot.add_argument("runs", nargs="+", metavar="DIR", help="folders written by 'novelty-pursuit train'")
