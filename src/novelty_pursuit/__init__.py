@@ -10,12 +10,14 @@ from novelty_pursuit.envs import make_env, make_vector_env
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.evaluate import evaluate
 from novelty_pursuit.exploration import ExplorationResult, explore
+from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
 from novelty_pursuit.learners import ACER
 from novelty_pursuit.train import TrainResult, train
 from novelty_pursuit.version import __version__
 
 
 __all__ = [
-    "ACER", "ACERConfig", "ExplorationResult", "ExploreConfig", "NoveltyPursuitConfig", "NoveltyPursuitError",
-    "TrainConfig", "TrainResult", "__version__", "evaluate", "explore", "make_env", "make_vector_env", "train",
+    "ACER", "ACERConfig", "ExplorationResult", "ExploreConfig", "GoalExploreConfig", "GoalTrainConfig", "HERConfig",
+    "NoveltyPursuitConfig", "NoveltyPursuitError", "TrainConfig", "TrainResult", "__version__", "evaluate", "explore",
+    "make_env", "make_vector_env", "train",
 ]
