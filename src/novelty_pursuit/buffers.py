@@ -63,6 +63,9 @@ class RolloutCollector:
             self._buffers[f"obs/{key}"] = np.zeros((n, t + 1, *value.shape[1:]), value.dtype)
             self._buffers[f"final_obs/{key}"] = np.zeros((n, t, *value.shape[1:]), value.dtype)
 
+    def close(self) -> None:
+        self.envs.close()
+
     def collect(self, act: ActFn, after_step: StepHook | None = None) -> tuple[Rollout, list[Episode]]:
         """One rollout under ``act``; returns it (fresh arrays) and the episodes that ended.
 

@@ -31,10 +31,10 @@ from novelty_pursuit.goal_distance import make_distance
 from novelty_pursuit.goal_policy import GoalConditionedLearner
 from novelty_pursuit.goal_pursuit import GoalOutcome, GoalPursuit, ShortestPathReacher
 from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.loop import RunCounters, Schedule, run_turns
+from novelty_pursuit.loop import run_exploration
 from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.goal_config import GoalExploreConfig
-from novelty_pursuit.measure import (boundary_agreement, max_entropy, plot_visit_heatmap, visit_counter, visit_entropy,
+from novelty_pursuit.measure import (boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy,
                                      write_visits_csv)
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.novelty import RND, VisitCounts
@@ -260,18 +260,10 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     envs = task.make_vector_env(config.acer.num_envs, config.vector_env)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
     explorer = make_explorer(config, envs, task, act_rng, replay_rng)
-    schedule = Schedule(config.steps)
-    state = RunCounters(schedule, np.zeros(task.goal_space.visit_shape, np.int64))
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{config.method} {config.env}")
-    try:
-        run_turns(state, lambda: collector.env_steps, ExplorerSide(collector, explorer, config.method), None,
-                  schedule, count_visits=visit_counter(task.goal_space, rollout_goals), bar=bar,
-                  postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}"})
-    finally:
-        bar.close()
-        envs.close()
-    visits = state.visits
+    visits = run_exploration(ExplorerSide(collector, explorer, config.method), collector, task.goal_space,
+                             rollout_goals, config.steps, bar)
 
     reachable = task.reachable()
     queue = explorer.queue

@@ -35,8 +35,8 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
-from novelty_pursuit.loop import RunCounters, Schedule, run_turns
-from novelty_pursuit.measure import visit_counter, visit_entropy
+from novelty_pursuit.loop import run_exploration
+from novelty_pursuit.measure import visit_entropy
 from novelty_pursuit.novelty import GoalNovelty
 from novelty_pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run_dir import write_json
@@ -162,20 +162,13 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
     explorer = GoalPursuitExplorer(collector, adapter, GoalNovelty(config.seed, p.rnd_learning_rate, space,
                                                                    p.rnd_inputs, config.device),
                                    queue, goal_policy, act_rng, goal_rng, config.method)
-    schedule = Schedule(config.steps)
-    state = RunCounters(schedule, np.zeros(space.visit_shape, np.int64))
-    count = visit_counter(space, lambda batch: batch["achieved"][:, :-1].reshape(-1, adapter.goal_dim))
     start = time.perf_counter()
     bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                desc=f"{config.method} {config.env}")
-    try:
-        run_turns(state, lambda: collector.env_steps, explorer, None, schedule, count_visits=count, bar=bar,
-                  postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}",
-                                   "goals_reached": f"{explorer.successes}/{explorer.attempts}"})
-    finally:
-        bar.close()
-        collector.close()
-    visits, attempts, successes = state.visits, explorer.attempts, explorer.successes
+    visits = run_exploration(explorer, collector, space,
+                             lambda batch: batch["achieved"][:, :-1].reshape(-1, adapter.goal_dim), config.steps,
+                             bar, lambda: {"goals_reached": f"{explorer.successes}/{explorer.attempts}"})
+    attempts, successes = explorer.attempts, explorer.successes
     queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
     return GoalExplorationResult(config, visits, attempts, successes, time.perf_counter() - start, queued,
                                  space.describe())

@@ -9,7 +9,8 @@ the environment's rewards (Section 4.3); the explorer's novelty estimator, its q
 learn from pi_g's own turns alone, on every env (Section 4.1 and Algorithm 1 put pi_g's states
 in the queue). The loop also
 evaluates the reported policy (pi_e, or the explorer's own learner), counts the achieved goals
-visited, writes metrics and checkpoints. ``explore`` runs it with the explorer alone.
+visited, writes metrics and checkpoints. ``run_exploration`` runs it with the explorer alone,
+on every env (``explore``).
 
 The two families plug in as ``Side``s: ACER on the discrete tasks (a turn is one rollout of T
 steps in N envs: ``exploration.ExplorerSide``, ``train.ExploitationSide``) and DDPG on the goal
@@ -27,6 +28,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from novelty_pursuit.buffers import Episode
+from novelty_pursuit.measure import visit_counter, visit_entropy
 
 
 class Side(Protocol):
@@ -147,3 +149,20 @@ def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side
                     outputs.save_state()
     if evaluate is not None:
         evaluate_now(schedule.final_eval_episodes)
+
+
+def run_exploration(side: Side, collector, goal_space, achieved: Callable[[Any], np.ndarray], steps: int,
+                    bar, postfix: Callable[[], dict] | None = None) -> np.ndarray:
+    """An exploration run on any env: ``side``'s turns in ``collector``'s envs for ``steps``
+    environment steps, the achieved goals ``achieved(batch)`` of every turn counted where the
+    env's ``goal_space`` puts them; the visit counts. The collector is closed after."""
+    schedule = Schedule(steps)
+    state = RunCounters(schedule, np.zeros(goal_space.visit_shape, np.int64))
+    try:
+        run_turns(state, lambda: collector.env_steps, side, None, schedule,
+                  count_visits=visit_counter(goal_space, achieved), bar=bar,
+                  postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}", **(postfix() if postfix else {})})
+    finally:
+        bar.close()
+        collector.close()
+    return state.visits
