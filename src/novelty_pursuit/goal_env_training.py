@@ -34,6 +34,7 @@ from novelty_pursuit.checkpoint import load_resume_state, save_checkpoint, save_
 from novelty_pursuit.goal_config import GoalTrainConfig
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 from novelty_pursuit.bonus import BONUS_CLIP, ExplorationBonus
+from novelty_pursuit.exploitation import RewardLearnerSide
 from novelty_pursuit.goal_exploration import GoalPursuitExplorer
 from novelty_pursuit.novelty import GoalNovelty
 from novelty_pursuit.goal_queue import NoveltyQueue
@@ -136,45 +137,6 @@ def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step
         starts += batch["achieved"][:, 0].tolist()
     return Evaluation(step, returns[:episodes], [collector.adapter.horizon] * len(returns[:episodes]),
                       spheres=spheres[:episodes], starts=starts[:episodes])
-
-
-class RewardLearnerSide:
-    """DDPG on the environment's rewards, reading the observation alone (the task has no goal
-    of its own), with Gaussian action noise (Section 5.3), as the run's loop drives it
-    (``loop.Side``): vanilla and bonus as the explorer, novelty-pursuit's pi_e as the other
-    side. Off-policy, it stores and learns from every turn alike, its own or pi_g's. With
-    ``bonus`` (the bonus method, ``bonus.ExplorationBonus``) its rewards are r + the bonus of
-    each next state; ``bonus_inputs`` names what the bonus's RND reads."""
-
-    def __init__(self, collector: EpisodeCollector, learner: ReplayDDPG, name: str,
-                 bonus: ExplorationBonus | None = None, bonus_inputs: str = "observation"):
-        self.collector, self.learner, self.name = collector, learner, name
-        self.bonus, self.bonus_inputs = bonus, bonus_inputs
-        n, T = len(collector.envs), collector.adapter.horizon
-        self._no_goal = np.zeros((n, T, 0), np.float32)
-
-    def collect(self):
-        batch = self.collector.collect(lambda o, ag, g: self.learner.act(o, np.zeros((len(o), 0)), explore=True))
-        return batch, self.collector.episodes(batch)
-
-    def _rewards(self, batch) -> np.ndarray:
-        if self.bonus is None:
-            return batch["rewards"]
-        if self.bonus_inputs == "observation":
-            nxt = {"observation": batch["obs"][:, 1:].reshape(-1, batch["obs"].shape[-1])}
-        else:
-            nxt = {"achieved_goal": batch["achieved"][:, 1:].reshape(-1, batch["achieved"].shape[-1])}
-        return batch["rewards"] + self.bonus(nxt, batch["rewards"].shape).astype(np.float32)
-
-    def learn(self, batch, progress: float) -> None:
-        self.learner.store(batch["obs"], batch["achieved"][:, :, :0], self._no_goal, batch["actions"],
-                           self._rewards(batch))
-        self.learner.learn()
-
-    learn_from_other = learn  # off-policy: pi_g's episodes are as good as its own
-
-    def goal_outcomes(self):
-        return None
 
 
 class _GoalState(RunCounters):

@@ -13,9 +13,9 @@ visited, writes metrics and checkpoints. ``run_exploration`` runs it with the ex
 on every env (``explore``).
 
 The two families plug in as ``Side``s: ACER on the discrete tasks (a turn is one rollout of T
-steps in N envs: ``exploration.ExplorerSide``, ``train.ExploitationSide``) and DDPG on the goal
+steps in N envs: ``exploration.ExplorerSide``, ``exploitation.ExploitationSide``) and DDPG on the goal
 envs (a turn is one whole episode in every env, baselines' cycle:
-``goal_exploration.GoalPursuitExplorer``, ``goal_env_training.RewardLearnerSide``).
+``goal_exploration.GoalPursuitExplorer``, ``exploitation.RewardLearnerSide``).
 """
 
 from __future__ import annotations

@@ -28,13 +28,14 @@ from tqdm.auto import tqdm
 
 import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayACER
-from novelty_pursuit.buffers import Episode, RolloutCollector, TrajectoryReplay
+from novelty_pursuit.buffers import Episode, RolloutCollector
 from novelty_pursuit.checkpoint import (load_resume_state, refuse_other_version, save_checkpoint,
                                         save_resume_state)
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+from novelty_pursuit.exploitation import ExploitationSide
 from novelty_pursuit.exploration import ExplorerSide, make_explorer, rollout_goals
 from novelty_pursuit.loop import Outputs, RunCounters, Schedule, run_turns
 from novelty_pursuit.measure import bootstrap_interval, visit_counter, write_visits_csv
@@ -44,8 +45,6 @@ from novelty_pursuit.registry import MAZE_PREFIX
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run_dir import RunLock, open_run_outputs, prepare_out_dir, read_metrics
 
-# The fields ACER reads from a rollout; pi_e learns from pi_g's rollouts through these only.
-_ACER_KEYS = ("actions", "rewards", "behaviour_probs", "terminated", "truncated")
 # Iterations between TensorBoard rows of each learner's ACER statistics (loss parts, grad norm, lr).
 _STATS_EVERY = 10
 
@@ -128,47 +127,9 @@ class Evaluator:
         return Evaluation(step, returns, lengths, self.greedy, alternate, alternate_lengths)
 
 
-def _acer_fields(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    return {k: v for k, v in rollout.items() if k in _ACER_KEYS or k.startswith(("obs/", "final_obs/"))}
-
-
 def schedule(config: TrainConfig) -> Schedule:
     return Schedule(config.steps, config.eval_interval, config.eval_episodes, config.final_eval_episodes,
                     config.checkpoint_interval, _STATS_EVERY)
-
-
-class ExploitationSide:
-    """pi_e on a discrete task (Section 4.2): ACER without goal input, in its own envs, on the
-    environment's rewards; it learns off-policy from pi_g's rollouts through the fields ACER
-    reads (their stored behaviour probabilities make the importance weights right)."""
-
-    name = "pi_e"
-
-    def __init__(self, collector: RolloutCollector, pi_e: ReplayACER, rng: np.random.Generator,
-                 pi_g: ReplayACER | None = None):
-        self.collector, self.pi_e, self.rng = collector, pi_e, rng
-        self.pi_g = pi_g  # whose replay already holds pi_g's rollouts (None: the planning oracle has none)
-
-    def collect(self):
-        return self.collector.collect(lambda obs: self.pi_e.act(obs, self.rng))
-
-    def learn(self, rollout, progress: float) -> None:
-        self.pi_e.learn(rollout, progress)
-
-    def learn_from_other(self, rollout, progress: float) -> None:
-        fields = _acer_fields(rollout)
-        self.pi_e.learn(fields, progress, stored_in=self._replay_holding(fields))
-
-    def _replay_holding(self, rollout) -> TrajectoryReplay | None:
-        """pi_g's replay where its newest rollout is ``rollout`` (pi_g stores each of its own),
-        so that pi_e's replay borrows it instead of keeping a copy; else None."""
-        replay = self.pi_g.replay if self.pi_g is not None else None
-        if replay is None or not replay.newest_is(rollout):
-            return None
-        return replay
-
-    def goal_outcomes(self):
-        return None
 
 
 class _State(RunCounters):
