@@ -15,7 +15,6 @@ acting, so the run can draw Figure 7 as the paper did from random data) and ``bo
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,51 +33,13 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.loop import run_exploration
 from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.goal_config import GoalExploreConfig
-from novelty_pursuit.measure import (boundary_agreement, max_entropy, plot_visit_heatmap, visit_entropy,
-                                     write_visits_csv)
+from novelty_pursuit.measure import ExplorationResult, plot_visit_heatmap, write_visits_csv
 from novelty_pursuit.networks import build_model
 from novelty_pursuit.novelty import RND, VisitCounts
 from novelty_pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run_dir import RunLock, prepare_out_dir, write_json
 
 EXPLORE_ARTIFACTS = ("result.json", "visits.csv", "visits.png", "config.json")
-
-
-@dataclass
-class ExplorationResult:
-    config: ExploreConfig
-    visits: np.ndarray  # [height, width] visit counts of the exploring policy's states
-    reachable: np.ndarray  # [height, width] bool
-    queue_goals: np.ndarray | None  # the queue's cells at the end (estimated boundary)
-    goal_attempts: int
-    goal_successes: int
-    wall_time: float
-    queue_errors: np.ndarray | None = None  # their novelty, aligned with queue_goals
-    cell_novelty: np.ndarray | None = None  # [height, width] the estimator's novelty of each cell at the end
-
-    @property
-    def entropy(self) -> float:
-        return visit_entropy(self.visits)
-
-    @property
-    def max_entropy(self) -> float:
-        return max_entropy(int(self.reachable.sum()))
-
-    @property
-    def boundary(self) -> dict:
-        """Figure 7's numbers: how well the queue approximates the true boundary."""
-        return boundary_agreement(self.visits, self.reachable, self.queue_goals, self.queue_errors,
-                                  self.cell_novelty)
-
-    def summary(self) -> dict:
-        return {
-            "env": self.config.env, "method": self.config.method, "seed": self.config.seed,
-            "steps": int(self.visits.sum()), "entropy": self.entropy, "max_entropy": self.max_entropy,
-            "visited_cells": int((self.visits > 0).sum()), "reachable_cells": int(self.reachable.sum()),
-            "goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes,
-            "max_episode_steps": self.config.max_episode_steps,
-            "wall_time_s": round(self.wall_time, 2), "boundary": self.boundary,
-        }
 
 
 # --- parts ---------------------------------------------------------------------------------
@@ -268,8 +229,8 @@ def _explore(config: ExploreConfig, out: Path | None, progress: bool) -> Explora
     reachable = task.reachable()
     queue = explorer.queue
     tracker = getattr(explorer, "tracker", None)
-    result = ExplorationResult(config, visits, reachable, queue.goals if queue is not None else None,
-                               explorer.attempts, explorer.successes, time.perf_counter() - start,
+    result = ExplorationResult(config, visits, explorer.attempts, explorer.successes, time.perf_counter() - start,
+                               queue.goals if queue is not None else None, reachable,
                                queue.errors if queue is not None else None,
                                cell_novelty(tracker.estimator, config.env, reachable)
                                if tracker and task.layout is not None else None)

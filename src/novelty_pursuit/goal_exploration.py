@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,36 +35,12 @@ from novelty_pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.agents import ReplayDDPG
 from novelty_pursuit.her_training import EpisodeCollector, goal_run
 from novelty_pursuit.loop import run_exploration
-from novelty_pursuit.measure import visit_entropy
+from novelty_pursuit.measure import ExplorationResult
 from novelty_pursuit.novelty import GoalNovelty
 from novelty_pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run_dir import write_json
 
 GOAL_EXPLORE_ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
-
-
-@dataclass
-class GoalExplorationResult:
-    config: GoalExploreConfig
-    visits: np.ndarray  # voxel counts of the achieved goals visited, shape goal_space.bins
-    goal_attempts: int
-    goal_successes: int
-    wall_time: float
-    queue_goals: np.ndarray | None = None  # the queued achieved goals at the end
-    goal_space: dict | None = None  # the histogram's fixed bounds and eps (GoalSpace.describe)
-
-    @property
-    def entropy(self) -> float:
-        return visit_entropy(self.visits)
-
-    def summary(self) -> dict:
-        c = self.config
-        return {"env": c.env, "method": c.method, "seed": c.seed, "steps": int(self.visits.sum()),
-                "entropy": self.entropy, "max_entropy": math.log(self.visits.size),
-                "visited_voxels": int((self.visits > 0).sum()), "voxels": int(self.visits.size),
-                "bins": list(self.visits.shape), "bin_size": c.bin_size, "goal_space": self.goal_space,
-                "goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes,
-                "wall_time_s": round(self.wall_time, 2)}
 
 
 class GoalPursuitExplorer:
@@ -131,7 +106,7 @@ class GoalPursuitExplorer:
 
 
 def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
-                     progress: bool = True) -> GoalExplorationResult:
+                     progress: bool = True) -> ExplorationResult:
     """Run ``config.method`` on a goal env and measure the entropy of the achieved goals it
     visits; with ``out_dir`` write ``config.json``, ``result.json`` and ``visits.csv``."""
     config.validate()
@@ -143,7 +118,7 @@ def explore_goal_env(config: GoalExploreConfig, out_dir: str | Path | None = Non
         return result
 
 
-def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool) -> GoalExplorationResult:
+def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool) -> ExplorationResult:
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
     act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
@@ -170,11 +145,11 @@ def _explore(config: GoalExploreConfig, adapter: GoalEnvAdapter, progress: bool)
                              bar, lambda: {"goals_reached": f"{explorer.successes}/{explorer.attempts}"})
     attempts, successes = explorer.attempts, explorer.successes
     queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
-    return GoalExplorationResult(config, visits, attempts, successes, time.perf_counter() - start, queued,
-                                 space.describe())
+    return ExplorationResult(config, visits, attempts, successes, time.perf_counter() - start, queued,
+                             goal_space=space.describe())
 
 
-def _write(result: GoalExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:
+def _write(result: ExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:
     config = result.config
     write_json(out / "config.json", {**config.to_dict(), "goal_space": adapter.goal_space.describe()})
     write_json(out / "result.json", {**result.summary(), "queue_goals": None if result.queue_goals is None
@@ -186,7 +161,7 @@ def _write(result: GoalExplorationResult, adapter: GoalEnvAdapter, out: Path) ->
     _plot_visits(result, adapter.goal_space, out / "visits.png")
 
 
-def _plot_visits(result: GoalExplorationResult, space, path: Path) -> None:
+def _plot_visits(result: ExplorationResult, space, path: Path) -> None:
     """The visited achieved goals seen from above (voxel counts summed over the last axis of
     a 3-D goal space), the queue's goals as dots: Figure 7's picture for a continuous space."""
     import matplotlib

@@ -5,7 +5,9 @@ the confidence interval reported with final evaluation returns."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -142,3 +144,51 @@ def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+@dataclass
+class ExplorationResult:
+    """One exploration run's measurement (Section 5.1), on any env: the visit counts of the
+    achieved goals its exploring policy visited, over a grid's cells ``[height, width]``
+    (``reachable``: its floor) or over a goal space's voxels (``goal_space``: its bounds and
+    eps, ``GoalSpace.describe``), with pi_g's goal attempts and successes and the queue at the
+    end (the estimated boundary)."""
+
+    config: Any  # ExploreConfig or GoalExploreConfig
+    visits: np.ndarray
+    goal_attempts: int
+    goal_successes: int
+    wall_time: float
+    queue_goals: np.ndarray | None = None  # the queue's achieved goals at the end
+    reachable: np.ndarray | None = None  # a grid's floor, bool [height, width]
+    queue_errors: np.ndarray | None = None  # their novelty, aligned with queue_goals (a grid)
+    cell_novelty: np.ndarray | None = None  # [height, width] the estimator's novelty of each cell at the end
+    goal_space: dict | None = None
+
+    @property
+    def entropy(self) -> float:
+        return visit_entropy(self.visits)
+
+    @property
+    def max_entropy(self) -> float:
+        """ln of the reachable cells, or of the goal space's voxels."""
+        return max_entropy(int(self.reachable.sum())) if self.reachable is not None else math.log(self.visits.size)
+
+    @property
+    def boundary(self) -> dict:
+        """Figure 7's numbers: how well the queue approximates the true boundary (a grid)."""
+        return boundary_agreement(self.visits, self.reachable, self.queue_goals, self.queue_errors,
+                                  self.cell_novelty)
+
+    def summary(self) -> dict:
+        c = self.config
+        head = {"env": c.env, "method": c.method, "seed": c.seed, "steps": int(self.visits.sum()),
+                "entropy": self.entropy, "max_entropy": self.max_entropy}
+        goals = {"goal_attempts": self.goal_attempts, "goal_successes": self.goal_successes}
+        if self.reachable is None:  # voxels of a goal space
+            return {**head, "visited_voxels": int((self.visits > 0).sum()), "voxels": int(self.visits.size),
+                    "bins": list(self.visits.shape), "bin_size": c.bin_size, "goal_space": self.goal_space, **goals,
+                    "wall_time_s": round(self.wall_time, 2)}
+        return {**head, "visited_cells": int((self.visits > 0).sum()), "reachable_cells": int(self.reachable.sum()),
+                **goals, "max_episode_steps": c.max_episode_steps, "wall_time_s": round(self.wall_time, 2),
+                "boundary": self.boundary}
