@@ -35,7 +35,8 @@ _GOAL_PURSUIT = {"queue_size", "temperature", "rnd_learning_rate", "rnd_inputs"}
 _GOAL_BONUS = {"bonus_coef", "bonus_inputs", "env_reward_weight"}
 _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
 
-# (command, what train runs on the env) -> (the options such a run reads, what it is, for the refusal)
+# (command, kind of run: EnvKind.trains for train, "acer" or "goal" for explore) -> (the options such a run
+# reads, what the run is, for the refusal)
 RUNS = {
     ("explore", "acer"): (_names(ExploreConfig, NoveltyPursuitConfig, ACERConfig),
                           "on {env} the methods act with ACER (Table 3); --ddpg-*, --bin-size, --pi-g-shaping, "
