@@ -53,17 +53,9 @@ def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
         for layout in layouts for start in starts for method in methods for seed in range(seeds)}
 
 
-def run_one(config: dict, run_dir: str) -> dict:
-    """One grid run in a worker (``run_all``'s runner): explore, its summary."""
-    from novelty_pursuit.goal_config import GoalExploreConfig
-    from novelty_pursuit.goal_exploration import explore_goal_env
-
-    return explore_goal_env(GoalExploreConfig.from_dict(config), run_dir, force=True, progress=False).summary()
-
-
 def main(argv: list[str] | None = None) -> int:
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.grid import run_all
+    from novelty_pursuit.grid import run_all, run_goal_explore
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder of the runs; finished runs in it are reused")
@@ -82,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         results = run_all(Path(args.out), configs(args.layouts, args.starts, args.methods, args.seeds, args.steps),
-                          run_one, "result.json", args.workers, not args.no_progress, "walls",
+                          run_goal_explore, "result.json", args.workers, not args.no_progress, "walls",
                           slow_first=lambda key: not key[0].endswith("novelty-pursuit"), force=args.force)
     except NoveltyPursuitError as exc:
         print(f"walls_explore: error: {exc}", file=sys.stderr)

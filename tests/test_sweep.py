@@ -68,3 +68,37 @@ def test_a_named_variant_is_a_method_of_a_sweep_and_brings_its_settings(tmp_path
     paper, ours = configs[("paper", 0)], configs[("ours", 0)]
     assert (paper.method, paper.pursuit.bonus_inputs) == ("bonus", "observation")
     assert (ours.method, ours.pursuit.bonus_inputs) == ("bonus", "achieved-goal")
+
+
+def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_runs(tmp_path):
+    """Every env the registry holds: a sweep on a goal env builds its configs (explore's
+    ``GoalExploreConfig``, the sphere task's ``GoalTrainConfig``, DDPG + HER's ``HERConfig``),
+    runs them as reproduce does and reuses the finished ones; kinds are not mixed."""
+    pytest.importorskip("gymnasium_robotics")
+    from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+
+    grid = tmp_path / "goal.json"
+    grid.write_text(json.dumps({"command": "explore", "seeds": 1,
+                                "base": {"env": "gym:FetchReach-v4", "method": "random", "steps": 200},
+                                "variants": {"fine": {}, "coarse": {"bin_size": 0.1},
+                                             "onehot": {"method": "novelty-pursuit",
+                                                        "pursuit": {"rnd_inputs": "position-onehot"}}}}))
+    (config_type, *_), configs = load_sweep(grid)
+    assert config_type is GoalExploreConfig and configs[("coarse", 0)].bin_size == 0.1
+    assert configs[("onehot", 0)].pursuit.rnd_inputs == "position-onehot"
+    assert configs[("fine", 0)].pursuit.rnd_inputs == "position"  # the goal envs' default (A.5)
+    rows = run_sweep(grid, tmp_path / "out", workers=1, progress=False)
+    assert [r["variant"] for r in rows] == ["fine", "coarse", "onehot"]
+    assert rows[1]["entropy_mean"] < rows[0]["entropy_mean"]  # fewer, larger voxels: less entropy
+    stamp = (tmp_path / "out" / "runs" / "fine" / "seed-0" / "result.json").stat().st_mtime_ns
+    assert run_sweep(grid, tmp_path / "out", workers=1, progress=False) == rows
+    assert (tmp_path / "out" / "runs" / "fine" / "seed-0" / "result.json").stat().st_mtime_ns == stamp
+
+    for env, command, kind in (("fetch-reach-spheres", "train", GoalTrainConfig),
+                               ("gym:FetchReach-v4", "train", HERConfig)):
+        grid.write_text(json.dumps({"command": command, "base": {"env": env}, "variants": {"a": {}}}))
+        assert load_sweep(grid)[0][0] is kind
+    grid.write_text(json.dumps({"command": "explore", "base": {"method": "random"},
+                                "variants": {"maze": {}, "arm": {"env": "gym:FetchReach-v4"}}}))
+    with pytest.raises(NoveltyPursuitError, match="different kinds"):
+        load_sweep(grid)

@@ -114,6 +114,13 @@ class HERConfig(RunRecord):
         self.ddpg.validate()
         self.ddpg.refuse_env_return_options("DDPG + HER")
 
+    @classmethod
+    def from_dict(cls, data: dict):
+        """As ``RunRecord.from_dict``; a run's config.json also records what it derived (the
+        discount, horizon, epochs and goal space), which are no settings."""
+        return super().from_dict({k: v for k, v in data.items() if k not in ("gamma", "horizon", "epochs",
+                                                                              "goal_space")})
+
 
 GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
 

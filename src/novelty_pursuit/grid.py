@@ -3,7 +3,7 @@ run in its own folder ``OUT/runs/LABEL/seed-S``, in worker processes (or Ray tas
 ``grid_ray.py``), one grid per folder at a time (``RunLock``); a folder that already holds the
 finished results of the same settings, written since its family's numbers last changed
 (``version.NUMBERS_SINCE``), is reused, so an interrupted grid continues where it stopped.
-The runners below are what a worker runs: one explore or train run, its summary.
+The runners below are what a worker runs: one explore or train run on any env, its summary.
 """
 
 from __future__ import annotations
@@ -29,6 +29,21 @@ from novelty_pursuit.version import __version__, numbers_current
 
 def run_explore(config_dict: dict, run_dir: str) -> dict:
     return explore(ExploreConfig.from_dict(config_dict), run_dir, force=True, progress=False).summary()
+
+
+def run_goal_explore(config_dict: dict, run_dir: str) -> dict:
+    from novelty_pursuit.goal_config import GoalExploreConfig
+
+    return explore(GoalExploreConfig.from_dict(config_dict), run_dir, force=True, progress=False).summary()
+
+
+def run_her(config_dict: dict, run_dir: str) -> dict:
+    """DDPG + HER on a goal env's own goals: its result.json (``final_test_success``)."""
+    from novelty_pursuit.goal_config import HERConfig
+    from novelty_pursuit.her_training import train_her
+
+    train_her(HERConfig.from_dict(config_dict), run_dir, force=True, progress=False)
+    return json.loads((Path(run_dir) / "result.json").read_text())
 
 
 def run_train(config_dict: dict, run_dir: str) -> dict:

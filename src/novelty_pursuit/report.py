@@ -20,6 +20,7 @@ from pathlib import Path
 
 from novelty_pursuit.grid import MARKER, is_reproduction
 from novelty_pursuit.reproduce import PAPER_MAX_ENTROPY, PAPER_TABLE1
+from novelty_pursuit.sweep import MEASURE_LABELS
 
 # What the paper holds, in its order; a report lists those no folder supplied.
 PAPER_PIECES = (
@@ -224,7 +225,7 @@ def _sweep_section(folder: Path, settings: dict) -> Section:
     measure = next((k[:-len("_mean")] for k in rows[0] if k.endswith("_mean")), None)
     if measure is None:
         raise FolderError("sweep.csv has no mean column")
-    label = "entropy" if measure == "entropy" else "pi_e's final return"
+    label = MEASURE_LABELS.get(measure, measure)
     table = [["variant", "seeds", f"{label}, mean ± std over seeds", "per seed"]]
     table += [[r["variant"], r["seeds"], f"{_number(r, measure + '_mean'):.3f} ± {_number(r, measure + '_std'):.3f}",
                r["per_seed"]] for r in rows]

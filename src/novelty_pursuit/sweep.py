@@ -11,12 +11,14 @@ The grid is a JSON file::
                   "her-step": {"pursuit": {"goal_reward": "her", "her_unit": "step"}}}}
 
 Each variant's settings are ``base`` with the variant's entries merged in (nested sections
-such as ``pursuit`` and ``acer`` key by key), in the field names of ``ExploreConfig`` /
-``TrainConfig`` (a run's ``config.json`` shows them); ``seed`` is set per run. A ``method`` may
+such as ``pursuit`` and ``acer`` key by key), in the field names of the env's config
+(``ExploreConfig`` / ``TrainConfig`` on a discrete env, ``goal_config``'s on a goal env: a run's
+``config.json`` shows them); ``seed`` is set per run. A ``method`` may
 be a named variant (``bonus-achieved-goal``: the bonus on the achieved goal), which brings its
 settings. Runs go to
 ``OUT/runs/VARIANT/seed-S``; ``sweep.csv`` and ``sweep.md`` hold per variant the mean and
-standard deviation over seeds of the entropy (explore) or pi_e's final return (train).
+standard deviation over seeds of the entropy (explore), pi_e's final return (train) or the
+test success (train's DDPG + HER on a goal env's own goals).
 """
 
 from __future__ import annotations
@@ -27,14 +29,31 @@ from pathlib import Path
 import numpy as np
 
 from novelty_pursuit.config import ExploreConfig, TrainConfig
+from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
 from novelty_pursuit.variants import variant_method, with_variant
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
-from novelty_pursuit.grid import run_all, run_explore, run_train
+from novelty_pursuit.grid import run_all, run_explore, run_goal_explore, run_goal_train, run_her, run_train
+from novelty_pursuit.registry import env_kind
 from novelty_pursuit.reproduce import write_rows_csv
 
-COMMANDS = {"explore": (ExploreConfig, run_explore, "result.json", "entropy"),
-            "train": (TrainConfig, run_train, "summary.json", "final_return")}
+COMMANDS = ("explore", "train")
+# (command, what train runs on the env: registry.EnvKind.trains) -> (config, runner, marker, measure)
+RUNS = {("explore", "acer"): (ExploreConfig, run_explore, "result.json", "entropy"),
+        ("explore", "ddpg"): (GoalExploreConfig, run_goal_explore, "result.json", "entropy"),
+        ("explore", "her"): (GoalExploreConfig, run_goal_explore, "result.json", "entropy"),
+        ("train", "acer"): (TrainConfig, run_train, "summary.json", "final_return"),
+        ("train", "ddpg"): (GoalTrainConfig, run_goal_train, "summary.json", "final_return"),
+        ("train", "her"): (HERConfig, run_her, "result.json", "final_test_success")}
+
+
+MEASURE_LABELS = {"entropy": "entropy", "final_return": "pi_e's final return", "final_test_success": "test success"}
+
+
+def _run_kind(command: str, settings: dict) -> tuple:
+    """What a sweep's run of ``settings`` is on its env (the config's default env if none)."""
+    env = settings.get("env", RUNS[(command, "acer")][0]().env)
+    return RUNS[(command, env_kind(env).trains if isinstance(env, str) else "acer")]
 
 
 def _merge(base: dict, changes: dict) -> dict:
@@ -67,8 +86,9 @@ def _bad_name(name: str) -> str | None:
     return None
 
 
-def load_sweep(path: str | Path, yes: bool = False) -> tuple[str, dict]:
-    """The sweep file's command and its configs {(variant, seed): config}; one-line errors.
+def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
+    """The sweep's kind of run (config type, runner, marker, measure: ``RUNS``) and its configs
+    {(variant, seed): config}; one-line errors.
     A sweep of more than ``CONFIRM_ABOVE`` runs needs ``yes``."""
     path = Path(path)
     try:
@@ -100,16 +120,24 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[str, dict]:
     if runs > CONFIRM_ABOVE and not yes:
         raise NoveltyPursuitError(f"sweep file {path} asks for {runs:,} runs ({len(variants):,} variants x {seeds} "
                                   f"seeds); pass --yes to run more than {CONFIRM_ABOVE:,}")
-    config_type = COMMANDS[command][0]
-    defaults = config_type().to_dict()
     configs = {}
+    kinds = set()
     for name, changes in variants.items():
-        settings = _merge(_merge(defaults, base), changes)
+        try:
+            kind = _run_kind(command, _merge(base, changes))
+        except NoveltyPursuitError as exc:  # an unknown env
+            raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: {exc}") from None
+        kinds.add(kind)
+        config_type = kind[0]
+        settings = _merge(_merge(config_type().to_dict(), base), changes)
         label = settings.get("method")  # a method, or a named variant (NAMED_VARIANTS): its method and settings
         for seed in range(seeds):
             try:
-                config = config_type.from_dict({**settings, "seed": seed, "method": variant_method(label)})
-                config = with_variant(config, label)
+                if "method" in settings:  # DDPG + HER on an env's own goals has no method to vary
+                    config = with_variant(config_type.from_dict({**settings, "seed": seed,
+                                                                 "method": variant_method(label)}), label)
+                else:
+                    config = config_type.from_dict({**settings, "seed": seed})
                 config.validate()
             except NoveltyPursuitError as exc:
                 raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: {exc}") from None
@@ -117,13 +145,15 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[str, dict]:
                 raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: its settings do not fit the "
                                           f"{command} config ({type(exc).__name__}: {exc})") from None
             configs[(name, seed)] = config
-    return command, configs
+    if len({k[1:] for k in kinds}) > 1:
+        raise NoveltyPursuitError(f"sweep file {path}: its variants are runs of different kinds (envs of another "
+                                  "kind); one sweep compares one kind of run")
+    return kinds.pop(), configs
 
 
 def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None, progress: bool = True,
               force: bool = False, backend: str = "local", address: str | None = None, yes: bool = False) -> list[dict]:
-    command, configs = load_sweep(path, yes)
-    _, runner, marker, measure = COMMANDS[command]
+    (_, runner, marker, measure), configs = load_sweep(path, yes)
     out = Path(out_dir)
     summaries = run_all(out, configs, runner, marker, workers, progress, "sweep", force=force, backend=backend,
                         address=address)
@@ -139,7 +169,7 @@ def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None,
 
 def format_sweep(rows: list[dict]) -> str:
     measure = next(key[:-len("_mean")] for key in rows[0] if key.endswith("_mean"))
-    label = "entropy" if measure == "entropy" else "pi_e's final return"
+    label = MEASURE_LABELS.get(measure, measure)
     lines = [f"| variant | seeds | {label}, mean ± std over seeds | per seed |", "|---|---|---|---|"]
     lines += [f"| {r['variant']} | {r['seeds']} | {r[f'{measure}_mean']:.3f} ± {r[f'{measure}_std']:.3f} | "
               f"{r['per_seed']} |" for r in rows]
