@@ -226,7 +226,10 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
     ("args", "words"),
     [
         (("explore", "--env", "gym:nosuchmod:Foo-v0", "--steps", "100"), ("nosuchmod", "cannot import its module")),
-        (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1"), ("goal env", "explore, train")),
+        (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1", "--methods", "novelty-pursuit-oracles"),
+         ("novelty-pursuit-oracles", "random, novelty-pursuit")),
+        (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1", "--num-envs", "8"),
+         ("ACER", "DDPG + HER")),
         (("explore", "--env", "empty-room", "--ddpg-polyak", "0.9"), ("--ddpg-polyak", "empty-room", "ACER")),
         (("explore", "--env", "gym:FetchReach-v4", "--rnd-inputs", "frame"), ("--rnd-inputs frame", "goal env")),
         (("explore", "--env", "gym:FetchReach-v4", "--max-episode-steps", "9"), ("--max-episode-steps", "env's own")),

@@ -63,7 +63,8 @@ def test_evaluate_plays_the_saved_pi_e_as_the_final_evaluation_did(tmp_path, cap
 
 
 def test_reproduce_fig4_on_the_sphere_task_reuses_finished_runs(tmp_path):
-    from novelty_pursuit.reproduce import format_final_returns, reproduce_fig4
+    from novelty_pursuit.reproduce import reproduce_fig4
+    from novelty_pursuit.tables import format_final_returns
 
     out = tmp_path / "f4"
     rows = reproduce_fig4(out, env="fetch-reach-spheres", seeds=1, steps=400, workers=1, methods=("vanilla",),

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from novelty_pursuit.grid import MARKER, is_reproduction
-from novelty_pursuit.reproduce import PAPER_MAX_ENTROPY, PAPER_TABLE1
+from novelty_pursuit.reproduce import NO_GAP, PAPER_MAX_ENTROPY, PAPER_TABLE1
 from novelty_pursuit.sweep import MEASURE_LABELS
 
 # What the paper holds, in its order; a report lists those no folder supplied.
@@ -151,7 +151,8 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
         raise FolderError("table1.json holds no rows")
     env = settings.get("env", "empty-room")
     paper = env == "empty-room"
-    table = [["method", "entropy (ours)", "gap closed", "entropy (paper)", "gap closed (paper)", "cells visited"]]
+    unit = rows[0].get("visit_unit", "cells")
+    table = [["method", "entropy (ours)", "gap closed", "entropy (paper)", "gap closed (paper)", f"{unit} visited"]]
     for r in rows:
         method = r.get("method", "?")
         mean, std, gap = _number(r, "entropy_mean"), _number(r, "entropy_std"), _number(r, "gap_closed")
@@ -165,9 +166,7 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
     title = "Table 1: entropy of visited states" + ("" if paper else f" on {env} (not in the paper)")
     h_max = _number(rows[0], "max_entropy")
     notes = [f"maximum entropy ln(reachable cells) = {h_max:.3f}" + (f" (paper {PAPER_MAX_ENTROPY})" if paper else "")
-             + "; gap closed = (H - H_random) / (H_max - H_random)" if math.isfinite(h_max) else
-             "a new layout every episode: the entropy is over the grid's cells, with no map to take a maximum "
-             "from, so no gap closed"]
+             + "; gap closed = (H - H_random) / (H_max - H_random)" if math.isfinite(h_max) else NO_GAP[unit]]
     sections = [Section(key, title, folder, settings, [table], notes)]
     if (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
         sections.append(_figure7_section(folder, settings))

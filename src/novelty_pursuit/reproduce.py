@@ -19,11 +19,12 @@ from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.goal_config import check_pi_e_learner
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.variants import FIG4_ROWS, TABLE1_ROWS, with_variant
-from novelty_pursuit.grid import run_all, run_explore, run_goal_train, run_train
-from novelty_pursuit.measure import bootstrap_interval, plot_visit_heatmap, read_visits_csv
+from novelty_pursuit.grid import run_all, run_explore, run_goal_explore, run_goal_train, run_train
+from novelty_pursuit.measure import plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import discrete_task, is_goal_env
 from novelty_pursuit.run_dir import write_json
+from novelty_pursuit.tables import better_mode, write_final_returns, write_rows_csv
 from novelty_pursuit.version import numbers_current
 
 # Table 1 of the paper: Empty Room, 5 seeds, mean and standard deviation.
@@ -48,9 +49,13 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     ``acer`` replaces ``base``'s ACER settings. ``figure7_only``: write Figure 7 from the
     random runs alone and return its numbers (``reproduce fig7``)."""
     check_number("seeds", seeds, 1, 1000, integer=True)
-    base = base or ExploreConfig()
-    if acer is not None:
-        base = dataclasses.replace(base, acer=acer)
+    goal_env = is_goal_env(env)
+    if goal_env:  # explore's methods on a goal env (its voxels; pi_g is DDPG + HER)
+        base, methods, steps = _goal_env_table1(env, base, methods, steps, acer)
+    else:
+        base = base or ExploreConfig()
+        if acer is not None:
+            base = dataclasses.replace(base, acer=acer)
     out = Path(out_dir)
     configs = {}
     for method in methods:
@@ -58,14 +63,15 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
             config = dataclasses.replace(with_variant(base, method), env=env, seed=seed, steps=steps)
             config.validate()
             configs[(method, seed)] = config
-    # an env without a map (a MiniGrid env that draws a layout per reset) has no boundary to
-    # compare the queue with and no maximum entropy to close a gap to
-    mapped = discrete_task(env).layout is not None
+    # an env without a map (a MiniGrid env that draws a layout per reset; a goal env's voxels)
+    # has no boundary to compare the queue with and no maximum entropy to close a gap to
+    mapped = not goal_env and discrete_task(env).layout is not None
     if figure7_only and not mapped:
         raise NoveltyPursuitError(f"Figure 7 compares the queue with the boundary of a maze's map; {env} has none")
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
-    summaries = run_all(out, configs, run_explore, "result.json", workers, progress, "table1",
-                        slow_first=lambda key: key[0] in fast, force=force, backend=backend, address=address)
+    summaries = run_all(out, configs, run_goal_explore if goal_env else run_explore, "result.json", workers, progress,
+                        "table1", slow_first=lambda key: key[0] in fast, force=force, backend=backend,
+                        address=address)
     randoms = [out / "runs" / "random" / f"seed-{s}" for s in range(seeds)]
     numbers = figure7(randoms, out / "figure7.png") if "random" in methods and mapped else None
     if figure7_only:
@@ -73,6 +79,28 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     rows = table1_rows(summaries, methods, paper=env == "empty-room", mapped=mapped)
     write_table1(rows, out)
     return rows
+
+
+def _goal_env_table1(env: str, base, methods: tuple[str, ...], steps: int | None, acer: ACERConfig | None):
+    """Table 1 on a goal env: explore's config, its methods (random and novelty-pursuit; all
+    of Table 1's rows by default become these two) and its default budget named, so that
+    reuse compares it (explore's, 1,000 episodes of the env's horizon)."""
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.goal_config import GOAL_ENV_METHODS, GOAL_EXPLORE_EPISODES, GoalExploreConfig
+
+    if acer is not None:
+        raise NoveltyPursuitError(f"ACER's options: on {env} pi_g is DDPG + HER; give a base GoalExploreConfig")
+    methods = GOAL_ENV_METHODS if tuple(methods) == TABLE1_ROWS else tuple(methods)
+    unknown = [m for m in methods if m not in GOAL_ENV_METHODS]
+    if unknown:
+        raise NoveltyPursuitError(f"{', '.join(unknown)}: on a goal env Table 1's rows are {', '.join(GOAL_ENV_METHODS)} "
+                                  "(the oracles need a maze's map, bonus-achieved-goal ACER's actions)")
+    base = base or GoalExploreConfig()
+    if steps is None:
+        adapter = GoalEnvAdapter(env, base.bin_size, base.env_kwargs)
+        steps = GOAL_EXPLORE_EPISODES * adapter.horizon
+        adapter.close()
+    return base, methods, steps
 
 
 def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = True,
@@ -93,17 +121,12 @@ def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = T
             "paper_mean": paper_mean, "paper_std": paper_std,
             "paper_gap_closed": (paper_mean - paper_random) / (PAPER_MAX_ENTROPY - paper_random),
             "max_entropy": h_max,
-            "visited_cells": float(np.mean([s["visited_cells"] for (m, _), s in summaries.items() if m == method])),
+            # a goal env's visits are voxels (its summaries say visited_voxels)
+            "visited_cells": float(np.mean([s.get("visited_cells", s.get("visited_voxels")) for (m, _), s
+                                            in summaries.items() if m == method])),
+            "visit_unit": "voxels" if "visited_voxels" in next(iter(summaries.values())) else "cells",
         })
     return rows
-
-
-def write_rows_csv(rows: list[dict], path: Path) -> None:
-    """Table rows (dicts with the same keys) as CSV: a header, floats to 4 decimals."""
-    fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
-                                  for r in rows]
-    Path(path).write_text("\n".join(lines) + "\n")
 
 
 def write_table1(rows: list[dict], out: Path) -> None:
@@ -112,8 +135,16 @@ def write_table1(rows: list[dict], out: Path) -> None:
     write_json(out / "table1.json", {"rows": rows})
 
 
+# why a table of an env without a map closes no gap, by what its visits count
+NO_GAP = {"cells": "a new layout every episode: the entropy is over the grid's cells, with no map to take a maximum "
+                   "from, so no gap closed",
+          "voxels": "the entropy is over the goal space's voxels, of which no set is known to be reachable to take a "
+                    "maximum from, so no gap closed"}
+
+
 def format_table1(rows: list[dict]) -> str:
-    head = ("| method | entropy (ours) | gap closed | entropy (paper) | gap closed (paper) | cells visited |\n"
+    unit = rows[0].get("visit_unit", "cells")
+    head = (f"| method | entropy (ours) | gap closed | entropy (paper) | gap closed (paper) | {unit} visited |\n"
             "|---|---|---|---|---|---|")
     body = [f"| {r['method']} | {r['entropy_mean']:.3f} ± {r['entropy_std']:.3f} | "
             + (f"{100 * r['gap_closed']:.0f}% | " if math.isfinite(r["gap_closed"]) else "— | ")
@@ -123,8 +154,7 @@ def format_table1(rows: list[dict]) -> str:
     seeds = rows[0]["seeds"]
     paper = f" (paper {PAPER_MAX_ENTROPY})" if math.isfinite(rows[0]["paper_mean"]) else ""
     if not math.isfinite(rows[0]["max_entropy"]):
-        return "\n".join([head, *body]) + (f"\n{seeds} seed(s); a new layout every episode: the entropy is over the "
-                                           "grid's cells, with no map to take a maximum from, so no gap closed")
+        return "\n".join([head, *body]) + f"\n{seeds} seed(s); {NO_GAP[unit]}"
     foot = (f"\nmaximum entropy ln(reachable cells) = {rows[0]['max_entropy']:.3f}{paper}; "
             f"{seeds} seed(s); gap closed = (H - H_random) / (H_max - H_random)")
     return "\n".join([head, *body]) + foot
@@ -282,97 +312,3 @@ def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
                 and numbers_current("peers", config.get("version")):
             peers[run_dir] = summary
     return peers
-
-
-def write_final_returns(summaries: dict, path: Path) -> list[dict]:
-    """``final_return_rows`` written to ``path`` as CSV."""
-    rows = final_return_rows(summaries)
-    write_rows_csv(rows, path)
-    return rows
-
-
-def better_mode(runs: list[dict]) -> str | None:
-    """The evaluation mode (sampled, greedy) whose final return is higher on average over a
-    label's runs, where every run has both; else None (one mode: the run's own)."""
-    from novelty_pursuit.train import EVAL_MODES
-
-    modes = [m for m in EVAL_MODES if all(f"final_return_{m}" in s for s in runs)]
-    if len(modes) < 2:
-        return None
-    return max(modes, key=lambda m: np.mean([s[f"final_return_{m}"] for s in runs]))
-
-
-def final_return_rows(summaries: dict) -> list[dict]:
-    """Per label: final evaluation return mean ± std over seeds, at the label's better
-    evaluation mode where it has two (``evaluation`` names it; both means are kept), and the
-    fraction of seeds whose reported policy reached the exit in an evaluation (ever, and at
-    the end)."""
-    rows = []
-    for label in dict.fromkeys(k[0] for k in sorted(summaries, key=lambda k: (k[0], k[1]))):
-        runs = [s for k, s in summaries.items() if k[0] == label]
-        mode = better_mode(runs)
-        suffix = f"_{mode}" if mode else ""
-        finals = np.array([s[f"final_return{suffix}"] for s in runs])
-        low, high = bootstrap_interval(finals)
-        rows.append({"label": label, "seeds": len(runs), "evaluation": mode or "own",
-                     "final_return_mean": float(finals.mean()),
-                     "final_return_std": float(finals.std()),
-                     "final_return_ci_low": low, "final_return_ci_high": high,
-                     "final_episodes": int(min(s.get("final_episodes", 0) for s in runs)),
-                     "seeds_reached_exit": float(np.mean([s["reached_exit"] for s in runs])),
-                     "seeds_exit_at_end": float(np.mean([s[f"final_exit_rate{suffix}"] > 0 for s in runs]))})
-        if mode:
-            for m in ("sampled", "greedy"):
-                rows[-1][f"final_return_{m}_mean"] = float(np.mean([s[f"final_return_{m}"] for s in runs]))
-        if all("final_spheres" in s for s in runs):  # the four-sphere task: spheres caught per final episode
-            spheres = np.array([s["final_spheres"] for s in runs])
-            rows[-1].update(final_spheres_mean=float(spheres.mean()), final_spheres_std=float(spheres.std()))
-            if all("final_return_perturbed" in s for s in runs):  # and from perturbed starts
-                perturbed = np.array([s["final_return_perturbed"] for s in runs])
-                caught = np.array([s["final_spheres_perturbed"] for s in runs])
-                rows[-1].update(perturbed_return_mean=float(perturbed.mean()), perturbed_return_std=float(perturbed.std()),
-                                perturbed_spheres_mean=float(caught.mean()), perturbed_spheres_std=float(caught.std()),
-                                start_jitter=float(runs[0]["start_jitter"]))
-    return rows
-
-
-def format_final_returns(rows: list[dict]) -> str:
-    if all("final_spheres_mean" in r for r in rows):
-        return _format_sphere_returns(rows)
-    def other(r: dict) -> str:
-        if "final_return_sampled_mean" not in r:
-            return "—"
-        mode = "greedy" if r["evaluation"] == "sampled" else "sampled"
-        return f"{r[f'final_return_{mode}_mean']:+.3f} ({mode})"
-
-    lines = ["| run | evaluation | seeds | final return, mean ± std over seeds | 95% CI over seeds | the other mode "
-             "| seeds that reached the exit | exit at the end |", "|---|---|---|---|---|---|---|---|"]
-    lines += [f"| {r['label']} | {r.get('evaluation', 'own')} | {r['seeds']} | "
-              f"{r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
-              f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | {other(r)} | "
-              f"{r['seeds_reached_exit']:.0%} | {r['seeds_exit_at_end']:.0%} |" for r in rows]
-    lines.append(f"final evaluation: {rows[0]['final_episodes']} episodes per seed, each policy shown at its better "
-                 "mode (sampled from pi, or greedy), the other mode's mean beside it; CI: percentile bootstrap of the "
-                 "mean over seeds")
-    return "\n".join(lines)
-
-
-def _format_sphere_returns(rows: list[dict]) -> str:
-    def perturbed(r: dict) -> str:
-        if "perturbed_return_mean" not in r:
-            return "— | —"
-        return (f"{r['perturbed_return_mean']:+.3f} ± {r['perturbed_return_std']:.3f} | "
-                f"{r['perturbed_spheres_mean']:.2f} ± {r['perturbed_spheres_std']:.2f}")
-
-    lines = ["| method | seeds | final return, mean ± std over seeds | 95% CI over seeds | spheres caught per "
-             "episode, mean ± std over seeds | from perturbed starts: final return | spheres |",
-             "|---|---|---|---|---|---|---|"]
-    lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
-              f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | "
-              f"{r['final_spheres_mean']:.2f} ± {r['final_spheres_std']:.2f} | {perturbed(r)} |" for r in rows]
-    jitter = next((r["start_jitter"] for r in rows if "start_jitter" in r), None)
-    lines.append(f"final evaluation: {rows[0]['final_episodes']} deterministic episodes of pi_e per seed from "
-                 "FetchReach's start (the paper's kind: one trajectory repeated)"
-                 + (f", and as many from starts with the gripper moved by a seeded offset in ±{jitter:.2f} m per axis"
-                    if jitter is not None else ""))
-    return "\n".join(lines)

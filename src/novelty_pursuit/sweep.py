@@ -35,7 +35,7 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
 from novelty_pursuit.grid import run_all, run_explore, run_goal_explore, run_goal_train, run_her, run_train
 from novelty_pursuit.registry import env_kind
-from novelty_pursuit.reproduce import write_rows_csv
+from novelty_pursuit.tables import write_rows_csv
 
 COMMANDS = ("explore", "train")
 # (command, what train runs on the env: registry.EnvKind.trains) -> (config, runner, marker, measure)

@@ -14,7 +14,8 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.grid import run_all, run_train
 from novelty_pursuit.measure import read_visits_csv
 from novelty_pursuit.registry import MARIO_LEVELS
-from novelty_pursuit.reproduce import curves_at_better_mode, final_return_rows, train_configs, write_rows_csv
+from novelty_pursuit.reproduce import curves_at_better_mode, train_configs
+from novelty_pursuit.tables import final_return_rows, write_rows_csv
 from novelty_pursuit.run_dir import write_json
 from novelty_pursuit.variants import with_variant
 

@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -47,3 +49,22 @@ def test_the_default_budget_is_episodes_of_the_envs_horizon_and_is_recorded(tmp_
     result = explore_goal_env(GoalExploreConfig(method="random"), out_dir=tmp_path / "d", progress=False)
     assert result.visits.sum() == 4 * 50  # FetchReach's horizon
     assert json.loads((tmp_path / "d" / "config.json").read_text())["steps"] == 200  # the budget that ran
+
+
+def test_table1_on_a_goal_env_runs_explore_s_methods_over_voxels_and_reuses_them(tmp_path):
+    """``reproduce table1`` takes every env the registry holds: on a goal env its rows are
+    random and novelty-pursuit, over the goal space's voxels, with no gap closed (no set of
+    reachable voxels) and no Figure 7 (no map); finished runs are reused."""
+    from novelty_pursuit.reproduce import format_table1, reproduce_table1
+
+    out = tmp_path / "t1"
+    rows = reproduce_table1(out, seeds=1, steps=200, workers=1, env="gym:FetchReach-v4", progress=False)
+    assert [r["method"] for r in rows] == ["random", "novelty-pursuit"]
+    assert all(r["visit_unit"] == "voxels" and r["visited_cells"] > 0 for r in rows)
+    assert not (out / "figure7.png").exists() and "no gap closed" in format_table1(rows)
+    result = out / "runs" / "random" / "seed-0" / "result.json"
+    assert json.loads(result.read_text())["steps"] == 200
+    stamp = result.stat().st_mtime_ns
+    again = reproduce_table1(out, seeds=1, steps=200, workers=1, env="gym:FetchReach-v4", progress=False)
+    assert [r["entropy_mean"] for r in again] == [r["entropy_mean"] for r in rows]  # (gap closed: nan)
+    assert result.stat().st_mtime_ns == stamp

@@ -281,6 +281,7 @@ def _methods(args: argparse.Namespace) -> tuple[str, ...]:
 
 def cmd_reproduce(args: argparse.Namespace) -> None:
     from novelty_pursuit import reproduce as rp
+    from novelty_pursuit.tables import format_final_returns
 
     grid = {"workers": args.workers, "progress": not args.no_progress, "force": args.force, "backend": args.backend,
             "address": args.address}
@@ -309,17 +310,17 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
         figure7 = "random" in methods and math.isfinite(rows[0]["max_entropy"])  # an env with a map
         print(f"written: {args.out}/table1.csv, table1.md" + (", figure7.png" if figure7 else ""))
     elif args.target == "fig3":
-        print(rp.format_final_returns(rp.reproduce_fig3(args.out, **common)))
+        print(format_final_returns(rp.reproduce_fig3(args.out, **common)))
         print(f"written: {args.out}/figure3.png, figure3.csv, figure3_final.csv")
     else:
         if env_kind(args.env).continuous and acer:
             raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
         check_spheres_in_goal(args.env, args.spheres_in_goal)
         check_pi_e_learner(args.env, args.pi_e_learner)
-        print(rp.format_final_returns(rp.reproduce_fig4(args.out, methods=_methods(args),
-                                                        spheres_in_goal=args.spheres_in_goal,
-                                                        pi_e_learner=args.pi_e_learner or "paper",
-                                                        device=args.device, **common)))
+        print(format_final_returns(rp.reproduce_fig4(args.out, methods=_methods(args),
+                                                     spheres_in_goal=args.spheres_in_goal,
+                                                     pi_e_learner=args.pi_e_learner or "paper",
+                                                     device=args.device, **common)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
 
 
