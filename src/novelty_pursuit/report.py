@@ -40,12 +40,15 @@ DEVIATIONS = {
         "pi_g's shaping uses the experienced-path distance and sees g and g - ag (docs/exploration.md)",
         "pi_g reads its facing direction; the random baseline is 4.535 here against the paper's 5.129 "
         "(docs/exploration.md)",
+        "the row bonus-achieved-goal is ours: the bonus with RND on novelty-pursuit's achieved goal (0.5.0's "
+        "bonus); the row bonus is the paper's, RND on the observation (docs/exploration.md)",
     ],
     "figure4:maze": [
         "pi_e, vanilla and bonus learn at entropy 0.01, not Table 3's 0.10, with which none finds the exit "
         "here (docs/training.md)",
-        "the bonus baseline's RND shares novelty-pursuit's inputs (from 0.4.0 one-hot positions, nearly a visit "
-        "count), where the paper's bonus [7] scores observations (docs/training.md)",
+        "the row bonus-achieved-goal is ours: the bonus with RND on novelty-pursuit's one-hot achieved goal, "
+        "nearly a visit count (0.5.0's bonus); the row bonus is the paper's, RND on the observation [7] "
+        "(docs/training.md)",
     ],
     "table2": [
         "a budget of this machine's (the table's steps column), not Table 3's 18M steps",
