@@ -73,7 +73,7 @@ def to_html(report: Report) -> str:
              f"{len(report.sections)} table(s) and figure(s).</p>"]
     for section in report.sections:
         parts.append(f"<h2>{html.escape(section.title)}</h2><p class='settings'>"
-                     f"{html.escape(settings_line(section))}</p>")
+                     f"{html.escape(settings_line(section).replace('`', ''))}</p>")  # Markdown's code marks
         parts += [table_html(t) for t in section.tables]
         parts += [f"<p>{html.escape(n)}</p>" for n in section.notes]
         for image in section.images:
