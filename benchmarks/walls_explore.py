@@ -55,7 +55,7 @@ def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.grid import run_all, run_goal_explore
+    from novelty_pursuit.grid import run_all, run_explore
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder of the runs; finished runs in it are reused")
@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         results = run_all(Path(args.out), configs(args.layouts, args.starts, args.methods, args.seeds, args.steps),
-                          run_goal_explore, "result.json", args.workers, not args.no_progress, "walls",
+                          run_explore, "result.json", args.workers, not args.no_progress, "walls",
                           slow_first=lambda key: not key[0].endswith("novelty-pursuit"), force=args.force)
     except NoveltyPursuitError as exc:
         print(f"walls_explore: error: {exc}", file=sys.stderr)

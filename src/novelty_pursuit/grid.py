@@ -22,19 +22,17 @@ from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupte
 from novelty_pursuit.exploration import explore
 from novelty_pursuit.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
-from novelty_pursuit.registry import kind_of
+from novelty_pursuit.registry import is_goal_env, kind_of
 from novelty_pursuit.run_dir import RunLock, write_json
 from novelty_pursuit.version import __version__, numbers_current
 
 
 def run_explore(config_dict: dict, run_dir: str) -> dict:
-    return explore(ExploreConfig.from_dict(config_dict), run_dir, force=True, progress=False).summary()
-
-
-def run_goal_explore(config_dict: dict, run_dir: str) -> dict:
+    """One explore run on any env: its env's config (a goal env's ``GoalExploreConfig``)."""
     from novelty_pursuit.goal_config import GoalExploreConfig
 
-    return explore(GoalExploreConfig.from_dict(config_dict), run_dir, force=True, progress=False).summary()
+    kind = GoalExploreConfig if is_goal_env(config_dict.get("env")) else ExploreConfig
+    return explore(kind.from_dict(config_dict), run_dir, force=True, progress=False).summary()
 
 
 def run_her(config_dict: dict, run_dir: str) -> dict:

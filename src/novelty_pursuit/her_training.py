@@ -1,9 +1,10 @@
 """DDPG + HER on a goal-based gymnasium env, baselines' ``her/her.py`` ``train`` (A.5) through
-the run's one loop (``loop.run_turns``): per epoch ``n_cycles`` cycles, each one episode in every env, stored whole, then
-``n_batches`` updates on HER batches and one Polyak step of the target networks; after each
-epoch ``n_test_rollouts`` test episodes per env with the deterministic actor. The success rate
-is the share of episodes whose last step reached the desired goal: ``info["is_success"]``
-(Fetch), ``info["success"]`` (PointMaze, AntMaze), else the goal test of the env's threshold.
+the run's one loop (``loop.run_turns``): per epoch ``n_cycles`` cycles, each one episode in
+every env, stored whole, then ``n_batches`` updates on HER batches and one Polyak step of the
+target networks; after each epoch ``n_test_rollouts`` test episodes per env with the
+deterministic actor. The success rate is the share of episodes whose last step reached the
+desired goal: ``info["is_success"]`` (Fetch), ``info["success"]`` (PointMaze, AntMaze), else
+the goal test of the env's threshold.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.goal_config import check_pi_e_learner
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.variants import FIG4_ROWS, TABLE1_ROWS, with_variant
-from novelty_pursuit.grid import run_all, run_explore, run_goal_explore, run_goal_train, run_train
+from novelty_pursuit.grid import run_all, run_explore, run_goal_train, run_train
 from novelty_pursuit.measure import plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import discrete_task, is_goal_env
@@ -69,9 +69,8 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     if figure7_only and not mapped:
         raise NoveltyPursuitError(f"Figure 7 compares the queue with the boundary of a maze's map; {env} has none")
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
-    summaries = run_all(out, configs, run_goal_explore if goal_env else run_explore, "result.json", workers, progress,
-                        "table1", slow_first=lambda key: key[0] in fast, force=force, backend=backend,
-                        address=address)
+    summaries = run_all(out, configs, run_explore, "result.json", workers, progress, "table1",
+                        slow_first=lambda key: key[0] in fast, force=force, backend=backend, address=address)
     randoms = [out / "runs" / "random" / f"seed-{s}" for s in range(seeds)]
     numbers = figure7(randoms, out / "figure7.png") if "random" in methods and mapped else None
     if figure7_only:
@@ -109,6 +108,7 @@ def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = T
     map (``mapped``) the entropy is over the grid's cells and no gap is closed."""
     h_max = next(iter(summaries.values()))["max_entropy"] if mapped else math.nan
     random_mean = np.mean([s["entropy"] for (m, _), s in summaries.items() if m == "random"] or [math.nan])
+    unit = "voxels" if "visited_voxels" in next(iter(summaries.values())) else "cells"  # a goal env's, or a grid's
     rows = []
     for method in methods:
         values = np.array([s["entropy"] for (m, _), s in sorted(summaries.items()) if m == method])
@@ -121,10 +121,8 @@ def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = T
             "paper_mean": paper_mean, "paper_std": paper_std,
             "paper_gap_closed": (paper_mean - paper_random) / (PAPER_MAX_ENTROPY - paper_random),
             "max_entropy": h_max,
-            # a goal env's visits are voxels (its summaries say visited_voxels)
-            "visited_cells": float(np.mean([s.get("visited_cells", s.get("visited_voxels")) for (m, _), s
-                                            in summaries.items() if m == method])),
-            "visit_unit": "voxels" if "visited_voxels" in next(iter(summaries.values())) else "cells",
+            "visited_cells": float(np.mean([s["visited_" + unit] for (m, _), s in summaries.items() if m == method])),
+            "visit_unit": unit,
         })
     return rows
 

@@ -33,15 +33,15 @@ from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERC
 from novelty_pursuit.variants import variant_method, with_variant
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
-from novelty_pursuit.grid import run_all, run_explore, run_goal_explore, run_goal_train, run_her, run_train
+from novelty_pursuit.grid import run_all, run_explore, run_goal_train, run_her, run_train
 from novelty_pursuit.registry import env_kind
 from novelty_pursuit.tables import write_rows_csv
 
 COMMANDS = ("explore", "train")
 # (command, what train runs on the env: registry.EnvKind.trains) -> (config, runner, marker, measure)
 RUNS = {("explore", "acer"): (ExploreConfig, run_explore, "result.json", "entropy"),
-        ("explore", "ddpg"): (GoalExploreConfig, run_goal_explore, "result.json", "entropy"),
-        ("explore", "her"): (GoalExploreConfig, run_goal_explore, "result.json", "entropy"),
+        ("explore", "ddpg"): (GoalExploreConfig, run_explore, "result.json", "entropy"),
+        ("explore", "her"): (GoalExploreConfig, run_explore, "result.json", "entropy"),
         ("train", "acer"): (TrainConfig, run_train, "summary.json", "final_return"),
         ("train", "ddpg"): (GoalTrainConfig, run_goal_train, "summary.json", "final_return"),
         ("train", "her"): (HERConfig, run_her, "result.json", "final_test_success")}
@@ -145,7 +145,7 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
                 raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: its settings do not fit the "
                                           f"{command} config ({type(exc).__name__}: {exc})") from None
             configs[(name, seed)] = config
-    if len({k[1:] for k in kinds}) > 1:
+    if len({k[0] for k in kinds}) > 1:  # one config type: the same runs, measured alike
         raise NoveltyPursuitError(f"sweep file {path}: its variants are runs of different kinds (envs of another "
                                   "kind); one sweep compares one kind of run")
     return kinds.pop(), configs

@@ -242,17 +242,14 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 def cmd_explore(args: argparse.Namespace) -> None:
     goal_env = env_kind(args.env).continuous
     changed = _refuse_unread(args, "explore", "goal" if goal_env else "acer")
+    from novelty_pursuit.exploration import explore
+
     if goal_env:
-        from novelty_pursuit.goal_exploration import check_goal_env_method, explore_goal_env
+        from novelty_pursuit.goal_exploration import check_goal_env_method
 
         check_goal_env_method(args.method, args.env)
-        config = _goal_config(GoalExploreConfig, args, changed)
-        result = explore_goal_env(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
-    else:
-        from novelty_pursuit.exploration import explore
-
-        result = explore(_acer_config(ExploreConfig, args), out_dir=args.out, force=args.force,
-                         progress=not args.no_progress)
+    config = _goal_config(GoalExploreConfig, args, changed) if goal_env else _acer_config(ExploreConfig, args)
+    result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()
     if goal_env:
         _say_rounded(result.config.steps, s["steps"], config.ddpg.num_envs)
