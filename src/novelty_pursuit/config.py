@@ -20,10 +20,10 @@ from novelty_pursuit.goal_selection import GOAL_SELECTIONS, check_goal_selection
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.networks import GOAL_INPUTS
 from novelty_pursuit.novelty import RND_INPUTS
-from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
+from novelty_pursuit.options import STEPS_MAX, check, choice, number
 from novelty_pursuit.registry import (MARIO_REWARD, MARIO_REWARDS, VECTOR_ENVS, default_steps,
                                       discrete_task, env_preset, is_mario)
-from novelty_pursuit.run_record import RunRecord, device_field
+from novelty_pursuit.run_record import RunConfig
 
 TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
 
@@ -88,26 +88,23 @@ class NoveltyPursuitConfig:
 
 
 @dataclass
-class RunSettings(RunRecord):
-    """What explore and train configs share: the env, method (each config names its own,
-    ``METHODS`` the accepted ones), budget, seed and step limit, the budget default and the
-    checks of everything, nested settings included."""
+class RunSettings(RunConfig):
+    """What explore and train configs on the discrete envs share: beside ``RunConfig``'s, the
+    method (each config names its own, ``METHODS`` the accepted ones), the step limit, Mario's
+    reward and where the envs step; the budget's default and the checks of everything."""
 
     env: str = field(default="empty-room", metadata={"help": "empty-room, four-rooms or maze:PATH"})
-    method: str = ""
     steps: int | None = field(default=None, metadata=number(
         "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), or about 1,000 episodes on a "
         "custom maze", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of networks, action sampling, replay and envs", 0, SEED_MAX))
+    method: str = ""
     max_episode_steps: int | None = field(default=None, metadata=number(
         "episode step limit; default A.3's (190 Empty Room, 500 Four Rooms), or a custom maze's by its size "
         "(docs/environments.md)", 1, 10**7))
-    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
     mario_reward: str = field(default=MARIO_REWARD, metadata=choice(
         "SuperMarioBros' reward: score (Section 5: +1 when the game score rises, -1 on death; the default since "
         "0.5.0), clip (A.3's words read as the sign of the emulator's x-progress reward; 0.4.0's default), 50 on "
         "the flag in both, or raw (docs/mario.md)", MARIO_REWARDS))
-    device: str = device_field()
     vector_env: str = field(default="sync", metadata=choice(
         "where the num_envs copies step: sync, in this process, or subprocess, one worker process each "
         "(pays where the env is slow and cores are spare, as SuperMarioBros on a many-core machine; the same "
@@ -136,7 +133,7 @@ class RunSettings(RunRecord):
     def validate(self) -> None:
         if self.method not in self.METHODS:
             raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(self.METHODS)}")
-        check(self)
+        super().validate()  # every field's declared check, the pursuit and ACER parts' own
         if self.mario_reward != MARIO_REWARD and not is_mario(self.env):
             raise NoveltyPursuitError(f"--mario-reward reads SuperMarioBros' reward; {self.env} has its own")
         task = discrete_task(self.env, self.max_episode_steps)  # unknown env or malformed layout
@@ -152,8 +149,6 @@ class RunSettings(RunRecord):
         if not task.frame_stack and self.pursuit.rnd_inputs == "frame":
             raise NoveltyPursuitError(f"--rnd-inputs frame scores the newest frame of a frame stack; {self.env}'s "
                                       "observation is none")
-        self.pursuit.validate()
-        self.acer.validate()
 
 
 
@@ -190,10 +185,8 @@ class TrainConfig(RunSettings):
     METHODS: typing.ClassVar[tuple[str, ...]] = TRAIN_METHODS
 
     def explore_config(self) -> ExploreConfig:
-        return ExploreConfig(env=self.env, method=self.method, steps=self.steps, seed=self.seed,
-                             max_episode_steps=self.max_episode_steps, torch_threads=self.torch_threads,
-                             mario_reward=self.mario_reward, device=self.device, vector_env=self.vector_env,
-                             pursuit=self.pursuit, acer=self.acer)
+        """The same settings as explore takes them (train's own, its evaluations', dropped)."""
+        return ExploreConfig(**{f.name: getattr(self, f.name) for f in dataclasses.fields(ExploreConfig)})
 
 
 # --- per-env presets -----------------------------------------------------------------------

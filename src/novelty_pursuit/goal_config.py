@@ -15,9 +15,9 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
 from novelty_pursuit.goal_selection import check_goal_selection
 from novelty_pursuit.learners.ddpg import DDPGConfig
-from novelty_pursuit.options import SEED_MAX, STEPS_MAX, check, choice, number
+from novelty_pursuit.options import STEPS_MAX, choice, number
 from novelty_pursuit.registry import DEFAULT_BIN_SIZE
-from novelty_pursuit.run_record import RunRecord, device_field
+from novelty_pursuit.run_record import RunConfig
 
 
 def check_spheres_in_goal(env: str, spheres_in_goal: bool) -> None:
@@ -59,26 +59,6 @@ def goal_pursuit_field():
         "and its learning rate, the bonus's beta and inputs, the env reward's weight in pi_g's reward")})
 
 
-class GoalRunRecord(RunRecord):
-    """A goal-env config as written: the shared pursuit settings in ``pursuit`` (configs written
-    before 0.6.4 held them flat, and are read so)."""
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        data = dict(data)
-        flat = {new: data.pop(old) for old, new in _FLAT_PURSUIT.items() if old in data}
-        if flat:
-            data["pursuit"] = {**GOAL_PURSUIT, **data.get("pursuit", {}), **flat}
-        return super().from_dict(data)
-
-    def validate_pursuit(self) -> None:
-        self.pursuit.validate()
-        check_goal_selection(self.pursuit.goal_selection, self.method, ("novelty-pursuit",))
-        if self.pursuit.rnd_inputs not in GOAL_RND_INPUTS:
-            raise NoveltyPursuitError(f"--rnd-inputs {self.pursuit.rnd_inputs}: on a goal env RND scores the achieved "
-                                      f"goal: {', '.join(GOAL_RND_INPUTS)}")
-
-
 ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
                    "maze_map, continuing_task, reward_type); recorded in the run's config")
 
@@ -95,26 +75,41 @@ def check_env_kwargs(value) -> None:
         raise NoveltyPursuitError("--env-kwargs must hold JSON values only (a run's config records them)") from None
 
 
-def env_kwargs_field():
-    return field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs})
+@dataclass
+class GoalRunConfig(RunConfig):
+    """What a goal env's configs share beside ``RunConfig``'s: the env as ``gym.make`` takes it
+    and its keyword arguments. Read back with novelty-pursuit's settings in ``pursuit`` (configs
+    written before 0.6.4 held them flat, and are read so)."""
+
+    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
+    env_kwargs: dict = field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs})
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        data = dict(data)
+        flat = {new: data.pop(old) for old, new in _FLAT_PURSUIT.items() if old in data}
+        if flat:
+            data["pursuit"] = {**GOAL_PURSUIT, **data.get("pursuit", {}), **flat}
+        return super().from_dict(data)
+
+    def validate_pursuit(self) -> None:
+        """What a goal env allows of novelty-pursuit's settings (each checked by ``validate``)."""
+        check_goal_selection(self.pursuit.goal_selection, self.method, ("novelty-pursuit",))
+        if self.pursuit.rnd_inputs not in GOAL_RND_INPUTS:
+            raise NoveltyPursuitError(f"--rnd-inputs {self.pursuit.rnd_inputs}: on a goal env RND scores the achieved "
+                                      f"goal: {', '.join(GOAL_RND_INPUTS)}")
 
 
 @dataclass
-class HERConfig(RunRecord):
+class HERConfig(GoalRunConfig):
     method: typing.ClassVar[str] = "ddpg+her"  # its runs' label: the one method it trains
-    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
-    env_kwargs: dict = env_kwargs_field()
     steps: int = field(default=10_000, metadata=number(
         "environment steps of collection, in whole cycles of one episode per env (tests not counted, as "
         "baselines counts them); a test after every n_cycles cycles and after the last", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
-    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
-    device: str = device_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     def validate(self) -> None:
-        check(self)
-        self.ddpg.validate()
+        super().validate()
         self.ddpg.refuse_env_return_options("DDPG + HER")
 
     @classmethod
@@ -129,16 +124,11 @@ GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a
 
 
 @dataclass
-class GoalExploreConfig(GoalRunRecord):
-    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
-    env_kwargs: dict = env_kwargs_field()
+class GoalExploreConfig(GoalRunConfig):
     method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
     steps: int | None = field(default=None, metadata=number(
         f"environment steps; default {GOAL_EXPLORE_EPISODES:,} episodes of the env's horizon (50K on FetchReach: "
         "pi_g's DDPG + HER needs most of them to learn, docs/goal-envs.md)", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed of envs, networks and sampling", 0, SEED_MAX))
-    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
-    device: str = device_field()
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
     pi_g_shaping: str = field(default="none", metadata=choice(
@@ -152,9 +142,8 @@ class GoalExploreConfig(GoalRunRecord):
     ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(**PI_G_DDPG))  # pi_g's
 
     def validate(self) -> None:
-        check(self)
+        super().validate()
         self.validate_pursuit()
-        self.ddpg.validate()
         self.ddpg.refuse_env_return_options("explore's pi_g")
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
             raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of --pi-g-shaping experience, which is off")
@@ -180,15 +169,11 @@ class GoalExploreConfig(GoalRunRecord):
 
 
 @dataclass
-class GoalTrainConfig(GoalRunRecord):
+class GoalTrainConfig(GoalRunConfig):
     env: str = field(default="fetch-reach-spheres", metadata={"help": "a continuous env with an achieved goal"})
-    env_kwargs: dict = env_kwargs_field()
     method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
     steps: int = field(default=50_000, metadata=number(
         "environment steps (the paper gives none for this task; docs/goal-envs.md)", 1, STEPS_MAX))
-    seed: int = field(default=0, metadata=number("seed", 0, SEED_MAX))
-    torch_threads: int = field(default=1, metadata=number("torch CPU threads", 1, 256))
-    device: str = device_field()
     eval_interval: int = field(default=5_000, metadata=number("environment steps between evaluations", 1, STEPS_MAX))
     eval_episodes: int = field(default=8, metadata=number("episodes per evaluation (rounded up to num_envs)", 1, 10**6))
     final_eval_episodes: int = field(default=20, metadata=number(
@@ -235,9 +220,8 @@ class GoalTrainConfig(GoalRunRecord):
                                    **learner)
 
     def validate(self) -> None:
-        check(self)
+        super().validate()
         self.validate_pursuit()
-        self.ddpg.validate()
         check_spheres_in_goal(self.env, self.spheres_in_goal)
         if self.pi_e_leads and self.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "

@@ -1,13 +1,15 @@
 """How a run's settings are written into its folder and checkpoints and read back, and the
-settings every kind of run shares the checks of (the torch device)."""
+settings every kind of run's config begins with (``RunConfig``: env, budget, seed, threads,
+device), each family giving its own env's and budget's default."""
 
 from __future__ import annotations
 
 import dataclasses
 import typing
-from dataclasses import field
+from dataclasses import dataclass, field
 
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.options import SEED_MAX, check, number
 from novelty_pursuit.version import __version__
 
 
@@ -55,3 +57,24 @@ def check_device(name: str) -> None:
                                   "(--device cpu runs anywhere)")
     if device.type == "cuda" and (device.index or 0) >= torch.cuda.device_count():
         raise NoveltyPursuitError(f"--device {name}: this machine has {torch.cuda.device_count()} CUDA device(s)")
+
+
+@dataclass
+class RunConfig(RunRecord):
+    """What every run's config holds first: the env, the budget, the seed, and where the networks
+    compute. A family's config redeclares ``env`` and ``steps`` with its own default and help;
+    its nested parts (``pursuit``, ``acer``, ``ddpg``) check themselves in ``validate``."""
+
+    env: str = ""
+    steps: int | None = None
+    seed: int = field(default=0, metadata=number(
+        "seed of the envs, networks, action sampling and replay", 0, SEED_MAX))
+    torch_threads: int = field(default=1, metadata=number("PyTorch CPU threads (small nets run best on 1)", 1, 1024))
+    device: str = device_field()
+
+    def validate(self) -> None:
+        check(self)
+        for f in dataclasses.fields(self):
+            part = getattr(self, f.name)
+            if dataclasses.is_dataclass(part):
+                part.validate()
