@@ -301,6 +301,6 @@ def write_exploration(result: ExplorationResult, out: Path) -> None:
     write_visits_csv(out / "visits.csv", result.visits, result.reachable)
     s = result.summary()
     plot_visit_heatmap(result.visits, result.reachable, result.queue_goals, out / "visits.png",
-                       f"{s['method']} on {s['env']}, seed {s['seed']}: entropy {s['entropy']:.3f} "
-                       f"of {s['max_entropy']:.3f}")
+                       f"{result.label} on {s['env']}, seed {s['seed']}\nentropy {s['entropy']:.3f} "
+                       f"of {s['max_entropy']:.3f}", result.goals_shown)
 

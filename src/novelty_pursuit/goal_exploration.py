@@ -169,10 +169,10 @@ def _plot_visits(result: ExplorationResult, space, path: Path) -> None:
     fig.colorbar(image, ax=ax, label="log10(visits + 1)")
     if result.queue_goals is not None and len(result.queue_goals) and extent is not None:
         ax.scatter(result.queue_goals[:, 0], result.queue_goals[:, 1], s=12, color="white", edgecolors="black",
-                   linewidths=0.5, label="queue (estimated boundary)")
+                   linewidths=0.5, label=result.goals_shown)
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=False)
     s = result.summary()
-    ax.set_title(f"{s['method']} on {s['env']}, seed {s['seed']}, {s['steps']} steps\n"
+    ax.set_title(f"{result.label} on {s['env']}, seed {s['seed']}, {s['steps']} steps\n"
                  f"entropy {s['entropy']:.3f} of {s['max_entropy']:.3f}, {s['visited_voxels']}/{s['voxels']} voxels",
                  fontsize=9)
     ax.set_xlabel("achieved goal x")

@@ -119,9 +119,9 @@ def boundary_agreement(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
 
 
 def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: np.ndarray | None,
-                       path: str | Path, title: str) -> None:
+                       path: str | Path, title: str, goals_label: str = "estimated boundary (queue)") -> None:
     """Figure 7: log visit counts, true boundary (10% least visited) in outline,
-    the queue's states (estimated boundary) as dots."""
+    the queue's states (estimated boundary) as dots, or what ``goals_label`` names."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -138,7 +138,7 @@ def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
                label="true boundary (10% least visited)")
     if queue_goals is not None and len(queue_goals):
         ax.scatter(queue_goals[:, 0], queue_goals[:, 1], marker="o", s=12, color="white", edgecolors="black",
-                   linewidths=0.5, label="estimated boundary (queue)")
+                   linewidths=0.5, label=goals_label)
     ax.set_title(title, fontsize=8 if lines > 1 else 10)
     ax.set_xticks([])
     ax.set_yticks([])
@@ -175,6 +175,23 @@ class ExplorationResult:
     def max_entropy(self) -> float:
         """ln of the reachable cells, or of the goal space's voxels."""
         return max_entropy(int(self.reachable.sum())) if self.reachable is not None else math.log(self.visits.size)
+
+    @property
+    def label(self) -> str:
+        """The run's row: its method, or the named variant it runs."""
+        from novelty_pursuit.variants import variant_label
+
+        return variant_label(self.config.to_dict())
+
+    @property
+    def goals_shown(self) -> str:
+        """What ``queue_goals`` hold: the queue's states, or with MEGA's selection (no queue) its
+        latest draws."""
+        if self.config.pursuit.goal_selection == "min-density":
+            from novelty_pursuit.goal_selection import SHOWN
+
+            return f"the last {SHOWN} goals drawn (min-density)"
+        return "estimated boundary (queue)"
 
     @property
     def boundary(self) -> dict:

@@ -105,6 +105,9 @@ def test_min_density_runs_novelty_pursuit_on_a_maze_reproducibly_and_other_metho
     assert first.goal_attempts > 10 and first.queue_goals.shape[1] == 2
     novelty = explore(dataclasses.replace(config, pursuit=NoveltyPursuitConfig()), progress=False)
     assert not np.array_equal(first.visits, novelty.visits)
+    # its heatmap names the variant and its dots as MEGA's draws, not the queue's boundary
+    assert (first.label, novelty.label) == ("novelty-pursuit-min-density", "novelty-pursuit")
+    assert "min-density" in first.goals_shown and "queue" in novelty.goals_shown
     for method in ("random", "bonus", "novelty-pursuit-counts-oracle"):
         with pytest.raises(NoveltyPursuitError, match="min-density"):
             dataclasses.replace(config, method=method).validate()

@@ -235,7 +235,7 @@ def cmd_explore(args: argparse.Namespace) -> None:
              f"{s['bin_size']:g}; {s['visited_voxels']}/{s['voxels']} voxels visited" if goal_env else
              f"{s['steps']} steps, episodes of at most {s['max_episode_steps']}): entropy {s['entropy']:.3f} of max "
              f"{s['max_entropy']:.3f}; {s['visited_cells']}/{s['reachable_cells']} cells visited")
-    print(f"{s['method']} on {s['env']} (seed {s['seed']}, {where}"
+    print(f"{result.label} on {s['env']} (seed {s['seed']}, {where}"
           + (f"; goals reached {s['goal_successes']}/{s['goal_attempts']}" if s["goal_attempts"] else "")
           + (f"; results in {args.out}" if args.out else ""))
 
