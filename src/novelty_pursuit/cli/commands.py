@@ -28,7 +28,7 @@ def _names(*classes, prefix: str = "") -> set[str]:
 
 # Options every run takes, or that say how the command runs rather than what the run computes
 _ALWAYS = {"env", "seed", "steps", "torch_threads", "device", "out", "force", "json", "no_progress", "resume",
-           "parser", "command"}
+           "command"}
 _DDPG = _names(DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
 # novelty-pursuit's settings that a goal env reads (goal_config.GOAL_PURSUIT's part)
 _GOAL_PURSUIT = {"queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs"}

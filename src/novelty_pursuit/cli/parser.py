@@ -56,15 +56,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     value, so that an option given at its default (``--num-envs 4``, ``--no-overlap``) still
     overrides an env's preset. They are what a second parse keeps when every default is
     suppressed."""
-    args = build_parser().parse_args(argv)
-    quiet = build_parser()
-    parsers = [quiet]
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    parsers = [parser]  # the same parser again, every default suppressed
     while parsers:
-        for action in parsers.pop()._actions:
+        current = parsers.pop()
+        current._defaults.clear()  # set_defaults' own (rows) are no options
+        for action in current._actions:
             action.default = argparse.SUPPRESS
             if isinstance(action, argparse._SubParsersAction):
                 parsers += list(action.choices.values())
-    args.given = set(vars(quiet.parse_args(argv))) - {"parser", "rows"}  # set_defaults' own are no options
+    args.given = set(vars(parser.parse_args(argv)))
     return args
 
 
@@ -122,7 +124,6 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true",
                      help="continue the interrupted run in --out from its last checkpoint, with its own settings")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    train.set_defaults(parser=train)
     add_dataclass_options(train.add_argument_group("novelty-pursuit and bonus (A.5; docs/exploration.md)"),
                            NoveltyPursuitConfig)
     add_dataclass_options(train.add_argument_group("ACER (Table 3; baselines' ACER where the paper is silent)"),
@@ -153,7 +154,6 @@ def build_parser() -> argparse.ArgumentParser:
     add_dataclass_options(explore.add_argument_group("novelty-pursuit (A.5; docs/exploration.md)"),
                            NoveltyPursuitConfig)
     add_dataclass_options(explore.add_argument_group("ACER (Table 3)"), ACERConfig)
-    explore.set_defaults(parser=explore)
     goal_env = explore.add_argument_group(
         "goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md): the queue's and RND's options above serve "
         "them too, RND scoring the achieved goal's coordinates unless --rnd-inputs position-onehot")
@@ -176,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     targets = reproduce.add_subparsers(dest="target", required=True, metavar="TARGET")
     for t in TARGETS:
         target = targets.add_parser(t.name, help=t.help, description=t.description)
-        target.set_defaults(parser=target, rows=t.rows)
+        target.set_defaults(rows=t.rows)
         if t.name == "table2":
             target.add_argument("--levels", nargs="+", default=["1-1", "1-2", "1-3"],
                                 help="levels (default: 1-1 1-2 1-3)")
