@@ -16,7 +16,7 @@ from novelty_pursuit.bonus import BONUS_INPUTS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_distance import DISTANCES
 from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, HER_UNITS
-from novelty_pursuit.goal_selection import GOAL_SELECTIONS, check_goal_selection
+from novelty_pursuit.goal_selection import DENSITY_CUTOFFS, GOAL_SELECTIONS, check_goal_selection
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.networks import GOAL_INPUTS
 from novelty_pursuit.novelty import RND_INPUTS
@@ -50,6 +50,10 @@ class NoveltyPursuitConfig:
         "Section 4.1), or min-density, MEGA's (Pitis et al., 2020; not the paper's): the least dense of 100 "
         "achieved goals seen under a kernel density estimate, with MEGA's value cut-off where pi_g's value "
         "says whether it arrives (docs/exploration.md)", GOAL_SELECTIONS))
+    density_cutoff: str = field(default="value", metadata=choice(
+        "with --goal-selection min-density, where pi_g has a value for goals (a goal env's DDPG + HER): 'value', "
+        "MEGA's cut-off of the candidates pi_g's value says it cannot reach, or 'none', MEGA's ablation without "
+        "it (docs/exploration.md)", DENSITY_CUTOFFS))
     goal_epsilon: float = field(default=1.0, metadata=number(
         "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
     goal_distance: str = field(default="experience", metadata=choice(
@@ -85,6 +89,9 @@ class NoveltyPursuitConfig:
 
     def validate(self) -> None:
         check(self)
+        if self.density_cutoff != "value" and self.goal_selection != "min-density":
+            raise NoveltyPursuitError("--density-cutoff is min-density's (--goal-selection min-density); the queue "
+                                      "has no cut-off")
 
 
 @dataclass

@@ -127,3 +127,16 @@ def test_min_density_on_a_goal_env_draws_goals_from_the_first_states_under_the_c
     assert first.goal_attempts > 0
     low, high = np.array([1.0, 0.45, 0.45]), np.array([1.5, 1.05, 0.65])  # A.3's table box
     assert np.all((first.queue_goals >= low) & (first.queue_goals <= high))
+
+
+def test_min_density_without_the_cutoff_is_mega_s_ablation_and_the_queue_refuses_it():
+    from novelty_pursuit.config import NoveltyPursuitConfig
+    from novelty_pursuit.goal_selection import goal_tracker
+
+    cutoff = ValueCutoff(lambda obs, goals: np.zeros(len(goals)), (-1.0, 0.0), 0.98, 50)
+    kept = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density"), None, None, "achieved_goal", 0, cutoff)
+    dropped = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density", density_cutoff="none"), None, None,
+                           "achieved_goal", 0, cutoff)
+    assert kept.cutoff is cutoff and dropped.cutoff is None
+    with pytest.raises(NoveltyPursuitError, match="density-cutoff"):
+        NoveltyPursuitConfig(density_cutoff="none").validate()

@@ -31,7 +31,7 @@ _ALWAYS = {"env", "seed", "steps", "torch_threads", "device", "out", "force", "j
            "command"}
 _DDPG = _names(DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
 # novelty-pursuit's settings that a goal env reads (goal_config.GOAL_PURSUIT's part)
-_GOAL_PURSUIT = {"queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs"}
+_GOAL_PURSUIT = {"queue_size", "temperature", "goal_selection", "density_cutoff", "rnd_learning_rate", "rnd_inputs"}
 _GOAL_BONUS = {"bonus_coef", "bonus_inputs", "env_reward_weight"}
 _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
 
