@@ -174,7 +174,7 @@ def _plot_visits(result: ExplorationResult, space, path: Path) -> None:
     s = result.summary()
     ax.set_title(f"{result.label} on {s['env']}, seed {s['seed']}, {s['steps']} steps\n"
                  f"entropy {s['entropy']:.3f} of {s['max_entropy']:.3f}, {s['visited_voxels']}/{s['voxels']} voxels",
-                 fontsize=9)
+                 fontsize=8)  # a named variant's label on a gym:ID is long
     ax.set_xlabel("achieved goal x")
     ax.set_ylabel("achieved goal y")
     fig.tight_layout()
