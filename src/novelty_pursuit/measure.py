@@ -118,8 +118,11 @@ def boundary_agreement(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
     return out
 
 
+QUEUE_GOALS = "estimated boundary (queue)"  # the dots' legend where they are the queue's states
+
+
 def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: np.ndarray | None,
-                       path: str | Path, title: str, goals_label: str = "estimated boundary (queue)") -> None:
+                       path: str | Path, title: str, goals_label: str = QUEUE_GOALS) -> None:
     """Figure 7: log visit counts, true boundary (10% least visited) in outline,
     the queue's states (estimated boundary) as dots, or what ``goals_label`` names."""
     import matplotlib
@@ -191,7 +194,7 @@ class ExplorationResult:
             from novelty_pursuit.goal_selection import SHOWN
 
             return f"the last {SHOWN} goals drawn (min-density)"
-        return "estimated boundary (queue)"
+        return QUEUE_GOALS
 
     @property
     def boundary(self) -> dict:
