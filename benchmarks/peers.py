@@ -233,7 +233,7 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
     import numpy as np
     import torch
 
-    from novelty_pursuit.buffers import sample_categorical
+    from novelty_pursuit.collect import sample_categorical
     from novelty_pursuit.envs import make_env, resolve_task
     from novelty_pursuit.measure import bootstrap_interval, max_entropy, visit_entropy, write_visits_csv
     from novelty_pursuit.run_dir import MetricsWriter, write_json

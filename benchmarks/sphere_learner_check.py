@@ -55,11 +55,11 @@ def main() -> None:
                     actions[i, :3] = np.clip(10 * (SPHERES[left[0]] - achieved[i]), -1, 1)
             return np.clip(actions + rng.normal(0, args.noise, actions.shape), -1, 1)
 
-        batch = self.collector.collect(act)
+        batch, episodes = self.collector.collect(act)
         caught.extend(batch["spheres"].tolist())
         self._outcomes = [None] * n
         return ({**batch, "goals": np.zeros((n, self.adapter.goal_dim), np.float32), "has_goal": np.zeros(n, bool)},
-                self.collector.episodes(batch))
+                episodes)
 
     goal_exploration.GoalPursuitExplorer.collect = scripted_collect
     extra = field_values(DDPGConfig, args.ddpg)  # an unknown field is a KeyError: a benchmark, not the CLI

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from novelty_pursuit.buffers import RolloutCollector, TrajectoryReplay, sample_categorical
+from novelty_pursuit.buffers import TrajectoryReplay
+from novelty_pursuit.collect import RolloutCollector, sample_categorical
 from novelty_pursuit.envs import MazeAction, make_vector_env
 
 

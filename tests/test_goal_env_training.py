@@ -121,7 +121,7 @@ def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
     from novelty_pursuit.agents import ReplayDDPG
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
     from novelty_pursuit.goal_pursuit import GoalPursuitActor
-    from novelty_pursuit.her_training import EpisodeCollector
+    from novelty_pursuit.collect import EpisodeCollector
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     cfg = DDPGConfig(hidden=32)
@@ -140,7 +140,7 @@ def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
     assert lead[3] == 0 and lead[:3].max() > 0  # an episode without a goal has no leader
     seen = []
     collector = EpisodeCollector(adapter, 4, seed=0)
-    batch = collector.collect(lambda o, ag, g: seen.append(o.copy()) or actor(o, ag, g))
+    batch, _ = collector.collect(lambda o, ag, g: seen.append(o.copy()) or actor(o, ag, g))
     for t, obs in enumerate(seen):
         greedy = pi_e.act(obs, np.zeros((4, 0)), explore=False)
         for i in range(4):

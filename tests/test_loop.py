@@ -6,7 +6,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from novelty_pursuit.buffers import Episode
+from novelty_pursuit.collect import Episode
 from novelty_pursuit.loop import RunCounters, Schedule, run_turns
 
 

@@ -26,14 +26,14 @@ import torch
 
 import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayACER
-from novelty_pursuit.buffers import RolloutCollector
+from novelty_pursuit.collect import RolloutCollector
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.evaluate import play_episodes
 from novelty_pursuit.exploitation import ExploitationSide
-from novelty_pursuit.exploration import ExplorerSide, make_explorer, rollout_goals
+from novelty_pursuit.exploration import Explorer, make_explorer, rollout_goals
 from novelty_pursuit.loop import RunState, Schedule
 from novelty_pursuit.measure import Evaluation, TrainResult, visit_counter, write_visits_csv
 from novelty_pursuit.networks import build_model
@@ -98,7 +98,8 @@ class ACERRun(RunState):
         self.pursuit = config.method == "novelty-pursuit"
         envs = task.make_vector_env(cfg.num_envs, config.vector_env)
         self.collector = RolloutCollector(envs, cfg.rollout_length, seed=config.seed)
-        self.explorer = make_explorer(config.explore_config(), envs, task, act_rng, replay_rng)
+        self.explorer = make_explorer(config.explore_config(), self.collector, task, act_rng, replay_rng,
+                                      "pi_g" if self.pursuit else config.method)
         self.exploit_collector = self.exploit_rng = self.pi_e = None
         if self.pursuit:  # pi_e: its own envs (seeded apart from pi_g's), network, replay and streams
             exploit_envs = task.make_vector_env(cfg.num_envs, config.vector_env)
@@ -134,10 +135,9 @@ class ACERRun(RunState):
         collected = self.collector.env_steps + (self.exploit_collector.env_steps if self.pursuit else 0)
         return collected - self.ahead
 
-    def sides(self) -> tuple[ExplorerSide, ExploitationSide | None]:
-        explorer = ExplorerSide(self.collector, self.explorer, "pi_g" if self.pursuit else self.config.method)
+    def sides(self) -> tuple[Explorer, ExploitationSide | None]:
         pi_g = getattr(self.explorer, "learner", None)
-        return explorer, ExploitationSide(self.exploit_collector, self.pi_e, self.exploit_rng, pi_g) \
+        return self.explorer, ExploitationSide(self.exploit_collector, self.pi_e, self.exploit_rng, pi_g) \
             if self.pursuit else None
 
     def evaluate(self, episodes: int) -> Evaluation:

@@ -19,8 +19,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from novelty_pursuit.buffers import (FrameStackReplay, Rollout, TrajectoryReplay, rollout_to_torch,
-                                     sample_categorical)
+from novelty_pursuit.buffers import FrameStackReplay, Rollout, TrajectoryReplay, rollout_to_torch
+from novelty_pursuit.collect import sample_categorical
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.her_replay import EpisodeReplay, to_torch
 from novelty_pursuit.learners.acer import ACER, ACERConfig

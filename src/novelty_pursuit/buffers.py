@@ -1,4 +1,4 @@
-"""Rollout collection and ACER's trajectory replay.
+"""ACER's trajectory replay, of the rollouts ``collect.RolloutCollector`` returns.
 
 A rollout is a flat dict of NumPy arrays with leading dims ``[N envs, T steps]``
 (``[N, T+1]`` for observations); nested observation keys are spelt ``"obs/image"``,
@@ -8,104 +8,10 @@ adds (a goal, an intrinsic reward) without knowing about it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-
 import numpy as np
 import torch
-from gymnasium.vector import VectorEnv
 
 Rollout = dict[str, np.ndarray]
-# Given the batched observation, return (actions [N], behaviour probabilities mu [N, A]),
-# optionally with a dict of extra per-step fields [N, ...] (a goal) stored as "key" [N, T, ...].
-ActFn = Callable[[dict[str, np.ndarray]], tuple]
-# Called after each vector step with (next obs, terminated, truncated, final obs of ended
-# episodes as a dict of [N, ...] arrays, valid where an episode ended).
-StepHook = Callable[[dict[str, np.ndarray], np.ndarray, np.ndarray, dict[str, np.ndarray]], None]
-
-
-def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """One draw per row of ``probs`` by inverse CDF (one uniform per row, no Python loop)."""
-    cdf = np.cumsum(probs, axis=1)
-    u = rng.random(probs.shape[0])[:, None] * cdf[:, -1:]
-    return np.minimum((cdf <= u).sum(axis=1), probs.shape[1] - 1)
-
-
-@dataclass
-class Episode:
-    step: int  # environment steps taken by the whole run when the episode ended
-    env_index: int
-    episode_return: float
-    episode_length: int
-
-
-class RolloutCollector:
-    """Steps a vector env for T steps at a time, keeping observations across calls."""
-
-    def __init__(self, envs: VectorEnv, rollout_length: int, seed: int):
-        self.envs = envs
-        self.rollout_length = rollout_length
-        self.num_envs = envs.num_envs
-        self.obs, _ = envs.reset(seed=seed)
-        self.env_steps = 0
-        self._returns = np.zeros(self.num_envs)
-        self._lengths = np.zeros(self.num_envs, dtype=np.int64)
-        n_actions = int(envs.single_action_space.n)
-        n, t = self.num_envs, rollout_length
-        self._buffers: Rollout = {
-            "actions": np.zeros((n, t), np.int64),
-            "rewards": np.zeros((n, t), np.float32),
-            "behaviour_probs": np.zeros((n, t, n_actions), np.float32),
-            "terminated": np.zeros((n, t), bool),
-            "truncated": np.zeros((n, t), bool),
-        }
-        for key, value in self.obs.items():
-            self._buffers[f"obs/{key}"] = np.zeros((n, t + 1, *value.shape[1:]), value.dtype)
-            self._buffers[f"final_obs/{key}"] = np.zeros((n, t, *value.shape[1:]), value.dtype)
-
-    def close(self) -> None:
-        self.envs.close()
-
-    def collect(self, act: ActFn, after_step: StepHook | None = None) -> tuple[Rollout, list[Episode]]:
-        """One rollout under ``act``; returns it (fresh arrays) and the episodes that ended.
-
-        ``final_obs/*`` holds the last observation of every episode that ended at a step
-        (terminated or truncated); elsewhere it is zero.
-        """
-        buf = {k: np.zeros_like(v) for k, v in self._buffers.items()}
-        episodes: list[Episode] = []
-        for t in range(self.rollout_length):
-            for key, value in self.obs.items():
-                buf[f"obs/{key}"][:, t] = value
-            actions, mu, *more = act(self.obs)
-            for key, value in (more[0] if more else {}).items():
-                if key not in buf:
-                    buf[key] = np.zeros((self.num_envs, self.rollout_length, *np.shape(value)[1:]),
-                                        np.asarray(value).dtype)
-                buf[key][:, t] = value
-            self.obs, rewards, terminated, truncated, info = self.envs.step(actions)
-            self.env_steps += self.num_envs
-            buf["actions"][:, t] = actions
-            buf["behaviour_probs"][:, t] = mu
-            buf["rewards"][:, t] = rewards
-            buf["terminated"][:, t] = terminated
-            buf["truncated"][:, t] = truncated
-            self._returns += rewards
-            self._lengths += 1
-            ended = np.flatnonzero(terminated | truncated)
-            for i in ended:
-                for key, value in info["final_obs"][i].items():
-                    buf[f"final_obs/{key}"][i, t] = value
-            if after_step is not None:
-                after_step(self.obs, terminated, truncated, {k[len("final_obs/"):]: v[:, t] for k, v in buf.items()
-                                                             if k.startswith("final_obs/")})
-            for i in ended:
-                episodes.append(Episode(self.env_steps, int(i), float(self._returns[i]), int(self._lengths[i])))
-                self._returns[i] = 0.0
-                self._lengths[i] = 0
-        for key, value in self.obs.items():
-            buf[f"obs/{key}"][:, self.rollout_length] = value
-        return buf, episodes
 
 
 class TrajectoryReplay:

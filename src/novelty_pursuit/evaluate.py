@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from novelty_pursuit.buffers import sample_categorical
+from novelty_pursuit.collect import sample_categorical
 from novelty_pursuit.checkpoint import load_checkpoint
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.envs import make_env

@@ -25,7 +25,8 @@ from tqdm.auto import tqdm
 import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayACER
 from novelty_pursuit.bonus import BonusReward, ExplorationBonus, bonus_rnd_inputs
-from novelty_pursuit.buffers import RolloutCollector, next_values, sample_categorical
+from novelty_pursuit.buffers import next_values
+from novelty_pursuit.collect import RolloutCollector, sample_categorical
 from novelty_pursuit.envs import DiscreteTask, make_env, resolve_task
 from novelty_pursuit.goal_distance import make_distance
 from novelty_pursuit.goal_policy import GoalConditionedLearner
@@ -60,14 +61,21 @@ def rollout_goals(rollout: dict[str, np.ndarray], key: str = "position") -> np.n
 
 
 class Explorer:
-    """What a method does in the environment: ``act`` (and ``after_step``) while collecting,
-    ``observe`` on each finished rollout. ``policy_learner`` is the ACER agent whose
-    behaviour is the method's own (vanilla, bonus), else None."""
+    """What a method does in the environment, as the run's loop drives it (``loop.Side``): one
+    rollout of T steps in its collector's vector envs a turn, ``act`` (and ``after_step``)
+    while collecting, ``observe`` on the finished rollout; pi_e's rollouts are not its to learn
+    from (pi_g learns from its own experience, Section 4.2). Before the queue holds states,
+    pi_g's envs act at random (Algorithm 1 starts the queue with randomly collected states).
+    ``policy_learner`` is the ACER agent whose behaviour is the method's own (vanilla, bonus),
+    else None."""
 
     after_step = None
     queue: NoveltyQueue | None = None
     policy_learner: ReplayACER | None = None
     attempts = successes = 0
+
+    def __init__(self, collector: RolloutCollector, name: str):
+        self.collector, self.name = collector, name
 
     def act(self, obs):
         raise NotImplementedError
@@ -79,10 +87,32 @@ class Explorer:
         """How each episode ended since the last call, for methods that pursue goals."""
         return None
 
+    def collect(self):
+        return self.collector.collect(self.act, self.after_step)
+
+    def frozen_collect(self):
+        """The next turn's collection, to run while this turn is learnt (``loop.run_turns``'
+        overlap): a baseline acts with its policy as it is now, since it learns meanwhile;
+        pi_g's pursuit acts as it is, since pi_g learns on its own turns alone and the turn
+        learnt meanwhile is pi_e's."""
+        if self.policy_learner is None:
+            return self.collect
+        actor, rng = self.policy_learner.frozen(), self.rng
+        return lambda: self.collector.collect(lambda obs: actor.act(obs, rng))
+
+    def learn(self, rollout, progress: float) -> None:
+        self.observe(rollout, progress)
+
+    def learn_from_other(self, rollout, progress: float) -> None:
+        pass
+
 
 class RandomExplorer(Explorer):
-    def __init__(self, num_envs: int, n_actions: int, rng: np.random.Generator, tracker: NoveltyTracker | None):
-        self.uniform = np.full((num_envs, n_actions), 1.0 / n_actions)
+    def __init__(self, collector: RolloutCollector, name: str, rng: np.random.Generator,
+                 tracker: NoveltyTracker | None):
+        super().__init__(collector, name)
+        n_actions = int(collector.envs.single_action_space.n)
+        self.uniform = np.full((collector.num_envs, n_actions), 1.0 / n_actions)
         self.rng, self.tracker = rng, tracker
         self.queue = tracker.queue if tracker else None
 
@@ -97,7 +127,9 @@ class RandomExplorer(Explorer):
 class ACERExplorer(Explorer):
     """vanilla ACER (entropy regularisation only), or with ``bonus`` the bonus baseline."""
 
-    def __init__(self, learner: ReplayACER, rng: np.random.Generator, bonus: BonusReward | None = None):
+    def __init__(self, collector: RolloutCollector, name: str, learner: ReplayACER, rng: np.random.Generator,
+                 bonus: BonusReward | None = None):
+        super().__init__(collector, name)
         self.policy_learner, self.rng, self.bonus = learner, rng, bonus
 
     def act(self, obs):
@@ -108,7 +140,9 @@ class ACERExplorer(Explorer):
 
 
 class NoveltyPursuitExplorer(Explorer):
-    def __init__(self, tracker: NoveltyTracker, pursuit: GoalPursuit, learner: GoalConditionedLearner | None):
+    def __init__(self, collector: RolloutCollector, name: str, tracker: NoveltyTracker, pursuit: GoalPursuit,
+                 learner: GoalConditionedLearner | None):
+        super().__init__(collector, name)
         self.tracker, self.pursuit, self.learner = tracker, pursuit, learner
         self.queue = tracker.queue
         self.act, self.after_step = pursuit.act, pursuit.after_step
@@ -134,44 +168,12 @@ class NoveltyPursuitExplorer(Explorer):
             self.learner.observe(rollout, progress)
 
 
-class ExplorerSide:
-    """An explorer in its vector envs, as the run's loop drives it (``loop.Side``): one rollout
-    of T steps a turn, learnt from by ``observe``; pi_e's rollouts are not its to learn from
-    (pi_g learns from its own experience, Section 4.2). Before the queue holds states, pi_g's
-    envs act at random (Algorithm 1 starts the queue with randomly collected states)."""
-
-    def __init__(self, collector: RolloutCollector, explorer: Explorer, name: str):
-        self.collector, self.explorer, self.name = collector, explorer, name
-
-    def collect(self):
-        return self.collector.collect(self.explorer.act, self.explorer.after_step)
-
-    def frozen_collect(self):
-        """The next turn's collection, to run while this turn is learnt (``loop.run_turns``'
-        overlap): a baseline acts with its policy as it is now, since it learns meanwhile;
-        pi_g's pursuit acts as it is, since pi_g learns on its own turns alone and the turn
-        learnt meanwhile is pi_e's."""
-        learner = self.explorer.policy_learner
-        if learner is None:
-            return self.collect
-        actor, rng = learner.frozen(), self.explorer.rng
-        return lambda: self.collector.collect(lambda obs: actor.act(obs, rng))
-
-    def learn(self, rollout, progress: float) -> None:
-        self.explorer.observe(rollout, progress)
-
-    def learn_from_other(self, rollout, progress: float) -> None:
-        pass
-
-    def goal_outcomes(self):
-        return self.explorer.goal_outcomes()
-
-
-def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.random.Generator,
-                  replay_rng: np.random.Generator) -> Explorer:
-    """The parts of ``config.method`` on ``task``'s envs ``envs``, composed (see the module
-    docstring)."""
+def make_explorer(config: ExploreConfig, collector: RolloutCollector, task: DiscreteTask, act_rng: np.random.Generator,
+                  replay_rng: np.random.Generator, name: str | None = None) -> Explorer:
+    """The parts of ``config.method`` on ``task``'s envs in ``collector``, composed (see the
+    module docstring); ``name`` labels its episodes in metrics.csv (default: the method's)."""
     cfg, p, method = config.acer, config.pursuit, config.method
+    envs, name = collector.envs, name or method
     n_actions = int(envs.single_action_space.n)
 
     def rnd(inputs: str = p.rnd_inputs) -> RND:
@@ -183,14 +185,14 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
                              frame_stack=task.frame_stack)
         bonus = BonusReward(ExplorationBonus(rnd(bonus_rnd_inputs(p, task)), p.bonus_coef, cfg.num_envs, cfg.gamma)) \
             if method == "bonus" else None
-        return ACERExplorer(learner, act_rng, bonus)
+        return ACERExplorer(collector, name, learner, act_rng, bonus)
     counts_oracle = method in ("novelty-pursuit-counts-oracle", "novelty-pursuit-oracles")
     estimator = (lambda: VisitCounts(*task.grid)) if counts_oracle else rnd
     # the queue (the paper's), or MEGA's least dense achieved goal (goal_selection.py), which has no
     # cut-off here: pi_g's value under Eq. 3's shaping says how far it gets, not whether it arrives
     tracker = goal_tracker(p, estimator, task.goal_space, task.achieved_goal, config.seed)
     if method == "random":
-        return RandomExplorer(cfg.num_envs, n_actions, act_rng, tracker)
+        return RandomExplorer(collector, name, act_rng, tracker)
     distance = make_distance(p.goal_distance)
     if method in ("novelty-pursuit-planning-oracle", "novelty-pursuit-oracles"):
         learner, reach = None, ShortestPathReacher(task.require_planner(), n_actions)
@@ -198,7 +200,7 @@ def make_explorer(config: ExploreConfig, envs, task: DiscreteTask, act_rng: np.r
         learner = GoalConditionedLearner(envs, config, replay_rng, distance, task.episode_limit, task.frame_stack)
         reach = learner.goal_policy
     pursuit = GoalPursuit(cfg.num_envs, n_actions, tracker.queue, reach, p.goal_epsilon, distance, act_rng)
-    return NoveltyPursuitExplorer(tracker, pursuit, learner)
+    return NoveltyPursuitExplorer(collector, name, tracker, pursuit, learner)
 
 
 # --- the run -------------------------------------------------------------------------------
@@ -253,9 +255,8 @@ class DiscreteExploration:
         start = time.perf_counter()
         envs = task.make_vector_env(config.acer.num_envs, config.vector_env)
         collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
-        explorer = make_explorer(config, envs, task, act_rng, replay_rng)
-        visits = run_exploration(ExplorerSide(collector, explorer, config.method), collector, task.goal_space,
-                                 rollout_goals, config.steps, bar)
+        explorer = make_explorer(config, collector, task, act_rng, replay_rng)
+        visits = run_exploration(explorer, collector, task.goal_space, rollout_goals, config.steps, bar)
         reachable = task.reachable()
         queue = explorer.queue
         tracker = getattr(explorer, "tracker", None)

@@ -29,12 +29,12 @@ import novelty_pursuit.streams as streams
 from novelty_pursuit.agents import ReplayDDPG, check_value_bound
 from novelty_pursuit.bonus import BONUS_CLIP, ExplorationBonus
 from novelty_pursuit.checkpoint import save_checkpoint
-from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+from novelty_pursuit.collect import EpisodeCollector
+from novelty_pursuit.envs.goal_env import GoalEnvAdapter, open_adapter
 from novelty_pursuit.exploitation import RewardLearnerSide
 from novelty_pursuit.goal_config import GoalTrainConfig
 from novelty_pursuit.goal_exploration import GoalPursuitExplorer
 from novelty_pursuit.goal_selection import ValueCutoff, goal_tracker
-from novelty_pursuit.her_training import EpisodeCollector, goal_env
 from novelty_pursuit.loop import RunState, Schedule
 from novelty_pursuit.measure import Evaluation, TrainResult
 from novelty_pursuit.novelty import RND, GoalNovelty
@@ -53,7 +53,7 @@ def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step
     for start in range(0, episodes, n):
         options = None if offsets is None else \
             [{"gripper_offset": offsets[k]} if k < len(offsets) else None for k in range(start, start + n)]
-        batch = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False), options)
+        batch, _ = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False), options)
         returns += batch["returns"].tolist()
         spheres += batch["spheres"].tolist()
         starts += batch["achieved"][:, 0].tolist()
@@ -71,7 +71,7 @@ class GoalRun(RunState):
 
     @staticmethod
     def env(config: GoalTrainConfig):
-        return goal_env(config.env, config.bin_size, config.make_kwargs(),
+        return open_adapter(config.env, config.bin_size, config.make_kwargs(),
                         check=functools.partial(check_value_bound, config.ddpg))
 
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):

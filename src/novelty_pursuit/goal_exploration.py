@@ -26,13 +26,13 @@ import numpy as np
 
 import novelty_pursuit.streams as streams
 from novelty_pursuit.goal_config import GOAL_ENV_METHODS, GoalExploreConfig
-from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter
+from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter, open_adapter
 from novelty_pursuit.goal_pursuit import GoalOutcome, GoalPursuitActor
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.goal_selection import ValueCutoff, goal_tracker
 from novelty_pursuit.agents import ReplayDDPG
-from novelty_pursuit.her_training import EpisodeCollector, goal_env
+from novelty_pursuit.collect import EpisodeCollector
 from novelty_pursuit.loop import run_exploration
 from novelty_pursuit.measure import ExplorationResult
 from novelty_pursuit.novelty import GoalNovelty
@@ -67,7 +67,7 @@ class GoalPursuitExplorer:
         has_goal = np.full(n, self.pi_g is not None and len(self.queue) > 0)
         goals = np.zeros((n, self.adapter.goal_dim), np.float32)
         self.actor.start(goals, has_goal, lambda first: self.tracker.choose(self.goal_rng, first, len(first)))
-        batch = self.collector.collect(self.actor)
+        batch, episodes = self.collector.collect(self.actor)
         self.attempts += int(has_goal.sum())
         self.successes += int(self.actor.reached[has_goal].sum())
         self.tracker.pursued(self.actor.reached[has_goal])
@@ -75,7 +75,7 @@ class GoalPursuitExplorer:
         novelty = float(self.queue.errors.mean()) if len(self.queue) else math.nan
         self._outcomes = [GoalOutcome(bool(reached), 0.0 if reached else float(d), novelty) if given else None
                           for given, reached, d in zip(has_goal, self.actor.reached, left)]
-        return {**batch, "goals": goals, "has_goal": has_goal}, self.collector.episodes(batch)
+        return {**batch, "goals": goals, "has_goal": has_goal}, episodes
 
     def learn(self, batch, progress: float) -> None:
         self.tracker.observe({"achieved_goal": batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim)})
@@ -108,7 +108,7 @@ ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
 def env(config: GoalExploreConfig):
     """The config with its budget in the env's episodes, and the env's adapter, checked."""
     config.validate()
-    with goal_env(config.env, config.bin_size, config.env_kwargs, max_voxels=MAX_VOXELS) as adapter:
+    with open_adapter(config.env, config.bin_size, config.env_kwargs, max_voxels=MAX_VOXELS) as adapter:
         yield config.resolved(adapter.horizon), adapter
 
 

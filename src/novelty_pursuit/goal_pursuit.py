@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from novelty_pursuit.buffers import sample_categorical
+from novelty_pursuit.collect import sample_categorical
 from novelty_pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.planner import ShortestPathPlanner
 

@@ -9,7 +9,6 @@ the goal test of the env's threshold.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import time
 from pathlib import Path
@@ -18,10 +17,9 @@ import numpy as np
 import torch
 
 import novelty_pursuit.streams as streams
-from novelty_pursuit.envs.goal_env import (DEFAULT_BIN_SIZE, GoalEnvAdapter, check_bin_size,
-                                           episode_boundary_state, restore_episode_boundary_state)
+from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter, open_adapter
 from novelty_pursuit.agents import ReplayDDPG
-from novelty_pursuit.buffers import Episode
+from novelty_pursuit.collect import EpisodeCollector
 from novelty_pursuit.checkpoint import save_checkpoint
 from novelty_pursuit.goal_config import HERConfig
 from novelty_pursuit.errors import NoveltyPursuitError
@@ -32,100 +30,6 @@ from novelty_pursuit.run_dir import write_json
 
 HER_ARTIFACTS = ("config.json", "metrics.csv", "result.json", "summary.json", "success.png", "final.pt")
 METRIC_COLUMNS = ("epoch", "env_steps", "test_success", "train_success", "critic_loss", "actor_loss", "steps_per_s")
-
-
-def _succeeded(info: dict, achieved: np.ndarray, desired: np.ndarray, space) -> bool:
-    """Whether an episode's last step reached its desired goal, as the env reports it: Fetch's
-    ``is_success``, the mazes' ``success`` (PointMaze, AntMaze), else the goal test of the
-    threshold read from the env's reward."""
-    for key in ("is_success", "success"):
-        if key in info:
-            return bool(info[key])
-    return bool(space.distance(achieved, desired) <= space.threshold)
-
-
-class EpisodeCollector:
-    """One whole episode in each of ``num_envs`` envs per call, as baselines' RolloutWorker."""
-
-    def __init__(self, adapter: GoalEnvAdapter, num_envs: int, seed: int):
-        self.adapter = adapter
-        self.envs = [adapter.make() for _ in range(num_envs)]
-        self._seeds = [seed * 10_000 + i for i in range(num_envs)]  # the first reset only
-        self.env_steps = 0
-
-    def _reset(self, options: list[dict | None] | None = None) -> list[dict]:
-        seeds, self._seeds = self._seeds, [None] * len(self.envs)
-        options = options or [None] * len(self.envs)
-        return [env.reset(seed=s, options=o)[0] for env, s, o in zip(self.envs, seeds, options)]
-
-    def collect(self, act, reset_options: list[dict | None] | None = None) -> dict[str, np.ndarray]:
-        """``act(obs [E, o], achieved [E, g], desired [E, g]) -> actions [E, u]``; returns the
-        episode batch. ``reset_options``: each env's reset options (the sphere task's perturbed
-        starts)."""
-        T, n = self.adapter.horizon, len(self.envs)
-        a = self.adapter
-        obs = np.zeros((n, T + 1, a.obs_dim), np.float32)
-        achieved = np.zeros((n, T + 1, a.goal_dim), np.float32)
-        desired = np.zeros((n, T, a.goal_dim), np.float32)
-        actions = np.zeros((n, T, a.action_dim), np.float32)
-        rewards = np.zeros((n, T), np.float32)
-        spheres = np.zeros(n, np.int64)  # caught, where the env counts them (the four-sphere task)
-        success = np.zeros(n, bool)
-        current = self._reset(reset_options)
-        for t in range(T + 1):
-            obs[:, t] = [o["observation"] for o in current]
-            achieved[:, t] = [o["achieved_goal"] for o in current]
-            if t == T:
-                break
-            desired[:, t] = [o["desired_goal"] for o in current]
-            actions[:, t] = act(obs[:, t], achieved[:, t], desired[:, t])
-            stepped = [env.step(u) for env, u in zip(self.envs, actions[:, t])]
-            current = [s[0] for s in stepped]
-            rewards[:, t] = [s[1] for s in stepped]
-            spheres += [s[4].get("spheres_caught", 0) for s in stepped]
-            if t == T - 1:
-                success = np.array([_succeeded(s[4], o["achieved_goal"], o["desired_goal"], a.goal_space)
-                                    for s, o in zip(stepped, current)])
-        self.env_steps += n * T
-        return {"obs": obs, "achieved": achieved, "desired": desired, "actions": actions, "rewards": rewards,
-                "returns": rewards.sum(1), "spheres": spheres, "success": success}
-
-    # pickled for --resume between turns, when every env's episode has ended: each env as its
-    # random stream and physics (envs/goal_env.py), made afresh when loaded
-    def __getstate__(self) -> dict:
-        return {**{k: v for k, v in self.__dict__.items() if k != "envs"},
-                "env_states": [episode_boundary_state(env) for env in self.envs]}
-
-    def __setstate__(self, state: dict) -> None:
-        saved = state.pop("env_states")
-        self.__dict__.update(state)
-        self.envs = [self.adapter.make() for _ in saved]
-        for env, env_state in zip(self.envs, saved):
-            restore_episode_boundary_state(env, env_state)
-
-    def episodes(self, batch: dict[str, np.ndarray]) -> list[Episode]:
-        """The episodes of the batch just collected, as the run's loop records them."""
-        return [Episode(self.env_steps, i, float(r), self.adapter.horizon) for i, r in enumerate(batch["returns"])]
-
-    def close(self) -> None:
-        for env in self.envs:
-            env.close()
-
-
-@contextlib.contextmanager
-def goal_env(env: str, bin_size: float, env_kwargs: dict | None = None, max_voxels: int | None = None, check=None):
-    """A goal env's adapter, checked before anything is written (with ``max_voxels`` the voxel
-    count of its goal space, with ``check(adapter)`` whatever else the run needs of it);
-    closed after."""
-    adapter = GoalEnvAdapter(env, bin_size, env_kwargs)
-    try:
-        if max_voxels is not None:
-            check_bin_size(adapter.goal_space, env, max_voxels)
-        if check is not None:
-            check(adapter)
-        yield adapter
-    finally:
-        adapter.close()
 
 
 class HERSide:
@@ -142,7 +46,8 @@ class HERSide:
         self.losses: list[dict] = []
 
     def collect(self):
-        return self.collector.collect(lambda o, ag, g: self.agent.ddpg.act(o, g, explore=True)), []
+        # the loop records no training episode of DDPG + HER: its curve is the tests' success
+        return self.collector.collect(lambda o, ag, g: self.agent.ddpg.act(o, g, explore=True))[0], []
 
     def learn(self, episode, progress: float) -> None:
         self.agent.store(episode["obs"], episode["achieved"], episode["desired"], episode["actions"])
@@ -166,7 +71,7 @@ class HERRun(RunState):
 
     @staticmethod
     def env(config: HERConfig):
-        return goal_env(config.env, DEFAULT_BIN_SIZE, config.env_kwargs)
+        return open_adapter(config.env, DEFAULT_BIN_SIZE, config.env_kwargs)
 
     @staticmethod
     def check_resumable(config: HERConfig) -> None:
@@ -212,7 +117,7 @@ class HERRun(RunState):
     def evaluate(self, episodes: int) -> Evaluation:
         """An epoch's end: the deterministic actor's success over n_test_rollouts per env."""
         side, agent = self.side, self.agent
-        tests = [self.tester.collect(lambda o, ag, g: agent.ddpg.act(o, g, explore=False))
+        tests = [self.tester.collect(lambda o, ag, g: agent.ddpg.act(o, g, explore=False))[0]
                  for _ in range(self.config.ddpg.n_test_rollouts)]
         steps = side.collector.env_steps
         successes = np.concatenate([t["success"] for t in tests])

@@ -13,7 +13,7 @@ visited, writes metrics and checkpoints. ``run_exploration`` runs it with the ex
 on every env (``explore``).
 
 The two families plug in as ``Side``s: ACER on the discrete tasks (a turn is one rollout of T
-steps in N envs: ``exploration.ExplorerSide``, ``exploitation.ExploitationSide``) and DDPG on the goal
+steps in N envs: ``exploration.Explorer``, ``exploitation.ExploitationSide``) and DDPG on the goal
 envs (a turn is one whole episode in every env, baselines' cycle:
 ``goal_exploration.GoalPursuitExplorer``, ``exploitation.RewardLearnerSide``).
 """
@@ -28,7 +28,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from novelty_pursuit.buffers import Episode
+from novelty_pursuit.collect import Episode
 from novelty_pursuit.measure import visit_counter, visit_entropy
 
 

@@ -248,7 +248,8 @@ def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs
 
 
 def test_the_frame_replay_rebuilds_marios_stacks_exactly_where_they_are_read():
-    from novelty_pursuit.buffers import FrameStackReplay, RolloutCollector, TrajectoryReplay, sample_categorical
+    from novelty_pursuit.buffers import FrameStackReplay, TrajectoryReplay
+    from novelty_pursuit.collect import RolloutCollector, sample_categorical
     from novelty_pursuit.envs import resolve_task
 
     envs = resolve_task("mario-1-1", max_steps=12).make_vector_env(3)  # short episodes: resets inside rollouts

@@ -9,6 +9,7 @@ from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.goal_config import GoalTrainConfig
 from novelty_pursuit.variants import with_variant
 from novelty_pursuit.envs import resolve_task
+from novelty_pursuit.collect import RolloutCollector
 from novelty_pursuit.exploration import make_explorer
 from novelty_pursuit.novelty import RND
 
@@ -16,11 +17,11 @@ from novelty_pursuit.novelty import RND
 def _bonus_estimator(env: str, **pursuit):
     config = ExploreConfig(env=env, method="bonus", pursuit=NoveltyPursuitConfig(**pursuit)).resolved()
     task = resolve_task(config.env, config.max_episode_steps)
-    envs = task.make_vector_env(config.acer.num_envs, "sync")
+    collector = RolloutCollector(task.make_vector_env(config.acer.num_envs, "sync"), config.acer.rollout_length, 0)
     try:
-        explorer = make_explorer(config, envs, task, np.random.default_rng(0), np.random.default_rng(1))
+        explorer = make_explorer(config, collector, task, np.random.default_rng(0), np.random.default_rng(1))
     finally:
-        envs.close()
+        collector.close()
     return explorer.bonus.bonus.estimator
 
 

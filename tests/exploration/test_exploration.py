@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from novelty_pursuit.envs import make_vector_env
-from novelty_pursuit.buffers import RolloutCollector
+from novelty_pursuit.collect import RolloutCollector
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.exploration import explore
@@ -93,7 +93,7 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
     config = small("empty-room", "novelty-pursuit", goal_reward="her").resolved()
     envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
-    explorer = make_explorer(config, envs, resolve_task(config.env), np.random.default_rng(0),
+    explorer = make_explorer(config, collector, resolve_task(config.env), np.random.default_rng(0),
                              np.random.default_rng(1))
     idle = 0
     for _ in range(30):
@@ -113,7 +113,7 @@ def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_t
     config = small("empty-room", "novelty-pursuit", goal_reward="her", her_unit="step").resolved()
     envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
-    explorer = make_explorer(config, envs, resolve_task(config.env), np.random.default_rng(0),
+    explorer = make_explorer(config, collector, resolve_task(config.env), np.random.default_rng(0),
                              np.random.default_rng(1))
     rollout, _ = collector.collect(explorer.act, explorer.after_step)
     explorer.observe(rollout, 0.0)

@@ -316,3 +316,19 @@ class GoalEnvAdapter:
 
     def close(self) -> None:
         self._probe.close()
+
+
+@contextlib.contextmanager
+def open_adapter(env: str, bin_size: float, env_kwargs: dict | None = None, max_voxels: int | None = None, check=None):
+    """A goal env's adapter, checked before anything is written (with ``max_voxels`` the voxel
+    count of its goal space, with ``check(adapter)`` whatever else the run needs of it);
+    closed after."""
+    adapter = GoalEnvAdapter(env, bin_size, env_kwargs)
+    try:
+        if max_voxels is not None:
+            check_bin_size(adapter.goal_space, env, max_voxels)
+        if check is not None:
+            check(adapter)
+        yield adapter
+    finally:
+        adapter.close()
