@@ -143,3 +143,26 @@ def test_odd_markers_corrupted_run_configs_and_html_in_names(folders, tmp_path):
     text = (tmp_path / "r" / "report.md").read_text()
     assert "skipped, config.json unreadable: random/seed-1" in text
     assert "<b>" not in text and "&lt;b&gt;odd\\|name&lt;/b&gt;" in text
+
+
+def test_a_folder_kept_without_its_runs_is_not_read_as_the_papers_maze(folders, tmp_path):
+    """results/ keeps some folders without their runs, so no config names the env: the table's
+    own paper columns, filled on Empty Room alone, decide whether the paper's numbers apply."""
+    import shutil
+
+    _, table, _ = folders
+    kept = tmp_path / "kept"
+    shutil.copytree(table, kept, ignore=shutil.ignore_patterns("runs"))
+    (kept / "runs").mkdir()
+    sections = build_report([kept]).sections
+    assert [s.key for s in sections] == ["table1:an unrecorded env", "figure7:an unrecorded env"]
+    assert all(row[3] == "—" for row in sections[0].tables[0][1:])  # no paper entropy beside a corridor
+    assert "(paper" not in sections[0].notes[0] and "Empty Room" not in sections[1].title
+    # the same table with the paper's column filled, as reproduce writes it on Empty Room
+    data = json.loads((kept / "table1.json").read_text())
+    for row in data["rows"]:
+        row["paper_mean"], row["paper_std"] = 5.129, 0.021
+    (kept / "table1.json").write_text(json.dumps(data))
+    sections = build_report([kept]).sections
+    assert [s.key for s in sections] == ["table1", "figure7"]
+    assert sections[0].tables[0][1][3] == "5.129 ± 0.021"  # PAPER_TABLE1's random row

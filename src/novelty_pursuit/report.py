@@ -33,6 +33,8 @@ PAPER_PIECES = (
     ("figure4:fetch-reach-spheres", "Figure 4: FetchReach with four spheres (Section 5.3)"),
     ("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros (Section 5.3, A.2)"),
 )
+# The env of a folder kept without its runs (results/README.md), whose configs named it
+UNRECORDED = "an unrecorded env"
 # Where ours departs from the paper's printed setting, per piece (the docs say why).
 DEVIATIONS = {
     "table1": [
@@ -171,8 +173,11 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
     rows = _read_json(folder / "table1.json").get("rows")
     if not isinstance(rows, list) or not rows:
         raise FolderError("table1.json holds no rows")
-    env = settings.get("env", "empty-room")
-    paper = env == "empty-room"
+    # a folder kept without its runs records no env: the table's own paper columns then say
+    # whether it is the paper's maze (reproduce fills them on Empty Room alone)
+    env = settings.get("env")
+    paper = env == "empty-room" if env else any(math.isfinite(_paper_mean(r)) for r in rows)
+    env = env or ("empty-room" if paper else UNRECORDED)
     unit = rows[0].get("visit_unit", "cells")
     table = [["method", "entropy (ours)", "gap closed", "entropy (paper)", "gap closed (paper)", f"{unit} visited"]]
     for r in rows:
@@ -192,13 +197,21 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
     notes += _peer_notes(r.get("method") for r in rows)
     sections = [Section(key, title, folder, settings, [table], notes)]
     if (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
-        sections.append(_figure7_section(folder, settings))
+        sections.append(_figure7_section(folder, settings, env))
     return sections
 
 
-def _figure7_section(folder: Path, settings: dict) -> Section:
-    """Figure 7 from a reproduction of Table 1 or of Figure 7 alone (``reproduce fig7``)."""
-    env = settings.get("env", "empty-room")
+def _paper_mean(row: dict) -> float:
+    try:
+        return float(row.get("paper_mean", math.nan))
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _figure7_section(folder: Path, settings: dict, env: str | None = None) -> Section:
+    """Figure 7 from a reproduction of Table 1 or of Figure 7 alone (``reproduce fig7``);
+    ``env`` where the caller knows it better than the folder's runs."""
+    env = env or settings.get("env") or UNRECORDED
     lines = _read_csv(folder / "figure7.csv")
     seven = Section("figure7" if env == "empty-room" else f"figure7:{env}",
                     f"Figure 7: the queue and the true boundary ({env})", folder, settings,
@@ -229,7 +242,7 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
         else:
             line += [f"{_number(r, 'seeds_reached_exit'):.0%}", f"{_number(r, 'seeds_exit_at_end'):.0%}"]
         table.append(line)
-    env = settings.get("env", "?")
+    env = settings.get("env", UNRECORDED)
     if figure == "figure3":
         key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env} (pi_e evaluated)"
     else:
