@@ -108,7 +108,7 @@ class ACERRun(RunState):
             self.pi_e = ReplayACER(build_model(envs, cfg.observe_direction).to(config.device), cfg,
                                    streams.rng(config.seed, streams.PI_E_REPLAY), frame_stack=task.frame_stack)
         if config.overlap:  # acting beside the updates: oneDNN's process-wide switch is left alone
-            for learner in (self.pi_e, getattr(self.explorer, "learner", None), self.explorer.policy_learner):
+            for learner in (self.pi_e, self.explorer.learner, self.explorer.policy_learner):
                 if learner is not None:
                     learner.acer.switch_onednn = False
         # read once, as the run starts: every checkpoint stores the maze it was trained on
@@ -136,9 +136,9 @@ class ACERRun(RunState):
         return collected - self.ahead
 
     def sides(self) -> tuple[Explorer, ExploitationSide | None]:
-        pi_g = getattr(self.explorer, "learner", None)
-        return self.explorer, ExploitationSide(self.exploit_collector, self.pi_e, self.exploit_rng, pi_g) \
+        pi_e = ExploitationSide(self.exploit_collector, self.pi_e, self.exploit_rng, self.explorer.learner) \
             if self.pursuit else None
+        return self.explorer, pi_e
 
     def evaluate(self, episodes: int) -> Evaluation:
         if getattr(self, "_evaluator", None) is None:  # its own env, made as the run (re)starts
@@ -166,8 +166,7 @@ class ACERRun(RunState):
             agents["pi_g"] = self.explorer.learner
             steps_by_policy = {"pi_g": self.collector.env_steps, "pi_e": self.exploit_collector.env_steps}
         return TrainResult(config, self.evaluations, self.total_steps(), out, self.episodes, agents, steps_by_policy,
-                           resumed_at, getattr(self, "visits", None), getattr(self.explorer, "attempts", 0),
-                           getattr(self.explorer, "successes", 0), wall_time)
+                           resumed_at, self.visits, self.explorer.attempts, self.explorer.successes, wall_time)
 
     def finish(self, config: TrainConfig, out: Path, result: TrainResult) -> None:
         self.step_checkpoint(out, "final.pt")

@@ -85,8 +85,7 @@ class ReplayACER:
         run in time order, which HER's future goals rely on (``sample_timeline``).
         ``stored_in``: a replay whose newest rollout this is, borrowed instead of copied."""
         if self.replay is None:
-            # getattr: a learner pickled by 0.4.0 before frame stacks (a resume state) has no such field
-            kind = FrameStackReplay if getattr(self, "frame_stack", False) else TrajectoryReplay
+            kind = FrameStackReplay if self.frame_stack else TrajectoryReplay
             self.replay = kind(self.config.buffer_size, rollout)
         if stored_in is None:
             self.replay.add(rollout)

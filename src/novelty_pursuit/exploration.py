@@ -71,7 +71,9 @@ class Explorer:
 
     after_step = None
     queue: NoveltyQueue | None = None
+    tracker: NoveltyTracker | None = None  # the novelty tracker, where the method keeps one
     policy_learner: ReplayACER | None = None
+    learner: GoalConditionedLearner | None = None  # pi_g, where the method has one
     attempts = successes = 0
 
     def __init__(self, collector: RolloutCollector, name: str):
@@ -258,8 +260,7 @@ class DiscreteExploration:
         explorer = make_explorer(config, collector, task, act_rng, replay_rng)
         visits = run_exploration(explorer, collector, task.goal_space, rollout_goals, config.steps, bar)
         reachable = task.reachable()
-        queue = explorer.queue
-        tracker = getattr(explorer, "tracker", None)
+        queue, tracker = explorer.queue, explorer.tracker
         return ExplorationResult(config, visits, explorer.attempts, explorer.successes, time.perf_counter() - start,
                                  queue.goals if queue is not None else None, reachable,
                                  queue.errors if queue is not None else None,

@@ -207,8 +207,7 @@ def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side
                 next_batch, next_finished, state.ahead = following.result()
                 state.ready = (next_batch, next_finished)
             state.iteration += 1
-            # getattr: a resume state of 0.4.0 from before visits were counted has none
-            if count_visits is not None and getattr(state, "visits", None) is not None:
+            if count_visits is not None and state.visits is not None:
                 count_visits(state.visits, batch)
             if acting is reported:
                 state.episodes.extend(finished)
