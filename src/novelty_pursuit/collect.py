@@ -4,10 +4,7 @@ episodes)``, ``env_steps``, ``close``), the unit the run's loop (``loop.run_turn
 between the explorer and pi_e. Two kinds, as the two learners' papers collect:
 
 - ``RolloutCollector`` (ACER, A.5): T steps in each of N vector envs, episodes running on across
-  calls (a rollout is a flat dict of NumPy arrays ``[N envs, T steps]``, ``[N, T+1]`` for
-  observations; nested observation keys are spelt ``"obs/image"``, ``"final_obs/position"``, so
-  the replay can store any field a method adds, a goal or an intrinsic reward, without knowing
-  of it);
+  calls; a rollout is the flat dict of arrays that ACER's replay stores (``buffers.Rollout``);
 - ``EpisodeCollector`` (DDPG + HER, baselines' RolloutWorker): one whole episode in each of N
   goal envs, reset together, with the episode's achieved and desired goals.
 """

@@ -72,7 +72,7 @@ class GoalRun(RunState):
     @staticmethod
     def env(config: GoalTrainConfig):
         return open_adapter(config.env, config.bin_size, config.make_kwargs(),
-                        check=functools.partial(check_value_bound, config.ddpg))
+                            check=functools.partial(check_value_bound, config.ddpg))
 
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
         torch.manual_seed(config.seed)
