@@ -48,6 +48,8 @@ ALGOS = ("ppo", "a2c", "ppo-icm")
 LIBRARY = {"ppo": "sb3", "a2c": "sb3", "ppo-icm": "tianshou"}
 # Tianshou's PPO + ICM: the ICM reference implementation's constants and Tianshou's PPO + ICM test's loop
 ICM = {"reward_scale": 0.01, "forward_loss_weight": 0.2, "lr_scale": 10.0, "hidden": 64}
+# the maze observation's parts in the order a peer's flat input holds them (_policy_view)
+PEER_VIEW = ("direction", "image", "achieved_goal")
 TIANSHOU_PPO = {"lr": 3e-4, "collection_steps": 2000, "repetitions": 10, "batch_size": 64, "hidden": [64, 64]}
 
 
@@ -75,7 +77,7 @@ class _Recorder:
         class Record(gym.Wrapper):
             def reset(self, **kwargs):
                 obs, info = self.env.reset(**kwargs)
-                self.cell, self.total, self.length = obs["position"], 0.0, 0
+                self.cell, self.total, self.length = obs["achieved_goal"], 0.0, 0
                 return obs, info
 
             def step(self, action):
@@ -83,7 +85,7 @@ class _Recorder:
                 recorder.visits[y, x] += 1
                 recorder.steps += 1
                 obs, reward, terminated, truncated, info = self.env.step(action)
-                self.cell, self.total, self.length = obs["position"], self.total + float(reward), self.length + 1
+                self.cell, self.total, self.length = obs["achieved_goal"], self.total + float(reward), self.length + 1
                 if terminated or truncated:
                     recorder.episodes.append((recorder.steps, self.total, self.length))
                 return obs, reward, terminated, truncated, info
@@ -92,15 +94,21 @@ class _Recorder:
 
 
 def _policy_view(env, frames: bool):
-    """What a peer's policy reads: a maze's observation flattened (image, one-hot direction,
-    coordinates, as the SB3 peers always read it); with ``frames`` (the task's frame stack,
-    SuperMarioBros) the frames alone, channels first, as vanilla reads them (Section 5: raw
-    image inputs)."""
+    """What a peer's policy reads: a maze's observation flattened as gymnasium's
+    ``FlattenObservation`` flattens it, in the order the peers have always read it (one-hot
+    direction, image, coordinates: the sorted order of the keys before the achieved goal was
+    named ``achieved_goal``, so that the peers' networks and numbers stay as they were); with
+    ``frames`` (the task's frame stack, SuperMarioBros) the frames alone, channels first, as
+    vanilla reads them (Section 5: raw image inputs)."""
+    from collections import OrderedDict
+
     import gymnasium as gym
     import numpy as np
 
     if not frames:
-        return gym.wrappers.FlattenObservation(env)
+        space = gym.spaces.Dict(OrderedDict((k, env.observation_space[k]) for k in PEER_VIEW))
+        return gym.wrappers.TransformObservation(env, lambda obs: gym.spaces.flatten(space, obs),
+                                                 gym.spaces.flatten_space(space))
     shape = env.observation_space["image"].shape
     frames = gym.spaces.Box(0, 255, (shape[2], shape[0], shape[1]), np.uint8)
     return gym.wrappers.TransformObservation(env, lambda obs: np.ascontiguousarray(obs["image"].transpose(2, 0, 1)),

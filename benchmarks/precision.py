@@ -39,7 +39,7 @@ def main() -> None:
     def acer_batch(n: int, t: int, image: tuple, actions: int) -> dict:
         def obs(steps: int) -> dict:
             return {"image": torch.as_tensor(rng.integers(0, 8, (n, steps, *image)), dtype=torch.uint8),
-                    "position": torch.as_tensor(rng.integers(0, 15, (n, steps, 2))),
+                    "achieved_goal": torch.as_tensor(rng.integers(0, 15, (n, steps, 2))),
                     "direction": torch.as_tensor(rng.integers(0, 4, (n, steps)))}
         probs = torch.softmax(torch.as_tensor(rng.standard_normal((n, t, actions)), dtype=torch.float32), -1)
         final = obs(t)
@@ -70,8 +70,8 @@ def main() -> None:
             return lambda: estimator.update(obs)
         return make
 
-    frames = {"image": rng.integers(0, 255, (160, 84, 84, 4), dtype=np.uint8), "position": np.zeros((160, 2))}
-    cells = {"position": rng.integers(0, 17, (80, 2))}
+    frames = {"image": rng.integers(0, 255, (160, 84, 84, 4), dtype=np.uint8), "achieved_goal": np.zeros((160, 2))}
+    cells = {"achieved_goal": rng.integers(0, 17, (80, 2))}
     benches = {
         "ACER, Nature CNN (Mario, 8 x 20)": acer(lambda: PixelNet(7, [255, 15]), 8, 20, (84, 84, 4), 7),
         "ACER, MazeNet (mazes, 4 x 20)": acer(lambda: MazeNet(4, 16.0), 4, 20, (7, 7, 3), 4),

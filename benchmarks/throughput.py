@@ -92,7 +92,7 @@ def bench_env_single(steps: int, env_name: str = "empty-room") -> dict:
     start = time.perf_counter()
     for action in rng.integers(0, env.action_space.n, size=steps):
         obs, _, terminated, truncated, _ = env.step(int(action))
-        touched += int(obs["image"][3, 3, 0]) + int(obs["position"][0])
+        touched += int(obs["image"][3, 3, 0]) + int(obs["achieved_goal"][0])
         if terminated or truncated:
             env.reset()
     wall = time.perf_counter() - start
@@ -111,7 +111,7 @@ def bench_env_vector(steps: int, env_name: str = "empty-room") -> dict:
     start = time.perf_counter()
     for _ in range(steps // n):
         obs, *_ = envs.step(rng.integers(0, envs.single_action_space.n, size=n))
-        _ = obs["image"].sum() + obs["position"].sum()
+        _ = obs["image"].sum() + obs["achieved_goal"].sum()
     wall = time.perf_counter() - start
     return {"steps": steps // n * n, "wall_s": wall, "env_s": wall}
 
@@ -307,7 +307,7 @@ def bench_sb3_a2c(steps: int, env_name: str = "empty-room") -> dict:
             if image.shape[1] != 3:  # SB3 may or may not have transposed to channels first
                 image = image.permute(0, 3, 1, 2)
             direction = obs["direction"].reshape(len(image), -1)  # one-hot from SB3's preprocessing
-            return self.torso(torch.cat([self.cnn(image), obs["position"] / 18.0, direction], dim=1))
+            return self.torso(torch.cat([self.cnn(image), obs["achieved_goal"] / 18.0, direction], dim=1))
 
     env_time = [0.0]
     original = DummyVecEnv.step_wait
@@ -326,14 +326,14 @@ def bench_sb3_a2c(steps: int, env_name: str = "empty-room") -> dict:
             super().__init__(observation_space, features_dim=512)
             self.cnn = nn.Sequential(nn.Conv2d(4, 32, 8, stride=4), nn.ReLU(), nn.Conv2d(32, 64, 4, stride=2),
                                      nn.ReLU(), nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten())
-            self.register_buffer("scale", torch.as_tensor(observation_space["position"].high, dtype=torch.float32))
+            self.register_buffer("scale", torch.as_tensor(observation_space["achieved_goal"].high, dtype=torch.float32))
             self.torso = nn.Sequential(nn.Linear(3136 + 2, 512), nn.ReLU())
 
         def forward(self, obs):
             image = obs["image"]
             if image.shape[1] != 4:
                 image = image.permute(0, 3, 1, 2)
-            return self.torso(torch.cat([self.cnn(image), obs["position"] / self.scale], dim=1))
+            return self.torso(torch.cat([self.cnn(image), obs["achieved_goal"] / self.scale], dim=1))
 
     DummyVecEnv.step_wait = timed
     n = _num_envs(env_name)

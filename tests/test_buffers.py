@@ -20,10 +20,10 @@ def test_collector_records_rollouts_episodes_and_truncation_observations(corrido
     mu = np.full((2, 4), 0.25, np.float32)
     # Env 0 always moves forward (exit after 5 moves); env 1 always turns (truncated at 4).
     rollout, episodes = collector.collect(lambda obs: (np.array([MazeAction.forward, MazeAction.turn_left]), mu))
-    assert rollout["obs/position"].shape == (2, 7, 2)
-    assert rollout["obs/position"][0, :5, 0].tolist() == [1, 2, 3, 4, 1]  # reset after 4 steps
+    assert rollout["obs/achieved_goal"].shape == (2, 7, 2)
+    assert rollout["obs/achieved_goal"][0, :5, 0].tolist() == [1, 2, 3, 4, 1]  # reset after 4 steps
     assert rollout["truncated"][:, 3].tolist() == [True, True]
-    assert tuple(rollout["final_obs/position"][0, 3]) == (5, 1)  # where env 0 was when time ran out
+    assert tuple(rollout["final_obs/achieved_goal"][0, 3]) == (5, 1)  # where env 0 was when time ran out
     assert rollout["rewards"][1].tolist() == pytest.approx([-0.25] * 6)
     assert [(e.env_index, e.step, e.episode_length) for e in episodes] == [(0, 8, 4), (1, 8, 4)]
     assert episodes[0].episode_return == pytest.approx(-1.0)

@@ -12,7 +12,6 @@ def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path, bench
     """A run that evaluates every 1,000 steps ends with the policy a plain ``learn()`` of its
     seed gives (evaluations draw from no generator training reads); each evaluation is
     recorded sampled and greedy."""
-    import gymnasium as gym
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
 
@@ -28,7 +27,7 @@ def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path, bench
         for phase in ("eval", "eval-greedy"):
             steps = {r["step"] for r in rows if r["phase"] == phase}
             assert len(steps) == -(-8192 // interval) + 1  # the periodic ones and the final one
-    plain = PPO("MlpPolicy", make_vec_env(lambda: gym.wrappers.FlattenObservation(make_env("empty-room")), n_envs=4,
+    plain = PPO("MlpPolicy", make_vec_env(lambda: peers._policy_view(make_env("empty-room"), False), n_envs=4,
                                           seed=0), gamma=0.95, seed=0, verbose=0, device="cpu")
     plain.learn(total_timesteps=8192)
     for interval in (1000,):
@@ -85,3 +84,20 @@ def test_table1_and_figure4_take_the_peers_found_in_their_folder_whatever_their_
     assert "tianshou-ppo-icm (peer)" in format_table1(rows)
     assert list(_peer_runs(out, "empty-room", 2000, 1)) == [out / "runs" / "tianshou-ppo-icm" / "seed-0"]
     assert not _peer_runs(out, "empty-room", 4000, 1)  # another budget's peer is not this figure's
+
+
+def test_a_peer_reads_the_maze_observation_flat_in_the_order_it_always_has(benchmark_module):
+    """The one-hot direction, then the 7x7x3 view, then the achieved goal's coordinates: the
+    order SB3's and Tianshou's peers have read since they were first run, whatever the keys
+    are called, so that their networks and documented numbers stay as they were."""
+    import numpy as np
+
+    from novelty_pursuit.envs import make_env
+
+    peers = benchmark_module("peers")
+    flat, _ = peers._policy_view(make_env("four-rooms"), False).reset(seed=1)
+    raw, _ = make_env("four-rooms").reset(seed=1)
+    assert flat.shape == (4 + 7 * 7 * 3 + 2,)
+    np.testing.assert_array_equal(flat[:4], np.eye(4, dtype=np.int64)[raw["direction"]])
+    np.testing.assert_array_equal(flat[4:-2], raw["image"].ravel())
+    np.testing.assert_array_equal(flat[-2:], raw["achieved_goal"])

@@ -2,7 +2,7 @@
 
 A rollout is a flat dict of NumPy arrays with leading dims ``[N envs, T steps]``
 (``[N, T+1]`` for observations); nested observation keys are spelt ``"obs/image"``,
-``"final_obs/position"``. Flat dicts let the replay buffer store any extra field a method
+``"final_obs/achieved_goal"``. Flat dicts let the replay buffer store any extra field a method
 adds (a goal, an intrinsic reward) without knowing about it.
 """
 

@@ -52,10 +52,10 @@ def fresh_states(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """What the novelty tracker scores of a rollout: each step's image and achieved goal (the
     maze's cell, Mario's tile, MiniGrid's cell), ``[N * T, ...]``."""
     return {k[len("obs/"):]: v[:, :-1].reshape(-1, *v.shape[2:]) for k, v in rollout.items()
-            if k in ("obs/image", "obs/position")}
+            if k in ("obs/image", "obs/achieved_goal")}
 
 
-def rollout_goals(rollout: dict[str, np.ndarray], key: str = "position") -> np.ndarray:
+def rollout_goals(rollout: dict[str, np.ndarray], key: str = "achieved_goal") -> np.ndarray:
     """A rollout's achieved goals ``[N * T, 2]`` (its last step is the next rollout's first)."""
     return rollout[f"obs/{key}"][:, :-1].reshape(-1, 2)
 
@@ -162,7 +162,7 @@ class NoveltyPursuitExplorer(Explorer):
 
     def observe(self, rollout, progress):
         self.tracker.observe(fresh_states(rollout))
-        self.pursuit.distance.observe(rollout["obs/position"][:, :-1], next_values(rollout, "position"))
+        self.pursuit.distance.observe(rollout["obs/achieved_goal"][:, :-1], next_values(rollout, "achieved_goal"))
         if self.pursuit.attempts == 0:
             for i in range(len(self.pursuit.goals)):  # the first goals, once the queue holds random states
                 self.pursuit.new_goal(i)
@@ -192,7 +192,7 @@ def make_explorer(config: ExploreConfig, collector: RolloutCollector, task: Disc
     estimator = (lambda: VisitCounts(*task.grid)) if counts_oracle else rnd
     # the queue (the paper's), or MEGA's least dense achieved goal (goal_selection.py), which has no
     # cut-off here: pi_g's value under Eq. 3's shaping says how far it gets, not whether it arrives
-    tracker = goal_tracker(p, estimator, task.goal_space, task.achieved_goal, config.seed)
+    tracker = goal_tracker(p, estimator, task.goal_space, config.seed)
     if method == "random":
         return RandomExplorer(collector, name, act_rng, tracker)
     distance = make_distance(p.goal_distance)
@@ -286,7 +286,7 @@ def cell_novelty(estimator, env: str, reachable: np.ndarray, chunk: int = 4096) 
         observations = []
         for x, y in cells[start:start + per_chunk]:
             observations += [maze.observe_at((int(x), int(y)), direction) for direction in range(4)]
-        batch = {k: np.stack([o[k] for o in observations]) for k in ("image", "position", "direction")}
+        batch = {k: np.stack([o[k] for o in observations]) for k in ("image", "achieved_goal", "direction")}
         scores.append(estimator.novelty(batch).reshape(-1, 4).mean(axis=1))
     maze.close()
     novelty = np.full(reachable.shape, np.nan)

@@ -103,7 +103,7 @@ class GoalRun(RunState):
 
         if pursue:
             cutoff = ValueCutoff(pi_g.ddpg.value, pi_g_range, gamma, T)  # MEGA's, where goals are chosen so
-            tracker = goal_tracker(p, goal_novelty, adapter.goal_space, adapter.achieved_goal, config.seed, cutoff)
+            tracker = goal_tracker(p, goal_novelty, adapter.goal_space, config.seed, cutoff)
         elif method == "bonus" and p.bonus_inputs == "achieved-goal":
             rnd = goal_novelty()
         elif method == "bonus":  # the paper's bonus: RND on the observation (bonus.py)

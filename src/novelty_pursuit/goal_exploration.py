@@ -127,7 +127,7 @@ def run(config: GoalExploreConfig, adapter: GoalEnvAdapter, bar) -> ExplorationR
     cutoff = ValueCutoff(goal_policy.ddpg.value, adapter.reward_range, goal_policy.ddpg.gamma, T) \
         if pursue and shaping is None else None  # a shaped value is no reachability (goal_selection.py)
     tracker = goal_tracker(p, lambda: GoalNovelty(config.seed, p.rnd_learning_rate, space, p.rnd_inputs, config.device,
-                                                  cfg.precision), space, adapter.achieved_goal, config.seed, cutoff)
+                                                  cfg.precision), space, config.seed, cutoff)
     queue = tracker.queue
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     explorer = GoalPursuitExplorer(collector, adapter, tracker, goal_policy, act_rng, goal_rng, config.method)

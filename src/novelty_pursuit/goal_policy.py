@@ -41,10 +41,10 @@ class GoalConditionedLearner(ReplayACER):
 
     def goal_batch(self, rollout: dict[str, np.ndarray], goals: np.ndarray) -> dict:
         """ACER's batch for pi_g under ``goals`` ``[N, T, 2]``: rewards recomputed from the
-        stored positions (``observe`` adds ``next_position`` to every rollout it stores), and
+        stored positions (``observe`` adds ``next_achieved_goal`` to every rollout it stores), and
         reaching the goal ends pi_g's episode."""
-        achieved = rollout["obs/position"][:, :-1]
-        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_position"], goals, self.distance,
+        achieved = rollout["obs/achieved_goal"][:, :-1]
+        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_achieved_goal"], goals, self.distance,
                                        self.p.goal_epsilon, self.config.gamma)
         ended = rollout["terminated"] | rollout["truncated"] | reached
         cut = her_cuts(goals, ended)
@@ -68,8 +68,8 @@ class GoalConditionedLearner(ReplayACER):
     def observe(self, rollout: dict[str, np.ndarray], progress: float) -> None:
         """Store every rollout (HER's future goals need the replay's true timeline), and take
         an ACER iteration on those in which some env pursued a goal."""
-        # HER reads each step's next position from replay, beyond the segment too
-        rollout = {**rollout, "next_position": next_values(rollout, "position")}
+        # HER reads each step's next achieved goal from replay, beyond the segment too
+        rollout = {**rollout, "next_achieved_goal": next_values(rollout, "achieved_goal")}
         if rollout["pursuing"].any():
             self.learn(rollout, progress)
         else:
@@ -79,8 +79,8 @@ class GoalConditionedLearner(ReplayACER):
         if self.p.goal_reward != "her":
             return super().sample_replay()
         sample, timeline, valid = self.replay.sample_timeline(
-            self.replay_rng, ("next_position", "terminated", "truncated"), self.future_rollouts)
+            self.replay_rng, ("next_achieved_goal", "terminated", "truncated"), self.future_rollouts)
         ended = timeline["terminated"] | timeline["truncated"]
-        goals = her_relabel(sample["goal"], timeline["next_position"], ended, valid, sample["actions"].shape[1],
+        goals = her_relabel(sample["goal"], timeline["next_achieved_goal"], ended, valid, sample["actions"].shape[1],
                             self.p.her_relabel_prob, self.replay_rng, self.p.her_future, self.p.her_unit)
         return self.goal_batch(sample, goals)

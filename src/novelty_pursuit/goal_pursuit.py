@@ -71,8 +71,8 @@ class GoalPursuit:
 
     def after_step(self, obs, terminated, truncated, final_obs) -> None:
         ended = terminated | truncated
-        position = np.where(ended[:, None], final_obs["position"], obs["position"])
-        distance = self.distance(position, self.goals)
+        achieved = np.where(ended[:, None], final_obs["achieved_goal"], obs["achieved_goal"])
+        distance = self.distance(achieved, self.goals)
         reached = self.pursuing & (distance < self.epsilon)
         self.successes += int(reached.sum())
         self.pursuing &= ~reached
@@ -99,7 +99,7 @@ class ShortestPathReacher:
         self.n_actions = n_actions
 
     def __call__(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
-        actions = self.planner.actions(obs["position"], obs["direction"], goals)
+        actions = self.planner.actions(obs["achieved_goal"], obs["direction"], goals)
         return np.eye(self.n_actions)[actions]
 
 

@@ -52,14 +52,14 @@ def check_goal_selection(selection: str, method: str, methods: tuple[str, ...]) 
                                   f"{method} has none to choose (it runs with {', '.join(methods)})")
 
 
-def goal_tracker(pursuit, estimator, space, achieved_goal: str, seed: int, value=None):
+def goal_tracker(pursuit, estimator, space, seed: int, value=None):
     """What the run's explorer observes states with and draws goals from: the novelty tracker
     (``estimator()``'s novelty, the queue) or, with ``goal_selection`` min-density, MEGA's
     ``MinDensityGoals`` (``value``: pi_g's ``ValueCutoff``, or None)."""
     if pursuit.goal_selection == "min-density":
         value = value if pursuit.density_cutoff == "value" else None
-        return MinDensityGoals(space, achieved_goal, streams.rng(seed, streams.DENSITY), value)
-    return NoveltyTracker(estimator(), NoveltyQueue(pursuit.queue_size, pursuit.temperature), achieved_goal, space)
+        return MinDensityGoals(space, streams.rng(seed, streams.DENSITY), value)
+    return NoveltyTracker(estimator(), NoveltyQueue(pursuit.queue_size, pursuit.temperature), space)
 
 
 class ValueCutoff:
@@ -104,8 +104,8 @@ class MinDensityGoals:
     as the queue keeps only valid goals) and draws goals (``sample``, ``choose``). ``goals``/``errors``: the latest goals drawn and their rarity (-log density),
     shown where the queue's entries would be."""
 
-    def __init__(self, space, achieved_goal: str, rng: np.random.Generator, cutoff: ValueCutoff | None = None):
-        self.space, self.achieved_goal, self.rng, self.cutoff = space, achieved_goal, rng, cutoff
+    def __init__(self, space, rng: np.random.Generator, cutoff: ValueCutoff | None = None):
+        self.space, self.rng, self.cutoff = space, rng, cutoff
         self._kept: np.ndarray | None = None
         self._size = self._next = 0
         self._kde = self._mean = self._std = None
@@ -121,13 +121,13 @@ class MinDensityGoals:
 
     def novelty(self, states: dict[str, np.ndarray]) -> np.ndarray:
         """A state's rarity: -log density of its achieved goal."""
-        return -self.log_density(states[self.achieved_goal])
+        return -self.log_density(states["achieved_goal"])
 
     def __len__(self) -> int:
         return self._size
 
     def observe(self, states: dict[str, np.ndarray]) -> None:
-        goals = np.asarray(states[self.achieved_goal])
+        goals = np.asarray(states["achieved_goal"])
         if self.space.bounded:
             goals = goals[self.space.contains(goals)]
         if not len(goals):
@@ -194,4 +194,4 @@ class MinDensityGoals:
         return np.array([e for _, e in self._shown], np.float64)
 
     def states(self) -> list[dict[str, np.ndarray]]:
-        return [{self.achieved_goal: g} for g, _ in self._shown]
+        return [{"achieved_goal": g} for g, _ in self._shown]

@@ -35,19 +35,19 @@ class _ACERNet(nn.Module):
         """The policy head alone: acting needs no Q values."""
         return self.policy_head(self._hidden(obs))
 
-    def _goal_features(self, obs: dict[str, torch.Tensor], position: torch.Tensor) -> list[torch.Tensor]:
-        """pi_g's view of the desired goal, scaled as the position: g, g - ag, or both."""
+    def _goal_features(self, obs: dict[str, torch.Tensor], achieved: torch.Tensor) -> list[torch.Tensor]:
+        """pi_g's view of the desired goal, scaled as the achieved goal: g, g - ag, or both."""
         if not self.goal_conditioned:
             return []
         goal = obs["goal"].float() / self.coordinate_scale
         return ([goal] if self.goal_input in ("absolute", "both") else []) + \
-            ([goal - position] if self.goal_input in ("relative", "both") else [])  # "the goal lies that way"
+            ([goal - achieved] if self.goal_input in ("relative", "both") else [])  # "the goal lies that way"
 
 
 class MazeNet(_ACERNet):
     """Outputs ``(logits, q)``, both ``[batch, n_actions]``, from an observation dict.
 
-    ``obs["image"]`` is uint8 ``[B, 7, 7, 3]``, ``obs["position"]`` the (x, y) cell
+    ``obs["image"]`` is uint8 ``[B, 7, 7, 3]``, ``obs["achieved_goal"]`` the (x, y) cell
     ``[B, 2]``; with ``goal_conditioned`` the dict also holds ``obs["goal"]`` ``[B, 2]``.
     Coordinates are divided by ``coordinate_scale`` (the grid's largest index).
     """
@@ -89,8 +89,8 @@ class MazeNet(_ACERNet):
 
     def _hidden(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         image = obs["image"].float() / self.image_scale
-        position = obs["position"].float() / self.coordinate_scale
-        features = [self.cnn(image.permute(0, 3, 1, 2)), position, *self._goal_features(obs, position)]
+        achieved = obs["achieved_goal"].float() / self.coordinate_scale
+        features = [self.cnn(image.permute(0, 3, 1, 2)), achieved, *self._goal_features(obs, achieved)]
         if self.observe_direction:
             features.append(self.direction_codes[obs["direction"].long()])
         return self.torso(torch.cat(features, dim=-1))
@@ -102,7 +102,7 @@ class PixelNet(_ACERNet):
     ``[B, 84, 84, k]`` stack scaled to [0, 1], then 512 units. The policies read the raw
     frames alone (Section 5: "a Mario agent with raw image inputs"); only pi_g's network also
     reads its desired goal (Section 4.2), as ``goal_input`` says: g, g - ag (ag from
-    ``obs["position"]``, the achieved goal), or both, each axis divided by its largest value.
+    ``obs["achieved_goal"]``, the achieved goal), or both, each axis divided by its largest value.
     Outputs ``(logits, q)``."""
 
     def __init__(self, n_actions: int, coordinate_high, goal_conditioned: bool = False, frames: int = 4,
@@ -131,7 +131,7 @@ class PixelNet(_ACERNet):
         frames = obs["image"].float().permute(0, 3, 1, 2) / 255.0
         features = [self.cnn(frames)]
         if self.goal_conditioned:
-            features += self._goal_features(obs, obs["position"].float() / self.coordinate_scale)
+            features += self._goal_features(obs, obs["achieved_goal"].float() / self.coordinate_scale)
         return self.torso(torch.cat(features, dim=-1))
 
 
@@ -143,9 +143,9 @@ def build_model(envs_or_env, observe_direction: bool = True, goal_conditioned: b
     act_space = getattr(envs_or_env, "single_action_space", envs_or_env.action_space)
     image_shape = obs_space["image"].shape
     if image_shape == (7, 7, 3):
-        return MazeNet(int(act_space.n), float(obs_space["position"].high.max()), goal_conditioned,
+        return MazeNet(int(act_space.n), float(obs_space["achieved_goal"].high.max()), goal_conditioned,
                        observe_direction, goal_input=goal_input)
-    return PixelNet(int(act_space.n), obs_space["position"].high, goal_conditioned, frames=image_shape[-1],
+    return PixelNet(int(act_space.n), obs_space["achieved_goal"].high, goal_conditioned, frames=image_shape[-1],
                     size=image_shape[0], goal_input=goal_input)
 
 

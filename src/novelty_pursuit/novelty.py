@@ -1,7 +1,7 @@
 """Novelty estimators (Section 4.1): RND prediction error, and true visit counts (the oracle).
 
 Both score a batch of observations (dicts of NumPy arrays ``[B, ...]``, keys ``image`` and
-``position``): a larger score is a more novel state. ``update`` takes each fresh batch once
+``achieved_goal``): a larger score is a more novel state. ``update`` takes each fresh batch once
 (Algorithm 1 updates the predictor on the states it has just stored: no past data is reused).
 """
 
@@ -51,11 +51,10 @@ def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
                   grid: tuple[int, ...] | None = None) -> np.ndarray:
     if inputs == "observation":
         return np.asarray(obs["observation"], np.float32)
-    # the achieved goal: a maze observation's "position", a goal env's "achieved_goal"
-    goal = obs["achieved_goal"] if "achieved_goal" in obs else obs["position"]
-    position = np.asarray(goal, np.float32)
+    goal = obs["achieved_goal"]
+    achieved = np.asarray(goal, np.float32)
     if inputs == "position":
-        return position
+        return achieved
     if inputs == "position-onehot":
         # one one-hot vector per coordinate of an integer goal (a maze's cell, a voxel):
         # coordinate a among grid[a] values, the vectors concatenated
@@ -70,7 +69,7 @@ def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
     if inputs == "frame":  # the newest frame of a frame stack, as RND scores Atari and Mario
         return np.asarray(obs["image"][..., -1], np.float32).reshape(len(obs["image"]), -1)
     image = np.asarray(obs["image"], np.float32).reshape(len(obs["image"]), -1)
-    return np.concatenate([image, position], axis=1)
+    return np.concatenate([image, achieved], axis=1)
 
 
 def _predictor_head(width: int, extra_layers: int, hidden: int, out_dim: int) -> nn.Sequential:
@@ -144,8 +143,8 @@ class RND:
     statistics and clipped to [-5, 5] as RND does. Adam, lr 5e-4 (A.5).
 
     ``inputs`` (docs/exploration.md, "What RND scores"): ``image+position`` is what the policy
-    sees (A.4); ``position`` the achieved goal's ``goal_dim`` coordinates (a goal env's
-    ``achieved_goal``, else a maze's ``position``); ``position-onehot`` the
+    sees (A.4); ``position`` the achieved goal's ``goal_dim`` coordinates (the
+    observation's ``achieved_goal``); ``position-onehot`` the
     achieved goal as one one-hot vector per coordinate, which needs the ``grid`` of
     integer goals (a maze's (width, height); a goal env's voxel counts per axis); ``frame``
     the newest ``frame_size`` x ``frame_size`` frame of a frame stack (Mario), through RND's
@@ -243,9 +242,9 @@ class VisitCounts:
         self.counts = np.zeros((height, width), np.int64)
 
     def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        pos = np.asarray(obs["position"])
+        pos = np.asarray(obs["achieved_goal"])
         return 1.0 / np.sqrt(self.counts[pos[:, 1], pos[:, 0]] + 1.0)
 
     def update(self, obs: dict[str, np.ndarray]) -> None:
-        pos = np.asarray(obs["position"])
+        pos = np.asarray(obs["achieved_goal"])
         np.add.at(self.counts, (pos[:, 1], pos[:, 0]), 1)

@@ -20,21 +20,21 @@ States = dict[str, np.ndarray]  # arrays [B, ...] of one batch of states
 
 
 class NoveltyTracker:
-    """``achieved_goal``: the states' key that holds their achieved goal (the env adapter's);
+    """States hold their achieved goal under ``achieved_goal`` (every env adapter's key);
     ``space``: the env's goal space, whose ``key`` is the queue's key of an achieved goal and,
     where it is ``bounded``, whose ``contains`` says which are valid goals."""
 
-    def __init__(self, estimator, queue: NoveltyQueue, achieved_goal: str, space):
-        self.estimator, self.queue, self.achieved_goal, self.space = estimator, queue, achieved_goal, space
+    def __init__(self, estimator, queue: NoveltyQueue, space):
+        self.estimator, self.queue, self.space = estimator, queue, space
 
     def observe(self, states: States) -> None:
         self.queue.refresh(self.estimator.novelty)
         offered = states
         if self.space.bounded:
-            inside = self.space.contains(states[self.achieved_goal])
+            inside = self.space.contains(states["achieved_goal"])
             offered = {k: v[inside] for k, v in states.items()} if inside.any() else None
         if offered is not None:
-            self.queue.push(self.space.key(offered[self.achieved_goal]), self.estimator.novelty(offered), offered)
+            self.queue.push(self.space.key(offered["achieved_goal"]), self.estimator.novelty(offered), offered)
         self.estimator.update(states)
 
     def pursued(self, reached) -> None:
@@ -43,4 +43,4 @@ class NoveltyTracker:
     def choose(self, rng: np.random.Generator, obs: np.ndarray | None = None, n: int = 1) -> np.ndarray:
         """``n`` goals drawn from the queue, each its state's own achieved goal (a voxel keys a
         continuous goal); ``obs`` is not read (the queue's draw needs no state)."""
-        return np.array([self.queue.sample_state(rng)[self.achieved_goal] for _ in range(n)])
+        return np.array([self.queue.sample_state(rng)["achieved_goal"] for _ in range(n)])

@@ -3,9 +3,12 @@ version in which its numbers last changed: ``reproduce`` reuses a finished run w
 that version or a later one (up to this one), so a version that changes one family's numbers
 leaves the other families' finished runs valid."""
 
-__version__ = "0.6.6"
+__version__ = "0.6.7"
 
-# family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py)
+# family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py).
+# 0.6.7 changes no number: the discrete envs' observations hold the achieved goal under
+# ``achieved_goal``, as the goal envs' do, so a 0.6.6 resume state (whose replay holds it under
+# the old key) is refused as another version's
 NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     # 0.6.0: the policies on raw frames, bounded goal rewards, the bonus on frames; 0.6.5: an

@@ -142,12 +142,12 @@ def test_the_agents_observation_holds_marios_tile_as_achieved_goal():
     env = MarioAgentEnv("1-1", max_steps=60)
     check_env(env, skip_render_check=True)
     obs, info = env.reset(seed=0)
-    cells = [obs["position"]]
+    cells = [obs["achieved_goal"]]
     for _ in range(40):
         obs, _, terminated, truncated, info = env.step(RIGHT)
         assert obs["image"].shape == (84, 84, 4)
-        np.testing.assert_array_equal(obs["position"], [info["x_pos"] // TILE, info["y_pos"] // TILE])
-        cells.append(obs["position"])
+        np.testing.assert_array_equal(obs["achieved_goal"], [info["x_pos"] // TILE, info["y_pos"] // TILE])
+        cells.append(obs["achieved_goal"])
         if terminated or truncated:
             break
     assert cells[-1][0] > cells[0][0]  # running right moves the achieved goal right
@@ -358,7 +358,7 @@ def test_rnd_on_frames_learns_what_it_has_seen_and_not_another_level():
         for _ in range(31):
             stacks.append(env.step(RIGHT)[0])
         env.close()
-        return {"image": np.stack(stacks), "position": np.zeros((len(stacks), 2), np.int64)}
+        return {"image": np.stack(stacks), "achieved_goal": np.zeros((len(stacks), 2), np.int64)}
 
     seen, other = frames("1-1"), frames("1-3")
     rnd = RND(0, inputs="frame")

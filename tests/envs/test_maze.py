@@ -23,7 +23,7 @@ def test_registered_and_passes_check_env(gym_id):
     check_env(env.unwrapped, skip_render_check=True)
     assert env.action_space == gym.spaces.Discrete(4)
     obs, _ = env.reset(seed=0)
-    assert set(obs) == {"image", "direction", "position"}
+    assert set(obs) == {"image", "direction", "achieved_goal"}
     assert obs["image"].shape == (7, 7, 3) and obs["image"].dtype == np.uint8
 
 
@@ -31,25 +31,25 @@ def test_custom_maze_through_gym_make(corridor):
     env = gym.make("NoveltyPursuit/Maze-v0", layout=corridor.removeprefix("maze:"), max_steps=30)
     check_env(env.unwrapped, skip_render_check=True)
     obs, _ = env.reset()
-    assert tuple(obs["position"]) == (1, 1)
+    assert tuple(obs["achieved_goal"]) == (1, 1)
 
 
 def test_start_facing_east_forward_backward_and_walls():
     env = make_env("empty-room")
     obs, _ = env.reset(seed=0)
-    assert tuple(obs["position"]) == (1, 1) and obs["direction"] == 0
+    assert tuple(obs["achieved_goal"]) == (1, 1) and obs["direction"] == 0
     obs, *_ = env.step(A.forward)
-    assert tuple(obs["position"]) == (2, 1)
+    assert tuple(obs["achieved_goal"]) == (2, 1)
     obs, *_ = env.step(A.backward)  # backward keeps the facing direction
-    assert tuple(obs["position"]) == (1, 1) and obs["direction"] == 0
+    assert tuple(obs["achieved_goal"]) == (1, 1) and obs["direction"] == 0
     obs, *_ = env.step(A.backward)  # wall behind: no move
-    assert tuple(obs["position"]) == (1, 1)
+    assert tuple(obs["achieved_goal"]) == (1, 1)
     obs, *_ = env.step(A.turn_left)  # now facing north, into the wall
     assert obs["direction"] == 3
     obs, *_ = env.step(A.forward)
-    assert tuple(obs["position"]) == (1, 1)
+    assert tuple(obs["achieved_goal"]) == (1, 1)
     obs, *_ = env.step(A.backward)  # backward while facing north moves south
-    assert tuple(obs["position"]) == (1, 2) and obs["direction"] == 3
+    assert tuple(obs["achieved_goal"]) == (1, 2) and obs["direction"] == 3
 
 
 def test_turning_cycles_through_four_directions():
@@ -65,7 +65,7 @@ def test_doors_and_inner_walls_of_four_rooms():
     env = make_env("four-rooms")
     env.reset(seed=0)
     obs = step_all(env, [A.forward] * 12)[0]
-    assert tuple(obs["position"]) == (8, 1)  # stopped by the wall at x = 9
+    assert tuple(obs["achieved_goal"]) == (8, 1)  # stopped by the wall at x = 9
 
 
 def test_time_penalty_exit_reward_and_termination():
@@ -78,7 +78,7 @@ def test_time_penalty_exit_reward_and_termination():
         _, reward, terminated, truncated, _ = env.step(A.forward)
         assert not terminated and not truncated
     obs, reward, terminated, truncated, _ = env.step(A.forward)
-    assert tuple(obs["position"]) == (17, 17)
+    assert tuple(obs["achieved_goal"]) == (17, 17)
     assert terminated and not truncated
     assert reward == pytest.approx(1 - 1 / 190)
     # The shortest episode return: 32 moves + 1 turn.
@@ -116,7 +116,7 @@ def test_observation_is_egocentric_view_plus_coordinates():
     env.unwrapped.agent_pos, env.unwrapped.agent_dir = (17, 11), 1  # facing south, exit 6 cells ahead
     obs = env.unwrapped.gen_obs()
     assert obs["image"][3, 0, 0] == goal
-    assert tuple(obs["position"]) == (17, 11)
+    assert tuple(obs["achieved_goal"]) == (17, 11)
 
 
 def test_vector_env_autoresets_and_keeps_final_observation(corridor):
@@ -128,9 +128,9 @@ def test_vector_env_autoresets_and_keeps_final_observation(corridor):
     obs, rewards, terminated, truncated, info = envs.step(np.array([A.forward, A.turn_left]))
     # Env 0 reached the exit at step 5, env 1 hit the 5-step limit; both were reset.
     assert terminated.tolist() == [True, False] and truncated.tolist() == [False, True]
-    assert obs["position"].tolist() == [[1, 1], [1, 1]]
-    assert tuple(info["final_obs"][0]["position"]) == (6, 1)
-    assert tuple(info["final_obs"][1]["position"]) == (1, 1)
+    assert obs["achieved_goal"].tolist() == [[1, 1], [1, 1]]
+    assert tuple(info["final_obs"][0]["achieved_goal"]) == (6, 1)
+    assert tuple(info["final_obs"][1]["achieved_goal"]) == (1, 1)
 
 
 @pytest.mark.parametrize("name", ["empty-room", "four-rooms"])
@@ -165,5 +165,5 @@ def test_moves_agree_with_minigrids_grid_in_every_state(name):
                 expected = target if cell is None or cell.can_overlap() else (x, y)
                 env.agent_pos, env.agent_dir, env.step_count = (x, y), direction, 0
                 obs, *_ = env.step(action)
-                assert tuple(obs["position"]) == expected, ((x, y), direction, action)
+                assert tuple(obs["achieved_goal"]) == expected, ((x, y), direction, action)
                 assert obs["direction"] == direction

@@ -20,7 +20,7 @@ def test_the_achieved_goal_is_the_agent_s_cell_and_the_actions_are_minigrid_s():
     assert env.action_space.n == 7 and task.episode_limit == env.unwrapped.max_steps
     for action in [2, 2, 1, 2, 2, 0, 2, 5, 2, 2]:  # forward, turns, toggle
         assert env.observation_space.contains(obs)
-        assert tuple(obs["position"]) == tuple(env.unwrapped.agent_pos)
+        assert tuple(obs["achieved_goal"]) == tuple(env.unwrapped.agent_pos)
         assert obs["direction"] == env.unwrapped.agent_dir
         obs, *_ = env.step(action)
     env.close()
@@ -54,12 +54,12 @@ def test_the_planning_oracle_walks_minigrid_s_moves_to_its_goal():
     obs, _ = env.reset()
     cells = task.layout.reachable_cells()
     goal = max(cells, key=lambda c: abs(c[0] - task.layout.start[0]) + abs(c[1] - task.layout.start[1]))
-    steps = planner.steps_to(obs["position"], obs["direction"], goal)
+    steps = planner.steps_to(obs["achieved_goal"], obs["direction"], goal)
     for _ in range(steps):
-        action = planner.actions(obs["position"][None], np.array([obs["direction"]]), np.array([goal]))[0]
+        action = planner.actions(obs["achieved_goal"][None], np.array([obs["direction"]]), np.array([goal]))[0]
         assert action in (0, 1, 2)  # turn left, turn right, forward: minigrid has no backward
         obs, *_ = env.step(action)
-    assert tuple(obs["position"]) == goal
+    assert tuple(obs["achieved_goal"]) == goal
 
 
 @pytest.mark.parametrize("env, method, message", [

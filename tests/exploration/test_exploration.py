@@ -16,7 +16,7 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 def test_random_actions_after_success_carry_uniform_behaviour_probabilities(corridor):
     envs = make_vector_env(corridor, 2, max_steps=30)
     queue = NoveltyQueue(capacity=4)
-    queue.push(np.array([[2, 1]]), np.array([1.0]), {"position": np.array([[2, 1]])})
+    queue.push(np.array([[2, 1]]), np.array([1.0]), {"achieved_goal": np.array([[2, 1]])})
     forward = np.array([0.0, 0.0, 1.0, 0.0])  # a reacher that always moves forward (east)
     pursuit = GoalPursuit(2, 4, queue, lambda obs, goals: np.tile(forward, (len(goals), 1)), 1.0, MetricDistance("l1"),
                           np.random.default_rng(0))
@@ -102,7 +102,7 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
         explorer.observe(rollout, 0.0)
     replay = explorer.learner.replay
     assert idle >= 1 and replay._size == 30  # the first rollout (no goal yet) is stored too
-    positions = replay._storage["obs/position"][:30]  # [rollouts, N, T + 1, 2]
+    positions = replay._storage["obs/achieved_goal"][:30]  # [rollouts, N, T + 1, 2]
     np.testing.assert_array_equal(positions[1:, :, 0], positions[:-1, :, -1])  # each continues the last
 
 
@@ -118,7 +118,7 @@ def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_t
     rollout, _ = collector.collect(explorer.act, explorer.after_step)
     explorer.observe(rollout, 0.0)
     learner = explorer.learner
-    stored = {**rollout, "next_position": learner.replay._storage["next_position"][0]}
+    stored = {**rollout, "next_achieved_goal": learner.replay._storage["next_achieved_goal"][0]}
     n, steps = rollout["actions"].shape
     goals = np.zeros((n, steps, 2), np.int64)
     goals[:, :, 0] = np.arange(steps) % 2 + 20  # off the maze, never reached: a new goal every step
@@ -128,7 +128,7 @@ def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_t
     np.testing.assert_array_equal(cut[:, :-1], ~ended[:, :-1])
     assert not cut[:, -1].any()  # the segment's last step bootstraps from obs[T] under g_{T-1} anyway
     where = np.argwhere(cut)
-    for key in ("position", "direction", "image"):
+    for key in ("achieved_goal", "direction", "image"):
         final = batch["final_obs"][key].numpy()
         np.testing.assert_array_equal(final[cut], rollout[f"obs/{key}"][:, 1:][cut])
     np.testing.assert_array_equal(batch["final_obs"]["goal"].numpy()[cut], goals[cut])  # V(s_{t+1}, g_t)
@@ -150,7 +150,7 @@ def test_cell_novelty_scored_in_chunks_is_the_whole_batch_s():
     rnd = RND(0, inputs="image+position")
     rng = np.random.default_rng(0)
     rnd.update({"image": rng.integers(0, 6, (80, 7, 7, 3)).astype(np.uint8),
-                "position": rng.integers(1, 18, (80, 2))})
+                "achieved_goal": rng.integers(1, 18, (80, 2))})
     whole = cell_novelty(rnd, "four-rooms", task.reachable())
     chunked = cell_novelty(rnd, "four-rooms", task.reachable(), chunk=12)
     assert np.isfinite(whole[task.reachable()]).all()

@@ -36,13 +36,13 @@ def test_experience_distance_of_a_random_walk_equals_the_maze_path_length_where_
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     d = ExperienceDistance()
-    prev = env.gen_obs()["position"]
+    prev = env.gen_obs()["achieved_goal"]
     a, b = [], []
     for _ in range(60_000):
         obs, *_ = env.step(int(rng.integers(4)))
         a.append(prev)
-        b.append(obs["position"])
-        prev = obs["position"]
+        b.append(obs["achieved_goal"])
+        prev = obs["achieved_goal"]
         if len(a) == 1000:
             d.observe(np.array(a), np.array(b))
             a, b = [], []

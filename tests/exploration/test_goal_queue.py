@@ -6,7 +6,7 @@ from novelty_pursuit.goal_queue import NoveltyQueue
 
 def states(positions):
     positions = np.asarray(positions, np.int64)
-    return {"position": positions, "image": np.zeros((len(positions), 7, 7, 3), np.uint8)}
+    return {"achieved_goal": positions, "image": np.zeros((len(positions), 7, 7, 3), np.uint8)}
 
 
 def offer(queue, positions, errors):
@@ -41,7 +41,7 @@ def test_the_most_novel_duplicate_of_a_batch_is_kept_whatever_the_order():
         positions = [(1, 1), (1, 1)]
         images = np.zeros((2, 7, 7, 3), np.uint8)
         images[int(np.argmax(order)), 0, 0, 0] = 9  # mark the more novel sample's observation
-        queue.push(np.asarray(positions), np.asarray(order), {"position": np.asarray(positions), "image": images})
+        queue.push(np.asarray(positions), np.asarray(order), {"achieved_goal": np.asarray(positions), "image": images})
         assert queue.errors.tolist() == [5.0]
         assert next(iter(queue._entries.values()))[1]["image"][0, 0, 0] == 9
 
@@ -49,7 +49,7 @@ def test_the_most_novel_duplicate_of_a_batch_is_kept_whatever_the_order():
 def test_refresh_recomputes_errors_with_the_estimator():
     queue = NoveltyQueue(capacity=5)
     offer(queue, [(1, 1), (2, 1)], [9.0, 9.0])
-    queue.refresh(lambda s: s["position"][:, 0].astype(float) * 10)
+    queue.refresh(lambda s: s["achieved_goal"][:, 0].astype(float) * 10)
     assert sorted(queue.errors) == [10.0, 20.0]
 
 

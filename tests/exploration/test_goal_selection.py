@@ -27,9 +27,9 @@ def _crowd_and_outliers(rng, crowd=900, outliers=100):
 
 
 def test_the_least_dense_candidate_is_pursued_never_the_crowd():
-    goals = MinDensityGoals(_Cells(), "position", np.random.default_rng(0))
+    goals = MinDensityGoals(_Cells(), np.random.default_rng(0))
     kept = _crowd_and_outliers(np.random.default_rng(1))
-    goals.observe({"position": kept})
+    goals.observe({"achieved_goal": kept})
     assert len(goals) == len(kept)
     rng = np.random.default_rng(2)
     drawn = np.array([goals.sample(rng) for _ in range(30)])
@@ -40,7 +40,7 @@ def test_the_least_dense_candidate_is_pursued_never_the_crowd():
 
 
 def test_only_achieved_goals_inside_a_bounded_goal_space_become_candidates():
-    goals = MinDensityGoals(_Box(), "achieved_goal", np.random.default_rng(0))
+    goals = MinDensityGoals(_Box(), np.random.default_rng(0))
     inside = np.random.default_rng(1).uniform(0, 1, (50, 2))
     goals.observe({"achieved_goal": np.concatenate([inside, [[5.0, 0.0], [-3.0, 1.0]]])})
     assert len(goals) == 50
@@ -54,8 +54,8 @@ def test_the_cutoff_passes_over_goals_pi_g_cannot_reach_and_takes_the_best_value
         return np.where(g[:, 0] >= 20, -20.0, -1.0)
 
     cutoff = ValueCutoff(value, (-1.0, 0.0), gamma=0.98, horizon=50)
-    goals = MinDensityGoals(_Cells(), "position", np.random.default_rng(0), cutoff)
-    goals.observe({"position": _crowd_and_outliers(None)})
+    goals = MinDensityGoals(_Cells(), np.random.default_rng(0), cutoff)
+    goals.observe({"achieved_goal": _crowd_and_outliers(None)})
     chosen = goals.choose(np.random.default_rng(4), obs=np.zeros((8, 3)), n=8)
     assert np.all(chosen[:, 0] == 0)  # the crowd: the only goals above the cut-off of -3
 
@@ -63,7 +63,7 @@ def test_the_cutoff_passes_over_goals_pi_g_cannot_reach_and_takes_the_best_value
         return -10.0 - g[:, 0].astype(float)
 
     goals.cutoff = ValueCutoff(far, (-1.0, 0.0), gamma=0.98, horizon=50)
-    goals.observe({"position": np.stack([np.arange(1, 200) * 2, np.zeros(199, np.int64)], axis=1)})
+    goals.observe({"achieved_goal": np.stack([np.arange(1, 200) * 2, np.zeros(199, np.int64)], axis=1)})
     rng = np.random.default_rng(5)
     candidates_seen = goals._kept[np.random.default_rng(5).integers(0, len(goals), (1, CANDIDATES))]
     chosen = goals.choose(rng, obs=np.zeros((1, 3)))
@@ -134,9 +134,9 @@ def test_min_density_without_the_cutoff_is_mega_s_ablation_and_the_queue_refuses
     from novelty_pursuit.goal_selection import goal_tracker
 
     cutoff = ValueCutoff(lambda obs, goals: np.zeros(len(goals)), (-1.0, 0.0), 0.98, 50)
-    kept = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density"), None, None, "achieved_goal", 0, cutoff)
-    dropped = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density", density_cutoff="none"), None, None,
-                           "achieved_goal", 0, cutoff)
+    kept = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density"), None, None, 0, cutoff)
+    dropped = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density", density_cutoff="none"), None, None, 0,
+                           cutoff)
     assert kept.cutoff is cutoff and dropped.cutoff is None
     with pytest.raises(NoveltyPursuitError, match="density-cutoff"):
         NoveltyPursuitConfig(density_cutoff="none").validate()

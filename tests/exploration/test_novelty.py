@@ -13,8 +13,8 @@ def observations(cells):
         env.agent_pos, env.agent_dir = np.array((x, y)), 0
         obs = env.gen_obs()
         images.append(obs["image"])
-        positions.append(obs["position"])
-    return {"image": np.stack(images), "position": np.stack(positions)}
+        positions.append(obs["achieved_goal"])
+    return {"image": np.stack(images), "achieved_goal": np.stack(positions)}
 
 
 def test_rnd_error_of_a_familiar_state_falls_below_unseen_states():
@@ -37,10 +37,10 @@ def test_rnd_is_seeded():
 
 def test_counts_novelty_decreases_with_visits():
     counts = VisitCounts(width=5, height=5)
-    obs = {"position": np.array([[1, 1], [1, 1], [1, 1], [2, 3]])}
+    obs = {"achieved_goal": np.array([[1, 1], [1, 1], [1, 1], [2, 3]])}
     counts.update(obs)
     assert counts.counts[1, 1] == 3 and counts.counts[3, 2] == 1
-    novelty = counts.novelty({"position": np.array([[1, 1], [2, 3], [4, 4]])})
+    novelty = counts.novelty({"achieved_goal": np.array([[1, 1], [2, 3], [4, 4]])})
     np.testing.assert_allclose(novelty, [1 / 2, 1 / np.sqrt(2), 1.0])
 
 
@@ -81,7 +81,7 @@ def test_position_rnd_also_learns_familiar_cells_and_ignores_the_view():
 def test_onehot_features_are_one_one_hot_vector_per_coordinate():
     from novelty_pursuit.novelty import _rnd_features
 
-    features = _rnd_features({"position": np.array([[1, 2], [4, 0]])}, "position-onehot", grid=(5, 3))
+    features = _rnd_features({"achieved_goal": np.array([[1, 2], [4, 0]])}, "position-onehot", grid=(5, 3))
     expected = np.zeros((2, 8), np.float32)
     expected[0, [1, 5 + 2]] = 1.0
     expected[1, [4, 5 + 0]] = 1.0

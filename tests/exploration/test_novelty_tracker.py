@@ -14,8 +14,8 @@ from novelty_pursuit.novelty_tracker import NoveltyTracker
 def test_on_a_grid_every_cell_is_offered_keyed_by_itself():
     cells = np.array([[0, 0], [1, 0], [1, 0], [2, 1]])
     counts = VisitCounts(3, 2)
-    tracker = NoveltyTracker(counts, NoveltyQueue(10, 0.5), "position", CellSpace((3, 2)))
-    tracker.observe({"position": cells})
+    tracker = NoveltyTracker(counts, NoveltyQueue(10, 0.5), CellSpace((3, 2)))
+    tracker.observe({"achieved_goal": cells})
     assert sorted(map(tuple, tracker.queue.goals)) == [(0, 0), (1, 0), (2, 1)]  # one entry a cell
     assert counts.counts.sum() == 4 and counts.counts[0, 1] == 2  # the estimator saw all four
     visits = np.zeros(CellSpace((3, 2)).visit_shape, np.int64)
@@ -26,7 +26,7 @@ def test_on_a_grid_every_cell_is_offered_keyed_by_itself():
 def test_a_bounded_goal_space_offers_only_its_goals_but_rnd_learns_from_all():
     space = GoalSpace(np.zeros(2), np.ones(2), threshold=0.05, bin_size=0.25)
     rnd = GoalNovelty(seed=0, learning_rate=5e-4, space=space)
-    tracker = NoveltyTracker(rnd, NoveltyQueue(10, 0.5), "achieved_goal", space)
+    tracker = NoveltyTracker(rnd, NoveltyQueue(10, 0.5), space)
     goals = np.array([[0.1, 0.1], [0.9, 0.6], [1.5, 0.5], [-0.2, 0.3]], np.float32)  # two outside
     tracker.observe({"achieved_goal": goals})
     assert sorted(map(tuple, tracker.queue.goals)) == [(0, 0), (3, 2)]  # voxels of the two inside

@@ -38,10 +38,10 @@ def test_planner_reaches_every_cell_in_the_fewest_steps(name):
     env = make_env(name, max_steps=10_000)
     for goal, steps in shortest.items():
         obs, _ = env.reset(seed=0)
-        assert planner.steps_to(obs["position"], obs["direction"], goal) == steps
+        assert planner.steps_to(obs["achieved_goal"], obs["direction"], goal) == steps
         taken = 0
-        while tuple(obs["position"]) != goal:
-            action = planner.actions(obs["position"][None], np.array([obs["direction"]]), np.array([goal]))[0]
+        while tuple(obs["achieved_goal"]) != goal:
+            action = planner.actions(obs["achieved_goal"][None], np.array([obs["direction"]]), np.array([goal]))[0]
             obs, *_ = env.step(int(action))
             taken += 1
             assert taken <= steps

@@ -96,9 +96,9 @@ def _bandit_batch(n=4, steps=5, rewarded_action=2):
     actions = rng.integers(0, 4, size=(n, steps))
     return {
         "obs/image": np.ones((n, steps + 1, 7, 7, 3), np.uint8),
-        "obs/position": np.ones((n, steps + 1, 2), np.int64),
+        "obs/achieved_goal": np.ones((n, steps + 1, 2), np.int64),
         "final_obs/image": np.zeros((n, steps, 7, 7, 3), np.uint8),
-        "final_obs/position": np.zeros((n, steps, 2), np.int64),
+        "final_obs/achieved_goal": np.zeros((n, steps, 2), np.int64),
         "obs/direction": np.zeros((n, steps + 1), np.int64),
         "final_obs/direction": np.zeros((n, steps), np.int64),
         "actions": actions,
@@ -151,7 +151,7 @@ def test_acting_switches_onednn_only_inside_and_computes_the_same_policy(acting_
     model.policy_logits = lambda obs: (seen.append(torch.backends.mkldnn.enabled), original(obs))[1]
     rng = np.random.default_rng(0)
     obs = {"image": torch.as_tensor(rng.integers(0, 6, (4, 7, 7, 3), dtype=np.uint8)),
-           "position": torch.as_tensor(rng.integers(1, 16, (4, 2))),
+           "achieved_goal": torch.as_tensor(rng.integers(1, 16, (4, 2))),
            "direction": torch.as_tensor(rng.integers(0, 4, (4,)))}
     probs = acer.action_probs(obs)
     assert seen == [acting_onednn]

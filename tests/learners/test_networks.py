@@ -24,7 +24,7 @@ def test_the_goal_enters_as_its_coordinates_its_offset_or_both(goal_input, expec
     with torch.no_grad():
         model(batch)
     scale = model.coordinate_scale
-    ag = np.asarray(obs["position"], np.float32)[None] / scale
+    ag = np.asarray(obs["achieved_goal"], np.float32)[None] / scale
     want = np.concatenate(expected(goal.astype(np.float32) / scale, ag), axis=1)
     # the torso's input ends with the position, then the goal features (no direction here)
     got = seen["x"][:, -want.shape[1]:].numpy()
@@ -39,7 +39,7 @@ def test_relative_goals_look_the_same_wherever_the_agent_stands():
     model.torso.register_forward_pre_hook(lambda module, args: seen.append(args[0][:, -2:].clone()))
     base = {k: np.asarray(v)[None] for k, v in obs.items()}
     for shift in (0, 3):
-        moved = {**base, "position": base["position"] + shift, "goal": base["position"] + np.array([[4, 2]]) + shift}
+        moved = {**base, "achieved_goal": base["achieved_goal"] + shift, "goal": base["achieved_goal"] + np.array([[4, 2]]) + shift}
         with torch.no_grad():
             model(obs_to_torch(moved))
     assert torch.allclose(seen[0], seen[1])
@@ -47,7 +47,7 @@ def test_relative_goals_look_the_same_wherever_the_agent_stands():
 
 def _pixel_batch(position, goal=None, seed=0):
     rng = np.random.default_rng(seed)
-    batch = {"image": rng.integers(0, 256, (2, 84, 84, 4), dtype=np.uint8), "position": np.array(position)}
+    batch = {"image": rng.integers(0, 256, (2, 84, 84, 4), dtype=np.uint8), "achieved_goal": np.array(position)}
     if goal is not None:
         batch["goal"] = np.array(goal)
     return obs_to_torch(batch)

@@ -19,7 +19,7 @@ def _maze_batch(n=4, t=5, seed=0):
 
     def obs(steps):
         return {"image": torch.as_tensor(rng.integers(0, 8, (n, steps, 7, 7, 3)), dtype=torch.uint8),
-                "position": torch.as_tensor(rng.integers(0, 15, (n, steps, 2))),
+                "achieved_goal": torch.as_tensor(rng.integers(0, 15, (n, steps, 2))),
                 "direction": torch.as_tensor(rng.integers(0, 4, (n, steps)))}
     return {"obs": obs(t + 1), "actions": torch.as_tensor(rng.integers(0, 4, (n, t))),
             "rewards": torch.as_tensor(rng.standard_normal((n, t)), dtype=torch.float32),
@@ -51,7 +51,7 @@ def test_a_bf16_acer_update_computes_in_bfloat16_but_keeps_float32_weights_and_o
 
 def test_bf16_rnd_and_ddpg_give_float32_prediction_errors_and_weights_near_float32s():
     rng = np.random.default_rng(1)
-    cells = {"position": rng.integers(0, 17, (64, 2))}
+    cells = {"achieved_goal": rng.integers(0, 17, (64, 2))}
     errors = {p: RND(0, inputs="position-onehot", grid=(17, 17), precision=p).novelty(cells) for p in ("fp32", "bf16")}
     assert errors["bf16"].dtype == np.float64 and not np.array_equal(errors["bf16"], errors["fp32"])
     np.testing.assert_allclose(errors["bf16"], errors["fp32"], rtol=0.1)

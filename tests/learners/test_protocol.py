@@ -14,7 +14,7 @@ def test_both_learners_meet_the_learner_protocol():
     ddpg = ReplayDDPG(DDPG(3, 2, 2, 1.0, DDPGConfig(hidden=8, layers=1), 0.98, (-1.0, 0.0), np.random.default_rng(0)),
                       EpisodeReplay(100, 5, 3, 2, 2), np.random.default_rng(1))
     assert isinstance(acer, Learner) and isinstance(ddpg, Learner)
-    obs = {"image": np.zeros((3, 7, 7, 3), np.uint8), "position": np.ones((3, 2), np.int64),
+    obs = {"image": np.zeros((3, 7, 7, 3), np.uint8), "achieved_goal": np.ones((3, 2), np.int64),
            "direction": np.zeros(3, np.int64)}
     actions, probs = acer.act(obs, np.random.default_rng(2))
     assert actions.shape == (3,) and np.allclose(probs.sum(1), 1.0)

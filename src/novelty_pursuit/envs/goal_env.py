@@ -216,7 +216,6 @@ def check_bin_size(space: GoalSpace, env: str, max_voxels: int | None = None) ->
 class GoalEnvAdapter:
     """The dimensions, goal space and goal reward of one goal-based env."""
 
-    achieved_goal: ClassVar[str] = "achieved_goal"  # the observation's key that holds its achieved goal
 
     def __init__(self, env: str, bin_size: float = DEFAULT_BIN_SIZE, env_kwargs: dict | None = None):
         self.env_kwargs = dict(env_kwargs or {})  # the env's own options (the sphere task's spheres_in_goal)

@@ -232,16 +232,16 @@ def mario_cell(x_pos, y_pos) -> np.ndarray:
 
 class MarioAgentEnv(gym.Wrapper):
     """``MarioEnv`` with dict observations for the ACER methods: ``image`` (the 84 x 84 x 4
-    stack) and ``position`` (the achieved goal, ``mario_cell`` of ``info``'s x_pos, y_pos)."""
+    stack) and ``achieved_goal`` (the achieved goal, ``mario_cell`` of ``info``'s x_pos, y_pos)."""
 
     def __init__(self, level: str = "1-1", max_steps: int = 800, render_mode: str | None = None, **kwargs):
         super().__init__(MarioEnv(level, max_steps=max_steps, render_mode=render_mode, **kwargs))
         self.observation_space = gym.spaces.Dict({
             "image": self.env.observation_space,
-            "position": gym.spaces.Box(0, np.array([GRID[0] - 1, GRID[1] - 1]), (2,), np.int64)})
+            "achieved_goal": gym.spaces.Box(0, np.array([GRID[0] - 1, GRID[1] - 1]), (2,), np.int64)})
 
     def _observe(self, frames: np.ndarray, info: dict) -> dict[str, np.ndarray]:
-        return {"image": frames, "position": mario_cell(info["x_pos"], info["y_pos"])}
+        return {"image": frames, "achieved_goal": mario_cell(info["x_pos"], info["y_pos"])}
 
     def reset(self, **kwargs):
         frames, info = self.env.reset(**kwargs)

@@ -4,7 +4,7 @@ Differences from a stock minigrid env, all from A.3:
 - four actions: turn left, turn right, move forward, move backward (backward keeps the
   facing direction and steps into the cell behind, if it is free);
 - the observation is minigrid's partial egocentric 7x7x3 image plus the agent's (x, y)
-  coordinates ("position", the achieved goal of Section 4.2) and its direction;
+  coordinates ("achieved_goal", the achieved goal of Section 4.2) and its direction;
 - reward -1/max_episode_steps every step and +1 on reaching the exit, so an episode
   return lies in [-1, +1].
 """
@@ -72,7 +72,7 @@ class MazeEnv(MiniGridEnv):
             {
                 "image": spaces.Box(0, 255, (agent_view_size, agent_view_size, 3), dtype=np.uint8),
                 "direction": spaces.Discrete(4),
-                "position": spaces.Box(
+                "achieved_goal": spaces.Box(
                     low=0, high=max(self.width, self.height) - 1, shape=(2,), dtype=np.int64
                 ),
             }
@@ -112,7 +112,7 @@ class MazeEnv(MiniGridEnv):
         return {
             "image": self.egocentric_view().copy(),
             "direction": int(self.agent_dir),
-            "position": np.asarray(self.agent_pos, dtype=np.int64),
+            "achieved_goal": np.asarray(self.agent_pos, dtype=np.int64),
         }
 
     def step(self, action):

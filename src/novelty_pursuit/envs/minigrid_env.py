@@ -1,7 +1,7 @@
 """Any registered MiniGrid env (``--env minigrid:ID``, e.g. ``minigrid:MiniGrid-MultiRoom-N6-v0``)
 as the discrete-action methods see an env (``task.py``): minigrid's 7x7x3 partial view and the
 agent's direction, as on the mazes (A.3), and the agent's cell as the achieved goal
-(``position``); the env's own actions (minigrid's seven), reward (1 - 0.9 t/T on reaching its
+(``achieved_goal``); the env's own actions (minigrid's seven), reward (1 - 0.9 t/T on reaching its
 goal, else 0) and step limit.
 
 Many MiniGrid envs draw a new layout at every reset: their visit entropy is over the grid's
@@ -60,7 +60,7 @@ def _make(env_id: str, max_steps: int | None = None, render_mode: str | None = N
 
 class MiniGridAgentEnv(gym.Wrapper):
     """A MiniGrid env with the observations of ``maze.MazeEnv``: ``image`` (7x7x3), ``direction``
-    and ``position`` (the agent's cell); ``layout_seed`` makes every reset that seed's reset."""
+    and ``achieved_goal`` (the agent's cell); ``layout_seed`` makes every reset that seed's reset."""
 
     def __init__(self, env_id: str, max_steps: int | None = None, layout_seed: int | None = None,
                  render_mode: str | None = None):
@@ -73,12 +73,12 @@ class MiniGridAgentEnv(gym.Wrapper):
         self.observation_space = gym.spaces.Dict({
             "image": self.env.observation_space["image"],
             "direction": gym.spaces.Discrete(4),
-            "position": gym.spaces.Box(0, max(grid.width, grid.height) - 1, (2,), np.int64),
+            "achieved_goal": gym.spaces.Box(0, max(grid.width, grid.height) - 1, (2,), np.int64),
         })
 
     def _observe(self, obs: dict) -> dict:
         return {"image": obs["image"], "direction": int(obs["direction"]),
-                "position": np.asarray(self.env.unwrapped.agent_pos, np.int64)}
+                "achieved_goal": np.asarray(self.env.unwrapped.agent_pos, np.int64)}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if self.layout_seed is not None:  # one layout: the same reset every episode

@@ -1,7 +1,7 @@
 """What novelty-pursuit's discrete-action methods (ACER's: the mazes, MiniGrid, SuperMarioBros)
 need from an environment, stated once: the env adapter of the core.
 
-An env's agent observations are dicts holding ``position``, the **achieved goal** of the state
+An env's agent observations are dicts holding ``achieved_goal``, the **achieved goal** of the state
 as an integer cell ``(x, y)`` of a ``grid`` (a maze's cell; Mario's 16-pixel tile). That cell
 is what the queue de-duplicates on, what RND's one-hot input and the counts oracle index,
 what pi_g is asked to reach (success: d(ag, g) < epsilon, in cells) and what the visit
@@ -9,8 +9,8 @@ entropy is taken over. ``layout`` is a maze's map, which only the oracles and th
 cells need; an env without one (Mario) counts every cell of its grid as reachable.
 
 The continuous goal envs (FetchReach, ``gym:ID``) have their own adapter with the same role
-(``goal_env.GoalEnvAdapter``: goal space, distance and threshold, voxel key). Both name the
-observation's key of the achieved goal (``achieved_goal``) and have a ``goal_space`` with
+(``goal_env.GoalEnvAdapter``: goal space, distance and threshold, voxel key). Both hold the
+achieved goal under the observation's key ``achieved_goal``, as gymnasium-robotics' goal envs do, and have a ``goal_space`` with
 ``key`` (the queue's key), ``bounded`` and ``contains`` (which achieved goals are valid
 goals), ``visit_index`` and ``visit_shape`` (the visit counts): what the novelty tracker and
 the visit entropy need, the same on every env.
@@ -84,7 +84,6 @@ class DiscreteTask:
     # the info key that says an episode succeeded (Mario's flag_get); None: the env ends a
     # successful episode with a positive reward (a maze's exit, MiniGrid's goal square)
     success_key: str | None = None
-    achieved_goal: ClassVar[str] = "position"  # the observation's key that holds its achieved goal
 
     def succeeded(self, reward: float, terminated: bool, info: dict) -> bool:
         """Whether an episode whose last step gave ``reward``, ``terminated`` and ``info`` succeeded."""
