@@ -166,3 +166,18 @@ def test_a_folder_kept_without_its_runs_is_not_read_as_the_papers_maze(folders, 
     sections = build_report([kept]).sections
     assert [s.key for s in sections] == ["table1", "figure7"]
     assert sections[0].tables[0][1][3] == "5.129 ± 0.021"  # PAPER_TABLE1's random row
+
+
+def test_a_tables_csv_holds_its_numbers_exactly_so_the_report_rounds_once(tmp_path):
+    """A std of 0.75052 is 0.751 in the report, as the run printed it: a CSV cut to four
+    decimals (0.7505) would be read back and rounded again, to 0.750."""
+    import numpy as np
+
+    from novelty_pursuit.tables import write_rows_csv
+
+    rows = [{"label": "sb3-ppo (peer)", "seeds": 5, "final_return_std": np.float64(0.75052),
+             "final_return_mean": 0.148123456789}]
+    write_rows_csv(rows, tmp_path / "t.csv")
+    read = list(csv.DictReader((tmp_path / "t.csv").open()))[0]
+    assert float(read["final_return_std"]) == 0.75052 and float(read["final_return_mean"]) == 0.148123456789
+    assert f"{float(read['final_return_std']):.3f}" == "0.751" and read["seeds"] == "5"

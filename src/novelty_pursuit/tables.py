@@ -11,9 +11,10 @@ from novelty_pursuit.measure import bootstrap_interval
 
 
 def write_rows_csv(rows: list[dict], path: Path) -> None:
-    """Table rows (dicts with the same keys) as CSV: a header, floats to 4 decimals."""
+    """Table rows (dicts with the same keys) as CSV: a header, floats as they are (their
+    shortest exact form, so that a reader such as ``report`` rounds them once, not twice)."""
     fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(f"{r[f]:.4f}" if isinstance(r[f], float) else str(r[f]) for f in fields)
+    lines = [",".join(fields)] + [",".join(repr(float(r[f])) if isinstance(r[f], float) else str(r[f]) for f in fields)
                                   for r in rows]
     Path(path).write_text("\n".join(lines) + "\n")
 
