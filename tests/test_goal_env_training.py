@@ -215,6 +215,13 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
             if method == "novelty-pursuit":  # pi_g keeps A.5's DDPG + HER
                 pi_g = state.explorer.pi_g.ddpg.config
                 assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 1.0)
+    # td3-nstep: td3 with Q(s') capped by the spheres left and 3-step targets, for pi_e alone
+    state = GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_e_learner="td3-nstep"), adapter)
+    pi_e = state.pi_e
+    assert (pi_e.ddpg.config.twin_critics, pi_e.ddpg.config.n_step, pi_e.ddpg.config.value_bound) == (True, 3, "state")
+    assert pi_e.return_bound is not None
+    pi_g = state.explorer.pi_g
+    assert (pi_g.ddpg.config.n_step, pi_g.ddpg.config.value_bound, pi_g.return_bound) == (1, "range", None)
     for args in (["train", "--env", "four-rooms"], ["reproduce", "fig4", "--env", "four-rooms"]):
         assert main([*args, "--pi-e-learner", "td3", "--out", "unused"]) == 2
         assert "--pi-e-learner is the four-sphere task's option, not four-rooms's" in capsys.readouterr().err

@@ -36,7 +36,10 @@ def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
 GOAL_ENV_METHODS = ("random", "novelty-pursuit")  # explore on a goal env: the oracles need a maze's grid
 GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
 # the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
-PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_update": "step"}}
+PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_update": "step"},
+                         # and Q(s') capped by the spheres s' has left, the critic on 3-step returns
+                         "td3-nstep": {"twin_critics": True, "target_update": "step", "value_bound": "state",
+                                       "n_step": 3}}
 PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
 # explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
 # Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
@@ -205,8 +208,10 @@ class GoalTrainConfig(GoalRunConfig):
     pi_e_learner: str = field(default="paper", metadata=choice(
         "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'paper', A.5's DDPG as "
         "baselines runs it, or 'td3', the same with TD3's twin critics, target smoothing and delayed actor "
-        "(--ddpg-twin-critics) and targets moved after every gradient step (--ddpg-target-update step), measured "
-        "on scripted four-sphere data (ours: docs/goal-envs.md); pi_g keeps A.5's DDPG + HER", PI_E_LEARNERS))
+        "(--ddpg-twin-critics) and targets moved after every gradient step (--ddpg-target-update step), or "
+        "'td3-nstep', td3 with Q(s') capped by the spheres s' has left (--ddpg-value-bound state) and 3-step returns "
+        "(--ddpg-n-step 3); measured on scripted four-sphere data (ours: docs/goal-envs.md); pi_g keeps A.5's "
+        "DDPG + HER", PI_E_LEARNERS))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
