@@ -55,9 +55,9 @@ def fresh_states(rollout: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
             if k in ("obs/image", "obs/achieved_goal")}
 
 
-def rollout_goals(rollout: dict[str, np.ndarray], key: str = "achieved_goal") -> np.ndarray:
+def rollout_goals(rollout: dict[str, np.ndarray]) -> np.ndarray:
     """A rollout's achieved goals ``[N * T, 2]`` (its last step is the next rollout's first)."""
-    return rollout[f"obs/{key}"][:, :-1].reshape(-1, 2)
+    return rollout["obs/achieved_goal"][:, :-1].reshape(-1, 2)
 
 
 class Explorer:

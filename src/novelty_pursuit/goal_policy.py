@@ -44,8 +44,8 @@ class GoalConditionedLearner(ReplayACER):
         stored positions (``observe`` adds ``next_achieved_goal`` to every rollout it stores), and
         reaching the goal ends pi_g's episode."""
         achieved = rollout["obs/achieved_goal"][:, :-1]
-        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_achieved_goal"], goals, self.distance,
-                                       self.p.goal_epsilon, self.config.gamma)
+        reward, reached = goal_rewards(self.p.goal_reward, achieved, rollout["next_achieved_goal"], goals,
+                                       self.distance, self.p.goal_epsilon, self.config.gamma)
         ended = rollout["terminated"] | rollout["truncated"] | reached
         cut = her_cuts(goals, ended)
         if cut.any():  # only HER's per-step goals change inside an episode

@@ -45,7 +45,8 @@ def test_on_observations_two_views_of_one_cell_are_two_states_for_the_bonus():
         env.reset(seed=0)
         env.agent_pos, env.agent_dir = np.array(cell), direction
         obs = env.gen_obs()
-        return {"image": np.repeat(obs["image"][None], n, 0), "achieved_goal": np.repeat(obs["achieved_goal"][None], n, 0)}
+        return {"image": np.repeat(obs["image"][None], n, 0),
+                "achieved_goal": np.repeat(obs["achieved_goal"][None], n, 0)}
 
     seen, turned = views(0), views(2)
     assert not np.array_equal(seen["image"][0], turned["image"][0])

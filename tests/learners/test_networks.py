@@ -39,7 +39,8 @@ def test_relative_goals_look_the_same_wherever_the_agent_stands():
     model.torso.register_forward_pre_hook(lambda module, args: seen.append(args[0][:, -2:].clone()))
     base = {k: np.asarray(v)[None] for k, v in obs.items()}
     for shift in (0, 3):
-        moved = {**base, "achieved_goal": base["achieved_goal"] + shift, "goal": base["achieved_goal"] + np.array([[4, 2]]) + shift}
+        moved = {**base, "achieved_goal": base["achieved_goal"] + shift,
+                 "goal": base["achieved_goal"] + np.array([[4, 2]]) + shift}
         with torch.no_grad():
             model(obs_to_torch(moved))
     assert torch.allclose(seen[0], seen[1])

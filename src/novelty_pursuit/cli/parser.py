@@ -94,8 +94,9 @@ def add_env_kwargs(group) -> None:
 
 
 PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'paper' (A.5's DDPG, the "
-                     "default), 'td3' (TD3's changes and targets moved every gradient step) or 'td3-nstep' (td3 with Q(s') capped by "
-                     "the spheres s' has left and 3-step returns); the last two ours, docs/goal-envs.md")
+                     "default), 'td3' (TD3's changes and targets moved every gradient step) or 'td3-nstep' "
+                     "(td3 with Q(s') capped by the spheres s' has left and 3-step returns); the last two ours, "
+                     "docs/goal-envs.md")
 SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four sphere flags, so RND scores them "
                 "and pi_g's goals name them (ours, not the paper's: docs/goal-envs.md)")
 

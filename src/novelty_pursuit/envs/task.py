@@ -10,10 +10,10 @@ cells need; an env without one (Mario) counts every cell of its grid as reachabl
 
 The continuous goal envs (FetchReach, ``gym:ID``) have their own adapter with the same role
 (``goal_env.GoalEnvAdapter``: goal space, distance and threshold, voxel key). Both hold the
-achieved goal under the observation's key ``achieved_goal``, as gymnasium-robotics' goal envs do, and have a ``goal_space`` with
-``key`` (the queue's key), ``bounded`` and ``contains`` (which achieved goals are valid
-goals), ``visit_index`` and ``visit_shape`` (the visit counts): what the novelty tracker and
-the visit entropy need, the same on every env.
+achieved goal under the observation's key ``achieved_goal``, as gymnasium-robotics' goal envs
+do, and have a ``goal_space`` with ``key`` (the queue's key), ``bounded`` and ``contains``
+(which achieved goals are valid goals), ``visit_index`` and ``visit_shape`` (the visit
+counts): what the novelty tracker and the visit entropy need, the same on every env.
 """
 
 from __future__ import annotations
