@@ -132,8 +132,9 @@ def main() -> None:
 
 
 def goal_env_digests():
-    """The DDPG family: Figure 4's three methods on the four-sphere task (pi_e's evaluations,
-    pi_g's goal outcomes, pi_e's final parameters) and novelty-pursuit exploring FetchReach-v4
+    """The DDPG family: Figure 4's methods on the four-sphere task with A.5's DDPG and
+    novelty-pursuit with the preset learner, alone and with pi_e leading pi_g (pi_e's
+    evaluations, pi_g's goal outcomes, pi_e's final parameters), and novelty-pursuit exploring FetchReach-v4
     and PointMaze's U-maze (visits, goal outcomes, the queue's goals)."""
     import tempfile
 
@@ -148,13 +149,21 @@ def goal_env_digests():
         def with_variant(config, label):
             return dataclasses.replace(config, method="bonus" if label == "bonus-achieved-goal" else label)
 
-    for method in ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit"):
+    # A.5's DDPG for pi_e, named where the learner is a setting (0.7.0's preset is td3-nstep)
+    paper = {"pi_e_learner": "paper"} if "pi_e_learner" in GoalTrainConfig.__dataclass_fields__ else {}
+    rows = [(m, m, paper) for m in ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")]
+    if "pi_e_learner" in GoalTrainConfig.__dataclass_fields__ and "pi_e_leads" in GoalTrainConfig.__dataclass_fields__:
+        rows += [("novelty-pursuit td3-nstep", "novelty-pursuit", {"pi_e_learner": "td3-nstep"}),
+                 ("novelty-pursuit td3-nstep pi_e leads", "novelty-pursuit", {"pi_e_learner": "td3-nstep",
+                                                                               "pi_e_leads": 25})]
+    for name, method, learner in rows:
         with tempfile.TemporaryDirectory() as tmp:
-            config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4), method)
+            config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4, **learner),
+                                  method)
             r = train(config, Path(tmp) / "run", progress=False)
             model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
-            yield (f"goal-env {method}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
-                                                r.goal_attempts, r.goal_successes, model))
+            yield (f"goal-env {name}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
+                                              r.goal_attempts, r.goal_successes, model))
     r = explore(GoalExploreConfig(env="gym:FetchReach-v4", method="novelty-pursuit", steps=2000, seed=7),
                          progress=False)
     yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)

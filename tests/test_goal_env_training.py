@@ -1,3 +1,5 @@
+import contextlib
+
 import numpy as np
 import pytest
 
@@ -225,6 +227,55 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
     for args in (["train", "--env", "four-rooms"], ["reproduce", "fig4", "--env", "four-rooms"]):
         assert main([*args, "--pi-e-learner", "td3", "--out", "unused"]) == 2
         assert "--pi-e-learner is the four-sphere task's option, not four-rooms's" in capsys.readouterr().err
+
+
+def test_td3_nstep_is_the_sphere_task_s_preset_and_older_runs_read_as_a5_s_ddpg():
+    """The preset learner of pi_e is td3-nstep; a run written before the learner was a setting
+    (a version, no ``pi_e_learner``) ran A.5's DDPG, while settings given without a version (a
+    sweep's) get the preset; a 0.6.7 run of the preset's settings is reused as this version's."""
+    from novelty_pursuit.grid import _same_numbers
+
+    assert GoalTrainConfig().pi_e_learner == "td3-nstep" and GoalTrainConfig().pi_e_ddpg().n_step == 3
+    saved = {k: v for k, v in GoalTrainConfig(seed=2).to_dict().items() if k != "pi_e_learner"}
+    assert GoalTrainConfig.from_dict({**saved, "version": "0.6.3"}).pi_e_learner == "paper"
+    assert GoalTrainConfig.from_dict({k: v for k, v in saved.items() if k != "version"}).pi_e_learner == "td3-nstep"
+    wanted = GoalTrainConfig(seed=2).to_dict()
+    assert _same_numbers({**wanted, "version": "0.6.7"}, wanted)
+    assert not _same_numbers({**wanted, "version": "0.6.7", "pi_e_learner": "paper"}, wanted)
+
+
+def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_elsewhere(capsys):
+    """pi_e leading pi_g sets ``pi_e_leads`` and pi_g's target schedule (a part's field) and
+    leaves pi_e's learner as given; A.5's rows set the learner alone; each saved config reads
+    back as its row; on a maze those rows are a one-line refusal, and the sphere task's
+    default rows add the pi_e-leads variant."""
+    from novelty_pursuit.cli import main
+    from novelty_pursuit.cli.commands import _methods
+    from novelty_pursuit.cli.parser import build_parser
+    from novelty_pursuit.config import TrainConfig
+    from novelty_pursuit.variants import FIG4_ROWS, SPHERE_FIG4_ROWS, SPHERE_VARIANTS, variant_label, with_variant
+
+    base = GoalTrainConfig(seed=1)
+    leads = with_variant(base, "novelty-pursuit-pi-e-leads")
+    assert (leads.method, leads.pi_e_leads, leads.ddpg.target_update) == ("novelty-pursuit", 25, "step")
+    assert leads.pi_e_learner == base.pi_e_learner and base.ddpg.target_update == "cycle"
+    assert leads.pi_e_ddpg() == base.pi_e_ddpg()  # pi_e's learner is the preset's either way
+    paper = with_variant(base, "bonus-paper-ddpg")
+    assert (paper.method, paper.pi_e_learner, paper.pi_e_leads) == ("bonus", "paper", 0)
+    for label in (*SPHERE_VARIANTS, "vanilla", "bonus", "novelty-pursuit", "bonus-achieved-goal"):
+        config = with_variant(base, label)
+        config.validate()
+        assert variant_label(GoalTrainConfig.from_dict(config.to_dict()).to_dict()) == label
+        with pytest.raises(NoveltyPursuitError, match="no row for four-rooms") if label in SPHERE_VARIANTS else \
+                contextlib.nullcontext():
+            assert variant_label(with_variant(TrainConfig(env="four-rooms"), label).to_dict()) == label
+    assert main(["reproduce", "fig4", "--env", "four-rooms", "--methods", "vanilla-paper-ddpg", "--out",
+                 "unused"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "vanilla-paper-ddpg is no row for four-rooms" in err[0], err
+    parser = build_parser()
+    assert _methods(parser.parse_args(["reproduce", "fig4", "--env", "fetch-reach-spheres"])) == SPHERE_FIG4_ROWS
+    assert _methods(parser.parse_args(["reproduce", "fig4", "--env", "four-rooms"])) == FIG4_ROWS
 
 
 def test_goal_env_configs_written_flat_before_0_6_4_read_into_their_pursuit_part():

@@ -129,8 +129,10 @@ def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResul
     config = (HERConfig if her else GoalTrainConfig).from_dict(state["config"])
     adapter = GoalEnvAdapter(config.env, env_kwargs=config.env_kwargs if her else config.make_kwargs())
     goal_dim = adapter.goal_dim if her else 0
-    # acting only: the discount and the return range matter to the critic's targets, not here
-    ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config.ddpg, 0.98, (-1.0, 0.0),
+    # acting only: the discount and the return range matter to the critic's targets, not here;
+    # pi_e's networks are its learner's (twin critics with td3)
+    ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u,
+                config.ddpg if her else config.pi_e_ddpg(), 0.98, (-1.0, 0.0),
                 np.random.default_rng(seed))
     try:
         ddpg.load_state_dict(state["model"])

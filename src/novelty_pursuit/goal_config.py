@@ -41,6 +41,9 @@ PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_upda
                          "td3-nstep": {"twin_critics": True, "target_update": "step", "value_bound": "state",
                                        "n_step": 3}}
 PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
+# the sphere task's pi_e learns with td3-nstep unless told otherwise: of the learners tried on scripted
+# data that catches all four spheres, the one that learns to catch them (docs/goal-envs.md)
+PI_E_LEARNER_PRESET = "td3-nstep"
 # explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
 # Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
 # walls a goal is a hundred steps away and pi_g, so starved, reaches fewer goals than random
@@ -205,17 +208,25 @@ class GoalTrainConfig(GoalRunConfig):
         "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
         "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
         "the paper; docs/goal-envs.md)", 0, 10**6))
-    pi_e_learner: str = field(default="paper", metadata=choice(
-        "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'paper', A.5's DDPG as "
-        "baselines runs it, or 'td3', the same with TD3's twin critics, target smoothing and delayed actor "
-        "(--ddpg-twin-critics) and targets moved after every gradient step (--ddpg-target-update step), or "
-        "'td3-nstep', td3 with Q(s') capped by the spheres s' has left (--ddpg-value-bound state) and 3-step returns "
-        "(--ddpg-n-step 3); measured on scripted four-sphere data (ours: docs/goal-envs.md); pi_g keeps A.5's "
-        "DDPG + HER", PI_E_LEARNERS))
+    pi_e_learner: str = field(default=PI_E_LEARNER_PRESET, metadata=choice(
+        "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'td3-nstep' (the preset), TD3's "
+        "twin critics, target smoothing and delayed actor (--ddpg-twin-critics), targets moved after every gradient "
+        "step (--ddpg-target-update step), Q(s') capped by the spheres s' has left (--ddpg-value-bound state) and "
+        "3-step returns (--ddpg-n-step 3); 'td3', the same without the last two; 'paper', A.5's DDPG as baselines "
+        "runs it, with which pi_e catches 1-2 spheres even on scripted data that catches four (ours: "
+        "docs/goal-envs.md); pi_g keeps A.5's DDPG + HER", PI_E_LEARNERS))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        """As ``GoalRunConfig.from_dict``; a run written before ``pi_e_learner`` was a setting
+        (its config.json names a version, not the learner) ran A.5's DDPG."""
+        if "version" in data and "pi_e_learner" not in data:
+            data = {**data, "pi_e_learner": "paper"}
+        return super().from_dict(data)
 
     def pi_e_ddpg(self) -> DDPGConfig:
         """pi_e's DDPG settings: ``ddpg`` with the task's action penalty and random actions

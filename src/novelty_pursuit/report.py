@@ -61,6 +61,9 @@ DEVIATIONS = {
     "figure4:fetch-reach-spheres": [
         "the paper gives no budget for this task; pi_e's action penalty is 0.02, not baselines' 1.0 "
         "(docs/goal-envs.md)",
+        "since 0.7.0 pi_e, vanilla and bonus learn with td3-nstep (TD3, the spheres left as the bound of Q, "
+        "3-step returns), not A.5's DDPG, with which pi_e catches 1-2 spheres even from scripted data that "
+        "catches four; rows ending -paper-ddpg are A.5's DDPG (docs/goal-envs.md)",
     ],
 }
 
@@ -81,6 +84,9 @@ PEER_NOTES = {
     "novelty-pursuit-min-density": "the row novelty-pursuit-min-density is not the paper's: novelty-pursuit with "
                                    "MEGA's goal selection (Pitis et al., 2020), the least dense achieved goal under a "
                                    "kernel density estimate in place of the queue (docs/exploration.md)",
+    "novelty-pursuit-pi-e-leads": ("the row novelty-pursuit-pi-e-leads is ours, not the paper's: pi_e's policy "
+                                   "leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, "
+                                   "and pi_g's targets move after every gradient step (docs/goal-envs.md)"),
 }
 
 

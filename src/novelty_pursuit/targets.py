@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from novelty_pursuit.variants import FIG4_CHOICES, FIG4_ROWS, TABLE1_CHOICES, TABLE1_ROWS
+from novelty_pursuit.variants import FIG4_CHOICES, FIG4_ROWS, SPHERE_FIG4_ROWS, TABLE1_CHOICES, TABLE1_ROWS
 
 REUSED = "Finished runs in --out are reused."
 
@@ -23,9 +23,16 @@ class Target:
     env_help: str | None = "environment (default: empty-room, as the paper)"  # None: no --env (its levels)
     rows: tuple[str, ...] = ()  # what --methods may name (named variants included); (): no --methods
     default_rows: tuple[str, ...] | None = None  # None: every row
+    sphere_rows: tuple[str, ...] | None = None  # the default rows on the four-sphere task, where they differ
     rows_help: str = ""
     acer: bool = True  # ACER's options set every run's learner
     device: bool = False  # --device sets every run's torch device
+
+    def default_rows_on(self, env: str | None) -> tuple[str, ...]:
+        """The rows run where ``--methods`` is not given."""
+        if self.sphere_rows is not None and env == "fetch-reach-spheres":
+            return self.sphere_rows
+        return self.default_rows or self.rows
 
 
 TARGETS = (
@@ -52,10 +59,12 @@ TARGETS = (
            f"evaluation returns and write the final returns as CSV. {REUSED}",
            "seeds per curve (default: 5)", "steps per run (default: Table 3's)",
            env_help="empty-room (default), four-rooms, maze:PATH, fetch-reach-spheres or minigrid:ID",
-           rows=FIG4_CHOICES, default_rows=FIG4_ROWS, device=True,
+           rows=FIG4_CHOICES, default_rows=FIG4_ROWS, sphere_rows=SPHERE_FIG4_ROWS, device=True,
            rows_help="comma-separated rows to train: vanilla, bonus, novelty-pursuit and the named variant "
-                     "bonus-achieved-goal (default: these four), and novelty-pursuit-min-density (MEGA's goal "
-                     "selection, not the paper's)"),
+                     "bonus-achieved-goal (default: these four; on fetch-reach-spheres also "
+                     "novelty-pursuit-pi-e-leads, pi_e leading pi_g's episodes, ours), novelty-pursuit-min-density "
+                     "(MEGA's goal selection, not the paper's) and, on fetch-reach-spheres, vanilla-paper-ddpg, "
+                     "bonus-paper-ddpg and novelty-pursuit-paper-ddpg (A.5's DDPG as pi_e's learner)"),
     Target("table2", "Table 2 and Figure 5: vanilla vs bonus vs novelty-pursuit on SuperMarioBros",
            "Train vanilla, bonus and novelty-pursuit (pi_e reported) on SuperMarioBros levels with Table 3's Mario "
            "settings and one budget, print Table 2 beside the paper's and write table2.csv, table2.md and "

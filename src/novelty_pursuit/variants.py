@@ -6,24 +6,37 @@ from __future__ import annotations
 import dataclasses
 
 from novelty_pursuit.config import EXPLORE_METHODS
+from novelty_pursuit.errors import NoveltyPursuitError
 
 
-# The settings are fields of the config's ``pursuit`` part (ACER
-# envs) or of the config itself (goal envs), whichever holds them.
+# The settings are fields of the config's ``pursuit`` part (ACER envs hold novelty-pursuit's
+# settings there), of the config itself, or ``part.field`` of another part, whichever holds them.
 NAMED_VARIANTS = {
     # the bonus baseline with RND on novelty-pursuit's achieved goal (ours; 0.5.0's bonus)
     "bonus-achieved-goal": ("bonus", {"bonus_inputs": "achieved-goal"}),
     # novelty-pursuit with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's)
     "novelty-pursuit-min-density": ("novelty-pursuit", {"goal_selection": "min-density"}),
+    # the four-sphere task: pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues
+    # its goal, and pi_g's targets move after every gradient step as explore's do (ours, not the
+    # paper's: docs/goal-envs.md)
+    "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "ddpg.target_update": "step"}),
+    # the four-sphere task's methods with A.5's DDPG for pi_e, where the task's preset is td3-nstep
+    **{f"{method}-paper-ddpg": (method, {"pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
+                                                                                  "novelty-pursuit")},
 }
+# the named variants that only the four-sphere task's runs can hold (GoalTrainConfig's settings)
+SPHERE_VARIANTS = ("novelty-pursuit-pi-e-leads", "vanilla-paper-ddpg", "bonus-paper-ddpg",
+                   "novelty-pursuit-paper-ddpg")
 
 
 # the rows of reproduce's grids: the paper's methods, each named variant beside the method it varies;
 # the default rows leave out MEGA's (a peer beyond the paper, run by naming it in --methods)
 TABLE1_ROWS = ("random", "bonus", "bonus-achieved-goal", *EXPLORE_METHODS[2:])
 FIG4_ROWS = ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")
+# the four-sphere task's: also our variant that leads pi_g with pi_e; A.5's DDPG rows run where named
+SPHERE_FIG4_ROWS = (*FIG4_ROWS, "novelty-pursuit-pi-e-leads")
 TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-min-density")
-FIG4_CHOICES = (*FIG4_ROWS, "novelty-pursuit-min-density")
+FIG4_CHOICES = (*FIG4_ROWS, "novelty-pursuit-min-density", *SPHERE_VARIANTS)
 
 
 # a row trained by another library (benchmarks/peers.py); a figure's label may follow it with a mode
@@ -48,18 +61,37 @@ def with_variant(config, label: str):
     if not isinstance(label, str) or label not in NAMED_VARIANTS:
         return dataclasses.replace(config, method=label)
     method, settings = NAMED_VARIANTS[label]
-    part = config.pursuit if hasattr(config, "pursuit") and all(hasattr(config.pursuit, k) for k in settings) \
-        else None
-    if part is not None:
-        return dataclasses.replace(config, method=method, pursuit=dataclasses.replace(part, **settings))
-    return dataclasses.replace(config, method=method, **settings)
+    config = dataclasses.replace(config, method=method)
+    for key, value in settings.items():
+        config = _with_setting(config, key, value, label)
+    return config
+
+
+def _with_setting(config, key: str, value, label: str):
+    part, _, name = key.rpartition(".")
+    if not part and hasattr(config, "pursuit") and hasattr(config.pursuit, name):
+        part = "pursuit"
+    holder = getattr(config, part, None) if part else config
+    if holder is None or not hasattr(holder, name):
+        raise NoveltyPursuitError(f"{label} is no row for {getattr(config, 'env', 'this env')}: its runs have no "
+                                  f"setting {key}")
+    if not part:
+        return dataclasses.replace(config, **{name: value})
+    return dataclasses.replace(config, **{part: dataclasses.replace(holder, **{name: value})})
+
+
+def _saved_setting(config: dict, key: str):
+    """A setting of a saved config, found as ``with_variant`` sets it (None if it has none)."""
+    part, _, name = key.rpartition(".")
+    if not part and isinstance(config.get("pursuit"), dict) and name in config["pursuit"]:
+        part = "pursuit"
+    holder = config.get(part) if part else config
+    return holder.get(name) if isinstance(holder, dict) else None
 
 
 def variant_label(config: dict) -> str:
     """A saved config's row label: the named variant it runs, else its method."""
     for label, (method, settings) in NAMED_VARIANTS.items():
-        holder = config.get("pursuit") if isinstance(config.get("pursuit"), dict) and \
-            all(k in config["pursuit"] for k in settings) else config
-        if config.get("method") == method and all(holder.get(k) == v for k, v in settings.items()):
+        if config.get("method") == method and all(_saved_setting(config, k) == v for k, v in settings.items()):
             return label
     return str(config.get("method"))

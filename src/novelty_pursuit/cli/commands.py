@@ -243,6 +243,8 @@ def cmd_explore(args: argparse.Namespace) -> None:
 def _methods(args: argparse.Namespace) -> tuple[str, ...]:
     """``--methods``: some of the target's rows (``targets.TARGETS``: methods and named variants)."""
     known = args.rows
+    if args.methods is None:
+        return args.target_spec.default_rows_on(getattr(args, "env", None))
     methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
     unknown = [m for m in methods if m not in known]
     if unknown or not methods:
@@ -293,7 +295,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
         check_pi_e_learner(args.env, args.pi_e_learner)
         print(format_final_returns(rp.reproduce_fig4(args.out, methods=_methods(args),
                                                      spheres_in_goal=args.spheres_in_goal,
-                                                     pi_e_learner=args.pi_e_learner or "paper",
+                                                     pi_e_learner=args.pi_e_learner,
                                                      device=args.device, **common)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
 

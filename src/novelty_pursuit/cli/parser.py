@@ -93,9 +93,9 @@ def add_env_kwargs(group) -> None:
 
 
 
-PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'paper' (A.5's DDPG, the "
-                     "default), 'td3' (TD3's changes and targets moved every gradient step) or 'td3-nstep' "
-                     "(td3 with Q(s') capped by the spheres s' has left and 3-step returns); the last two ours, "
+PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'td3-nstep' (the "
+                     "preset: TD3's changes, targets moved every gradient step, Q(s') capped by the spheres s' has "
+                     "left and 3-step returns; ours), 'td3' (without the last two; ours) or 'paper' (A.5's DDPG); "
                      "docs/goal-envs.md")
 SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four sphere flags, so RND scores them "
                 "and pi_g's goals name them (ours, not the paper's: docs/goal-envs.md)")
@@ -178,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     targets = reproduce.add_subparsers(dest="target", required=True, metavar="TARGET")
     for t in TARGETS:
         target = targets.add_parser(t.name, help=t.help, description=t.description)
-        target.set_defaults(rows=t.rows)
+        target.set_defaults(rows=t.rows, target_spec=t)
         if t.name == "table2":
             target.add_argument("--levels", nargs="+", default=["1-1", "1-2", "1-3"],
                                 help="levels (default: 1-1 1-2 1-3)")
@@ -189,7 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
         target.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
         target.add_argument("--out", default=f"runs/{t.name}", help=f"output folder (default: runs/{t.name})")
         if t.rows:
-            target.add_argument("--methods", default=",".join(t.default_rows or t.rows), help=t.rows_help)
+            target.add_argument("--methods", default=None, help=t.rows_help)
         target.add_argument("--no-progress", action="store_true", help="hide the progress bar")
         target.add_argument("--force", action="store_true", help=FORCE_HELP)
         add_grid_options(target)
