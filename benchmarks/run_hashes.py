@@ -150,9 +150,10 @@ def goal_env_digests():
             return dataclasses.replace(config, method="bonus" if label == "bonus-achieved-goal" else label)
 
     # A.5's DDPG for pi_e, named where the learner is a setting (0.7.0's preset is td3-nstep)
-    paper = {"pi_e_learner": "paper"} if "pi_e_learner" in GoalTrainConfig.__dataclass_fields__ else {}
+    fields = GoalTrainConfig.__dataclass_fields__
+    paper = {"pi_e_learner": "paper"} if "pi_e_learner" in fields else {}
     rows = [(m, m, paper) for m in ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")]
-    if "pi_e_learner" in GoalTrainConfig.__dataclass_fields__ and "pi_e_leads" in GoalTrainConfig.__dataclass_fields__:
+    if "pi_e_learner" in fields and "pi_e_leads" in fields:
         rows += [("novelty-pursuit td3-nstep", "novelty-pursuit", {"pi_e_learner": "td3-nstep"}),
                  ("novelty-pursuit td3-nstep pi_e leads", "novelty-pursuit", {"pi_e_learner": "td3-nstep",
                                                                                "pi_e_leads": 25})]

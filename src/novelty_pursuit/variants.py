@@ -9,6 +9,15 @@ from novelty_pursuit.config import EXPLORE_METHODS
 from novelty_pursuit.errors import NoveltyPursuitError
 
 
+# the named variants that only the four-sphere task's runs can hold (GoalTrainConfig's settings)
+_SPHERE_VARIANTS = {
+    # pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, and pi_g's
+    # targets move after every gradient step as explore's do (ours, not the paper's: docs/goal-envs.md)
+    "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "ddpg.target_update": "step"}),
+    # the methods with A.5's DDPG for pi_e, where the task's preset is td3-nstep
+    **{f"{method}-paper-ddpg": (method, {"pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
+                                                                                  "novelty-pursuit")},
+}
 # The settings are fields of the config's ``pursuit`` part (ACER envs hold novelty-pursuit's
 # settings there), of the config itself, or ``part.field`` of another part, whichever holds them.
 NAMED_VARIANTS = {
@@ -16,17 +25,9 @@ NAMED_VARIANTS = {
     "bonus-achieved-goal": ("bonus", {"bonus_inputs": "achieved-goal"}),
     # novelty-pursuit with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's)
     "novelty-pursuit-min-density": ("novelty-pursuit", {"goal_selection": "min-density"}),
-    # the four-sphere task: pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues
-    # its goal, and pi_g's targets move after every gradient step as explore's do (ours, not the
-    # paper's: docs/goal-envs.md)
-    "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "ddpg.target_update": "step"}),
-    # the four-sphere task's methods with A.5's DDPG for pi_e, where the task's preset is td3-nstep
-    **{f"{method}-paper-ddpg": (method, {"pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
-                                                                                  "novelty-pursuit")},
+    **_SPHERE_VARIANTS,
 }
-# the named variants that only the four-sphere task's runs can hold (GoalTrainConfig's settings)
-SPHERE_VARIANTS = ("novelty-pursuit-pi-e-leads", "vanilla-paper-ddpg", "bonus-paper-ddpg",
-                   "novelty-pursuit-paper-ddpg")
+SPHERE_VARIANTS = tuple(_SPHERE_VARIANTS)
 
 
 # the rows of reproduce's grids: the paper's methods, each named variant beside the method it varies;
@@ -67,10 +68,16 @@ def with_variant(config, label: str):
     return config
 
 
-def _with_setting(config, key: str, value, label: str):
+def _placed(key: str, in_pursuit) -> tuple[str, str]:
+    """Where a variant's setting lives: (part, field); part "" is the config itself. A plain
+    name is the ``pursuit`` part's where that part has it (``in_pursuit(name)``)."""
     part, _, name = key.rpartition(".")
-    if not part and hasattr(config, "pursuit") and hasattr(config.pursuit, name):
-        part = "pursuit"
+    return ("pursuit" if not part and in_pursuit(name) else part), name
+
+
+def _with_setting(config, key: str, value, label: str):
+    pursuit = getattr(config, "pursuit", None)
+    part, name = _placed(key, lambda n: pursuit is not None and hasattr(pursuit, n))
     holder = getattr(config, part, None) if part else config
     if holder is None or not hasattr(holder, name):
         raise NoveltyPursuitError(f"{label} is no row for {getattr(config, 'env', 'this env')}: its runs have no "
@@ -82,9 +89,8 @@ def _with_setting(config, key: str, value, label: str):
 
 def _saved_setting(config: dict, key: str):
     """A setting of a saved config, found as ``with_variant`` sets it (None if it has none)."""
-    part, _, name = key.rpartition(".")
-    if not part and isinstance(config.get("pursuit"), dict) and name in config["pursuit"]:
-        part = "pursuit"
+    pursuit = config.get("pursuit")
+    part, name = _placed(key, lambda n: isinstance(pursuit, dict) and n in pursuit)
     holder = config.get(part) if part else config
     return holder.get(name) if isinstance(holder, dict) else None
 
