@@ -1,8 +1,8 @@
 """Novelty-pursuit against random actions on PointMaze layouts with walls, from a fixed start and from random starts.
 
     .venv/bin/python benchmarks/walls_explore.py --out runs/walls [--layouts u-maze pillar two-rooms]
-        [--starts fixed random] [--methods random novelty-pursuit [novelty-pursuit-min-density]] [--seeds 3]
-        [--steps N] [--workers 2]
+        [--starts fixed random] [--methods random novelty-pursuit [novelty-pursuit-min-density]
+        [novelty-pursuit-experience-shaping]] [--seeds 3] [--steps N] [--workers 2]
         [--force]
 
 Each layout is a ``maze_map`` given to ``gym:PointMaze_UMaze-v3`` (``--env-kwargs``), so every
@@ -34,8 +34,9 @@ LAYOUTS = {
                   [1, 0, 0, 1, 0, 0, 1], [1, 0, 0, 1, 0, "g", 1], [1, 1, 1, 1, 1, 1, 1]],
 }
 METHODS = ("random", "novelty-pursuit")
-# and the named variant with MEGA's goal selection (docs/exploration.md), run where --methods names it
-CHOICES = (*METHODS, "novelty-pursuit-min-density")
+# and the named variants, run where --methods names them: MEGA's goal selection (docs/exploration.md)
+# and pi_g's reward shaped over experienced paths (docs/goal-envs.md)
+CHOICES = (*METHODS, "novelty-pursuit-min-density", "novelty-pursuit-experience-shaping")
 
 
 def env_kwargs(layout: str, start: str) -> dict:

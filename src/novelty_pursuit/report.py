@@ -87,6 +87,9 @@ PEER_NOTES = {
     "novelty-pursuit-pi-e-leads": ("the row novelty-pursuit-pi-e-leads is ours, not the paper's: pi_e's policy "
                                    "leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, "
                                    "and pi_g's targets move after every gradient step (docs/goal-envs.md)"),
+    "novelty-pursuit-experience-shaping": ("the row novelty-pursuit-experience-shaping is ours, not the paper's: "
+                                           "pi_g's HER reward plus Eq. 3's shaping over the experienced paths "
+                                           "between voxels, as on the grid mazes (docs/goal-envs.md)"),
 }
 
 

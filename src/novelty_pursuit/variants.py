@@ -25,6 +25,9 @@ NAMED_VARIANTS = {
     "bonus-achieved-goal": ("bonus", {"bonus_inputs": "achieved-goal"}),
     # novelty-pursuit with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's)
     "novelty-pursuit-min-density": ("novelty-pursuit", {"goal_selection": "min-density"}),
+    # explore on a goal env with Eq. 3's shaping over experienced paths added to pi_g's HER reward,
+    # as the grid mazes shape it (ours, for walls: docs/goal-envs.md); a maze's pi_g is shaped already
+    "novelty-pursuit-experience-shaping": ("novelty-pursuit", {"pi_g_shaping": "experience"}),
     **_SPHERE_VARIANTS,
 }
 SPHERE_VARIANTS = tuple(_SPHERE_VARIANTS)
@@ -36,7 +39,7 @@ TABLE1_ROWS = ("random", "bonus", "bonus-achieved-goal", *EXPLORE_METHODS[2:])
 FIG4_ROWS = ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")
 # the four-sphere task's: also our variant that leads pi_g with pi_e; A.5's DDPG rows run where named
 SPHERE_FIG4_ROWS = (*FIG4_ROWS, "novelty-pursuit-pi-e-leads")
-TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-min-density")
+TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-min-density", "novelty-pursuit-experience-shaping")
 FIG4_CHOICES = (*FIG4_ROWS, "novelty-pursuit-min-density", *SPHERE_VARIANTS)
 
 

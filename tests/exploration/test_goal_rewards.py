@@ -278,3 +278,22 @@ def test_pi_g_samples_the_env_reward_plus_the_shaping_term():
     np.testing.assert_array_equal(batch["reward"], np.where(last, 2.0, 1.0))
     plain = replay.sample(64, np.random.default_rng(1), 0, sparse)
     np.testing.assert_array_equal(plain["reward"], last.astype(np.float32))
+
+
+def test_the_experience_shaping_row_is_explore_with_the_shaping_and_no_row_on_a_maze():
+    from novelty_pursuit.config import ExploreConfig
+    from novelty_pursuit.errors import NoveltyPursuitError
+    from novelty_pursuit.goal_config import GoalExploreConfig
+    from novelty_pursuit.variants import TABLE1_CHOICES, TABLE1_ROWS, variant_label, with_variant
+
+    label = "novelty-pursuit-experience-shaping"
+    config = with_variant(GoalExploreConfig(env="gym:PointMaze_UMaze-v3"), label)
+    assert (config.method, config.pi_g_shaping) == ("novelty-pursuit", "experience")
+    config.validate()
+    # a saved run of it is reported as the row, and the paper's explore (no shaping) is not
+    assert variant_label(GoalExploreConfig.from_dict(config.to_dict()).to_dict()) == label
+    assert variant_label(GoalExploreConfig(env="gym:PointMaze_UMaze-v3").to_dict()) == "novelty-pursuit"
+    assert label in TABLE1_CHOICES and label not in TABLE1_ROWS  # run where --methods names it
+    # a grid maze's pi_g is shaped already (Eq. 3): its runs have no such setting to vary
+    with pytest.raises(NoveltyPursuitError, match=f"{label} is no row for four-rooms"):
+        with_variant(ExploreConfig(env="four-rooms"), label)

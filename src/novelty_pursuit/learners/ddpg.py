@@ -332,7 +332,8 @@ class DDPG:
                 q_pi = self.main.q(inputs, pi)
             loss = actor_loss(q_pi.float(), pi.float(), self.config.action_l2, self.max_u)
             self.actor_opt.zero_grad(set_to_none=True)
-            loss.backward()  # reaches the critic too; its gradients are cleared before its next step
+            # the actor's weights alone: the critic's gradients would only be cleared before its next step
+            loss.backward(inputs=list(self.main.actor.parameters()))
             self.actor_opt.step()
             stats["actor_loss"] = float(loss.detach())
         self.updates += 1
