@@ -16,19 +16,19 @@ from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
 from novelty_pursuit.goal_selection import check_goal_selection
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.options import STEPS_MAX, choice, number
-from novelty_pursuit.registry import DEFAULT_BIN_SIZE
+from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES
 from novelty_pursuit.run_record import RunConfig
 
 
 def check_spheres_in_goal(env: str, spheres_in_goal: bool) -> None:
     """``--spheres-in-goal`` belongs to the four-sphere task alone."""
-    if spheres_in_goal and env != "fetch-reach-spheres":
+    if spheres_in_goal and env != SPHERES:
         raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {env}'s")
 
 
 def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
     """``--pi-e-learner`` belongs to the four-sphere task, whose pi_e learns the env's reward."""
-    if pi_e_learner is not None and env != "fetch-reach-spheres":
+    if pi_e_learner is not None and env != SPHERES:
         raise NoveltyPursuitError(f"--pi-e-learner is the four-sphere task's option, not {env}'s")
 
 
@@ -176,7 +176,7 @@ class GoalExploreConfig(GoalRunConfig):
 
 @dataclass
 class GoalTrainConfig(GoalRunConfig):
-    env: str = field(default="fetch-reach-spheres", metadata={"help": "a continuous env with an achieved goal"})
+    env: str = field(default=SPHERES, metadata={"help": "a continuous env with an achieved goal"})
     method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
     steps: int = field(default=50_000, metadata=number(
         "environment steps (the paper gives none for this task; docs/goal-envs.md)", 1, STEPS_MAX))

@@ -39,6 +39,7 @@ from novelty_pursuit.loop import RunState, Schedule
 from novelty_pursuit.measure import Evaluation, TrainResult
 from novelty_pursuit.novelty import RND, GoalNovelty
 from novelty_pursuit.options import SEED_MAX
+from novelty_pursuit.registry import SPHERES
 from novelty_pursuit.run_dir import MetricsWriter
 
 ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
@@ -148,7 +149,7 @@ class GoalRun(RunState):
         the run's stream [seed, 7], in envs of their own made after training, so nothing of
         training or of the first evaluation changes). None where the env has no such start."""
         config, adapter = self.config, self.collector.adapter
-        if config.eval_start_jitter == 0 or config.env != "fetch-reach-spheres":
+        if config.eval_start_jitter == 0 or config.env != SPHERES:
             return
         rng = streams.rng(config.seed, streams.EVAL_STARTS)
         offsets = rng.uniform(-config.eval_start_jitter, config.eval_start_jitter, (config.final_eval_episodes, 3))

@@ -49,8 +49,9 @@ PAPER_MAZES = {
 }
 # Section 5's MuJoCo task (envs/fetch_spheres.py; needs the fetch extra only when made)
 FETCH_SPHERES_ID = "NoveltyPursuit/FetchReachSpheres-v0"
+SPHERES = "fetch-reach-spheres"  # its name on the command line; the options of its own check it
 # Goal envs by the names the CLI lists; any other goal env is gym:ID
-GOAL_ENV_NAMES = {"fetch-reach-spheres": FETCH_SPHERES_ID}
+GOAL_ENV_NAMES = {SPHERES: FETCH_SPHERES_ID}
 # Section 5's SuperMarioBros levels (envs/mario.py; needs the mario extra only when made)
 MARIO_LEVELS = ("1-1", "1-2", "1-3")
 MARIO_REWARDS = ("clip", "score", "raw")  # the reward's readings (envs/mario.py, mario_reward)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from novelty_pursuit.registry import SPHERES
 from novelty_pursuit.variants import FIG4_CHOICES, FIG4_ROWS, SPHERE_FIG4_ROWS, TABLE1_CHOICES, TABLE1_ROWS
 
 REUSED = "Finished runs in --out are reused."
@@ -30,7 +31,7 @@ class Target:
 
     def default_rows_on(self, env: str | None) -> tuple[str, ...]:
         """The rows run where ``--methods`` is not given."""
-        if self.sphere_rows is not None and env == "fetch-reach-spheres":
+        if self.sphere_rows is not None and env == SPHERES:
             return self.sphere_rows
         return self.default_rows or self.rows
 
