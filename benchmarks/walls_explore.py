@@ -33,10 +33,7 @@ LAYOUTS = {
     "two-rooms": [[1, 1, 1, 1, 1, 1, 1], [1, "r", 0, 1, 0, 0, 1], [1, 0, 0, 1, 0, 0, 1], [1, 0, 0, 0, 0, 0, 1],
                   [1, 0, 0, 1, 0, 0, 1], [1, 0, 0, 1, 0, "g", 1], [1, 1, 1, 1, 1, 1, 1]],
 }
-METHODS = ("random", "novelty-pursuit")
-# and the named variants, run where --methods names them: MEGA's goal selection (docs/exploration.md)
-# and pi_g's reward shaped over experienced paths (docs/goal-envs.md)
-CHOICES = (*METHODS, "novelty-pursuit-min-density", "novelty-pursuit-experience-shaping")
+METHODS = ("random", "novelty-pursuit")  # and, where --methods names them, reproduce table1's goal-env variants
 
 
 def env_kwargs(layout: str, start: str) -> dict:
@@ -61,12 +58,13 @@ def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
 def main(argv: list[str] | None = None) -> int:
     from novelty_pursuit.errors import NoveltyPursuitError
     from novelty_pursuit.grid import run_all, run_explore
+    from novelty_pursuit.reproduce import goal_env_table1_rows
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder of the runs; finished runs in it are reused")
     parser.add_argument("--layouts", nargs="+", default=list(LAYOUTS), choices=list(LAYOUTS))
     parser.add_argument("--starts", nargs="+", default=["fixed", "random"], choices=["fixed", "random"])
-    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(CHOICES))
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(goal_env_table1_rows()))
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--steps", type=int, default=None,
                         help="default: explore's (1,000 episodes); rounded up to whole cycles of 4 episodes")

@@ -86,6 +86,13 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     return rows
 
 
+def goal_env_table1_rows() -> tuple[str, ...]:
+    """The rows of Table 1 that explore on a goal env can run: its methods and their named variants."""
+    from novelty_pursuit.goal_config import GOAL_ENV_METHODS
+
+    return tuple(m for m in TABLE1_CHOICES if variant_method(m) in GOAL_ENV_METHODS)
+
+
 def _goal_env_table1(env: str, base, methods: tuple[str, ...], steps: int | None, acer: ACERConfig | None):
     """Table 1 on a goal env: explore's config, its methods (random and novelty-pursuit; all
     of Table 1's rows by default become these two) and its default budget named, so that
@@ -96,7 +103,7 @@ def _goal_env_table1(env: str, base, methods: tuple[str, ...], steps: int | None
     if acer is not None:
         raise NoveltyPursuitError(f"ACER's options: on {env} pi_g is DDPG + HER; give a base GoalExploreConfig")
     methods = GOAL_ENV_METHODS if tuple(methods) == TABLE1_ROWS else tuple(methods)
-    rows = tuple(m for m in TABLE1_CHOICES if variant_method(m) in GOAL_ENV_METHODS)  # its methods and their variants
+    rows = goal_env_table1_rows()
     unknown = [m for m in methods if m not in rows]
     if unknown:
         raise NoveltyPursuitError(f"{', '.join(unknown)}: on a goal env Table 1's rows are {', '.join(rows)} "
