@@ -14,7 +14,8 @@ construction (docs/goal-envs.md). Every run is ``explore`` on the library, run a
 ``OUT/runs/LAYOUT-START/METHOD/seed-S`` and reused when finished with the same settings since
 the goal envs' numbers last changed, so a stopped grid continues. Prints per layout and start:
 the entropy of the visited voxels per seed for each method, their means, the seeds' spread and
-pi_g's share of goals reached.
+pi_g's share of goals reached; writes the same as ``OUT/walls.csv`` and ``OUT/walls.md`` (which
+``novelty-pursuit report`` reads) and draws ``OUT/walls.png`` (each seed's entropy per layout).
 """
 
 from __future__ import annotations
@@ -82,32 +83,105 @@ def main(argv: list[str] | None = None) -> int:
     except NoveltyPursuitError as exc:
         print(f"walls_explore: error: {exc}", file=sys.stderr)
         return 2
-    for layout in args.layouts:
-        for start in args.starts:
-            print(_table(f"{layout}-{start}", args.methods, args.seeds, results))
+    rows = table_rows(args.layouts, args.starts, args.methods, args.seeds, results)
+    text = format_table(rows)
+    print(text)
+    try:
+        from novelty_pursuit.tables import write_rows_csv
+
+        write_rows_csv(rows, Path(args.out) / "walls.csv")
+        (Path(args.out) / "walls.md").write_text(text + "\n")
+        plot_entropy(rows, Path(args.out) / "walls.png")
+    except OSError as exc:
+        print(f"walls_explore: error: cannot write the tables into {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     return 0
 
 
-def _table(cell: str, methods, seeds: int, results: dict) -> str:
+def table_rows(layouts, starts, methods, seeds: int, results: dict) -> list[dict]:
+    """One row per layout, start and method: the entropy of each seed's visited voxels, its
+    mean and spread (max - min), and against random's row of the same layout and start the
+    difference of the means and whether it exceeds both rows' spreads (the test the goal-env
+    figures ask for)."""
     import numpy as np
 
-    layout, start = cell.rsplit("-", 1)
-    rows = [f"\n{layout}, {start} start ({ENV}, {results[(f'{cell}/{methods[0]}', 0)]['steps']:,} steps a run)",
-            "| method | entropy per seed | mean | spread (max - min) | voxels visited per seed | goals reached |",
-            "|---|---|---|---|---|---|"]
-    means = {}
-    for method in methods:
-        runs = [results[(f"{cell}/{method}", s)] for s in range(seeds)]
-        h = np.array([r["entropy"] for r in runs])
-        means[method] = (h.mean(), h.max() - h.min())
-        goals = ", ".join(f"{r['goal_successes']}/{r['goal_attempts']}" for r in runs) if method != "random" else "-"
-        rows.append(f"| {method} | {', '.join(f'{v:.3f}' for v in h)} | {h.mean():.3f} | {h.max() - h.min():.3f} | "
-                    f"{', '.join(str(r['visited_voxels']) for r in runs)} | {goals} |")
-    if set(METHODS) <= set(means):
-        gap = means["novelty-pursuit"][0] - means["random"][0]
-        rows.append(f"novelty-pursuit - random: {gap:+.3f} nats (spreads {means['novelty-pursuit'][1]:.3f} and "
-                    f"{means['random'][1]:.3f})")
-    return "\n".join(rows)
+    rows = []
+    for layout in layouts:
+        for start in starts:
+            cell = {}
+            for method in methods:
+                runs = [results[(f"{layout}-{start}/{method}", s)] for s in range(seeds)]
+                h = np.array([r["entropy"] for r in runs])
+                pursued = method != "random"  # random actions pursue no goals
+                cell[method] = {
+                    "layout": layout, "start": start, "method": method, "seeds": seeds, "steps": runs[0]["steps"],
+                    "entropy_mean": float(h.mean()), "entropy_spread": float(h.max() - h.min()),
+                    "entropy_per_seed": " ".join(f"{v:.4f}" for v in h),
+                    "voxels_per_seed": " ".join(str(r["visited_voxels"]) for r in runs),
+                    "goals_reached": sum(r["goal_successes"] for r in runs) if pursued else "",
+                    "goals_drawn": sum(r["goal_attempts"] for r in runs) if pursued else "",
+                    "goal_share_per_seed": " ".join(f"{r['goal_successes'] / max(r['goal_attempts'], 1):.3f}"
+                                                    for r in runs) if pursued else ""}
+            random = cell.get("random")
+            for row in cell.values():
+                beside = random is not None and row is not random
+                gap = row["entropy_mean"] - random["entropy_mean"] if beside else float("nan")
+                row["minus_random"] = gap
+                row["beyond_spreads"] = (str(gap > max(row["entropy_spread"], random["entropy_spread"])).lower()
+                                         if beside else "")
+                rows.append(row)
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    lines = [f"PointMaze with walls ({ENV}'s horizon, {rows[0]['steps']:,} steps a run, {rows[0]['seeds']} seeds)",
+             "| layout | start | method | entropy per seed | mean | spread | minus random | beyond both spreads | "
+             "voxels visited per seed | pi_g's goals reached per seed |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        gap = f"{r['minus_random']:+.3f}" if r["beyond_spreads"] else "-"
+        share = ", ".join(f"{float(v):.0%}" for v in r["goal_share_per_seed"].split()) or "-"
+        lines.append(f"| {r['layout']} | {r['start']} | {r['method']} | "
+                     f"{', '.join(f'{float(v):.3f}' for v in r['entropy_per_seed'].split())} | "
+                     f"{r['entropy_mean']:.3f} | {r['entropy_spread']:.3f} | {gap} | {r['beyond_spreads'] or '-'} | "
+                     f"{r['voxels_per_seed'].replace(' ', ', ')} | {share} |")
+    return "\n".join(lines)
+
+
+def plot_entropy(rows: list[dict], path: Path) -> None:
+    """Each seed's entropy (dots) and the mean (bar) per layout and method, a panel per start."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    starts = list(dict.fromkeys(r["start"] for r in rows))
+    layouts = list(dict.fromkeys(r["layout"] for r in rows))
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    fig, axes = plt.subplots(1, len(starts), figsize=(3.4 + 2.2 * len(layouts) * len(starts), 4), dpi=120,
+                             squeeze=False, sharey=True)
+    width = 0.8 / len(methods)
+    for ax, start in zip(axes[0], starts):
+        for m, method in enumerate(methods):
+            for x, layout in enumerate(layouts):
+                row = next((r for r in rows if (r["layout"], r["start"], r["method"]) == (layout, start, method)), None)
+                if row is None:
+                    continue
+                at = x - 0.4 + width * (m + 0.5)
+                ax.bar(at, row["entropy_mean"], width * 0.9, color=f"C{m}", alpha=0.5, label=method if x == 0 else None)
+                seeds = [float(v) for v in row["entropy_per_seed"].split()]
+                ax.scatter([at] * len(seeds), seeds, s=10, color=f"C{m}", zorder=3)
+        ax.set_xticks(range(len(layouts)), layouts)
+        ax.set_title(f"{start} start")
+        ax.grid(alpha=0.3, axis="y")
+    low = min(float(v) for r in rows for v in r["entropy_per_seed"].split())
+    axes[0][0].set_ylim(low - 0.5, None)
+    axes[0][0].set_ylabel("entropy of visited voxels (nats)")
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1))  # outside: bars fill the panel
+    fig.suptitle(f"PointMaze with walls, {rows[0]['steps']:,} steps, {rows[0]['seeds']} seeds")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

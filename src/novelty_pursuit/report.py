@@ -4,10 +4,11 @@ paper prints some, with the settings, seeds, budget and version that produced it
 
 A folder is read as ``reproduce`` or ``sweep`` wrote it: ``table1.json`` and ``figure7.*``
 (Table 1, Figure 7), ``figure3_final.csv`` (Figure 3), ``figure4_final.csv`` (Figure 4, one
-panel per env), ``sweep.csv`` (a sweep of one's own). The settings come from the runs' own
-``config.json``. Pieces of the paper that no folder holds are listed as missing; a folder
-that is not a reproduction, or whose files do not parse (half-written, corrupted), is named
-and skipped, never fatal.
+panel per env), ``sweep.csv`` (a sweep of one's own), ``walls.csv`` (PointMaze with walls,
+``benchmarks/walls_explore.py``). The settings come from the runs' own ``config.json``.
+Pieces of the paper that no folder holds are listed as missing; a folder that is not a
+reproduction, or whose files do not parse (half-written, corrupted), is named and skipped,
+never fatal.
 """
 
 from __future__ import annotations
@@ -277,6 +278,30 @@ def _sweep_section(folder: Path, settings: dict) -> Section:
     return Section(f"sweep:{folder}", f"Sweep: {folder.name} (not in the paper)", folder, settings, [table])
 
 
+def _walls_section(folder: Path, settings: dict) -> Section:
+    """``benchmarks/walls_explore.py``'s table: PointMaze layouts with walls, each method's entropy
+    of visited voxels against random actions' from the same start."""
+    rows = _read_csv(folder / "walls.csv")
+    table = [["layout", "start", "method", "seeds", "entropy, mean (spread)", "per seed", "minus random",
+              "beyond both spreads", "pi_g's goals reached"]]
+    for r in rows:
+        drawn = r.get("goals_drawn", "")
+        goals = f"{int(_number(r, 'goals_reached')):,} of {int(_number(r, 'goals_drawn')):,} " \
+                f"({_number(r, 'goals_reached') / max(_number(r, 'goals_drawn'), 1):.0%})" if drawn else "—"
+        beyond = r.get("beyond_spreads", "")
+        table.append([r["layout"], r["start"], r["method"], r["seeds"],
+                      f"{_number(r, 'entropy_mean'):.3f} ({_number(r, 'entropy_spread'):.3f})",
+                      ", ".join(f"{float(v):.3f}" for v in r["entropy_per_seed"].split()),
+                      f"{_number(r, 'minus_random'):+.3f}" if beyond else "—", beyond or "—", goals])
+    notes = ["entropy of the visited voxels (side 0.05) of each run's achieved goals; spread = max - min over seeds; "
+             "fixed: the ball starts in the layout's r cell every episode, random: in a random free cell, which "
+             "spreads random actions evenly by construction (docs/goal-envs.md)"]
+    notes += _peer_notes(r["method"] for r in rows)
+    image = folder / "walls.png"
+    return Section(f"walls:{folder}", "PointMaze with walls: entropy against random actions (not in the paper)",
+                   folder, settings, [table], notes, [image] if image.is_file() else [])
+
+
 def _table2_section(folder: Path, settings: dict) -> Section:
     rows = _read_csv(folder / "table2.csv")
     table = [["level", "method", "seeds", "steps", "reward", "final return (pi_e), mean ± std", "farthest x_pos",
@@ -330,6 +355,8 @@ def read_folder(folder: Path) -> list[Section]:
         sections.append(_sweep_section(folder, settings))
     if (folder / "table2.csv").is_file():
         sections.append(_table2_section(folder, settings))
+    if (folder / "walls.csv").is_file():
+        sections.append(_walls_section(folder, settings))
     if not sections:
         raise FolderError("holds no finished table or figure (still running, or interrupted before its tables)")
     for section in sections:
