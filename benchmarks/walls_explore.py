@@ -47,7 +47,7 @@ def env_kwargs(layout: str, start: str) -> dict:
 
 def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
     """{("LAYOUT-START/METHOD", seed): explore's config} for ``grid.run_all``."""
-    from novelty_pursuit.goal_config import GoalExploreConfig, GOAL_EXPLORE_EPISODES
+    from novelty_pursuit.goal_config import GOAL_EXPLORE_EPISODES, GoalExploreConfig
     from novelty_pursuit.variants import with_variant
 
     steps = steps or GOAL_EXPLORE_EPISODES * HORIZON  # explore's default, named so that reuse compares it
