@@ -144,9 +144,10 @@ class ReplayDDPG:
     def for_env(cls, adapter, config, gamma: float, reward_range: tuple[float, float],
                 act_rng: np.random.Generator, replay_rng: np.random.Generator, goal_conditioned: bool = True,
                 env_reward_weight: float = 0.0, device: str = "cpu", shaping=None,
-                bound_slack: float = 0.0) -> ReplayDDPG:
+                bound_slack: float = 0.0, goal_reward=None) -> ReplayDDPG:
         """A learner sized for ``adapter``'s env (``envs.goal_env.GoalEnvAdapter``): goal-conditioned
-        with HER on the env's ``compute_reward`` (pi_g, DDPG + HER), or reading the observation
+        with HER on the env's ``compute_reward`` (pi_g, DDPG + HER; ``goal_reward`` in its place,
+        e.g. ``goal_rewards.no_goal_reward`` beside Eq. 3's shaping), or reading the observation
         alone and learning from the env's rewards (pi_e on the sphere task). ``bound_slack``: what
         rewards beside the env's (a bonus) can add to the return bound of ``value_bound`` "state"."""
         goal_dim = adapter.goal_dim if goal_conditioned else 0
@@ -154,7 +155,7 @@ class ReplayDDPG:
         ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u, config, gamma, reward_range, act_rng,
                     device)
         replay = EpisodeReplay(config.buffer_size, adapter.horizon, adapter.obs_dim, goal_dim, adapter.action_dim)
-        learner = cls(ddpg, replay, replay_rng, adapter.compute_reward if goal_conditioned else None,
+        learner = cls(ddpg, replay, replay_rng, (goal_reward or adapter.compute_reward) if goal_conditioned else None,
                       env_reward_weight, shaping)
         if goal_conditioned:
             config.refuse_env_return_options("a goal-conditioned critic")

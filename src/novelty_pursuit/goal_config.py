@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from novelty_pursuit.config import NoveltyPursuitConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
+from novelty_pursuit.goal_rewards import GOAL_ENV_REWARDS, GOAL_ENV_SHAPINGS
 from novelty_pursuit.goal_selection import check_goal_selection
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.options import STEPS_MAX, choice, number
@@ -208,6 +208,11 @@ class GoalTrainConfig(GoalRunConfig):
         "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
         "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
         "the paper; docs/goal-envs.md)", 0, 10**6))
+    pi_g_reward: str = field(default="her", metadata=choice(
+        "novelty-pursuit's pi_g goal reward: her (Eq. 2 as the env's compute_reward pays it, relabelled by HER: "
+        "baselines' DDPG + HER, which A.5 names) or shaping (Eq. 3 with the Euclidean distance in its place, "
+        "relabelled alike: A.5 trains pi_g on Eq. 3's shaping and the env's rewards; docs/goal-envs.md)",
+        GOAL_ENV_REWARDS))
     pi_e_learner: str = field(default=PI_E_LEARNER_PRESET, metadata=choice(
         "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'td3-nstep' (the preset), TD3's "
         "twin critics, target smoothing and delayed actor (--ddpg-twin-critics), targets moved after every gradient "
@@ -242,6 +247,12 @@ class GoalTrainConfig(GoalRunConfig):
         if self.pi_e_leads and self.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
                                       "has no pi_g")
+        if self.pi_g_reward != "her" and self.method != "novelty-pursuit":
+            raise NoveltyPursuitError(f"pi_g_reward is novelty-pursuit's (the goal reward of pi_g); {self.method} "
+                                      "has no pi_g")
+        if self.pi_g_reward == "shaping" and self.pursuit.goal_selection == "min-density":
+            raise NoveltyPursuitError("--goal-selection min-density cuts goals by pi_g's value of arriving, which "
+                                      "pi_g_reward shaping does not learn (MEGA's cut-off needs her)")
 
     def make_kwargs(self) -> dict:
         """What the env is made with: ``env_kwargs`` and the sphere task's ``spheres_in_goal``."""

@@ -34,6 +34,7 @@ from novelty_pursuit.envs.goal_env import GoalEnvAdapter, open_adapter
 from novelty_pursuit.exploitation import RewardLearnerSide
 from novelty_pursuit.goal_config import GoalTrainConfig
 from novelty_pursuit.goal_exploration import GoalPursuitExplorer
+from novelty_pursuit.goal_rewards import EuclideanShaping, no_goal_reward
 from novelty_pursuit.goal_selection import ValueCutoff, goal_tracker
 from novelty_pursuit.loop import RunState, Schedule
 from novelty_pursuit.measure import Evaluation, TrainResult
@@ -93,10 +94,14 @@ class GoalRun(RunState):
         cfg = cfg.for_goal_reward()
         pursue = method == "novelty-pursuit"
         w = p.env_reward_weight
-        pi_g_range = (adapter.reward_range[0] + w * min(env_range[0], 0.0),
-                      adapter.reward_range[1] + w * env_range[1])
+        shaping, goal_reward, goal_range = None, None, adapter.reward_range  # Eq. 2 as the env pays it, HER
+        if config.pi_g_reward == "shaping":  # A.5: Eq. 3's shaping and the env's rewards
+            shaping, goal_reward = EuclideanShaping(adapter.goal_space), no_goal_reward
+            goal_range = (-shaping.bound, shaping.bound)
+        pi_g_range = (goal_range[0] + w * min(env_range[0], 0.0), goal_range[1] + w * env_range[1])
         pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
-                                  env_reward_weight=w, device=config.device) if pursue else None
+                                  env_reward_weight=w, device=config.device, shaping=shaping,
+                                  goal_reward=goal_reward) if pursue else None
 
         def goal_novelty():
             return GoalNovelty(config.seed, p.rnd_learning_rate, adapter.goal_space, p.rnd_inputs, config.device,

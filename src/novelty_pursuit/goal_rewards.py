@@ -134,6 +134,34 @@ def her_cuts(goals: np.ndarray, episode_end: np.ndarray) -> np.ndarray:
 
 
 GOAL_ENV_SHAPINGS = ("none", "experience")
+# pi_g's goal reward on a goal env: Eq. 2 as the env's compute_reward pays it (baselines' HER,
+# A.5's DDPG), or Eq. 3 in its place (A.5: pi_g "is trained by combining the shaping rewards
+# defined in Equation 3 and environment rewards")
+GOAL_ENV_REWARDS = ("her", "shaping")
+
+
+class EuclideanShaping:
+    """Eq. 3 as printed on a continuous goal space: d(ag_t, g) - d(ag_{t+1}, g), d the goal
+    space's Euclidean distance, pi_g's goal reward in place of the env's sparse one
+    (``GOAL_ENV_REWARDS`` "shaping"). HER's relabelled goals get it the same way. Clipped to
+    +- the goal space's diagonal (no step inside the space moves further), which bounds the
+    critic's targets as A.5's clip does."""
+
+    def __init__(self, space):
+        self.distance = space.distance
+        self.bound = float(np.linalg.norm(np.asarray(space.high) - np.asarray(space.low)))
+
+    def observe(self, achieved: np.ndarray) -> None:
+        """Nothing to learn: the distance is the metric's (``VoxelShaping`` learns its graph)."""
+
+    def __call__(self, achieved: np.ndarray, next_achieved: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        gain = self.distance(achieved, goal) - self.distance(next_achieved, goal)
+        return np.clip(gain, -self.bound, self.bound).astype(np.float32)
+
+
+def no_goal_reward(next_achieved: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Eq. 2 left out: with ``EuclideanShaping`` the shaping is pi_g's whole goal reward."""
+    return np.zeros(np.shape(goal)[:-1], np.float32)
 
 
 class VoxelShaping:
