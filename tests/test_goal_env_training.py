@@ -321,3 +321,49 @@ def test_one_train_runs_every_env_s_config_to_one_result_with_the_env_s_success(
     assert json.loads((tmp_path / "her" / "summary.json").read_text())["final_test_success"] == tests.success_rate
     with pytest.raises(NoveltyPursuitError, match="no resume point"):
         novelty_pursuit.train(HERConfig(steps=200), tmp_path / "her", resume=True)
+
+
+def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_the_sparse_reward():
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.goal_env_training import GoalRun
+
+    adapter = GoalEnvAdapter("fetch-reach-spheres")
+    rng = np.random.default_rng(0)
+    runs = {kind: GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_g_reward=kind, ddpg=DDPGConfig(hidden=32)),
+                          adapter) for kind in ("her", "shaping")}
+    T = adapter.horizon
+    achieved = np.cumsum(rng.normal(0, 0.02, (2, T + 1, 3)), axis=1) + np.array([1.3, 0.75, 0.55])
+    desired = np.repeat(achieved[:, -1:], T, axis=1)  # each pursued the goal it ends at: reached at T
+    rewards = rng.choice([-0.02, 0.98], (2, T)).astype(np.float32)  # the env's: a sphere now and then
+    obs = rng.normal(size=(2, T + 1, adapter.obs_dim))
+    actions = rng.uniform(-1, 1, (2, T, adapter.action_dim))
+    batches = {}
+    for kind, state in runs.items():
+        pi_g = state.explorer.pi_g
+        pi_g.store(obs, achieved, desired, actions, rewards)
+        batches[kind] = pi_g.replay.sample(512, np.random.default_rng(1), pi_g.replay_k, pi_g.compute_reward,
+                                           env_reward_weight=pi_g.env_reward_weight, shaping=pi_g.shaping)
+    her, shaped = batches["her"], batches["shaping"]
+    e, t = shaped["episode"], shaped["t"]
+    d = np.linalg.norm
+    eq3 = d(achieved[e, t] - shaped["goal"], axis=-1) - d(achieved[e, t + 1] - shaped["goal"], axis=-1)
+    # Eq. 3 and the env's reward (weight 1, A.5), no success reward beside them
+    assert np.allclose(shaped["reward"], eq3 + rewards[e, t], atol=1e-5)
+    # the same draws under her: the env's sparse goal reward (Fetch's -1/0) where Eq. 3 stood
+    assert np.array_equal(her["episode"], e) and np.array_equal(her["t"], t)
+    sparse = adapter.compute_reward(achieved[e, t + 1], her["goal"])
+    assert set(np.unique(sparse)) == {-1.0, 0.0}
+    assert np.allclose(her["reward"], sparse + rewards[e, t], atol=1e-5)
+    # undiscounted, an episode's shaping telescopes to how much nearer its goal it ended (A.1)
+    shaping = runs["shaping"].explorer.pi_g.shaping
+    per_step = shaping(achieved[0, :-1], achieved[0, 1:], desired[0])
+    assert per_step.sum() == pytest.approx(d(achieved[0, 0] - desired[0, 0]), abs=1e-4)
+    # the critic's targets are bounded by the goal space's diagonal a step, and the sphere's +1
+    lo, hi = runs["shaping"].explorer.pi_g.ddpg.clip_range
+    assert hi == pytest.approx((shaping.bound + 1.0) / (1 - runs["shaping"].explorer.pi_g.ddpg.gamma))
+    adapter.close()
+    for bad, match in ((dict(method="vanilla", pi_g_reward="shaping"), "has no pi_g"),
+                       (dict(pi_g_reward="shaping", pursuit=NoveltyPursuitConfig(goal_selection="min-density")),
+                        "min-density")):
+        with pytest.raises(NoveltyPursuitError, match=match):
+            GoalTrainConfig(**bad).validate()
