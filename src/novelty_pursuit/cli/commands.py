@@ -53,7 +53,7 @@ RUNS = {
     ("train", "ddpg"): (_DDPG | _GOAL_PURSUIT | _GOAL_BONUS | {"method", "env_kwargs", "checkpoint_interval",
                                                                "eval_interval", "eval_episodes",
                                                                "final_eval_episodes", "spheres_in_goal",
-                                                               "pi_e_learner"},
+                                                               "pi_e_learner", "pi_g_reward"},
                         "on {env} every method learns with DDPG (A.5); it takes the --ddpg-* options, the "
                         "queue's, RND's and the bonus's"),
 }

@@ -134,6 +134,12 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
     train.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
     train.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
+    from novelty_pursuit.goal_rewards import GOAL_ENV_REWARDS
+
+    train.add_argument("--pi-g-reward", choices=GOAL_ENV_REWARDS, default=None,
+                       help="a continuous env's novelty-pursuit: pi_g's goal reward, her (default: the env's sparse "
+                            "reward, relabelled by HER) or shaping (Eq. 3 with the Euclidean distance in its place, "
+                            "as A.5 trains pi_g; docs/goal-envs.md)")
     add_env_kwargs(train)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
