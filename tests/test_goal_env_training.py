@@ -358,6 +358,9 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
     shaping = runs["shaping"].explorer.pi_g.shaping
     per_step = shaping(achieved[0, :-1], achieved[0, 1:], desired[0])
     assert per_step.sum() == pytest.approx(d(achieved[0, 0] - desired[0, 0]), abs=1e-4)
+    # pi_g's action penalty follows the reward's scale: baselines' 1.0 for -1 a step, 1.0 x eps for distance
+    assert runs["her"].explorer.pi_g.ddpg.config.action_l2 == 1.0
+    assert runs["shaping"].explorer.pi_g.ddpg.config.action_l2 == pytest.approx(adapter.goal_space.threshold)
     # the critic's targets are bounded by the goal space's diagonal a step, and the sphere's +1
     lo, hi = runs["shaping"].explorer.pi_g.ddpg.clip_range
     assert hi == pytest.approx((shaping.bound + 1.0) / (1 - runs["shaping"].explorer.pi_g.ddpg.gamma))

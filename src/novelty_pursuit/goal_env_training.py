@@ -19,6 +19,7 @@ reported returns are pi_e's deterministic test episodes.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from pathlib import Path
 
@@ -98,6 +99,9 @@ class GoalRun(RunState):
         if config.pi_g_reward == "shaping":  # A.5: Eq. 3's shaping and the env's rewards
             shaping, goal_reward = EuclideanShaping(adapter.goal_space), no_goal_reward
             goal_range = (-shaping.bound, shaping.bound)
+            # baselines' action penalty is sized to HER's -1 a step; Eq. 3 pays distance, about
+            # eps a step at most, so the penalty follows it (unscaled, pi_g learns to keep still)
+            cfg = dataclasses.replace(cfg, action_l2=cfg.action_l2 * adapter.goal_space.threshold)
         pi_g_range = (goal_range[0] + w * min(env_range[0], 0.0), goal_range[1] + w * env_range[1])
         pi_g = ReplayDDPG.for_env(adapter, cfg, gamma, pi_g_range, rng["pi_g act"], rng["pi_g replay"],
                                   env_reward_weight=w, device=config.device, shaping=shaping,
