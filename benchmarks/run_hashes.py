@@ -133,7 +133,8 @@ def main() -> None:
 
 def goal_env_digests():
     """The DDPG family: Figure 4's methods on the four-sphere task with A.5's DDPG and
-    novelty-pursuit with the preset learner, alone and with pi_e leading pi_g (pi_e's
+    novelty-pursuit with the preset learner, alone and with pi_e leading pi_g, both with pi_g on
+    HER's reward, and the preset (pi_g on Eq. 3's shaping) (pi_e's
     evaluations, pi_g's goal outcomes, pi_e's final parameters), and novelty-pursuit exploring FetchReach-v4
     and PointMaze's U-maze (visits, goal outcomes, the queue's goals)."""
     import tempfile
@@ -152,11 +153,16 @@ def goal_env_digests():
     # A.5's DDPG for pi_e, named where the learner is a setting (0.7.0's preset is td3-nstep)
     fields = GoalTrainConfig.__dataclass_fields__
     paper = {"pi_e_learner": "paper"} if "pi_e_learner" in fields else {}
-    rows = [(m, m, paper) for m in ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")]
+    # and pi_g on HER's sparse reward, named where it is a setting (0.8.0's default is Eq. 3)
+    her = {"pi_g_reward": "her"} if "pi_g_reward" in fields else {}
+    rows = [(m, m, paper) for m in ("vanilla", "bonus", "bonus-achieved-goal")]
+    rows += [("novelty-pursuit", "novelty-pursuit", {**paper, **her})]
     if "pi_e_learner" in fields and "pi_e_leads" in fields:
-        rows += [("novelty-pursuit td3-nstep", "novelty-pursuit", {"pi_e_learner": "td3-nstep"}),
+        rows += [("novelty-pursuit td3-nstep", "novelty-pursuit", {"pi_e_learner": "td3-nstep", **her}),
                  ("novelty-pursuit td3-nstep pi_e leads", "novelty-pursuit", {"pi_e_learner": "td3-nstep",
-                                                                               "pi_e_leads": 25})]
+                                                                               "pi_e_leads": 25, **her})]
+    if her:  # the preset: td3-nstep for pi_e, A.5's Eq. 3 and the env's rewards for pi_g
+        rows += [("novelty-pursuit td3-nstep eq3", "novelty-pursuit", {"pi_e_learner": "td3-nstep"})]
     for name, method, learner in rows:
         with tempfile.TemporaryDirectory() as tmp:
             config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4, **learner),

@@ -8,7 +8,7 @@ pytest.importorskip("gymnasium_robotics")
 from novelty_pursuit.config import NoveltyPursuitConfig  # noqa: E402
 from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
-from novelty_pursuit.goal_config import GoalTrainConfig  # noqa: E402
+from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalTrainConfig  # noqa: E402
 from novelty_pursuit.train import train  # noqa: E402
 
 
@@ -216,7 +216,8 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
             assert pi_e.config.action_l2 == 0.02  # the task's action penalty either way
             if method == "novelty-pursuit":  # pi_g keeps A.5's DDPG + HER
                 pi_g = state.explorer.pi_g.ddpg.config
-                assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 1.0)
+                # (its action penalty baselines' 1.0 times eps under the default Eq. 3 reward)
+                assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 0.05)
     # td3-nstep: td3 with Q(s') capped by the spheres left and 3-step targets, for pi_e alone
     state = GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_e_learner="td3-nstep"), adapter)
     pi_e = state.pi_e
@@ -365,8 +366,29 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
     lo, hi = runs["shaping"].explorer.pi_g.ddpg.clip_range
     assert hi == pytest.approx((shaping.bound + 1.0) / (1 - runs["shaping"].explorer.pi_g.ddpg.gamma))
     adapter.close()
-    for bad, match in ((dict(method="vanilla", pi_g_reward="shaping"), "has no pi_g"),
-                       (dict(pi_g_reward="shaping", pursuit=NoveltyPursuitConfig(goal_selection="min-density")),
-                        "min-density")):
-        with pytest.raises(NoveltyPursuitError, match=match):
-            GoalTrainConfig(**bad).validate()
+    # MEGA's value cut-off needs a value of arriving, which a shaped pi_g does not learn: off there
+    mega = NoveltyPursuitConfig(**{**GOAL_PURSUIT, "goal_selection": "min-density"})
+    for kind, cut in (("her", True), ("shaping", False)):
+        state = GoalRun(GoalTrainConfig(pi_g_reward=kind, pursuit=mega, ddpg=DDPGConfig(hidden=32)), adapter)
+        assert (state.explorer.tracker.cutoff is not None) == cut
+    adapter.close()
+
+
+def test_pi_g_reward_is_eq_3_by_default_her_before_0_8_0_and_a_named_row(capsys):
+    from novelty_pursuit.cli import main
+    from novelty_pursuit.variants import SPHERE_VARIANTS, with_variant
+
+    assert GoalTrainConfig().pi_g_reward == "shaping"
+    written = {**GoalTrainConfig(seed=3).to_dict(), "version": "0.7.0"}
+    del written["pi_g_reward"]  # a config written before the setting
+    assert GoalTrainConfig.from_dict(written).pi_g_reward == "her"
+    # vanilla and bonus have no pi_g: their runs read as today's, so they stay reused
+    assert GoalTrainConfig.from_dict({**written, "method": "vanilla"}) == GoalTrainConfig(seed=3, method="vanilla")
+    her = with_variant(GoalTrainConfig(seed=3), "novelty-pursuit-her")
+    assert (her.method, her.pi_g_reward) == ("novelty-pursuit", "her") and "novelty-pursuit-her" in SPHERE_VARIANTS
+    assert her == GoalTrainConfig.from_dict(written)  # 0.7.0's novelty-pursuit runs are this row's
+    assert with_variant(GoalTrainConfig(), "novelty-pursuit-pi-e-leads").pi_g_reward == "her"  # as measured
+    assert main(["train", "--env", "fetch-reach-spheres", "--method", "vanilla", "--pi-g-reward", "her",
+                 "--out", "unused"]) == 2
+    err = capsys.readouterr().err
+    assert "--pi-g-reward is pi_g's goal reward; vanilla has no pi_g" in err and err.count("\n") == 1

@@ -208,10 +208,11 @@ class GoalTrainConfig(GoalRunConfig):
         "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
         "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
         "the paper; docs/goal-envs.md)", 0, 10**6))
-    pi_g_reward: str = field(default="her", metadata=choice(
-        "novelty-pursuit's pi_g goal reward: her (Eq. 2 as the env's compute_reward pays it, relabelled by HER: "
-        "baselines' DDPG + HER, which A.5 names) or shaping (Eq. 3 with the Euclidean distance in its place, "
-        "relabelled alike: A.5 trains pi_g on Eq. 3's shaping and the env's rewards; docs/goal-envs.md)",
+    pi_g_reward: str = field(default="shaping", metadata=choice(
+        "novelty-pursuit's pi_g goal reward: shaping (default since 0.8.0; A.5 trains pi_g on Eq. 3's shaping and "
+        "the env's rewards: Eq. 3 with the Euclidean distance, relabelled by HER, pi_g's action penalty "
+        "--ddpg-action-l2 x eps) or her (Eq. 2 as the env's compute_reward pays it, relabelled by HER: "
+        "baselines' DDPG + HER, 0.7.0's pi_g); methods without pi_g read neither (docs/goal-envs.md)",
         GOAL_ENV_REWARDS))
     pi_e_learner: str = field(default=PI_E_LEARNER_PRESET, metadata=choice(
         "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'td3-nstep' (the preset), TD3's "
@@ -228,9 +229,13 @@ class GoalTrainConfig(GoalRunConfig):
     @classmethod
     def from_dict(cls, data: dict):
         """As ``GoalRunConfig.from_dict``; a run written before ``pi_e_learner`` was a setting
-        (its config.json names a version, not the learner) ran A.5's DDPG."""
+        (its config.json names a version, not the learner) ran A.5's DDPG, and novelty-pursuit's
+        before ``pi_g_reward`` was one, HER's sparse reward for pi_g."""
         if "version" in data and "pi_e_learner" not in data:
             data = {**data, "pi_e_learner": "paper"}
+        # and one written before pi_g_reward was a setting pursued with HER's sparse reward
+        if "version" in data and "pi_g_reward" not in data and data.get("method") == "novelty-pursuit":
+            data = {**data, "pi_g_reward": "her"}
         return super().from_dict(data)
 
     def pi_e_ddpg(self) -> DDPGConfig:
@@ -247,12 +252,6 @@ class GoalTrainConfig(GoalRunConfig):
         if self.pi_e_leads and self.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
                                       "has no pi_g")
-        if self.pi_g_reward != "her" and self.method != "novelty-pursuit":
-            raise NoveltyPursuitError(f"pi_g_reward is novelty-pursuit's (the goal reward of pi_g); {self.method} "
-                                      "has no pi_g")
-        if self.pi_g_reward == "shaping" and self.pursuit.goal_selection == "min-density":
-            raise NoveltyPursuitError("--goal-selection min-density cuts goals by pi_g's value of arriving, which "
-                                      "pi_g_reward shaping does not learn (MEGA's cut-off needs her)")
 
     def make_kwargs(self) -> dict:
         """What the env is made with: ``env_kwargs`` and the sphere task's ``spheres_in_goal``."""

@@ -111,8 +111,8 @@ class GoalRun(RunState):
             return GoalNovelty(config.seed, p.rnd_learning_rate, adapter.goal_space, p.rnd_inputs, config.device,
                                cfg.precision)
 
-        if pursue:
-            cutoff = ValueCutoff(pi_g.ddpg.value, pi_g_range, gamma, T)  # MEGA's, where goals are chosen so
+        if pursue:  # MEGA's cut-off, where goals are chosen so: a shaped value is no reachability
+            cutoff = ValueCutoff(pi_g.ddpg.value, pi_g_range, gamma, T) if shaping is None else None
             tracker = goal_tracker(p, goal_novelty, adapter.goal_space, config.seed, cutoff)
         elif method == "bonus" and p.bonus_inputs == "achieved-goal":
             rnd = goal_novelty()

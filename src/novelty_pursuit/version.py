@@ -3,14 +3,16 @@ version in which its numbers last changed: ``reproduce`` reuses a finished run w
 that version or a later one (up to this one), so a version that changes one family's numbers
 leaves the other families' finished runs valid."""
 
-__version__ = "0.7.0"
+__version__ = "0.8.0"
 
 # family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py).
 # 0.6.7 changes no number: the discrete envs' observations hold the achieved goal under
 # ``achieved_goal``, as the goal envs' do, so a 0.6.6 resume state (whose replay holds it under
 # the old key) is refused as another version's. 0.7.0 changes the sphere task's preset learner
 # of pi_e to td3-nstep, which every run's config names (``pi_e_learner``): a run of either
-# learner written since 0.6.0 keeps its numbers, so the Fetch family's stays
+# learner written since 0.6.0 keeps its numbers, so the Fetch family's stays. 0.8.0 changes the
+# sphere task's novelty-pursuit to A.5's pi_g reward (Eq. 3 and the env's rewards), which every
+# run's config names as well (``pi_g_reward``; one written before reads as HER's): the same holds
 NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     # 0.6.0: the policies on raw frames, bounded goal rewards, the bonus on frames; 0.6.5: an

@@ -152,6 +152,8 @@ def cmd_train(args: argparse.Namespace) -> None:
         check_spheres_in_goal(args.env, args.spheres_in_goal)
         check_pi_e_learner(args.env, args.pi_e_learner)
         changed = _refuse_unread(args, "train", runs)
+        if args.pi_g_reward is not None and args.method != "novelty-pursuit":
+            raise NoveltyPursuitError(f"--pi-g-reward is pi_g's goal reward; {args.method} has no pi_g")
     from novelty_pursuit.grid import train_config_type
     from novelty_pursuit.train import resume_config, train
 
