@@ -137,9 +137,10 @@ def build_parser() -> argparse.ArgumentParser:
     from novelty_pursuit.goal_rewards import GOAL_ENV_REWARDS
 
     train.add_argument("--pi-g-reward", choices=GOAL_ENV_REWARDS, default=None,
-                       help="a continuous env's novelty-pursuit: pi_g's goal reward, her (default: the env's sparse "
-                            "reward, relabelled by HER) or shaping (Eq. 3 with the Euclidean distance in its place, "
-                            "as A.5 trains pi_g; docs/goal-envs.md)")
+                       help="a continuous env's novelty-pursuit: pi_g's goal reward, shaping (default since 0.8.0: "
+                            "Eq. 3 with the Euclidean distance and the env's rewards, as A.5 trains pi_g, its action "
+                            "penalty scaled by eps) or her (the env's sparse reward relabelled by HER, 0.7.0's); "
+                            "docs/goal-envs.md")
     add_env_kwargs(train)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
