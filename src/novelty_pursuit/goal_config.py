@@ -233,7 +233,6 @@ class GoalTrainConfig(GoalRunConfig):
         before ``pi_g_reward`` was one, HER's sparse reward for pi_g."""
         if "version" in data and "pi_e_learner" not in data:
             data = {**data, "pi_e_learner": "paper"}
-        # and one written before pi_g_reward was a setting pursued with HER's sparse reward
         if "version" in data and "pi_g_reward" not in data and data.get("method") == "novelty-pursuit":
             data = {**data, "pi_g_reward": "her"}
         return super().from_dict(data)
