@@ -64,14 +64,29 @@ def run_label(config: dict, group_by: str) -> str:
         return peer_label(config["method"])
     if group_by == "goal_reward":
         return f"{config['method']} ({config['pursuit']['goal_reward']})"
-    return variant_label(config)
+    return variant_label(_as_read(config))
 
 
-def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | None = None) -> dict[str, dict]:
+def _as_read(config: dict) -> dict:
+    """A saved train config as this version reads it: a setting added since the run was written
+    takes the value the run had (``GoalTrainConfig.from_dict``: pi_g_reward "her" before 0.8.0), so
+    the run keeps its row's label; the config as written where it does not read."""
+    from novelty_pursuit.errors import NoveltyPursuitError
+    from novelty_pursuit.grid import train_config_type
+
+    try:
+        return train_config_type(config.get("env")).from_dict(config).to_dict()
+    except (NoveltyPursuitError, TypeError, ValueError, KeyError, AttributeError):
+        return config
+
+
+def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | None = None,
+                   labels: dict | None = None) -> dict[str, dict]:
     """Evaluation curves of run folders grouped by label: for each group the common
     evaluation steps, the per-seed curves ``[seeds, steps]``, mean and std across seeds.
     ``modes``: label -> the evaluation mode (sampled, greedy) to draw for it; a run's own mode
-    where unnamed."""
+    where unnamed. ``labels``: run folder -> its row, where a grid knows it (a run written
+    before a setting existed can match two named rows by its config alone)."""
     import json
 
     from novelty_pursuit.errors import NoveltyPursuitError
@@ -87,7 +102,7 @@ def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | N
             if isinstance(config, dict) and "ddpg" in config and "method" not in config:
                 raise NoveltyPursuitError(f"{run} is a DDPG + HER run on {config.get('env')}'s own goals: plot draws "
                                           "evaluation curves of train runs; this run's curve is its success.png")
-            label = run_label(config, group_by)
+            label = (labels or {}).get(run) or run_label(config, group_by)
             mode = (modes or {}).get(label)
             own = "greedy" if config.get("eval_greedy") else "sampled"
             phase = "eval" if mode in (None, own) else f"eval-{mode}"

@@ -307,7 +307,8 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
     summaries = run_all(out, configs, run_train, "summary.json", workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
                         address=address)
-    curves = grouped_curves([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)], "method")
+    runs = {(out / "runs" / k[0] / f"seed-{k[1]}").resolve(): k[0] for k in sorted(configs)}
+    curves = grouped_curves(list(runs), "method", labels=runs)
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env} (pi_e's test return)", return_range=(-1.0, 4.0))
     return write_final_returns(summaries, out / "figure4_final.csv")
 
