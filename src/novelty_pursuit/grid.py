@@ -104,18 +104,22 @@ def _current(saved: dict) -> bool:
     return numbers_current(run_family(saved), saved.get("version"))
 
 
-def _with_later_defaults(config_type, saved: dict, wanted: dict) -> dict:
-    """A saved config with this version's numbers with the settings added since it was
-    written filled in with their defaults: a setting added without a change of numbers keeps
-    the old numbers at its default (``benchmarks/run_hashes.py``), so such a run is still a
-    current run. A config of older numbers, or one this version cannot read, is compared as
-    written."""
-    if not _current(saved):
-        return saved
+def read_saved(config_type, saved: dict) -> dict:
+    """A saved config as this version reads it: the settings added since it was written take
+    the values its ``from_dict`` gives such a run (their defaults, or what the run had, e.g.
+    ``pi_g_reward`` "her" before 0.8.0); one this version cannot read, as written."""
     try:
         return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
     except (NoveltyPursuitError, TypeError, ValueError):
         return saved
+
+
+def _with_later_defaults(config_type, saved: dict) -> dict:
+    """A saved config with this version's numbers read as this version reads it: a setting
+    added without a change of numbers keeps the old numbers at its default
+    (``benchmarks/run_hashes.py``), so such a run is still a current run. A config of older
+    numbers is compared as written."""
+    return read_saved(config_type, saved) if _current(saved) else saved
 
 
 # Settings that say how a run ran, not what it computes: a finished run is reused whatever they were
@@ -233,7 +237,7 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
         # to_dict names the version, so equal settings also mean this version (numbers change between versions)
         wanted = json.loads(json.dumps(config.resolved().to_dict()))
         if saved is not None:
-            saved = (_with_later_defaults(type(config), saved[0], wanted), saved[1])
+            saved = (_with_later_defaults(type(config), saved[0]), saved[1])
         if saved is not None and _same_numbers(saved[0], wanted):
             summaries[key] = saved[1]
             continue
@@ -243,7 +247,7 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
                 "to replace such runs, or choose another --out")
         if saved is None and not force:  # unfinished: continued if it is this run, else not replaced
             begun = _saved_config(run_dir)
-            if begun is not None and not _same_numbers(_with_later_defaults(type(config), begun, wanted), wanted):
+            if begun is not None and not _same_numbers(_with_later_defaults(type(config), begun), wanted):
                 raise NoveltyPursuitError(
                     f"{run_dir} holds a run of other settings or of another kind, unfinished here "
                     f"({_difference(begun, wanted) or 'another config'}); pass --force to replace it, or choose "

@@ -58,26 +58,16 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str, window: int = 
 
 def run_label(config: dict, group_by: str) -> str:
     """A run's group: its method, or for ``goal_reward`` novelty-pursuit's goal reward."""
+    from novelty_pursuit.grid import read_saved, train_config_type
     from novelty_pursuit.variants import peer_label, variant_label
 
     if config.get("peer"):  # another library's run, of benchmarks/peers.py
         return peer_label(config["method"])
     if group_by == "goal_reward":
         return f"{config['method']} ({config['pursuit']['goal_reward']})"
-    return variant_label(_as_read(config))
-
-
-def _as_read(config: dict) -> dict:
-    """A saved train config as this version reads it: a setting added since the run was written
-    takes the value the run had (``GoalTrainConfig.from_dict``: pi_g_reward "her" before 0.8.0), so
-    the run keeps its row's label; the config as written where it does not read."""
-    from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.grid import train_config_type
-
-    try:
-        return train_config_type(config.get("env")).from_dict(config).to_dict()
-    except (NoveltyPursuitError, TypeError, ValueError, KeyError, AttributeError):
-        return config
+    # as this version reads the run: a setting added since takes the value the run had, so a
+    # 0.7.0 sphere run (no pi_g_reward: HER's) keeps its row's label
+    return variant_label(read_saved(train_config_type(config.get("env")), config))
 
 
 def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | None = None,
