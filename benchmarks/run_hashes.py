@@ -153,7 +153,7 @@ def goal_env_digests():
     # A.5's DDPG for pi_e, named where the learner is a setting (0.7.0's preset is td3-nstep)
     fields = GoalTrainConfig.__dataclass_fields__
     paper = {"pi_e_learner": "paper"} if "pi_e_learner" in fields else {}
-    # and pi_g on HER's sparse reward, named where it is a setting (0.8.0's default is Eq. 3)
+    # and pi_g on HER's sparse reward, named where it is a setting (the default but at 0.8.0)
     her = {"pi_g_reward": "her"} if "pi_g_reward" in fields else {}
     rows = [(m, m, paper) for m in ("vanilla", "bonus", "bonus-achieved-goal")]
     rows += [("novelty-pursuit", "novelty-pursuit", {**paper, **her})]
@@ -161,8 +161,9 @@ def goal_env_digests():
         rows += [("novelty-pursuit td3-nstep", "novelty-pursuit", {"pi_e_learner": "td3-nstep", **her}),
                  ("novelty-pursuit td3-nstep pi_e leads", "novelty-pursuit", {"pi_e_learner": "td3-nstep",
                                                                                "pi_e_leads": 25, **her})]
-    if her:  # the preset: td3-nstep for pi_e, A.5's Eq. 3 and the env's rewards for pi_g
-        rows += [("novelty-pursuit td3-nstep eq3", "novelty-pursuit", {"pi_e_learner": "td3-nstep"})]
+    if her:  # td3-nstep for pi_e, A.5's Eq. 3 and the env's rewards for pi_g (0.8.0's default)
+        rows += [("novelty-pursuit td3-nstep eq3", "novelty-pursuit", {"pi_e_learner": "td3-nstep",
+                                                                        "pi_g_reward": "shaping"})]
     for name, method, learner in rows:
         with tempfile.TemporaryDirectory() as tmp:
             config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4, **learner),

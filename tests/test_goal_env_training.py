@@ -216,8 +216,8 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
             assert pi_e.config.action_l2 == 0.02  # the task's action penalty either way
             if method == "novelty-pursuit":  # pi_g keeps A.5's DDPG + HER
                 pi_g = state.explorer.pi_g.ddpg.config
-                # (its action penalty baselines' 1.0 times eps under the default Eq. 3 reward)
-                assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 0.05)
+                # (its action penalty baselines' 1.0 under the default HER reward; times eps under Eq. 3's)
+                assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 1.0)
     # td3-nstep: td3 with Q(s') capped by the spheres left and 3-step targets, for pi_e alone
     state = GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_e_learner="td3-nstep"), adapter)
     pi_e = state.pi_e
@@ -374,19 +374,19 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
     adapter.close()
 
 
-def test_pi_g_reward_is_eq_3_by_default_her_before_0_8_0_and_a_named_row(capsys):
+def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_row(capsys):
     from novelty_pursuit.cli import main
     from novelty_pursuit.variants import SPHERE_VARIANTS, with_variant
 
-    assert GoalTrainConfig().pi_g_reward == "shaping"
+    assert GoalTrainConfig().pi_g_reward == "her"  # A.5 reports FetchReach's returns with HER
     written = {**GoalTrainConfig(seed=3).to_dict(), "version": "0.7.0"}
     del written["pi_g_reward"]  # a config written before the setting
-    assert GoalTrainConfig.from_dict(written).pi_g_reward == "her"
-    # vanilla and bonus have no pi_g: their runs read as today's, so they stay reused
-    assert GoalTrainConfig.from_dict({**written, "method": "vanilla"}) == GoalTrainConfig(seed=3, method="vanilla")
-    her = with_variant(GoalTrainConfig(seed=3), "novelty-pursuit-her")
-    assert (her.method, her.pi_g_reward) == ("novelty-pursuit", "her") and "novelty-pursuit-her" in SPHERE_VARIANTS
-    assert her == GoalTrainConfig.from_dict(written)  # 0.7.0's novelty-pursuit runs are this row's
+    assert GoalTrainConfig.from_dict(written) == GoalTrainConfig(seed=3)  # 0.7.0's runs are the default row's
+    # 0.8.0's default, Eq. 3, is a row of its own; a run of either keeps its setting when read back
+    eq3 = with_variant(GoalTrainConfig(seed=3), "novelty-pursuit-eq3")
+    assert (eq3.method, eq3.pi_g_reward) == ("novelty-pursuit", "shaping") and "novelty-pursuit-eq3" in SPHERE_VARIANTS
+    assert GoalTrainConfig.from_dict({**eq3.to_dict(), "version": "0.8.0"}) == eq3
+    assert "novelty-pursuit-her" not in SPHERE_VARIANTS  # the default row is HER's
     assert with_variant(GoalTrainConfig(), "novelty-pursuit-pi-e-leads").pi_g_reward == "her"  # as measured
     assert main(["train", "--env", "fetch-reach-spheres", "--method", "vanilla", "--pi-g-reward", "her",
                  "--out", "unused"]) == 2

@@ -102,12 +102,12 @@ def test_a_sphere_run_of_0_7_0_keeps_its_row_and_a_grid_names_its_runs_rows(tmp_
 
     old = {**GoalTrainConfig(seed=0).to_dict(), "version": "0.7.0"}
     del old["pi_g_reward"]  # written before the setting: pi_g pursued with HER's reward
-    new = GoalTrainConfig(seed=0).to_dict()  # 0.8.0: Eq. 3
+    new = GoalTrainConfig(seed=0, pi_g_reward="shaping").to_dict()  # Eq. 3, 0.8.0's default
     for name, config in (("old", old), ("new", new)):
         run = fake_run(tmp_path, name, "novelty-pursuit", "her", {0: [-1.0], 100: [0.0]})
         (run / "config.json").write_text(json.dumps(config))
     curves = grouped_curves([tmp_path / "old", tmp_path / "new"])
-    assert set(curves) == {"novelty-pursuit-her", "novelty-pursuit"}
+    assert set(curves) == {"novelty-pursuit", "novelty-pursuit-eq3"}
     # the rows a grid gives its runs win over what their configs say
     rows = {(tmp_path / "old").resolve(): "row a", (tmp_path / "new").resolve(): "row a"}
     assert list(grouped_curves([tmp_path / "old", tmp_path / "new"], labels=rows)) == ["row a"]

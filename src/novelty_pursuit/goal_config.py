@@ -208,11 +208,11 @@ class GoalTrainConfig(GoalRunConfig):
         "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
         "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
         "the paper; docs/goal-envs.md)", 0, 10**6))
-    pi_g_reward: str = field(default="shaping", metadata=choice(
-        "novelty-pursuit's pi_g goal reward: shaping (default since 0.8.0; A.5 trains pi_g on Eq. 3's shaping and "
-        "the env's rewards: Eq. 3 with the Euclidean distance, relabelled by HER, pi_g's action penalty "
-        "--ddpg-action-l2 x eps) or her (Eq. 2 as the env's compute_reward pays it, relabelled by HER: "
-        "baselines' DDPG + HER, 0.7.0's pi_g); methods without pi_g read neither (docs/goal-envs.md)",
+    pi_g_reward: str = field(default="her", metadata=choice(
+        "novelty-pursuit's pi_g goal reward, beside the env's rewards at weight 1 (A.5): her (the default; A.5 "
+        "reports FetchReach's returns with HER: the env's compute_reward relabelled by HER, baselines' DDPG + "
+        "HER) or shaping (A.5's Eq. 3 with the Euclidean distance, relabelled by HER, pi_g's action penalty "
+        "--ddpg-action-l2 x eps; the default of 0.8.0); methods without pi_g read neither (docs/goal-envs.md)",
         GOAL_ENV_REWARDS))
     pi_e_learner: str = field(default=PI_E_LEARNER_PRESET, metadata=choice(
         "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'td3-nstep' (the preset), TD3's "

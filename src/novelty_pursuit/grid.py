@@ -107,7 +107,7 @@ def _current(saved: dict) -> bool:
 def read_saved(config_type, saved: dict) -> dict:
     """A saved config as this version reads it: the settings added since it was written take
     the values its ``from_dict`` gives such a run (their defaults, or what the run had, e.g.
-    ``pi_g_reward`` "her" before 0.8.0); one this version cannot read, as written."""
+    ``pi_g_reward`` "her" before the setting existed); one this version cannot read, as written."""
     try:
         return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
     except (NoveltyPursuitError, TypeError, ValueError):

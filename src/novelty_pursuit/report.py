@@ -53,6 +53,8 @@ DEVIATIONS = {
         "the row bonus-achieved-goal is ours: the bonus with RND on novelty-pursuit's one-hot achieved goal, "
         "nearly a visit count (0.5.0's bonus); the row bonus is the paper's, RND on the observation [7] "
         "(docs/training.md)",
+        "pi_g learns from Eq. 3's shaping; A.5 reports the mazes' returns with HER (--goal-reward her; Figure 3 "
+        "draws both)",
     ],
     "table2": [
         "a budget of this machine's (the table's steps column), not Table 3's 18M steps",
@@ -65,9 +67,9 @@ DEVIATIONS = {
         "since 0.7.0 pi_e, vanilla and bonus learn with td3-nstep (TD3, the spheres left as the bound of Q, "
         "3-step returns), not A.5's DDPG, with which pi_e catches 1-2 spheres even from scripted data that "
         "catches four; rows ending -paper-ddpg are A.5's DDPG (docs/goal-envs.md)",
-        "since 0.8.0 pi_g learns from A.5's Eq. 3 (Euclidean) and the env's rewards with its action penalty "
-        "scaled by eps (baselines' 1.0 x 0.05; unscaled, pi_g keeps still); the row novelty-pursuit-her is pi_g on "
-        "HER's sparse reward, 0.7.0's novelty-pursuit (docs/goal-envs.md)",
+        "the row novelty-pursuit-eq3 is pi_g on A.5's Eq. 3 (Euclidean) and the env's rewards, its action "
+        "penalty scaled by eps (baselines' 1.0 x 0.05; unscaled, pi_g keeps still); novelty-pursuit's pi_g learns "
+        "from HER's reward and the env's, as A.5 reports FetchReach (docs/goal-envs.md)",
     ],
 }
 
@@ -91,9 +93,9 @@ PEER_NOTES = {
     "novelty-pursuit-pi-e-leads": ("the row novelty-pursuit-pi-e-leads is ours, not the paper's: pi_e's policy "
                                    "leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, "
                                    "and pi_g's targets move after every gradient step (docs/goal-envs.md)"),
-    "novelty-pursuit-her": ("the row novelty-pursuit-her is pi_g on the env's sparse goal reward relabelled by HER "
-                            "(baselines' DDPG + HER), not A.5's Eq. 3: novelty-pursuit's pi_g until 0.8.0 "
-                            "(docs/goal-envs.md)"),
+    "novelty-pursuit-eq3": ("the row novelty-pursuit-eq3 is pi_g on A.5's Eq. 3 with the Euclidean distance and the "
+                            "env's rewards, the recipe A.5 gives first; A.5 reports FetchReach with HER, "
+                            "novelty-pursuit's row (docs/goal-envs.md)"),
     "novelty-pursuit-experience-shaping": ("the row novelty-pursuit-experience-shaping is ours, not the paper's: "
                                            "pi_g's HER reward plus Eq. 3's shaping over the experienced paths "
                                            "between voxels, as on the grid mazes (docs/goal-envs.md)"),

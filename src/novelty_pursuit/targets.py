@@ -63,8 +63,8 @@ TARGETS = (
            env_help="empty-room (default), four-rooms, maze:PATH, fetch-reach-spheres or minigrid:ID",
            rows=FIG4_CHOICES, default_rows=FIG4_ROWS, sphere_rows=SPHERE_FIG4_ROWS, device=True,
            rows_help="comma-separated rows to train: vanilla, bonus, novelty-pursuit and the named variant "
-                     "bonus-achieved-goal (default: these four; on fetch-reach-spheres also novelty-pursuit-her, "
-                     "pi_g on HER's sparse reward, and novelty-pursuit-pi-e-leads, pi_e leading pi_g's episodes, "
+                     "bonus-achieved-goal (default: these four; on fetch-reach-spheres also novelty-pursuit-eq3, "
+                     "pi_g on A.5's Eq. 3, and novelty-pursuit-pi-e-leads, pi_e leading pi_g's episodes, "
                      "ours), novelty-pursuit-min-density "
                      "(MEGA's goal selection, not the paper's) and, on fetch-reach-spheres, vanilla-paper-ddpg, "
                      "bonus-paper-ddpg and novelty-pursuit-paper-ddpg (A.5's DDPG as pi_e's learner)"),

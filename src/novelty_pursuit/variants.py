@@ -13,12 +13,12 @@ from novelty_pursuit.errors import NoveltyPursuitError
 _SPHERE_VARIANTS = {
     # pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, and pi_g's
     # targets move after every gradient step as explore's do (ours, not the paper's: docs/goal-envs.md)
-    # (measured with pi_g on HER's sparse reward, 0.7.0's novelty-pursuit)
+    # (measured with pi_g on HER's sparse reward, the default)
     "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "ddpg.target_update": "step",
                                                        "pi_g_reward": "her"}),
-    # pi_g on the env's sparse reward relabelled by HER (baselines' DDPG + HER), not A.5's Eq. 3:
-    # novelty-pursuit's pi_g until 0.8.0
-    "novelty-pursuit-her": ("novelty-pursuit", {"pi_g_reward": "her"}),
+    # pi_g on A.5's Eq. 3 (Euclidean) and the env's rewards, where A.5 reports FetchReach with HER's
+    # reward: the general recipe of A.5's first sentence on pi_g, 0.8.0's novelty-pursuit
+    "novelty-pursuit-eq3": ("novelty-pursuit", {"pi_g_reward": "shaping"}),
     # the methods with A.5's DDPG for pi_e, where the task's preset is td3-nstep
     **{f"{method}-paper-ddpg": (method, {"pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
                                                                                   "novelty-pursuit")},
@@ -42,9 +42,9 @@ SPHERE_VARIANTS = tuple(_SPHERE_VARIANTS)
 # the default rows leave out MEGA's (a peer beyond the paper, run by naming it in --methods)
 TABLE1_ROWS = ("random", "bonus", "bonus-achieved-goal", *EXPLORE_METHODS[2:])
 FIG4_ROWS = ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")
-# the four-sphere task's: also pi_g on HER's reward and our variant that leads pi_g with pi_e; A.5's DDPG
+# the four-sphere task's: also pi_g on Eq. 3's shaping and our variant that leads pi_g with pi_e; A.5's DDPG
 # rows run where named
-SPHERE_FIG4_ROWS = (*FIG4_ROWS, "novelty-pursuit-her", "novelty-pursuit-pi-e-leads")
+SPHERE_FIG4_ROWS = (*FIG4_ROWS, "novelty-pursuit-eq3", "novelty-pursuit-pi-e-leads")
 TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-min-density", "novelty-pursuit-experience-shaping")
 FIG4_CHOICES = (*FIG4_ROWS, "novelty-pursuit-min-density", *SPHERE_VARIANTS)
 

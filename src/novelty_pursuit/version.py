@@ -3,7 +3,7 @@ version in which its numbers last changed: ``reproduce`` reuses a finished run w
 that version or a later one (up to this one), so a version that changes one family's numbers
 leaves the other families' finished runs valid."""
 
-__version__ = "0.8.0"
+__version__ = "0.8.1"
 
 # family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py).
 # 0.6.7 changes no number: the discrete envs' observations hold the achieved goal under
@@ -12,7 +12,9 @@ __version__ = "0.8.0"
 # of pi_e to td3-nstep, which every run's config names (``pi_e_learner``): a run of either
 # learner written since 0.6.0 keeps its numbers, so the Fetch family's stays. 0.8.0 changes the
 # sphere task's novelty-pursuit to A.5's pi_g reward (Eq. 3 and the env's rewards), which every
-# run's config names as well (``pi_g_reward``; one written before reads as HER's): the same holds
+# run's config names as well (``pi_g_reward``; one written before reads as HER's): the same holds.
+# 0.8.1 returns that default to HER's reward, with which A.5 reports FetchReach's returns (Eq. 3
+# is the row novelty-pursuit-eq3); every run keeps its numbers, as at 0.8.0
 NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     # 0.6.0: the policies on raw frames, bounded goal rewards, the bonus on frames; 0.6.5: an

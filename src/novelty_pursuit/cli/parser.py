@@ -137,9 +137,10 @@ def build_parser() -> argparse.ArgumentParser:
     from novelty_pursuit.goal_rewards import GOAL_ENV_REWARDS
 
     train.add_argument("--pi-g-reward", choices=GOAL_ENV_REWARDS, default=None,
-                       help="a continuous env's novelty-pursuit: pi_g's goal reward, shaping (default since 0.8.0: "
-                            "Eq. 3 with the Euclidean distance and the env's rewards, as A.5 trains pi_g, its action "
-                            "penalty scaled by eps) or her (the env's sparse reward relabelled by HER, 0.7.0's); "
+                       help="the sphere task's novelty-pursuit: pi_g's goal reward beside the env's rewards, her "
+                            "(default: the env's sparse reward relabelled by HER, with which A.5 reports FetchReach) "
+                            "or shaping (A.5's Eq. 3 with the Euclidean distance, its action penalty scaled by eps; "
+                            "0.8.0's default); "
                             "docs/goal-envs.md")
     add_env_kwargs(train)
 
