@@ -67,9 +67,8 @@ DEVIATIONS = {
         "since 0.7.0 pi_e, vanilla and bonus learn with td3-nstep (TD3, the spheres left as the bound of Q, "
         "3-step returns), not A.5's DDPG, with which pi_e catches 1-2 spheres even from scripted data that "
         "catches four; rows ending -paper-ddpg are A.5's DDPG (docs/goal-envs.md)",
-        "the row novelty-pursuit-eq3 is pi_g on A.5's Eq. 3 (Euclidean) and the env's rewards, its action "
-        "penalty scaled by eps (baselines' 1.0 x 0.05; unscaled, pi_g keeps still); novelty-pursuit's pi_g learns "
-        "from HER's reward and the env's, as A.5 reports FetchReach (docs/goal-envs.md)",
+        "under Eq. 3 (the row novelty-pursuit-eq3) pi_g's action penalty is scaled by eps, baselines' 1.0 x 0.05; "
+        "unscaled, pi_g keeps still (docs/goal-envs.md)",
     ],
 }
 
