@@ -382,6 +382,8 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
     written = {**GoalTrainConfig(seed=3).to_dict(), "version": "0.7.0"}
     del written["pi_g_reward"]  # a config written before the setting
     assert GoalTrainConfig.from_dict(written) == GoalTrainConfig(seed=3)  # 0.7.0's runs are the default row's
+    # vanilla and bonus have no pi_g: their runs read as today's, so they stay reused
+    assert GoalTrainConfig.from_dict({**written, "method": "vanilla"}) == GoalTrainConfig(seed=3, method="vanilla")
     # 0.8.0's default, Eq. 3, is a row of its own; a run of either keeps its setting when read back
     eq3 = with_variant(GoalTrainConfig(seed=3), "novelty-pursuit-eq3")
     assert (eq3.method, eq3.pi_g_reward) == ("novelty-pursuit", "shaping") and "novelty-pursuit-eq3" in SPHERE_VARIANTS

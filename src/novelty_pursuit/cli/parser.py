@@ -140,8 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the sphere task's novelty-pursuit: pi_g's goal reward beside the env's rewards, her "
                             "(default: the env's sparse reward relabelled by HER, with which A.5 reports FetchReach) "
                             "or shaping (A.5's Eq. 3 with the Euclidean distance, its action penalty scaled by eps; "
-                            "0.8.0's default); "
-                            "docs/goal-envs.md")
+                            "0.8.0's default); docs/goal-envs.md")
     add_env_kwargs(train)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
