@@ -132,11 +132,11 @@ def main() -> None:
 
 
 def goal_env_digests():
-    """The DDPG family: Figure 4's methods on the four-sphere task with A.5's DDPG and
+    """The DDPG family: Figure 4's methods on the four-sphere task with A.5's DDPG, and
     novelty-pursuit with the preset learner, alone and with pi_e leading pi_g, both with pi_g on
-    HER's reward, and the preset (pi_g on Eq. 3's shaping) (pi_e's
-    evaluations, pi_g's goal outcomes, pi_e's final parameters), and novelty-pursuit exploring FetchReach-v4
-    and PointMaze's U-maze (visits, goal outcomes, the queue's goals)."""
+    HER's reward, and with pi_g on Eq. 3 (pi_e's evaluations, pi_g's goal outcomes, pi_e's final
+    parameters); novelty-pursuit exploring FetchReach-v4 and PointMaze's U-maze, pi_g on HER's
+    reward alone and with the experienced-path shaping (visits, goal outcomes, the queue's goals)."""
     import tempfile
 
     from novelty_pursuit.checkpoint import load_checkpoint
@@ -172,13 +172,24 @@ def goal_env_digests():
             model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
             yield (f"goal-env {name}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
                                               r.goal_attempts, r.goal_successes, model))
-    r = explore(GoalExploreConfig(env="gym:FetchReach-v4", method="novelty-pursuit", steps=2000, seed=7),
-                         progress=False)
+    # explore's pi_g on HER's reward alone, named where the shaping is a setting (0.9.0's default is
+    # experience: its lines follow)
+    explore_fields = GoalExploreConfig.__dataclass_fields__
+    sparse = {"pi_g_shaping": "none"} if "pi_g_shaping" in explore_fields else {}
+    r = explore(GoalExploreConfig(env="gym:FetchReach-v4", method="novelty-pursuit", steps=2000, seed=7, **sparse),
+                progress=False)
     yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
     # a goal env with walls and 300-step episodes (DDPGConfig.schedule_horizon scales the cycle)
-    r = explore(GoalExploreConfig(env="gym:PointMaze_UMaze-v3", method="novelty-pursuit", steps=4800,
-                                           seed=9), progress=False)
+    r = explore(GoalExploreConfig(env="gym:PointMaze_UMaze-v3", method="novelty-pursuit", steps=4800, seed=9,
+                                  **sparse), progress=False)
     yield "goal-env explore PointMaze", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
+    if sparse:  # pi_g with Eq. 3 over experienced paths added to HER's reward
+        for name, env, steps, seed in (("", "gym:FetchReach-v4", 2000, 7), (" PointMaze", "gym:PointMaze_UMaze-v3",
+                                                                          4800, 9)):
+            r = explore(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed,
+                                          pi_g_shaping="experience"), progress=False)
+            yield f"goal-env explore{name} experience", digest(r.visits, r.goal_attempts, r.goal_successes,
+                                                               r.queue_goals)
     # DDPG + HER alone on FetchReach-v4's own goals (her_training.py): its curve and final actor-critic
     with tempfile.TemporaryDirectory() as tmp:
         her = train(HERConfig(env="gym:FetchReach-v4", steps=2000, seed=8), Path(tmp) / "run", progress=False)

@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/walls_explore.py --out runs/walls [--layouts u-maze pillar two-rooms]
         [--starts fixed random] [--methods random novelty-pursuit [novelty-pursuit-min-density]
-        [novelty-pursuit-experience-shaping]] [--seeds 3] [--steps N] [--workers 2]
+        [novelty-pursuit-her]] [--seeds 3] [--steps N] [--workers 2]
         [--force]
 
 Each layout is a ``maze_map`` given to ``gym:PointMaze_UMaze-v3`` (``--env-kwargs``), so every

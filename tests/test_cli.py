@@ -244,8 +244,9 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
         (("explore", "--env", "empty-room", "--env-kwargs", '{"size": 1}'), ("--env-kwargs", "empty-room")),
         (("train", "--env", "four-rooms", "--env-kwargs", '{"size": 1}'), ("--env-kwargs", "four-rooms")),
         (("explore", "--env", "empty-room", "--pi-g-shaping", "experience"), ("--pi-g-shaping", "empty-room")),
-        (("explore", "--env", "gym:FetchReach-v4", "--shaping-bin-size", "0.1"), ("--shaping-bin-size", "off")),
-        (("explore", "--env", "gym:FetchReach-v4", "--pi-g-shaping", "experience", "--shaping-bin-size", "-1"),
+        (("explore", "--env", "gym:FetchReach-v4", "--pi-g-shaping", "none", "--shaping-bin-size", "0.1"),
+         ("--shaping-bin-size", "--pi-g-shaping none")),
+        (("explore", "--env", "gym:FetchReach-v4", "--shaping-bin-size", "-1"),
          ("--shaping-bin-size", "positive")),
     ],
 )

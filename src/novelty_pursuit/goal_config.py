@@ -137,30 +137,39 @@ class GoalExploreConfig(GoalRunConfig):
         "pi_g's DDPG + HER needs most of them to learn, docs/goal-envs.md)", 1, STEPS_MAX))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
-    pi_g_shaping: str = field(default="none", metadata=choice(
-        "pi_g's goal reward beside the env's: none (A.5: HER on the env's compute_reward), or experience: "
-        "Eq. 3's shaping over the experienced paths between voxels of --shaping-bin-size, as on the grid mazes "
-        "(ours, for goal envs with walls: docs/goal-envs.md)", GOAL_ENV_SHAPINGS))
+    # Eq. 3 with d the experienced distance, as the grid mazes shape pi_g: behind walls the Euclidean
+    # d points into them, and HER's sparse reward alone leaves pi_g to find the way round by chance
+    pi_g_shaping: str = field(default="experience", metadata=choice(
+        "Eq. 3's shaping added to pi_g's HER reward: experience (the default), over the experienced paths "
+        "between voxels of --shaping-bin-size, as on the grid mazes; none: HER's reward alone, as A.5 reports "
+        "the goal envs (the row novelty-pursuit-her; docs/goal-envs.md)", GOAL_ENV_SHAPINGS))
     shaping_bin_size: float | None = field(default=None, metadata=number(
         "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
         lo_open=True))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(**PI_G_DDPG))  # pi_g's
 
+    def __post_init__(self):
+        if self.method == "random":  # no pi_g to shape: its runs are the same whatever the default
+            self.pi_g_shaping, self.shaping_bin_size = "none", None
+
     def validate(self) -> None:
         super().validate()
         self.validate_pursuit()
         self.ddpg.refuse_env_return_options("explore's pi_g")
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
-            raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of --pi-g-shaping experience, which is off")
+            raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of pi_g's shaping, which "
+                                      "--pi-g-shaping none turns off")
 
     @classmethod
     def from_dict(cls, data: dict):
         """As ``GoalRunRecord.from_dict``; explore writes the goal space it measured in (its fixed
         bounds, a description of the env, not a setting) beside the settings in config.json.
         Before 0.6.4 the top-level ``rnd_inputs`` was what RND scored, and ``pursuit`` held the
-        mazes' default beside it."""
+        mazes' default beside it; a run written before ``pi_g_shaping`` was one had none."""
         data = {k: v for k, v in data.items() if k != "goal_space"}
+        if "version" in data and "pi_g_shaping" not in data:
+            data["pi_g_shaping"] = "none"
         if "rnd_inputs" in data:  # explore on a goal env never read the bonus's beta
             data["pursuit"] = {**data.get("pursuit", {}), **GOAL_PURSUIT, "rnd_inputs": data.pop("rnd_inputs")}
         return super().from_dict(data)

@@ -17,8 +17,6 @@ distance is unknown: ``inf``, which ``goal_rewards`` reads so that every reward 
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 DISTANCES = ("l1", "l2", "experience")
@@ -57,25 +55,38 @@ class ExperienceDistance:
 
     Achieved goals are keyed by their integer coordinates (a maze cell). Edges are directed,
     as experienced: an env whose moves cannot be undone gets no path back. ``d(g, g) = 0``;
-    a pair with no experienced path is unknown, ``inf``. Distances to a goal come from one
-    breadth-first search over the reversed edges, cached until the graph gains an edge;
-    ``farthest(g)`` is the largest finite distance to g, at most the graph's diameter.
+    a pair with no experienced path is unknown, ``inf``. Distances to a goal come from a
+    breadth-first search over the reversed edges (SciPy's, all of a call's goals in one),
+    cached until the graph gains a node or an edge; ``farthest(g)`` is the largest finite
+    distance to g, at most the graph's diameter.
     """
 
     def __init__(self):
         self._index: dict[tuple[int, ...], int] = {}
         self._into: list[set[int]] = []  # _into[j]: the nodes with an experienced edge to j
-        self._to_goal: dict[int, np.ndarray] = {}
+        self._forget()
 
     def __len__(self) -> int:
         return len(self._index)
+
+    def _forget(self) -> None:
+        """Drop what is derived from the graph: the searches and the reversed edges."""
+        self._to_goal: dict[int, tuple[np.ndarray, float]] = {}
+        self._reversed = None
+
+    def __getstate__(self) -> dict:  # a resume state keeps the graph, not what is derived from it
+        return {"_index": self._index, "_into": self._into}
+
+    def __setstate__(self, state: dict) -> None:
+        self._index, self._into = state["_index"], state["_into"]
+        self._forget()
 
     def _node(self, key: tuple[int, ...]) -> int:
         node = self._index.get(key)
         if node is None:
             node = self._index[key] = len(self._index)
             self._into.append(set())
-            self._to_goal.clear()  # cached searches know neither the node nor its count
+            self._forget()  # cached searches know neither the node nor its count
         return node
 
     def observe(self, achieved: np.ndarray, next_achieved: np.ndarray) -> None:
@@ -87,45 +98,58 @@ class ExperienceDistance:
             i, j = self._node(src), self._node(dst)
             if i not in self._into[j]:
                 self._into[j].add(i)
-                self._to_goal.clear()
+                self._forget()
         for key in map(tuple, a[~moved].tolist()):  # a state never left is still a node
             self._node(key)
 
+    def _search(self, goals) -> None:
+        """Cache every node's distance to each of ``goals`` (node ids) and the largest finite one."""
+        missing = [int(j) for j in dict.fromkeys(goals) if j not in self._to_goal]
+        if not missing:
+            return
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import shortest_path
+
+        if self._reversed is None:  # row j holds the nodes with an edge into j
+            n = len(self._into)
+            rows = np.repeat(np.arange(n), [len(into) for into in self._into])
+            cols = np.fromiter((i for into in self._into for i in into), np.int64, count=len(rows))
+            self._reversed = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+        dist = shortest_path(self._reversed, directed=True, unweighted=True, indices=missing).reshape(len(missing), -1)
+        farthest = np.where(np.isfinite(dist), dist, 0.0).max(axis=1).tolist()  # d(g, g) = 0 is finite
+        self._to_goal.update(zip(missing, zip(dist, farthest)))
+
     def _distances_to(self, goal: int) -> tuple[np.ndarray, float]:
         """Every node's distance to ``goal`` and the largest finite one."""
-        found = self._to_goal.get(goal)
-        if found is None:
-            dist = np.full(len(self._index), np.inf)
-            dist[goal] = 0.0
-            frontier = deque([goal])
-            while frontier:
-                j = frontier.popleft()
-                for i in self._into[j]:
-                    if dist[i] == np.inf:
-                        dist[i] = dist[j] + 1.0
-                        frontier.append(i)
-            found = self._to_goal[goal] = (dist, float(dist[np.isfinite(dist)].max()))
-        return found
+        self._search([goal])
+        return self._to_goal[goal]
+
+    def _nodes(self, keys: np.ndarray) -> np.ndarray:
+        """Each key's node id, -1 for a key not in the graph."""
+        return np.array([self._index.get(k, -1) for k in map(tuple, keys.tolist())], np.int64)
 
     def farthest(self, goal: np.ndarray) -> np.ndarray:
         """The largest finite distance to each goal (0 for a goal not in the graph)."""
         goal = np.asarray(goal)
-        keys = goal.reshape(-1, goal.shape[-1]).tolist()
-        out = np.array([0.0 if (j := self._index.get(tuple(k))) is None else self._distances_to(j)[1] for k in keys])
+        nodes = self._nodes(goal.reshape(-1, goal.shape[-1]))
+        self._search(nodes[nodes >= 0].tolist())
+        out = np.array([0.0 if j < 0 else self._to_goal[j][1] for j in nodes.tolist()])
         return out.reshape(goal.shape[:-1])
 
     def __call__(self, achieved: np.ndarray, goal: np.ndarray) -> np.ndarray:
         achieved, goal = np.asarray(achieved), np.asarray(goal)
         shape = np.broadcast_shapes(achieved.shape, goal.shape)
-        a = np.broadcast_to(achieved, shape).reshape(-1, shape[-1]).tolist()
-        g = np.broadcast_to(goal, shape).reshape(-1, shape[-1]).tolist()
-        out = np.empty(len(a))
-        for k, (src, dst) in enumerate(zip(map(tuple, a), map(tuple, g))):
-            if src == dst:
-                out[k] = 0.0
-                continue
-            i, j = self._index.get(src), self._index.get(dst)
-            out[k] = np.inf if i is None or j is None else self._distances_to(j)[0][i]
+        a = np.broadcast_to(achieved, shape).reshape(-1, shape[-1])
+        g = np.broadcast_to(goal, shape).reshape(-1, shape[-1])
+        src, dst = self._nodes(a), self._nodes(g)
+        out = np.full(len(a), np.inf)
+        known = (src >= 0) & (dst >= 0)
+        goals, inverse = np.unique(dst[known], return_inverse=True)
+        self._search(goals.tolist())
+        if len(goals):
+            table = np.stack([self._to_goal[j][0] for j in goals.tolist()])  # [goals, nodes]
+            out[known] = table[inverse.reshape(-1), src[known]]
+        out[np.all(a == g, axis=1)] = 0.0  # d(g, g) = 0, in the graph or not
         return out.reshape(shape[:-1])
 
 

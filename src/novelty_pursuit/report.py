@@ -42,6 +42,8 @@ DEVIATIONS = {
         "RND scores the achieved goal as one one-hot vector per coordinate, not A.4's view "
         "(docs/exploration.md, Figure 7)",
         "pi_g's shaping uses the experienced-path distance and sees g and g - ag (docs/exploration.md)",
+        "on a goal env pi_g adds Eq. 3's shaping over experienced paths to HER's reward, where A.5 reports HER "
+        "alone (the row novelty-pursuit-her; docs/goal-envs.md)",
         "pi_g reads its facing direction; the random baseline is 4.535 here against the paper's 5.129 "
         "(docs/exploration.md)",
         "the row bonus-achieved-goal is ours: the bonus with RND on novelty-pursuit's achieved goal (0.5.0's "
@@ -95,9 +97,9 @@ PEER_NOTES = {
     "novelty-pursuit-eq3": ("the row novelty-pursuit-eq3 is pi_g on A.5's Eq. 3 with the Euclidean distance and the "
                             "env's rewards, the recipe A.5 gives first; A.5 reports FetchReach with HER, "
                             "novelty-pursuit's row (docs/goal-envs.md)"),
-    "novelty-pursuit-experience-shaping": ("the row novelty-pursuit-experience-shaping is ours, not the paper's: "
-                                           "pi_g's HER reward plus Eq. 3's shaping over the experienced paths "
-                                           "between voxels, as on the grid mazes (docs/goal-envs.md)"),
+    "novelty-pursuit-her": ("the row novelty-pursuit-her is explore's pi_g on HER's reward alone, as A.5 reports the "
+                            "goal envs; novelty-pursuit's row adds Eq. 3's shaping over the experienced paths "
+                            "between voxels, as on the grid mazes (docs/goal-envs.md)"),
 }
 
 

@@ -44,8 +44,8 @@ TARGETS = (
            rows=TABLE1_CHOICES, default_rows=TABLE1_ROWS,
            rows_help="comma-separated rows to run: the six variants of Section 5.1, the named variant "
                      "bonus-achieved-goal (default: these seven), novelty-pursuit-min-density (MEGA's goal "
-                     "selection, not the paper's) and, on a goal env, novelty-pursuit-experience-shaping (pi_g's "
-                     "reward shaped over experienced paths, ours)"),
+                     "selection, not the paper's) and, on a goal env, novelty-pursuit-her (pi_g on HER's reward "
+                     "alone, without the default's shaping over experienced paths)"),
     Target("fig7", "Figure 7: the queue against the true exploration boundary, from random data",
            "Run the random policy with RND and the queue alongside for several seeds, draw Figure 7 and report how "
            "well the queue matches the true boundary (A.2): the share of the queue's k most novel cells inside it, "

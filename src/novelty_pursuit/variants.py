@@ -24,15 +24,19 @@ _SPHERE_VARIANTS = {
                                                                                   "novelty-pursuit")},
 }
 # The settings are fields of the config's ``pursuit`` part (ACER envs hold novelty-pursuit's
-# settings there), of the config itself, or ``part.field`` of another part, whichever holds them.
+# settings there), of the config itself, or ``part.field`` of another part, whichever holds them;
+# a key ending in OPTIONAL is set only on the configs that have it.
+OPTIONAL = "?"
 NAMED_VARIANTS = {
     # the bonus baseline with RND on novelty-pursuit's achieved goal (ours; 0.5.0's bonus)
     "bonus-achieved-goal": ("bonus", {"bonus_inputs": "achieved-goal"}),
-    # novelty-pursuit with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's)
-    "novelty-pursuit-min-density": ("novelty-pursuit", {"goal_selection": "min-density"}),
-    # explore on a goal env with Eq. 3's shaping over experienced paths added to pi_g's HER reward,
-    # as the grid mazes shape it (ours, for walls: docs/goal-envs.md); a maze's pi_g is shaped already
-    "novelty-pursuit-experience-shaping": ("novelty-pursuit", {"pi_g_shaping": "experience"}),
+    # novelty-pursuit with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's), on a
+    # goal env with MEGA's own sparse goal reward (HER's) and so its value cut-off
+    "novelty-pursuit-min-density": ("novelty-pursuit", {"goal_selection": "min-density",
+                                                        "pi_g_shaping" + OPTIONAL: "none"}),
+    # explore on a goal env with pi_g on HER's reward alone, as A.5 reports the goal envs (the
+    # default adds Eq. 3 over experienced paths, as the grid mazes shape pi_g: docs/goal-envs.md)
+    "novelty-pursuit-her": ("novelty-pursuit", {"pi_g_shaping": "none"}),
     **_SPHERE_VARIANTS,
 }
 SPHERE_VARIANTS = tuple(_SPHERE_VARIANTS)
@@ -45,7 +49,7 @@ FIG4_ROWS = ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")
 # the four-sphere task's: also pi_g on Eq. 3's shaping and our variant that leads pi_g with pi_e; A.5's DDPG
 # rows run where named
 SPHERE_FIG4_ROWS = (*FIG4_ROWS, "novelty-pursuit-eq3", "novelty-pursuit-pi-e-leads")
-TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-min-density", "novelty-pursuit-experience-shaping")
+TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-min-density", "novelty-pursuit-her")
 FIG4_CHOICES = (*FIG4_ROWS, "novelty-pursuit-min-density", *SPHERE_VARIANTS)
 
 
@@ -85,10 +89,13 @@ def _placed(key: str, in_pursuit) -> tuple[str, str]:
 
 
 def _with_setting(config, key: str, value, label: str):
+    optional, key = key.endswith(OPTIONAL), key.removesuffix(OPTIONAL)
     pursuit = getattr(config, "pursuit", None)
     part, name = _placed(key, lambda n: pursuit is not None and hasattr(pursuit, n))
     holder = getattr(config, part, None) if part else config
     if holder is None or not hasattr(holder, name):
+        if optional:
+            return config
         raise NoveltyPursuitError(f"{label} is no row for {getattr(config, 'env', 'this env')}: its runs have no "
                                   f"setting {key}")
     if not part:
@@ -98,15 +105,21 @@ def _with_setting(config, key: str, value, label: str):
 
 def _saved_setting(config: dict, key: str):
     """A setting of a saved config, found as ``with_variant`` sets it (None if it has none)."""
+    key = key.removesuffix(OPTIONAL)
     pursuit = config.get("pursuit")
     part, name = _placed(key, lambda n: isinstance(pursuit, dict) and n in pursuit)
     holder = config.get(part) if part else config
     return holder.get(name) if isinstance(holder, dict) else None
 
 
+def _holds(config: dict, key: str, value) -> bool:
+    saved = _saved_setting(config, key)
+    return saved == value or (saved is None and key.endswith(OPTIONAL))
+
+
 def variant_label(config: dict) -> str:
     """A saved config's row label: the named variant it runs, else its method."""
     for label, (method, settings) in NAMED_VARIANTS.items():
-        if config.get("method") == method and all(_saved_setting(config, k) == v for k, v in settings.items()):
+        if config.get("method") == method and all(_holds(config, k, v) for k, v in settings.items()):
             return label
     return str(config.get("method"))

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -280,20 +282,40 @@ def test_pi_g_samples_the_env_reward_plus_the_shaping_term():
     np.testing.assert_array_equal(plain["reward"], last.astype(np.float32))
 
 
-def test_the_experience_shaping_row_is_explore_with_the_shaping_and_no_row_on_a_maze():
+def test_explore_shapes_pi_g_over_experienced_paths_by_default_and_the_her_row_does_not():
     from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.errors import NoveltyPursuitError
     from novelty_pursuit.goal_config import GoalExploreConfig
     from novelty_pursuit.variants import TABLE1_CHOICES, TABLE1_ROWS, variant_label, with_variant
 
-    label = "novelty-pursuit-experience-shaping"
+    assert GoalExploreConfig().pi_g_shaping == "experience"
+    label = "novelty-pursuit-her"
     config = with_variant(GoalExploreConfig(env="gym:PointMaze_UMaze-v3"), label)
-    assert (config.method, config.pi_g_shaping) == ("novelty-pursuit", "experience")
+    assert (config.method, config.pi_g_shaping) == ("novelty-pursuit", "none")
     config.validate()
-    # a saved run of it is reported as the row, and the paper's explore (no shaping) is not
+    # a saved run of it is reported as the row, and the default (shaped) explore is not
     assert variant_label(GoalExploreConfig.from_dict(config.to_dict()).to_dict()) == label
     assert variant_label(GoalExploreConfig(env="gym:PointMaze_UMaze-v3").to_dict()) == "novelty-pursuit"
+    # a run written before the shaping was a setting had none: it reads as the row, not as today's default
+    saved = {k: v for k, v in GoalExploreConfig(env="gym:FetchReach-v4").to_dict().items() if k != "pi_g_shaping"}
+    assert GoalExploreConfig.from_dict(saved).pi_g_shaping == "none"
     assert label in TABLE1_CHOICES and label not in TABLE1_ROWS  # run where --methods names it
     # a grid maze's pi_g is shaped already (Eq. 3): its runs have no such setting to vary
     with pytest.raises(NoveltyPursuitError, match=f"{label} is no row for four-rooms"):
         with_variant(ExploreConfig(env="four-rooms"), label)
+
+
+def test_megas_row_keeps_its_sparse_goal_reward_on_a_goal_env_and_applies_on_a_maze():
+    from novelty_pursuit.config import ExploreConfig
+    from novelty_pursuit.goal_config import GoalExploreConfig
+    from novelty_pursuit.variants import variant_label, with_variant
+
+    label = "novelty-pursuit-min-density"
+    goal = with_variant(GoalExploreConfig(env="gym:FetchReach-v4"), label)
+    assert (goal.pursuit.goal_selection, goal.pi_g_shaping) == ("min-density", "none")  # MEGA's value cut-off
+    maze = with_variant(ExploreConfig(env="four-rooms"), label)  # no pi_g_shaping there: the rest applies
+    assert maze.pursuit.goal_selection == "min-density"
+    assert variant_label(goal.to_dict()) == variant_label(maze.to_dict()) == label
+    # with the shaping it is no longer MEGA's row
+    shaped = dataclasses.replace(goal, pi_g_shaping="experience")
+    assert variant_label(shaped.to_dict()) == "novelty-pursuit"

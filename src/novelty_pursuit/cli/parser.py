@@ -173,10 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
     from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
 
     goal_env.add_argument("--pi-g-shaping", choices=GOAL_ENV_SHAPINGS, default=None,
-                          help="pi_g's reward beside the env's goal reward: none (default, A.5), or experience: "
-                               "Eq. 3's shaping over experienced paths between voxels (ours, for walls)")
+                          help="Eq. 3's shaping added to pi_g's HER reward: experience (default), over the "
+                               "experienced paths between voxels, as on the grid mazes; none: HER's alone, as "
+                               "A.5 reports the goal envs")
     goal_env.add_argument("--shaping-bin-size", type=float, default=None, metavar="FLOAT",
-                          help="with --pi-g-shaping experience: the voxels' side (default: the env's threshold)")
+                          help="the voxels of pi_g's shaping: their side (default: the env's threshold)")
     # explore's only learner is pi_g, whose targets move after every gradient step (PI_G_DDPG)
     add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX, defaults=PI_G_DDPG)
     add_env_kwargs(goal_env)
