@@ -1,6 +1,6 @@
 """Novelty-pursuit against random actions on PointMaze layouts with walls, from a fixed start and from random starts.
 
-    .venv/bin/python benchmarks/walls_explore.py --out runs/walls [--layouts u-maze pillar two-rooms]
+    .venv/bin/python benchmarks/walls_explore.py --out runs/walls [--layouts u-maze pillar two-rooms [s-bend]]
         [--starts fixed random] [--methods random novelty-pursuit [novelty-pursuit-min-density]
         [novelty-pursuit-her]] [--seeds 3] [--steps N] [--workers 2]
         [--force]
@@ -33,7 +33,12 @@ LAYOUTS = {
                [1, 0, 0, 1, 1, 0, 1], [1, 0, 0, 0, 0, "g", 1], [1, 1, 1, 1, 1, 1, 1]],
     "two-rooms": [[1, 1, 1, 1, 1, 1, 1], [1, "r", 0, 1, 0, 0, 1], [1, 0, 0, 1, 0, 0, 1], [1, 0, 0, 0, 0, 0, 1],
                   [1, 0, 0, 1, 0, 0, 1], [1, 0, 0, 1, 0, "g", 1], [1, 1, 1, 1, 1, 1, 1]],
+    # one corridor of 17 cells that turns back on itself twice; added after the shaping
+    # became the default (0.9.0) to test it on a layout it was not chosen on; run where --layouts names it
+    "s-bend": [[1, 1, 1, 1, 1, 1, 1], [1, "r", 0, 0, 0, 0, 1], [1, 1, 1, 1, 1, 0, 1], [1, 0, 0, 0, 0, 0, 1],
+               [1, 0, 1, 1, 1, 1, 1], [1, 0, 0, 0, 0, "g", 1], [1, 1, 1, 1, 1, 1, 1]],
 }
+DEFAULT_LAYOUTS = ("u-maze", "pillar", "two-rooms")
 METHODS = ("random", "novelty-pursuit")  # and, where --methods names them, reproduce table1's goal-env variants
 
 
@@ -63,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder of the runs; finished runs in it are reused")
-    parser.add_argument("--layouts", nargs="+", default=list(LAYOUTS), choices=list(LAYOUTS))
+    parser.add_argument("--layouts", nargs="+", default=list(DEFAULT_LAYOUTS), choices=list(LAYOUTS))
     parser.add_argument("--starts", nargs="+", default=["fixed", "random"], choices=["fixed", "random"])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(goal_env_table1_rows()))
     parser.add_argument("--seeds", type=int, default=3)

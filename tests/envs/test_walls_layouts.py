@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("gymnasium_robotics")
 
 
-@pytest.mark.parametrize("layout", ["pillar", "two-rooms"])
+@pytest.mark.parametrize("layout", ["pillar", "two-rooms", "s-bend"])
 def test_a_fixed_start_is_the_r_cell_and_random_starts_spread_over_free_cells(layout, benchmark_module):
     from novelty_pursuit.envs.goal_env import make_goal_env
 
