@@ -6,11 +6,12 @@ pi_g's shaping over experienced paths (Eq. 3 with d the experienced distance: th
 pi_g, explore's on a goal env) asks ``goal_distance.ExperienceDistance`` for d(ag, g) of every
 sampled transition, twice per batch, and the graph gains edges after every cycle, which drops
 the cached searches. This replays that pattern on random walks in a box of voxels (default
-FetchReach's 480 at 0.05 m, which the walks may leave): per cycle 4 episodes of 50 steps observed, then 40 batches of 256
-pairs whose goals are achieved goals of the same episodes (HER's relabelling). The reference is
-the search the class ran until 0.9.0, written out here: a breadth-first search in Python per goal,
-looked up pair by pair. Both must give the same distances; it prints each one's seconds and the
-ratio, alternating them ``--repeats`` times on one thread.
+FetchReach's 480 at 0.05 m, which the walks may leave): per cycle 4 episodes of 50 steps
+observed, then 40 batches of 256 transitions whose goals are achieved goals of the same
+episodes (HER's relabelling). The reference is the search the class ran until 0.9.0, written
+out here: a breadth-first search in Python per goal, looked up pair by pair. Both must give the
+same distances; it prints each one's seconds and the ratio, alternating them ``--repeats``
+times on one thread, and exits 1 if the distances differ.
 """
 
 from __future__ import annotations
