@@ -173,23 +173,18 @@ def goal_env_digests():
             yield (f"goal-env {name}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
                                               r.goal_attempts, r.goal_successes, model))
     # explore's pi_g on HER's reward alone, named where the shaping is a setting (0.9.0's default is
-    # experience: its lines follow)
-    explore_fields = GoalExploreConfig.__dataclass_fields__
-    sparse = {"pi_g_shaping": "none"} if "pi_g_shaping" in explore_fields else {}
-    r = explore(GoalExploreConfig(env="gym:FetchReach-v4", method="novelty-pursuit", steps=2000, seed=7, **sparse),
-                progress=False)
-    yield "goal-env explore novelty-pursuit", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
-    # a goal env with walls and 300-step episodes (DDPGConfig.schedule_horizon scales the cycle)
-    r = explore(GoalExploreConfig(env="gym:PointMaze_UMaze-v3", method="novelty-pursuit", steps=4800, seed=9,
-                                  **sparse), progress=False)
-    yield "goal-env explore PointMaze", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
+    # experience: its lines follow); PointMaze is a goal env with walls and 300-step episodes
+    # (DDPGConfig.schedule_horizon scales the cycle)
+    sparse = {"pi_g_shaping": "none"} if "pi_g_shaping" in GoalExploreConfig.__dataclass_fields__ else {}
+    envs = (("gym:FetchReach-v4", 2000, 7), ("gym:PointMaze_UMaze-v3", 4800, 9))
+    rows = [("novelty-pursuit", *envs[0], sparse), ("PointMaze", *envs[1], sparse)]
     if sparse:  # pi_g with Eq. 3 over experienced paths added to HER's reward
-        for name, env, steps, seed in (("", "gym:FetchReach-v4", 2000, 7), (" PointMaze", "gym:PointMaze_UMaze-v3",
-                                                                          4800, 9)):
-            r = explore(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed,
-                                          pi_g_shaping="experience"), progress=False)
-            yield f"goal-env explore{name} experience", digest(r.visits, r.goal_attempts, r.goal_successes,
-                                                               r.queue_goals)
+        rows += [("experience", *envs[0], {"pi_g_shaping": "experience"}),
+                 ("PointMaze experience", *envs[1], {"pi_g_shaping": "experience"})]
+    for name, env, steps, seed, shaping in rows:
+        r = explore(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed, **shaping),
+                    progress=False)
+        yield f"goal-env explore {name}", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
     # DDPG + HER alone on FetchReach-v4's own goals (her_training.py): its curve and final actor-critic
     with tempfile.TemporaryDirectory() as tmp:
         her = train(HERConfig(env="gym:FetchReach-v4", steps=2000, seed=8), Path(tmp) / "run", progress=False)

@@ -119,11 +119,6 @@ class ExperienceDistance:
         farthest = np.where(np.isfinite(dist), dist, 0.0).max(axis=1).tolist()  # d(g, g) = 0 is finite
         self._to_goal.update(zip(missing, zip(dist, farthest)))
 
-    def _distances_to(self, goal: int) -> tuple[np.ndarray, float]:
-        """Every node's distance to ``goal`` and the largest finite one."""
-        self._search([goal])
-        return self._to_goal[goal]
-
     def _nodes(self, keys: np.ndarray) -> np.ndarray:
         """Each key's node id, -1 for a key not in the graph."""
         return np.array([self._index.get(k, -1) for k in map(tuple, keys.tolist())], np.int64)
