@@ -299,6 +299,10 @@ def test_explore_shapes_pi_g_over_experienced_paths_by_default_and_the_her_row_d
     # a run written before the shaping was a setting had none: it reads as the row, not as today's default
     saved = {k: v for k, v in GoalExploreConfig(env="gym:FetchReach-v4").to_dict().items() if k != "pi_g_shaping"}
     assert GoalExploreConfig.from_dict(saved).pi_g_shaping == "none"
+    # random has no pi_g: its config is the same whatever the default, so its finished runs stay reused
+    random = GoalExploreConfig(env="gym:FetchReach-v4", method="random")
+    assert (random.pi_g_shaping, random.shaping_bin_size) == ("none", None)
+    assert with_variant(GoalExploreConfig(env="gym:FetchReach-v4", shaping_bin_size=0.1), "random") == random
     assert label in TABLE1_CHOICES and label not in TABLE1_ROWS  # run where --methods names it
     # a grid maze's pi_g is shaped already (Eq. 3): its runs have no such setting to vary
     with pytest.raises(NoveltyPursuitError, match=f"{label} is no row for four-rooms"):
