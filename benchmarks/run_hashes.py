@@ -59,6 +59,29 @@ def train_digest(r) -> str:
                   {k: a.acer.model.state_dict() for k, a in r.agents.items()})
 
 
+def ours(config, *keep):
+    """``config`` with 0.9.0's defaults, which since 0.10.0 are novelty-pursuit-plus's settings
+    (paper.ours_settings; the defaults are the paper's), but for the settings named in ``keep``
+    (``part.field`` or a field: those the line sets itself); unchanged before 0.10.0."""
+    try:
+        from novelty_pursuit.paper import config_family, ours_settings
+        from novelty_pursuit.variants import _with_setting
+    except ImportError:
+        return config
+    for key, value in ours_settings(config_family(config)).items():
+        if key not in keep:
+            config = _with_setting(config, key, value, "ours")
+    return config
+
+
+def has_paper_rows() -> bool:
+    try:
+        import novelty_pursuit.paper  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--acting-onednn", action="store_true", help="0.1.0's acting path")
@@ -80,20 +103,21 @@ def main() -> None:
             kw["acting_onednn"] = args.acting_onednn
         return ACERConfig(**kw)
 
+    start = "acer.replay_start"
     trains = {
-        "a2c": TrainConfig(method="vanilla", steps=8000, seed=0, eval_interval=4000, eval_episodes=2,
-                           acer=acer(replay_ratio=0.0)),
-        "acer": TrainConfig(method="vanilla", steps=14000, seed=0, eval_interval=7000, eval_episodes=2,
-                            acer=acer(replay_start=4000)),
-        "bonus": TrainConfig(method="bonus", steps=8000, seed=1, eval_interval=4000, eval_episodes=2,
-                             acer=acer(replay_start=4000)),
-        "novelty-pursuit": TrainConfig(method="novelty-pursuit", steps=16000, seed=2, eval_interval=8000,
-                                       eval_episodes=2, acer=acer(replay_start=4000)),
+        "a2c": ours(TrainConfig(method="vanilla", steps=8000, seed=0, eval_interval=4000, eval_episodes=2,
+                                acer=acer(replay_ratio=0.0))),
+        "acer": ours(TrainConfig(method="vanilla", steps=14000, seed=0, eval_interval=7000, eval_episodes=2,
+                                 acer=acer(replay_start=4000)), start),
+        "bonus": ours(TrainConfig(method="bonus", steps=8000, seed=1, eval_interval=4000, eval_episodes=2,
+                                  acer=acer(replay_start=4000)), start),
+        "novelty-pursuit": ours(TrainConfig(method="novelty-pursuit", steps=16000, seed=2, eval_interval=8000,
+                                            eval_episodes=2, acer=acer(replay_start=4000)), start),
     }
     for name, config in trains.items():
         print(name, train_digest(train(config, progress=False)))
     for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle"):
-        r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)
+        r = explore(ours(ExploreConfig(method=method, steps=12000, seed=3, acer=acer())), progress=False)
         print("explore", method, digest(r.visits, r.goal_attempts, r.goal_successes))
     if args.quick:
         return
@@ -101,19 +125,28 @@ def main() -> None:
 
     layouts = Path(__file__).resolve().parents[1] / "src" / "novelty_pursuit" / "envs" / "layouts"
     more = {
-        "novelty-pursuit her": TrainConfig(method="novelty-pursuit", steps=16000, seed=2, eval_interval=8000,
-                                           eval_episodes=2, acer=acer(replay_start=4000),
-                                           pursuit=NoveltyPursuitConfig(goal_reward="her")),
-        "novelty-pursuit comb": TrainConfig(env=f"maze:{layouts / 'comb.txt'}", method="novelty-pursuit",
-                                            steps=12000, seed=4, eval_interval=6000, eval_episodes=2,
-                                            acer=acer(replay_start=4000)),
+        "novelty-pursuit her": ours(TrainConfig(method="novelty-pursuit", steps=16000, seed=2, eval_interval=8000,
+                                                eval_episodes=2, acer=acer(replay_start=4000),
+                                                pursuit=NoveltyPursuitConfig(goal_reward="her")),
+                                    start, "pursuit.goal_reward"),
+        "novelty-pursuit comb": ours(TrainConfig(env=f"maze:{layouts / 'comb.txt'}", method="novelty-pursuit",
+                                                 steps=12000, seed=4, eval_interval=6000, eval_episodes=2,
+                                                 acer=acer(replay_start=4000)), start),
     }
     for name, config in more.items():
         print(name, train_digest(train(config, progress=False)))
     for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "novelty-pursuit-counts-oracle",
                    "novelty-pursuit-oracles"):
-        r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)
+        r = explore(ours(ExploreConfig(method=method, steps=12000, seed=3, acer=acer())), progress=False)
         print("explore queue", method, digest(r.visits, r.queue_goals, r.queue_errors))
+    if has_paper_rows():  # the paper's rows (0.10.0): its settings are the defaults
+        for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "bonus"):
+            r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)
+            print("paper explore", method, digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals))
+        for method in ("vanilla", "novelty-pursuit"):
+            config = TrainConfig(method=method, steps=16000, seed=2, eval_interval=8000, eval_episodes=2,
+                                 acer=acer(replay_start=4000))
+            print("paper", method, train_digest(train(config, progress=False)))
     whole, resumed = resumed_run()
     print("novelty-pursuit uninterrupted", whole)
     print("novelty-pursuit resumed", resumed)
@@ -166,8 +199,8 @@ def goal_env_digests():
                                                                         "pi_g_reward": "shaping"})]
     for name, method, learner in rows:
         with tempfile.TemporaryDirectory() as tmp:
-            config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4, **learner),
-                                  method)
+            config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4), method)
+            config = dataclasses.replace(ours(config, *learner), **learner)
             r = train(config, Path(tmp) / "run", progress=False)
             model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
             yield (f"goal-env {name}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
@@ -182,9 +215,20 @@ def goal_env_digests():
         rows += [("experience", *envs[0], {"pi_g_shaping": "experience"}),
                  ("PointMaze experience", *envs[1], {"pi_g_shaping": "experience"})]
     for name, env, steps, seed, shaping in rows:
-        r = explore(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed, **shaping),
-                    progress=False)
+        r = explore(ours(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed, **shaping),
+                         *shaping), progress=False)
         yield f"goal-env explore {name}", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
+    if has_paper_rows():  # the paper's rows (0.10.0): RND on the observation, baselines' HER for pi_g and pi_e
+        for name, env, steps, seed in (("FetchReach", *envs[0]), ("PointMaze", *envs[1])):
+            r = explore(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed), progress=False)
+            yield f"paper goal-env explore {name}", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
+        for method in ("vanilla", "novelty-pursuit"):
+            with tempfile.TemporaryDirectory() as tmp:
+                r = train(GoalTrainConfig(method=method, steps=2000, seed=6, eval_interval=1000, eval_episodes=4),
+                          Path(tmp) / "run", progress=False)
+                model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
+                yield (f"paper goal-env {method}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
+                                                          r.goal_attempts, r.goal_successes, model))
     # DDPG + HER alone on FetchReach-v4's own goals (her_training.py): its curve and final actor-critic
     with tempfile.TemporaryDirectory() as tmp:
         her = train(HERConfig(env="gym:FetchReach-v4", steps=2000, seed=8), Path(tmp) / "run", progress=False)
@@ -203,10 +247,13 @@ def mario_trains(reading: str | None) -> dict:
                       lr_schedule="constant", entropy_coef=0.10)
     common = dict(env="mario-1-1", seed=1, max_episode_steps=100, eval_interval=800, eval_episodes=1,
                   final_eval_episodes=1, acer=acer, **({"mario_reward": reading} if reading else {}))
+    kept = ("acer.buffer_size", "acer.replay_start")  # the line's own, where ours' differ
     return {
-        "mario novelty-pursuit": TrainConfig(method="novelty-pursuit", steps=1600, **common,
-                                             pursuit=NoveltyPursuitConfig(queue_size=20, env_reward_weight=2.0)),
-        "mario bonus": TrainConfig(method="bonus", steps=800, **common, pursuit=NoveltyPursuitConfig(bonus_coef=1.0)),
+        "mario novelty-pursuit": ours(TrainConfig(method="novelty-pursuit", steps=1600, **common,
+                                                  pursuit=NoveltyPursuitConfig(queue_size=20, env_reward_weight=2.0,
+                                                                               goal_reward="shaping")), *kept),
+        "mario bonus": ours(TrainConfig(method="bonus", steps=800, **common,
+                                        pursuit=NoveltyPursuitConfig(bonus_coef=1.0)), *kept),
     }
 
 
@@ -235,7 +282,9 @@ def resumed_run(settings: tuple[str, ...] = ("--steps", "12000", "--seed", "5", 
         return digest({k: state[k] for k in ("model", "pi_g_model")}, (out / "metrics.csv").read_bytes())
 
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "novelty_pursuit.cli", "train", "--method", "novelty-pursuit", *settings,
+        # 0.9.0's novelty-pursuit is novelty-pursuit-plus since 0.10.0
+        method = "novelty-pursuit-plus" if has_paper_rows() else "novelty-pursuit"
+        cmd = [sys.executable, "-m", "novelty_pursuit.cli", "train", "--method", method, *settings,
                "--no-progress", "--out"]
         subprocess.run([*cmd, str(Path(tmp) / "whole")], check=True, stdout=subprocess.DEVNULL)
         out = Path(tmp) / "run"

@@ -40,8 +40,9 @@ MIN_DENSITY_METHODS = ("novelty-pursuit", "novelty-pursuit-planning-oracle")
 class NoveltyPursuitConfig:
     """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/exploration.md)."""
 
-    goal_reward: str = field(default="shaping", metadata=choice(
-        "pi_g's goal reward: " + ", ".join(GOAL_REWARDS) + " (A.5 uses shaping, Eq. 3)", GOAL_REWARDS))
+    goal_reward: str = field(default="her", metadata=choice(
+        "pi_g's goal reward beside the env's: " + ", ".join(GOAL_REWARDS) + " (A.5 reports the mazes with her; "
+        "shaping is Eq. 3, the row novelty-pursuit-eq3; Mario's preset: shaping)", GOAL_REWARDS))
     queue_size: int = field(default=100, metadata=number("priority queue capacity (Table 3)", 1, 10**6))
     temperature: float = field(default=0.5, metadata=number(
         "softmax temperature over the queue's standardised novelty (footnote 4)", 0, None, lo_open=True))
@@ -56,10 +57,10 @@ class NoveltyPursuitConfig:
         "it (docs/exploration.md)", DENSITY_CUTOFFS))
     goal_epsilon: float = field(default=1.0, metadata=number(
         "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
-    goal_distance: str = field(default="experience", metadata=choice(
-        "d(ag, g): " + ", ".join(DISTANCES) + " ('experience': shortest path over the experienced "
-        "transitions, docs/exploration.md; the paper's example is l2)", DISTANCES))
-    goal_input: str = field(default="both", metadata=choice(
+    goal_distance: str = field(default="l2", metadata=choice(
+        "d(ag, g): " + ", ".join(DISTANCES) + " (l2: Section 4.2's example; 'experience': the shortest path "
+        "over the experienced transitions, ours)", DISTANCES))
+    goal_input: str = field(default="absolute", metadata=choice(
         "how pi_g's network sees g: " + ", ".join(GOAL_INPUTS) + " ('absolute' its coordinates, "
         "'relative' g - ag, 'both')", GOAL_INPUTS))
     goal_entropy_coef: float = field(default=0.10, metadata=number(
@@ -76,11 +77,11 @@ class NoveltyPursuitConfig:
         "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
     rnd_learning_rate: float = field(default=5e-4, metadata=number(
         "RND predictor Adam learning rate (A.5)", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="position-onehot", metadata=choice(
-        "what RND scores: " + ", ".join(RND_INPUTS) + " ('position-onehot': the achieved goal, one one-hot "
-        "vector per coordinate, 0.4.0's default; 'position': its coordinates, 0.3.0's; 'image+position': "
-        "what the policy sees, as A.4; 'frame': a frame stack's newest frame through RND's CNN, A.4 on Mario; "
-        "docs/exploration.md, Figure 7)", RND_INPUTS))
+    rnd_inputs: str = field(default="image+position", metadata=choice(
+        "what RND scores: " + ", ".join(RND_INPUTS) + " ('image+position': what the policy sees, A.4; 'frame': a "
+        "frame stack's newest frame through RND's CNN, A.4 on Mario; 'observation': a goal env's observation, "
+        "A.4; 'position-onehot': the achieved goal, one one-hot vector per coordinate, ours; 'position': its "
+        "coordinates)", RND_INPUTS + ("observation",)))
     bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
     bonus_inputs: str = field(default="observation", metadata=choice(
         "bonus method: what its RND reads: 'observation', the policy's (a maze's image and coordinates, A.3, "

@@ -41,18 +41,17 @@ PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_upda
                          "td3-nstep": {"twin_critics": True, "target_update": "step", "value_bound": "state",
                                        "n_step": 3}}
 PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
-# the sphere task's pi_e learns with td3-nstep unless told otherwise: of the learners tried on scripted
-# data that catches all four spheres, the one that learns to catch them (docs/goal-envs.md)
-PI_E_LEARNER_PRESET = "td3-nstep"
 # explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
 # Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
 # walls a goal is a hundred steps away and pi_g, so starved, reaches fewer goals than random
 # actions (ours: docs/goal-envs.md); --ddpg-target-update cycle gives baselines' schedule
-PI_G_DDPG = {"target_update": "step"}
-GOAL_RND_INPUTS = ("position-onehot", "position")
-# novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND on
-# the achieved goal's coordinates, the bonus's beta 0.01 (FetchReach)
-GOAL_PURSUIT = {"rnd_inputs": "position", "bonus_coef": 0.01}
+PI_G_DDPG = {"target_update": "step"}  # ours (paper.py); baselines' once per cycle is the paper's
+GOAL_RND_INPUTS = ("observation", "position-onehot", "position")
+# novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND an
+# MLP on the observation (A.4), the bonus's beta 0.01 (FetchReach)
+GOAL_PURSUIT = {"rnd_inputs": "observation", "bonus_coef": 0.01}
+# what configs written before 0.10.0 ran where they name no RND input: the achieved goal's coordinates
+_PRE_010_PURSUIT = {"rnd_inputs": "position", "bonus_coef": 0.01}
 # the flat settings of goal-env configs written before 0.6.4, now their ``pursuit`` part's
 _FLAT_PURSUIT = {"queue_size": "queue_size", "temperature": "temperature", "rnd_learning_rate": "rnd_learning_rate",
                  "rnd_inputs": "rnd_inputs", "bonus_coef": "bonus_coef", "bonus_inputs": "bonus_inputs",
@@ -95,7 +94,7 @@ class GoalRunConfig(RunConfig):
         data = dict(data)
         flat = {new: data.pop(old) for old, new in _FLAT_PURSUIT.items() if old in data}
         if flat:
-            data["pursuit"] = {**GOAL_PURSUIT, **data.get("pursuit", {}), **flat}
+            data["pursuit"] = {**_PRE_010_PURSUIT, **data.get("pursuit", {}), **flat}
         return super().from_dict(data)
 
     def validate_pursuit(self) -> None:
@@ -139,15 +138,14 @@ class GoalExploreConfig(GoalRunConfig):
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
     # Eq. 3 with d the experienced distance, as the grid mazes shape pi_g: behind walls the Euclidean
     # d points into them, and HER's sparse reward alone leaves pi_g to find the way round by chance
-    pi_g_shaping: str = field(default="experience", metadata=choice(
-        "Eq. 3's shaping added to pi_g's HER reward: experience (the default), over the experienced paths "
-        "between voxels of --shaping-bin-size, as on the grid mazes; none: HER's reward alone, as A.5 reports "
-        "the goal envs (the row novelty-pursuit-her; docs/goal-envs.md)", GOAL_ENV_SHAPINGS))
+    pi_g_shaping: str = field(default="none", metadata=choice(
+        "Eq. 3's shaping added to pi_g's HER reward: none, HER's reward alone, as A.5 reports the goal envs; "
+        "experience (ours), over the experienced paths between voxels of --shaping-bin-size", GOAL_ENV_SHAPINGS))
     shaping_bin_size: float | None = field(default=None, metadata=number(
         "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
         lo_open=True))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field()
-    ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(**PI_G_DDPG))  # pi_g's
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)  # pi_g's: baselines' HER (A.5)
 
     def __post_init__(self):
         if self.method == "random":  # no pi_g to shape: its runs are the same whatever the default
@@ -171,7 +169,7 @@ class GoalExploreConfig(GoalRunConfig):
         if "version" in data and "pi_g_shaping" not in data:
             data["pi_g_shaping"] = "none"
         if "rnd_inputs" in data:  # explore on a goal env never read the bonus's beta
-            data["pursuit"] = {**data.get("pursuit", {}), **GOAL_PURSUIT, "rnd_inputs": data.pop("rnd_inputs")}
+            data["pursuit"] = {**data.get("pursuit", {}), **_PRE_010_PURSUIT, "rnd_inputs": data.pop("rnd_inputs")}
         return super().from_dict(data)
 
     def resolved(self, horizon: int | None = None) -> GoalExploreConfig:
@@ -204,9 +202,9 @@ class GoalTrainConfig(GoalRunConfig):
     pi_e_random_eps: float = field(default=0.0, metadata=number(
         "chance of a uniformly random action in pi_e's own interactions (Section 5.3: vanilla is DDPG with "
         "Gaussian action noise, and pi_e explores so in every method; pi_g keeps baselines' 0.3)", 0, 1))
-    pi_e_action_l2: float = field(default=0.02, metadata=number(
-        "pi_e's action penalty: baselines' 1.0 is sized for FetchReach's reward of -1 a step; the sphere "
-        "task's step reward is -0.02, so 1.0 x 0.02 (with 1.0 pi_e learns to keep still; docs/goal-envs.md)", 0))
+    pi_e_action_l2: float = field(default=1.0, metadata=number(
+        "pi_e's action penalty: baselines' 1.0 (A.5), sized for FetchReach's reward of -1 a step; ours 0.02, "
+        "the sphere task's step reward of -0.02 times 1.0 (with 1.0 pi_e learns to keep still)", 0))
     pi_g_reads_pi_e: bool = field(default=False, metadata={"help": (
         "pi_g's replay also holds pi_e's episodes (desired goal: the goal each ended at, then HER), so pi_g "
         "learns to reach what pi_e reaches (ours; the paper does not say what pi_g learns from: docs/goal-envs.md)")})
@@ -223,13 +221,14 @@ class GoalTrainConfig(GoalRunConfig):
         "HER) or shaping (A.5's Eq. 3 with the Euclidean distance, relabelled by HER, pi_g's action penalty "
         "--ddpg-action-l2 x eps; the default of 0.8.0); methods without pi_g read neither (docs/goal-envs.md)",
         GOAL_ENV_REWARDS))
-    pi_e_learner: str = field(default=PI_E_LEARNER_PRESET, metadata=choice(
-        "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'td3-nstep' (the preset), TD3's "
+    pi_e_learner: str = field(default="paper", metadata=choice(
+        "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'paper', A.5's DDPG as baselines "
+        "runs it (the default); 'td3-nstep' (ours, novelty-pursuit-plus's), TD3's "
         "twin critics, target smoothing and delayed actor (--ddpg-twin-critics), targets moved after every gradient "
         "step (--ddpg-target-update step), Q(s') capped by the spheres s' has left (--ddpg-value-bound state) and "
-        "3-step returns (--ddpg-n-step 3); 'td3', the same without the last two; 'paper', A.5's DDPG as baselines "
-        "runs it, with which pi_e catches 1-2 spheres even on scripted data that catches four (ours: "
-        "docs/goal-envs.md); pi_g keeps A.5's DDPG + HER", PI_E_LEARNERS))
+        "3-step returns (--ddpg-n-step 3); 'td3', the same without the last two; with 'paper' pi_e catches 1-2 "
+        "spheres even on scripted data that catches four (docs/goal-envs.md); pi_g keeps A.5's DDPG + HER",
+        PI_E_LEARNERS))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 

@@ -109,7 +109,7 @@ class GoalRun(RunState):
 
         def goal_novelty():
             return GoalNovelty(config.seed, p.rnd_learning_rate, adapter.goal_space, p.rnd_inputs, config.device,
-                               cfg.precision)
+                               cfg.precision, adapter.obs_dim)
 
         if pursue:  # MEGA's cut-off, where goals are chosen so: a shaped value is no reachability
             cutoff = ValueCutoff(pi_g.ddpg.value, pi_g_range, gamma, T) if shaping is None else None

@@ -56,6 +56,7 @@ class GoalPursuitExplorer:
         # only achieved goals inside the goal space are kept, so every goal drawn is valid (A.3)
         self.collector, self.adapter, self.tracker, self.pi_g = collector, adapter, tracker, pi_g
         self.queue = tracker.queue
+        self.reads_observation = getattr(getattr(tracker, "estimator", None), "inputs", None) == "observation"
         self.pi_g_reads_pi_e = pi_g_reads_pi_e
         self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng, leader, lead_max, lead_rng)
         self.goal_rng, self.name = goal_rng, name
@@ -78,7 +79,10 @@ class GoalPursuitExplorer:
         return {**batch, "goals": goals, "has_goal": has_goal}, episodes
 
     def learn(self, batch, progress: float) -> None:
-        self.tracker.observe({"achieved_goal": batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim)})
+        states = {"achieved_goal": batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim)}
+        if self.reads_observation:  # RND on the observation (A.4): the states carry it
+            states["observation"] = batch["obs"][:, :-1].reshape(len(states["achieved_goal"]), -1)
+        self.tracker.observe(states)
         has_goal = batch["has_goal"]
         if has_goal.any():
             pursued = np.repeat(batch["goals"][has_goal][:, None], self.adapter.horizon, axis=1)
@@ -127,7 +131,7 @@ def run(config: GoalExploreConfig, adapter: GoalEnvAdapter, bar) -> ExplorationR
     cutoff = ValueCutoff(goal_policy.ddpg.value, adapter.reward_range, goal_policy.ddpg.gamma, T) \
         if pursue and shaping is None else None  # a shaped value is no reachability (goal_selection.py)
     tracker = goal_tracker(p, lambda: GoalNovelty(config.seed, p.rnd_learning_rate, space, p.rnd_inputs, config.device,
-                                                  cfg.precision), space, config.seed, cutoff)
+                                                  cfg.precision, adapter.obs_dim), space, config.seed, cutoff)
     queue = tracker.queue
     collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
     explorer = GoalPursuitExplorer(collector, adapter, tracker, goal_policy, act_rng, goal_rng, config.method)

@@ -210,18 +210,21 @@ class RND:
 
 
 class GoalNovelty:
-    """RND on the achieved goal of a continuous goal space: on its coordinates (``position``,
-    the default), or on its voxel as one one-hot vector per axis (``position-onehot``, as the
+    """RND on a goal env's states: on the observation vector (``observation``, A.4's MLP on what
+    the policy reads), on the achieved goal's coordinates (``position``), or on its voxel as one one-hot vector per axis (``position-onehot``, as the
     mazes' cells, which removed the edge bias there, docs/exploration.md; on FetchReach it
     measured mixed, docs/goal-envs.md)."""
 
     def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position", device: str = "cpu",
-                 precision: str = "fp32"):
+                 precision: str = "fp32", obs_dim: int | None = None):
         self.space, self.inputs = space, inputs
-        self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=len(space.low), device=device,
+        dim = obs_dim if inputs == "observation" else len(space.low)
+        self.rnd = RND(seed, learning_rate, inputs=inputs, grid=space.bins, goal_dim=dim, device=device,
                        precision=precision)
 
     def _features(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if self.inputs == "observation":  # A.4: RND an MLP on what the policy reads
+            return {"observation": np.asarray(obs["observation"])}
         goals = np.asarray(obs["achieved_goal"])
         if self.inputs == "position":
             return {"achieved_goal": goals}

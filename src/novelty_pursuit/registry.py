@@ -160,9 +160,13 @@ def env_preset(env: str) -> dict[str, dict]:
     return {
         # Table 3's SuperMarioBros column: 8 envs, constant lr 2.5e-4, entropy 0.10 (Mario's clipped
         # rewards are of order 1 a step, so Table 3's entropy weight is not the mazes' problem)
-        "acer": {"num_envs": 8, "learning_rate": 2.5e-4, "lr_schedule": "constant", "entropy_coef": 0.10},
-        # Table 3: queue of 20; A.5: pi_g's env-reward weight 2, the bonus's beta per level
-        "pursuit": {"queue_size": 20, "env_reward_weight": 2.0, "bonus_coef": MARIO_BONUS_COEF[env[len("mario-"):]]},
+        # and baselines' replay sizes, 50,000 and 10,000 transitions per env (paper.py)
+        "acer": {"num_envs": 8, "learning_rate": 2.5e-4, "lr_schedule": "constant", "entropy_coef": 0.10,
+                 "buffer_size": 400_000, "replay_start": 80_000},
+        # Table 3: queue of 20; A.5: pi_g's env-reward weight 2 and reward shaping (Eq. 3), the bonus's
+        # beta per level; A.4: RND's CNN on the frames (the newest, as Burda et al. on Mario)
+        "pursuit": {"queue_size": 20, "env_reward_weight": 2.0, "bonus_coef": MARIO_BONUS_COEF[env[len("mario-"):]],
+                    "goal_reward": "shaping", "rnd_inputs": "frame"},
         # the emulators collect beside the learners' updates: 1.3-1.55x the steps/s of one run on
         # 2 cores, 1.1x a two-run grid's (docs/performance.md, "--overlap")
         "run": {"overlap": True},

@@ -18,7 +18,7 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.goal_config import check_pi_e_learner
 from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.variants import FIG4_ROWS, TABLE1_CHOICES, TABLE1_ROWS, is_peer, peer_label, variant_method, with_variant
+from novelty_pursuit.variants import NAMED_VARIANTS, FIG4_ROWS, TABLE1_CHOICES, TABLE1_ROWS, is_peer, peer_label, variant_method, with_variant
 from novelty_pursuit.grid import run_all, run_explore, run_train
 from novelty_pursuit.measure import plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
@@ -221,6 +221,8 @@ def train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, a
             run = with_preset(dataclasses.replace(config, env=env, seed=seed, steps=steps), keep)
             if acer is not None:
                 run = dataclasses.replace(run, acer=acer)
+            if label in NAMED_VARIANTS:  # a named row's settings over the env's preset, as the CLI's --method
+                run = with_variant(run, label, keep)
             run.validate()
             configs[(label, seed)] = run
     return configs
@@ -300,7 +302,7 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
     given = {**({} if steps is None else {"steps": steps}),
              **({} if pi_e_learner is None else {"pi_e_learner": pi_e_learner})}
     configs = {(m, seed): with_variant(GoalTrainConfig(env=env, seed=seed, spheres_in_goal=spheres_in_goal,
-                                                       device=device, **given), m)
+                                                       device=device, **given), m, keep=given)
                for m in methods for seed in range(seeds)}
     for config in configs.values():
         config.validate()

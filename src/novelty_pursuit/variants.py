@@ -7,50 +7,98 @@ import dataclasses
 
 from novelty_pursuit.config import EXPLORE_METHODS
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.paper import FAMILIES, OURS, OURS_MARK, PAPER, config_family, ours_settings
 
 
-# the named variants that only the four-sphere task's runs can hold (GoalTrainConfig's settings)
+# A named variant is a method plus settings, reported as a row (and run folder) of its own. Those
+# of ours (``OURS_VARIANTS``) first take ours' settings of the run's family (``paper.ours_settings``:
+# novelty-pursuit-plus's), then their own; the others vary the paper's row. Settings are fields
+# of the config's ``pursuit`` part (ACER envs hold novelty-pursuit's settings there), of the
+# config itself, or ``part.field`` of another part, whichever holds them; a key ending in
+# OPTIONAL is set only on the configs that have it; a settings dict keyed by family
+# (``paper.FAMILIES``) gives each family its own.
+OPTIONAL = "?"
+_PLUS_ORACLES = {f"{OURS}-{oracle}": (f"novelty-pursuit-{oracle}", {})
+                 for oracle in ("planning-oracle", "counts-oracle", "oracles")}
 _SPHERE_VARIANTS = {
     # pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, and pi_g's
-    # targets move after every gradient step as explore's do (ours, not the paper's: docs/goal-envs.md)
-    # (measured with pi_g on HER's sparse reward, the default)
+    # targets move after every gradient step as explore's do (ours: docs/goal-envs.md)
     "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "ddpg.target_update": "step",
                                                        "pi_g_reward": "her"}),
-    # pi_g on A.5's Eq. 3 (Euclidean) and the env's rewards, where A.5 reports FetchReach with HER's
-    # reward: the general recipe of A.5's first sentence on pi_g, 0.8.0's novelty-pursuit
-    "novelty-pursuit-eq3": ("novelty-pursuit", {"pi_g_reward": "shaping"}),
-    # the methods with A.5's DDPG for pi_e, where the task's preset is td3-nstep
+    # ours with A.5's DDPG for pi_e (its action penalty still ours, 0.02)
     **{f"{method}-paper-ddpg": (method, {"pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
                                                                                   "novelty-pursuit")},
 }
-# The settings are fields of the config's ``pursuit`` part (ACER envs hold novelty-pursuit's
-# settings there), of the config itself, or ``part.field`` of another part, whichever holds them;
-# a key ending in OPTIONAL is set only on the configs that have it.
-OPTIONAL = "?"
 NAMED_VARIANTS = {
-    # the bonus baseline with RND on novelty-pursuit's achieved goal (ours; 0.5.0's bonus)
+    # ours: every deviation of docs/methods.md, on every family
+    OURS: ("novelty-pursuit", {}),
+    **_PLUS_ORACLES,
+    # A.5's other sentence on pi_g: Eq. 3 (the paper's l2) and the env's rewards, where the paper's
+    # row takes HER's, with which A.5 reports the mazes' and FetchReach's returns
+    "novelty-pursuit-eq3": ("novelty-pursuit", {"mazes": {"goal_reward": "shaping"},
+                                                "spheres": {"pi_g_reward": "shaping"}}),
+    # the bonus baseline with RND on ours' achieved goal (ours; 0.5.0's bonus)
     "bonus-achieved-goal": ("bonus", {"bonus_inputs": "achieved-goal"}),
-    # novelty-pursuit with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's), on a
-    # goal env with MEGA's own sparse goal reward (HER's) and so its value cut-off
+    # ours with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's), on a goal env
+    # with MEGA's own sparse goal reward (HER's) and so its value cut-off
     "novelty-pursuit-min-density": ("novelty-pursuit", {"goal_selection": "min-density",
                                                         "pi_g_shaping" + OPTIONAL: "none"}),
-    # explore on a goal env with pi_g on HER's reward alone, as A.5 reports the goal envs (the
-    # default adds Eq. 3 over experienced paths, as the grid mazes shape pi_g: docs/goal-envs.md)
+    # ours on a goal env with pi_g on HER's reward alone (0.9.0's row of that name)
     "novelty-pursuit-her": ("novelty-pursuit", {"pi_g_shaping": "none"}),
     **_SPHERE_VARIANTS,
 }
+OURS_VARIANTS = tuple(label for label in NAMED_VARIANTS if label != "novelty-pursuit-eq3")
 SPHERE_VARIANTS = tuple(_SPHERE_VARIANTS)
+_NOTES = {
+    OURS: "ours: every deviation above, on every family",
+    "novelty-pursuit-eq3": "the paper's row with pi_g on Eq. 3 (l2) and the env's rewards, A.5's other sentence",
+    "bonus-achieved-goal": "ours, with the bonus's RND on ours' achieved goal (the agent's cell)",
+    "novelty-pursuit-min-density": "ours, with MEGA's goal selection (Pitis et al., 2020), a peer's",
+    "novelty-pursuit-her": "ours on a goal env, pi_g on HER's reward alone",
+    "novelty-pursuit-pi-e-leads": "ours on the sphere task, pi_e leading pi_g's episodes for 0-25 steps",
+    **{label: f"ours, with the {label[len(OURS) + 1:].replace('-', ' ')}" for label in _PLUS_ORACLES},
+    **{f"{m}-paper-ddpg": f"ours on the sphere task, {m} with A.5's DDPG for pi_e (its action penalty 0.02)"
+       for m in ("vanilla", "bonus", "novelty-pursuit")},
+}
 
 
-# the rows of reproduce's grids: the paper's methods, each named variant beside the method it varies;
-# the default rows leave out MEGA's (a peer beyond the paper, run by naming it in --methods)
-TABLE1_ROWS = ("random", "bonus", "bonus-achieved-goal", *EXPLORE_METHODS[2:])
-FIG4_ROWS = ("vanilla", "bonus", "bonus-achieved-goal", "novelty-pursuit")
-# the four-sphere task's: also pi_g on Eq. 3's shaping and our variant that leads pi_g with pi_e; A.5's DDPG
-# rows run where named
+def variant_note(label: str) -> str:
+    return _NOTES.get(label, "")
+
+
+def is_ours(label) -> bool:
+    return isinstance(label, str) and label.removesuffix(OURS_MARK) in OURS_VARIANTS
+
+
+def display(label) -> str:
+    """A row's label as tables, CSVs, legends and the report print it: ours marked "(ours)"."""
+    label = str(label)
+    return f"{label}{OURS_MARK}" if is_ours(label) and not label.endswith(OURS_MARK) else label
+
+
+def deviations(label, family: str) -> list[str]:
+    """One line per setting in which a row differs from the paper's (``paper.PAPER``)."""
+    label = str(label).removesuffix(OURS_MARK)
+    lines = []
+    if is_ours(label):
+        lines += [f"{s.key} {s.ours} (paper {s.paper}): {s.why}" for s in PAPER[family] if s.deviates]
+    if label in NAMED_VARIANTS:
+        for key, value in _family_settings(NAMED_VARIANTS[label][1], family).items():
+            lines.append(f"{key.removesuffix(OPTIONAL)} {value}: {variant_note(label)}")
+    return lines
+
+
+# the rows of reproduce's grids: the paper's methods, then ours and the named variants beside the
+# method they vary; the default rows leave out MEGA's (a peer beyond the paper, run by naming it)
+TABLE1_ROWS = (*EXPLORE_METHODS, OURS, "bonus-achieved-goal")
+FIG4_ROWS = ("vanilla", "bonus", "novelty-pursuit", OURS)
+# the four-sphere task's: also pi_g on Eq. 3's shaping and our variant that leads pi_g with pi_e;
+# the paper-DDPG rows of ours run where named
 SPHERE_FIG4_ROWS = (*FIG4_ROWS, "novelty-pursuit-eq3", "novelty-pursuit-pi-e-leads")
-TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-min-density", "novelty-pursuit-her")
-FIG4_CHOICES = (*FIG4_ROWS, "novelty-pursuit-min-density", *SPHERE_VARIANTS)
+TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-eq3", *_PLUS_ORACLES, "novelty-pursuit-min-density",
+                  "novelty-pursuit-her")
+FIG4_CHOICES = (*FIG4_ROWS, "bonus-achieved-goal", "novelty-pursuit-eq3", "novelty-pursuit-min-density",
+                *SPHERE_VARIANTS)
 
 
 # a row trained by another library (benchmarks/peers.py); a figure's label may follow it with a mode
@@ -70,13 +118,42 @@ def variant_method(label: str) -> str:
     return NAMED_VARIANTS[label][0] if isinstance(label, str) and label in NAMED_VARIANTS else label
 
 
-def with_variant(config, label: str):
-    """``config`` running ``label``: a method, or a named variant's method and settings."""
+def _family_settings(settings: dict, family: str) -> dict:
+    """A variant's own settings on ``family``: a dict keyed by family gives each its own."""
+    if settings and all(key in FAMILIES for key in settings):
+        return settings.get(family, {})
+    return settings
+
+
+def applies(label: str, family: str) -> bool:
+    """Whether a named variant is a row on ``family``: one whose settings are given per family
+    is a row only where it names the family (the paper's row is itself elsewhere)."""
+    settings = NAMED_VARIANTS[label][1]
+    return not (settings and all(key in FAMILIES for key in settings)) or family in settings
+
+
+def variant_settings(label: str, family: str) -> dict:
+    """Everything a named variant sets on ``family``: ours' settings first where it is ours."""
+    own = _family_settings(NAMED_VARIANTS[label][1], family)
+    bare = {key.removesuffix(OPTIONAL) for key in own}
+    ours = ours_settings(family) if label in OURS_VARIANTS else {}
+    return {**{k: v for k, v in ours.items() if k not in bare}, **own}
+
+
+def with_variant(config, label: str, keep=()):
+    """``config`` running ``label``: a method, or a named variant's method and settings, but
+    for the settings named in ``keep`` (``part.field`` or a field of the config: the user's own)."""
     if not isinstance(label, str) or label not in NAMED_VARIANTS:
         return dataclasses.replace(config, method=label)
-    method, settings = NAMED_VARIANTS[label]
+    method, family = NAMED_VARIANTS[label][0], config_family(config)
+    if not applies(label, family):
+        raise NoveltyPursuitError(f"{label} is no row for {config.env}: the paper's {method} there is the same run")
     config = dataclasses.replace(config, method=method)
-    for key, value in settings.items():
+    keep = set(keep)
+    for key, value in variant_settings(label, family).items():
+        bare = key.removesuffix(OPTIONAL)
+        if bare in keep:
+            continue
         config = _with_setting(config, key, value, label)
     return config
 
@@ -118,8 +195,15 @@ def _holds(config: dict, key: str, value) -> bool:
 
 
 def variant_label(config: dict) -> str:
-    """A saved config's row label: the named variant it runs, else its method."""
-    for label, (method, settings) in NAMED_VARIANTS.items():
-        if config.get("method") == method and all(_holds(config, k, v) for k, v in settings.items()):
-            return label
-    return str(config.get("method"))
+    """A saved config's row label: the named variant it runs (the one that sets the most, where
+    several hold), else its method."""
+    try:
+        family = config_family(config)
+    except NoveltyPursuitError:  # an env this version does not know: its method
+        return str(config.get("method"))
+    found = []
+    for label, (method, _) in NAMED_VARIANTS.items():
+        settings = variant_settings(label, family)
+        if applies(label, family) and config.get("method") == method and all(_holds(config, k, v) for k, v in settings.items()):
+            found.append((len(settings), label))
+    return max(found)[1] if found else str(config.get("method"))

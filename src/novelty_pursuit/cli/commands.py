@@ -138,7 +138,40 @@ def _interrupted_train(out: str) -> str:
     return f"interrupted before the first checkpoint; {out} holds no finished or resumable run"
 
 
+def _named_row(args: argparse.Namespace) -> str | None:
+    """``--method`` naming a named row (``variants.NAMED_VARIANTS``: novelty-pursuit-plus, ours, and
+    the others): ``args.method`` becomes its method, and the row is returned for ``_with_row``."""
+    from novelty_pursuit.variants import NAMED_VARIANTS, variant_method
+
+    label = getattr(args, "method", None)
+    if label not in NAMED_VARIANTS:
+        return None
+    args.method = variant_method(label)
+    return label
+
+
+def _with_row(config, label: str | None, args: argparse.Namespace):
+    """``config`` with a named row's settings, but for those the command line gave."""
+    if label is None:
+        return config
+    from novelty_pursuit.variants import with_variant
+
+    prefix = DDPGConfig.FLAG_PREFIX.replace("-", "_")
+    parts = {"pursuit": _names(NoveltyPursuitConfig), "acer": _names(ACERConfig), "ddpg": _names(DDPGConfig)}
+    keep = set()
+    for name in given(args):
+        keep.add(name)
+        for part, names in parts.items():
+            bare = name[len(prefix):] if part == "ddpg" and name.startswith(prefix) else name
+            if bare in names and (part != "ddpg" or name.startswith(prefix)):
+                keep.add(f"{part}.{bare}")
+    config = with_variant(config, label, keep)
+    config.validate()
+    return config
+
+
 def cmd_train(args: argparse.Namespace) -> None:
+    row = None if args.resume else _named_row(args)
     saved = _saved_env(args.out) if args.resume else None
     runs = env_kind(saved if saved is not None else args.env).trains
     changed = None
@@ -162,6 +195,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         config = resume_config(args.out, kind)
     else:
         config = _acer_config(TrainConfig, args) if runs == "acer" else _goal_config(kind, args, changed)
+        config = _with_row(config, row, args)
     start = time.perf_counter()
     try:
         result = train(config, out_dir=args.out, force=args.force, progress=not args.no_progress,
@@ -218,6 +252,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
 def cmd_explore(args: argparse.Namespace) -> None:
     goal_env = env_kind(args.env).continuous
+    row = _named_row(args)
     changed = _refuse_unread(args, "explore", "goal" if goal_env else "acer")
     from novelty_pursuit.exploration import explore
 
@@ -226,6 +261,7 @@ def cmd_explore(args: argparse.Namespace) -> None:
 
         check_goal_env_method(args.method, args.env)
     config = _goal_config(GoalExploreConfig, args, changed) if goal_env else _acer_config(ExploreConfig, args)
+    config = _with_row(config, row, args)
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()
     if goal_env:

@@ -8,7 +8,7 @@ import dataclasses
 import typing
 
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig
-from novelty_pursuit.goal_config import PI_E_LEARNERS, PI_G_DDPG
+from novelty_pursuit.goal_config import PI_E_LEARNERS
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.run_record import DEVICE_HELP
@@ -178,8 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
                                "A.5 reports the goal envs")
     goal_env.add_argument("--shaping-bin-size", type=float, default=None, metavar="FLOAT",
                           help="the voxels of pi_g's shaping: their side (default: the env's threshold)")
-    # explore's only learner is pi_g, whose targets move after every gradient step (PI_G_DDPG)
-    add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX, defaults=PI_G_DDPG)
+    # explore's only learner is pi_g: baselines' HER DDPG (A.5)
+    add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
     add_env_kwargs(goal_env)
 
     reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")

@@ -44,9 +44,9 @@ class ACERConfig:
     lr_schedule: str = field(default="linear", metadata=choice(
         "'linear' decay to 0 over the run, or 'constant' (Table 3)", ("linear", "constant")))
     gamma: float = field(default=0.95, metadata=number("discount factor (Table 3)", 0, 1, hi_open=True))
-    entropy_coef: float = field(default=0.01, metadata=number(
-        "entropy bonus weight of pi_e and the baselines (Table 3 prints 0.10, which keeps them near "
-        "uniform under the mazes' -1/limit rewards: docs/training.md); pi_g has its own", 0))
+    entropy_coef: float = field(default=0.10, metadata=number(
+        "entropy bonus weight of pi_e and the baselines (Table 3; ours 0.01, since 0.10 keeps them near "
+        "uniform under the mazes' -1/limit rewards: docs/methods.md); pi_g has its own", 0))
     q_coef: float = field(default=0.5, metadata=number("weight of the Q regression loss (baselines)", 0))
     truncation_c: float = field(default=10.0, metadata=number(
         "importance weight truncation c (baselines)", 0, None, lo_open=True))
@@ -57,23 +57,24 @@ class ACERConfig:
         "Polyak decay of the average policy network (baselines)", 0, 1, hi_open=True))
     replay_ratio: float = field(default=4.0, metadata=number(
         "mean number of replay updates per on-policy update, Poisson (baselines)", 0, 1000))
-    buffer_size: int = field(default=50_000, metadata=number(
-        "replay capacity in transitions, all envs together (baselines' 50,000 counts per env: "
-        "200,000 at 4 envs; docs/acer.md)", 1, 10**7))
-    replay_start: int = field(default=10_000, metadata=number(
-        "transitions stored, all envs together, before replay updates begin (baselines' 10,000 counts "
-        "per env: 40,000 at 4 envs)", 0, 10**7))
+    buffer_size: int = field(default=200_000, metadata=number(
+        "replay capacity in transitions, all envs together (baselines' 50,000 per env at 4 envs; ours 50,000 "
+        "all together; docs/acer.md)", 1, 10**7))
+    replay_start: int = field(default=40_000, metadata=number(
+        "transitions stored, all envs together, before replay updates begin (baselines' 10,000 per env at "
+        "4 envs; ours 10,000 all together)", 0, 10**7))
     max_grad_norm: float = field(default=10.0, metadata=number("gradient norm clip (baselines)", 0, None,
                                                                lo_open=True))
     rmsprop_alpha: float = field(default=0.99, metadata=number("RMSProp smoothing constant (baselines)", 0, 1,
                                                                hi_open=True))
     rmsprop_eps: float = field(default=1e-5, metadata=number("RMSProp epsilon (baselines)", 0, None, lo_open=True))
-    rmsprop_form: str = field(default="torch", metadata=choice(
-        "'torch': torch.optim.RMSprop (mean square starts at 0, epsilon outside the root); 'tf1': "
-        "TensorFlow 1's, as baselines' ACER ran it (starts at 1, epsilon inside the root), which learns "
-        "too slowly on the mazes' small gradients (docs/acer.md)", RMSPROP_FORMS))
+    rmsprop_form: str = field(default="tf1", metadata=choice(
+        "'tf1': TensorFlow 1's, as baselines' ACER ran it (A.5; mean square starts at 1, epsilon inside the "
+        "root); 'torch': torch.optim.RMSprop (starts at 0, epsilon outside the root), ours: TF1's learns too "
+        "slowly on the mazes' small gradients (docs/acer.md)", RMSPROP_FORMS))
     observe_direction: bool = field(
-        default=True, metadata={"help": "the network also sees the facing direction (docs/environments.md)"}
+        default=False, metadata={"help": "the network also sees the facing direction (ours; A.3: the image and "
+                                         "the coordinates alone)"}
     )
     acting_onednn: bool = field(
         default=False,
