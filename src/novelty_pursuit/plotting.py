@@ -116,16 +116,18 @@ def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | N
 def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str,
                         return_range: tuple[float, float] | None = (-1.0, 1.0)) -> None:
     """Mean evaluation return with a ± std band over seeds per group; a CSV beside it."""
-    from novelty_pursuit.variants import is_peer
+    from novelty_pursuit.tables import csv_cell
+    from novelty_pursuit.variants import display, is_peer
 
     path = Path(path)
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
     rows = ["group,step,mean,std,seeds"]
     for label, c in curves.items():
         ax.plot(c["steps"], c["mean"], "--" if is_peer(label) else "-",
-                label=f"{label} ({len(c['runs'])} seeds)")
+                label=f"{display(label)} ({len(c['runs'])} seeds)")
         ax.fill_between(c["steps"], c["mean"] - c["std"], c["mean"] + c["std"], alpha=0.2)
-        rows += [f"{label},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
+        group = csv_cell(display(label))  # "label, mode" quoted
+        rows += [f"{group},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
     _save_return_axes(fig, ax, "evaluation return", title, "upper left", path, return_range)
     path.with_suffix(".csv").write_text("\n".join(rows) + "\n")
 

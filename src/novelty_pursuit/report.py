@@ -22,7 +22,7 @@ from pathlib import Path
 from novelty_pursuit.grid import MARKER, is_reproduction
 from novelty_pursuit.reproduce import NO_GAP, PAPER_MAX_ENTROPY, PAPER_TABLE1
 from novelty_pursuit.sweep import MEASURE_LABELS
-from novelty_pursuit.variants import is_peer
+from novelty_pursuit.variants import display, is_peer
 
 # What the paper holds, in its order; a report lists those no folder supplied.
 PAPER_PIECES = (
@@ -36,43 +36,28 @@ PAPER_PIECES = (
 )
 # The env of a folder kept without its runs (results/README.md), whose configs named it
 UNRECORDED = "an unrecorded env"
-# Where ours departs from the paper's printed setting, per piece (the docs say why).
+# Where every row of a piece departs from the paper's printed setup (each row's own settings
+# are its footnote: the rows named after the paper's methods run them, docs/methods.md)
 DEVIATIONS = {
-    "table1": [
-        "RND scores the achieved goal as one one-hot vector per coordinate, not A.4's view "
-        "(docs/exploration.md, Figure 7)",
-        "pi_g's shaping uses the experienced-path distance and sees g and g - ag (docs/exploration.md)",
-        "on a goal env pi_g adds Eq. 3's shaping over experienced paths to HER's reward, where A.5 reports HER "
-        "alone (the row novelty-pursuit-her; docs/goal-envs.md)",
-        "pi_g reads its facing direction; the random baseline is 4.535 here against the paper's 5.129 "
-        "(docs/exploration.md)",
-        "the row bonus-achieved-goal is ours: the bonus with RND on novelty-pursuit's achieved goal (0.5.0's "
-        "bonus); the row bonus is the paper's, RND on the observation (docs/exploration.md)",
-    ],
-    "figure4:maze": [
-        "pi_e, vanilla and bonus learn at entropy 0.01, not Table 3's 0.10, with which none finds the exit "
-        "here (docs/training.md)",
-        "the row bonus-achieved-goal is ours: the bonus with RND on novelty-pursuit's one-hot achieved goal, "
-        "nearly a visit count (0.5.0's bonus); the row bonus is the paper's, RND on the observation [7] "
-        "(docs/training.md)",
-        "pi_g learns from Eq. 3's shaping; A.5 reports the mazes' returns with HER (--goal-reward her; Figure 3 "
-        "draws both)",
-    ],
-    "table2": [
-        "a budget of this machine's (the table's steps column), not Table 3's 18M steps",
-        "RND scores Mario's 16-pixel tile (one-hot) by default, not frames with A.4's CNN (--rnd-inputs frame; "
-        "docs/mario.md)",
-    ],
+    "table2": ["a budget of this machine's (the table's steps column), not Table 3's 18M steps"],
     "figure4:fetch-reach-spheres": [
-        "the paper gives no budget for this task; pi_e's action penalty is 0.02, not baselines' 1.0 "
-        "(docs/goal-envs.md)",
-        "since 0.7.0 pi_e, vanilla and bonus learn with td3-nstep (TD3, the spheres left as the bound of Q, "
-        "3-step returns), not A.5's DDPG, with which pi_e catches 1-2 spheres even from scripted data that "
-        "catches four; rows ending -paper-ddpg are A.5's DDPG (docs/goal-envs.md)",
+        "the paper gives no budget for this task (the table's runs say theirs)",
         "under Eq. 3 (the row novelty-pursuit-eq3) pi_g's action penalty is scaled by eps, baselines' 1.0 x 0.05; "
         "unscaled, pi_g keeps still (docs/goal-envs.md)",
     ],
 }
+# a table written before 0.10.0 has no per-row notes: its rows named novelty-pursuit ran ours
+BEFORE_010 = ("written before 0.10.0, when the rows named after the paper's methods ran our settings (now the row "
+              "novelty-pursuit-plus, docs/methods.md)")
+
+
+def row_footnotes(rows: list[dict], key: str) -> list[str]:
+    """One footnote per row that does not run the paper's settings: the row's own (``note``, as
+    reproduce wrote it), or of a table written before rows had notes, one line saying so."""
+    if rows and "note" not in rows[0]:
+        return [BEFORE_010]
+    notes = [f"{display(r.get(key))}: {r['note']}" for r in rows if r.get("note")]
+    return ["the rows named after the paper's methods run its settings (docs/methods.md)", *notes] if notes else []
 
 
 @dataclass
@@ -198,14 +183,14 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
     paper = env == "empty-room" if env else any(math.isfinite(_paper_mean(r)) for r in rows)
     env = env or ("empty-room" if paper else UNRECORDED)
     unit = rows[0].get("visit_unit", "cells")
-    table = [["method", "entropy (ours)", "gap closed", "entropy (paper)", "gap closed (paper)", f"{unit} visited"]]
+    table = [["method", "entropy (here)", "gap closed", "entropy (paper)", "gap closed (paper)", f"{unit} visited"]]
     for r in rows:
         method = r.get("method", "?")
         mean, std, gap = _number(r, "entropy_mean"), _number(r, "entropy_std"), _number(r, "gap_closed")
         paper_row = PAPER_TABLE1.get(method) if paper else None
         paper_gap = ((paper_row[0] - PAPER_TABLE1["random"][0]) / (PAPER_MAX_ENTROPY - PAPER_TABLE1["random"][0])
                      if paper_row else math.nan)
-        table.append([method, f"{mean:.3f} ± {std:.3f}", f"{100 * gap:.0f}%" if math.isfinite(gap) else "—",
+        table.append([display(method), f"{mean:.3f} ± {std:.3f}", f"{100 * gap:.0f}%" if math.isfinite(gap) else "—",
                       f"{paper_row[0]:.3f} ± {paper_row[1]:.3f}" if paper_row else "—",
                       f"{100 * paper_gap:.0f}%" if paper_row else "—", f"{_number(r, 'visited_cells'):.0f}"])
     key = "table1" if paper else f"table1:{env}"
@@ -214,6 +199,7 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
     notes = [f"maximum entropy ln(reachable cells) = {h_max:.3f}" + (f" (paper {PAPER_MAX_ENTROPY})" if paper else "")
              + "; gap closed = (H - H_random) / (H_max - H_random)" if math.isfinite(h_max) else NO_GAP[unit]]
     notes += _peer_notes(r.get("method") for r in rows)
+    notes += row_footnotes(rows, "method")
     sections = [Section(key, title, folder, settings, [table], notes)]
     if (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
         sections.append(_figure7_section(folder, settings, env))
@@ -250,7 +236,7 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
              if spheres else ["seeds that reached the exit", "exit at the end"])
     table = [head]
     for r in rows:
-        line = [r["label"], *([r["evaluation"]] if modes else []), r["seeds"],
+        line = [display(r["label"]), *([r["evaluation"]] if modes else []), r["seeds"],
                 f"{_number(r, 'final_return_mean'):+.3f} ± {_number(r, 'final_return_std'):.3f}",
                 f"{_number(r, 'final_return_ci_low'):+.3f} to {_number(r, 'final_return_ci_high'):+.3f}"]
         if spheres:
@@ -271,6 +257,7 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
              + ("; perturbed starts: the gripper moved by a seeded offset before each episode" if perturbed else "")
              + "; the paper draws curves only, so there are no printed numbers to set beside these"]
     notes += _peer_notes(r["label"] for r in rows)
+    notes += row_footnotes(rows, "label")
     image = folder / csv_name.replace("_final.csv", ".png")
     return Section(key, title, folder, settings, [table], notes, [image] if image.is_file() else [])
 
@@ -298,7 +285,7 @@ def _walls_section(folder: Path, settings: dict) -> Section:
         goals = f"{int(_number(r, 'goals_reached')):,} of {int(_number(r, 'goals_drawn')):,} " \
                 f"({_number(r, 'goals_reached') / max(_number(r, 'goals_drawn'), 1):.0%})" if drawn else "—"
         beyond = r.get("beyond_spreads", "")
-        table.append([r["layout"], r["start"], r["method"], r["seeds"],
+        table.append([r["layout"], r["start"], display(r["method"]), r["seeds"],
                       f"{_number(r, 'entropy_mean'):.3f} ({_number(r, 'entropy_spread'):.3f})",
                       ", ".join(f"{float(v):.3f}" for v in r["entropy_per_seed"].split()),
                       f"{_number(r, 'minus_random'):+.3f}" if beyond else "—", beyond or "—", goals])
@@ -316,7 +303,7 @@ def _table2_section(folder: Path, settings: dict) -> Section:
     table = [["level", "method", "seeds", "steps", "reward", "final return (pi_e), mean ± std", "farthest x_pos",
               "of the way to the flag", "paper (18M steps)"]]
     # a table2.csv of 0.4.0 has no reward column: every run then read clip
-    table += [[r["level"], r["method"], r["seeds"], r["steps"], r.get("reward") or "clip",
+    table += [[r["level"], display(r["method"]), r["seeds"], r["steps"], r.get("reward") or "clip",
                f"{_number(r, 'final_return_mean'):+.2f} ± {_number(r, 'final_return_std'):.2f}", r["farthest_x_pos"],
                f"{_number(r, 'level_share'):.0%}" if r.get("level_share") not in (None, "nan") else "—",
                f"{_number(r, 'paper_mean'):.2f} ± {_number(r, 'paper_std'):.2f}"] for r in rows]

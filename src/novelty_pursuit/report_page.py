@@ -24,8 +24,6 @@ def settings_line(section: Section) -> str:
 
 
 def deviations_of(section: Section) -> list[str]:
-    if section.key.startswith("figure4:") and section.key != "figure4:fetch-reach-spheres":
-        return DEVIATIONS["figure4:maze"]  # ACER on a maze (the paper's two, or one's own)
     return DEVIATIONS.get(section.key, [])
 
 

@@ -18,7 +18,9 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.goal_config import check_pi_e_learner
 from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.variants import NAMED_VARIANTS, FIG4_ROWS, TABLE1_CHOICES, TABLE1_ROWS, is_peer, peer_label, variant_method, with_variant
+from novelty_pursuit.paper import family_of
+from novelty_pursuit.variants import (FIG4_ROWS, NAMED_VARIANTS, TABLE1_CHOICES, TABLE1_ROWS, display, is_peer,
+                                      peer_label, row_note, variant_method, with_variant)
 from novelty_pursuit.grid import run_all, run_explore, run_train
 from novelty_pursuit.measure import plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
@@ -60,7 +62,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     configs = {}
     for method in methods:
         for seed in range(seeds):
-            config = dataclasses.replace(with_variant(base, method), env=env, seed=seed, steps=steps)
+            config = with_variant(dataclasses.replace(base, env=env, seed=seed, steps=steps), method)
             config.validate()
             configs[(method, seed)] = config
     # an env without a map (a MiniGrid env that draws a layout per reset; a goal env's voxels)
@@ -81,7 +83,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
         if "entropy" in summary:
             summaries[(peer_label(summary["method"]), summary["seed"])] = summary
     labels = (*methods, *sorted({k[0] for k in summaries if is_peer(k[0])}))
-    rows = table1_rows(summaries, labels, paper=env == "empty-room", mapped=mapped)
+    rows = table1_rows(summaries, labels, paper=env == "empty-room", mapped=mapped, family=family_of(env))
     write_table1(rows, out)
     return rows
 
@@ -117,9 +119,10 @@ def _goal_env_table1(env: str, base, methods: tuple[str, ...], steps: int | None
 
 
 def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = True,
-                mapped: bool = True) -> list[dict]:
+                mapped: bool = True, family: str = "mazes") -> list[dict]:
     """Table 1's rows; the paper's numbers beside them only for its maze (``paper``); without a
-    map (``mapped``) the entropy is over the grid's cells and no gap is closed."""
+    map (``mapped``) the entropy is over the grid's cells and no gap is closed. Each row has its
+    label as printed (ours marked) and its deviations from the paper's settings on ``family``."""
     h_max = next(iter(summaries.values()))["max_entropy"] if mapped else math.nan
     random_mean = np.mean([s["entropy"] for (m, _), s in summaries.items() if m == "random"] or [math.nan])
     unit = "voxels" if "visited_voxels" in next(iter(summaries.values())) else "cells"  # a goal env's, or a grid's
@@ -130,13 +133,14 @@ def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = T
         paper_mean, paper_std = PAPER_TABLE1.get(method, (math.nan, math.nan)) if paper else (math.nan, math.nan)
         paper_random = PAPER_TABLE1["random"][0]
         rows.append({
-            "method": method, "seeds": len(values), "entropy_mean": mean, "entropy_std": float(values.std()),
+            "method": method, "label": display(method), "seeds": len(values), "entropy_mean": mean,
+            "entropy_std": float(values.std()), "per_seed": " ".join(f"{v:.3f}" for v in values),
             "gap_closed": (mean - random_mean) / (h_max - random_mean) if h_max > random_mean else math.nan,
             "paper_mean": paper_mean, "paper_std": paper_std,
             "paper_gap_closed": (paper_mean - paper_random) / (PAPER_MAX_ENTROPY - paper_random),
             "max_entropy": h_max,
             "visited_cells": float(np.mean([s["visited_" + unit] for (m, _), s in summaries.items() if m == method])),
-            "visit_unit": unit,
+            "visit_unit": unit, "note": row_note(method, family),
         })
     return rows
 
@@ -156,9 +160,9 @@ NO_GAP = {"cells": "a new layout every episode: the entropy is over the grid's c
 
 def format_table1(rows: list[dict]) -> str:
     unit = rows[0].get("visit_unit", "cells")
-    head = (f"| method | entropy (ours) | gap closed | entropy (paper) | gap closed (paper) | {unit} visited |\n"
+    head = (f"| method | entropy (here) | gap closed | entropy (paper) | gap closed (paper) | {unit} visited |\n"
             "|---|---|---|---|---|---|")
-    body = [f"| {r['method']} | {r['entropy_mean']:.3f} ± {r['entropy_std']:.3f} | "
+    body = [f"| {r.get('label', r['method'])} | {r['entropy_mean']:.3f} ± {r['entropy_std']:.3f} | "
             + (f"{100 * r['gap_closed']:.0f}% | " if math.isfinite(r["gap_closed"]) else "— | ")
             + (f"{r['paper_mean']:.3f} ± {r['paper_std']:.3f} | {100 * r['paper_gap_closed']:.0f}% | "
                if math.isfinite(r["paper_mean"]) else "— | — | ")
@@ -166,10 +170,17 @@ def format_table1(rows: list[dict]) -> str:
     seeds = rows[0]["seeds"]
     paper = f" (paper {PAPER_MAX_ENTROPY})" if math.isfinite(rows[0]["paper_mean"]) else ""
     if not math.isfinite(rows[0]["max_entropy"]):
-        return "\n".join([head, *body]) + f"\n{seeds} seed(s); {NO_GAP[unit]}"
+        return "\n".join([head, *body]) + f"\n{seeds} seed(s); {NO_GAP[unit]}" + row_notes(rows)
     foot = (f"\nmaximum entropy ln(reachable cells) = {rows[0]['max_entropy']:.3f}{paper}; "
             f"{seeds} seed(s); gap closed = (H - H_random) / (H_max - H_random)")
-    return "\n".join([head, *body]) + foot
+    return "\n".join([head, *body]) + foot + row_notes(rows)
+
+
+def row_notes(rows: list[dict], key: str = "method") -> str:
+    """The footnotes of a table's rows that are not the paper's settings, one line each."""
+    notes = [f"{r.get('label', r[key])}: {r['note']}" for r in rows if r.get("note")]
+    lines = ["the rows named after the paper's methods run its settings (docs/methods.md)" if notes else ""]
+    return "".join(f"\n{line}" for line in [*lines, *notes] if line)
 
 
 def figure7(run_dirs: list[Path], path: Path) -> dict:
@@ -246,7 +257,7 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
     curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)],
                                    {(f"novelty-pursuit ({k[0]})", k[1]): v for k, v in summaries.items()}, "goal_reward")
     plot_grouped_curves(curves, out / "figure3.png", f"Figure 3: training pi_g on {env} (pi_e evaluated)")
-    return write_final_returns(summaries, out / "figure3_final.csv")
+    return write_final_returns(summaries, out / "figure3_final.csv", family_of(env, trains=True))
 
 
 def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
@@ -277,7 +288,7 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)] + list(peers),
                                    summaries, "method")
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env}")
-    return write_final_returns(summaries, out / "figure4_final.csv")
+    return write_final_returns(summaries, out / "figure4_final.csv", family_of(env, trains=True))
 
 
 def curves_at_better_mode(run_dirs: list[Path], summaries: dict, group_by: str) -> dict[str, dict]:
@@ -312,7 +323,7 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
     runs = {(out / "runs" / k[0] / f"seed-{k[1]}").resolve(): k[0] for k in sorted(configs)}
     curves = grouped_curves(list(runs), "method", labels=runs)
     plot_grouped_curves(curves, out / "figure4.png", f"Figure 4: {env} (pi_e's test return)", return_range=(-1.0, 4.0))
-    return write_final_returns(summaries, out / "figure4_final.csv")
+    return write_final_returns(summaries, out / "figure4_final.csv", family_of(env, trains=True))
 
 
 def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:

@@ -17,7 +17,7 @@ from novelty_pursuit.registry import MARIO_LEVELS
 from novelty_pursuit.reproduce import curves_at_better_mode, train_configs
 from novelty_pursuit.tables import final_return_rows, write_rows_csv
 from novelty_pursuit.run_dir import write_json
-from novelty_pursuit.variants import with_variant
+from novelty_pursuit.variants import display, with_variant
 
 
 # Table 2 of the paper: final return, mean ± std over 3 seeds, after 18M steps
@@ -59,7 +59,7 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
     for level in levels:
         level_runs = {k: v for k, v in summaries.items() if k[0].startswith(f"{level}/")}
         picture, flag_x = _level_picture(out, level, map_episodes)
-        for row in final_return_rows({(k[0].split("/", 1)[1], k[1]): v for k, v in level_runs.items()}):
+        for row in final_return_rows({(k[0].split("/", 1)[1], k[1]): v for k, v in level_runs.items()}, "mario"):
             runs = [v for k, v in level_runs.items() if k[0] == f"{level}/{row['label']}"]
             farthest = [TILE * r["farthest_cell_x"] for r in runs]
             paper = PAPER_TABLE2[level].get(row["label"], (math.nan, math.nan))
@@ -69,7 +69,7 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
                          "final_return_std": row["final_return_std"],
                          "farthest_x_pos": max(farthest), "farthest_x_pos_mean": float(np.mean(farthest)),
                          "level_share": max(farthest) / flag_x if flag_x else math.nan,
-                         "paper_mean": paper[0], "paper_std": paper[1]})
+                         "paper_mean": paper[0], "paper_std": paper[1], "label": row["row"], "note": row["note"]})
         curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(level_runs)],
                                        {(k[0].split("/", 1)[1], k[1]): v for k, v in level_runs.items()}, "method")
         plot_grouped_curves(curves, out / f"figure5-{level}.png",
@@ -131,7 +131,7 @@ def format_table2(rows: list[dict]) -> str:
     def share(r: dict) -> str:
         return "—" if math.isnan(r["level_share"]) else f"{r['level_share']:.0%}"
 
-    lines += [f"| {r['level']} | {r['method']} | {r['seeds']} | {r['steps']:,} | {r.get('reward', 'clip')} | "
+    lines += [f"| {r['level']} | {r.get('label') or display(r['method'])} | {r['seeds']} | {r['steps']:,} | {r.get('reward', 'clip')} | "
               f"{r['final_return_mean']:+.2f} ± "
               f"{r['final_return_std']:.2f} | {r['farthest_x_pos']} ({r['farthest_x_pos_mean']:.0f}) | {share(r)} | "
               f"{r['paper_mean']:.2f} ± {r['paper_std']:.2f} |" for r in rows]
@@ -139,4 +139,8 @@ def format_table2(rows: list[dict]) -> str:
                  "the flag: that x_pos over the flag's (where the level picture's scripted run reached it; — where "
                  "it did not); reward: the reading of SuperMarioBros' reward (docs/mario.md: score is Section 5's, "
                  "Table 2's scale)")
+    notes = {r.get("label") or display(r["method"]): r["note"] for r in rows if r.get("note")}
+    if notes:
+        lines.append("the rows named after the paper's methods run its settings (docs/methods.md)")
+        lines += [f"{label}: {note}" for label, note in notes.items()]
     return "\n".join(lines)

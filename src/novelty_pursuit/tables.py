@@ -8,20 +8,27 @@ from pathlib import Path
 import numpy as np
 
 from novelty_pursuit.measure import bootstrap_interval
+from novelty_pursuit.variants import display, row_note
 
 
 def write_rows_csv(rows: list[dict], path: Path) -> None:
     """Table rows (dicts with the same keys) as CSV: a header, floats as they are (their
     shortest exact form, so that a reader such as ``report`` rounds them once, not twice)."""
     fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(repr(float(r[f])) if isinstance(r[f], float) else str(r[f]) for f in fields)
-                                  for r in rows]
+    lines = [",".join(fields)] + [",".join(csv_cell(r[f]) for f in fields) for r in rows]
     Path(path).write_text("\n".join(lines) + "\n")
 
 
-def write_final_returns(summaries: dict, path: Path) -> list[dict]:
-    """``final_return_rows`` written to ``path`` as CSV."""
-    rows = final_return_rows(summaries)
+def csv_cell(value) -> str:
+    """A CSV cell: a text with a comma or quote (a row's note) quoted as csv reads it back."""
+    text = repr(float(value)) if isinstance(value, float) else str(value)
+    return '"' + text.replace('"', '""') + '"' if any(c in text for c in ',"\n') else text
+
+
+def write_final_returns(summaries: dict, path: Path, family: str | None = None) -> list[dict]:
+    """``final_return_rows`` written to ``path`` as CSV; ``family`` (``paper.FAMILIES``): each
+    row's label as printed and its deviations from the paper's settings there."""
+    rows = final_return_rows(summaries, family)
     write_rows_csv(rows, path)
     return rows
 
@@ -37,7 +44,7 @@ def better_mode(runs: list[dict]) -> str | None:
     return max(modes, key=lambda m: np.mean([s[f"final_return_{m}"] for s in runs]))
 
 
-def final_return_rows(summaries: dict) -> list[dict]:
+def final_return_rows(summaries: dict, family: str | None = None) -> list[dict]:
     """Per label: final evaluation return mean ± std over seeds, at the label's better
     evaluation mode where it has two (``evaluation`` names it; both means are kept), and the
     fraction of seeds whose reported policy reached the exit in an evaluation (ever, and at
@@ -49,7 +56,7 @@ def final_return_rows(summaries: dict) -> list[dict]:
         suffix = f"_{mode}" if mode else ""
         finals = np.array([s[f"final_return{suffix}"] for s in runs])
         low, high = bootstrap_interval(finals)
-        rows.append({"label": label, "seeds": len(runs), "evaluation": mode or "own",
+        rows.append({"label": label, "row": display(label), "seeds": len(runs), "evaluation": mode or "own",
                      "final_return_mean": float(finals.mean()),
                      "final_return_std": float(finals.std()),
                      "final_return_ci_low": low, "final_return_ci_high": high,
@@ -68,7 +75,15 @@ def final_return_rows(summaries: dict) -> list[dict]:
                 rows[-1].update(perturbed_return_mean=float(perturbed.mean()), perturbed_return_std=float(perturbed.std()),
                                 perturbed_spheres_mean=float(caught.mean()), perturbed_spheres_std=float(caught.std()),
                                 start_jitter=float(runs[0]["start_jitter"]))
+        finals_text = " ".join(f"{v:+.3f}" for v in finals)
+        rows[-1].update(per_seed=finals_text, note=row_note(label, family) if family else "")
     return rows
+
+
+def row_notes(rows: list[dict]) -> list[str]:
+    """A table's footnotes: one line per row that does not run the paper's settings."""
+    notes = [f"{r.get('row') or display(r['label'])}: {r['note']}" for r in rows if r.get("note")]
+    return ["the rows named after the paper's methods run its settings (docs/methods.md)", *notes] if notes else []
 
 
 def format_final_returns(rows: list[dict]) -> str:
@@ -82,14 +97,14 @@ def format_final_returns(rows: list[dict]) -> str:
 
     lines = ["| run | evaluation | seeds | final return, mean ± std over seeds | 95% CI over seeds | the other mode "
              "| seeds that reached the exit | exit at the end |", "|---|---|---|---|---|---|---|---|"]
-    lines += [f"| {r['label']} | {r.get('evaluation', 'own')} | {r['seeds']} | "
+    lines += [f"| {r.get('row') or display(r['label'])} | {r.get('evaluation', 'own')} | {r['seeds']} | "
               f"{r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
               f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | {other(r)} | "
               f"{r['seeds_reached_exit']:.0%} | {r['seeds_exit_at_end']:.0%} |" for r in rows]
     lines.append(f"final evaluation: {rows[0]['final_episodes']} episodes per seed, each policy shown at its better "
                  "mode (sampled from pi, or greedy), the other mode's mean beside it; CI: percentile bootstrap of the "
                  "mean over seeds")
-    return "\n".join(lines)
+    return "\n".join(lines + row_notes(rows))
 
 
 def _format_sphere_returns(rows: list[dict]) -> str:
@@ -102,7 +117,7 @@ def _format_sphere_returns(rows: list[dict]) -> str:
     lines = ["| method | seeds | final return, mean ± std over seeds | 95% CI over seeds | spheres caught per "
              "episode, mean ± std over seeds | from perturbed starts: final return | spheres |",
              "|---|---|---|---|---|---|---|"]
-    lines += [f"| {r['label']} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
+    lines += [f"| {r.get('row') or display(r['label'])} | {r['seeds']} | {r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
               f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | "
               f"{r['final_spheres_mean']:.2f} ± {r['final_spheres_std']:.2f} | {perturbed(r)} |" for r in rows]
     jitter = next((r["start_jitter"] for r in rows if "start_jitter" in r), None)
@@ -110,4 +125,4 @@ def _format_sphere_returns(rows: list[dict]) -> str:
                  "FetchReach's start (the paper's kind: one trajectory repeated)"
                  + (f", and as many from starts with the gripper moved by a seeded offset in ±{jitter:.2f} m per axis"
                     if jitter is not None else ""))
-    return "\n".join(lines)
+    return "\n".join(lines + row_notes(rows))

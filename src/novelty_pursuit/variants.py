@@ -50,7 +50,7 @@ NAMED_VARIANTS = {
 OURS_VARIANTS = tuple(label for label in NAMED_VARIANTS if label != "novelty-pursuit-eq3")
 SPHERE_VARIANTS = tuple(_SPHERE_VARIANTS)
 _NOTES = {
-    OURS: "ours: every deviation above, on every family",
+    OURS: "our best settings, on every family (docs/methods.md)",
     "novelty-pursuit-eq3": "the paper's row with pi_g on Eq. 3 (l2) and the env's rewards, A.5's other sentence",
     "bonus-achieved-goal": "ours, with the bonus's RND on ours' achieved goal (the agent's cell)",
     "novelty-pursuit-min-density": "ours, with MEGA's goal selection (Pitis et al., 2020), a peer's",
@@ -66,26 +66,69 @@ def variant_note(label: str) -> str:
     return _NOTES.get(label, "")
 
 
+def _row(label) -> str:
+    """A label's row: a figure's label may follow it with ", MODE" (its evaluation mode) and a
+    printed one with " (ours)"."""
+    return str(label).partition(", ")[0].removesuffix(OURS_MARK)
+
+
 def is_ours(label) -> bool:
-    return isinstance(label, str) and label.removesuffix(OURS_MARK) in OURS_VARIANTS
+    return isinstance(label, str) and _row(label) in OURS_VARIANTS
 
 
 def display(label) -> str:
     """A row's label as tables, CSVs, legends and the report print it: ours marked "(ours)"."""
     label = str(label)
-    return f"{label}{OURS_MARK}" if is_ours(label) and not label.endswith(OURS_MARK) else label
+    head, sep, tail = label.partition(", ")
+    if is_ours(head) and not head.endswith(OURS_MARK):
+        return f"{head}{OURS_MARK}{sep}{tail}"
+    return label
 
 
-def deviations(label, family: str) -> list[str]:
-    """One line per setting in which a row differs from the paper's (``paper.PAPER``)."""
-    label = str(label).removesuffix(OURS_MARK)
+def deviations(label, family: str, why: bool = True) -> list[str]:
+    """One line per setting in which a row differs from the paper's (``paper.PAPER``), with the
+    reason where ``why``; none for the paper's rows and the peers."""
+    label = _row(label)
     lines = []
     if is_ours(label):
-        lines += [f"{s.key} {s.ours} (paper {s.paper}): {s.why}" for s in PAPER[family] if s.deviates]
-    if label in NAMED_VARIANTS:
+        own = {key.removesuffix(OPTIONAL) for key in _family_settings(NAMED_VARIANTS[label][1], family)}
+        method = NAMED_VARIANTS[label][0]
+        lines += [f"{s.key} {s.ours} (paper {s.paper})" + (f": {s.why}" if why else "")
+                  for s in PAPER[family] if s.deviates and s.key not in own and _reads(method, s.key, family)]
+    if label in NAMED_VARIANTS and applies(label, family):
         for key, value in _family_settings(NAMED_VARIANTS[label][1], family).items():
-            lines.append(f"{key.removesuffix(OPTIONAL)} {value}: {variant_note(label)}")
+            lines.append(f"{key.removesuffix(OPTIONAL)} {value}" + (f": {variant_note(label)}" if why else ""))
     return lines
+
+
+def _reads(method: str, key: str, family: str) -> bool:
+    """Whether a method's runs read a setting: those without pi_g (random, vanilla, bonus) read
+    none of pi_g's or novelty-pursuit's RND (only the bonus's), nor explore's pi_g's DDPG."""
+    if method not in ("random", "vanilla", "bonus"):
+        return True
+    if key.startswith("pursuit."):
+        return key.startswith("pursuit.bonus_")
+    return not (key.startswith("pi_g_") or (family == "goal-envs" and key.startswith("ddpg.")))
+
+
+def row_note(label, family: str) -> str:
+    """A row's footnote as tables and CSVs print it: what it runs other than the paper's
+    settings (docs/methods.md says why); "" for the paper's rows."""
+    lines = deviations(label, family, why=False)
+    if not lines:
+        return ""
+    what = variant_note(_row(label))
+    return (f"{what}: " if what else "") + "; ".join(lines)
+
+
+def footnotes(labels, family: str) -> list[str]:
+    """One footnote per row that deviates from the paper's settings, in the order given."""
+    notes = []
+    for label in dict.fromkeys(_row(label) for label in labels):
+        note = row_note(label, family)
+        if note:
+            notes.append(f"{display(label)}: {note}")
+    return notes
 
 
 # the rows of reproduce's grids: the paper's methods, then ours and the named variants beside the

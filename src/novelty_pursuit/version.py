@@ -3,7 +3,7 @@ version in which its numbers last changed: ``reproduce`` reuses a finished run w
 that version or a later one (up to this one), so a version that changes one family's numbers
 leaves the other families' finished runs valid."""
 
-__version__ = "0.9.0"
+__version__ = "0.10.0"
 
 # family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py).
 # 0.6.7 changes no number: the discrete envs' observations hold the achieved goal under
@@ -16,7 +16,10 @@ __version__ = "0.9.0"
 # 0.8.1 returns that default to HER's reward, with which A.5 reports FetchReach's returns (Eq. 3
 # is the row novelty-pursuit-eq3); every run keeps its numbers, as at 0.8.0. 0.9.0 makes explore's
 # pi_g on a goal env add Eq. 3 over experienced paths to HER's reward (``pi_g_shaping``, which every
-# explore config has named since 0.6.1; one written before reads as none): again no run's numbers move
+# explore config has named since 0.6.1; one written before reads as none): again no run's numbers move.
+# 0.10.0 makes the paper's settings (paper.py) the defaults and ours the row novelty-pursuit-plus: every
+# setting that changed is one a run's config names, so a finished run keeps its numbers under the row
+# its config now reads as (a 0.9.0 novelty-pursuit run is a novelty-pursuit-plus run)
 NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     # 0.6.0: the policies on raw frames, bounded goal rewards, the bonus on frames; 0.6.5: an
