@@ -58,7 +58,6 @@ _ACER = (
     Setting("pursuit.temperature", 0.5, "silent: footnote 4 samples goals by a softmax over novelty; "
             "the temperature over standardised novelty is ours"),
     Setting("pursuit.her_relabel_prob", 0.8, "silent: HER's future strategy with k = 4 (Andrychowicz et al.)"),
-    Setting("pursuit.env_reward_weight", 1.0, "A.5: the weight for environment rewards is 1 (2 on Mario)"),
 )
 
 PAPER: dict[str, tuple[Setting, ...]] = {
@@ -83,6 +82,7 @@ PAPER: dict[str, tuple[Setting, ...]] = {
                 "RND scores the agent's cell, one one-hot vector per coordinate"),
         Setting("pursuit.bonus_inputs", "observation", "Section 5, A.4: the bonus is RND on the observation"),
         Setting("pursuit.bonus_coef", 0.1, "A.5: beta 0.1 for Empty Room and Four Rooms"),
+        Setting("pursuit.env_reward_weight", 1.0, "A.5: the weight for environment rewards is 1 (2 on Mario)"),
     ),
     "mario": (
         *_ACER,
