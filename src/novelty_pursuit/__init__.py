@@ -14,11 +14,12 @@ from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERC
 from novelty_pursuit.learners import ACER
 from novelty_pursuit.measure import ExplorationResult, TrainResult
 from novelty_pursuit.train import train
+from novelty_pursuit.variants import NAMED_VARIANTS, with_variant
 from novelty_pursuit.version import __version__
 
 
 __all__ = [
-    "ACER", "ACERConfig", "ExplorationResult", "ExploreConfig", "GoalExploreConfig", "GoalTrainConfig", "HERConfig",
+    "ACER", "ACERConfig", "NAMED_VARIANTS", "ExplorationResult", "ExploreConfig", "GoalExploreConfig", "GoalTrainConfig", "HERConfig",
     "NoveltyPursuitConfig", "NoveltyPursuitError", "TrainConfig", "TrainResult", "__version__", "evaluate", "explore",
-    "make_env", "make_vector_env", "train",
+    "make_env", "make_vector_env", "train", "with_variant",
 ]
