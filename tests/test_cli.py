@@ -271,12 +271,12 @@ def test_env_kwargs_reach_the_goal_env_and_its_runs_config(tmp_path):
     assert proc.returncode == 0, proc.stderr
     saved = json.loads((out / "config.json").read_text())
     assert saved["env_kwargs"] == fixed
-    # explore's pi_g moves its targets after every gradient step; baselines' cycle is one option away
-    assert (saved["ddpg"]["target_update"], saved["ddpg"]["schedule_horizon"]) == ("step", 50)
+    # explore's pi_g moves its targets once per cycle, as baselines' HER (A.5); ours' every step is one option away
+    assert (saved["ddpg"]["target_update"], saved["ddpg"]["schedule_horizon"]) == ("cycle", 50)
     proc = run_cli("explore", "--env", "gym:PointMaze_UMaze-v3", "--method", "random", "--steps", "1200",
-                   "--ddpg-target-update", "cycle", "--no-progress", "--out", str(tmp_path / "cycle"))
+                   "--ddpg-target-update", "step", "--no-progress", "--out", str(tmp_path / "step"))
     assert proc.returncode == 0, proc.stderr
-    assert json.loads((tmp_path / "cycle" / "config.json").read_text())["ddpg"]["target_update"] == "cycle"
+    assert json.loads((tmp_path / "step" / "config.json").read_text())["ddpg"]["target_update"] == "step"
     # the adapter makes its envs with them: every reset starts the ball in the r cell, never elsewhere
     adapter = GoalEnvAdapter("gym:PointMaze_UMaze-v3", env_kwargs=fixed)
     env = adapter.make()

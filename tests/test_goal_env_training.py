@@ -213,7 +213,7 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
             pi_e = state.pi_e.ddpg
             assert (pi_e.config.twin_critics, pi_e.config.target_update) == (twin, update)
             assert pi_e.main.critic2 is not None if twin else pi_e.main.critic2 is None
-            assert pi_e.config.action_l2 == 0.02  # the task's action penalty either way
+            assert pi_e.config.action_l2 == 1.0  # baselines' action penalty (A.5) either way
             if method == "novelty-pursuit":  # pi_g keeps A.5's DDPG + HER
                 pi_g = state.explorer.pi_g.ddpg.config
                 # (its action penalty baselines' 1.0 under the default HER reward; times eps under Eq. 3's)
@@ -231,16 +231,20 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
 
 
 def test_td3_nstep_is_the_sphere_task_s_preset_and_older_runs_read_as_a5_s_ddpg():
-    """The preset learner of pi_e is td3-nstep; a run written before the learner was a setting
-    (a version, no ``pi_e_learner``) ran A.5's DDPG, while settings given without a version (a
-    sweep's) get the preset; a 0.6.7 run of the preset's settings is reused as this version's."""
+    """The paper's rows learn pi_e with A.5's DDPG, ours with td3-nstep and the task's action
+    penalty; a run written before the learner was a setting (a version, no ``pi_e_learner``) ran
+    A.5's DDPG, as do settings given without a version (a sweep's); a 0.6.7 run of ours' settings
+    is reused as this version's."""
     from novelty_pursuit.grid import _same_numbers
+    from novelty_pursuit.variants import with_variant
 
-    assert GoalTrainConfig().pi_e_learner == "td3-nstep" and GoalTrainConfig().pi_e_ddpg().n_step == 3
-    saved = {k: v for k, v in GoalTrainConfig(seed=2).to_dict().items() if k != "pi_e_learner"}
+    assert (GoalTrainConfig().pi_e_learner, GoalTrainConfig().pi_e_ddpg().n_step) == ("paper", 1)
+    ours = with_variant(GoalTrainConfig(seed=2), "novelty-pursuit-plus")
+    assert (ours.pi_e_learner, ours.pi_e_ddpg().n_step, ours.pi_e_action_l2) == ("td3-nstep", 3, 0.02)
+    saved = {k: v for k, v in ours.to_dict().items() if k != "pi_e_learner"}
     assert GoalTrainConfig.from_dict({**saved, "version": "0.6.3"}).pi_e_learner == "paper"
-    assert GoalTrainConfig.from_dict({k: v for k, v in saved.items() if k != "version"}).pi_e_learner == "td3-nstep"
-    wanted = GoalTrainConfig(seed=2).to_dict()
+    assert GoalTrainConfig.from_dict({k: v for k, v in saved.items() if k != "version"}).pi_e_learner == "paper"
+    wanted = ours.to_dict()
     assert _same_numbers({**wanted, "version": "0.6.7"}, wanted)
     assert not _same_numbers({**wanted, "version": "0.6.7", "pi_e_learner": "paper"}, wanted)
 
@@ -259,8 +263,9 @@ def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_els
     base = GoalTrainConfig(seed=1)
     leads = with_variant(base, "novelty-pursuit-pi-e-leads")
     assert (leads.method, leads.pi_e_leads, leads.ddpg.target_update) == ("novelty-pursuit", 25, "step")
-    assert leads.pi_e_learner == base.pi_e_learner and base.ddpg.target_update == "cycle"
-    assert leads.pi_e_ddpg() == base.pi_e_ddpg()  # pi_e's learner is the preset's either way
+    ours = with_variant(base, "novelty-pursuit-plus")
+    assert leads.pi_e_learner == ours.pi_e_learner and ours.ddpg.target_update == base.ddpg.target_update == "cycle"
+    assert leads.pi_e_ddpg() == ours.pi_e_ddpg()  # pi_e's learner is ours' either way
     paper = with_variant(base, "bonus-paper-ddpg")
     assert (paper.method, paper.pi_e_learner, paper.pi_e_leads) == ("bonus", "paper", 0)
     for label in (*SPHERE_VARIANTS, "vanilla", "bonus", "novelty-pursuit", "bonus-achieved-goal"):
@@ -285,7 +290,10 @@ def test_goal_env_configs_written_flat_before_0_6_4_read_into_their_pursuit_part
     finished run's settings equal today's config of the same run."""
     from novelty_pursuit.goal_config import GoalExploreConfig
 
-    today = GoalTrainConfig(method="bonus", seed=3).to_dict()
+    # 0.6.3 named its RND input; today's default reads the observation (A.4)
+    today = GoalTrainConfig(method="bonus", seed=3, pursuit=NoveltyPursuitConfig(**{**GOAL_PURSUIT,
+                                                                                   "rnd_inputs": "position"}))
+    today = today.to_dict()
     flat = {k: v for k, v in today.items() if k != "pursuit"}
     flat.update(queue_size=100, temperature=0.5, rnd_learning_rate=5e-4, rnd_inputs="position", bonus_coef=0.01,
                 bonus_inputs="observation", pi_g_env_reward_weight=1.0)
@@ -376,7 +384,7 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
 
 def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_row(capsys):
     from novelty_pursuit.cli import main
-    from novelty_pursuit.variants import SPHERE_VARIANTS, with_variant
+    from novelty_pursuit.variants import NAMED_VARIANTS, SPHERE_VARIANTS, with_variant
 
     assert GoalTrainConfig().pi_g_reward == "her"  # A.5 reports FetchReach's returns with HER
     written = {**GoalTrainConfig(seed=3).to_dict(), "version": "0.7.0"}
@@ -386,7 +394,7 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
     assert GoalTrainConfig.from_dict({**written, "method": "vanilla"}) == GoalTrainConfig(seed=3, method="vanilla")
     # 0.8.0's default, Eq. 3, is a row of its own; a run of either keeps its setting when read back
     eq3 = with_variant(GoalTrainConfig(seed=3), "novelty-pursuit-eq3")
-    assert (eq3.method, eq3.pi_g_reward) == ("novelty-pursuit", "shaping") and "novelty-pursuit-eq3" in SPHERE_VARIANTS
+    assert (eq3.method, eq3.pi_g_reward) == ("novelty-pursuit", "shaping") and "novelty-pursuit-eq3" in NAMED_VARIANTS
     assert GoalTrainConfig.from_dict({**eq3.to_dict(), "version": "0.8.0"}) == eq3
     assert "novelty-pursuit-her" not in SPHERE_VARIANTS  # the default row is HER's
     assert with_variant(GoalTrainConfig(), "novelty-pursuit-pi-e-leads").pi_g_reward == "her"  # as measured

@@ -35,15 +35,16 @@ def runs(tmp_path):
 
 def test_bands_come_from_the_seeds_given(runs):
     curves = grouped_curves(runs, "method")
-    assert set(curves) == {"vanilla", "novelty-pursuit"}
+    # the paper's row with Eq. 3 in place of HER's reward is a row of its own (A.5's other sentence)
+    assert set(curves) == {"vanilla", "novelty-pursuit", "novelty-pursuit-eq3"}
     v = curves["vanilla"]
     np.testing.assert_array_equal(v["steps"], [0, 100])
     np.testing.assert_allclose(v["mean"], [-1.0, 0.3])
     np.testing.assert_allclose(v["std"], [0.0, 0.2])
     n = curves["novelty-pursuit"]
-    assert len(n["runs"]) == 3
+    assert len(n["runs"]) == 2
     np.testing.assert_array_equal(n["steps"], [0, 100])  # only steps every seed has
-    np.testing.assert_allclose(n["mean"], [-0.5, (0.9 + 0.7 + 0.3) / 3])
+    np.testing.assert_allclose(n["mean"], [-0.75, (0.9 + 0.7) / 2])
     # a subset of seeds gives that subset's band
     only_one = grouped_curves(runs[:1], "method")["vanilla"]
     np.testing.assert_allclose(only_one["std"], [0.0, 0.0])

@@ -86,7 +86,7 @@ def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_ru
     (config_type, *_), configs = load_sweep(grid)
     assert config_type is GoalExploreConfig and configs[("coarse", 0)].bin_size == 0.1
     assert configs[("onehot", 0)].pursuit.rnd_inputs == "position-onehot"
-    assert configs[("fine", 0)].pursuit.rnd_inputs == "position"  # the goal envs' default (A.5)
+    assert configs[("fine", 0)].pursuit.rnd_inputs == "observation"  # the goal envs' default (A.4)
     rows = run_sweep(grid, tmp_path / "out", workers=1, progress=False)
     assert [r["variant"] for r in rows] == ["fine", "coarse", "onehot"]
     assert rows[1]["entropy_mean"] < rows[0]["entropy_mean"]  # fewer, larger voxels: less entropy

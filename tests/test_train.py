@@ -29,7 +29,10 @@ def test_same_seed_gives_identical_metrics(corridor, tmp_path):
 def test_vanilla_acer_learns_the_corridor(corridor):
     # A random policy needs ~85% of the 30-step limit on average (return about -0.85); the
     # 5-step path gives +0.83. lr 2e-3 lets 8K steps suffice (about 4 s).
-    result = train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800), progress=False)
+    # with ours' optimiser and entropy weight (torch's RMSProp, 0.01): TF1's RMSProp and Table 3's 0.10
+    # learn too slowly for a test of seconds (docs/methods.md)
+    result = train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800, rmsprop_form="torch",
+                        entropy_coef=0.01), progress=False)
     first = np.mean([e.episode_return for e in result.episodes[:20]])
     assert first < -0.5
     assert result.final_return() > 0.3
@@ -70,7 +73,14 @@ def only_maze_rewards(rewards) -> bool:
 
 
 def test_pi_e_never_receives_goal_rewards(corridor):
-    result = train(tiny(corridor, steps=3200, method="novelty-pursuit"), progress=False)
+    import dataclasses
+
+    from novelty_pursuit.config import NoveltyPursuitConfig
+
+    # Eq. 3's goal rewards (-d, not HER's +1, which a maze's exit reward can equal) tell them apart
+    config = dataclasses.replace(tiny(corridor, steps=3200, method="novelty-pursuit"),
+                                 pursuit=NoveltyPursuitConfig(goal_reward="shaping"))
+    result = train(config, progress=False)
     replay = result.agents["reported"].replay
     n = replay._storage["rewards"].shape[1]
     rewards = np.stack([replay._gather(np.full(n, slot))["rewards"] for slot in range(replay._size)])

@@ -27,12 +27,16 @@ def _bonus_estimator(env: str, **pursuit):
 
 def test_the_bonus_reads_the_policys_observation_and_the_variant_the_achieved_goal():
     assert _bonus_estimator("empty-room").inputs == "image+position"  # A.3's image and coordinates
-    assert _bonus_estimator("empty-room", bonus_inputs="achieved-goal").inputs == "position-onehot"
+    # the variant's RND reads novelty-pursuit's own rnd_inputs: ours' one-hot cell
+    assert _bonus_estimator("empty-room", bonus_inputs="achieved-goal",
+                            rnd_inputs="position-onehot").inputs == "position-onehot"
     variant = with_variant(ExploreConfig(), "bonus-achieved-goal")
-    assert (variant.method, variant.pursuit.bonus_inputs) == ("bonus", "achieved-goal")
+    assert (variant.method, variant.pursuit.bonus_inputs, variant.pursuit.rnd_inputs) == (
+        "bonus", "achieved-goal", "position-onehot")
     goal = with_variant(GoalTrainConfig(), "bonus-achieved-goal")
     assert (goal.method, goal.pursuit.bonus_inputs) == ("bonus", "achieved-goal")
-    assert (goal.pursuit.rnd_inputs, goal.pursuit.bonus_coef) == ("position", 0.01)  # A.5's on goal envs
+    # ours' achieved goal on a goal env is its coordinates; A.5's beta 0.01 there
+    assert (goal.pursuit.rnd_inputs, goal.pursuit.bonus_coef) == ("position", 0.01)
 
 
 def test_on_observations_two_views_of_one_cell_are_two_states_for_the_bonus():

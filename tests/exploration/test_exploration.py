@@ -31,8 +31,8 @@ def test_random_actions_after_success_carry_uniform_behaviour_probabilities(corr
     assert (rollout["goal"] == [2, 1]).all()
 
 
-def small(env, method, steps=2400, seed=0, **pursuit):
-    acer = {"replay_start": 400}
+def small(env, method, steps=2400, seed=0, acer=None, **pursuit):
+    acer = {"replay_start": 400, **(acer or {})}
     from novelty_pursuit.learners.acer import ACERConfig
 
     return ExploreConfig(env=env, method=method, steps=steps, seed=seed, pursuit=NoveltyPursuitConfig(**pursuit),
@@ -50,8 +50,11 @@ def test_same_seed_same_visits(method):
 
 
 def test_her_runs_and_differs_from_shaping():
-    her = explore(small("empty-room", "novelty-pursuit", goal_reward="her"), progress=False)
-    shaping = explore(small("empty-room", "novelty-pursuit", goal_reward="shaping"), progress=False)
+    # torch's RMSProp (ours): the paper's TF1 form, whose mean square starts at 1, moves pi_g too
+    # little in 2,400 steps to change one sampled action
+    torch_rms = {"rmsprop_form": "torch"}
+    her = explore(small("empty-room", "novelty-pursuit", acer=torch_rms, goal_reward="her"), progress=False)
+    shaping = explore(small("empty-room", "novelty-pursuit", acer=torch_rms, goal_reward="shaping"), progress=False)
     assert her.goal_attempts > 0 and not np.array_equal(her.visits, shaping.visits)
 
 

@@ -282,21 +282,26 @@ def test_pi_g_samples_the_env_reward_plus_the_shaping_term():
     np.testing.assert_array_equal(plain["reward"], last.astype(np.float32))
 
 
-def test_explore_shapes_pi_g_over_experienced_paths_by_default_and_the_her_row_does_not():
+def test_ours_shapes_pi_g_over_experienced_paths_and_the_paper_row_and_the_her_row_do_not():
     from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.errors import NoveltyPursuitError
     from novelty_pursuit.goal_config import GoalExploreConfig
     from novelty_pursuit.variants import TABLE1_CHOICES, TABLE1_ROWS, variant_label, with_variant
 
-    assert GoalExploreConfig().pi_g_shaping == "experience"
+    # the paper's row: HER's reward alone, as A.5 reports the goal envs; ours shapes it over experienced paths
+    assert GoalExploreConfig().pi_g_shaping == "none"
+    ours = with_variant(GoalExploreConfig(env="gym:PointMaze_UMaze-v3"), "novelty-pursuit-plus")
+    assert ours.pi_g_shaping == "experience"
     label = "novelty-pursuit-her"
     config = with_variant(GoalExploreConfig(env="gym:PointMaze_UMaze-v3"), label)
     assert (config.method, config.pi_g_shaping) == ("novelty-pursuit", "none")
+    assert config.pursuit.rnd_inputs == ours.pursuit.rnd_inputs != GoalExploreConfig().pursuit.rnd_inputs  # ours' rest
     config.validate()
-    # a saved run of it is reported as the row, and the default (shaped) explore is not
+    # a saved run of each is reported as its row
     assert variant_label(GoalExploreConfig.from_dict(config.to_dict()).to_dict()) == label
+    assert variant_label(ours.to_dict()) == "novelty-pursuit-plus"
     assert variant_label(GoalExploreConfig(env="gym:PointMaze_UMaze-v3").to_dict()) == "novelty-pursuit"
-    # a run written before the shaping was a setting had none: it reads as the row, not as today's default
+    # a run written before the shaping was a setting had none
     saved = {k: v for k, v in GoalExploreConfig(env="gym:FetchReach-v4").to_dict().items() if k != "pi_g_shaping"}
     assert GoalExploreConfig.from_dict(saved).pi_g_shaping == "none"
     # random has no pi_g: its config is the same whatever the default, so its finished runs stay reused
@@ -320,6 +325,6 @@ def test_megas_row_keeps_its_sparse_goal_reward_on_a_goal_env_and_applies_on_a_m
     maze = with_variant(ExploreConfig(env="four-rooms"), label)  # no pi_g_shaping there: the rest applies
     assert maze.pursuit.goal_selection == "min-density"
     assert variant_label(goal.to_dict()) == variant_label(maze.to_dict()) == label
-    # with the shaping it is no longer MEGA's row
+    # with the shaping it is no longer MEGA's row but ours
     shaped = dataclasses.replace(goal, pi_g_shaping="experience")
-    assert variant_label(shaped.to_dict()) == "novelty-pursuit"
+    assert variant_label(shaped.to_dict()) == "novelty-pursuit-plus"

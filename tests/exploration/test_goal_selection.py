@@ -95,18 +95,20 @@ def test_the_cutoff_moves_as_mega_s_with_pi_g_s_success_and_reads_the_env_s_rewa
 def test_min_density_runs_novelty_pursuit_on_a_maze_reproducibly_and_other_methods_refuse_it():
     import dataclasses
 
-    from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
+    from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.exploration import explore
+    from novelty_pursuit.variants import with_variant
 
-    config = ExploreConfig(env="empty-room", steps=6000, pursuit=NoveltyPursuitConfig(goal_selection="min-density"))
+    # MEGA's selection is a row of ours: ours' settings with min-density
+    config = with_variant(ExploreConfig(env="empty-room", steps=6000), "novelty-pursuit-min-density")
     first, again = explore(config, progress=False), explore(config, progress=False)
     np.testing.assert_array_equal(first.visits, again.visits)
     np.testing.assert_array_equal(first.queue_goals, again.queue_goals)
     assert first.goal_attempts > 10 and first.queue_goals.shape[1] == 2
-    novelty = explore(dataclasses.replace(config, pursuit=NoveltyPursuitConfig()), progress=False)
+    novelty = explore(with_variant(ExploreConfig(env="empty-room", steps=6000), "novelty-pursuit-plus"), progress=False)
     assert not np.array_equal(first.visits, novelty.visits)
     # its heatmap names the variant and its dots as MEGA's draws, not the queue's boundary
-    assert (first.label, novelty.label) == ("novelty-pursuit-min-density", "novelty-pursuit")
+    assert (first.label, novelty.label) == ("novelty-pursuit-min-density", "novelty-pursuit-plus")
     assert "min-density" in first.goals_shown and "queue" in novelty.goals_shown
     for method in ("random", "bonus", "novelty-pursuit-counts-oracle"):
         with pytest.raises(NoveltyPursuitError, match="min-density"):

@@ -23,7 +23,7 @@ def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
     for name in ("table1.csv", "table1.md", "table1.json", "figure7.png"):
         assert (out / name).exists(), name
     results = sorted(out.glob("runs/*/seed-*/result.json"))
-    assert len(results) == 14
+    assert len(results) == 2 * len(TABLE1_ROWS)
     stamps = {p: p.stat().st_mtime_ns for p in results}
 
     # an interrupted reproduction: one run lost its result; only it runs again

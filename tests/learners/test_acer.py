@@ -112,7 +112,9 @@ def _bandit_batch(n=4, steps=5, rewarded_action=2):
 @pytest.mark.parametrize("trust_region", [True, False])
 def test_updates_move_the_policy_and_q_towards_the_rewarded_action(trust_region):
     torch.manual_seed(0)
-    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(entropy_coef=0.01, trust_region=trust_region))
+    # torch's RMSProp (ours): TF1's, whose mean square starts at 1, takes far more than 60 steps here
+    acer = ACER(MazeNet(4, coordinate_scale=18), ACERConfig(entropy_coef=0.01, trust_region=trust_region,
+                                                            rmsprop_form="torch"))
     batch = rollout_to_torch(_bandit_batch())
     obs = {k: v[:1, 0] for k, v in batch["obs"].items()}
     before = acer.action_probs(obs)[0, 2].item()
