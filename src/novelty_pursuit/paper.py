@@ -204,6 +204,16 @@ def value_at(config, key: str):
     return holder
 
 
+# what the paper's stated settings do here that the paper does not report; the numbers are the
+# README's, and the command that measures each is named with it
+FINDINGS = (
+    "The mazes' pi_g (A.3's observation, A.5's TF1 RMSProp, baselines' replay sizes, g's coordinates) "
+    "reaches about 1 in 70 of its goals in 100K steps on Empty Room, so `novelty-pursuit` and the counts "
+    "oracle explore as random actions do, where the paper has them close 29% and 52% of the gap; ours' "
+    "settings reach most goals. Which of ours' settings it needs: `benchmarks/paper_pi_g.py` (README).",
+)
+
+
 def methods_markdown() -> str:
     """docs/methods.md: every setting of the paper's rows with its citation, and ours' deviations."""
     from novelty_pursuit.variants import NAMED_VARIANTS, OURS_VARIANTS, variant_note
@@ -229,6 +239,8 @@ def methods_markdown() -> str:
     lines += ["## Where the paper is silent or reads two ways", "",
               "| question | the paper's rows | the other reading |", "|---|---|---|"]
     lines += [f"| {q} | {ours} | {other} |" for q, ours, other in READINGS]
+    lines += ["", "## Where the paper's settings fail here", ""]
+    lines += [f"- {finding}" for finding in FINDINGS]
     lines += ["", "## The named rows", "",
               "Each is a method and settings; rows of ours are marked \"(ours)\" in every table.", "",
               "| row | method | what it changes |", "|---|---|---|"]
