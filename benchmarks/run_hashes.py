@@ -12,6 +12,13 @@ counts oracle, both oracles), and the DDPG family's runs on the goal envs (Figur
 methods and the named variant on the four-sphere task, novelty-pursuit exploring FetchReach-v4
 and PointMaze's U-maze, DDPG + HER on FetchReach-v4's own goals), and two short SuperMarioBros-1-1 runs in which the
 replay runs (novelty-pursuit, bonus). ``--quick`` keeps to the first six lines (0.3.0's set).
+Since 0.10.0 the
+paper's rows have lines of their own (``paper ...``: TF1's RMSProp, A.3's observation, l2, pi_g
+reading g alone, RND on a goal env's observation and on Mario's frame), and so have MEGA's
+selection on a maze, Figure 7's random data, ``--overlap`` and ``--vector-env subprocess``; the
+other lines run ours (novelty-pursuit-plus). A digest hashes numbers and strings alone, not the
+names of keys or layers nor reprs (``digest``), so a restructuring that renames prints the same
+lines; lines of this script before its numbers-only digest are not comparable with these.
 ``--mario`` adds the SuperMarioBros lines; 0.5.0 reads Mario's reward as ``score``, so they
 differ from 0.4.0's, which ``--mario-reward clip`` prints again. Bit-level, so compare on one machine only. ``--acting-onednn`` runs
 0.1.0's acting path: its hashes equal those of 0.1.0 itself (run this script with
@@ -30,26 +37,40 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 
 def digest(*objs) -> str:
+    """A hash of the numbers (and strings) in ``objs`` alone: a dict counts as the multiset of its
+    values, its keys' names and order aside; a list or tuple in order; every number, tensor or
+    array as float64 values with its shape. So renaming a module, a field, a network's layer or a
+    metric, or a type's repr, leaves the line as it was; any changed number changes it."""
     import numpy as np
     import torch
 
-    h = hashlib.sha256()
+    def h(tag: bytes, *parts: bytes) -> bytes:
+        out = hashlib.sha256(tag)
+        for part in parts:
+            out.update(part)
+        return out.digest()
 
-    def feed(o):
+    def array(a: np.ndarray) -> bytes:
+        return h(b"a", np.asarray(a.shape, np.int64).tobytes(), np.ascontiguousarray(a, np.float64).tobytes())
+
+    def feed(o) -> bytes:
         if isinstance(o, dict):
-            for k in sorted(o, key=str):
-                h.update(str(k).encode())
-                feed(o[k])
-        elif isinstance(o, torch.Tensor):
-            h.update(o.detach().contiguous().numpy().tobytes())
-        elif isinstance(o, np.ndarray):
-            h.update(np.ascontiguousarray(o).tobytes())
-        else:
-            h.update(repr(o).encode())
+            return h(b"d", *sorted(feed(v) for v in o.values()))
+        if isinstance(o, (list, tuple)):
+            return h(b"l", *(feed(v) for v in o))
+        if isinstance(o, torch.Tensor):
+            return array(o.detach().cpu().double().numpy())
+        if isinstance(o, np.ndarray):
+            return feed(o.tolist()) if o.dtype == object else array(o)
+        if o is None:
+            return h(b"none")
+        if isinstance(o, str):
+            return h(b"s", o.encode())
+        if isinstance(o, (bool, int, float, np.number, np.bool_)):
+            return h(b"n", np.float64(o).tobytes())
+        raise TypeError(f"no number to hash in a {type(o).__name__}")
 
-    for o in objs:
-        feed(o)
-    return h.hexdigest()[:16]
+    return h(b"", *(feed(o) for o in objs)).hex()[:16]
 
 
 def train_digest(r) -> str:
@@ -140,13 +161,29 @@ def main() -> None:
         r = explore(ours(ExploreConfig(method=method, steps=12000, seed=3, acer=acer())), progress=False)
         print("explore queue", method, digest(r.visits, r.queue_goals, r.queue_errors))
     if has_paper_rows():  # the paper's rows (0.10.0): its settings are the defaults
-        for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "bonus"):
-            r = explore(ExploreConfig(method=method, steps=12000, seed=3, acer=acer()), progress=False)
+        from novelty_pursuit.variants import with_variant
+
+        for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "bonus", "novelty-pursuit-counts-oracle",
+                       "novelty-pursuit-oracles", "novelty-pursuit-eq3"):
+            r = explore(with_variant(ExploreConfig(steps=12000, seed=3, acer=acer()), method), progress=False)
             print("paper explore", method, digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals))
-        for method in ("vanilla", "novelty-pursuit"):
+        for method in ("vanilla", "novelty-pursuit", "bonus"):
             config = TrainConfig(method=method, steps=16000, seed=2, eval_interval=8000, eval_episodes=2,
                                  acer=acer(replay_start=4000))
             print("paper", method, train_digest(train(config, progress=False)))
+        # paths no other line takes: MEGA's selection on a maze (ours' row), Figure 7's random data
+        # and its queue, the overlapped collection and the subprocess envs (each with ours' settings)
+        r = explore(with_variant(ExploreConfig(steps=12000, seed=3, acer=acer()), "novelty-pursuit-min-density"),
+                    progress=False)
+        print("explore min-density", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals))
+        r = explore(ExploreConfig(method="random", steps=12000, seed=3, acer=acer()), progress=False)
+        print("figure7 random", digest(r.visits, r.queue_goals, r.queue_errors, r.cell_novelty, r.boundary))
+        common = dict(steps=8000, eval_interval=4000, eval_episodes=2, acer=acer(replay_start=4000))
+        for name, config in (("overlap novelty-pursuit-plus", TrainConfig(method="novelty-pursuit", seed=2,
+                                                                          overlap=True, **common)),
+                             ("subprocess vanilla", TrainConfig(method="vanilla", seed=1, vector_env="subprocess",
+                                                                **common))):
+            print(name, train_digest(train(ours(config, start), progress=False)))
     whole, resumed = resumed_run()
     print("novelty-pursuit uninterrupted", whole)
     print("novelty-pursuit resumed", resumed)
@@ -222,7 +259,7 @@ def goal_env_digests():
         for name, env, steps, seed in (("FetchReach", *envs[0]), ("PointMaze", *envs[1])):
             r = explore(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed), progress=False)
             yield f"paper goal-env explore {name}", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
-        for method in ("vanilla", "novelty-pursuit"):
+        for method in ("vanilla", "bonus", "novelty-pursuit"):
             with tempfile.TemporaryDirectory() as tmp:
                 r = train(GoalTrainConfig(method=method, steps=2000, seed=6, eval_interval=1000, eval_episodes=4),
                           Path(tmp) / "run", progress=False)
@@ -248,13 +285,19 @@ def mario_trains(reading: str | None) -> dict:
     common = dict(env="mario-1-1", seed=1, max_episode_steps=100, eval_interval=800, eval_episodes=1,
                   final_eval_episodes=1, acer=acer, **({"mario_reward": reading} if reading else {}))
     kept = ("acer.buffer_size", "acer.replay_start")  # the line's own, where ours' differ
-    return {
+    lines = {
         "mario novelty-pursuit": ours(TrainConfig(method="novelty-pursuit", steps=1600, **common,
                                                   pursuit=NoveltyPursuitConfig(queue_size=20, env_reward_weight=2.0,
                                                                                goal_reward="shaping")), *kept),
         "mario bonus": ours(TrainConfig(method="bonus", steps=800, **common,
                                         pursuit=NoveltyPursuitConfig(bonus_coef=1.0)), *kept),
     }
+    if has_paper_rows():  # the paper's row on Mario (0.10.0): RND's CNN on the newest frame (A.4)
+        lines["paper mario novelty-pursuit"] = TrainConfig(
+            method="novelty-pursuit", steps=1600, **common,
+            pursuit=NoveltyPursuitConfig(queue_size=20, env_reward_weight=2.0, goal_reward="shaping",
+                                         rnd_inputs="frame"))
+    return lines
 
 
 # a short SuperMarioBros-1-1 run: 2 envs, episodes of at most 100 steps, a checkpoint every 400;
