@@ -66,6 +66,8 @@ def digest(*objs) -> str:
             return h(b"none")
         if isinstance(o, str):
             return h(b"s", o.encode())
+        if isinstance(o, bytes):
+            return h(b"b", o)
         if isinstance(o, (bool, int, float, np.number, np.bool_)):
             return h(b"n", np.float64(o).tobytes())
         raise TypeError(f"no number to hash in a {type(o).__name__}")
@@ -115,9 +117,9 @@ def main() -> None:
                         help="without the short SuperMarioBros lines that 0.6.0 added")
     args = parser.parse_args()
 
-    from novelty_pursuit.exploration import ExploreConfig, explore
+    from novelty_pursuit.run.exploration import ExploreConfig, explore
     from novelty_pursuit.learners.acer import ACERConfig
-    from novelty_pursuit.train import TrainConfig, train
+    from novelty_pursuit.run.train import TrainConfig, train
 
     def acer(**kw):
         if "acting_onednn" in ACERConfig.__dataclass_fields__:  # absent before 0.2.0 (always oneDNN)
@@ -209,10 +211,10 @@ def goal_env_digests():
     reward alone and with the experienced-path shaping (visits, goal outcomes, the queue's goals)."""
     import tempfile
 
-    from novelty_pursuit.checkpoint import load_checkpoint
+    from novelty_pursuit.run.checkpoint import load_checkpoint
     from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
-    from novelty_pursuit.train import train
-    from novelty_pursuit.exploration import explore
+    from novelty_pursuit.run.train import train
+    from novelty_pursuit.run.exploration import explore
 
     try:
         from novelty_pursuit.variants import with_variant
@@ -318,11 +320,12 @@ def resumed_run(settings: tuple[str, ...] = ("--steps", "12000", "--seed", "5", 
     import tempfile
     import time
 
-    from novelty_pursuit.checkpoint import load_checkpoint
+    from novelty_pursuit.run.checkpoint import load_checkpoint
 
     def fingerprint(out: Path) -> str:
         state = load_checkpoint(out / "checkpoints" / "final.pt")
-        return digest({k: state[k] for k in ("model", "pi_g_model")}, (out / "metrics.csv").read_bytes())
+        rows = (out / "metrics.csv").read_text().splitlines()[1:]  # the values, not the header's names
+        return digest({k: state[k] for k in ("model", "pi_g_model")}, rows)
 
     with tempfile.TemporaryDirectory() as tmp:
         # 0.9.0's novelty-pursuit is novelty-pursuit-plus since 0.10.0
