@@ -99,7 +99,7 @@ def replay(distance, cycles) -> tuple[float, list[np.ndarray]]:
 def main(argv=None) -> int:
     import torch
 
-    from novelty_pursuit.goal_distance import ExperienceDistance
+    from novelty_pursuit.pursuit.goal_distance import ExperienceDistance
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cycles", type=int, default=100)  # 20K steps

@@ -41,10 +41,10 @@ def main() -> None:
     args = parser.parse_args()
 
     from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
-    from novelty_pursuit.exploration import explore
-    from novelty_pursuit.goal_queue import NoveltyQueue
-    from novelty_pursuit.goal_selection import MinDensityGoals
-    from novelty_pursuit.novelty_tracker import NoveltyTracker
+    from novelty_pursuit.run.exploration import explore
+    from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
+    from novelty_pursuit.pursuit.goal_selection import MinDensityGoals
+    from novelty_pursuit.pursuit.novelty_tracker import NoveltyTracker
 
     totals: dict[str, float] = defaultdict(float)
     timed(NoveltyTracker, "observe", totals, "observe")

@@ -1,4 +1,4 @@
-"""DDPG + HER on gymnasium-robotics' FetchReach-v4: ours (``novelty_pursuit.her_training``,
+"""DDPG + HER on gymnasium-robotics' FetchReach-v4: ours (``novelty_pursuit.run.her_training``,
 baselines' HER settings, A.5) beside Stable-Baselines3's DDPG + ``HerReplayBuffer`` configured
 as close to the same as SB3 allows, for the same seeds and steps, on this machine.
 
@@ -28,7 +28,7 @@ TEST_EPISODES = 40
 
 def ours(seed: int, steps: int) -> tuple[list[tuple[int, float]], float]:
     from novelty_pursuit.goal_config import HERConfig
-    from novelty_pursuit.train import train
+    from novelty_pursuit.run.train import train
 
     start = time.perf_counter()
     result = train(HERConfig(env="gym:FetchReach-v4", steps=steps, seed=seed), progress=False)

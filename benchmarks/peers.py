@@ -241,10 +241,10 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
     import numpy as np
     import torch
 
-    from novelty_pursuit.collect import sample_categorical
+    from novelty_pursuit.run.collect import sample_categorical
     from novelty_pursuit.envs import make_env, resolve_task
-    from novelty_pursuit.measure import bootstrap_interval, max_entropy, visit_entropy, write_visits_csv
-    from novelty_pursuit.run_dir import MetricsWriter, write_json
+    from novelty_pursuit.run.measure import bootstrap_interval, max_entropy, visit_entropy, write_visits_csv
+    from novelty_pursuit.run.run_dir import MetricsWriter, write_json
     from novelty_pursuit.version import __version__
 
     torch.set_num_threads(1)
@@ -358,13 +358,13 @@ def main() -> int:
         algos = [a for a in args.algos.split(",") if a]
         if any(a not in ALGOS for a in algos) or args.seeds <= 0 or args.workers <= 0:
             raise NoveltyPursuitError(f"algos must be among {', '.join(ALGOS)}; seeds and workers positive")
-        from novelty_pursuit.grid import prepare
+        from novelty_pursuit.grids.grid import prepare
 
         prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects; after the checks
     except NoveltyPursuitError as exc:
         print(f"peers: error: {exc}", file=sys.stderr)
         return 2
-    from novelty_pursuit.table2 import TABLE2_STEPS
+    from novelty_pursuit.grids.table2 import TABLE2_STEPS
 
     # Table 3's budget on a maze, as reproduce fig4; on SuperMarioBros reproduce table2's on this machine
     steps = args.steps or (TABLE2_STEPS if args.env.startswith("mario-") else default_steps(args.env))

@@ -32,8 +32,8 @@ def main() -> None:
 
     import numpy as np
 
-    from novelty_pursuit import goal_exploration
-    from novelty_pursuit.exploration import explore
+    from novelty_pursuit.run import goal_exploration
+    from novelty_pursuit.run.exploration import explore
     from novelty_pursuit.goal_config import GoalExploreConfig, PI_G_DDPG
     from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.options import field_values

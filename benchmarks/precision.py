@@ -30,8 +30,8 @@ def main() -> None:
 
     from novelty_pursuit.learners.acer import ACER, ACERConfig
     from novelty_pursuit.learners.ddpg import DDPG, DDPGConfig
-    from novelty_pursuit.networks import MazeNet, PixelNet
-    from novelty_pursuit.novelty import RND
+    from novelty_pursuit.learners.networks import MazeNet, PixelNet
+    from novelty_pursuit.pursuit.novelty import RND
 
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(0)

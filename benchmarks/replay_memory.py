@@ -26,8 +26,8 @@ def rss_mib() -> float:
 def fill(env: str, buffer_size: int, borrow: bool) -> dict:
     import numpy as np
 
-    from novelty_pursuit.buffers import FrameStackReplay, TrajectoryReplay
-    from novelty_pursuit.collect import RolloutCollector
+    from novelty_pursuit.learners.buffers import FrameStackReplay, TrajectoryReplay
+    from novelty_pursuit.run.collect import RolloutCollector
     from novelty_pursuit.config import TrainConfig, with_preset
     from novelty_pursuit.envs import resolve_task
 

@@ -26,17 +26,17 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 def one_run(env: str, steps: int, out: str, resume_point: bool) -> dict:
     import resource
 
-    from novelty_pursuit.checkpoint import load_resume_state
+    from novelty_pursuit.run.checkpoint import load_resume_state
     from novelty_pursuit.config import with_preset
-    from novelty_pursuit.acer_training import ACERRun
-    from novelty_pursuit.train import TrainConfig, train
+    from novelty_pursuit.run.acer_training import ACERRun
+    from novelty_pursuit.run.train import TrainConfig, train
 
     config = with_preset(TrainConfig(env=env, method="novelty-pursuit", steps=steps, seed=0, eval_interval=10**9,
                                      eval_episodes=1, final_eval_episodes=1,
                                      checkpoint_interval=steps - 1 if resume_point else 10**9))
     import importlib
 
-    train_module = importlib.import_module("novelty_pursuit.train")  # the package's name 'train' is the function
+    train_module = importlib.import_module("novelty_pursuit.run.train")  # the package's name 'train' is the function
 
     written = {}
     save = train_module._save_state

@@ -33,11 +33,11 @@ def main() -> None:
 
     import numpy as np
 
-    from novelty_pursuit import goal_exploration
+    from novelty_pursuit.run import goal_exploration
     from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.envs.fetch_spheres import SPHERES
     from novelty_pursuit.goal_config import GoalTrainConfig
-    from novelty_pursuit.train import train
+    from novelty_pursuit.run.train import train
     from novelty_pursuit.options import field_values
 
     caught = []

@@ -174,7 +174,7 @@ class CallRecorder:
 
         import torch
 
-        from novelty_pursuit.networks import PRECISIONS, for_precision
+        from novelty_pursuit.learners.networks import PRECISIONS, for_precision
 
         out = {}
         calls = [(key, example) for key, example in self.examples.items() if key[0] == kind]
@@ -232,8 +232,8 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     from novelty_pursuit.config import with_preset
     from novelty_pursuit.envs.vector import SubprocessVectorEnv
     from novelty_pursuit.learners.acer import ACER
-    from novelty_pursuit.novelty import RND
-    from novelty_pursuit.train import TrainConfig, train
+    from novelty_pursuit.pursuit.novelty import RND
+    from novelty_pursuit.run.train import TrainConfig, train
 
     # warm-up: first-use costs (torch.optim's lazy imports, the view cache) are not throughput
     train(with_preset(TrainConfig(env=env, method="vanilla" if method in ("a2c", "acer") else method, steps=160,
@@ -245,7 +245,7 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     recorder.wrap(RND, "update", "rnd update")
     recorder.wrap_env_step(gymnasium.vector.SyncVectorEnv if vector_env == "sync" else SubprocessVectorEnv)
     eval_time = [0.0]
-    from novelty_pursuit import acer_training
+    from novelty_pursuit.run import acer_training
 
     evaluate = acer_training.Evaluator.__call__
 

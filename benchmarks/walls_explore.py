@@ -63,8 +63,8 @@ def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.grid import run_all, run_explore
-    from novelty_pursuit.reproduce import goal_env_table1_rows
+    from novelty_pursuit.grids.grid import run_all, run_explore
+    from novelty_pursuit.grids.reproduce import goal_env_table1_rows
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder of the runs; finished runs in it are reused")
@@ -92,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     text = format_table(rows)
     print(text)
     try:
-        from novelty_pursuit.tables import write_rows_csv
+        from novelty_pursuit.grids.tables import write_rows_csv
 
         write_rows_csv(rows, Path(args.out) / "walls.csv")
         (Path(args.out) / "walls.md").write_text(text + "\n")

@@ -14,7 +14,7 @@ def run_fingerprint(out):
     its metrics.csv: what an uninterrupted and a resumed run must share."""
     import hashlib
 
-    from novelty_pursuit.checkpoint import load_checkpoint
+    from novelty_pursuit.run.checkpoint import load_checkpoint
 
     state = load_checkpoint(out / "checkpoints" / "final.pt")
     digest = hashlib.sha256()

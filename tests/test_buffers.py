@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from novelty_pursuit.buffers import TrajectoryReplay
-from novelty_pursuit.collect import RolloutCollector, sample_categorical
+from novelty_pursuit.learners.buffers import TrajectoryReplay
+from novelty_pursuit.run.collect import RolloutCollector, sample_categorical
 from novelty_pursuit.envs import MazeAction, make_vector_env
 
 
@@ -116,18 +116,3 @@ def test_a_pickled_replay_keeps_only_what_it_stored_and_samples_as_before():
     assert all(np.array_equal(a[k], b[k]) for k in a)
     replay2.add(_acting(9, width=100))  # and it goes on storing where it was
     assert replay2._claimed == 4
-
-
-def test_a_replay_pickled_before_borrowing_existed_loads_and_samples_as_it_did():
-    """0.4.0's resume states pickled a replay's plain __dict__ (slot = storage position)."""
-    replay = TrajectoryReplay(3 * 2 * 3, _acting(0))
-    for value in range(1, 6):  # past one wrap
-        replay.add(_acting(value))
-    old = {k: replay.__dict__[k] for k in ("capacity", "transitions_per_rollout", "_storage", "_next", "_size")}
-    loaded = TrajectoryReplay.__new__(TrajectoryReplay)
-    loaded.__setstate__(dict(old))
-    a, b = replay.sample(np.random.default_rng(2)), loaded.sample(np.random.default_rng(2))
-    assert all(np.array_equal(a[k], b[k]) for k in a)
-    loaded.add(_acting(9))
-    replay.add(_acting(9))
-    assert np.array_equal(loaded._storage["actions"], replay._storage["actions"])  # it stores where it did

@@ -287,7 +287,7 @@ def test_env_kwargs_reach_the_goal_env_and_its_runs_config(tmp_path):
 
 
 def test_a_run_with_no_finished_episode_says_so_and_one_cell_has_entropy_plus_zero(tmp_path):
-    from novelty_pursuit.measure import visit_entropy
+    from novelty_pursuit.run.measure import visit_entropy
 
     proc = run_cli("train", "--env", "empty-room", "--steps", "80", "--eval-episodes", "1", "--final-eval-episodes",
                    "1", "--no-progress", "--out", str(tmp_path / "run"))
@@ -338,7 +338,7 @@ def test_mario_s_preset_overlaps_collection_and_an_option_given_at_its_default_o
 def test_reproduce_table2_s_runs_take_mario_s_overlap_unless_the_command_line_sets_it():
     from novelty_pursuit.cli.parser import parse_args
     from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.reproduce import train_configs
+    from novelty_pursuit.grids.reproduce import train_configs
 
     assert parse_args(["reproduce", "table2", "--out", "x"]).overlap is None  # the preset's, on
     assert parse_args(["reproduce", "table2", "--no-overlap", "--out", "x"]).overlap is False

@@ -7,16 +7,8 @@ import pytest
 import torch
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.networks import to_device
 
 CUDA = pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device on this machine")
-
-
-def test_moving_to_the_device_a_tensor_is_on_is_no_copy():
-    """Why a CPU run computes exactly as before --device existed: every .to() is the identity."""
-    a, b = torch.zeros(3), torch.ones(2, 2)
-    moved = to_device({"obs": {"image": a}, "reward": b}, torch.device("cpu"))
-    assert moved["obs"]["image"] is a and moved["reward"] is b
 
 
 REFUSED = [
@@ -66,7 +58,7 @@ def test_novelty_pursuit_trains_on_cuda_with_its_networks_there(corridor):
 def test_the_sphere_task_trains_on_cuda():
     pytest.importorskip("gymnasium_robotics")
     from novelty_pursuit.goal_config import GoalTrainConfig
-    from novelty_pursuit.train import train
+    from novelty_pursuit.run.train import train
 
     config = GoalTrainConfig(method="novelty-pursuit", steps=800, eval_interval=400, eval_episodes=4,
                              final_eval_episodes=4, device="cuda")

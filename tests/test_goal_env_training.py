@@ -9,7 +9,7 @@ from novelty_pursuit.config import NoveltyPursuitConfig  # noqa: E402
 from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
 from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalTrainConfig  # noqa: E402
-from novelty_pursuit.train import train  # noqa: E402
+from novelty_pursuit.run.train import train  # noqa: E402
 
 
 def _config(method, seed=0):
@@ -38,7 +38,7 @@ def test_novelty_pursuit_gives_pi_g_every_other_cycle_at_random_until_the_queue_
 def test_same_seed_same_weights_and_returns_another_seed_others(tmp_path):
     import torch
 
-    from novelty_pursuit.checkpoint import load_checkpoint
+    from novelty_pursuit.run.checkpoint import load_checkpoint
 
     runs = {name: train(_config("bonus", seed), out_dir=tmp_path / name, progress=False)
             for name, seed in (("a", 0), ("b", 0), ("c", 1))}
@@ -53,7 +53,7 @@ def test_same_seed_same_weights_and_returns_another_seed_others(tmp_path):
 
 def test_evaluate_plays_the_saved_pi_e_as_the_final_evaluation_did(tmp_path, capsys):
     from novelty_pursuit.cli import main
-    from novelty_pursuit.evaluate import evaluate
+    from novelty_pursuit.run.evaluate import evaluate
 
     run = train(_config("novelty-pursuit"), out_dir=tmp_path / "np", progress=False)
     replay = evaluate(tmp_path / "np", episodes=4)
@@ -65,8 +65,8 @@ def test_evaluate_plays_the_saved_pi_e_as_the_final_evaluation_did(tmp_path, cap
 
 
 def test_reproduce_fig4_on_the_sphere_task_reuses_finished_runs(tmp_path):
-    from novelty_pursuit.reproduce import reproduce_fig4
-    from novelty_pursuit.tables import format_final_returns
+    from novelty_pursuit.grids.reproduce import reproduce_fig4
+    from novelty_pursuit.grids.tables import format_final_returns
 
     out = tmp_path / "f4"
     rows = reproduce_fig4(out, env="fetch-reach-spheres", seeds=1, steps=400, workers=1, methods=("vanilla",),
@@ -85,10 +85,10 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
                                                                                 selection):
     import importlib
 
-    from novelty_pursuit.checkpoint import load_checkpoint
+    from novelty_pursuit.run.checkpoint import load_checkpoint
     from novelty_pursuit.cli import main
 
-    module = importlib.import_module("novelty_pursuit.train")  # the one driver writes every resume point
+    module = importlib.import_module("novelty_pursuit.run.train")  # the one driver writes every resume point
     args = ["train", "--env", "fetch-reach-spheres", "--method", "novelty-pursuit", "--steps", "1400",
             "--checkpoint-interval", "400", "--ddpg-n-batches", "2", "--ddpg-hidden", "32", "--no-progress",
             "--goal-selection", selection]
@@ -120,10 +120,10 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
 
 
 def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
-    from novelty_pursuit.agents import ReplayDDPG
+    from novelty_pursuit.learners.agents import ReplayDDPG
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_pursuit import GoalPursuitActor
-    from novelty_pursuit.collect import EpisodeCollector
+    from novelty_pursuit.pursuit.goal_pursuit import GoalPursuitActor
+    from novelty_pursuit.run.collect import EpisodeCollector
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     cfg = DDPGConfig(hidden=32)
@@ -171,10 +171,10 @@ def test_a_ddpg_her_run_cannot_be_resumed_or_plotted_and_says_so_in_one_line(tmp
 def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_add_and_her_refuses_it(tmp_path, capsys):
     import pickle
 
-    from novelty_pursuit.bonus import BONUS_CLIP
+    from novelty_pursuit.pursuit.bonus import BONUS_CLIP
     from novelty_pursuit.cli import main
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_env_training import GoalRun
+    from novelty_pursuit.run.goal_env_training import GoalRun
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     obs = np.zeros((3, adapter.obs_dim))
@@ -204,7 +204,7 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
 def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_option(capsys):
     from novelty_pursuit.cli import main
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_env_training import GoalRun
+    from novelty_pursuit.run.goal_env_training import GoalRun
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     for learner, twin, update in (("paper", False, "cycle"), ("td3", True, "step")):
@@ -235,7 +235,7 @@ def test_td3_nstep_is_the_sphere_task_s_preset_and_older_runs_read_as_a5_s_ddpg(
     penalty; a run written before the learner was a setting (a version, no ``pi_e_learner``) ran
     A.5's DDPG, as do settings given without a version (a sweep's); a 0.6.7 run of ours' settings
     is reused as this version's."""
-    from novelty_pursuit.grid import _same_numbers
+    from novelty_pursuit.grids.grid import _same_numbers
     from novelty_pursuit.variants import with_variant
 
     assert (GoalTrainConfig().pi_e_learner, GoalTrainConfig().pi_e_ddpg().n_step) == ("paper", 1)
@@ -334,7 +334,7 @@ def test_one_train_runs_every_env_s_config_to_one_result_with_the_env_s_success(
 
 def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_the_sparse_reward():
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_env_training import GoalRun
+    from novelty_pursuit.run.goal_env_training import GoalRun
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     rng = np.random.default_rng(0)

@@ -3,7 +3,7 @@ import json
 import pytest
 
 from novelty_pursuit.goal_config import HERConfig
-from novelty_pursuit.train import train
+from novelty_pursuit.run.train import train
 from novelty_pursuit.learners.ddpg import DDPGConfig
 
 pytest.importorskip("gymnasium_robotics")
@@ -43,7 +43,7 @@ def test_the_test_success_is_what_each_env_reports_and_else_the_goal_test():
     import numpy as np
 
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter, GoalSpace
-    from novelty_pursuit.collect import _succeeded
+    from novelty_pursuit.run.collect import _succeeded
 
     space = GoalSpace(np.zeros(2), np.ones(2), 0.45)
     near, far = np.array([0.5, 0.5]), np.array([0.9, 0.9])

@@ -1,7 +1,9 @@
-"""The package's modules import each other without a cycle (train.py <-> evaluate.py was one),
-counting the imports a module makes when it is loaded, not those inside functions; and the
-learners import nothing of the envs or of the run configs, and the run configs nothing of the
-envs (the registry names the envs; what needs an env is looked up when asked)."""
+"""The package's modules import each other without a cycle, counting the imports inside
+functions too (the package's own ``__init__``, the command line and ``TYPE_CHECKING`` blocks
+aside: they import everything and nothing imports them back); at most 8 modules sit directly in
+the package beside ``__init__``, the parts being packages; the learners import nothing of the
+envs or of the run configs, and the run configs nothing of the envs (the registry names the
+envs; what needs an env is looked up when asked)."""
 
 import ast
 from pathlib import Path
@@ -16,10 +18,18 @@ def _module_name(path: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _load_time_imports(path: Path, modules: set[str]) -> set[str]:
+def _imports(path: Path, modules: set[str], load_time: bool = False) -> set[str]:
+    """The package's modules that ``path`` imports anywhere, at load time or inside a function,
+    but for what a ``TYPE_CHECKING`` block imports (for annotations alone); with ``load_time``
+    only those it imports when it is loaded."""
+    tree = ast.parse(path.read_text())
+    typing_only = {id(n) for node in ast.walk(tree)
+                   if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test) for n in ast.walk(node)}
     found = set()
-    for node in ast.parse(path.read_text()).body:  # module level only
+    for node in (tree.body if load_time else ast.walk(tree)):
         names = []
+        if id(node) in typing_only:
+            continue
         if isinstance(node, ast.Import):
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
@@ -28,9 +38,14 @@ def _load_time_imports(path: Path, modules: set[str]) -> set[str]:
     return found
 
 
-def _graph() -> dict[str, set[str]]:
+# they import every part and no part imports them
+OUTSIDE = ("novelty_pursuit", "novelty_pursuit.cli")
+
+
+def _graph(load_time: bool = False) -> dict[str, set[str]]:
     paths = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
-    return {name: _load_time_imports(path, set(paths)) - {name} for name, path in paths.items()}
+    inside = {name for name in paths if name not in OUTSIDE and not name.startswith("novelty_pursuit.cli.")}
+    return {name: _imports(paths[name], inside, load_time) - {name} for name in inside}
 
 
 def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -58,8 +73,17 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 def test_the_package_has_no_import_cycle():
     graph = _graph()
-    assert "novelty_pursuit.train" in graph and graph["novelty_pursuit.train"]  # the walk sees real imports
+    assert "novelty_pursuit.run.train" in graph and graph["novelty_pursuit.run.train"]  # the walk sees real imports
+    # and those inside functions: the report reads its runs' configs only when asked
+    assert "novelty_pursuit.goal_config" in graph["novelty_pursuit.report.plotting"]
     assert _cycle(graph) is None, " -> ".join(_cycle(graph))
+
+
+def test_the_parts_are_packages_with_at_most_8_modules_beside_them():
+    top = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__")
+    assert len(top) <= 8, top
+    assert {"pursuit", "learners", "run", "grids", "report", "envs", "cli"} <= {p.parent.name for p in
+                                                                               PACKAGE.glob("*/__init__.py")}
 
 
 def test_the_walk_finds_a_cycle_when_there_is_one():
@@ -78,16 +102,17 @@ def _reached(graph: dict[str, set[str]], start: str) -> set[str]:
 
 
 def test_the_learners_import_nothing_of_the_envs_or_the_run_configs():
-    graph = _graph()
+    graph = _graph(load_time=True)
     for learner in ("novelty_pursuit.learners.acer", "novelty_pursuit.learners.ddpg"):
         reached = _reached(graph, learner)
-        assert "novelty_pursuit.networks" in reached  # the walk follows the learner's own imports
+        assert "novelty_pursuit.learners.networks" in reached  # the walk follows the learner's own imports
         assert not {m for m in reached if m.startswith("novelty_pursuit.envs")}, learner
         assert "novelty_pursuit.config" not in reached, learner
 
 
 def test_the_run_configs_and_the_registry_import_no_env():
-    graph = _graph()
+    """When loaded: a config validates a maze file's layout by importing it when asked."""
+    graph = _graph(load_time=True)
     for module in ("novelty_pursuit.config", "novelty_pursuit.registry"):
         reached = _reached(graph, module)
         assert not {m for m in reached if m.startswith("novelty_pursuit.envs")}, module

@@ -6,8 +6,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from novelty_pursuit.collect import Episode
-from novelty_pursuit.loop import RunCounters, Schedule, run_turns
+from novelty_pursuit.run.collect import Episode
+from novelty_pursuit.run.loop import RunCounters, Schedule, run_turns
 
 
 class RecordingSide:
@@ -78,9 +78,9 @@ def test_rnd_the_queue_and_pi_g_learn_from_pi_g_s_turns_alone_on_a_maze_and_a_go
     from novelty_pursuit.goal_config import GoalTrainConfig
     from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_env_training import GoalRun
-    from novelty_pursuit.loop import run_turns as run
-    from novelty_pursuit.acer_training import ACERRun
+    from novelty_pursuit.run.goal_env_training import GoalRun
+    from novelty_pursuit.run.loop import run_turns as run
+    from novelty_pursuit.run.acer_training import ACERRun
     from novelty_pursuit.envs import resolve_task
 
     # a maze: ACER's turns are rollouts of 20 x 4 steps
@@ -134,7 +134,7 @@ def test_overlap_collects_the_next_turn_beside_the_learning_with_the_policy_as_i
         rows = (tmp_path / name / "metrics.csv").read_text().splitlines()[1:]
         return sorted({r.split(",")[0] for r in rows if ",eval," in r}), rows[-1].split(",")[0]
     assert schedule("whole") == schedule("sequential")
-    train_module = importlib.import_module("novelty_pursuit.train")
+    train_module = importlib.import_module("novelty_pursuit.run.train")
     save_state, saved = train_module._save_state, []
 
     def save_then_crash(path, state):

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from novelty_pursuit.paper import (FAMILIES, OURS, PAPER, methods_markdown, ours_settings, paper_settings,
+from novelty_pursuit.report.methods import methods_markdown
+from novelty_pursuit.paper import (FAMILIES, OURS, PAPER, ours_settings, paper_settings,
                                    value_at)
 from novelty_pursuit.variants import (FIG4_ROWS, TABLE1_ROWS, deviations, display, footnotes, variant_label,
                                       with_variant)
@@ -29,7 +30,7 @@ RUNS = {
 
 def test_methods_page_is_generated_from_the_paper_module():
     assert (ROOT / "docs" / "methods.md").read_text() == methods_markdown(), \
-        "docs/methods.md is stale: python -m novelty_pursuit.paper > docs/methods.md"
+        "docs/methods.md is stale: python -m novelty_pursuit.report.methods > docs/methods.md"
 
 
 def test_every_family_has_settings_and_ours_deviates_somewhere_with_a_reason():

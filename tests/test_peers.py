@@ -16,7 +16,7 @@ def test_the_evaluation_schedule_does_not_change_what_ppo_learns(tmp_path, bench
     from stable_baselines3.common.env_util import make_vec_env
 
     from novelty_pursuit.envs import make_env
-    from novelty_pursuit.run_dir import read_metrics
+    from novelty_pursuit.run.run_dir import read_metrics
 
     peers = benchmark_module("peers")
     for interval in (1000,):
@@ -45,8 +45,8 @@ def test_tianshou_s_ppo_with_icm_trains_with_curiosity_on_and_records_its_visits
 
     import numpy as np
 
-    from novelty_pursuit.measure import read_visits_csv, visit_entropy
-    from novelty_pursuit.run_dir import read_metrics
+    from novelty_pursuit.run.measure import read_visits_csv, visit_entropy
+    from novelty_pursuit.run.run_dir import read_metrics
 
     peers = benchmark_module("peers")
     assert peers.ICM["reward_scale"] > 0 and peers.ICM["forward_loss_weight"] == 0.2
@@ -71,7 +71,7 @@ def test_table1_and_figure4_take_the_peers_found_in_their_folder_whatever_their_
     """``reproduce table1`` puts a peer's visit entropy beside the explorers' (its row marked
     as a peer), and ``reproduce fig4`` finds Tianshou's peer as it finds SB3's."""
     pytest.importorskip("tianshou")
-    from novelty_pursuit.reproduce import _peer_runs, format_table1, reproduce_table1
+    from novelty_pursuit.grids.reproduce import _peer_runs, format_table1, reproduce_table1
 
     peers = benchmark_module("peers")
     out = tmp_path / "t1"

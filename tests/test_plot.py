@@ -7,7 +7,7 @@ import pytest
 
 from novelty_pursuit.cli import main
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.plotting import grouped_curves
+from novelty_pursuit.report.plotting import grouped_curves
 
 
 def fake_run(root, name, method, goal_reward, evals):
@@ -82,7 +82,7 @@ def test_a_peer_is_drawn_dashed_whatever_mode_its_label_names(tmp_path, monkeypa
     sampled"); peers stay dashed and ours solid."""
     import matplotlib.axes
 
-    from novelty_pursuit.plotting import plot_grouped_curves
+    from novelty_pursuit.report.plotting import plot_grouped_curves
 
     styles = {}
     original = matplotlib.axes.Axes.plot

@@ -10,8 +10,8 @@ ray = pytest.importorskip("ray", reason="the ray extra is not installed (pip ins
 from novelty_pursuit.cli import main  # noqa: E402
 from novelty_pursuit.config import ExploreConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
-from novelty_pursuit.grid import run_all  # noqa: E402
-from novelty_pursuit.reproduce import reproduce_table1  # noqa: E402
+from novelty_pursuit.grids.grid import run_all  # noqa: E402
+from novelty_pursuit.grids.reproduce import reproduce_table1  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +39,7 @@ def test_a_killed_worker_is_retried_and_a_run_that_always_fails_is_named(ray_ses
     flags = str(tmp_path)
 
     def runner(config_dict, run_dir):
-        from novelty_pursuit.grid import run_explore
+        from novelty_pursuit.grids.grid import run_explore
 
         if config_dict["method"] == "random" and config_dict["seed"] == 0:
             flag = Path(flags) / "killed-once"
@@ -81,7 +81,7 @@ def test_an_address_where_nothing_listens_fails_in_one_line_within_the_timeout_a
     import socket
     import time
 
-    from novelty_pursuit.grid_ray import CONNECT_TIMEOUT
+    from novelty_pursuit.grids.grid_ray import CONNECT_TIMEOUT
     from tests.test_cli import assert_one_line_error, run_cli_process as run_cli
 
     with socket.socket() as probe:  # a port nothing listens on

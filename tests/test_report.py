@@ -6,9 +6,9 @@ import json
 import pytest
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.report import build_report
-from novelty_pursuit.report_page import write_report
-from novelty_pursuit.reproduce import reproduce_fig4, reproduce_table1
+from novelty_pursuit.report.report import build_report
+from novelty_pursuit.report.report_page import write_report
+from novelty_pursuit.grids.reproduce import reproduce_fig4, reproduce_table1
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +89,7 @@ def test_a_figure7_reproduction_is_a_section_of_its_own(folders, tmp_path):
 
 
 def test_table2s_section_names_the_reward_reading_of_0_4_0_and_of_0_5_0(tmp_path):
-    from novelty_pursuit.report import _table2_section
+    from novelty_pursuit.report.report import _table2_section
 
     columns = ["level", "method", "seeds", "steps", "final_return_mean", "final_return_std", "farthest_x_pos",
                "level_share", "paper_mean", "paper_std"]
@@ -173,7 +173,7 @@ def test_a_tables_csv_holds_its_numbers_exactly_so_the_report_rounds_once(tmp_pa
     decimals (0.7505) would be read back and rounded again, to 0.750."""
     import numpy as np
 
-    from novelty_pursuit.tables import write_rows_csv
+    from novelty_pursuit.grids.tables import write_rows_csv
 
     rows = [{"label": "sb3-ppo (peer)", "seeds": 5, "final_return_std": np.float64(0.75052),
              "final_return_mean": 0.148123456789}]

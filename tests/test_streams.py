@@ -1,20 +1,24 @@
 """The run's random streams (streams.py): within a family each draws from its own entry, so
 that one stream's draws never depend on another's; the one shared entry is the documented one."""
 
-from novelty_pursuit import streams
+from novelty_pursuit.run import streams
 
 
-def test_each_family_s_streams_have_their_own_entries():
-    acer = [streams.ACTIONS, streams.REPLAY, streams.EVALUATION, streams.PI_E_ACTIONS, streams.PI_E_REPLAY,
-            streams.RND, streams.DENSITY]
-    assert len(set(acer)) == len(acer)
-    explore_goal_env = [streams.GOAL_ACTIONS, streams.GOAL_REPLAY, streams.GOALS, streams.RND, streams.DENSITY]
-    assert len(set(explore_goal_env)) == len(explore_goal_env)
-    train_goal_env = [*streams.GOAL_TRAIN.values(), streams.EVAL_STARTS, streams.DENSITY]
-    assert len(set(train_goal_env)) == len(train_goal_env)
-    # RND's networks and pi_e's leads share one seed sequence, through torch and NumPy apart
-    shared = {name for name, entry in streams.GOAL_TRAIN.items() if entry == streams.RND}
-    assert shared == {"pi_e leads"}
+def test_evaluating_more_often_leaves_a_run_s_training_as_it_was(corridor):
+    """Evaluations draw from their own stream (and envs): how often a run evaluates changes
+    none of its training episodes, and novelty-pursuit's pi_g, pi_e and RND draw apart too."""
+    from novelty_pursuit import ACERConfig, TrainConfig, train
+
+    def episodes(method, interval):
+        config = TrainConfig(env=corridor, method=method, steps=2400, seed=3, max_episode_steps=30,
+                             eval_interval=interval, eval_episodes=2, final_eval_episodes=2,
+                             acer=ACERConfig(replay_start=160))
+        result = train(config, progress=False)
+        return [(e.step, e.env_index, e.episode_return) for e in result.episodes], len(result.evaluations)
+
+    for method in ("vanilla", "novelty-pursuit"):
+        (often, n_often), (rarely, n_rarely) = episodes(method, 400), episodes(method, 1200)
+        assert n_often > n_rarely and len(often) > 10 and often == rarely, method
 
 
 def test_an_evaluation_s_stream_depends_on_its_step_and_not_on_the_others():

@@ -7,8 +7,8 @@ import pytest
 from novelty_pursuit.cli import main
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.exploration import explore
-from novelty_pursuit.sweep import load_sweep, run_sweep
+from novelty_pursuit.run.exploration import explore
+from novelty_pursuit.grids.sweep import load_sweep, run_sweep
 
 
 def test_each_variant_is_its_settings_merged_into_the_base_and_runs_as_explore_would(tmp_path, corridor):
@@ -26,7 +26,7 @@ def test_each_variant_is_its_settings_merged_into_the_base_and_runs_as_explore_w
     stamp = (tmp_path / "out" / "runs" / "her" / "seed-1" / "result.json").stat().st_mtime_ns
     assert run_sweep(spec, tmp_path / "out", workers=1, progress=False) == rows  # finished runs reused
     assert (tmp_path / "out" / "runs" / "her" / "seed-1" / "result.json").stat().st_mtime_ns == stamp
-    from novelty_pursuit.report import build_report
+    from novelty_pursuit.report.report import build_report
 
     section = build_report([tmp_path / "out"]).sections[0]  # report shows a sweep's table too
     assert section.tables[0][2][:3] == ["her", "2", f"{rows[1]['entropy_mean']:.3f} ± {rows[1]['entropy_std']:.3f}"]

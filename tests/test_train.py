@@ -118,7 +118,7 @@ def test_interaction_split_is_half_and_half_and_budgets_are_equal(corridor):
 def test_evaluation_changes_neither_training_state_nor_random_streams(corridor, tmp_path):
     import torch
 
-    from novelty_pursuit.run_dir import read_metrics
+    from novelty_pursuit.run.run_dir import read_metrics
 
     for method in ("vanilla", "novelty-pursuit"):
         often = train(tiny(corridor, steps=1600, method=method, eval_interval=160), tmp_path / f"{method}-a",
@@ -136,7 +136,7 @@ def test_evaluation_changes_neither_training_state_nor_random_streams(corridor, 
 
 
 def test_novelty_pursuit_metrics_and_checkpoint(corridor, tmp_path):
-    from novelty_pursuit.run_dir import read_metrics
+    from novelty_pursuit.run.run_dir import read_metrics
 
     out = tmp_path / "np"
     result = train(tiny(corridor, steps=1600, method="novelty-pursuit"), out, progress=False)
@@ -159,7 +159,7 @@ def test_novelty_pursuit_metrics_and_checkpoint(corridor, tmp_path):
 
 
 def test_pi_g_diagnostics_in_metrics_and_a_final_evaluation_with_a_confidence_interval(corridor, tmp_path):
-    from novelty_pursuit.run_dir import read_metrics
+    from novelty_pursuit.run.run_dir import read_metrics
 
     config = tiny(corridor, steps=3200, method="novelty-pursuit")
     config.final_eval_episodes = 6
@@ -191,8 +191,8 @@ def test_every_evaluation_is_recorded_sampled_and_greedy_on_the_same_seeds(tmp_p
     """Each policy is evaluated both ways (so that a figure can show each at its better one):
     the greedy rows of the final evaluation are what ``evaluate --greedy`` of the saved
     policy plays on the same reset seeds, and the sampled rows stay the run's own."""
-    from novelty_pursuit.evaluate import evaluate
-    from novelty_pursuit.run_dir import read_metrics
+    from novelty_pursuit.run.evaluate import evaluate
+    from novelty_pursuit.run.run_dir import read_metrics
 
     config = TrainConfig(env=corridor, method="vanilla", steps=1600, seed=0, eval_interval=800, eval_episodes=2,
                          final_eval_episodes=8)
@@ -214,7 +214,7 @@ def test_an_evaluation_s_success_is_its_env_s_own_a_maze_s_exit_even_on_its_last
     ``flag_get``, whatever the return (the score pays nearly every episode)."""
     from novelty_pursuit.envs import resolve_task
     from novelty_pursuit.envs.maze import MazeAction
-    from novelty_pursuit.evaluate import play
+    from novelty_pursuit.run.evaluate import play
     from novelty_pursuit.registry import discrete_task
 
     forward = lambda obs: int(MazeAction.forward)  # noqa: E731

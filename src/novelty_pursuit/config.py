@@ -12,18 +12,18 @@ import dataclasses
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.bonus import BONUS_INPUTS
+from novelty_pursuit.pursuit.bonus import BONUS_INPUTS
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_distance import DISTANCES
-from novelty_pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, HER_UNITS
-from novelty_pursuit.goal_selection import DENSITY_CUTOFFS, GOAL_SELECTIONS, check_goal_selection
+from novelty_pursuit.pursuit.goal_distance import DISTANCES
+from novelty_pursuit.pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, HER_UNITS
+from novelty_pursuit.pursuit.goal_selection import DENSITY_CUTOFFS, GOAL_SELECTIONS, check_goal_selection
 from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.networks import GOAL_INPUTS
-from novelty_pursuit.novelty import RND_INPUTS
+from novelty_pursuit.learners.networks import GOAL_INPUTS
+from novelty_pursuit.pursuit.novelty import RND_INPUTS
 from novelty_pursuit.options import STEPS_MAX, check, choice, number
 from novelty_pursuit.registry import (MARIO_REWARD, MARIO_REWARDS, VECTOR_ENVS, default_steps,
                                       discrete_task, env_preset, is_mario)
-from novelty_pursuit.run_record import RunConfig
+from novelty_pursuit.run.run_record import RunConfig
 
 TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
 

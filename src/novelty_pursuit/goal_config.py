@@ -7,17 +7,18 @@ with A.5's goal-env values as defaults (``GOAL_PURSUIT``).
 from __future__ import annotations
 
 import dataclasses
+import json
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.config import NoveltyPursuitConfig
+from novelty_pursuit.config import NoveltyPursuitConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_rewards import GOAL_ENV_REWARDS, GOAL_ENV_SHAPINGS
-from novelty_pursuit.goal_selection import check_goal_selection
+from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS, GOAL_ENV_SHAPINGS
+from novelty_pursuit.pursuit.goal_selection import check_goal_selection
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.options import STEPS_MAX, choice, number
-from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES
-from novelty_pursuit.run_record import RunConfig
+from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES, kind_of
+from novelty_pursuit.run.run_record import RunConfig
 
 
 def check_spheres_in_goal(env: str, spheres_in_goal: bool) -> None:
@@ -267,3 +268,20 @@ class GoalTrainConfig(GoalRunConfig):
     def resolved(self) -> GoalTrainConfig:
         self.validate()
         return self
+
+
+def train_config_type(env) -> type:
+    """The config a training run on ``env`` takes (a discrete env's when the name is unknown:
+    its config refuses it in one line)."""
+    kind = kind_of(env)
+    return {"ddpg": GoalTrainConfig, "her": HERConfig}.get(kind.trains if kind else "acer", TrainConfig)
+
+
+def read_saved(config_type, saved: dict) -> dict:
+    """A saved config as this version reads it: the settings added since it was written take
+    the values its ``from_dict`` gives such a run (their defaults, or what the run had, e.g.
+    ``pi_g_reward`` "her" before the setting existed); one this version cannot read, as written."""
+    try:
+        return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
+    except (NoveltyPursuitError, TypeError, ValueError):
+        return saved

@@ -178,7 +178,7 @@ def test_training_on_mario_takes_table_3s_column_unless_told_otherwise(tmp_path)
 
 def test_novelty_pursuit_on_mario_same_seed_same_numbers(tmp_path):
     from novelty_pursuit.config import TrainConfig, with_preset
-    from novelty_pursuit.train import train
+    from novelty_pursuit.run.train import train
 
     def run(name):
         config = with_preset(TrainConfig(env="mario-1-1", method="novelty-pursuit", steps=160, max_episode_steps=25,
@@ -220,7 +220,7 @@ def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs
 
     from novelty_pursuit.cli import main
     from novelty_pursuit.envs.mario import TILE
-    from novelty_pursuit.table2 import PAPER_TABLE2, reproduce_table2
+    from novelty_pursuit.grids.table2 import PAPER_TABLE2, reproduce_table2
 
     out = tmp_path / "t2"
     kwargs = dict(levels=("1-3",), seeds=1, steps=320, workers=2, methods=("vanilla", "novelty-pursuit"),
@@ -248,8 +248,8 @@ def test_reproduce_table2_writes_the_table_beside_the_papers_and_reuses_its_runs
 
 
 def test_the_frame_replay_rebuilds_marios_stacks_exactly_where_they_are_read():
-    from novelty_pursuit.buffers import FrameStackReplay, TrajectoryReplay
-    from novelty_pursuit.collect import RolloutCollector, sample_categorical
+    from novelty_pursuit.learners.buffers import FrameStackReplay, TrajectoryReplay
+    from novelty_pursuit.run.collect import RolloutCollector, sample_categorical
     from novelty_pursuit.envs import resolve_task
 
     envs = resolve_task("mario-1-1", max_steps=12).make_vector_env(3)  # short episodes: resets inside rollouts
@@ -328,7 +328,7 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
 
     from novelty_pursuit.cli import main
 
-    train_module = importlib.import_module("novelty_pursuit.train")
+    train_module = importlib.import_module("novelty_pursuit.run.train")
     args = MARIO_RUN
     save_state, saved = train_module._save_state, []
 
@@ -349,7 +349,7 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
 
 
 def test_rnd_on_frames_learns_what_it_has_seen_and_not_another_level():
-    from novelty_pursuit.novelty import RND
+    from novelty_pursuit.pursuit.novelty import RND
 
     def frames(level):
         env = MarioEnv(level, sticky_prob=0.0, noop_max=0)
@@ -370,9 +370,9 @@ def test_rnd_on_frames_learns_what_it_has_seen_and_not_another_level():
 def test_a_checkpoint_of_0_5_0_whose_policy_read_mario_s_position_is_refused_in_one_line(tmp_path):
     import torch
 
-    from novelty_pursuit.checkpoint import save_checkpoint
+    from novelty_pursuit.run.checkpoint import save_checkpoint
     from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.networks import PixelNet
+    from novelty_pursuit.learners.networks import PixelNet
     from tests.test_cli import assert_one_line_error, run_cli
 
     config = {**TrainConfig(env="mario-1-1", method="vanilla").to_dict(), "version": "0.5.0"}

@@ -106,7 +106,7 @@ def test_a_minigrid_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_
            "160", "--replay-start", "160", "--replay-ratio", "1", "--eval-interval", "240", "--eval-episodes", "1",
            "--final-eval-episodes", "1", "--no-progress"]
     assert main([*run, "--out", str(tmp_path / "whole")]) == 0
-    train_module = importlib.import_module("novelty_pursuit.train")
+    train_module = importlib.import_module("novelty_pursuit.run.train")
     save_state, saved = train_module._save_state, []
 
     def save_then_crash(path, state):
@@ -126,7 +126,7 @@ def test_table1_on_a_layout_per_reset_gives_the_entropy_without_a_gap_or_figure_
     import math
 
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.reproduce import format_table1, reproduce_table1
+    from novelty_pursuit.grids.reproduce import format_table1, reproduce_table1
 
     rows = reproduce_table1(tmp_path / "t1", env=MULTIROOM, seeds=1, steps=800, workers=1,
                             methods=("random",), progress=False)

@@ -43,7 +43,7 @@ def test_the_u_mazes_random_starts_are_the_registered_env_and_finished_runs_are_
     written = result.stat().st_mtime_ns
     assert "| random |" in capsys.readouterr().out
     # the table as CSV and Markdown, and its figure; report reads them as a section of its own
-    from novelty_pursuit.report import read_folder
+    from novelty_pursuit.report.report import read_folder
 
     entropy = json.loads(result.read_text())["entropy"]
     (row,) = list(csv.DictReader((tmp_path / "walls.csv").open()))

@@ -4,14 +4,14 @@ the ACER and DDPG families, and the achieved-goal variant as a row of its own.""
 import numpy as np
 import pytest
 
-from novelty_pursuit.bonus import BONUS_CLIP, ExplorationBonus
+from novelty_pursuit.pursuit.bonus import BONUS_CLIP, ExplorationBonus
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.goal_config import GoalTrainConfig
 from novelty_pursuit.variants import with_variant
 from novelty_pursuit.envs import resolve_task
-from novelty_pursuit.collect import RolloutCollector
-from novelty_pursuit.exploration import make_explorer
-from novelty_pursuit.novelty import RND
+from novelty_pursuit.run.collect import RolloutCollector
+from novelty_pursuit.run.exploration import make_explorer
+from novelty_pursuit.pursuit.novelty import RND
 
 
 def _bonus_estimator(env: str, **pursuit):
@@ -84,7 +84,7 @@ def test_the_bonus_scores_next_states_before_learning_from_them_and_is_clipped()
 
 def test_the_sphere_tasks_bonus_reads_its_observation_and_its_reward_is_r_plus_the_bonus(tmp_path):
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_env_training import GoalRun
+    from novelty_pursuit.run.goal_env_training import GoalRun
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     try:

@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 
 from novelty_pursuit.envs import make_vector_env
-from novelty_pursuit.collect import RolloutCollector
+from novelty_pursuit.run.collect import RolloutCollector
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
-from novelty_pursuit.exploration import explore
-from novelty_pursuit.goal_pursuit import GoalPursuit
-from novelty_pursuit.goal_distance import MetricDistance
-from novelty_pursuit.goal_queue import NoveltyQueue
+from novelty_pursuit.run.exploration import explore
+from novelty_pursuit.pursuit.goal_pursuit import GoalPursuit
+from novelty_pursuit.pursuit.goal_distance import MetricDistance
+from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
 
 
 def test_random_actions_after_success_carry_uniform_behaviour_probabilities(corridor):
@@ -91,7 +91,7 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
     """HER's future goals read the next ring slots as the next rollouts: pi_g stores every
     rollout, those in which no env pursued a goal included."""
     from novelty_pursuit.envs import resolve_task
-    from novelty_pursuit.exploration import make_explorer
+    from novelty_pursuit.run.exploration import make_explorer
 
     config = small("empty-room", "novelty-pursuit", goal_reward="her").resolved()
     envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
@@ -111,7 +111,7 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
 
 def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_the_next_state():
     from novelty_pursuit.envs import resolve_task
-    from novelty_pursuit.exploration import make_explorer
+    from novelty_pursuit.run.exploration import make_explorer
 
     config = small("empty-room", "novelty-pursuit", goal_reward="her", her_unit="step").resolved()
     envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
@@ -146,8 +146,8 @@ def test_cell_novelty_scored_in_chunks_is_the_whole_batch_s():
     import numpy as np
 
     from novelty_pursuit.envs import resolve_task
-    from novelty_pursuit.exploration import cell_novelty
-    from novelty_pursuit.novelty import RND
+    from novelty_pursuit.run.exploration import cell_novelty
+    from novelty_pursuit.pursuit.novelty import RND
 
     task = resolve_task("four-rooms")
     rnd = RND(0, inputs="image+position")

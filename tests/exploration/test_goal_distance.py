@@ -2,7 +2,7 @@ import numpy as np
 
 from novelty_pursuit.envs import make_env
 from novelty_pursuit.envs.layout import shortest_distances
-from novelty_pursuit.goal_distance import ExperienceDistance, metric_distance
+from novelty_pursuit.pursuit.goal_distance import ExperienceDistance, metric_distance
 
 
 def test_experience_distance_goes_around_a_wall():

@@ -7,7 +7,7 @@ pytest.importorskip("gymnasium_robotics")
 
 from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
 from novelty_pursuit.goal_config import GoalExploreConfig  # noqa: E402
-from novelty_pursuit.exploration import explore  # noqa: E402
+from novelty_pursuit.run.exploration import explore  # noqa: E402
 
 
 def _config(method="novelty-pursuit", seed=0):
@@ -55,7 +55,7 @@ def test_table1_on_a_goal_env_runs_explore_s_methods_over_voxels_and_reuses_them
     """``reproduce table1`` takes every env the registry holds: on a goal env its rows are
     random and novelty-pursuit, over the goal space's voxels, with no gap closed (no set of
     reachable voxels) and no Figure 7 (no map); finished runs are reused."""
-    from novelty_pursuit.reproduce import format_table1, reproduce_table1
+    from novelty_pursuit.grids.reproduce import format_table1, reproduce_table1
 
     out = tmp_path / "t1"
     rows = reproduce_table1(out, seeds=1, steps=200, workers=1, env="gym:FetchReach-v4", progress=False)

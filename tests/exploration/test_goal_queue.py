@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from novelty_pursuit.goal_queue import NoveltyQueue
+from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
 
 
 def states(positions):

@@ -3,8 +3,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from novelty_pursuit.goal_distance import ExperienceDistance, MetricDistance, metric_distance
-from novelty_pursuit.goal_rewards import goal_rewards, her_relabel
+from novelty_pursuit.pursuit.goal_distance import ExperienceDistance, MetricDistance, metric_distance
+from novelty_pursuit.pursuit.goal_rewards import goal_rewards, her_relabel
 
 L1 = MetricDistance("l1")
 
@@ -163,7 +163,7 @@ def test_her_per_step_goals_are_each_steps_own_future_and_stay_in_their_episode(
 
 
 def test_her_cuts_where_the_goal_changes_inside_an_episode_only():
-    from novelty_pursuit.goal_rewards import her_cuts
+    from novelty_pursuit.pursuit.goal_rewards import her_cuts
 
     goals = np.array([[[1, 1], [1, 1], [2, 1], [3, 3], [3, 3]]])
     ends = np.array([[False, False, True, False, False]])
@@ -240,7 +240,7 @@ def test_goal_rewards_stay_bounded_on_any_experienced_graph():
 
 
 def test_voxel_shaping_follows_the_walked_path_around_a_wall_not_the_straight_line():
-    from novelty_pursuit.goal_rewards import VoxelShaping
+    from novelty_pursuit.pursuit.goal_rewards import VoxelShaping
 
     # a U walked in a continuous plane of unit voxels: up the left arm, across the top, down the
     # right arm; the two arms' bottoms are side by side (a wall between them was never crossed)
@@ -261,8 +261,8 @@ def test_voxel_shaping_follows_the_walked_path_around_a_wall_not_the_straight_li
 
 
 def test_pi_g_samples_the_env_reward_plus_the_shaping_term():
-    from novelty_pursuit.goal_rewards import VoxelShaping
-    from novelty_pursuit.her_replay import EpisodeReplay
+    from novelty_pursuit.pursuit.goal_rewards import VoxelShaping
+    from novelty_pursuit.learners.her_replay import EpisodeReplay
 
     T = 4
     replay = EpisodeReplay(100, T, 1, 2, 1)

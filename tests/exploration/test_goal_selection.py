@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_selection import CANDIDATES, MinDensityGoals, ValueCutoff
+from novelty_pursuit.pursuit.goal_selection import CANDIDATES, MinDensityGoals, ValueCutoff
 
 
 class _Cells:  # a grid's goal space: every achieved goal is a valid goal
@@ -96,7 +96,7 @@ def test_min_density_runs_novelty_pursuit_on_a_maze_reproducibly_and_other_metho
     import dataclasses
 
     from novelty_pursuit.config import ExploreConfig
-    from novelty_pursuit.exploration import explore
+    from novelty_pursuit.run.exploration import explore
     from novelty_pursuit.variants import with_variant
 
     # MEGA's selection is a row of ours: ours' settings with min-density
@@ -118,7 +118,7 @@ def test_min_density_runs_novelty_pursuit_on_a_maze_reproducibly_and_other_metho
 def test_min_density_on_a_goal_env_draws_goals_from_the_first_states_under_the_cutoff():
     pytest.importorskip("gymnasium_robotics")
     from novelty_pursuit.config import NoveltyPursuitConfig
-    from novelty_pursuit.exploration import explore
+    from novelty_pursuit.run.exploration import explore
     from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalExploreConfig
     from novelty_pursuit.learners.ddpg import DDPGConfig
 
@@ -134,7 +134,7 @@ def test_min_density_on_a_goal_env_draws_goals_from_the_first_states_under_the_c
 
 def test_min_density_without_the_cutoff_is_mega_s_ablation_and_the_queue_refuses_it():
     from novelty_pursuit.config import NoveltyPursuitConfig
-    from novelty_pursuit.goal_selection import goal_tracker
+    from novelty_pursuit.pursuit.goal_selection import goal_tracker
 
     cutoff = ValueCutoff(lambda obs, goals: np.zeros(len(goals)), (-1.0, 0.0), 0.98, 50)
     kept = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density"), None, None, 0, cutoff)

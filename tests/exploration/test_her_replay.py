@@ -1,6 +1,6 @@
 import numpy as np
 
-from novelty_pursuit.her_replay import EpisodeReplay
+from novelty_pursuit.learners.her_replay import EpisodeReplay
 
 
 def _replay(episodes=3, horizon=5):

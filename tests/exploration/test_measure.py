@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from novelty_pursuit.measure import max_entropy, true_boundary, visit_entropy
+from novelty_pursuit.run.measure import max_entropy, true_boundary, visit_entropy
 
 
 def test_entropy_of_known_distributions():
@@ -24,7 +24,7 @@ def test_true_boundary_is_the_least_visited_tenth_of_reachable_cells():
 
 
 def test_boundary_agreement_of_a_perfect_and_of_an_inverted_queue():
-    from novelty_pursuit.measure import boundary_agreement
+    from novelty_pursuit.run.measure import boundary_agreement
 
     counts = np.arange(1, 101).reshape(10, 10)  # cell (x, y) visited 10 y + x + 1 times
     reachable = np.ones_like(counts, bool)
@@ -41,7 +41,7 @@ def test_boundary_agreement_of_a_perfect_and_of_an_inverted_queue():
 
 
 def test_reproduce_fig7_reports_the_boundary_numbers_of_every_seed(tmp_path, corridor):
-    from novelty_pursuit.reproduce import reproduce_table1
+    from novelty_pursuit.grids.reproduce import reproduce_table1
 
     numbers = reproduce_table1(tmp_path / "f7", seeds=2, steps=800, workers=1, env=corridor, methods=("random",),
                                progress=False, figure7_only=True)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from novelty_pursuit.envs import make_env
-from novelty_pursuit.novelty import RND, VisitCounts
+from novelty_pursuit.pursuit.novelty import RND, VisitCounts
 
 
 def observations(cells):
@@ -57,7 +57,7 @@ def test_rnd_statistics_count_each_batch_once():
 def test_rnd_weights_are_not_the_policy_networks_under_the_same_seed():
     import torch
 
-    from novelty_pursuit.networks import build_model
+    from novelty_pursuit.learners.networks import build_model
 
     torch.manual_seed(0)
     rnd = RND(seed=0)
@@ -79,7 +79,7 @@ def test_position_rnd_also_learns_familiar_cells_and_ignores_the_view():
 
 
 def test_onehot_features_are_one_one_hot_vector_per_coordinate():
-    from novelty_pursuit.novelty import _rnd_features
+    from novelty_pursuit.pursuit.novelty import _rnd_features
 
     features = _rnd_features({"achieved_goal": np.array([[1, 2], [4, 0]])}, "position-onehot", grid=(5, 3))
     expected = np.zeros((2, 8), np.float32)

@@ -6,9 +6,9 @@ import numpy as np
 
 from novelty_pursuit.envs.goal_env import GoalSpace
 from novelty_pursuit.envs.task import CellSpace
-from novelty_pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.novelty import GoalNovelty, VisitCounts
-from novelty_pursuit.novelty_tracker import NoveltyTracker
+from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
+from novelty_pursuit.pursuit.novelty import GoalNovelty, VisitCounts
+from novelty_pursuit.pursuit.novelty_tracker import NoveltyTracker
 
 
 def test_on_a_grid_every_cell_is_offered_keyed_by_itself():

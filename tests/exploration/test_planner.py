@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from novelty_pursuit.envs import make_env, resolve_maze
-from novelty_pursuit.planner import ShortestPathPlanner
+from novelty_pursuit.pursuit.planner import ShortestPathPlanner
 
 
 def env_bfs(env_name):

@@ -6,7 +6,7 @@ from novelty_pursuit.cli import main
 from novelty_pursuit.variants import TABLE1_ROWS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import EXPLORE_METHODS
-from novelty_pursuit.reproduce import PAPER_TABLE1, reproduce_table1
+from novelty_pursuit.grids.reproduce import PAPER_TABLE1, reproduce_table1
 
 
 def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
@@ -169,8 +169,8 @@ def test_fig4_draws_and_lists_peer_runs_of_the_same_env_budget_and_version(tmp_p
     """A folder as benchmarks/peers.py writes it joins Figure 4 as "(peer)", also when an
     older version whose peer numbers were the same wrote it; one of another budget, or of a
     version before the peers' numbers last changed (NUMBERS_SINCE), does not."""
-    from novelty_pursuit.reproduce import reproduce_fig4
-    from novelty_pursuit.run_dir import MetricsWriter, write_json
+    from novelty_pursuit.grids.reproduce import reproduce_fig4
+    from novelty_pursuit.run.run_dir import MetricsWriter, write_json
     from novelty_pursuit.version import NUMBERS_SINCE
 
     out = tmp_path / "f4"
@@ -197,9 +197,9 @@ def test_grid_progress_counts_finished_runs_and_the_steps_of_running_ones(tmp_pa
     from tqdm import tqdm
 
     from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.grid import GridProgress, steps_so_far
-    from novelty_pursuit.run_dir import read_metrics
-    from novelty_pursuit.train import train
+    from novelty_pursuit.grids.grid import GridProgress, steps_so_far
+    from novelty_pursuit.run.run_dir import read_metrics
+    from novelty_pursuit.run.train import train
 
     run = tmp_path / "run"
     train(TrainConfig(env=corridor, steps=400, eval_episodes=1, final_eval_episodes=1), out_dir=run, progress=False)
@@ -224,7 +224,7 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
     import dataclasses
 
     from novelty_pursuit import ACERConfig, TrainConfig
-    from novelty_pursuit.grid import run_all, run_train
+    from novelty_pursuit.grids.grid import run_all, run_train
 
     base = TrainConfig(env=corridor, steps=160, max_episode_steps=20, eval_interval=80, eval_episodes=1,
                        final_eval_episodes=1, acer=ACERConfig(replay_start=80))
@@ -244,7 +244,7 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
 
 
 def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_runs(tmp_path, corridor, monkeypatch):
-    import novelty_pursuit.run_record as run_record
+    import novelty_pursuit.run.run_record as run_record
     import novelty_pursuit.version as version
 
     out = tmp_path / "t1"
@@ -268,7 +268,7 @@ def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_r
 
 def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_path, corridor):
     from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.train import train
+    from novelty_pursuit.run.train import train
 
     out = tmp_path / "t1"
     reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
@@ -283,7 +283,7 @@ def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_p
 
 def test_fetch_runs_keep_their_family_apart_from_other_goal_envs():
     from novelty_pursuit import version
-    from novelty_pursuit.grid import run_family
+    from novelty_pursuit.grids.grid import run_family
 
     families = {env: run_family({"env": env}) for env in
                 ("gym:FetchReach-v4", "fetch-reach-spheres", "gym:PointMaze_UMaze-v3", "gym:AntMaze_UMaze-v5",

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import torch
 
-from novelty_pursuit.buffers import rollout_to_torch
+from novelty_pursuit.learners.buffers import rollout_to_torch
 from novelty_pursuit.learners.acer import (
     ACER, ACERConfig, policy_objective, retrace_targets, trust_region_projection,
 )
-from novelty_pursuit.networks import MazeNet
+from novelty_pursuit.learners.networks import MazeNet
 
 
 def t(values, dtype=torch.float32):

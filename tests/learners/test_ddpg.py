@@ -192,7 +192,7 @@ def test_the_cycle_schedule_keeps_baselines_pace_per_environment_step_on_longer_
 
 
 def test_a_learner_built_for_an_env_takes_the_horizons_updates_per_cycle():
-    from novelty_pursuit.agents import ReplayDDPG
+    from novelty_pursuit.learners.agents import ReplayDDPG
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
 
     counts = {}

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from novelty_pursuit.envs import make_env
-from novelty_pursuit.networks import build_model, obs_to_torch
+from novelty_pursuit.learners.networks import build_model, obs_to_torch
 
 
 @pytest.mark.parametrize(("goal_input", "expected"), [
@@ -58,7 +58,7 @@ def test_mario_s_policies_read_the_frames_alone_and_only_pi_g_reads_its_goal():
     """Section 5: "a Mario agent with raw image inputs": vanilla's, bonus's and pi_e's network
     is blind to Mario's position; pi_g's reads the desired goal (Section 4.2), and with
     goal_input "absolute" nothing of the position either."""
-    from novelty_pursuit.networks import PixelNet
+    from novelty_pursuit.learners.networks import PixelNet
 
     high = np.array([255, 15])
     plain = PixelNet(7, high)

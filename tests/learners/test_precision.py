@@ -10,8 +10,8 @@ import torch
 
 from novelty_pursuit.learners.acer import ACER, ACERConfig
 from novelty_pursuit.learners.ddpg import DDPG, DDPGConfig
-from novelty_pursuit.networks import MazeNet
-from novelty_pursuit.novelty import RND
+from novelty_pursuit.learners.networks import MazeNet
+from novelty_pursuit.pursuit.novelty import RND
 
 
 def _maze_batch(n=4, t=5, seed=0):

@@ -10,9 +10,9 @@ import time
 import pytest
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.evaluate import evaluate, load_policy
+from novelty_pursuit.run.evaluate import evaluate, load_policy
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.run_dir import LOCK, RunLock
+from novelty_pursuit.run.run_dir import LOCK, RunLock
 
 TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "--eval-interval", "80",
         "--no-progress")
@@ -252,8 +252,8 @@ def test_a_resume_state_round_trips_its_arrays_and_a_damaged_or_foreign_one_is_r
     import numpy as np
     import torch
 
-    from novelty_pursuit.checkpoint import load_resume_state, save_resume_state
-    from novelty_pursuit.loop import RunCounters, Schedule
+    from novelty_pursuit.run.checkpoint import load_resume_state, save_resume_state
+    from novelty_pursuit.run.loop import RunCounters, Schedule
     from novelty_pursuit.version import __version__
 
     state = RunCounters(Schedule(10), np.arange(300_000, dtype=np.int64).reshape(600, 500))  # out of band
@@ -273,7 +273,7 @@ def test_a_resume_state_round_trips_its_arrays_and_a_damaged_or_foreign_one_is_r
     # a signed state of another version is refused; torch.save files (0.4.0's first) no longer load at all
     save_resume_state(path, state)
     signed = path.read_bytes()
-    import novelty_pursuit.checkpoint as checkpoint
+    import novelty_pursuit.run.checkpoint as checkpoint
 
     old_version = checkpoint.__version__
     checkpoint.__version__ = "0.3.0"
@@ -296,10 +296,10 @@ def test_a_resume_state_of_classes_since_moved_is_refused_in_one_line(tmp_path, 
     not as a corrupted file."""
     import sys
 
-    from novelty_pursuit.checkpoint import load_resume_state, save_resume_state
-    from novelty_pursuit.loop import RunCounters, Schedule
+    from novelty_pursuit.run.checkpoint import load_resume_state, save_resume_state
+    from novelty_pursuit.run.loop import RunCounters, Schedule
 
-    (tmp_path / "old_driver.py").write_text("from novelty_pursuit.loop import RunCounters\n"
+    (tmp_path / "old_driver.py").write_text("from novelty_pursuit.run.loop import RunCounters\n"
                                             "class _State(RunCounters):\n    pass\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     import old_driver
@@ -316,7 +316,7 @@ def _first_use(path, results):
     import os
 
     os.environ["NOVELTY_PURSUIT_KEY"] = str(path)
-    from novelty_pursuit.checkpoint import signing_key
+    from novelty_pursuit.run.checkpoint import signing_key
 
     results.put(signing_key())
 
@@ -360,7 +360,7 @@ def _crafted(path, marker, form):
 
     import torch
 
-    from novelty_pursuit.checkpoint import _RESUME_MAGIC, _UNSIGNED_MAGIC
+    from novelty_pursuit.run.checkpoint import _RESUME_MAGIC, _UNSIGNED_MAGIC
 
     head = pickle.dumps({"format": "novelty-pursuit-resume", "state": _Payload(marker)}, protocol=5)
     if form == "torch":
@@ -390,8 +390,8 @@ def test_a_resume_point_that_would_run_code_is_refused_without_running_it(tmp_pa
                                                                          interrupted_run):
     import shutil
 
-    from novelty_pursuit.checkpoint import TRUST_ENV, load_resume_state
-    from novelty_pursuit.loop import RunCounters
+    from novelty_pursuit.run.checkpoint import TRUST_ENV, load_resume_state
+    from novelty_pursuit.run.loop import RunCounters
     from tests.test_cli import assert_one_line_error, run_cli
 
     out = tmp_path / "run"

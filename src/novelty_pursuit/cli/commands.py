@@ -187,8 +187,8 @@ def cmd_train(args: argparse.Namespace) -> None:
         changed = _refuse_unread(args, "train", runs)
         if args.pi_g_reward is not None and args.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"--pi-g-reward is pi_g's goal reward; {args.method} has no pi_g")
-    from novelty_pursuit.grid import train_config_type
-    from novelty_pursuit.train import resume_config, train
+    from novelty_pursuit.goal_config import train_config_type
+    from novelty_pursuit.run.train import resume_config, train
 
     kind = train_config_type(saved if saved is not None else args.env)
     if args.resume:
@@ -242,7 +242,7 @@ def _train_line(result, wall: float) -> str:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
-    from novelty_pursuit.evaluate import evaluate
+    from novelty_pursuit.run.evaluate import evaluate
 
     result = evaluate(args.checkpoint, episodes=args.episodes, seed=args.seed, greedy=args.greedy)
     policy = "greedy" if result.greedy else "sampled"
@@ -254,10 +254,10 @@ def cmd_explore(args: argparse.Namespace) -> None:
     goal_env = env_kind(args.env).continuous
     row = _named_row(args)
     changed = _refuse_unread(args, "explore", "goal" if goal_env else "acer")
-    from novelty_pursuit.exploration import explore
+    from novelty_pursuit.run.exploration import explore
 
     if goal_env:
-        from novelty_pursuit.goal_exploration import check_goal_env_method
+        from novelty_pursuit.run.goal_exploration import check_goal_env_method
 
         check_goal_env_method(args.method, args.env)
     config = _goal_config(GoalExploreConfig, args, changed) if goal_env else _acer_config(ExploreConfig, args)
@@ -292,13 +292,13 @@ def _methods(args: argparse.Namespace) -> tuple[str, ...]:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> None:
-    from novelty_pursuit import reproduce as rp
-    from novelty_pursuit.tables import format_final_returns
+    from novelty_pursuit.grids import reproduce as rp
+    from novelty_pursuit.grids.tables import format_final_returns
 
     grid = {"workers": args.workers, "progress": not args.no_progress, "force": args.force, "backend": args.backend,
             "address": args.address}
     if args.target == "table2":
-        from novelty_pursuit import table2
+        from novelty_pursuit.grids import table2
 
         rows = table2.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
                                        steps=args.steps or table2.TABLE2_STEPS, methods=_methods(args),
@@ -339,7 +339,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
 
 
 def cmd_plot(args: argparse.Namespace) -> None:
-    from novelty_pursuit.plotting import grouped_curves, plot_grouped_curves
+    from novelty_pursuit.report.plotting import grouped_curves, plot_grouped_curves
 
     out = Path(args.out)
     if out.suffix.lower() != ".png":
@@ -379,7 +379,7 @@ def cmd_envs(args: argparse.Namespace) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:
-    from novelty_pursuit.sweep import format_sweep, run_sweep
+    from novelty_pursuit.grids.sweep import format_sweep, run_sweep
 
     rows = run_sweep(args.file, args.out, workers=args.workers, progress=not args.no_progress, force=args.force,
                      yes=args.yes, backend=args.backend, address=args.address)
@@ -388,7 +388,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> None:
-    from novelty_pursuit.report_page import write_report
+    from novelty_pursuit.report.report_page import write_report
 
     report = write_report(args.folders, args.out, force=args.force)
     print(f"report of {len(report.sections)} table(s) and figure(s) in {args.out}/report.md and report.html"

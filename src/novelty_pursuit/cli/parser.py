@@ -11,10 +11,10 @@ from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainCon
 from novelty_pursuit.goal_config import PI_E_LEARNERS
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
-from novelty_pursuit.run_record import DEVICE_HELP
+from novelty_pursuit.run.run_record import DEVICE_HELP
 from novelty_pursuit.options import flag
 from novelty_pursuit.registry import DEFAULT_BIN_SIZE, VECTOR_ENVS
-from novelty_pursuit.targets import TARGETS
+from novelty_pursuit.grids.targets import TARGETS
 
 
 FORCE_HELP = ("write into a folder that holds other files, and replace finished runs of other settings "
@@ -103,7 +103,7 @@ SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four
 
 def add_grid_options(parser) -> None:
     """Where a grid (``reproduce``, ``sweep``) runs: ``grid_ray.BACKENDS``."""
-    from novelty_pursuit.grid_ray import BACKENDS
+    from novelty_pursuit.grids.grid_ray import BACKENDS
 
     parser.add_argument("--backend", choices=BACKENDS, default="local",
                         help="run the grid in local worker processes (default) or as Ray tasks (the ray extra)")
@@ -134,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
     train.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
     train.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
-    from novelty_pursuit.goal_rewards import GOAL_ENV_REWARDS
+    from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS
 
     train.add_argument("--pi-g-reward", choices=GOAL_ENV_REWARDS, default=None,
                        help="the sphere task's novelty-pursuit: pi_g's goal reward beside the env's rewards, her "
@@ -170,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     goal_env.add_argument("--bin-size", type=float, default=None, metavar="FLOAT",
                           help="side of the voxels of achieved goals that key the queue and the entropy "
                                f"(default: {DEFAULT_BIN_SIZE})")
-    from novelty_pursuit.goal_rewards import GOAL_ENV_SHAPINGS
+    from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_SHAPINGS
 
     goal_env.add_argument("--pi-g-shaping", choices=GOAL_ENV_SHAPINGS, default=None,
                           help="Eq. 3's shaping added to pi_g's HER reward: experience (default), over the "

@@ -127,7 +127,7 @@ class DiscreteTask:
     def require_planner(self):
         """The planning oracle's planner on this env's map and moves (Section 5.1)."""
         from novelty_pursuit.errors import NoveltyPursuitError
-        from novelty_pursuit.planner import ShortestPathPlanner
+        from novelty_pursuit.pursuit.planner import ShortestPathPlanner
 
         layout = self.require_layout("the planning oracle")
         if self.planner_moves is None:

@@ -25,7 +25,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.networks import PRECISIONS, autocast, device_of, for_precision, to_device
+from novelty_pursuit.learners.networks import PRECISIONS, autocast, device_of, for_precision, to_device
 from novelty_pursuit.options import check, choice, number
 
 _EPS = 1e-6  # baselines ACER's eps inside logs and divisions

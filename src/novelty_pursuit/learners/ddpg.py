@@ -32,7 +32,7 @@ import torch
 from torch import nn
 
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.networks import PRECISIONS, autocast, device_of, to_device
+from novelty_pursuit.learners.networks import PRECISIONS, autocast, device_of, to_device
 from novelty_pursuit.options import check, choice, number
 
 TARGET_UPDATES = ("cycle", "step")

@@ -1,0 +1,1 @@
+"""The report of every table and figure (``novelty-pursuit report``)."""

@@ -1,0 +1,386 @@
+"""``report``: every table and figure that reproduction folders hold, in one Markdown file and
+one self-contained HTML page (images embedded), each beside the paper's numbers where the
+paper prints some, with the settings, seeds, budget and version that produced it.
+
+A folder is read as ``reproduce`` or ``sweep`` wrote it: ``table1.json`` and ``figure7.*``
+(Table 1, Figure 7), ``figure3_final.csv`` (Figure 3), ``figure4_final.csv`` (Figure 4, one
+panel per env), ``sweep.csv`` (a sweep of one's own), ``walls.csv`` (PointMaze with walls,
+``benchmarks/walls_explore.py``). The settings come from the runs' own ``config.json``.
+Pieces of the paper that no folder holds are listed as missing; a folder that is not a
+reproduction, or whose files do not parse (half-written, corrupted), is named and skipped,
+never fatal.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from novelty_pursuit.grids.grid import MARKER, is_reproduction
+from novelty_pursuit.grids.reproduce import NO_GAP, PAPER_MAX_ENTROPY, PAPER_TABLE1
+from novelty_pursuit.grids.sweep import MEASURE_LABELS
+from novelty_pursuit.variants import display, is_peer
+
+# What the paper holds, in its order; a report lists those no folder supplied.
+PAPER_PIECES = (
+    ("table1", "Table 1: entropy of visited states, Empty Room (Section 5.1)"),
+    ("figure7", "Figure 7: the queue against the true exploration boundary (A.2)"),
+    ("figure3", "Figure 3: pi_g's goal rewards, Empty Room (Section 5.2)"),
+    ("figure4:empty-room", "Figure 4: Empty Room (Section 5.3)"),
+    ("figure4:four-rooms", "Figure 4: Four Rooms (Section 5.3)"),
+    ("figure4:fetch-reach-spheres", "Figure 4: FetchReach with four spheres (Section 5.3)"),
+    ("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros (Section 5.3, A.2)"),
+)
+# The env of a folder kept without its runs (results/README.md), whose configs named it
+UNRECORDED = "an unrecorded env"
+# Where every row of a piece departs from the paper's printed setup (each row's own settings
+# are its footnote: the rows named after the paper's methods run them, docs/methods.md)
+DEVIATIONS = {
+    "table2": ["a budget of this machine's (the table's steps column), not Table 3's 18M steps"],
+    "figure4:fetch-reach-spheres": [
+        "the paper gives no budget for this task (the table's runs say theirs)",
+        "under Eq. 3 (the row novelty-pursuit-eq3) pi_g's action penalty is scaled by eps, baselines' 1.0 x 0.05; "
+        "unscaled, pi_g keeps still (docs/goal-envs.md)",
+    ],
+}
+# a table written before 0.10.0 has no per-row notes: its rows named novelty-pursuit ran ours
+BEFORE_010 = ("written before 0.10.0, when the rows named after the paper's methods ran our settings (now the row "
+              "novelty-pursuit-plus, docs/methods.md)")
+
+
+def row_footnotes(rows: list[dict], key: str) -> list[str]:
+    """One footnote per row that does not run the paper's settings: the row's own (``note``, as
+    reproduce wrote it), or of a table written before rows had notes, one line saying so."""
+    if rows and "note" not in rows[0]:
+        return [BEFORE_010]
+    notes = [f"{display(r.get(key))}: {r['note']}" for r in rows if r.get("note")]
+    return ["the rows named after the paper's methods run its settings (docs/methods.md)", *notes] if notes else []
+
+
+@dataclass
+class Section:
+    key: str  # PAPER_PIECES' key this section supplies
+    title: str
+    source: Path
+    settings: dict
+    tables: list[list[list[str]]] = field(default_factory=list)  # each: header row, then rows
+    notes: list[str] = field(default_factory=list)
+    images: list[Path] = field(default_factory=list)
+
+
+# rows that are no method of the paper, marked wherever a table holds them
+PEER_NOTES = {
+    "novelty-pursuit-min-density": "the row novelty-pursuit-min-density is not the paper's: novelty-pursuit with "
+                                   "MEGA's goal selection (Pitis et al., 2020), the least dense achieved goal under a "
+                                   "kernel density estimate in place of the queue (docs/exploration.md)",
+    "novelty-pursuit-pi-e-leads": ("the row novelty-pursuit-pi-e-leads is ours, not the paper's: pi_e's policy "
+                                   "leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, "
+                                   "and pi_g's targets move after every gradient step (docs/goal-envs.md)"),
+    "novelty-pursuit-eq3": ("the row novelty-pursuit-eq3 is pi_g on A.5's Eq. 3 with the Euclidean distance and the "
+                            "env's rewards, the recipe A.5 gives first; A.5 reports FetchReach with HER, "
+                            "novelty-pursuit's row (docs/goal-envs.md)"),
+    "novelty-pursuit-her": ("the row novelty-pursuit-her is explore's pi_g on HER's reward alone, as A.5 reports the "
+                            "goal envs; novelty-pursuit's row adds Eq. 3's shaping over the experienced paths "
+                            "between voxels, as on the grid mazes (docs/goal-envs.md)"),
+}
+
+
+PEER_ROWS = ("rows marked (peer) are other libraries' algorithms (Stable-Baselines3's PPO and A2C, Tianshou's PPO "
+             "with ICM) trained by their own loops as their users train them, evaluated as ours (benchmarks/peers.py)")
+
+
+def _peer_notes(labels) -> list[str]:
+    labels = set(labels)
+    return [note for label, note in PEER_NOTES.items() if label in labels] + \
+        ([PEER_ROWS] if any(is_peer(label) for label in labels) else [])
+
+
+class FolderError(Exception):
+    """A folder's files cannot be read as reproduce writes them."""
+
+
+def _read_csv(path: Path) -> list[dict]:
+    try:
+        with path.open(newline="") as handle:
+            rows = list(csv.DictReader(handle))
+    except (OSError, csv.Error, UnicodeDecodeError) as exc:
+        raise FolderError(f"{path.name} unreadable ({type(exc).__name__})") from None
+    if not rows or None in rows[0] or any(None in r.values() for r in rows):
+        raise FolderError(f"{path.name} is empty or has ragged rows (half-written?)")
+    return rows
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise FolderError(f"{path.name} unreadable ({type(exc).__name__})") from None
+    if not isinstance(data, dict):
+        raise FolderError(f"{path.name} is not a JSON object")
+    return data
+
+
+def _number(row: dict, key: str) -> float:
+    try:
+        return float(row[key])
+    except (KeyError, TypeError, ValueError):
+        raise FolderError(f"no number {key!r} in a row") from None
+
+
+def _short(value: str) -> str:
+    """A CSV cell as a table shows it: integers as they are, other numbers to 3 decimals."""
+    try:
+        number = float(value)
+    except ValueError:
+        return value
+    return value if number.is_integer() and "." not in value else f"{number:.3f}"
+
+
+def run_settings(folder: Path) -> dict:
+    """The settings behind a reproduction: from its runs' ``config.json`` files, what they
+    share (env, steps, version) and what they span (methods, seeds)."""
+    configs, unreadable = [], []
+    for path in sorted((folder / "runs").glob("**/seed-*/config.json")):  # Table 2 nests LEVEL/METHOD
+        run = path.parent.relative_to(folder / "runs").as_posix()
+        try:
+            config = json.loads(path.read_text())
+        except (OSError, ValueError):
+            config = None
+        if not isinstance(config, dict):
+            unreadable.append(run)  # named in the section, not dropped silently
+            continue
+        configs.append((path.parent.parent.relative_to(folder / "runs").as_posix(), config))
+    if not configs:
+        return {"unreadable": unreadable} if unreadable else {}
+
+    def shared(key):
+        values = {json.dumps(c.get(key), sort_keys=True) for _, c in configs}
+        return json.loads(values.pop()) if len(values) == 1 else "varies"
+
+    marker = {}
+    try:
+        marker = json.loads((folder / MARKER).read_text())
+    except (OSError, ValueError):
+        pass
+    if not isinstance(marker, dict):  # valid JSON of another shape: as if not recorded
+        marker = {}
+    return {"unreadable": unreadable, "env": shared("env"), "steps": shared("steps"), "version": shared("version"),
+            "runs": sorted({label for label, _ in configs}),
+            "seeds": max(sum(1 for label2, _ in configs if label2 == label) for label, _ in configs),
+            "machine": marker.get("machine", "not recorded (reproductions written before the report existed)")}
+
+
+def _table1_section(folder: Path, settings: dict) -> list[Section]:
+    rows = _read_json(folder / "table1.json").get("rows")
+    if not isinstance(rows, list) or not rows:
+        raise FolderError("table1.json holds no rows")
+    # a folder kept without its runs records no env: the table's own paper columns then say
+    # whether it is the paper's maze (reproduce fills them on Empty Room alone)
+    env = settings.get("env")
+    paper = env == "empty-room" if env else any(math.isfinite(_paper_mean(r)) for r in rows)
+    env = env or ("empty-room" if paper else UNRECORDED)
+    unit = rows[0].get("visit_unit", "cells")
+    table = [["method", "entropy (here)", "gap closed", "entropy (paper)", "gap closed (paper)", f"{unit} visited"]]
+    for r in rows:
+        method = r.get("method", "?")
+        mean, std, gap = _number(r, "entropy_mean"), _number(r, "entropy_std"), _number(r, "gap_closed")
+        paper_row = PAPER_TABLE1.get(method) if paper else None
+        paper_gap = ((paper_row[0] - PAPER_TABLE1["random"][0]) / (PAPER_MAX_ENTROPY - PAPER_TABLE1["random"][0])
+                     if paper_row else math.nan)
+        table.append([display(method), f"{mean:.3f} ± {std:.3f}", f"{100 * gap:.0f}%" if math.isfinite(gap) else "—",
+                      f"{paper_row[0]:.3f} ± {paper_row[1]:.3f}" if paper_row else "—",
+                      f"{100 * paper_gap:.0f}%" if paper_row else "—", f"{_number(r, 'visited_cells'):.0f}"])
+    key = "table1" if paper else f"table1:{env}"
+    title = "Table 1: entropy of visited states" + ("" if paper else f" on {env} (not in the paper)")
+    h_max = _number(rows[0], "max_entropy")
+    notes = [f"maximum entropy ln(reachable cells) = {h_max:.3f}" + (f" (paper {PAPER_MAX_ENTROPY})" if paper else "")
+             + "; gap closed = (H - H_random) / (H_max - H_random)" if math.isfinite(h_max) else NO_GAP[unit]]
+    notes += _peer_notes(r.get("method") for r in rows)
+    notes += row_footnotes(rows, "method")
+    sections = [Section(key, title, folder, settings, [table], notes)]
+    if (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
+        sections.append(_figure7_section(folder, settings, env))
+    return sections
+
+
+def _paper_mean(row: dict) -> float:
+    try:
+        return float(row.get("paper_mean", math.nan))
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _figure7_section(folder: Path, settings: dict, env: str | None = None) -> Section:
+    """Figure 7 from a reproduction of Table 1 or of Figure 7 alone (``reproduce fig7``);
+    ``env`` where the caller knows it better than the folder's runs."""
+    env = env or settings.get("env") or UNRECORDED
+    lines = _read_csv(folder / "figure7.csv")
+    seven = Section("figure7" if env == "empty-room" else f"figure7:{env}",
+                    f"Figure 7: the queue and the true boundary ({env})", folder, settings,
+                    images=[folder / "figure7.png"])
+    seven.tables.append([list(lines[0]), *[[_short(v) for v in r.values()] for r in lines]])
+    return seven
+
+
+def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: str) -> Section:
+    rows = _read_csv(folder / csv_name)
+    spheres = "final_spheres_mean" in rows[0]
+    perturbed = spheres and "perturbed_return_mean" in rows[0]
+    modes = "evaluation" in rows[0]  # 0.6.0 on: each row at its better evaluation mode
+    head = ["run", *(["evaluation"] if modes else []), "seeds", "final return, mean ± std over seeds",
+            "95% CI over seeds"]
+    head += (["spheres caught per episode"] + (["from perturbed starts: return", "spheres"] if perturbed else [])
+             if spheres else ["seeds that reached the exit", "exit at the end"])
+    table = [head]
+    for r in rows:
+        line = [display(r["label"]), *([r["evaluation"]] if modes else []), r["seeds"],
+                f"{_number(r, 'final_return_mean'):+.3f} ± {_number(r, 'final_return_std'):.3f}",
+                f"{_number(r, 'final_return_ci_low'):+.3f} to {_number(r, 'final_return_ci_high'):+.3f}"]
+        if spheres:
+            line.append(f"{_number(r, 'final_spheres_mean'):.2f} ± {_number(r, 'final_spheres_std'):.2f}")
+            if perturbed:
+                line += [f"{_number(r, 'perturbed_return_mean'):+.3f} ± {_number(r, 'perturbed_return_std'):.3f}",
+                         f"{_number(r, 'perturbed_spheres_mean'):.2f} ± {_number(r, 'perturbed_spheres_std'):.2f}"]
+        else:
+            line += [f"{_number(r, 'seeds_reached_exit'):.0%}", f"{_number(r, 'seeds_exit_at_end'):.0%}"]
+        table.append(line)
+    env = settings.get("env", UNRECORDED)
+    if figure == "figure3":
+        key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env} (pi_e evaluated)"
+    else:
+        key, title = f"figure4:{env}", f"Figure 4: {env}"
+    notes = [f"final evaluation: {rows[0].get('final_episodes', '?')} episodes per seed"
+             + ("; each row at its better mode (sampled from pi, or greedy; own: the run's only mode)" if modes else "")
+             + ("; perturbed starts: the gripper moved by a seeded offset before each episode" if perturbed else "")
+             + "; the paper draws curves only, so there are no printed numbers to set beside these"]
+    notes += _peer_notes(r["label"] for r in rows)
+    notes += row_footnotes(rows, "label")
+    image = folder / csv_name.replace("_final.csv", ".png")
+    return Section(key, title, folder, settings, [table], notes, [image] if image.is_file() else [])
+
+
+def _sweep_section(folder: Path, settings: dict) -> Section:
+    rows = _read_csv(folder / "sweep.csv")
+    measure = next((k[:-len("_mean")] for k in rows[0] if k.endswith("_mean")), None)
+    if measure is None:
+        raise FolderError("sweep.csv has no mean column")
+    label = MEASURE_LABELS.get(measure, measure)
+    table = [["variant", "seeds", f"{label}, mean ± std over seeds", "per seed"]]
+    table += [[r["variant"], r["seeds"], f"{_number(r, measure + '_mean'):.3f} ± {_number(r, measure + '_std'):.3f}",
+               r["per_seed"]] for r in rows]
+    return Section(f"sweep:{folder}", f"Sweep: {folder.name} (not in the paper)", folder, settings, [table])
+
+
+def _walls_section(folder: Path, settings: dict) -> Section:
+    """``benchmarks/walls_explore.py``'s table: PointMaze layouts with walls, each method's entropy
+    of visited voxels against random actions' from the same start."""
+    rows = _read_csv(folder / "walls.csv")
+    table = [["layout", "start", "method", "seeds", "entropy, mean (spread)", "per seed", "minus random",
+              "beyond both spreads", "pi_g's goals reached"]]
+    for r in rows:
+        drawn = r.get("goals_drawn", "")
+        goals = f"{int(_number(r, 'goals_reached')):,} of {int(_number(r, 'goals_drawn')):,} " \
+                f"({_number(r, 'goals_reached') / max(_number(r, 'goals_drawn'), 1):.0%})" if drawn else "—"
+        beyond = r.get("beyond_spreads", "")
+        table.append([r["layout"], r["start"], display(r["method"]), r["seeds"],
+                      f"{_number(r, 'entropy_mean'):.3f} ({_number(r, 'entropy_spread'):.3f})",
+                      ", ".join(f"{float(v):.3f}" for v in r["entropy_per_seed"].split()),
+                      f"{_number(r, 'minus_random'):+.3f}" if beyond else "—", beyond or "—", goals])
+    notes = ["entropy of the visited voxels (side 0.05) of each run's achieved goals; spread = max - min over seeds; "
+             "fixed: the ball starts in the layout's r cell every episode, random: in a random free cell, which "
+             "spreads random actions evenly by construction (docs/goal-envs.md)"]
+    notes += _peer_notes(r["method"] for r in rows)
+    image = folder / "walls.png"
+    return Section(f"walls:{folder}", "PointMaze with walls: entropy against random actions (not in the paper)",
+                   folder, settings, [table], notes, [image] if image.is_file() else [])
+
+
+def _table2_section(folder: Path, settings: dict) -> Section:
+    rows = _read_csv(folder / "table2.csv")
+    table = [["level", "method", "seeds", "steps", "reward", "final return (pi_e), mean ± std", "farthest x_pos",
+              "of the way to the flag", "paper (18M steps)"]]
+    # a table2.csv of 0.4.0 has no reward column: every run then read clip
+    table += [[r["level"], display(r["method"]), r["seeds"], r["steps"], r.get("reward") or "clip",
+               f"{_number(r, 'final_return_mean'):+.2f} ± {_number(r, 'final_return_std'):.2f}", r["farthest_x_pos"],
+               f"{_number(r, 'level_share'):.0%}" if r.get("level_share") not in (None, "nan") else "—",
+               f"{_number(r, 'paper_mean'):.2f} ± {_number(r, 'paper_std'):.2f}"] for r in rows]
+    images = [p for pattern in ("figure5-*.png", "figure6-*.png", "figure8-*.png") for p in sorted(folder.glob(pattern))]
+    notes = ["x_pos: the left edge of the farthest 16-pixel tile any env step of a method's runs reached; "
+             "Figures 6 and 8 draw seed 0's visited tiles over the level, methods in rows; reward: the reading of "
+             "SuperMarioBros' reward (score, Section 5's, fits Table 2's scale; clip was 0.4.0's default)"]
+    return Section("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros", folder, settings, [table], notes, images)
+
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _own_png(folder: Path, image: Path) -> str | None:
+    """Why ``image`` may not go into the report, or None: it must be a PNG file inside
+    ``folder`` (a link to anywhere else could carry any readable file into the page)."""
+    try:
+        inside = image.resolve().is_relative_to(folder.resolve())
+        with open(image, "rb") as f:
+            png = f.read(len(_PNG_SIGNATURE)) == _PNG_SIGNATURE
+    except OSError as exc:
+        return f"unreadable ({exc.strerror or exc})"
+    if not inside:
+        return "a link that leaves its folder"
+    return None if png else "not a PNG file"
+
+
+def read_folder(folder: Path) -> list[Section]:
+    """The sections one reproduction folder supplies; ``FolderError`` if it cannot be read."""
+    if not folder.is_dir():
+        raise FolderError("not a folder")
+    if not is_reproduction(folder):
+        raise FolderError("not a reproduction folder (no reproduction.json or runs/)")
+    settings = run_settings(folder)
+    sections = []
+    if (folder / "table1.json").is_file():
+        sections += _table1_section(folder, settings)
+    elif (folder / "figure7.csv").is_file() and (folder / "figure7.png").is_file():
+        sections.append(_figure7_section(folder, settings))
+    if (folder / "figure3_final.csv").is_file():
+        sections.append(_final_returns_section(folder, settings, "figure3_final.csv", "figure3"))
+    if (folder / "figure4_final.csv").is_file():
+        sections.append(_final_returns_section(folder, settings, "figure4_final.csv", "figure4"))
+    if (folder / "sweep.csv").is_file():
+        sections.append(_sweep_section(folder, settings))
+    if (folder / "table2.csv").is_file():
+        sections.append(_table2_section(folder, settings))
+    if (folder / "walls.csv").is_file():
+        sections.append(_walls_section(folder, settings))
+    if not sections:
+        raise FolderError("holds no finished table or figure (still running, or interrupted before its tables)")
+    for section in sections:
+        kept = []
+        for image in section.images:
+            why = _own_png(folder, image)
+            if why is None:
+                kept.append(image)
+            else:
+                section.notes.append(f"image {image.name} left out: {why}")
+        section.images = kept
+    return sections
+
+
+@dataclass
+class Report:
+    sections: list[Section]
+    skipped: list[tuple[Path, str]]
+    missing: list[str]
+
+
+def build_report(folders: list[str | Path]) -> Report:
+    sections, skipped = [], []
+    for folder in map(Path, folders):
+        try:
+            sections += read_folder(folder)
+        except FolderError as exc:
+            skipped.append((folder, str(exc)))
+    have = {s.key for s in sections}
+    missing = [title for key, title in PAPER_PIECES if key not in have]
+    return Report(sections, skipped, missing)

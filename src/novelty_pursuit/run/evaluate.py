@@ -1,0 +1,161 @@
+"""Run a saved policy for a number of episodes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from novelty_pursuit.run.collect import sample_categorical
+from novelty_pursuit.run.checkpoint import load_checkpoint
+from novelty_pursuit.config import TrainConfig
+from novelty_pursuit.envs import make_env
+from novelty_pursuit.envs.layout import parse_layout
+from novelty_pursuit.envs.maze import MazeEnv
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.learners.networks import build_model, obs_to_torch
+from novelty_pursuit.options import SEED_MAX, check_number
+from novelty_pursuit.registry import MAZE_PREFIX
+
+
+
+@dataclass
+class EvaluationResult:
+    returns: list[float]
+    lengths: list[int]
+    checkpoint_step: int
+    greedy: bool
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.returns))
+
+    @property
+    def std(self) -> float:
+        return float(np.std(self.returns))
+
+
+def checkpoint_env(config: TrainConfig, state: dict) -> MazeEnv:
+    """The env a checkpoint's policy was trained on: a custom maze from the layout text the
+    checkpoint stores (not from its file, which may have changed or be elsewhere)."""
+    if config.env.startswith(MAZE_PREFIX) and "layout_text" in state:
+        return MazeEnv(parse_layout(state["layout_text"], source=config.env[len(MAZE_PREFIX):]),
+                       max_steps=config.max_episode_steps)
+    return make_env(config.env, config.max_episode_steps)
+
+
+def checkpoint_path(checkpoint: str | Path) -> Path:
+    """The checkpoint a path names: a file, or a finished run's folder (a maze run keeps
+    ``checkpoints/final.pt``, a goal-env run ``final.pt`` at its top)."""
+    path = Path(checkpoint)
+    if not path.is_dir():
+        return path
+    for final in (path / "checkpoints" / "final.pt", path / "final.pt"):
+        if final.is_file():
+            return final
+    raise NoveltyPursuitError(f"{path} is a folder, not a checkpoint; give a .pt file such as "
+                              f"{path}/checkpoints/final.pt")
+
+
+def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
+    """A maze checkpoint's settings, policy network, step and env (``checkpoint_env``)."""
+    return _maze_policy(load_checkpoint(checkpoint_path(checkpoint)), checkpoint)
+
+
+# SuperMarioBros' policies read Mario's position beside the frames before this version
+MARIO_FRAMES_ONLY_SINCE = "0.6.0"
+
+
+def _maze_policy(state: dict, checkpoint) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
+    from novelty_pursuit.registry import is_mario
+    from novelty_pursuit.version import version_tuple
+
+    saved = state["config"].get("version") if isinstance(state["config"], dict) else None
+    if isinstance(state["config"], dict) and is_mario(state["config"].get("env")) \
+            and version_tuple(saved) < version_tuple(MARIO_FRAMES_ONLY_SINCE):
+        raise NoveltyPursuitError(f"checkpoint {checkpoint} was written by novelty-pursuit {saved}, whose "
+                                  f"SuperMarioBros policies also read Mario's position; since "
+                                  f"{MARIO_FRAMES_ONLY_SINCE} they read the frames alone: evaluate it with {saved}")
+    config = TrainConfig.from_dict(state["config"])
+    env = checkpoint_env(config, state)
+    model = build_model(env, config.acer.observe_direction)
+    try:
+        model.load_state_dict(state["model"])
+    except (RuntimeError, TypeError, AttributeError):
+        raise NoveltyPursuitError(f"checkpoint {checkpoint} holds weights that do not fit its network") from None
+    return config, model.eval(), int(state["step"]), env
+
+
+def play(env, act, reset_seeds, succeeded=None) -> tuple[list[float], list[int], list[bool]]:
+    """Returns, lengths and successes of one episode per reset seed, ``act(obs)`` choosing each
+    action; ``succeeded(reward, terminated, info)`` of the last step says whether the episode
+    succeeded (the env adapter's ``succeeded``; None: none is counted)."""
+    returns, lengths, successes = [], [], []
+    for reset_seed in reset_seeds:
+        obs, _ = env.reset(seed=reset_seed)
+        total, length, done = 0.0, 0, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(act(obs))
+            total, length, done = total + float(reward), length + 1, terminated or truncated
+        returns.append(total)
+        lengths.append(length)
+        successes.append(succeeded is not None and succeeded(float(reward), terminated, info))
+    return returns, lengths, successes
+
+
+@torch.no_grad()
+def play_episodes(model: torch.nn.Module, env, reset_seeds, rng: np.random.Generator,
+                  greedy: bool = False, succeeded=None) -> tuple[list[float], list[int], list[bool]]:
+    """``play`` with ``model``'s policy: sampled from pi with ``rng``, or ``greedy`` (argmax).
+    Used by ``evaluate`` and by the periodic evaluations during training."""
+    def act(obs) -> int:
+        probs = torch.softmax(model(obs_to_torch({key: np.asarray(value)[None] for key, value in obs.items()}))[0],
+                              -1).numpy()
+        return int(probs.argmax()) if greedy else int(sample_categorical(probs, rng)[0])
+
+    return play(env, act, reset_seeds, succeeded)
+
+
+def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResult:
+    """A DDPG checkpoint of a goal env run: its deterministic actor for ``episodes`` episodes
+    (DDPG + HER on the env's goals, or the sphere task's pi_e, which reads no goal)."""
+    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+    from novelty_pursuit.envs.goal_env import GoalEnvAdapter
+    from novelty_pursuit.learners.ddpg import DDPG
+
+    her = state["kind"] == "ddpg-her"
+    config = (HERConfig if her else GoalTrainConfig).from_dict(state["config"])
+    adapter = GoalEnvAdapter(config.env, env_kwargs=config.env_kwargs if her else config.make_kwargs())
+    goal_dim = adapter.goal_dim if her else 0
+    # acting only: the discount and the return range matter to the critic's targets, not here;
+    # pi_e's networks are its learner's (twin critics with td3)
+    ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u,
+                config.ddpg if her else config.pi_e_ddpg(), 0.98, (-1.0, 0.0),
+                np.random.default_rng(seed))
+    try:
+        ddpg.load_state_dict(state["model"])
+    except (RuntimeError, KeyError, TypeError):
+        raise NoveltyPursuitError("checkpoint holds weights that do not fit its network") from None
+    env = adapter.make()
+    returns, lengths, _ = play(env, lambda obs: ddpg.act(obs["observation"][None], obs["desired_goal"][None] if her
+                                                         else np.zeros((1, 0)), False)[0], range(seed, seed + episodes))
+    env.close()
+    adapter.close()
+    return EvaluationResult(returns, lengths, int(state["step"]), greedy=True)
+
+
+def evaluate(checkpoint: str | Path, episodes: int = 10, seed: int = 0, greedy: bool = False) -> EvaluationResult:
+    """Mean episode return of the checkpoint's policy: sampled from pi (as it was trained),
+    or ``greedy`` (argmax); a goal env's DDPG actor is deterministic."""
+    check_number("episodes", episodes, 1, 10**6, integer=True)
+    check_number("seed", seed, 0, SEED_MAX, integer=True)
+    state = load_checkpoint(checkpoint_path(checkpoint))  # read once
+    if state.get("kind") in ("ddpg-her", "goal-env-pi_e"):
+        return _evaluate_goal_env(state, episodes, seed)
+    config, model, step, env = _maze_policy(state, checkpoint)
+    returns, lengths, _ = play_episodes(model, env, [seed + k for k in range(episodes)],
+                                        np.random.default_rng(seed), greedy)
+    env.close()
+    return EvaluationResult(returns, lengths, step, greedy)

@@ -1,0 +1,139 @@
+"""The one training driver of every env and learner (Sections 4.3, 5.2, 5.3): a run's state,
+built by its learner's family from the config and the env, runs the one loop of every method
+(``loop.run_turns``) and ends in one ``measure.TrainResult``.
+
+- ``TrainConfig``: every method with ACER on a discrete env (the mazes, MiniGrid,
+  SuperMarioBros; ``acer_training.py``);
+- ``GoalTrainConfig``: Figure 4's methods with DDPG on a continuous env's own reward (the
+  four-sphere task; ``goal_env_training.py``);
+- ``HERConfig``: DDPG + HER on a goal env's desired goals (``her_training.py``, no resume).
+
+The driver owns what every run shares: the folder (prepared, locked, or reopened to resume),
+the progress bar, the resume points, the final files and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import torch
+from tqdm.auto import tqdm
+
+from novelty_pursuit.run.acer_training import ACERRun
+from novelty_pursuit.run.checkpoint import load_resume_state, refuse_other_version, save_resume_state
+from novelty_pursuit.config import TrainConfig
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+from novelty_pursuit.run.goal_env_training import GoalRun
+from novelty_pursuit.run.her_training import HERRun
+from novelty_pursuit.run.loop import Outputs, RunState, run_turns
+from novelty_pursuit.run.measure import TrainResult
+from novelty_pursuit.run.run_dir import RunLock, prepare_out_dir, write_json
+
+# config type -> the family that builds its run state
+FAMILIES = {TrainConfig: ACERRun, GoalTrainConfig: GoalRun, HERConfig: HERRun}
+
+_save_state = save_resume_state
+
+
+def resume_config(out_dir: str | Path, kind: type = TrainConfig):
+    """The settings of the interrupted run in ``out_dir`` (its ``config.json``), as a ``kind``
+    (``TrainConfig``, or ``GoalTrainConfig`` for a goal-env run)."""
+    out = Path(out_dir)
+    try:
+        data = json.loads((out / "config.json").read_text())
+    except OSError:
+        raise NoveltyPursuitError(f"{out} holds no run to resume (no config.json)") from None
+    except ValueError:
+        raise NoveltyPursuitError(f"{out}/config.json is corrupted") from None
+    refuse_other_version(out, data.get("version"))
+    return kind.from_dict(data)
+
+
+def train(config: TrainConfig | GoalTrainConfig | HERConfig, out_dir: str | Path | None = None, force: bool = False,
+          progress: bool = True, resume: bool = False) -> TrainResult:
+    """Train ``config.method`` on ``config.env``; with ``out_dir``, write the run's files:
+    ``config.json``, ``metrics.csv`` (step, phase, policy, episode_return, episode_length per
+    finished training episode and per evaluation episode; DDPG + HER: one row per epoch),
+    ``tensorboard/``, the final checkpoint (only once the run has finished), its figure and
+    ``summary.json``. Bad input raises :class:`NoveltyPursuitError` before anything is written.
+    ``resume``: continue the interrupted run in ``out_dir`` from its last resume point
+    (``config`` must be its settings, ``resume_config``); it ends as the uninterrupted run
+    would have, bit for bit."""
+    family = FAMILIES.get(type(config))
+    if family is None:
+        raise NoveltyPursuitError(f"train runs a TrainConfig, GoalTrainConfig or HERConfig, not {type(config).__name__}")
+    config = family.checked(config)
+    with family.env(config) as env:
+        lock = RunLock(Path(out_dir)) if out_dir is not None else None
+        try:
+            if resume:
+                out = _open_for_resume(out_dir, config, family, lock)
+                state = load_resume_state(out / "checkpoints" / "resume.pt", family)
+                torch.set_rng_state(state.torch_rng)
+            else:
+                out = prepare_out_dir(out_dir, force, family.artifacts, lock=lock) if out_dir is not None else None
+                state = family(config, env)
+            return _drive(config, state, out, progress, resume)
+        finally:
+            if lock is not None:
+                lock.release()
+
+
+def _open_for_resume(out_dir, config, family: type[RunState], lock: RunLock) -> Path:
+    if out_dir is None:
+        raise NoveltyPursuitError("--resume needs the --out folder of the run to continue")
+    out = Path(out_dir)
+    family.check_resumable(config)
+    saved = family.checked(resume_config(out, type(config)))
+    if json.loads(json.dumps(saved.to_dict())) != json.loads(json.dumps(config.to_dict())):
+        raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
+                                  "that run with its own settings")
+    lock.acquire()
+    try:
+        if (out / family.final_file).exists():
+            raise NoveltyPursuitError(f"the run in {out} has finished ({family.final_file}); nothing to resume")
+        if not (out / "checkpoints" / "resume.pt").is_file():
+            raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
+                                      f"{config.checkpoint_interval}); start it again with --force")
+    except NoveltyPursuitError:
+        lock.release()
+        raise
+    return out
+
+
+def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bool) -> TrainResult:
+    torch.set_num_threads(config.torch_threads)
+    resumed_at, earlier, start = state.total_steps(), state.wall_time, time.perf_counter()
+    writer = state.open_outputs(out, config, resume)
+
+    def save_state() -> None:
+        state.wall_time = earlier + time.perf_counter() - start
+        _save_state(out / "checkpoints" / "resume.pt", state)
+
+    outputs = None
+    if writer is not None:
+        outputs = Outputs(writer, lambda: state.step_checkpoint(out, f"step_{state.total_steps():08d}.pt"),
+                          save_state if state.resumable else None, state.learners)
+    bar = tqdm(total=state.schedule.steps, initial=state.total_steps(), unit="step", unit_scale=True,
+               disable=not progress, dynamic_ncols=True, desc=f"{config.method} {config.env}")
+    finished = False
+    try:
+        explorer, pi_e = state.sides()
+        run_turns(state, state.total_steps, explorer, pi_e, state.schedule, state.evaluate, state.count_visits,
+                  outputs, bar, state.postfix, state.overlap)
+        state.after_training(writer)
+        finished = True
+    finally:
+        bar.close()
+        state.close()
+        if writer is not None:
+            writer.close()
+    result = state.result(config, out, resumed_at, earlier + time.perf_counter() - start)
+    if out is not None and finished:  # only a finished run writes what reads as final
+        state.finish(config, out, result)
+        (out / "checkpoints" / "resume.pt").unlink(missing_ok=True)
+        write_json(out / "summary.json", result.summary())
+    return result
