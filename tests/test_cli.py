@@ -320,12 +320,12 @@ def test_mario_s_preset_overlaps_collection_and_an_option_given_at_its_default_o
     """Mario's preset sets the run's own ``overlap`` (docs/performance.md) and 8 envs;
     ``--no-overlap`` and ``--num-envs 4`` are seen as given though they equal the fields'
     defaults, so they override the preset; the mazes keep the sequential loop."""
-    from novelty_pursuit.cli.commands import _acer_config
+    from novelty_pursuit.cli.commands import acer_config
     from novelty_pursuit.cli.parser import parse_args
     from novelty_pursuit.config import TrainConfig
 
     def config(*options):
-        return _acer_config(TrainConfig, parse_args(["train", *options, "--out", "unused"]))
+        return acer_config(TrainConfig, parse_args(["train", *options, "--out", "unused"]))
 
     assert config("--env", "mario-1-1").overlap and config("--env", "mario-1-1").acer.num_envs == 8
     assert not config("--env", "mario-1-1", "--no-overlap").overlap
@@ -347,3 +347,15 @@ def test_reproduce_table2_s_runs_take_mario_s_overlap_unless_the_command_line_se
                                 tuple(f"run.{k}" for k in settings))
         assert [c.overlap for c in configs.values()] == [overlap, overlap]
         assert all(c.acer.num_envs == 8 for c in configs.values())  # the rest of the preset either way
+
+
+def test_the_cli_page_is_generated_from_the_parser():
+    from pathlib import Path
+
+    from novelty_pursuit.cli.reference import cli_markdown, python
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    if f"{python()}'s argparse" not in page:
+        pytest.skip(f"docs/cli.md was printed by another Python's argparse than {python()}'s")
+    assert page == cli_markdown(), "docs/cli.md is stale: python -m novelty_pursuit.cli.reference > docs/cli.md"
+    assert "## train" in page and "--goal-reward" in page and "### reproduce table1" in page

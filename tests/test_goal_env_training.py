@@ -235,7 +235,7 @@ def test_td3_nstep_is_the_sphere_task_s_preset_and_older_runs_read_as_a5_s_ddpg(
     penalty; a run written before the learner was a setting (a version, no ``pi_e_learner``) ran
     A.5's DDPG, as do settings given without a version (a sweep's); a 0.6.7 run of ours' settings
     is reused as this version's."""
-    from novelty_pursuit.grids.grid import _same_numbers
+    from novelty_pursuit.grids.grid import same_numbers
     from novelty_pursuit.variants import with_variant
 
     assert (GoalTrainConfig().pi_e_learner, GoalTrainConfig().pi_e_ddpg().n_step) == ("paper", 1)
@@ -245,8 +245,8 @@ def test_td3_nstep_is_the_sphere_task_s_preset_and_older_runs_read_as_a5_s_ddpg(
     assert GoalTrainConfig.from_dict({**saved, "version": "0.6.3"}).pi_e_learner == "paper"
     assert GoalTrainConfig.from_dict({k: v for k, v in saved.items() if k != "version"}).pi_e_learner == "paper"
     wanted = ours.to_dict()
-    assert _same_numbers({**wanted, "version": "0.6.7"}, wanted)
-    assert not _same_numbers({**wanted, "version": "0.6.7", "pi_e_learner": "paper"}, wanted)
+    assert same_numbers({**wanted, "version": "0.6.7"}, wanted)
+    assert not same_numbers({**wanted, "version": "0.6.7", "pi_e_learner": "paper"}, wanted)
 
 
 def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_elsewhere(capsys):
@@ -255,7 +255,7 @@ def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_els
     back as its row; on a maze those rows are a one-line refusal, and the sphere task's
     default rows add the pi_e-leads variant."""
     from novelty_pursuit.cli import main
-    from novelty_pursuit.cli.commands import _methods
+    from novelty_pursuit.cli.commands import target_methods
     from novelty_pursuit.cli.parser import build_parser
     from novelty_pursuit.config import TrainConfig
     from novelty_pursuit.variants import FIG4_ROWS, SPHERE_FIG4_ROWS, SPHERE_VARIANTS, variant_label, with_variant
@@ -280,8 +280,8 @@ def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_els
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "vanilla-paper-ddpg is no row for four-rooms" in err[0], err
     parser = build_parser()
-    assert _methods(parser.parse_args(["reproduce", "fig4", "--env", "fetch-reach-spheres"])) == SPHERE_FIG4_ROWS
-    assert _methods(parser.parse_args(["reproduce", "fig4", "--env", "four-rooms"])) == FIG4_ROWS
+    assert target_methods(parser.parse_args(["reproduce", "fig4", "--env", "fetch-reach-spheres"])) == SPHERE_FIG4_ROWS
+    assert target_methods(parser.parse_args(["reproduce", "fig4", "--env", "four-rooms"])) == FIG4_ROWS
 
 
 def test_goal_env_configs_written_flat_before_0_6_4_read_into_their_pursuit_part():

@@ -43,13 +43,13 @@ def test_the_test_success_is_what_each_env_reports_and_else_the_goal_test():
     import numpy as np
 
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter, GoalSpace
-    from novelty_pursuit.run.collect import _succeeded
+    from novelty_pursuit.run.collect import episode_succeeded
 
     space = GoalSpace(np.zeros(2), np.ones(2), 0.45)
     near, far = np.array([0.5, 0.5]), np.array([0.9, 0.9])
-    assert _succeeded({"is_success": 1.0}, far, near, space)  # Fetch's word, whatever the distance
-    assert not _succeeded({"success": False}, near, near, space)  # the mazes' word
-    assert _succeeded({}, np.array([0.8, 0.5]), near, space) and not _succeeded({}, far, near, space)
+    assert episode_succeeded({"is_success": 1.0}, far, near, space)  # Fetch's word, whatever the distance
+    assert not episode_succeeded({"success": False}, near, near, space)  # the mazes' word
+    assert episode_succeeded({}, np.array([0.8, 0.5]), near, space) and not episode_succeeded({}, far, near, space)
     # PointMaze says "success", never "is_success": read as Fetch's alone, every episode failed
     adapter = GoalEnvAdapter("gym:PointMaze_UMaze-v3")
     env = adapter.make()
@@ -58,4 +58,4 @@ def test_the_test_success_is_what_each_env_reports_and_else_the_goal_test():
     env.close()
     adapter.close()
     assert "success" in info and "is_success" not in info
-    assert _succeeded(info, obs["achieved_goal"], obs["desired_goal"], space) == (reward == 1.0)
+    assert episode_succeeded(info, obs["achieved_goal"], obs["desired_goal"], space) == (reward == 1.0)

@@ -71,7 +71,7 @@ def test_table1_and_figure4_take_the_peers_found_in_their_folder_whatever_their_
     """``reproduce table1`` puts a peer's visit entropy beside the explorers' (its row marked
     as a peer), and ``reproduce fig4`` finds Tianshou's peer as it finds SB3's."""
     pytest.importorskip("tianshou")
-    from novelty_pursuit.grids.reproduce import _peer_runs, format_table1, reproduce_table1
+    from novelty_pursuit.grids.reproduce import peer_runs, format_table1, reproduce_table1
 
     peers = benchmark_module("peers")
     out = tmp_path / "t1"
@@ -82,8 +82,8 @@ def test_table1_and_figure4_take_the_peers_found_in_their_folder_whatever_their_
     assert [r["method"] for r in rows] == ["random", "tianshou-ppo-icm (peer)"]
     assert rows[1]["entropy_mean"] == summary["entropy"] and rows[1]["visited_cells"] == summary["visited_cells"]
     assert "tianshou-ppo-icm (peer)" in format_table1(rows)
-    assert list(_peer_runs(out, "empty-room", 2000, 1)) == [out / "runs" / "tianshou-ppo-icm" / "seed-0"]
-    assert not _peer_runs(out, "empty-room", 4000, 1)  # another budget's peer is not this figure's
+    assert list(peer_runs(out, "empty-room", 2000, 1)) == [out / "runs" / "tianshou-ppo-icm" / "seed-0"]
+    assert not peer_runs(out, "empty-room", 4000, 1)  # another budget's peer is not this figure's
 
 
 def test_a_peer_reads_the_maze_observation_flat_in_the_order_it_always_has(benchmark_module):

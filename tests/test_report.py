@@ -89,7 +89,7 @@ def test_a_figure7_reproduction_is_a_section_of_its_own(folders, tmp_path):
 
 
 def test_table2s_section_names_the_reward_reading_of_0_4_0_and_of_0_5_0(tmp_path):
-    from novelty_pursuit.report.report import _table2_section
+    from novelty_pursuit.report.report import table2_section
 
     columns = ["level", "method", "seeds", "steps", "final_return_mean", "final_return_std", "farthest_x_pos",
                "level_share", "paper_mean", "paper_std"]
@@ -101,7 +101,7 @@ def test_table2s_section_names_the_reward_reading_of_0_4_0_and_of_0_5_0(tmp_path
             writer = csv.writer(f)
             writer.writerow(columns + list(extra))
             writer.writerow(row + list(extra.values()))
-        table = _table2_section(folder, {}).tables[0]
+        table = table2_section(folder, {}).tables[0]
         assert table[0][4] == "reward" and table[1][4] == reading  # a csv of 0.4.0 has no column: clip
 
 

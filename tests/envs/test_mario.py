@@ -202,11 +202,11 @@ def torch_equal(a, b) -> bool:
 
 
 def test_the_level_map_is_the_emulators_frames_pasted_at_the_screens_level_x():
-    from novelty_pursuit.envs.mario import _import_smb, level_map
+    from novelty_pursuit.envs.mario import import_smb, level_map
 
     picture, _ = level_map("1-1", max_episodes=1)
     assert picture.shape[0] == 240 and picture.shape[1] > 256  # the scripted run scrolled on
-    nes = _import_smb()(target=(1, 1))
+    nes = import_smb()(target=(1, 1))
     first = nes.reset()
     nes.close()
     # the screen starts at level x 0: the left 100 columns of the picture are the first frame's

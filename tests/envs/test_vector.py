@@ -9,7 +9,7 @@ import time
 from gymnasium.vector.utils import CloudpickleWrapper
 
 from novelty_pursuit.envs import make_env, make_vector_env
-from novelty_pursuit.envs.vector import _worker
+from novelty_pursuit.envs.vector import env_worker
 
 
 def test_a_worker_whose_driver_has_gone_ends_without_a_traceback(corridor):
@@ -19,7 +19,7 @@ def test_a_worker_whose_driver_has_gone_ends_without_a_traceback(corridor):
     parent, child = mp.Pipe()
     parent.close()
     queue = mp.Queue()
-    _worker(0, CloudpickleWrapper(lambda: make_env(corridor)), child, parent, None, queue,
+    env_worker(0, CloudpickleWrapper(lambda: make_env(corridor)), child, parent, None, queue,
             None, None)  # returns
     assert queue.get(timeout=5)[1] is EOFError  # the read that failed, reported where the driver would look
 

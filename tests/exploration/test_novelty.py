@@ -79,9 +79,9 @@ def test_position_rnd_also_learns_familiar_cells_and_ignores_the_view():
 
 
 def test_onehot_features_are_one_one_hot_vector_per_coordinate():
-    from novelty_pursuit.pursuit.novelty import _rnd_features
+    from novelty_pursuit.pursuit.novelty import rnd_features
 
-    features = _rnd_features({"achieved_goal": np.array([[1, 2], [4, 0]])}, "position-onehot", grid=(5, 3))
+    features = rnd_features({"achieved_goal": np.array([[1, 2], [4, 0]])}, "position-onehot", grid=(5, 3))
     expected = np.zeros((2, 8), np.float32)
     expected[0, [1, 5 + 2]] = 1.0
     expected[1, [4, 5 + 0]] = 1.0

@@ -360,13 +360,13 @@ def _crafted(path, marker, form):
 
     import torch
 
-    from novelty_pursuit.run.checkpoint import _RESUME_MAGIC, _UNSIGNED_MAGIC
+    from novelty_pursuit.run.checkpoint import RESUME_MAGIC, UNSIGNED_MAGIC
 
     head = pickle.dumps({"format": "novelty-pursuit-resume", "state": _Payload(marker)}, protocol=5)
     if form == "torch":
         torch.save({"state": _Payload(marker)}, path)
         return
-    magic = _UNSIGNED_MAGIC if form == "unsigned" else _RESUME_MAGIC
+    magic = UNSIGNED_MAGIC if form == "unsigned" else RESUME_MAGIC
     body = magic + struct.pack("<Q", len(head)) + head + struct.pack("<Q", 0)
     tag = hmac.new(b"another user's key, 32 bytes....", body, hashlib.sha256).digest() if form == "other-key" else b""
     path.write_bytes(body + tag)

@@ -81,7 +81,7 @@ def from_args(cls, args: argparse.Namespace, prefix: str = ""):
     return cls(**{f.name: values[prefix + f.name] for f in dataclasses.fields(cls) if prefix + f.name in values})
 
 
-def _acer_config(cls, args: argparse.Namespace):
+def acer_config(cls, args: argparse.Namespace):
     """An ACER run's config from the options, its env's preset (``registry.env_preset``: Mario's
     Table 3 column) in every ACER and novelty-pursuit setting the user left alone."""
     config = from_args(cls, args)
@@ -194,7 +194,7 @@ def cmd_train(args: argparse.Namespace) -> None:
     if args.resume:
         config = resume_config(args.out, kind)
     else:
-        config = _acer_config(TrainConfig, args) if runs == "acer" else _goal_config(kind, args, changed)
+        config = acer_config(TrainConfig, args) if runs == "acer" else _goal_config(kind, args, changed)
         config = _with_row(config, row, args)
     start = time.perf_counter()
     try:
@@ -260,7 +260,7 @@ def cmd_explore(args: argparse.Namespace) -> None:
         from novelty_pursuit.run.goal_exploration import check_goal_env_method
 
         check_goal_env_method(args.method, args.env)
-    config = _goal_config(GoalExploreConfig, args, changed) if goal_env else _acer_config(ExploreConfig, args)
+    config = _goal_config(GoalExploreConfig, args, changed) if goal_env else acer_config(ExploreConfig, args)
     config = _with_row(config, row, args)
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()
@@ -278,7 +278,7 @@ def cmd_explore(args: argparse.Namespace) -> None:
           + (f"; results in {args.out}" if args.out else ""))
 
 
-def _methods(args: argparse.Namespace) -> tuple[str, ...]:
+def target_methods(args: argparse.Namespace) -> tuple[str, ...]:
     """``--methods``: some of the target's rows (``targets.TARGETS``: methods and named variants)."""
     known = args.rows
     if args.methods is None:
@@ -301,7 +301,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
         from novelty_pursuit.grids import table2
 
         rows = table2.reproduce_table2(args.out, levels=tuple(args.levels), seeds=args.seeds,
-                                       steps=args.steps or table2.TABLE2_STEPS, methods=_methods(args),
+                                       steps=args.steps or table2.TABLE2_STEPS, methods=target_methods(args),
                                        settings={"device": args.device, "vector_env": args.vector_env,
                                                  **({} if args.overlap is None else {"overlap": args.overlap})},
                                        **grid)
@@ -318,7 +318,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
     acer = [flag(n) for n in given(args, _names(ACERConfig))]
     common["acer"] = from_args(ACERConfig, args) if acer else None
     if args.target == "table1":
-        methods = _methods(args)
+        methods = target_methods(args)
         rows = rp.reproduce_table1(args.out, methods=methods, **common)
         print(rp.format_table1(rows))
         figure7 = "random" in methods and math.isfinite(rows[0]["max_entropy"])  # an env with a map
@@ -331,7 +331,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
             raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
         check_spheres_in_goal(args.env, args.spheres_in_goal)
         check_pi_e_learner(args.env, args.pi_e_learner)
-        print(format_final_returns(rp.reproduce_fig4(args.out, methods=_methods(args),
+        print(format_final_returns(rp.reproduce_fig4(args.out, methods=target_methods(args),
                                                      spheres_in_goal=args.spheres_in_goal,
                                                      pi_e_learner=args.pi_e_learner,
                                                      device=args.device, **common)))

@@ -101,7 +101,7 @@ def _allow_numpy2() -> None:
     NESEnv._novelty_pursuit_int_ram = True
 
 
-def _import_smb():
+def import_smb():
     try:
         # gym 0.26 prints an "unmaintained" notice to stderr on import, and warns; we use
         # none of gym itself, and a one-line error must stay one line
@@ -127,7 +127,7 @@ class MarioEnv(gym.Env):
         if reward not in REWARDS:
             raise ValueError(f"unknown Mario reward {reward!r}; known: {', '.join(REWARDS)}")
         self._target = tuple(int(part) for part in level.split("-"))
-        self.nes = _import_smb()(target=self._target)
+        self.nes = import_smb()(target=self._target)
         self._buttons_since_reset: list[int] = []  # every emulator frame's buttons: the state, replayable
         self.level, self.sticky_prob, self.frame_skip, self.max_steps = level, sticky_prob, frame_skip, max_steps
         self.noop_max, self.frame_stack, self.size = noop_max, frame_stack, size
@@ -205,7 +205,7 @@ class MarioEnv(gym.Env):
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self.nes = _import_smb()(target=self._target)
+        self.nes = import_smb()(target=self._target)
         self.nes.reset()
         for buttons in self._buttons_since_reset:
             self.nes.step(buttons)
@@ -271,7 +271,7 @@ def level_map(level: str, max_episodes: int = 40, seed: int = 0) -> tuple[np.nda
     frame is pasted at the screen's left edge in level pixels (RAM 0x071A page, 0x071C x), each
     column once. It stops at the first flag. Only the picture comes from this run: no agent
     is trained or measured on it."""
-    nes = _import_smb()(target=tuple(int(part) for part in level.split("-")))
+    nes = import_smb()(target=tuple(int(part) for part in level.split("-")))
     rng = np.random.default_rng(seed)
     width = GRID[0] * TILE
     canvas = np.zeros((240, width + 256, 3), np.uint8)

@@ -56,7 +56,7 @@ def _unpickled(blob: bytes) -> gym.Env:
 CLOSE_WAIT_S = 10.0  # how long closing waits for the workers to close their envs and exit, then ends them
 
 
-def _worker(*args, **kwargs) -> None:
+def env_worker(*args, **kwargs) -> None:
     """gymnasium's worker, silent once the driver has gone (a Ctrl-C or a crash closed its
     end of the pipe while the worker answered): nothing is left to answer, and each worker would
     print its own traceback."""
@@ -74,7 +74,7 @@ class SubprocessVectorEnv(AsyncVectorEnv):
         # forkserver, as Stable-Baselines3's SubprocVecEnv: forking a process that runs threads
         # (PyTorch's, the run lock's heartbeat) is not safe
         super().__init__(env_fns, shared_memory=True, copy=False, context="forkserver",
-                         autoreset_mode=AutoresetMode.SAME_STEP, worker=_worker)
+                         autoreset_mode=AutoresetMode.SAME_STEP, worker=env_worker)
 
     def close_extras(self, timeout: float | None = None, terminate: bool = False) -> None:
         """Ask every worker to close its env, wait up to ``CLOSE_WAIT_S`` for each to exit, end

@@ -108,7 +108,7 @@ def _with_later_defaults(config_type, saved: dict) -> dict:
 NUMBER_NEUTRAL = ("vector_env",)
 
 
-def _same_numbers(saved: dict, wanted: dict) -> bool:
+def same_numbers(saved: dict, wanted: dict) -> bool:
     """Same settings, and the saved run written since its family's numbers last changed (the
     version a config names is not compared otherwise)."""
     def of(config: dict) -> dict:
@@ -220,7 +220,7 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
         wanted = json.loads(json.dumps(config.resolved().to_dict()))
         if saved is not None:
             saved = (_with_later_defaults(type(config), saved[0]), saved[1])
-        if saved is not None and _same_numbers(saved[0], wanted):
+        if saved is not None and same_numbers(saved[0], wanted):
             summaries[key] = saved[1]
             continue
         if saved is not None and not force:
@@ -229,7 +229,7 @@ def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None,
                 "to replace such runs, or choose another --out")
         if saved is None and not force:  # unfinished: continued if it is this run, else not replaced
             begun = _saved_config(run_dir)
-            if begun is not None and not _same_numbers(_with_later_defaults(type(config), begun), wanted):
+            if begun is not None and not same_numbers(_with_later_defaults(type(config), begun), wanted):
                 raise NoveltyPursuitError(
                     f"{run_dir} holds a run of other settings or of another kind, unfinished here "
                     f"({_difference(begun, wanted) or 'another config'}); pass --force to replace it, or choose "

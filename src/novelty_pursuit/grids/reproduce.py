@@ -78,7 +78,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     if figure7_only:
         return numbers
     # the peers that recorded their visits (benchmarks/peers.py) beside the explorers, as Figure 4 draws them
-    peers = {} if goal_env else _peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
+    peers = {} if goal_env else peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
     for summary in peers.values():
         if "entropy" in summary:
             summaries[(peer_label(summary["method"]), summary["seed"])] = summary
@@ -282,7 +282,7 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     summaries = run_all(out, configs, run_train, "summary.json", workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
                         address=address)
-    peers = _peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
+    peers = peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
     for run_dir, summary in peers.items():
         summaries[(peer_label(summary["method"]), summary["seed"])] = summary
     curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)] + list(peers),
@@ -326,7 +326,7 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
     return write_final_returns(summaries, out / "figure4_final.csv", family_of(env, trains=True))
 
 
-def _peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
+def peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
     """Finished runs of other libraries' algorithms (Stable-Baselines3's, Tianshou's) that
     ``benchmarks/peers.py`` wrote into ``out`` for this env, budget and seed range, with the
     peers' current numbers: {run folder: summary}."""

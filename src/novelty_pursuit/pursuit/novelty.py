@@ -47,7 +47,7 @@ RND_INPUTS = ("position-onehot", "position", "image+position", "frame")
 _VECTOR_INPUTS = ("observation",)
 
 
-def _rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
+def rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
                   grid: tuple[int, ...] | None = None) -> np.ndarray:
     if inputs == "observation":
         return np.asarray(obs["observation"], np.float32)
@@ -178,7 +178,7 @@ class RND:
         self.obs_stats: RunningMeanStd | None = None
 
     def _normalised(self, x: np.ndarray) -> torch.Tensor:
-        """RND's input from its features ``x`` (``_rnd_features``), normalised and clipped."""
+        """RND's input from its features ``x`` (``rnd_features``), normalised and clipped."""
         # Before the first update there are no statistics yet: the batch normalises itself
         # (without being counted; ``update`` counts every batch exactly once).
         stats = self.obs_stats or RunningMeanStd.of(x)
@@ -193,12 +193,12 @@ class RND:
 
     @torch.no_grad()
     def novelty(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        x = self._normalised(_rnd_features(obs, self.inputs, self.grid))
+        x = self._normalised(rnd_features(obs, self.inputs, self.grid))
         return self._errors(x).cpu().numpy().astype(np.float64)
 
     def update(self, obs: dict[str, np.ndarray]) -> float:
         """One Adam step on this batch; the normalisation statistics take it in first."""
-        x = _rnd_features(obs, self.inputs, self.grid)
+        x = rnd_features(obs, self.inputs, self.grid)
         if self.obs_stats is None:
             self.obs_stats = RunningMeanStd(x.shape[1:])
         self.obs_stats.update(x)

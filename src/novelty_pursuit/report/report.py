@@ -298,7 +298,7 @@ def _walls_section(folder: Path, settings: dict) -> Section:
                    folder, settings, [table], notes, [image] if image.is_file() else [])
 
 
-def _table2_section(folder: Path, settings: dict) -> Section:
+def table2_section(folder: Path, settings: dict) -> Section:
     rows = _read_csv(folder / "table2.csv")
     table = [["level", "method", "seeds", "steps", "reward", "final return (pi_e), mean ± std", "farthest x_pos",
               "of the way to the flag", "paper (18M steps)"]]
@@ -350,7 +350,7 @@ def read_folder(folder: Path) -> list[Section]:
     if (folder / "sweep.csv").is_file():
         sections.append(_sweep_section(folder, settings))
     if (folder / "table2.csv").is_file():
-        sections.append(_table2_section(folder, settings))
+        sections.append(table2_section(folder, settings))
     if (folder / "walls.csv").is_file():
         sections.append(_walls_section(folder, settings))
     if not sections:

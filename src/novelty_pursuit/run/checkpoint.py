@@ -63,8 +63,8 @@ RESUME_FORMAT = "novelty-pursuit-resume"
 # before it. torch.save builds the whole pickle in memory first: for SuperMarioBros' two
 # 750 MiB replays that took 6.8 GiB of RSS on top of the run (benchmarks/resume_point.py); out
 # of band, the arrays are written from where they are.
-_RESUME_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers, HMAC-SHA256\n"
-_UNSIGNED_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"  # before 0.6.0
+RESUME_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers, HMAC-SHA256\n"
+UNSIGNED_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"  # before 0.6.0
 KEY_ENV, TRUST_ENV = "NOVELTY_PURSUIT_KEY", "NOVELTY_PURSUIT_TRUST_RESUME"
 
 
@@ -120,7 +120,7 @@ def save_resume_state(path: Path, state) -> None:
                 mac.update(data)
                 f.write(data)
 
-            write(_RESUME_MAGIC + struct.pack("<Q", len(head)))
+            write(RESUME_MAGIC + struct.pack("<Q", len(head)))
             write(head)
             write(struct.pack("<Q", len(buffers)))
             for buffer in buffers:
@@ -149,9 +149,9 @@ def _read_resume_file(path: Path) -> dict:
             mac.update(data)
             return data
 
-        magic = f.read(len(_RESUME_MAGIC))
-        if magic != _RESUME_MAGIC:
-            raise _Unsigned("unsigned (written before 0.6.0)" if magic.startswith(_UNSIGNED_MAGIC[:30])
+        magic = f.read(len(RESUME_MAGIC))
+        if magic != RESUME_MAGIC:
+            raise _Unsigned("unsigned (written before 0.6.0)" if magic.startswith(UNSIGNED_MAGIC[:30])
                             else "not a signed resume point")
         mac.update(magic)
         head = read(struct.unpack("<Q", read(8))[0])

@@ -112,7 +112,7 @@ class RolloutCollector:
         return buf, episodes
 
 
-def _succeeded(info: dict, achieved: np.ndarray, desired: np.ndarray, space) -> bool:
+def episode_succeeded(info: dict, achieved: np.ndarray, desired: np.ndarray, space) -> bool:
     """Whether an episode's last step reached its desired goal, as the env reports it: Fetch's
     ``is_success``, the mazes' ``success`` (PointMaze, AntMaze), else the goal test of the
     threshold read from the env's reward."""
@@ -163,7 +163,7 @@ class EpisodeCollector:
             rewards[:, t] = [s[1] for s in stepped]
             spheres += [s[4].get("spheres_caught", 0) for s in stepped]
             if t == T - 1:
-                success = np.array([_succeeded(s[4], o["achieved_goal"], o["desired_goal"], a.goal_space)
+                success = np.array([episode_succeeded(s[4], o["achieved_goal"], o["desired_goal"], a.goal_space)
                                     for s, o in zip(stepped, current)])
         self.env_steps += n * T
         returns = rewards.sum(1)
