@@ -166,6 +166,20 @@ def test_a_ddpg_her_run_cannot_be_resumed_or_plotted_and_says_so_in_one_line(tmp
                    "32", "--no-progress", "--out", str(out)).returncode == 0
     assert_one_line_error(run_cli("train", "--resume", "--out", str(out)), "keep no resume point", "--force")
     assert_one_line_error(run_cli("plot", str(out), "--out", str(tmp_path / "c.png")), "DDPG + HER", "success.png")
+    # its one method is named as its runs are labelled; another method is refused in one line
+    named = tmp_path / "named"
+    assert run_cli("train", "--env", "gym:FetchReach-v4", "--method", "ddpg+her", "--steps", "400", "--ddpg-n-batches",
+                   "2", "--ddpg-hidden", "32", "--no-progress", "--out", str(named)).returncode == 0
+    def numbers(run):  # its curve, less the speed
+        import csv
+
+        return [{k: v for k, v in row.items() if k != "steps_per_s"}
+                for row in csv.DictReader((run / "metrics.csv").open())]
+
+    assert numbers(named) == numbers(out) and len(numbers(out)) > 0  # the same run
+    assert_one_line_error(run_cli("train", "--env", "gym:FetchReach-v4", "--method", "vanilla", "--out",
+                                  str(tmp_path / "v")), "its one method, ddpg+her")
+    assert not (tmp_path / "v").exists()
 
 
 def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_add_and_her_refuses_it(tmp_path, capsys):

@@ -64,7 +64,7 @@ GOAL_ENV_BAD = [
     (("--env", "gym:FetchReach-v4", "--entropy-coef", "0.5"), "--entropy-coef: on gym:FetchReach-v4 train runs DDPG"),
     (("--env", "gym:FetchReach-v4", "--method", "bonus"), "--method bonus: on gym:FetchReach-v4"),
     (("--env", "gym:FetchReach-v4", "--checkpoint-interval", "2000"),
-     "--checkpoint-interval: on gym:FetchReach-v4 train runs DDPG + HER on the env's own goals (--method vanilla), "
+     "--checkpoint-interval: on gym:FetchReach-v4 train runs DDPG + HER on the env's own goals (its one method, ddpg+her), "
      "keeps no resume point"),
     (("--env", "empty-room", "--ddpg-batch-size", "64"), "DDPG options apply to continuous goal envs"),
     (("--env", "fetch-reach-spheres", "--method", "random"), "unknown method 'random'"),

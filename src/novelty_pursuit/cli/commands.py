@@ -14,7 +14,8 @@ import time
 from pathlib import Path
 
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig, with_preset
-from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalExploreConfig, check_pi_e_learner, check_spheres_in_goal
+from novelty_pursuit.goal_config import (GOAL_PURSUIT, GoalExploreConfig, HERConfig, check_pi_e_learner,
+                                         check_spheres_in_goal)
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
@@ -47,9 +48,9 @@ RUNS = {
                           "options, the queue's and RND's"),
     ("train", "acer"): (_names(TrainConfig, NoveltyPursuitConfig, ACERConfig),
                         "on {env} every method learns with ACER (Table 3); DDPG options apply to " + _GOAL_ENVS),
-    ("train", "her"): (_DDPG | {"env_kwargs"},
-                       "on {env} train runs DDPG + HER on the env's own goals (--method vanilla), keeps no resume "
-                       "point and takes the --ddpg-* options only"),
+    ("train", "her"): (_DDPG | {"env_kwargs", "method"},
+                       "on {env} train runs DDPG + HER on the env's own goals (its one method, ddpg+her), keeps "
+                       "no resume point and takes the --ddpg-* options only"),
     ("train", "ddpg"): (_DDPG | _GOAL_PURSUIT | _GOAL_BONUS | {"method", "env_kwargs", "checkpoint_interval",
                                                                "eval_interval", "eval_episodes",
                                                                "final_eval_episodes", "spheres_in_goal",
@@ -185,6 +186,10 @@ def cmd_train(args: argparse.Namespace) -> None:
         check_spheres_in_goal(args.env, args.spheres_in_goal)
         check_pi_e_learner(args.env, args.pi_e_learner)
         changed = _refuse_unread(args, "train", runs)
+        if runs == "her" and "method" in changed:  # its one method, named as its runs are labelled
+            if args.method != HERConfig.method:
+                raise NoveltyPursuitError(f"--method {args.method}: {RUNS[('train', 'her')][1].format(env=args.env)}")
+            changed = changed - {"method"}
         if args.pi_g_reward is not None and args.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"--pi-g-reward is pi_g's goal reward; {args.method} has no pi_g")
     from novelty_pursuit.goal_config import train_config_type
