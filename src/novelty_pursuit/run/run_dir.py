@@ -26,6 +26,8 @@ METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length",
                  # the queue's mean novelty then (docs/training.md, "pi_g's diagnostics")
                  "goal_reached", "goal_distance_left", "queue_novelty")
 LOCK = ".lock"
+# TensorBoard event files are flushed at least this often (seconds): an interrupted run exits within it
+FLUSH_SECONDS = 5
 
 
 class RunLock:
@@ -174,18 +176,23 @@ class MetricsWriter:
         the rows and TensorBoard events written after it (they are written again)."""
         from torch.utils.tensorboard import SummaryWriter  # imported late: slow, and only runs write
 
+        # TensorBoard's writer thread waits for its queue at most until its next flush: a Ctrl-C that
+        # lands inside the queue's notify can leave it asleep that long, and close() joins it, so
+        # an interrupted run took up to flush_secs (120 by default) to exit
+        flush = {"flush_secs": FLUSH_SECONDS}
+
         if resume_at is None:
             self._file = open(out_dir / "metrics.csv", "w", newline="")
             self._csv = csv.writer(self._file)
             self._csv.writerow(METRIC_FIELDS)
-            self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"))
+            self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"), **flush)
         else:
             size, step = resume_at
             self._file = open(out_dir / "metrics.csv", "r+", newline="")
             self._file.truncate(size)
             self._file.seek(size)
             self._csv = csv.writer(self._file)
-            self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"), purge_step=step)
+            self.tensorboard = SummaryWriter(str(out_dir / "tensorboard"), purge_step=step, **flush)
 
     def tell(self) -> int:
         """Bytes of ``metrics.csv`` written so far (after ``flush``)."""
