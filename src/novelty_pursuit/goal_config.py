@@ -71,8 +71,6 @@ ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, 
 
 def check_env_kwargs(value) -> None:
     """``--env-kwargs``: a JSON object of the env's own keyword arguments."""
-    import json
-
     if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
         raise NoveltyPursuitError(f"--env-kwargs must be a JSON object of keyword arguments, got {value!r}")
     try:

@@ -121,6 +121,18 @@ def row_note(label, family: str) -> str:
     return (f"{what}: " if what else "") + "; ".join(lines)
 
 
+# the line above a table's footnotes: the rows without one run the paper's settings
+PAPER_ROWS_LINE = "the rows named after the paper's methods run its settings (docs/methods.md)"
+
+
+def footnote_lines(labelled_notes) -> list[str]:
+    """A printed table's footnotes from its rows' (label as printed, note) pairs: the line saying
+    the other rows run the paper's settings, then one line per row with a note; none when no row
+    has one. Every table (reproduce's, Table 2's, the final returns', the report's) prints them so."""
+    notes = [f"{label}: {note}" for label, note in dict.fromkeys(labelled_notes) if note]
+    return [PAPER_ROWS_LINE, *notes] if notes else []
+
+
 def footnotes(labels, family: str) -> list[str]:
     """One footnote per row that deviates from the paper's settings, in the order given."""
     notes = []

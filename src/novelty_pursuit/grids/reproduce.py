@@ -19,8 +19,8 @@ from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.goal_config import check_pi_e_learner
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.paper import family_of
-from novelty_pursuit.variants import (FIG4_ROWS, NAMED_VARIANTS, TABLE1_CHOICES, TABLE1_ROWS, display, is_peer,
-                                      peer_label, row_note, variant_method, with_variant)
+from novelty_pursuit.variants import (FIG4_ROWS, NAMED_VARIANTS, TABLE1_CHOICES, TABLE1_ROWS, display, footnote_lines,
+                                      is_peer, peer_label, row_note, variant_method, with_variant)
 from novelty_pursuit.grids.grid import run_all, run_explore, run_train
 from novelty_pursuit.run.measure import plot_visit_heatmap, read_visits_csv
 from novelty_pursuit.options import check_number
@@ -178,9 +178,7 @@ def format_table1(rows: list[dict]) -> str:
 
 def row_notes(rows: list[dict], key: str = "method") -> str:
     """The footnotes of a table's rows that are not the paper's settings, one line each."""
-    notes = [f"{r.get('label', r[key])}: {r['note']}" for r in rows if r.get("note")]
-    lines = ["the rows named after the paper's methods run its settings (docs/methods.md)" if notes else ""]
-    return "".join(f"\n{line}" for line in [*lines, *notes] if line)
+    return "".join(f"\n{line}" for line in footnote_lines((r.get("label", r[key]), r.get("note")) for r in rows))
 
 
 def figure7(run_dirs: list[Path], path: Path) -> dict:

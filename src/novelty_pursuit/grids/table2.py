@@ -17,7 +17,7 @@ from novelty_pursuit.registry import MARIO_LEVELS
 from novelty_pursuit.grids.reproduce import curves_at_better_mode, train_configs
 from novelty_pursuit.grids.tables import final_return_rows, write_rows_csv
 from novelty_pursuit.run.run_dir import write_json
-from novelty_pursuit.variants import display, with_variant
+from novelty_pursuit.variants import display, footnote_lines, with_variant
 
 
 # Table 2 of the paper: final return, mean ± std over 3 seeds, after 18M steps
@@ -139,8 +139,5 @@ def format_table2(rows: list[dict]) -> str:
                  "the flag: that x_pos over the flag's (where the level picture's scripted run reached it; — where "
                  "it did not); reward: the reading of SuperMarioBros' reward (docs/mario.md: score is Section 5's, "
                  "Table 2's scale)")
-    notes = {r.get("label") or display(r["method"]): r["note"] for r in rows if r.get("note")}
-    if notes:
-        lines.append("the rows named after the paper's methods run its settings (docs/methods.md)")
-        lines += [f"{label}: {note}" for label, note in notes.items()]
+    lines += footnote_lines((r.get("label") or display(r["method"]), r.get("note")) for r in rows)
     return "\n".join(lines)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from novelty_pursuit.run.measure import bootstrap_interval
-from novelty_pursuit.variants import display, row_note
+from novelty_pursuit.variants import display, footnote_lines, row_note
 
 
 def write_rows_csv(rows: list[dict], path: Path) -> None:
@@ -82,8 +82,7 @@ def final_return_rows(summaries: dict, family: str | None = None) -> list[dict]:
 
 def row_notes(rows: list[dict]) -> list[str]:
     """A table's footnotes: one line per row that does not run the paper's settings."""
-    notes = [f"{r.get('row') or display(r['label'])}: {r['note']}" for r in rows if r.get("note")]
-    return ["the rows named after the paper's methods run its settings (docs/methods.md)", *notes] if notes else []
+    return footnote_lines((r.get("row") or display(r["label"]), r.get("note")) for r in rows)
 
 
 def format_final_returns(rows: list[dict]) -> str:

@@ -22,7 +22,7 @@ from pathlib import Path
 from novelty_pursuit.grids.grid import MARKER, is_reproduction
 from novelty_pursuit.grids.reproduce import NO_GAP, PAPER_MAX_ENTROPY, PAPER_TABLE1
 from novelty_pursuit.grids.sweep import MEASURE_LABELS
-from novelty_pursuit.variants import display, is_peer
+from novelty_pursuit.variants import display, footnote_lines, is_peer
 
 # What the paper holds, in its order; a report lists those no folder supplied.
 PAPER_PIECES = (
@@ -56,8 +56,7 @@ def row_footnotes(rows: list[dict], key: str) -> list[str]:
     reproduce wrote it), or of a table written before rows had notes, one line saying so."""
     if rows and "note" not in rows[0]:
         return [BEFORE_010]
-    notes = [f"{display(r.get(key))}: {r['note']}" for r in rows if r.get("note")]
-    return ["the rows named after the paper's methods run its settings (docs/methods.md)", *notes] if notes else []
+    return footnote_lines((display(r.get(key)), r.get("note")) for r in rows)
 
 
 @dataclass
