@@ -72,9 +72,10 @@ class Section:
 
 # rows that are no method of the paper, marked wherever a table holds them
 PEER_NOTES = {
-    "novelty-pursuit-min-density": "the row novelty-pursuit-min-density is not the paper's: novelty-pursuit with "
-                                   "MEGA's goal selection (Pitis et al., 2020), the least dense achieved goal under a "
-                                   "kernel density estimate in place of the queue (docs/exploration.md)",
+    "novelty-pursuit-min-density": ("the row novelty-pursuit-min-density is not the paper's: ours "
+                                    "(novelty-pursuit-plus) with MEGA's goal selection (Pitis et al., 2020), the least "
+                                    "dense achieved goal under a kernel density estimate in place of the queue "
+                                    "(docs/exploration.md)"),
     "novelty-pursuit-pi-e-leads": ("the row novelty-pursuit-pi-e-leads is ours, not the paper's: pi_e's policy "
                                    "leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, "
                                    "and pi_g's targets move after every gradient step (docs/goal-envs.md)"),
@@ -82,8 +83,8 @@ PEER_NOTES = {
                             "env's rewards, the recipe A.5 gives first; A.5 reports FetchReach with HER, "
                             "novelty-pursuit's row (docs/goal-envs.md)"),
     "novelty-pursuit-her": ("the row novelty-pursuit-her is explore's pi_g on HER's reward alone, as A.5 reports the "
-                            "goal envs; novelty-pursuit's row adds Eq. 3's shaping over the experienced paths "
-                            "between voxels, as on the grid mazes (docs/goal-envs.md)"),
+                            "goal envs, with ours' other settings; ours (novelty-pursuit-plus) adds Eq. 3's shaping "
+                            "over the experienced paths between voxels, as on the grid mazes (docs/goal-envs.md)"),
 }
 
 
