@@ -304,13 +304,13 @@ def mario_trains(reading: str | None) -> dict:
 
 # a short SuperMarioBros-1-1 run: 2 envs, episodes of at most 100 steps, a checkpoint every 400;
 # without --overlap, Mario's preset since 0.6.5, so that its lines stay comparable with earlier ones
-MARIO_RESUME = ("--no-overlap", "--env", "mario-1-1", "--steps", "1200", "--seed", "1", "--num-envs", "2",
-                "--rollout-length", "20", "--max-episode-steps", "100", "--checkpoint-interval", "400", "--replay-start", "200",
-                "--buffer-size", "2000", "--eval-interval", "600", "--eval-episodes", "1", "--final-eval-episodes", "1")
+MARIO_RESUME = ("--no-overlap", "--env", "mario-1-1", "--steps", "1200", "--seed", "1", "--max-episode-steps", "100",
+                "--checkpoint-interval", "400", "--eval-interval", "600", "--eval-episodes", "1", "--final-eval-episodes",
+                "1", "--hyperparams", "num_envs=2", "rollout_length=20", "replay_start=200", "buffer_size=2000")
 
 
 def resumed_run(settings: tuple[str, ...] = ("--steps", "12000", "--seed", "5", "--checkpoint-interval", "4000",
-                                              "--replay-start", "4000"), kill_at: int = 8000) -> tuple[str, str]:
+                                              "--hyperparams", "replay_start=4000"), kill_at: int = 8000) -> tuple[str, str]:
     """A novelty-pursuit run, once straight through and once killed (SIGKILL) after its
     checkpoint at step ``kill_at`` and resumed: the hashes of final parameters and
     metrics.csv (equal)."""

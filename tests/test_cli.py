@@ -56,7 +56,7 @@ def tree(path):
     return sorted((p.relative_to(path).as_posix(), p.stat().st_size) for p in path.rglob("*"))
 
 
-TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "--no-progress")
+TINY = ("--steps", "160", "--max-episode-steps", "20", "--hyperparams", "replay_start=80", "--no-progress")
 
 
 @pytest.mark.parametrize(
@@ -67,7 +67,7 @@ TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "
         (("--steps", "0"), ("--steps must be in [1,",)),
         (("--steps", "-5"), ("--steps must be in [1,",)),
         (("--steps", "ten"), ("invalid int value",)),
-        (("--gamma", "1.5"), ("gamma",)),
+        (("--hyperparams", "gamma=1.5"), ("gamma",)),
         (("--env", "maze:/no/such/file.txt"), ("/no/such/file.txt",)),
         (("--vector-env", "threads"), ("unknown vector env", "threads")),
         (("--env", "gym:FetchReach-v4", "--vector-env", "subprocess"), ("--vector-env", "DDPG + HER")),
@@ -172,10 +172,21 @@ def test_the_installed_command_gives_one_line_errors_and_help():
     assert proc.returncode == 0 and "usage" in proc.stdout
 
 
-def test_train_help_shows_paper_defaults():
-    text = run_cli("train", "--help").stdout
-    for default in ("0.0007", "0.95", "0.1", "(default: 20)", "(default: 4)"):
+def test_the_hyperparams_command_lists_table_3_s_defaults_and_a_set_one_reaches_the_run():
+    text = run_cli("hyperparams").stdout
+    for default in ("learning_rate = 0.0007", "gamma = 0.95", "entropy_coef = 0.1", "rollout_length = 20",
+                    "actor_lr = 0.0005"):
         assert default in text, default
+    from novelty_pursuit.cli.commands import acer_config
+    from novelty_pursuit.cli.parser import parse_args
+    from novelty_pursuit.config import TrainConfig
+
+    args = parse_args(["train", "--out", "unused", "--hyperparams", "gamma=0.9", "trust_region=false",
+                       "--hyperparams", "lr_schedule=constant"])
+    acer = acer_config(TrainConfig, args).acer
+    assert (acer.gamma, acer.trust_region, acer.lr_schedule) == (0.9, False, "constant")
+    assert_one_line_error(run_cli("train", "--out", "unused", "--hyperparams", "gamma"), "NAME=VALUE")
+    assert_one_line_error(run_cli("train", "--out", "unused", "--hyperparams", "num_envs=two"), "num_envs=two")
 
 
 def test_train_goal_reward_option_and_novelty_pursuit(tmp_path, corridor, capsys):
@@ -208,7 +219,8 @@ def test_reproduce_bad_seeds(tmp_path, target):
 @pytest.mark.parametrize("target", ["table1", "fig3", "fig4"])
 def test_reproduce_bad_acer_option(tmp_path, target):
     out = tmp_path / "r"
-    assert_one_line_error(run_cli("reproduce", target, "--entropy-coef", "-1", "--out", str(out)), "entropy-coef")
+    assert_one_line_error(run_cli("reproduce", target, "--hyperparams", "entropy_coef=-1", "--out", str(out)),
+                          "--hyperparams entropy_coef must be non-negative")
     assert not out.exists()
 
 
@@ -228,9 +240,9 @@ def test_reproduce_bad_methods(tmp_path, target, args, words):
         (("explore", "--env", "gym:nosuchmod:Foo-v0", "--steps", "100"), ("nosuchmod", "cannot import its module")),
         (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1", "--methods", "novelty-pursuit-oracles"),
          ("novelty-pursuit-oracles", "random, novelty-pursuit")),
-        (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1", "--num-envs", "8"),
+        (("reproduce", "table1", "--env", "gym:FetchReach-v4", "--seeds", "1", "--hyperparams", "num_envs=8"),
          ("ACER", "DDPG + HER")),
-        (("explore", "--env", "empty-room", "--ddpg-polyak", "0.9"), ("--ddpg-polyak", "empty-room", "ACER")),
+        (("explore", "--env", "empty-room", "--hyperparams", "polyak=0.9"), ("--hyperparams polyak=0.9", "ACER's")),
         (("explore", "--env", "gym:FetchReach-v4", "--rnd-inputs", "frame"), ("--rnd-inputs frame", "goal env")),
         (("explore", "--env", "gym:FetchReach-v4", "--max-episode-steps", "9"), ("--max-episode-steps", "env's own")),
         (("explore", "--env", "empty-room", "--bin-size", "0.05"), ("--bin-size", "empty-room")),
@@ -274,7 +286,7 @@ def test_env_kwargs_reach_the_goal_env_and_its_runs_config(tmp_path):
     # explore's pi_g moves its targets once per cycle, as baselines' HER (A.5); ours' every step is one option away
     assert (saved["ddpg"]["target_update"], saved["ddpg"]["schedule_horizon"]) == ("cycle", 50)
     proc = run_cli("explore", "--env", "gym:PointMaze_UMaze-v3", "--method", "random", "--steps", "1200",
-                   "--ddpg-target-update", "step", "--no-progress", "--out", str(tmp_path / "step"))
+                   "--hyperparams", "target_update=step", "--no-progress", "--out", str(tmp_path / "step"))
     assert proc.returncode == 0, proc.stderr
     assert json.loads((tmp_path / "step" / "config.json").read_text())["ddpg"]["target_update"] == "step"
     # the adapter makes its envs with them: every reset starts the ball in the r cell, never elsewhere
@@ -329,9 +341,9 @@ def test_mario_s_preset_overlaps_collection_and_an_option_given_at_its_default_o
 
     assert config("--env", "mario-1-1").overlap and config("--env", "mario-1-1").acer.num_envs == 8
     assert not config("--env", "mario-1-1", "--no-overlap").overlap
-    assert config("--env", "mario-1-1", "--num-envs", "4").acer.num_envs == 4
+    assert config("--env", "mario-1-1", "--hyperparams", "num_envs=4").acer.num_envs == 4
     assert not config("--env", "empty-room").overlap and config("--env", "empty-room", "--overlap").overlap
-    assert config("--env", "mario-1-1", "--no-trust-region").acer.trust_region is False
+    assert config("--env", "mario-1-1", "--hyperparams", "trust_region=false").acer.trust_region is False
     assert config("--env", "empty-room").acer.trust_region is True  # a switch not given: the field's default
 
 

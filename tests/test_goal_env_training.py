@@ -90,7 +90,7 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
 
     module = importlib.import_module("novelty_pursuit.run.train")  # the one driver writes every resume point
     args = ["train", "--env", "fetch-reach-spheres", "--method", "novelty-pursuit", "--steps", "1400",
-            "--checkpoint-interval", "400", "--ddpg-n-batches", "2", "--ddpg-hidden", "32", "--no-progress",
+            "--checkpoint-interval", "400", "--hyperparams", "n_batches=2", "--hyperparams", "hidden=32", "--no-progress",
             "--goal-selection", selection]
     assert main([*args, "--out", str(tmp_path / "whole")]) == 0
     save, saved = module._save_state, []
@@ -162,14 +162,12 @@ def test_a_ddpg_her_run_cannot_be_resumed_or_plotted_and_says_so_in_one_line(tmp
     from tests.test_cli import assert_one_line_error, run_cli
 
     out = tmp_path / "her"
-    assert run_cli("train", "--env", "gym:FetchReach-v4", "--steps", "400", "--ddpg-n-batches", "2", "--ddpg-hidden",
-                   "32", "--no-progress", "--out", str(out)).returncode == 0
+    assert run_cli("train", "--env", "gym:FetchReach-v4", "--steps", "400", "--hyperparams", "n_batches=2", "--hyperparams", "hidden=32", "--no-progress", "--out", str(out)).returncode == 0
     assert_one_line_error(run_cli("train", "--resume", "--out", str(out)), "keep no resume point", "--force")
     assert_one_line_error(run_cli("plot", str(out), "--out", str(tmp_path / "c.png")), "DDPG + HER", "success.png")
     # its one method is named as its runs are labelled; another method is refused in one line
     named = tmp_path / "named"
-    assert run_cli("train", "--env", "gym:FetchReach-v4", "--method", "ddpg+her", "--steps", "400", "--ddpg-n-batches",
-                   "2", "--ddpg-hidden", "32", "--no-progress", "--out", str(named)).returncode == 0
+    assert run_cli("train", "--env", "gym:FetchReach-v4", "--method", "ddpg+her", "--steps", "400", "--hyperparams", "n_batches=2", "--hyperparams", "hidden=32", "--no-progress", "--out", str(named)).returncode == 0
     def numbers(run):  # its curve, less the speed
         import csv
 
@@ -202,9 +200,9 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
     # DDPG + HER learns the goal reward; FetchReach's own return has no bound per state: one line
     # each, nothing written
     out = tmp_path / "refused"
-    for command, option, says in (("train", ["--ddpg-value-bound", "state"], "DDPG + HER learns the goal reward"),
-                                  ("train", ["--ddpg-n-step", "3"], "DDPG + HER learns the goal reward, relabelled"),
-                                  ("explore", ["--ddpg-n-step", "3"], "explore's pi_g learns the goal reward")):
+    for command, option, says in (("train", ["--hyperparams", "value_bound=state"], "DDPG + HER learns the goal reward"),
+                                  ("train", ["--hyperparams", "n_step=3"], "DDPG + HER learns the goal reward, relabelled"),
+                                  ("explore", ["--hyperparams", "n_step=3"], "explore's pi_g learns the goal reward")):
         assert main([command, "--env", "gym:FetchReach-v4", *option, "--steps", "400", "--no-progress",
                      "--out", str(out)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
@@ -215,13 +213,13 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
     assert not out.exists()
 
 
-def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_option(capsys):
+def test_pi_e_learner_td3_nstep_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_option(capsys):
     from novelty_pursuit.cli import main
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
     from novelty_pursuit.run.goal_env_training import GoalRun
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
-    for learner, twin, update in (("paper", False, "cycle"), ("td3", True, "step")):
+    for learner, twin, update in (("paper", False, "cycle"), ("td3-nstep", True, "step")):
         for method in ("vanilla", "novelty-pursuit"):
             state = GoalRun(GoalTrainConfig(method=method, pi_e_learner=learner), adapter)
             pi_e = state.pi_e.ddpg
@@ -232,7 +230,7 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
                 pi_g = state.explorer.pi_g.ddpg.config
                 # (its action penalty baselines' 1.0 under the default HER reward; times eps under Eq. 3's)
                 assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 1.0)
-    # td3-nstep: td3 with Q(s') capped by the spheres left and 3-step targets, for pi_e alone
+    # td3-nstep: TD3 with Q(s') capped by the spheres left and 3-step targets, for pi_e alone
     state = GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_e_learner="td3-nstep"), adapter)
     pi_e = state.pi_e
     assert (pi_e.ddpg.config.twin_critics, pi_e.ddpg.config.n_step, pi_e.ddpg.config.value_bound) == (True, 3, "state")
@@ -240,7 +238,7 @@ def test_pi_e_learner_td3_changes_pi_e_s_ddpg_alone_and_is_the_sphere_tasks_opti
     pi_g = state.explorer.pi_g
     assert (pi_g.ddpg.config.n_step, pi_g.ddpg.config.value_bound, pi_g.return_bound) == (1, "range", None)
     for args in (["train", "--env", "four-rooms"], ["reproduce", "fig4", "--env", "four-rooms"]):
-        assert main([*args, "--pi-e-learner", "td3", "--out", "unused"]) == 2
+        assert main([*args, "--pi-e-learner", "td3-nstep", "--out", "unused"]) == 2
         assert "--pi-e-learner is the four-sphere task's option, not four-rooms's" in capsys.readouterr().err
 
 

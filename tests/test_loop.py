@@ -123,7 +123,7 @@ def test_overlap_collects_the_next_turn_beside_the_learning_with_the_policy_as_i
     from novelty_pursuit.cli import main
 
     run = ["train", "--env", corridor, "--method", "novelty-pursuit", "--steps", "960", "--checkpoint-interval",
-           "320", "--replay-start", "160", "--eval-interval", "480", "--eval-episodes", "1",
+           "320", "--hyperparams", "replay_start=160", "--eval-interval", "480", "--eval-episodes", "1",
            "--final-eval-episodes", "2", "--no-progress"]
     for name, extra in (("sequential", []), ("whole", ["--overlap"]), ("again", ["--overlap"])):
         assert main([*run, *extra, "--out", str(tmp_path / name)]) == 0

@@ -61,7 +61,7 @@ def test_a_run_of_the_paper_row_saves_the_papers_settings(family, tmp_path):
 
 def test_options_the_user_gives_win_over_ours(tmp_path):
     out = tmp_path / "run"
-    done = run_cli("explore", "--method", OURS, "--steps", "400", "--goal-distance", "l2", "--entropy-coef", "0.05",
+    done = run_cli("explore", "--method", OURS, "--steps", "400", "--goal-distance", "l2", "--hyperparams", "entropy_coef=0.05",
                    "--no-progress", "--out", str(out))
     assert done.returncode == 0, done.stderr
     config = json.loads((out / "config.json").read_text())

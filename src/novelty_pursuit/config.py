@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from novelty_pursuit.pursuit.bonus import BONUS_INPUTS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.pursuit.goal_distance import DISTANCES
-from novelty_pursuit.pursuit.goal_rewards import GOAL_REWARDS, HER_FUTURES, HER_UNITS
-from novelty_pursuit.pursuit.goal_selection import DENSITY_CUTOFFS, GOAL_SELECTIONS, check_goal_selection
+from novelty_pursuit.pursuit.goal_rewards import GOAL_REWARDS
+from novelty_pursuit.pursuit.goal_selection import GOAL_SELECTIONS, check_goal_selection
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.networks import GOAL_INPUTS
 from novelty_pursuit.pursuit.novelty import RND_INPUTS
@@ -40,6 +40,10 @@ MIN_DENSITY_METHODS = ("novelty-pursuit", "novelty-pursuit-planning-oracle")
 class NoveltyPursuitConfig:
     """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/exploration.md)."""
 
+    # settings of dropped experiments, with the value every run had and has: HER's goals from the
+    # whole episode, one per episode piece; min-density with MEGA's value cut-off
+    DROPPED: typing.ClassVar[dict] = {"her_future": "episode", "her_unit": "piece", "density_cutoff": "value"}
+
     goal_reward: str = field(default="her", metadata=choice(
         "pi_g's goal reward beside the env's: " + ", ".join(GOAL_REWARDS) + " (A.5 reports the mazes with her; "
         "shaping is Eq. 3, the row novelty-pursuit-eq3; Mario's preset: shaping)", GOAL_REWARDS))
@@ -51,10 +55,6 @@ class NoveltyPursuitConfig:
         "Section 4.1), or min-density, MEGA's (Pitis et al., 2020; not the paper's): the least dense of 100 "
         "achieved goals seen under a kernel density estimate, with MEGA's value cut-off where pi_g's value "
         "says whether it arrives (docs/exploration.md)", GOAL_SELECTIONS))
-    density_cutoff: str = field(default="value", metadata=choice(
-        "with --goal-selection min-density, where pi_g has a value for goals (a goal env's DDPG + HER): 'value', "
-        "MEGA's cut-off of the candidates pi_g's value says it cannot reach, or 'none', MEGA's ablation without "
-        "it (docs/exploration.md)", DENSITY_CUTOFFS))
     goal_epsilon: float = field(default=1.0, metadata=number(
         "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
     goal_distance: str = field(default="l2", metadata=choice(
@@ -68,11 +68,6 @@ class NoveltyPursuitConfig:
         "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/training.md)", 0))
     env_reward_weight: float = field(default=1.0, metadata=number(
         "weight of env reward in pi_g's reward (A.5)", 0))
-    her_future: str = field(default="episode", metadata=choice(
-        "with --goal-reward her: relabelled goals come from later in the 'episode' or the 'segment'", HER_FUTURES))
-    her_unit: str = field(default="piece", metadata=choice(
-        "with --goal-reward her: one relabelled goal per episode 'piece' of a replayed segment, or per "
-        "'step' with Retrace's trace cut where the goal changes (docs/exploration.md)", HER_UNITS))
     her_relabel_prob: float = field(default=0.8, metadata=number(
         "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
     rnd_learning_rate: float = field(default=5e-4, metadata=number(
@@ -90,9 +85,6 @@ class NoveltyPursuitConfig:
 
     def validate(self) -> None:
         check(self)
-        if self.density_cutoff != "value" and self.goal_selection != "min-density":
-            raise NoveltyPursuitError("--density-cutoff is min-density's (--goal-selection min-density); the queue "
-                                      "has no cut-off")
 
 
 @dataclass

@@ -21,12 +21,6 @@ from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES, kind_of
 from novelty_pursuit.run.run_record import RunConfig
 
 
-def check_spheres_in_goal(env: str, spheres_in_goal: bool) -> None:
-    """``--spheres-in-goal`` belongs to the four-sphere task alone."""
-    if spheres_in_goal and env != SPHERES:
-        raise NoveltyPursuitError(f"--spheres-in-goal is the four-sphere task's option, not {env}'s")
-
-
 def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
     """``--pi-e-learner`` belongs to the four-sphere task, whose pi_e learns the env's reward."""
     if pi_e_learner is not None and env != SPHERES:
@@ -37,15 +31,15 @@ def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
 GOAL_ENV_METHODS = ("random", "novelty-pursuit")  # explore on a goal env: the oracles need a maze's grid
 GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
 # the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
-PI_E_LEARNER_SETTINGS = {"paper": {}, "td3": {"twin_critics": True, "target_update": "step"},
-                         # and Q(s') capped by the spheres s' has left, the critic on 3-step returns
+PI_E_LEARNER_SETTINGS = {"paper": {},
+                         # TD3's changes, Q(s') capped by the spheres s' has left, the critic on 3-step returns
                          "td3-nstep": {"twin_critics": True, "target_update": "step", "value_bound": "state",
                                        "n_step": 3}}
 PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
 # explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
 # Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
 # walls a goal is a hundred steps away and pi_g, so starved, reaches fewer goals than random
-# actions (ours: docs/goal-envs.md); --ddpg-target-update cycle gives baselines' schedule
+# actions (ours: docs/goal-envs.md); target_update=cycle gives baselines' schedule
 PI_G_DDPG = {"target_update": "step"}  # ours (paper.py); baselines' once per cycle is the paper's
 GOAL_RND_INPUTS = ("observation", "position-onehot", "position")
 # novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND an
@@ -204,12 +198,6 @@ class GoalTrainConfig(GoalRunConfig):
     pi_e_action_l2: float = field(default=1.0, metadata=number(
         "pi_e's action penalty: baselines' 1.0 (A.5), sized for FetchReach's reward of -1 a step; ours 0.02, "
         "the sphere task's step reward of -0.02 times 1.0 (with 1.0 pi_e learns to keep still)", 0))
-    pi_g_reads_pi_e: bool = field(default=False, metadata={"help": (
-        "pi_g's replay also holds pi_e's episodes (desired goal: the goal each ended at, then HER), so pi_g "
-        "learns to reach what pi_e reaches (ours; the paper does not say what pi_g learns from: docs/goal-envs.md)")})
-    spheres_in_goal: bool = field(default=False, metadata={"help": (
-        "the sphere task's achieved goal also holds the four sphere flags, so RND scores them and the queue's "
-        "goals name them (ours, not the paper's: docs/goal-envs.md)")})
     pi_e_leads: int = field(default=0, metadata=number(
         "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
         "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
@@ -218,20 +206,23 @@ class GoalTrainConfig(GoalRunConfig):
         "novelty-pursuit's pi_g goal reward, beside the env's rewards at weight 1 (A.5): her (the default; A.5 "
         "reports FetchReach's returns with HER: the env's compute_reward relabelled by HER, baselines' DDPG + "
         "HER) or shaping (A.5's Eq. 3 with the Euclidean distance, relabelled by HER, pi_g's action penalty "
-        "--ddpg-action-l2 x eps; the default of 0.8.0); methods without pi_g read neither (docs/goal-envs.md)",
+        "action_l2 x eps; the default of 0.8.0); methods without pi_g read neither (docs/goal-envs.md)",
         GOAL_ENV_REWARDS))
     pi_e_learner: str = field(default="paper", metadata=choice(
         "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'paper', A.5's DDPG as baselines "
         "runs it (the default); 'td3-nstep' (ours, novelty-pursuit-plus's), TD3's "
-        "twin critics, target smoothing and delayed actor (--ddpg-twin-critics), targets moved after every gradient "
-        "step (--ddpg-target-update step), Q(s') capped by the spheres s' has left (--ddpg-value-bound state) and "
-        "3-step returns (--ddpg-n-step 3); 'td3', the same without the last two; with 'paper' pi_e catches 1-2 "
+        "twin critics, target smoothing and delayed actor (twin_critics), targets moved after every gradient "
+        "step (target_update=step), Q(s') capped by the spheres s' has left (value_bound=state) and "
+        "3-step returns (n_step=3); with 'paper' pi_e catches 1-2 "
         "spheres even on scripted data that catches four (docs/goal-envs.md); pi_g keeps A.5's DDPG + HER",
         PI_E_LEARNERS))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
+    # ours, of dropped experiments: pi_g's replay also holding pi_e's episodes; the sphere flags in
+    # the achieved goal (the env's own spheres_in_goal, through --env-kwargs, remains)
+    DROPPED: typing.ClassVar[dict] = {"pi_g_reads_pi_e": False, "spheres_in_goal": False}
 
     @classmethod
     def from_dict(cls, data: dict):
@@ -254,14 +245,13 @@ class GoalTrainConfig(GoalRunConfig):
     def validate(self) -> None:
         super().validate()
         self.validate_pursuit()
-        check_spheres_in_goal(self.env, self.spheres_in_goal)
         if self.pi_e_leads and self.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
                                       "has no pi_g")
 
     def make_kwargs(self) -> dict:
-        """What the env is made with: ``env_kwargs`` and the sphere task's ``spheres_in_goal``."""
-        return {**self.env_kwargs, **({"spheres_in_goal": True} if self.spheres_in_goal else {})}
+        """What the env is made with: ``env_kwargs``."""
+        return dict(self.env_kwargs)
 
     def resolved(self) -> GoalTrainConfig:
         self.validate()

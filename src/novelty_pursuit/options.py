@@ -48,19 +48,28 @@ def describe_range(lo, hi, lo_open=False, hi_open=False) -> str:
     return f"in {'(' if lo_open else '['}{_show(lo)}, {_show(hi)}{')' if hi_open else ']'}"
 
 
-def check_number(name: str, value, lo=None, hi=None, lo_open=False, hi_open=False, integer=False) -> None:
-    """One value: a finite number (an integer if ``integer``) inside the range, else a one-line error."""
+def option_name(config, name: str) -> str:
+    """How the command line sets field ``name`` of ``config``: ``--NAME``, or ``--hyperparams
+    NAME`` for a learner's (the configs that declare ``HYPERPARAMS``)."""
+    return f"--hyperparams {name}" if getattr(config, "HYPERPARAMS", False) else flag(name)
+
+
+def check_number(name: str, value, lo=None, hi=None, lo_open=False, hi_open=False, integer=False,
+                 option: str | None = None) -> None:
+    """One value: a finite number (an integer if ``integer``) inside the range, else a one-line
+    error naming ``option`` (default ``--NAME``)."""
+    option = option or flag(name)
     what = "an integer" if integer else "a number"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise NoveltyPursuitError(f"{flag(name)} must be {what}, got {value!r}")
+        raise NoveltyPursuitError(f"{option} must be {what}, got {value!r}")
     if integer and not (isinstance(value, int) or float(value).is_integer()):
-        raise NoveltyPursuitError(f"{flag(name)} must be an integer, got {value}")
+        raise NoveltyPursuitError(f"{option} must be an integer, got {value}")
     if not math.isfinite(value):
-        raise NoveltyPursuitError(f"{flag(name)} must be a finite number, got {value}")
+        raise NoveltyPursuitError(f"{option} must be a finite number, got {value}")
     low_ok = lo is None or (value > lo if lo_open else value >= lo)
     high_ok = hi is None or (value < hi if hi_open else value <= hi)
     if not (low_ok and high_ok):
-        raise NoveltyPursuitError(f"{flag(name)} must be {describe_range(lo, hi, lo_open, hi_open)}, got {_show(value)}")
+        raise NoveltyPursuitError(f"{option} must be {describe_range(lo, hi, lo_open, hi_open)}, got {_show(value)}")
 
 
 def numeric_fields(cls) -> list[tuple[dataclasses.Field, type]]:
@@ -76,8 +85,7 @@ def numeric_fields(cls) -> list[tuple[dataclasses.Field, type]]:
 
 def check(config) -> None:
     """The declared checks of every field of ``config`` (nested dataclasses check themselves);
-    errors name the command-line flag, with the config's ``FLAG_PREFIX`` if it has one."""
-    prefix = getattr(config, "FLAG_PREFIX", "")
+    errors name the command-line option (``option_name``)."""
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
         if "choices" in f.metadata and value not in f.metadata["choices"]:
@@ -91,12 +99,12 @@ def check(config) -> None:
             continue
         if "range" not in f.metadata:
             raise TypeError(f"{type(config).__name__}.{f.name} declares no range (options.number)")
-        check_number(prefix + f.name, value, *f.metadata["range"], integer=kind is int)
+        check_number(f.name, value, *f.metadata["range"], integer=kind is int, option=option_name(config, f.name))
 
 
 def field_values(cls, items) -> dict:
-    """``NAME=VALUE`` strings (a benchmark's ``--ddpg FIELD=VALUE``) as values of ``cls``'s
-    fields, each read as its field's type; an unknown name raises KeyError, a bad value
+    """``NAME=VALUE`` strings (``--hyperparams``, a benchmark's ``--ddpg FIELD=VALUE``) as values of
+    ``cls``'s fields, each read as its field's type; an unknown name raises KeyError, a bad value
     ValueError."""
     hints = typing.get_type_hints(cls)
     values = {}

@@ -161,7 +161,7 @@ def test_training_on_mario_takes_table_3s_column_unless_told_otherwise(tmp_path)
     from novelty_pursuit.cli import main
 
     out = tmp_path / "t"
-    assert main(["train", "--env", "mario-1-2", "--method", "bonus", "--steps", "80", "--num-envs", "2",
+    assert main(["train", "--env", "mario-1-2", "--method", "bonus", "--steps", "80", "--hyperparams", "num_envs=2",
                  "--max-episode-steps", "30", "--eval-episodes", "1", "--final-eval-episodes", "1",
                  "--out", str(out), "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
@@ -301,9 +301,9 @@ def test_a_pickled_level_plays_on_exactly_as_the_original_mid_episode_and_after_
     copy.close()
 
 
-MARIO_RUN = ["train", "--env", "mario-1-1", "--method", "novelty-pursuit", "--steps", "240", "--num-envs", "2",
-             "--rollout-length", "20", "--checkpoint-interval", "80", "--max-episode-steps", "30",
-             "--replay-start", "80", "--replay-ratio", "1", "--buffer-size", "400", "--eval-interval", "120",
+MARIO_RUN = ["train", "--env", "mario-1-1", "--method", "novelty-pursuit", "--steps", "240", "--hyperparams", "num_envs=2",
+             "--hyperparams", "rollout_length=20", "--checkpoint-interval", "80", "--max-episode-steps", "30",
+             "--hyperparams", "replay_start=80", "--hyperparams", "replay_ratio=1", "--hyperparams", "buffer_size=400", "--eval-interval", "120",
              "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress"]
 
 

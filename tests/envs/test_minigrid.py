@@ -90,8 +90,7 @@ def test_explore_and_train_run_on_a_minigrid_env_and_a_fixed_layout_closes_a_gap
     layout = discrete_task(FOUR_ROOMS).layout
     assert summary["reachable_cells"] == len(layout.reachable_cells())
     assert 0 < summary["entropy"] <= summary["max_entropy"] == pytest.approx(np.log(summary["reachable_cells"]))
-    assert main(["train", "--env", MULTIROOM, "--method", "novelty-pursuit", "--steps", "800", "--replay-start",
-                 "400", "--eval-interval", "400", "--eval-episodes", "1", "--final-eval-episodes", "2", "--out",
+    assert main(["train", "--env", MULTIROOM, "--method", "novelty-pursuit", "--steps", "800", "--hyperparams", "replay_start=400", "--eval-interval", "400", "--eval-episodes", "1", "--final-eval-episodes", "2", "--out",
                  str(tmp_path / "train"), "--no-progress"]) == 0
     assert "reached the goal" in capsys.readouterr().out
 
@@ -103,7 +102,7 @@ def test_a_minigrid_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_
     from novelty_pursuit.cli import main
 
     run = ["train", "--env", MULTIROOM, "--method", "novelty-pursuit", "--steps", "480", "--checkpoint-interval",
-           "160", "--replay-start", "160", "--replay-ratio", "1", "--eval-interval", "240", "--eval-episodes", "1",
+           "160", "--hyperparams", "replay_start=160", "--hyperparams", "replay_ratio=1", "--eval-interval", "240", "--eval-episodes", "1",
            "--final-eval-episodes", "1", "--no-progress"]
     assert main([*run, "--out", str(tmp_path / "whole")]) == 0
     train_module = importlib.import_module("novelty_pursuit.run.train")

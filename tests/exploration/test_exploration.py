@@ -109,11 +109,11 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
     np.testing.assert_array_equal(positions[1:, :, 0], positions[:-1, :, -1])  # each continues the last
 
 
-def test_pi_g_batch_under_per_step_goals_cuts_where_they_change_and_bootstraps_the_next_state():
+def test_pi_g_batch_whose_goal_changes_inside_an_episode_cuts_there_and_bootstraps_the_next_state():
     from novelty_pursuit.envs import resolve_task
     from novelty_pursuit.run.exploration import make_explorer
 
-    config = small("empty-room", "novelty-pursuit", goal_reward="her", her_unit="step").resolved()
+    config = small("empty-room", "novelty-pursuit", goal_reward="her").resolved()
     envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
     collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
     explorer = make_explorer(config, collector, resolve_task(config.env), np.random.default_rng(0),

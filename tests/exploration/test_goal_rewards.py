@@ -131,37 +131,6 @@ def test_her_stops_at_the_newest_stored_step_and_respects_the_probability():
     assert 0.70 < kept / 2000 < 0.80
 
 
-def test_her_segment_future_stays_inside_the_segment():
-    length, segment = 30, 10
-    positions, episode_end = timeline([17], length)  # the first episode runs past the segment
-    valid = np.ones((1, length), bool)
-    goals = np.full((1, segment, 2), -1)
-    rng = np.random.default_rng(2)
-    seen = {int(her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, "segment")[0, 0, 0])
-            for _ in range(300)}
-    assert seen == set(range(100, 110))  # ag_{k+1} for k in the segment's 10 steps, never later
-    with pytest.raises(ValueError):
-        her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, "forever")
-
-
-def test_her_per_step_goals_are_each_steps_own_future_and_stay_in_their_episode():
-    length, segment = 30, 10
-    positions, episode_end = timeline([3, 17], length)  # episodes: 0-3, 4-17, 18-29
-    valid = np.ones((1, length), bool)
-    goals = np.full((1, segment, 2), -1)
-    rng = np.random.default_rng(3)
-    distinct = 0
-    for _ in range(200):
-        new = her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, unit="step")[0, :, 0]
-        for step, goal in enumerate(new):
-            end = 3 if step <= 3 else 17
-            assert 100 + step <= goal <= 100 + end  # ag_{k+1} for k from this step to its episode's end
-        distinct += len(set(new[4:])) > 1
-    assert distinct > 150  # one goal per step, not per piece
-    with pytest.raises(ValueError):
-        her_relabel(goals, positions, episode_end, valid, segment, 1.0, rng, unit="trace")
-
-
 def test_her_cuts_where_the_goal_changes_inside_an_episode_only():
     from novelty_pursuit.pursuit.goal_rewards import her_cuts
 

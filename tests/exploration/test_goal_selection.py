@@ -132,14 +132,10 @@ def test_min_density_on_a_goal_env_draws_goals_from_the_first_states_under_the_c
     assert np.all((first.queue_goals >= low) & (first.queue_goals <= high))
 
 
-def test_min_density_without_the_cutoff_is_mega_s_ablation_and_the_queue_refuses_it():
+def test_min_density_keeps_mega_s_value_cutoff():
     from novelty_pursuit.config import NoveltyPursuitConfig
     from novelty_pursuit.pursuit.goal_selection import goal_tracker
 
     cutoff = ValueCutoff(lambda obs, goals: np.zeros(len(goals)), (-1.0, 0.0), 0.98, 50)
     kept = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density"), None, None, 0, cutoff)
-    dropped = goal_tracker(NoveltyPursuitConfig(goal_selection="min-density", density_cutoff="none"), None, None, 0,
-                           cutoff)
-    assert kept.cutoff is cutoff and dropped.cutoff is None
-    with pytest.raises(NoveltyPursuitError, match="density-cutoff"):
-        NoveltyPursuitConfig(density_cutoff="none").validate()
+    assert kept.cutoff is cutoff

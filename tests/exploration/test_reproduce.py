@@ -73,7 +73,7 @@ def test_explore_cli_json(capsys, corridor):
     (("--goal-input", "sideways"), "unknown goal input"),
     (("--rnd-inputs", "pixels"), "unknown rnd inputs"),
     (("--goal-entropy-coef", "-1"), "goal-entropy-coef must be non-negative"),
-    (("--rmsprop-form", "adam"), "unknown rmsprop form"),
+    (("--hyperparams", "rmsprop_form=adam"), "unknown rmsprop form"),
 ])
 def test_explore_cli_bad_input(capsys, args, words):
     assert main(["explore", "--no-progress", *args]) == 2
@@ -113,20 +113,20 @@ def test_a_run_written_by_another_version_is_not_reused(tmp_path, corridor, vers
     assert json.loads((run / "config.json").read_text())["version"] == __version__
 
 
-def test_a_run_of_this_version_saved_before_a_setting_was_added_is_reused_at_its_default(tmp_path, corridor):
-    # 0.4.0 gained --her-unit after its Figure 3 runs had been written; "piece" gives their numbers
+def test_a_run_saved_before_a_setting_was_added_or_dropped_is_reused_at_the_value_every_run_has(tmp_path, corridor):
     out, run = tmp_path / "t1", tmp_path / "t1" / "runs" / "novelty-pursuit" / "seed-0"
     kwargs = dict(seeds=1, steps=160, workers=1, env=corridor, methods=("novelty-pursuit",), progress=False)
     reproduce_table1(out, **kwargs)
     saved = json.loads((run / "config.json").read_text())
     stamp = (run / "result.json").stat().st_mtime_ns
-    del saved["pursuit"]["her_unit"]
+    del saved["pursuit"]["her_relabel_prob"]  # as if written before the setting existed
+    saved["pursuit"]["her_unit"] = "piece"  # a dropped setting at the value every run now has
     (run / "config.json").write_text(json.dumps(saved))
     reproduce_table1(out, **kwargs)
     assert (run / "result.json").stat().st_mtime_ns == stamp  # reused, not run again
-    saved["pursuit"]["her_unit"] = "step"  # a setting that is not the default is another run
+    saved["pursuit"]["her_unit"] = "step"  # a dropped setting's other value ran code that is gone
     (run / "config.json").write_text(json.dumps(saved))
-    with pytest.raises(NoveltyPursuitError, match="other settings .*her_unit step"):
+    with pytest.raises(NoveltyPursuitError, match="other settings"):
         reproduce_table1(out, **kwargs)
     saved["pursuit"]["no_such_setting"] = 1  # unreadable by this version: compared as written
     del saved["pursuit"]["her_unit"]
@@ -138,7 +138,7 @@ def test_a_run_of_this_version_saved_before_a_setting_was_added_is_reused_at_its
 def test_fig4_passes_acer_options_to_every_run_and_resumes(tmp_path, corridor, capsys):
     out = tmp_path / "f4"
     args = ["reproduce", "fig4", "--env", corridor, "--seeds", "1", "--steps", "320", "--workers", "1",
-            "--out", str(out), "--no-progress", "--entropy-coef", "0.01"]
+            "--out", str(out), "--no-progress", "--hyperparams", "entropy_coef=0.01"]
     assert main(args) == 0
     configs = {m: json.loads((out / "runs" / m / "seed-0" / "config.json").read_text())
                for m in ("vanilla", "bonus", "novelty-pursuit")}

@@ -144,10 +144,9 @@ def test_config_rejects_bad_numbers():
             ACERConfig(**bad).validate()
 
 
-@pytest.mark.parametrize("acting_onednn", [False, True])
-def test_acting_switches_onednn_only_inside_and_computes_the_same_policy(acting_onednn):
+def test_acting_switches_onednn_off_only_inside_and_computes_the_same_policy():
     model = MazeNet(4, 16.0)
-    acer = ACER(model, ACERConfig(acting_onednn=acting_onednn))
+    acer = ACER(model, ACERConfig())
     seen = []
     original = model.policy_logits
     model.policy_logits = lambda obs: (seen.append(torch.backends.mkldnn.enabled), original(obs))[1]
@@ -156,7 +155,7 @@ def test_acting_switches_onednn_only_inside_and_computes_the_same_policy(acting_
            "achieved_goal": torch.as_tensor(rng.integers(1, 16, (4, 2))),
            "direction": torch.as_tensor(rng.integers(0, 4, (4,)))}
     probs = acer.action_probs(obs)
-    assert seen == [acting_onednn]
+    assert seen == [False]
     assert torch.backends.mkldnn.enabled  # training's large batches keep oneDNN
     with torch.no_grad():
         reference = torch.softmax(original(obs), -1)  # oneDNN on

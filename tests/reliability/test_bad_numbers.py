@@ -16,14 +16,14 @@ BAD = [
     (("--seed", "-1"), "--seed must be in [0, 4294967295], got -1"),
     (("--seed", "99999999999999999999999"), "--seed must be in [0, 4294967295]"),
     (("--steps", "99999999999999999999999"), "--steps must be in [1, 1000000000000]"),
-    (("--learning-rate", "inf"), "--learning-rate must be a finite number, got inf"),
-    (("--entropy-coef", "nan"), "--entropy-coef must be a finite number, got nan"),
+    (("--hyperparams", "learning_rate=inf"), "--hyperparams learning_rate must be a finite number, got inf"),
+    (("--hyperparams", "entropy_coef=nan"), "--hyperparams entropy_coef must be a finite number, got nan"),
     (("--rnd-learning-rate", "inf"), "--rnd-learning-rate must be a finite number"),
     (("--bonus-coef", "inf"), "--bonus-coef must be a finite number"),
     (("--temperature", "inf"), "--temperature must be a finite number"),
     (("--temperature", "0"), "--temperature must be positive"),
-    (("--gamma", "1"), "--gamma must be in [0, 1)"),
-    (("--buffer-size", "100000000000"), "--buffer-size must be in [1, 10000000]"),
+    (("--hyperparams", "gamma=1"), "--hyperparams gamma must be in [0, 1)"),
+    (("--hyperparams", "buffer_size=100000000000"), "--hyperparams buffer_size must be in [1, 10000000]"),
 ]
 
 
@@ -59,16 +59,16 @@ def test_defaults_pass_and_an_integer_field_refuses_a_fraction():
 GOAL_ENV_BAD = [
     (("--env", "gym:NoSuchEnv-v0"), "unknown gymnasium environment 'NoSuchEnv-v0'"),
     (("--env", "gym:CartPole-v1"), "has no dict observations with observation, achieved_goal"),
-    (("--env", "gym:FetchReach-v4", "--ddpg-polyak", "2"), "--ddpg-polyak must be in [0, 1], got 2"),
-    (("--env", "gym:FetchReach-v4", "--ddpg-actor-lr", "nan"), "--ddpg-actor-lr must be a finite number"),
-    (("--env", "gym:FetchReach-v4", "--entropy-coef", "0.5"), "--entropy-coef: on gym:FetchReach-v4 train runs DDPG"),
+    (("--env", "gym:FetchReach-v4", "--hyperparams", "polyak=2"), "--hyperparams polyak must be in [0, 1], got 2"),
+    (("--env", "gym:FetchReach-v4", "--hyperparams", "actor_lr=nan"), "--hyperparams actor_lr must be a finite number"),
+    (("--env", "gym:FetchReach-v4", "--hyperparams", "entropy_coef=0.5"), "NAME one of DDPG's hyperparameters"),
     (("--env", "gym:FetchReach-v4", "--method", "bonus"), "--method bonus: on gym:FetchReach-v4"),
     (("--env", "gym:FetchReach-v4", "--checkpoint-interval", "2000"),
      "--checkpoint-interval: on gym:FetchReach-v4 train runs DDPG + HER on the env's own goals (its one method, ddpg+her), "
      "keeps no resume point"),
-    (("--env", "empty-room", "--ddpg-batch-size", "64"), "DDPG options apply to continuous goal envs"),
+    (("--env", "empty-room", "--hyperparams", "batch_size=64"), "NAME one of ACER's hyperparameters"),
     (("--env", "fetch-reach-spheres", "--method", "random"), "unknown method 'random'"),
-    (("--env", "fetch-reach-spheres", "--entropy-coef", "0.5"), "every method learns with DDPG"),
+    (("--env", "fetch-reach-spheres", "--hyperparams", "entropy_coef=0.5"), "NAME one of DDPG's"),
 ]
 
 

@@ -14,7 +14,7 @@ from novelty_pursuit.run.evaluate import evaluate, load_policy
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run.run_dir import LOCK, RunLock
 
-TINY = ("--steps", "160", "--max-episode-steps", "20", "--replay-start", "80", "--eval-interval", "80",
+TINY = ("--steps", "160", "--max-episode-steps", "20", "--hyperparams", "replay_start=80", "--eval-interval", "80",
         "--no-progress")
 # PYTHONFAULTHANDLER: a child that hangs dumps every thread's stack on SIGABRT (communicate below)
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONFAULTHANDLER": "1"}

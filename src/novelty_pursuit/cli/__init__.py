@@ -15,11 +15,12 @@ from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupte
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
     handlers = {"train": commands.cmd_train, "evaluate": commands.cmd_evaluate, "explore": commands.cmd_explore,
                 "reproduce": commands.cmd_reproduce, "plot": commands.cmd_plot, "envs": commands.cmd_envs,
-                "report": commands.cmd_report, "sweep": commands.cmd_sweep}
+                "report": commands.cmd_report, "sweep": commands.cmd_sweep,
+                "hyperparams": commands.cmd_hyperparams}
     try:
+        args = parse_args(argv)  # --hyperparams' errors are one line too
         handlers[args.command](args)
     except NoveltyPursuitError as exc:
         print(f"novelty-pursuit: error: {exc}", file=sys.stderr)

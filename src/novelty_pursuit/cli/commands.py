@@ -14,8 +14,7 @@ import time
 from pathlib import Path
 
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig, with_preset
-from novelty_pursuit.goal_config import (GOAL_PURSUIT, GoalExploreConfig, HERConfig, check_pi_e_learner,
-                                         check_spheres_in_goal)
+from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalExploreConfig, HERConfig, check_pi_e_learner
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
@@ -31,8 +30,9 @@ def _names(*classes, prefix: str = "") -> set[str]:
 _ALWAYS = {"env", "seed", "steps", "torch_threads", "device", "out", "force", "json", "no_progress", "resume",
            "command"}
 _DDPG = _names(DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
+_ACER = _names(ACERConfig)
 # novelty-pursuit's settings that a goal env reads (goal_config.GOAL_PURSUIT's part)
-_GOAL_PURSUIT = {"queue_size", "temperature", "goal_selection", "density_cutoff", "rnd_learning_rate", "rnd_inputs"}
+_GOAL_PURSUIT = {"queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs"}
 _GOAL_BONUS = {"bonus_coef", "bonus_inputs", "env_reward_weight"}
 _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
 
@@ -40,24 +40,31 @@ _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
 # reads, what the run is, for the refusal)
 RUNS = {
     ("explore", "acer"): (_names(ExploreConfig, NoveltyPursuitConfig, ACERConfig),
-                          "on {env} the methods act with ACER (Table 3); --ddpg-*, --bin-size, --pi-g-shaping, "
+                          "on {env} the methods act with ACER (Table 3); --bin-size, --pi-g-shaping, "
                           f"--shaping-bin-size and --env-kwargs apply to {_GOAL_ENVS}"),
     ("explore", "goal"): (_DDPG | _GOAL_PURSUIT | {"method", "env_kwargs", "bin_size", "pi_g_shaping",
                                                    "shaping_bin_size"},
-                          "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes the --ddpg-* "
-                          "options, the queue's and RND's"),
+                          "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes DDPG's "
+                          "hyperparameters, the queue's and RND's options"),
     ("train", "acer"): (_names(TrainConfig, NoveltyPursuitConfig, ACERConfig),
                         "on {env} every method learns with ACER (Table 3); DDPG options apply to " + _GOAL_ENVS),
     ("train", "her"): (_DDPG | {"env_kwargs", "method"},
                        "on {env} train runs DDPG + HER on the env's own goals (its one method, ddpg+her), keeps "
-                       "no resume point and takes the --ddpg-* options only"),
+                       "no resume point and takes DDPG's hyperparameters only"),
     ("train", "ddpg"): (_DDPG | _GOAL_PURSUIT | _GOAL_BONUS | {"method", "env_kwargs", "checkpoint_interval",
                                                                "eval_interval", "eval_episodes",
-                                                               "final_eval_episodes", "spheres_in_goal",
+                                                               "final_eval_episodes",
                                                                "pi_e_learner", "pi_g_reward"},
-                        "on {env} every method learns with DDPG (A.5); it takes the --ddpg-* options, the "
-                        "queue's, RND's and the bonus's"),
+                        "on {env} every method learns with DDPG (A.5); it takes DDPG's hyperparameters, the "
+                        "queue's, RND's and the bonus's options"),
 }
+
+
+def option(name: str) -> str:
+    """How the command line gives the setting held as ``name``: a learner's as ``--hyperparams``."""
+    if name in _DDPG:
+        return f"--hyperparams {name[len(DDPGConfig.FLAG_PREFIX):]}"
+    return f"--hyperparams {name}" if name in _ACER else flag(name)
 
 
 def given(args: argparse.Namespace, names=None) -> list[str]:
@@ -72,7 +79,7 @@ def _refuse_unread(args: argparse.Namespace, command: str, runs: str) -> set[str
     changed = given(args)
     unread = [n for n in changed if n not in reads and n not in _ALWAYS]
     if unread:
-        shown = [f"--method {args.method}" if n == "method" else flag(n) for n in unread]
+        shown = [f"--method {args.method}" if n == "method" else option(n) for n in unread]
         raise NoveltyPursuitError(f"{', '.join(shown)}: {what.format(env=args.env)}")
     return set(changed)
 
@@ -120,7 +127,7 @@ def _refuse_options_on_resume(args: argparse.Namespace) -> None:
     others = [k for k in given(args) if k not in ("out", "resume", "no_progress", "command")]
     if others:
         raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
-                                  + ", ".join(flag(k) for k in others))
+                                  + ", ".join(option(k) for k in others))
 
 
 def _saved_env(out: str | None) -> str | None:
@@ -183,7 +190,6 @@ def cmd_train(args: argparse.Namespace) -> None:
     if args.resume:
         _refuse_options_on_resume(args)
     else:
-        check_spheres_in_goal(args.env, args.spheres_in_goal)
         check_pi_e_learner(args.env, args.pi_e_learner)
         changed = _refuse_unread(args, "train", runs)
         if runs == "her" and "method" in changed:  # its one method, named as its runs are labelled
@@ -320,7 +326,7 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
         print(f"written: {args.out}/figure7.png, figure7.csv")
         return
     # ACER's options replace the env's preset only where given (on a maze: the same defaults)
-    acer = [flag(n) for n in given(args, _names(ACERConfig))]
+    acer = [option(n) for n in given(args, _ACER)]
     common["acer"] = from_args(ACERConfig, args) if acer else None
     if args.target == "table1":
         methods = target_methods(args)
@@ -334,10 +340,8 @@ def cmd_reproduce(args: argparse.Namespace) -> None:
     else:
         if env_kind(args.env).continuous and acer:
             raise NoveltyPursuitError(f"{', '.join(acer)}: on {args.env} every method learns with DDPG (A.5), not ACER")
-        check_spheres_in_goal(args.env, args.spheres_in_goal)
         check_pi_e_learner(args.env, args.pi_e_learner)
         print(format_final_returns(rp.reproduce_fig4(args.out, methods=target_methods(args),
-                                                     spheres_in_goal=args.spheres_in_goal,
                                                      pi_e_learner=args.pi_e_learner,
                                                      device=args.device, **common)))
         print(f"written: {args.out}/figure4.png, figure4.csv, figure4_final.csv")
@@ -381,6 +385,12 @@ def cmd_envs(args: argparse.Namespace) -> None:
     for name, gym_id in MARIO_NAMES.items():
         print(f"{name:<12} {gym_id:<30} {'':<6} {'':>5} {800:>9} {'':>11}  SuperMarioBros {name[len('mario-'):]}, "
               "A.3's preprocessing, ACER with Table 3's Mario column (docs/mario.md)")
+
+
+def cmd_hyperparams(args: argparse.Namespace) -> None:
+    from novelty_pursuit.cli.parser import hyperparams_table
+
+    print(hyperparams_table(), end="")
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:

@@ -8,6 +8,7 @@ import dataclasses
 import typing
 
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_config import PI_E_LEARNERS
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
@@ -51,6 +52,76 @@ def add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str = 
 
 
 
+LEARNERS = {"acer": ACERConfig, "ddpg": DDPGConfig}  # --hyperparams' two key sets, by the run's learner
+HYPERPARAMS_HELP = ("the learner's hyperparameters, NAME=VALUE each (several after one --hyperparams): ACER's on the "
+                    "mazes, MiniGrid and SuperMarioBros, DDPG's on the goal envs, e.g. num_envs=8 entropy_coef=0.01; "
+                    "every name with its default and citation: 'novelty-pursuit hyperparams'")
+
+
+def add_hyperparams(group) -> None:
+    group.add_argument("--hyperparams", nargs="+", action="extend", default=[], metavar="NAME=VALUE",
+                       help=HYPERPARAMS_HELP)
+
+
+def learner_of(args: argparse.Namespace) -> str:
+    """Which learner's hyperparameters a command's run takes: DDPG on a continuous env (its
+    kind's), ACER otherwise, and where the env is unknown (its config then refuses it);
+    ``reproduce`` sets ACER's alone (Table 3's, in every run of a target on the mazes)."""
+    from novelty_pursuit.registry import kind_of
+
+    if args.command == "reproduce":
+        return "acer"
+    kind = kind_of(getattr(args, "env", None) or "")
+    return "ddpg" if kind is not None and kind.continuous else "acer"
+
+
+def read_hyperparams(args: argparse.Namespace) -> None:
+    """``--hyperparams NAME=VALUE``: each value, read as its field's type, set where the options
+    of the learner's fields used to land (``NAME`` for ACER, ``ddpg_NAME`` for DDPG) and counted
+    as given, so that presets, named rows and the refusals treat it as any option."""
+    items = getattr(args, "hyperparams", None)
+    if not items:
+        return
+    from novelty_pursuit.options import field_values
+
+    learner = learner_of(args)
+    cls = LEARNERS[learner]
+    names = [f.name for f in dataclasses.fields(cls)]
+    for item in items:
+        name, equals, text = item.partition("=")
+        if not equals or name not in names:
+            raise NoveltyPursuitError(
+                f"--hyperparams {item}: NAME=VALUE with NAME one of {learner.upper()}'s hyperparameters "
+                f"({', '.join(names)}; 'novelty-pursuit hyperparams' lists them)")
+        try:
+            value = field_values(cls, [f"{name}={text}"])[name]
+        except ValueError as exc:
+            raise NoveltyPursuitError(f"--hyperparams {item}: {exc}") from None
+        dest = (cls.FLAG_PREFIX if learner == "ddpg" else "") + name
+        setattr(args, dest, value)
+        args.given.add(dest)
+    args.given.discard("hyperparams")
+
+
+def hyperparams_table() -> str:
+    """Every learner hyperparameter with its default and citation: the ``hyperparams`` command."""
+    lines = []
+    for learner, cls in LEARNERS.items():
+        lines.append(f"{learner.upper()} ({'the mazes, MiniGrid, SuperMarioBros' if learner == 'acer' else 'the goal envs'}): "
+                     f"--hyperparams NAME=VALUE")
+        for f in dataclasses.fields(cls):
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            lines.append(f"  {f.name} = {default}: {f.metadata.get('help', '')}")
+        if learner == "acer":
+            from novelty_pursuit.registry import env_preset
+
+            mario = env_preset("mario-1-1")["acer"]
+            lines.append("  on SuperMarioBros, Table 3's Mario column where not set: "
+                         + ", ".join(f"{k}={v}" for k, v in mario.items()))
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The command line's options, with ``given``: the names of those it gives, whatever their
     value, so that an option given at its default (``--num-envs 4``, ``--no-overlap``) still
@@ -67,6 +138,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             if isinstance(action, argparse._SubParsersAction):
                 parsers += list(action.choices.values())
     args.given = set(vars(parser.parse_args(argv)))
+    read_hyperparams(args)
     return args
 
 
@@ -93,12 +165,9 @@ def add_env_kwargs(group) -> None:
 
 
 
-PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'td3-nstep' (the "
-                     "preset: TD3's changes, targets moved every gradient step, Q(s') capped by the spheres s' has "
-                     "left and 3-step returns; ours), 'td3' (without the last two; ours) or 'paper' (A.5's DDPG); "
-                     "docs/goal-envs.md")
-SPHERES_HELP = ("fetch-reach-spheres only: the achieved goal also holds the four sphere flags, so RND scores them "
-                "and pi_g's goals name them (ours, not the paper's: docs/goal-envs.md)")
+PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'paper' (A.5's "
+                     "DDPG, the default) or 'td3-nstep' (ours: TD3's changes, targets moved every gradient step, "
+                     "Q(s') capped by the spheres s' has left and 3-step returns); docs/goal-envs.md")
 
 
 def add_grid_options(parser) -> None:
@@ -128,11 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     add_dataclass_options(train.add_argument_group("novelty-pursuit and bonus (A.5; docs/exploration.md)"),
                            NoveltyPursuitConfig)
-    add_dataclass_options(train.add_argument_group("ACER (Table 3; baselines' ACER where the paper is silent)"),
-                           ACERConfig)
-    add_dataclass_options(train.add_argument_group("DDPG + HER, for --env gym:ID (A.5; baselines' HER where "
-                                                    "the paper is silent)"), DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
-    train.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
+    add_hyperparams(run)
     train.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
     from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS
 
@@ -162,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     add_dataclass_options(explore.add_argument_group("novelty-pursuit (A.5; docs/exploration.md)"),
                            NoveltyPursuitConfig)
-    add_dataclass_options(explore.add_argument_group("ACER (Table 3)"), ACERConfig)
+    add_hyperparams(run)
     goal_env = explore.add_argument_group(
         "goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md): the queue's and RND's options above serve "
         "them too, RND scoring the achieved goal's coordinates unless --rnd-inputs position-onehot")
@@ -178,8 +243,6 @@ def build_parser() -> argparse.ArgumentParser:
                                "A.5 reports the goal envs")
     goal_env.add_argument("--shaping-bin-size", type=float, default=None, metavar="FLOAT",
                           help="the voxels of pi_g's shaping: their side (default: the env's threshold)")
-    # explore's only learner is pi_g: baselines' HER DDPG (A.5)
-    add_dataclass_options(goal_env, DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
     add_env_kwargs(goal_env)
 
     reproduce = commands.add_parser("reproduce", help="reproduce a table or figure of the paper")
@@ -204,9 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
         if t.device:
             target.add_argument("--device", default="cpu", help=f"every run's {DEVICE_HELP} (default: cpu)")
         if t.acer:
-            add_dataclass_options(target.add_argument_group("ACER of every run (Table 3)"), ACERConfig)
+            add_hyperparams(target)
         if t.name == "fig4":
-            target.add_argument("--spheres-in-goal", action="store_true", help=SPHERES_HELP)
             target.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
         if t.name == "table2":
             target.add_argument("--vector-env", choices=VECTOR_ENVS, default="sync",
@@ -225,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--force", action="store_true", help="overwrite an existing --out")
 
     commands.add_parser("envs", help="list the environments with their sizes and step limits")
+    commands.add_parser("hyperparams", help="list the learners' hyperparameters (--hyperparams) with their defaults")
     sweep = commands.add_parser("sweep", help="run a grid of your own settings x seeds from a JSON file",
                                 description="Run every variant of a sweep file (settings merged into a base, "
                                             "for several seeds) like reproduce's grids: finished runs in --out "

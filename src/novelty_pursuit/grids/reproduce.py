@@ -261,11 +261,11 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
 def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5, steps: int | None = None,
                    workers: int | None = None, methods: tuple[str, ...] = FIG4_ROWS,
                    progress: bool = True, acer: ACERConfig | None = None, force: bool = False,
-                   backend: str = "local", address: str | None = None, spheres_in_goal: bool = False,
+                   backend: str = "local", address: str | None = None,
                    device: str = "cpu", pi_e_learner: str | None = None) -> list[dict]:
     """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
-    replaces Table 3's ACER settings in every run; ``spheres_in_goal`` and ``pi_e_learner``: the
-    sphere task's goal space with its flags and pi_e's learner (``GoalTrainConfig``; None: its preset);
+    replaces Table 3's ACER settings in every run; ``pi_e_learner``: the sphere task's pi_e's
+    learner (``GoalTrainConfig``; None: its preset);
     ``device``: every run's torch device."""
     from novelty_pursuit.report.plotting import plot_grouped_curves
 
@@ -273,7 +273,7 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     out = Path(out_dir)
     if is_goal_env(env):  # the four-sphere task: DDPG learners (goal_env_training.py)
         return _reproduce_fig4_goal_env(out, env, seeds, steps, workers, methods, progress, force, backend, address,
-                                        spheres_in_goal, device, pi_e_learner)
+                                        device, pi_e_learner)
     check_pi_e_learner(env, pi_e_learner)
     configs = train_configs(env, [(m, with_variant(TrainConfig(env=env, device=device), m)) for m in methods], seeds,
                              steps, acer)
@@ -302,16 +302,14 @@ def curves_at_better_mode(run_dirs: list[Path], summaries: dict, group_by: str) 
 
 def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None, workers: int | None,
                              methods: tuple[str, ...], progress: bool, force: bool, backend: str = "local",
-                             address: str | None = None, spheres_in_goal: bool = False,
-                             device: str = "cpu", pi_e_learner: str | None = None) -> list[dict]:
+                             address: str | None = None, device: str = "cpu", pi_e_learner: str | None = None) -> list[dict]:
     from novelty_pursuit.goal_config import GoalTrainConfig
     from novelty_pursuit.report.plotting import grouped_curves, plot_grouped_curves
 
     check_number("seeds", seeds, 1, 1000, integer=True)
     given = {**({} if steps is None else {"steps": steps}),
              **({} if pi_e_learner is None else {"pi_e_learner": pi_e_learner})}
-    configs = {(m, seed): with_variant(GoalTrainConfig(env=env, seed=seed, spheres_in_goal=spheres_in_goal,
-                                                       device=device, **given), m, keep=given)
+    configs = {(m, seed): with_variant(GoalTrainConfig(env=env, seed=seed, device=device, **given), m, keep=given)
                for m in methods for seed in range(seeds)}
     for config in configs.values():
         config.validate()

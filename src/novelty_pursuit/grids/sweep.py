@@ -8,7 +8,7 @@ The grid is a JSON file::
      "base": {"env": "four-rooms", "method": "novelty-pursuit", "steps": 100000},
      "variants": {"shaping": {},
                   "her": {"pursuit": {"goal_reward": "her"}},
-                  "her-step": {"pursuit": {"goal_reward": "her", "her_unit": "step"}}}}
+                  "her-half": {"pursuit": {"goal_reward": "her", "her_relabel_prob": 0.5}}}}
 
 Each variant's settings are ``base`` with the variant's entries merged in (nested sections
 such as ``pursuit`` and ``acer`` key by key), in the field names of the env's config

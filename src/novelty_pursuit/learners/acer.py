@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import typing
 from dataclasses import dataclass, field
 
 import torch
@@ -35,7 +36,12 @@ RMSPROP_FORMS = ("tf1", "torch")
 
 @dataclass
 class ACERConfig:
-    """ACER settings; Table 3 of the paper where it gives them, baselines' ACER otherwise."""
+    """ACER settings; Table 3 of the paper where it gives them, baselines' ACER otherwise. On the
+    command line each is ``--hyperparams NAME=VALUE``."""
+
+    HYPERPARAMS: typing.ClassVar[bool] = True
+    # acting ran through oneDNN before 0.2.0 (slower on CPU, the same policy to the last bits)
+    DROPPED: typing.ClassVar[dict] = {"acting_onednn": False}
 
     rollout_length: int = field(default=20, metadata=number("on-policy rollout length T (Table 3)", 1, 10**4))
     num_envs: int = field(default=4, metadata=number("parallel environments N (Table 3)", 1, 1024))
@@ -75,12 +81,6 @@ class ACERConfig:
     observe_direction: bool = field(
         default=False, metadata={"help": "the network also sees the facing direction (ours; A.3: the image and "
                                          "the coordinates alone)"}
-    )
-    acting_onednn: bool = field(
-        default=False,
-        metadata={"help": "run acting's small-batch forward passes through oneDNN (slower on CPU; "
-                          "the default before 0.2.0, and what the docs' earlier figures used)",
-                  "before": True},
     )
     bootstrap_truncated: bool = field(
         default=True,
@@ -218,7 +218,7 @@ class ACER:
         rmsprop = TF1RMSprop if config.rmsprop_form == "tf1" else torch.optim.RMSprop
         self.optimizer = rmsprop(model.parameters(), lr=config.learning_rate, alpha=config.rmsprop_alpha,
                                  eps=config.rmsprop_eps)
-        self.switch_onednn = True  # acting switches oneDNN to acting_onednn (see action_probs)
+        self.switch_onednn = True  # acting switches oneDNN off (see action_probs)
 
     @property
     def device(self) -> torch.device:
@@ -232,7 +232,7 @@ class ACER:
         # PyTorch's own kernels here, docs/performance.md); training's large batches keep it. The
         # switch is process-wide: a run that acts in a thread beside its updates leaves it alone
         # (switch_onednn False, TrainConfig.overlap), so that the updates' kernels never depend on timing.
-        with onednn(self.config.acting_onednn) if self.switch_onednn else contextlib.nullcontext():
+        with onednn(False) if self.switch_onednn else contextlib.nullcontext():
             logits = policy_logits(obs) if policy_logits is not None else self.model(obs)[0]
         return torch.softmax(logits, dim=-1)
 

@@ -43,9 +43,10 @@ VALUE_BOUNDS = ("range", "state")
 class DDPGConfig:
     """Baselines' HER defaults (``baselines/her/experiment/config.py``, DEFAULT_PARAMS), the
     paper's actor learning rate (A.5) and 4 parallel envs (A.5). On the command line each
-    field is ``--ddpg-NAME``."""
+    field is ``--hyperparams NAME=VALUE`` (held as ``ddpg_NAME`` where ACER's share names)."""
 
     FLAG_PREFIX: typing.ClassVar[str] = "ddpg_"
+    HYPERPARAMS: typing.ClassVar[bool] = True
 
     num_envs: int = field(default=4, metadata=number("parallel environments (A.5: 4)", 1, 1024))
     hidden: int = field(default=256, metadata=number("units per hidden layer (baselines: 256)", 1, 65536))
@@ -90,10 +91,10 @@ class DDPGConfig:
         "targets, target actions smoothed by noise 0.2 clipped at 0.5 (shares of max_u), the actor updated "
         "every second step (docs/goal-envs.md)")})
     target_update: str = field(default="cycle", metadata=choice(
-        "when the target networks move: 'cycle' (baselines: by --ddpg-polyak once per cycle) or 'step' (after every "
-        "gradient step by --ddpg-step-polyak, as TD3; not the paper's: docs/goal-envs.md)", TARGET_UPDATES))
+        "when the target networks move: 'cycle' (baselines: by polyak once per cycle) or 'step' (after every "
+        "gradient step by step_polyak, as TD3; not the paper's: docs/goal-envs.md)", TARGET_UPDATES))
     step_polyak: float = field(default=0.995, metadata=number(
-        "with --ddpg-target-update step: the share of their weights the targets keep per gradient step (TD3: "
+        "with target_update=step: the share of their weights the targets keep per gradient step (TD3: "
         "0.995)", 0, 1))
     value_bound: str = field(default="range", metadata=choice(
         "the critic's targets clipped to 'range' (baselines: the returns the reward range allows) or also to "
@@ -118,10 +119,10 @@ class DDPGConfig:
         """``value_bound`` "state" and ``n_step`` are of the env's own return; a goal-conditioned
         critic learns the goal reward, relabelled by HER."""
         if self.value_bound == "state":
-            raise NoveltyPursuitError(f"--ddpg-value-bound state bounds a learner of the env's own reward (the sphere "
+            raise NoveltyPursuitError(f"value_bound=state bounds a learner of the env's own reward (the sphere "
                                       f"task's pi_e, vanilla and bonus); {learner} learns the goal reward")
         if self.n_step > 1:
-            raise NoveltyPursuitError(f"--ddpg-n-step sums the env's own rewards (the sphere task's pi_e, vanilla and "
+            raise NoveltyPursuitError(f"n_step > 1 sums the env's own rewards (the sphere task's pi_e, vanilla and "
                                       f"bonus); {learner} learns the goal reward, relabelled by HER")
 
     def for_horizon(self, horizon: int) -> DDPGConfig:

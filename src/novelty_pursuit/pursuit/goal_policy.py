@@ -48,7 +48,7 @@ class GoalConditionedLearner(ReplayACER):
                                        self.distance, self.p.goal_epsilon, self.config.gamma)
         ended = rollout["terminated"] | rollout["truncated"] | reached
         cut = her_cuts(goals, ended)
-        if cut.any():  # only HER's per-step goals change inside an episode
+        if cut.any():  # where a goal changes inside an episode, its trace ends
             obs_keys = [k.removeprefix("obs/") for k in rollout if k.startswith("obs/")]
             rollout = {**rollout, **{f"final_obs/{k}": np.where(
                 cut.reshape(*cut.shape, *([1] * (rollout[f"obs/{k}"].ndim - 2))),
@@ -82,5 +82,5 @@ class GoalConditionedLearner(ReplayACER):
             self.replay_rng, ("next_achieved_goal", "terminated", "truncated"), self.future_rollouts)
         ended = timeline["terminated"] | timeline["truncated"]
         goals = her_relabel(sample["goal"], timeline["next_achieved_goal"], ended, valid, sample["actions"].shape[1],
-                            self.p.her_relabel_prob, self.replay_rng, self.p.her_future, self.p.her_unit)
+                            self.p.her_relabel_prob, self.replay_rng)
         return self.goal_batch(sample, goals)

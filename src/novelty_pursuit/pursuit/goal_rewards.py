@@ -73,16 +73,9 @@ def distance_bound(distance: Distance, goal: np.ndarray) -> np.ndarray:
     return farthest(goal) if farthest is not None else np.inf
 
 
-HER_FUTURES = ("segment", "episode")
-# what one relabelled goal covers: an episode piece of a segment (one goal along each Retrace
-# trace), or one step (HER's per-transition relabelling; the trace is cut where goals change)
-HER_UNITS = ("piece", "step")
-
-
 def her_relabel(
     goals: np.ndarray, next_achieved: np.ndarray, episode_end: np.ndarray, valid: np.ndarray,
-    segment_length: int, relabel_prob: float, rng: np.random.Generator, future: str = "episode",
-    unit: str = "piece",
+    segment_length: int, relabel_prob: float, rng: np.random.Generator,
 ) -> np.ndarray:
     """HER's "future" strategy for ACER's trajectory segments.
 
@@ -91,18 +84,9 @@ def her_relabel(
     later ones, where ``valid``, let a future goal lie beyond the segment). Each episode
     piece of a segment keeps one goal, so ACER's multi-step Retrace targets stay coherent;
     with probability ``relabel_prob`` a piece's goal becomes ag_{k+1} for a step k drawn
-    uniformly from the piece's first step to its episode's last stored step (``future=
-    "episode"``), or to the piece's last step within the segment (``"segment"``: the
-    relabelled goal is then reached inside the trajectory ACER learns from). A goal never
-    comes from across an episode end. ``unit="step"`` draws for every step t on its own, k
-    from t on (HER as Andrychowicz et al. relabel transitions); the goals then change inside
-    a piece, and ``her_cuts`` says where Retrace's trace must be cut. Returns the new goals
-    ``[N, segment_length, d]``.
+    uniformly from the piece's first step to its episode's last stored step. A goal never
+    comes from across an episode end. Returns the new goals ``[N, segment_length, d]``.
     """
-    if future not in HER_FUTURES:
-        raise ValueError(f"unknown HER future {future!r}; known: {', '.join(HER_FUTURES)}")
-    if unit not in HER_UNITS:
-        raise ValueError(f"unknown HER unit {unit!r}; known: {', '.join(HER_UNITS)}")
     goals = goals.copy()
     n, length = episode_end.shape
     for i in range(n):
@@ -112,13 +96,8 @@ def her_relabel(
             ends = np.flatnonzero(episode_end[i, t:] & valid[i, t:])
             last_valid = t + int(valid[i, t:].sum()) - 1
             end = t + int(ends[0]) if len(ends) else last_valid
-            last = end if future == "episode" else min(end, segment_length - 1)
-            if unit == "step":
-                for step in range(t, min(end + 1, segment_length)):
-                    if rng.random() < relabel_prob:
-                        goals[i, step] = next_achieved[i, int(rng.integers(step, last + 1))]
-            elif rng.random() < relabel_prob:
-                k = int(rng.integers(t, last + 1))
+            if rng.random() < relabel_prob:
+                k = int(rng.integers(t, end + 1))
                 goals[i, t:min(end + 1, segment_length)] = next_achieved[i, k]
             t = end + 1
     return goals

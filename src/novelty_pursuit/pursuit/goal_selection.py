@@ -37,8 +37,6 @@ from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.pursuit.novelty_tracker import NoveltyTracker
 
 GOAL_SELECTIONS = ("novelty", "min-density")
-# min-density's cut-off where pi_g has a value for goals: MEGA's, or none (MEGA's "no Q cutoff" ablation)
-DENSITY_CUTOFFS = ("value", "none")
 CANDIDATES = 100  # train_mega.py's num_sampled_ags
 KDE_SAMPLES = 10_000
 BANDWIDTH = 0.1
@@ -58,7 +56,6 @@ def goal_tracker(pursuit, estimator, space, seed: int, value=None):
     (``estimator()``'s novelty, the queue) or, with ``goal_selection`` min-density, MEGA's
     ``MinDensityGoals`` (``value``: pi_g's ``ValueCutoff``, or None)."""
     if pursuit.goal_selection == "min-density":
-        value = value if pursuit.density_cutoff == "value" else None
         return MinDensityGoals(space, streams.rng(seed, streams.DENSITY), value)
     return NoveltyTracker(estimator(), NoveltyQueue(pursuit.queue_size, pursuit.temperature), space)
 

@@ -125,7 +125,7 @@ class GoalRun(RunState):
         self.tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
         if pursue:
             self.explorer = GoalPursuitExplorer(self.collector, adapter, tracker, pi_g, rng["pi_g act"], rng["goals"],
-                                                "pi_g", config.pi_g_reads_pi_e, self.pi_e, config.pi_e_leads,
+                                                "pi_g", self.pi_e, config.pi_e_leads,
                                                 rng["pi_e leads"])
             self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, "pi_e")
         else:

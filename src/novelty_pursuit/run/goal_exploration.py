@@ -50,14 +50,13 @@ class GoalPursuitExplorer:
 
     def __init__(self, collector: EpisodeCollector, adapter: GoalEnvAdapter, tracker, pi_g: ReplayDDPG | None,
                  act_rng: np.random.Generator, goal_rng: np.random.Generator, name: str,
-                 pi_g_reads_pi_e: bool = False, leader: ReplayDDPG | None = None, lead_max: int = 0,
+                 leader: ReplayDDPG | None = None, lead_max: int = 0,
                  lead_rng: np.random.Generator | None = None):
         # ``tracker``: the novelty tracker, or MEGA's goal selection (goal_selection.goal_tracker);
         # only achieved goals inside the goal space are kept, so every goal drawn is valid (A.3)
         self.collector, self.adapter, self.tracker, self.pi_g = collector, adapter, tracker, pi_g
         self.queue = tracker.queue
         self.reads_observation = getattr(getattr(tracker, "estimator", None), "inputs", None) == "observation"
-        self.pi_g_reads_pi_e = pi_g_reads_pi_e
         self.actor = GoalPursuitActor(pi_g.ddpg if pi_g else None, adapter, act_rng, leader, lead_max, lead_rng)
         self.goal_rng, self.name = goal_rng, name
         self.attempts = self.successes = 0
@@ -91,13 +90,8 @@ class GoalPursuitExplorer:
             self.pi_g.learn()
 
     def learn_from_other(self, batch, progress: float) -> None:
-        # Section 4.1, Algorithm 1: RND, the queue and pi_g's updates follow pi_g's own steps
-        # alone, on every env; with pi_g_reads_pi_e (ours) pi_e's episodes only join pi_g's replay
-        if self.pi_g is not None and self.pi_g_reads_pi_e:
-            # pi_e pursued no goal: its episodes enter with the goal they ended at (HER's
-            # "final"), and "future" relabels them as it does pi_g's own
-            final = np.repeat(batch["achieved"][:, -1:], self.adapter.horizon, axis=1)
-            self.pi_g.store(batch["obs"], batch["achieved"], final, batch["actions"], batch["rewards"])
+        """Nothing: RND, the queue and pi_g's updates follow pi_g's own steps alone, on every env
+        (Section 4.1, Algorithm 1)."""
 
     def goal_outcomes(self):
         outcomes, self._outcomes = self._outcomes, None

@@ -23,15 +23,29 @@ class RunRecord:
 
     @classmethod
     def from_dict(cls, data: dict):
-        """The config ``to_dict`` wrote (the version it names is not a setting)."""
-        data = {k: v for k, v in data.items() if k != "version"}
+        """The config ``to_dict`` wrote (the version it names is not a setting); a setting since
+        dropped (a class's ``DROPPED``) reads back where it held the value every run now has."""
+        data = without_dropped(cls, {k: v for k, v in data.items() if k != "version"})
         hints = typing.get_type_hints(cls)
         try:
-            nested = {f.name: hints[f.name](**data.get(f.name, {})) for f in dataclasses.fields(cls)
-                      if dataclasses.is_dataclass(hints[f.name])}
+            nested = {f.name: hints[f.name](**without_dropped(hints[f.name], data.get(f.name, {})))
+                      for f in dataclasses.fields(cls) if dataclasses.is_dataclass(hints[f.name])}
             return cls(**{**data, **nested})
         except TypeError as exc:
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
+
+def without_dropped(cls, data):
+    """``data`` without the settings ``cls`` dropped (``DROPPED``: name -> the value every run now
+    has); a saved run that held another value ran code this version no longer has, and is refused."""
+    dropped = getattr(cls, "DROPPED", {})
+    if not isinstance(data, dict) or not dropped:
+        return data
+    for name, kept in dropped.items():
+        if name in data and data[name] != kept:
+            raise NoveltyPursuitError(f"config ran with {name} {data[name]!r}, a setting this version of "
+                                      f"novelty-pursuit dropped (only {kept!r} remains)")
+    return {k: v for k, v in data.items() if k not in dropped}
 
 
 DEVICE_HELP = ("torch device of the networks: cpu (the default), or cuda or cuda:N where this machine has one; "
