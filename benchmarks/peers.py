@@ -313,10 +313,10 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
     low, high = bootstrap_interval(final)
     summary = {"method": method, "seed": seed, "steps": taken,
                "final_return": float(np.mean(final)), "final_return_ci": [low, high], "final_episodes": len(final),
-               "final_exit_rate": float(np.mean(final_successes)),
+               "final_success_rate": float(np.mean(final_successes)),
                **{f"final_{what}_{mode}": float(np.mean(values[0] if what == "return" else values[1]))
-                  for mode, values in by_mode.items() for what in ("return", "exit_rate")},
-               "reached_exit": any(reached),  # in a sampled evaluation, as ours
+                  for mode, values in by_mode.items() for what in ("return", "success_rate")},
+               "ever_succeeded": any(reached),  # in a sampled evaluation, as ours
                "entropy": visit_entropy(recorder.visits), "max_entropy": max_entropy(int(reachable.sum())),
                "visited_cells": int((recorder.visits > 0).sum()), "reachable_cells": int(reachable.sum()),
                "wall_time_s": round(time.perf_counter() - start, 1), "peer": True}

@@ -4,7 +4,7 @@ load it (on Mario the load replays every emulator's buttons since its reset), an
 peak RSS (the difference is what writing the resume point adds). A resume point keeps the
 replay positions that have held data (0.4.0's first ones kept the whole allocation, 1,554 MiB
 on Mario whatever the step), so it grows with the run: to pi_g's full replay and half of
-pi_e's (``benchmarks/replay_memory.py``), once the rings are full.
+pi_e's (pi_e borrows pi_g's rollouts), once the rings are full.
 
     .venv/bin/python benchmarks/resume_point.py [--env mario-1-1] [--steps 640]
 """

@@ -12,8 +12,6 @@ rollouts of 20 steps, 1 PyTorch thread. Rows:
 
 - env (single) / env (4, vector): random actions, the observation touched.
 - ours A2C-equivalent: vanilla ACER with replay off (``--replay-ratio 0``).
-- ours A2C-equivalent, oneDNN acting: the same with ``--acting-onednn`` (0.1.0's acting
-  path), the baseline for the acting change in docs/performance.md.
 - ours ACER: vanilla ACER with replay (Table 3).
 - ours bonus: the same with RND's bonus in its rewards (A.5).
 - ours novelty-pursuit: pi_g + pi_e + RND + queue.
@@ -56,7 +54,7 @@ from collections import defaultdict
 from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-RUNS = ("env-single", "env-vector", "ours-a2c", "ours-a2c-onednn-acting", "ours-acer", "ours-bonus",
+RUNS = ("env-single", "env-vector", "ours-a2c", "ours-acer", "ours-bonus",
         "ours-novelty-pursuit", "sb3-a2c")
 # on request only (--runs): our runs with the envs in worker processes (--vector-env subprocess);
 # their peak RSS is the main process's, each worker holding one env besides
@@ -221,7 +219,7 @@ def _copy(args):
     return copy.deepcopy(args)
 
 
-def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = "empty-room",
+def bench_ours(method: str, steps: int, env: str = "empty-room",
                vector_env: str = "sync") -> dict:
     import dataclasses
 
@@ -260,8 +258,7 @@ def bench_ours(method: str, steps: int, acting_onednn: bool = False, env: str = 
     config = with_preset(TrainConfig(env=env, method="vanilla" if method in ("a2c", "acer") else method, steps=steps,
                                      seed=0, eval_interval=10**9, eval_episodes=1, final_eval_episodes=1,
                                      vector_env=vector_env))
-    config.acer = dataclasses.replace(config.acer, acting_onednn=acting_onednn,
-                                      replay_ratio=0.0 if method == "a2c" else config.acer.replay_ratio)
+    config.acer = dataclasses.replace(config.acer, replay_ratio=0.0 if method == "a2c" else config.acer.replay_ratio)
     start = time.perf_counter()
     result = train(config, progress=False)
     wall = time.perf_counter() - start - eval_time[0]
@@ -361,8 +358,6 @@ def run_one(name: str, steps: int, env: str = "empty-room") -> dict:
         return bench_env_vector(steps, env)
     if name == "sb3-a2c":
         return bench_sb3_a2c(steps, env)
-    if name == "ours-a2c-onednn-acting":
-        return bench_ours("a2c", steps, acting_onednn=True, env=env)
     if name in SUBPROCESS_RUNS:
         return bench_ours(name[len("ours-"):-len("-subprocess")], steps, env=env, vector_env="subprocess")
     return bench_ours(name[len("ours-"):], steps, env=env)
@@ -373,7 +368,6 @@ def run_one(name: str, steps: int, env: str = "empty-room") -> dict:
 
 LABELS = {
     "env-single": "env (single)", "env-vector": "env (4, vector)", "ours-a2c": "ours A2C-equivalent",
-    "ours-a2c-onednn-acting": "ours A2C-equivalent, oneDNN acting",
     "ours-acer": "ours ACER", "ours-bonus": "ours bonus (ACER + RND bonus)", "ours-novelty-pursuit":
     "ours novelty-pursuit", "sb3-a2c": "SB3 A2C",
     "ours-acer-subprocess": "ours ACER, envs in worker processes",
@@ -409,12 +403,7 @@ def format_table(results: dict[str, dict], steps: int, env: str = "empty-room") 
         ours = results["ours-a2c"]["steps"] / results["ours-a2c"]["wall_s"]
         sb3 = results["sb3-a2c"]["steps"] / results["sb3-a2c"]["wall_s"]
         lines.append(f"\nours A2C-equivalent / SB3 A2C: {ours / sb3:.2f}x steps/s")
-        if "ours-a2c-onednn-acting" in results:
-            old = results["ours-a2c-onednn-acting"]
-            old_sps = old["steps"] / old["wall_s"]
-            lines.append(f"ours A2C-equivalent / the same with oneDNN acting: {ours / old_sps:.2f}x steps/s "
-                         f"(oneDNN acting / SB3 A2C: {old_sps / sb3:.2f}x)")
-    for name in ("ours-a2c", "ours-a2c-onednn-acting", "ours-acer", "ours-novelty-pursuit"):
+    for name in ("ours-a2c", "ours-acer", "ours-novelty-pursuit"):
         if name in results:
             parts = ", ".join(f"{k} {v:.1f} s" for k, v in sorted(results[name]["floor_parts"].items()))
             lines.append(f"{LABELS[name]} floor: {parts}")

@@ -9,7 +9,7 @@ Each layout is a ``maze_map`` given to ``gym:PointMaze_UMaze-v3`` (``--env-kwarg
 run has the U-maze's horizon (300 steps) and its default budget (1,000 episodes, 300K steps).
 ``fixed`` puts the ball's start in the layout's ``r`` cell every episode; ``random`` drops the
 ``r`` so PointMaze starts it in a random free cell, which spreads random actions evenly by
-construction (docs/goal-envs.md). Every run is ``explore`` on the library, run as
+construction (docs/methods.md). Every run is ``explore`` on the library, run as
 ``reproduce``'s grids run (``grid.run_all``: worker processes, one folder lock) into
 ``OUT/runs/LAYOUT-START/METHOD/seed-S`` and reused when finished with the same settings since
 the goal envs' numbers last changed, so a stopped grid continues. Prints per layout and start:

@@ -410,7 +410,21 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
     assert GoalTrainConfig.from_dict({**eq3.to_dict(), "version": "0.8.0"}) == eq3
     assert "novelty-pursuit-her" not in SPHERE_VARIANTS  # the default row is HER's
     assert with_variant(GoalTrainConfig(), "novelty-pursuit-pi-e-leads").pi_g_reward == "her"  # as measured
-    assert main(["train", "--env", "fetch-reach-spheres", "--method", "vanilla", "--pi-g-reward", "her",
+    assert main(["train", "--env", "fetch-reach-spheres", "--method", "vanilla", "--goal-reward", "her",
                  "--out", "unused"]) == 2
     err = capsys.readouterr().err
-    assert "--pi-g-reward is pi_g's goal reward; vanilla has no pi_g" in err and err.count("\n") == 1
+    assert "--goal-reward is pi_g's goal reward; vanilla has no pi_g" in err and err.count("\n") == 1
+    from novelty_pursuit.cli.commands import _goal_config, _refuse_unread
+    from novelty_pursuit.cli.parser import parse_args
+    from novelty_pursuit.goal_config import GoalExploreConfig
+
+    # one option on every family: the sphere task's field and explore's on a goal env
+    for command, cls, field, values in (("train", GoalTrainConfig, "pi_g_reward", {"her": "her", "shaping": "shaping"}),
+                                        ("explore", GoalExploreConfig, "pi_g_shaping",
+                                         {"her": "none", "shaping": "experience"})):
+        for given, held in values.items():
+            env = "fetch-reach-spheres" if command == "train" else "gym:FetchReach-v4"
+            args = parse_args([command, "--env", env, "--method", "novelty-pursuit", "--goal-reward", given,
+                               "--out", "unused"])
+            changed = _refuse_unread(args, command, "ddpg" if command == "train" else "goal")
+            assert getattr(_goal_config(cls, args, changed), field) == held

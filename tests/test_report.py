@@ -181,3 +181,32 @@ def test_a_tables_csv_holds_its_numbers_exactly_so_the_report_rounds_once(tmp_pa
     read = list(csv.DictReader((tmp_path / "t.csv").open()))[0]
     assert float(read["final_return_std"]) == 0.75052 and float(read["final_return_mean"]) == 0.148123456789
     assert f"{float(read['final_return_std']):.3f}" == "0.751" and read["seeds"] == "5"
+
+
+def test_runs_and_tables_written_before_success_was_named_so_read_the_same(folders, tmp_path):
+    """Before 0.11.0 summary.json and figure4_final.csv said "exit" for every env's success: a
+    folder of then is reused and reported with the same numbers under today's names."""
+    import shutil
+
+    root, _, fig4 = folders
+    old = tmp_path / "fig4"
+    shutil.copytree(fig4, old)
+    for path in (old / "runs").rglob("summary.json"):
+        s = json.loads(path.read_text())
+        s["final_exit_rate"], s["reached_exit"] = s.pop("final_success_rate"), s.pop("ever_succeeded")
+        s["final_exit_rate_greedy"] = s.pop("final_success_rate_greedy")
+        s["final_exit_rate_sampled"] = s.pop("final_success_rate_sampled")
+        path.write_text(json.dumps(s))
+    maze = root / "corridor.txt"
+    stamps = {p: p.stat().st_mtime_ns for p in (old / "runs").rglob("summary.json")}
+    rows = reproduce_fig4(old, env=f"maze:{maze}", seeds=2, steps=320, workers=1, methods=("vanilla",), progress=False)
+    new = list(csv.DictReader((fig4 / "figure4_final.csv").open()))[0]
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps  # reused, not run again
+    assert rows[0]["seeds_succeeded"] == float(new["seeds_succeeded"])  # read under today's names
+    table = (old / "figure4_final.csv").read_text()
+    (old / "figure4_final.csv").write_text(table.replace("seeds_succeeded_at_end", "seeds_exit_at_end")
+                                           .replace("seeds_succeeded", "seeds_reached_exit"))
+    write_report([fig4], tmp_path / "now")
+    write_report([old], tmp_path / "then")
+    line = next(x for x in (tmp_path / "now" / "report.md").read_text().splitlines() if x.startswith("| vanilla"))
+    assert line in (tmp_path / "then" / "report.md").read_text() and line.endswith("% |")

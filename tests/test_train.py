@@ -179,7 +179,7 @@ def test_pi_g_diagnostics_in_metrics_and_a_final_evaluation_with_a_confidence_in
 
 
 def test_tf1_rmsprop_learns_the_corridor_far_slower_than_torchs(corridor):
-    """Why the default is torch's RMSprop (docs/acer.md): TF1's epsilon inside the root
+    """Why the default is torch's RMSprop (docs/methods.md): TF1's epsilon inside the root
     floors the step's denominator at sqrt(1e-5), which damps the small gradients of the
     mazes' -1/limit rewards; on the same budget only torch's form finds the exit."""
     returns = {form: train(tiny(corridor, steps=8000, learning_rate=2e-3, replay_start=800, rmsprop_form=form),

@@ -38,7 +38,7 @@ MIN_DENSITY_METHODS = ("novelty-pursuit", "novelty-pursuit-planning-oracle")
 
 @dataclass
 class NoveltyPursuitConfig:
-    """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/exploration.md)."""
+    """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/methods.md)."""
 
     # settings of dropped experiments, with the value every run had and has: HER's goals from the
     # whole episode, one per episode piece; min-density with MEGA's value cut-off
@@ -46,7 +46,9 @@ class NoveltyPursuitConfig:
 
     goal_reward: str = field(default="her", metadata=choice(
         "pi_g's goal reward beside the env's: " + ", ".join(GOAL_REWARDS) + " (A.5 reports the mazes with her; "
-        "shaping is Eq. 3, the row novelty-pursuit-eq3; Mario's preset: shaping)", GOAL_REWARDS))
+        "shaping is Eq. 3, the row novelty-pursuit-eq3; Mario's preset: shaping); on a goal env her (A.5) or "
+        "shaping: Eq. 3 with the Euclidean distance on the sphere task, over experienced paths between voxels "
+        "added to HER's reward in explore", GOAL_REWARDS))
     queue_size: int = field(default=100, metadata=number("priority queue capacity (Table 3)", 1, 10**6))
     temperature: float = field(default=0.5, metadata=number(
         "softmax temperature over the queue's standardised novelty (footnote 4)", 0, None, lo_open=True))
@@ -54,7 +56,7 @@ class NoveltyPursuitConfig:
         "where pi_g's goals come from: novelty, the paper's (the queue's softmax over RND's prediction error, "
         "Section 4.1), or min-density, MEGA's (Pitis et al., 2020; not the paper's): the least dense of 100 "
         "achieved goals seen under a kernel density estimate, with MEGA's value cut-off where pi_g's value "
-        "says whether it arrives (docs/exploration.md)", GOAL_SELECTIONS))
+        "says whether it arrives (docs/methods.md)", GOAL_SELECTIONS))
     goal_epsilon: float = field(default=1.0, metadata=number(
         "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
     goal_distance: str = field(default="l2", metadata=choice(
@@ -65,7 +67,7 @@ class NoveltyPursuitConfig:
         "'relative' g - ag, 'both')", GOAL_INPUTS))
     goal_entropy_coef: float = field(default=0.10, metadata=number(
         "pi_g's entropy weight (Table 3), apart from ACER's --entropy-coef: pi_g's shaping rewards are "
-        "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/training.md)", 0))
+        "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/methods.md)", 0))
     env_reward_weight: float = field(default=1.0, metadata=number(
         "weight of env reward in pi_g's reward (A.5)", 0))
     her_relabel_prob: float = field(default=0.8, metadata=number(
@@ -104,7 +106,7 @@ class RunSettings(RunConfig):
     mario_reward: str = field(default=MARIO_REWARD, metadata=choice(
         "SuperMarioBros' reward: score (Section 5: +1 when the game score rises, -1 on death; the default since "
         "0.5.0), clip (A.3's words read as the sign of the emulator's x-progress reward; 0.4.0's default), 50 on "
-        "the flag in both, or raw (docs/mario.md)", MARIO_REWARDS))
+        "the flag in both, or raw (docs/environments.md)", MARIO_REWARDS))
     vector_env: str = field(default="sync", metadata=choice(
         "where the num_envs copies step: sync, in this process, or subprocess, one worker process each "
         "(pays where the env is slow and cores are spare, as SuperMarioBros on a many-core machine; the same "

@@ -1,4 +1,4 @@
-"""The goal envs' run configs (docs/goal-envs.md): explore's (pi_g a DDPG + HER learner, A.5),
+"""The goal envs' run configs (docs/methods.md): explore's (pi_g a DDPG + HER learner, A.5),
 train's on the four-sphere task (Figure 4's methods with DDPG), and DDPG + HER on an env's own
 goals. Novelty-pursuit's settings that a goal env reads are the mazes' ``NoveltyPursuitConfig``,
 with A.5's goal-env values as defaults (``GOAL_PURSUIT``).
@@ -39,7 +39,7 @@ PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
 # explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
 # Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
 # walls a goal is a hundred steps away and pi_g, so starved, reaches fewer goals than random
-# actions (ours: docs/goal-envs.md); target_update=cycle gives baselines' schedule
+# actions (ours: docs/methods.md); target_update=cycle gives baselines' schedule
 PI_G_DDPG = {"target_update": "step"}  # ours (paper.py); baselines' once per cycle is the paper's
 GOAL_RND_INPUTS = ("observation", "position-onehot", "position")
 # novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND an
@@ -126,7 +126,7 @@ class GoalExploreConfig(GoalRunConfig):
     method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
     steps: int | None = field(default=None, metadata=number(
         f"environment steps; default {GOAL_EXPLORE_EPISODES:,} episodes of the env's horizon (50K on FetchReach: "
-        "pi_g's DDPG + HER needs most of them to learn, docs/goal-envs.md)", 1, STEPS_MAX))
+        "pi_g's DDPG + HER needs most of them to learn, docs/methods.md)", 1, STEPS_MAX))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
     # Eq. 3 with d the experienced distance, as the grid mazes shape pi_g: behind walls the Euclidean
@@ -150,7 +150,7 @@ class GoalExploreConfig(GoalRunConfig):
         self.ddpg.refuse_env_return_options("explore's pi_g")
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
             raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of pi_g's shaping, which "
-                                      "--pi-g-shaping none turns off")
+                                      "--goal-reward her (pi_g_shaping none) leaves out")
 
     @classmethod
     def from_dict(cls, data: dict):
@@ -179,7 +179,7 @@ class GoalTrainConfig(GoalRunConfig):
     env: str = field(default=SPHERES, metadata={"help": "a continuous env with an achieved goal"})
     method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
     steps: int = field(default=50_000, metadata=number(
-        "environment steps (the paper gives none for this task; docs/goal-envs.md)", 1, STEPS_MAX))
+        "environment steps (the paper gives none for this task; docs/methods.md)", 1, STEPS_MAX))
     eval_interval: int = field(default=5_000, metadata=number("environment steps between evaluations", 1, STEPS_MAX))
     eval_episodes: int = field(default=8, metadata=number("episodes per evaluation (rounded up to num_envs)", 1, 10**6))
     final_eval_episodes: int = field(default=20, metadata=number(
@@ -189,7 +189,7 @@ class GoalTrainConfig(GoalRunConfig):
     eval_start_jitter: float = field(default=0.08, metadata=number(
         "the sphere task's second final evaluation starts each episode with the gripper moved by a seeded offset "
         "uniform in +-this many metres per axis (never in training; the first, the paper's kind, starts where "
-        "FetchReach does, so its deterministic episodes are all one); 0: none (docs/goal-envs.md)", 0, 0.2))
+        "FetchReach does, so its deterministic episodes are all one); 0: none (docs/methods.md)", 0, 0.2))
     bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
         "side of the voxels that key the queue", 0, None, lo_open=True))
     pi_e_random_eps: float = field(default=0.0, metadata=number(
@@ -201,12 +201,12 @@ class GoalTrainConfig(GoalRunConfig):
     pi_e_leads: int = field(default=0, metadata=number(
         "novelty-pursuit: each of pi_g's episodes first follows pi_e's deterministic policy for a number of "
         "steps drawn uniformly in 0..N, then pursues its goal from there (ours, not the paper's; 0: off, as "
-        "the paper; docs/goal-envs.md)", 0, 10**6))
+        "the paper; docs/methods.md)", 0, 10**6))
     pi_g_reward: str = field(default="her", metadata=choice(
         "novelty-pursuit's pi_g goal reward, beside the env's rewards at weight 1 (A.5): her (the default; A.5 "
         "reports FetchReach's returns with HER: the env's compute_reward relabelled by HER, baselines' DDPG + "
         "HER) or shaping (A.5's Eq. 3 with the Euclidean distance, relabelled by HER, pi_g's action penalty "
-        "action_l2 x eps; the default of 0.8.0); methods without pi_g read neither (docs/goal-envs.md)",
+        "action_l2 x eps; the default of 0.8.0); methods without pi_g read neither (docs/methods.md)",
         GOAL_ENV_REWARDS))
     pi_e_learner: str = field(default="paper", metadata=choice(
         "the learner of pi_e (and of vanilla and bonus, whose only learner it is): 'paper', A.5's DDPG as baselines "
@@ -214,7 +214,7 @@ class GoalTrainConfig(GoalRunConfig):
         "twin critics, target smoothing and delayed actor (twin_critics), targets moved after every gradient "
         "step (target_update=step), Q(s') capped by the spheres s' has left (value_bound=state) and "
         "3-step returns (n_step=3); with 'paper' pi_e catches 1-2 "
-        "spheres even on scripted data that catches four (docs/goal-envs.md); pi_g keeps A.5's DDPG + HER",
+        "spheres even on scripted data that catches four (docs/methods.md); pi_g keeps A.5's DDPG + HER",
         PI_E_LEARNERS))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field()
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)

@@ -46,7 +46,7 @@ _ACER = (
     Setting("acer.rollout_length", 20, "Table 3: rollout length 20"),
     Setting("acer.gamma", 0.95, "Table 3: discount factor 0.95"),
     Setting("acer.rmsprop_form", "tf1", "A.5: baselines' ACER, RMSProp as TensorFlow 1 computes it",
-            "torch", "torch's RMSProp: TF1's learns too slowly on the mazes' small gradients (docs/acer.md)"),
+            "torch", "torch's RMSProp: TF1's learns too slowly on the mazes' small gradients"),
     Setting("acer.observe_direction", False, "A.3: 'we only use the image and coordination information'",
             True, "the maze policies also read the facing direction"),
     Setting("pursuit.rnd_learning_rate", 5e-4, "A.5: the predictor's learning rate 0.0005, Adam"),
@@ -67,8 +67,7 @@ PAPER: dict[str, tuple[Setting, ...]] = {
         Setting("acer.learning_rate", 7e-4, "Table 3: learning rate 0.0007"),
         Setting("acer.lr_schedule", "linear", "Table 3: linear schedule"),
         Setting("acer.entropy_coef", 0.10, "Table 3: entropy coefficient 0.10",
-                0.01, "pi_e and the baselines at 0.01: 0.10 keeps them near uniform under -1/190 a step "
-                "(docs/training.md)"),
+                0.01, "pi_e and the baselines at 0.01: 0.10 keeps them near uniform under -1/190 a step"),
         Setting("acer.buffer_size", 200_000, "A.5: baselines' ACER, 50,000 transitions per env (4 envs)",
                 50_000, "replay of 50,000 transitions, all envs together"),
         Setting("acer.replay_start", 40_000, "A.5: baselines' ACER, replay after 10,000 per env (4 envs)",
@@ -113,7 +112,7 @@ PAPER: dict[str, tuple[Setting, ...]] = {
         Setting("ddpg.actor_lr", 5e-4, "A.5: baselines' HER 'except that the actor learning rate is 0.0005'"),
         Setting("ddpg.action_l2", 1.0, "A.5: baselines' HER, action_l2 1.0"),
         Setting("ddpg.target_update", "cycle", "A.5: baselines' HER, targets moved once per cycle",
-                "step", "pi_g's targets move after every gradient step (docs/goal-envs.md)"),
+                "step", "pi_g's targets move after every gradient step"),
     ),
     "spheres": (
         Setting("pi_g_reward", "her", "A.5: 'reported episode returns ... HER for others' (Eq. 3 is the row "

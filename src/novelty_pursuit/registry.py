@@ -55,7 +55,7 @@ GOAL_ENV_NAMES = {SPHERES: FETCH_SPHERES_ID}
 # Section 5's SuperMarioBros levels (envs/mario.py; needs the mario extra only when made)
 MARIO_LEVELS = ("1-1", "1-2", "1-3")
 MARIO_REWARDS = ("clip", "score", "raw")  # the reward's readings (envs/mario.py, mario_reward)
-MARIO_REWARD = "score"  # the default reading since 0.5.0 (0.4.0: clip); docs/mario.md, "The reward"
+MARIO_REWARD = "score"  # the default reading since 0.5.0 (0.4.0: clip); docs/environments.md, "The reward"
 MARIO_MAX_STEPS = 800  # A.3
 MARIO_STEPS = 18_000_000  # Table 3's training steps
 MARIO_NAMES = {f"mario-{level}": f"NoveltyPursuit/SuperMarioBros-{level}-v0" for level in MARIO_LEVELS}
@@ -183,7 +183,7 @@ def discrete_task(env: str, max_steps: int | None = None, mario_reward: str = MA
     if kind.task is None:
         raise NoveltyPursuitError(
             f"{env} is a {kind.name} with continuous actions; this command runs ACER on the mazes, MiniGrid and "
-            "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/goal-envs.md)")
+            "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/methods.md)")
     return _made_task(kind.task, env, max_steps, mario_reward, _file_stamp(env))
 
 

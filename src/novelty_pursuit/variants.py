@@ -22,7 +22,7 @@ _PLUS_ORACLES = {f"{OURS}-{oracle}": (f"novelty-pursuit-{oracle}", {})
                  for oracle in ("planning-oracle", "counts-oracle", "oracles")}
 _SPHERE_VARIANTS = {
     # pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, and pi_g's
-    # targets move after every gradient step as explore's do (ours: docs/goal-envs.md)
+    # targets move after every gradient step as explore's do (ours: docs/methods.md)
     "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "ddpg.target_update": "step",
                                                        "pi_g_reward": "her"}),
     # ours with A.5's DDPG for pi_e (its action penalty still ours, 0.02)

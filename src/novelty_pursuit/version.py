@@ -48,5 +48,7 @@ def version_tuple(version) -> tuple[int, ...]:
 
 
 def numbers_current(family: str, version) -> bool:
-    """Whether a run of ``family`` written by ``version`` has this version's numbers."""
-    return version_tuple(NUMBERS_SINCE[family]) <= version_tuple(version) <= version_tuple(__version__)
+    """Whether a run of ``family`` written by ``version`` has this version's numbers; a family
+    with no entry (a kind of env added since) has them from this version on."""
+    since = NUMBERS_SINCE.get(family, __version__)
+    return version_tuple(since) <= version_tuple(version) <= version_tuple(__version__)

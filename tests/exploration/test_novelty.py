@@ -92,7 +92,7 @@ def test_onehot_features_are_one_one_hot_vector_per_coordinate():
 
 def test_onehot_rnd_ranks_a_busy_corner_below_rarely_seen_cells():
     # The corner is at the edge of the coordinate range, where 0.3.0's coordinate RND kept
-    # busy cells queued (docs/exploration.md, Figure 7); on one-hot inputs it has no edge.
+    # busy cells queued (docs/methods.md, Figure 7); on one-hot inputs it has no edge.
     rnd = RND(seed=0, inputs="position-onehot", grid=(18, 18))
     corner = observations([(1, 1), (2, 1), (1, 2)] * 25)
     rare = observations([(9, 8), (8, 10), (12, 9), (10, 12), (14, 13)])

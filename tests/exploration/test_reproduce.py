@@ -185,7 +185,7 @@ def test_fig4_draws_and_lists_peer_runs_of_the_same_env_budget_and_version(tmp_p
         writer.evaluation(320, [final, final], [10, 10], "sb3-ppo")
         writer.close()
         write_json(run / "summary.json", {"method": "sb3-ppo", "seed": seed, "final_return": final,
-                                          "final_exit_rate": float(final > 0), "reached_exit": final > 0,
+                                          "final_success_rate": float(final > 0), "ever_succeeded": final > 0,
                                           "final_episodes": 2, "peer": True})
     rows = reproduce_fig4(out, env=corridor, seeds=3, steps=320, workers=2, methods=("vanilla",), progress=False)
     peer = next(r for r in rows if r["label"] == "sb3-ppo (peer)")

@@ -40,9 +40,9 @@ _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
 # reads, what the run is, for the refusal)
 RUNS = {
     ("explore", "acer"): (_names(ExploreConfig, NoveltyPursuitConfig, ACERConfig),
-                          "on {env} the methods act with ACER (Table 3); --bin-size, --pi-g-shaping, "
+                          "on {env} the methods act with ACER (Table 3); --bin-size, "
                           f"--shaping-bin-size and --env-kwargs apply to {_GOAL_ENVS}"),
-    ("explore", "goal"): (_DDPG | _GOAL_PURSUIT | {"method", "env_kwargs", "bin_size", "pi_g_shaping",
+    ("explore", "goal"): (_DDPG | _GOAL_PURSUIT | {"method", "env_kwargs", "bin_size", "goal_reward",
                                                    "shaping_bin_size"},
                           "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes DDPG's "
                           "hyperparameters, the queue's and RND's options"),
@@ -54,7 +54,7 @@ RUNS = {
     ("train", "ddpg"): (_DDPG | _GOAL_PURSUIT | _GOAL_BONUS | {"method", "env_kwargs", "checkpoint_interval",
                                                                "eval_interval", "eval_episodes",
                                                                "final_eval_episodes",
-                                                               "pi_e_learner", "pi_g_reward"},
+                                                               "pi_e_learner", "goal_reward"},
                         "on {env} every method learns with DDPG (A.5); it takes DDPG's hyperparameters, the "
                         "queue's, RND's and the bonus's options"),
 }
@@ -101,9 +101,30 @@ def acer_config(cls, args: argparse.Namespace):
                                 for f in dataclasses.fields(kind) if f.name in changed})
 
 
+# ``--goal-reward`` on a goal env: the field of its config that holds pi_g's reward, and the value
+# each of the option's two choices sets there (HER's reward alone, A.5; or Eq. 3's shaping: the
+# sphere task's with the Euclidean distance, explore's over experienced paths, added to HER's)
+GOAL_ENV_REWARD_FIELDS = {"GoalTrainConfig": ("pi_g_reward", {"her": "her", "shaping": "shaping"}),
+                          "GoalExploreConfig": ("pi_g_shaping", {"her": "none", "shaping": "experience"})}
+
+
+def _goal_reward(cls, args: argparse.Namespace, changed: set[str]) -> None:
+    """``--goal-reward`` given on a goal env: set on the field that holds it there."""
+    if "goal_reward" not in changed or cls.__name__ not in GOAL_ENV_REWARD_FIELDS:
+        return
+    name, values = GOAL_ENV_REWARD_FIELDS[cls.__name__]
+    if args.goal_reward not in values:
+        raise NoveltyPursuitError(f"--goal-reward {args.goal_reward}: on {args.env} pi_g's reward is "
+                                  f"{' or '.join(values)}")
+    setattr(args, name, values[args.goal_reward])
+    args.given.add(name)
+    changed.add(name)
+
+
 def _goal_config(cls, args: argparse.Namespace, changed: set[str]):
     """A goal env's config: the settings given, the class's defaults for the rest (a goal env's
     own: ``GOAL_PURSUIT``'s in the pursuit part, explore's pi_g DDPG)."""
+    _goal_reward(cls, args, changed)
     values = vars(args)
     fields = {f.name for f in dataclasses.fields(cls)}
     kwargs = {name: values[name] for name in fields & (changed | {"env", "method", "seed", "torch_threads", "device"})
@@ -196,8 +217,8 @@ def cmd_train(args: argparse.Namespace) -> None:
             if args.method != HERConfig.method:
                 raise NoveltyPursuitError(f"--method {args.method}: {RUNS[('train', 'her')][1].format(env=args.env)}")
             changed = changed - {"method"}
-        if args.pi_g_reward is not None and args.method != "novelty-pursuit":
-            raise NoveltyPursuitError(f"--pi-g-reward is pi_g's goal reward; {args.method} has no pi_g")
+        if runs == "ddpg" and "goal_reward" in changed and args.method != "novelty-pursuit":
+            raise NoveltyPursuitError(f"--goal-reward is pi_g's goal reward; {args.method} has no pi_g")
     from novelty_pursuit.goal_config import train_config_type
     from novelty_pursuit.run.train import resume_config, train
 
@@ -379,12 +400,12 @@ def cmd_envs(args: argparse.Namespace) -> None:
     print(f"{'fetch-reach-spheres':<12} {'NoveltyPursuit/FetchReachSpheres-v0':<30} {'':<6} {'':>5} {50:>9} {'':>11}  "
           "FetchReach with four spheres to catch, +1 each, -0.02 a step otherwise (Section 5, A.3)")
     print("gym:ID       any goal-based gymnasium env   dict observations with achieved_goal (FetchReach-v4, ...); "
-          "entropy over voxels of achieved goals (docs/goal-envs.md)")
+          "entropy over voxels of achieved goals (docs/methods.md)")
     print("minigrid:ID  any MiniGrid env               its 7x7 view, seven actions and reward, the agent's cell as the "
           "achieved goal; minigrid:ID@SEED: one layout, every reset seed SEED's (docs/environments.md)")
     for name, gym_id in MARIO_NAMES.items():
         print(f"{name:<12} {gym_id:<30} {'':<6} {'':>5} {800:>9} {'':>11}  SuperMarioBros {name[len('mario-'):]}, "
-              "A.3's preprocessing, ACER with Table 3's Mario column (docs/mario.md)")
+              "A.3's preprocessing, ACER with Table 3's Mario column (docs/environments.md)")
 
 
 def cmd_hyperparams(args: argparse.Namespace) -> None:

@@ -167,7 +167,7 @@ def add_env_kwargs(group) -> None:
 
 PI_E_LEARNER_HELP = ("fetch-reach-spheres only: pi_e's learner (and vanilla's and bonus's), 'paper' (A.5's "
                      "DDPG, the default) or 'td3-nstep' (ours: TD3's changes, targets moved every gradient step, "
-                     "Q(s') capped by the spheres s' has left and 3-step returns); docs/goal-envs.md")
+                     "Q(s') capped by the spheres s' has left and 3-step returns); docs/methods.md")
 
 
 def add_grid_options(parser) -> None:
@@ -195,17 +195,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true",
                      help="continue the interrupted run in --out from its last checkpoint, with its own settings")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    add_dataclass_options(train.add_argument_group("novelty-pursuit and bonus (A.5; docs/exploration.md)"),
+    add_dataclass_options(train.add_argument_group("novelty-pursuit and bonus (A.5; docs/methods.md)"),
                            NoveltyPursuitConfig)
     add_hyperparams(run)
     train.add_argument("--pi-e-learner", choices=PI_E_LEARNERS, default=None, help=PI_E_LEARNER_HELP)
-    from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS
-
-    train.add_argument("--pi-g-reward", choices=GOAL_ENV_REWARDS, default=None,
-                       help="the sphere task's novelty-pursuit: pi_g's goal reward beside the env's rewards, her "
-                            "(default: the env's sparse reward relabelled by HER, with which A.5 reports FetchReach) "
-                            "or shaping (A.5's Eq. 3 with the Euclidean distance, its action penalty scaled by eps; "
-                            "0.8.0's default); docs/goal-envs.md")
     add_env_kwargs(train)
 
     evaluate = commands.add_parser("evaluate", help="run a saved policy and print its mean return")
@@ -225,22 +218,16 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="overwrite the results of an earlier run in --out")
     run.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    add_dataclass_options(explore.add_argument_group("novelty-pursuit (A.5; docs/exploration.md)"),
+    add_dataclass_options(explore.add_argument_group("novelty-pursuit (A.5; docs/methods.md)"),
                            NoveltyPursuitConfig)
     add_hyperparams(run)
     goal_env = explore.add_argument_group(
-        "goal envs (--env gym:ID or fetch-reach-spheres; docs/goal-envs.md): the queue's and RND's options above serve "
+        "goal envs (--env gym:ID or fetch-reach-spheres; docs/methods.md): the queue's and RND's options above serve "
         "them too, RND scoring the achieved goal's coordinates unless --rnd-inputs position-onehot")
     # default None: given on a maze at all (its default value too), they are refused, not ignored
     goal_env.add_argument("--bin-size", type=float, default=None, metavar="FLOAT",
                           help="side of the voxels of achieved goals that key the queue and the entropy "
                                f"(default: {DEFAULT_BIN_SIZE})")
-    from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_SHAPINGS
-
-    goal_env.add_argument("--pi-g-shaping", choices=GOAL_ENV_SHAPINGS, default=None,
-                          help="Eq. 3's shaping added to pi_g's HER reward: experience (default), over the "
-                               "experienced paths between voxels, as on the grid mazes; none: HER's alone, as "
-                               "A.5 reports the goal envs")
     goal_env.add_argument("--shaping-bin-size", type=float, default=None, metavar="FLOAT",
                           help="the voxels of pi_g's shaping: their side (default: the env's threshold)")
     add_env_kwargs(goal_env)
@@ -292,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 description="Run every variant of a sweep file (settings merged into a base, "
                                             "for several seeds) like reproduce's grids: finished runs in --out "
                                             "are reused; sweep.csv and sweep.md summarise each variant. The "
-                                            "file's format is in docs/cluster.md.")
+                                            "file's format is in docs/reproducing.md.")
     sweep.add_argument("file", help="the sweep's JSON file")
     sweep.add_argument("--out", required=True, help="output folder (runs/VARIANT/seed-S inside)")
     sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")

@@ -48,7 +48,7 @@ def resolve_maze(env: str, max_steps: int | None = None) -> tuple[Layout, int]:
         if is_goal_env(env):
             raise NoveltyPursuitError(
                 f"{env} is a goal env with continuous actions; this command runs ACER on the mazes and "
-                "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/goal-envs.md)")
+                "SuperMarioBros: on a goal env use explore, train or reproduce fig4 (DDPG, docs/methods.md)")
         raise NoveltyPursuitError(f"unknown environment {env!r}; known: {known_names()}")
     return layout, episode_limit(limit, max_steps)
 

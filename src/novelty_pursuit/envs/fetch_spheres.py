@@ -15,7 +15,7 @@ the MuJoCo model, drawn in the rendering and hidden once caught; FetchReach's re
 hidden.
 
 With ``spheres_in_goal`` the achieved goal is the gripper's xyz followed by the four sphere
-flags (a goal space of our own, not the paper's: docs/goal-envs.md, "Spheres in the goal"):
+flags (a goal space of our own, not the paper's: docs/methods.md, "Spheres in the goal"):
 novelty then also scores which spheres are gone, and a goal from the queue asks pi_g to
 stand somewhere *with* some spheres caught. FetchReach's ``compute_reward`` (the distance of
 the whole vectors against 0.05) makes a goal reached only with its flags equal.

@@ -54,7 +54,7 @@ _GREY = np.array([0.299, 0.587, 0.114], np.float32)  # ITU-R 601 luma, as OpenCV
 
 def mario_reward(frame_rewards: float, flag_get: bool, mode: str = MARIO_REWARD, flag_reward: float = 50.0,
                  score_gain: int = 0, died: bool = False) -> float:
-    """An agent step's reward, read one of three ways (docs/mario.md, "The reward").
+    """An agent step's reward, read one of three ways (docs/environments.md, "The reward").
 
     ``clip`` (A.3: "external reward clipping (except that 50 for getting flag)"): the sign of
     the step's summed emulator reward (gym-super-mario-bros': x progress, the clock's ticks,
@@ -199,7 +199,7 @@ class MarioEnv(gym.Env):
     # deterministic and every reset restores the same snapshot of the level's start, so the
     # emulator's state is the buttons of every frame since the last reset (at most
     # 30 + 4 x 800): a pickled env stores those and a loaded one plays them again (about 5 s
-    # per env; ``train --resume``, docs/mario.md).
+    # per env; ``train --resume``, docs/environments.md).
     def __getstate__(self) -> dict:
         return {k: v for k, v in self.__dict__.items() if k != "nes"}
 

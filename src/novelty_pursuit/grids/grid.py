@@ -21,6 +21,7 @@ from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.goal_config import read_saved, train_config_type
 from novelty_pursuit.run.exploration import explore
+from novelty_pursuit.run.measure import read_summary
 from novelty_pursuit.grids.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import is_goal_env, kind_of
@@ -57,7 +58,7 @@ MARKER = "reproduction.json"
 def _saved_settings(run_dir: Path, marker: str) -> tuple[dict, dict] | None:
     """(config, summary) of a finished run folder, or None if unfinished or unreadable."""
     try:
-        return json.loads((run_dir / "config.json").read_text()), json.loads((run_dir / marker).read_text())
+        return json.loads((run_dir / "config.json").read_text()), read_summary(json.loads((run_dir / marker).read_text()))
     except (OSError, ValueError):
         return None
 

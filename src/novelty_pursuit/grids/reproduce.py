@@ -22,7 +22,7 @@ from novelty_pursuit.paper import family_of
 from novelty_pursuit.variants import (FIG4_ROWS, NAMED_VARIANTS, TABLE1_CHOICES, TABLE1_ROWS, display, footnote_lines,
                                       is_peer, peer_label, row_note, variant_method, with_variant)
 from novelty_pursuit.grids.grid import run_all, run_explore, run_train
-from novelty_pursuit.run.measure import plot_visit_heatmap, read_visits_csv
+from novelty_pursuit.run.measure import plot_visit_heatmap, read_summary, read_visits_csv
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import discrete_task, is_goal_env
 from novelty_pursuit.run.run_dir import write_json
@@ -330,7 +330,7 @@ def peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
     for run_dir in sorted(out.glob("runs/*/seed-*")):
         try:
             config = json.loads((run_dir / "config.json").read_text())
-            summary = json.loads((run_dir / "summary.json").read_text())
+            summary = read_summary(json.loads((run_dir / "summary.json").read_text()))
         except (OSError, ValueError):
             continue
         if config.get("peer") and (config.get("env"), config.get("steps")) == (env, steps) \

@@ -137,7 +137,7 @@ def format_table2(rows: list[dict]) -> str:
               f"{r['paper_mean']:.2f} ± {r['paper_std']:.2f} |" for r in rows]
     lines.append("x_pos: the left edge of the farthest 16-pixel tile any env step of the runs reached; of the way to "
                  "the flag: that x_pos over the flag's (where the level picture's scripted run reached it; — where "
-                 "it did not); reward: the reading of SuperMarioBros' reward (docs/mario.md: score is Section 5's, "
+                 "it did not); reward: the reading of SuperMarioBros' reward (docs/environments.md: score is Section 5's, "
                  "Table 2's scale)")
     lines += footnote_lines((r.get("label") or display(r["method"]), r.get("note")) for r in rows)
     return "\n".join(lines)

@@ -47,8 +47,8 @@ def better_mode(runs: list[dict]) -> str | None:
 def final_return_rows(summaries: dict, family: str | None = None) -> list[dict]:
     """Per label: final evaluation return mean ± std over seeds, at the label's better
     evaluation mode where it has two (``evaluation`` names it; both means are kept), and the
-    fraction of seeds whose reported policy reached the exit in an evaluation (ever, and at
-    the end)."""
+    fraction of seeds whose reported policy succeeded, as its env defines success (a maze's
+    exit, Mario's flag, a goal), in an evaluation (ever, and at the end)."""
     rows = []
     for label in dict.fromkeys(k[0] for k in sorted(summaries, key=lambda k: (k[0], k[1]))):
         runs = [s for k, s in summaries.items() if k[0] == label]
@@ -61,8 +61,8 @@ def final_return_rows(summaries: dict, family: str | None = None) -> list[dict]:
                      "final_return_std": float(finals.std()),
                      "final_return_ci_low": low, "final_return_ci_high": high,
                      "final_episodes": int(min(s.get("final_episodes", 0) for s in runs)),
-                     "seeds_reached_exit": float(np.mean([s["reached_exit"] for s in runs])),
-                     "seeds_exit_at_end": float(np.mean([s[f"final_exit_rate{suffix}"] > 0 for s in runs]))})
+                     "seeds_succeeded": float(np.mean([s["ever_succeeded"] for s in runs])),
+                     "seeds_succeeded_at_end": float(np.mean([s[f"final_success_rate{suffix}"] > 0 for s in runs]))})
         if mode:
             for m in ("sampled", "greedy"):
                 rows[-1][f"final_return_{m}_mean"] = float(np.mean([s[f"final_return_{m}"] for s in runs]))
@@ -95,11 +95,11 @@ def format_final_returns(rows: list[dict]) -> str:
         return f"{r[f'final_return_{mode}_mean']:+.3f} ({mode})"
 
     lines = ["| run | evaluation | seeds | final return, mean ± std over seeds | 95% CI over seeds | the other mode "
-             "| seeds that reached the exit | exit at the end |", "|---|---|---|---|---|---|---|---|"]
+             "| seeds that succeeded | succeeded at the end |", "|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r.get('row') or display(r['label'])} | {r.get('evaluation', 'own')} | {r['seeds']} | "
               f"{r['final_return_mean']:+.3f} ± {r['final_return_std']:.3f} | "
               f"{r['final_return_ci_low']:+.3f} to {r['final_return_ci_high']:+.3f} | {other(r)} | "
-              f"{r['seeds_reached_exit']:.0%} | {r['seeds_exit_at_end']:.0%} |" for r in rows]
+              f"{r['seeds_succeeded']:.0%} | {r['seeds_succeeded_at_end']:.0%} |" for r in rows]
     lines.append(f"final evaluation: {rows[0]['final_episodes']} episodes per seed, each policy shown at its better "
                  "mode (sampled from pi, or greedy), the other mode's mean beside it; CI: percentile bootstrap of the "
                  "mean over seeds")

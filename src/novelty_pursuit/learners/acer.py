@@ -65,7 +65,7 @@ class ACERConfig:
         "mean number of replay updates per on-policy update, Poisson (baselines)", 0, 1000))
     buffer_size: int = field(default=200_000, metadata=number(
         "replay capacity in transitions, all envs together (baselines' 50,000 per env at 4 envs; ours 50,000 "
-        "all together; docs/acer.md)", 1, 10**7))
+        "all together; docs/methods.md)", 1, 10**7))
     replay_start: int = field(default=40_000, metadata=number(
         "transitions stored, all envs together, before replay updates begin (baselines' 10,000 per env at "
         "4 envs; ours 10,000 all together)", 0, 10**7))
@@ -77,7 +77,7 @@ class ACERConfig:
     rmsprop_form: str = field(default="tf1", metadata=choice(
         "'tf1': TensorFlow 1's, as baselines' ACER ran it (A.5; mean square starts at 1, epsilon inside the "
         "root); 'torch': torch.optim.RMSprop (starts at 0, epsilon outside the root), ours: TF1's learns too "
-        "slowly on the mazes' small gradients (docs/acer.md)", RMSPROP_FORMS))
+        "slowly on the mazes' small gradients (docs/methods.md)", RMSPROP_FORMS))
     observe_direction: bool = field(
         default=False, metadata={"help": "the network also sees the facing direction (ours; A.3: the image and "
                                          "the coordinates alone)"}

@@ -80,7 +80,7 @@ class DDPGConfig:
     schedule_horizon: int = field(default=50, metadata=number(
         "the episode length that n_batches and polyak are sized for (baselines': FetchReach's 50); a cycle of "
         "episodes of T steps takes n_batches*T/H updates and moves the targets by polyak^(T/H), so that updates "
-        "and the targets' pace per environment step stay baselines' on longer episodes (ours; docs/goal-envs.md); "
+        "and the targets' pace per environment step stay baselines' on longer episodes (ours; docs/methods.md); "
         "0: per cycle whatever T, as baselines' code", 0, 10**6))
     n_test_rollouts: int = field(default=10, metadata=number(
         "test episodes per env after each epoch (baselines: 10)", 1, 10**6))
@@ -89,24 +89,24 @@ class DDPGConfig:
     twin_critics: bool = field(default=False, metadata={"help": (
         "TD3's changes to DDPG (Fujimoto et al. 2018; not the paper's): two critics and the smaller of their "
         "targets, target actions smoothed by noise 0.2 clipped at 0.5 (shares of max_u), the actor updated "
-        "every second step (docs/goal-envs.md)")})
+        "every second step (docs/methods.md)")})
     target_update: str = field(default="cycle", metadata=choice(
         "when the target networks move: 'cycle' (baselines: by polyak once per cycle) or 'step' (after every "
-        "gradient step by step_polyak, as TD3; not the paper's: docs/goal-envs.md)", TARGET_UPDATES))
+        "gradient step by step_polyak, as TD3; not the paper's: docs/methods.md)", TARGET_UPDATES))
     step_polyak: float = field(default=0.995, metadata=number(
         "with target_update=step: the share of their weights the targets keep per gradient step (TD3: "
         "0.995)", 0, 1))
     value_bound: str = field(default="range", metadata=choice(
         "the critic's targets clipped to 'range' (baselines: the returns the reward range allows) or also to "
         "'state': the next state's own bound on what an episode can still collect, where the env states one "
-        "(the sphere task: one per sphere left; not the paper's: docs/goal-envs.md)", VALUE_BOUNDS))
+        "(the sphere task: one per sphere left; not the paper's: docs/methods.md)", VALUE_BOUNDS))
     precision: str = field(default="fp32", metadata=choice(
         "arithmetic of the DDPG updates and of RND beside them: fp32, or bf16, bfloat16 autocast of the forward "
         "passes with float32 weights, optimiser state and losses (docs/performance.md); acting stays float32",
         PRECISIONS))
     n_step: int = field(default=1, metadata=number(
         "a learner of the env's reward (the sphere task's pi_e, vanilla, bonus) regresses to n-step returns of "
-        "the stored rewards, uncorrected for the behaviour policy (as D4PG; not the paper's: docs/goal-envs.md); "
+        "the stored rewards, uncorrected for the behaviour policy (as D4PG; not the paper's: docs/methods.md); "
         "1: one-step, A.5's", 1, 1000))
 
     def validate(self) -> None:

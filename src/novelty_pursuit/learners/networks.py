@@ -8,7 +8,7 @@ for the goal-conditioned policy pi_g(s, g) of Section 4.2, the goal's coordinate
 With ``observe_direction`` the torso also gets the facing direction, one-hot. The paper
 feeds only the image and coordinates (A.3), but minigrid's egocentric 7x7 view does not
 show which way the agent faces where no wall is in sight (most of an open 17x17 room), and
-without it pi_g barely learns to reach goals (docs/exploration.md gives the measurement).
+without it pi_g barely learns to reach goals (docs/methods.md gives the measurement).
 """
 
 from __future__ import annotations

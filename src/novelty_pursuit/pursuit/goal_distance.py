@@ -4,7 +4,7 @@ d decides success (d < epsilon, Eq. 2) and is the potential of the shaping rewar
 The paper names the l2 norm as an example; on a grid the l1 distance is the number of moves
 in an open room. Behind walls both mislead: a cell next to the goal through a wall is "near"
 while the path to it is long, so shaping on them rewards walking into the wall nearest the
-goal (docs/exploration.md, "pi_g behind walls").
+goal (docs/methods.md, "pi_g behind walls").
 
 ``experience`` is the shortest-path distance in the graph of achieved-goal transitions the
 agent has itself experienced (ag_t -> ag_{t+1} of every stored step): on a maze it is the

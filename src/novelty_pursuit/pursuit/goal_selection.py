@@ -18,7 +18,7 @@ MEGA's goal selection, as its code (``mrl``'s ``DensityAchievedGoalCuriosity`` w
   [-(1 - r^(0.8 T)) / (1 - r), -3] (r = min(gamma, 0.99), T the horizon). On the discrete
   envs pi_g's value is that of Eq. 3's shaping (its return is the distance gained, not
   whether it arrives) and the planning oracle has none: no cut-off there, MEGA's "no Q
-  cutoff" ablation; likewise on a goal env with ``--pi-g-shaping experience`` (explore's
+  cutoff" ablation; likewise on a goal env with ``--goal-reward shaping`` (``pi_g_shaping`` experience) (explore's
   default; the row novelty-pursuit-min-density keeps MEGA's sparse reward and its cut-off).
 
 Everything else (pi_g, random actions past the goal, pi_e) is novelty-pursuit's; no RND runs.

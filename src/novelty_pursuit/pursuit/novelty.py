@@ -142,7 +142,7 @@ class RND:
     trained predictor against a fixed random target, on observations normalised by running
     statistics and clipped to [-5, 5] as RND does. Adam, lr 5e-4 (A.5).
 
-    ``inputs`` (docs/exploration.md, "What RND scores"): ``image+position`` is what the policy
+    ``inputs`` (docs/methods.md, "What RND scores"): ``image+position`` is what the policy
     sees (A.4); ``position`` the achieved goal's ``goal_dim`` coordinates (the
     observation's ``achieved_goal``); ``position-onehot`` the
     achieved goal as one one-hot vector per coordinate, which needs the ``grid`` of
@@ -212,8 +212,8 @@ class RND:
 class GoalNovelty:
     """RND on a goal env's states: on the observation vector (``observation``, A.4's MLP on what
     the policy reads), on the achieved goal's coordinates (``position``), or on its voxel as one one-hot vector per axis (``position-onehot``, as the
-    mazes' cells, which removed the edge bias there, docs/exploration.md; on FetchReach it
-    measured mixed, docs/goal-envs.md)."""
+    mazes' cells, which removed the edge bias there, docs/methods.md; on FetchReach it
+    measured mixed, docs/methods.md)."""
 
     def __init__(self, seed: int, learning_rate: float, space, inputs: str = "position", device: str = "cpu",
                  precision: str = "fp32", obs_dim: int | None = None):

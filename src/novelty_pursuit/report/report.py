@@ -43,7 +43,7 @@ DEVIATIONS = {
     "figure4:fetch-reach-spheres": [
         "the paper gives no budget for this task (the table's runs say theirs)",
         "under Eq. 3 (the row novelty-pursuit-eq3) pi_g's action penalty is scaled by eps, baselines' 1.0 x 0.05; "
-        "unscaled, pi_g keeps still (docs/goal-envs.md)",
+        "unscaled, pi_g keeps still (docs/methods.md)",
     ],
 }
 # a table written before 0.10.0 has no per-row notes: its rows named novelty-pursuit ran ours
@@ -75,16 +75,16 @@ PEER_NOTES = {
     "novelty-pursuit-min-density": ("the row novelty-pursuit-min-density is not the paper's: ours "
                                     "(novelty-pursuit-plus) with MEGA's goal selection (Pitis et al., 2020), the least "
                                     "dense achieved goal under a kernel density estimate in place of the queue "
-                                    "(docs/exploration.md)"),
+                                    "(docs/methods.md)"),
     "novelty-pursuit-pi-e-leads": ("the row novelty-pursuit-pi-e-leads is ours, not the paper's: pi_e's policy "
                                    "leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, "
-                                   "and pi_g's targets move after every gradient step (docs/goal-envs.md)"),
+                                   "and pi_g's targets move after every gradient step (docs/methods.md)"),
     "novelty-pursuit-eq3": ("the row novelty-pursuit-eq3 is pi_g on A.5's Eq. 3 with the Euclidean distance and the "
                             "env's rewards, the recipe A.5 gives first; A.5 reports FetchReach with HER, "
-                            "novelty-pursuit's row (docs/goal-envs.md)"),
+                            "novelty-pursuit's row (docs/methods.md)"),
     "novelty-pursuit-her": ("the row novelty-pursuit-her is explore's pi_g on HER's reward alone, as A.5 reports the "
                             "goal envs, with ours' other settings; ours (novelty-pursuit-plus) adds Eq. 3's shaping "
-                            "over the experienced paths between voxels, as on the grid mazes (docs/goal-envs.md)"),
+                            "over the experienced paths between voxels, as on the grid mazes (docs/methods.md)"),
 }
 
 
@@ -225,15 +225,19 @@ def _figure7_section(folder: Path, settings: dict, env: str | None = None) -> Se
     return seven
 
 
+CSV_RENAMED = {"seeds_reached_exit": "seeds_succeeded", "seeds_exit_at_end": "seeds_succeeded_at_end"}
+
+
 def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: str) -> Section:
-    rows = _read_csv(folder / csv_name)
+    # the columns' names before 0.11.0, which said "exit" for every env's success
+    rows = [{CSV_RENAMED.get(k, k): v for k, v in r.items()} for r in _read_csv(folder / csv_name)]
     spheres = "final_spheres_mean" in rows[0]
     perturbed = spheres and "perturbed_return_mean" in rows[0]
     modes = "evaluation" in rows[0]  # 0.6.0 on: each row at its better evaluation mode
     head = ["run", *(["evaluation"] if modes else []), "seeds", "final return, mean ± std over seeds",
             "95% CI over seeds"]
     head += (["spheres caught per episode"] + (["from perturbed starts: return", "spheres"] if perturbed else [])
-             if spheres else ["seeds that reached the exit", "exit at the end"])
+             if spheres else ["seeds that succeeded", "succeeded at the end"])
     table = [head]
     for r in rows:
         line = [display(r["label"]), *([r["evaluation"]] if modes else []), r["seeds"],
@@ -245,7 +249,7 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
                 line += [f"{_number(r, 'perturbed_return_mean'):+.3f} ± {_number(r, 'perturbed_return_std'):.3f}",
                          f"{_number(r, 'perturbed_spheres_mean'):.2f} ± {_number(r, 'perturbed_spheres_std'):.2f}"]
         else:
-            line += [f"{_number(r, 'seeds_reached_exit'):.0%}", f"{_number(r, 'seeds_exit_at_end'):.0%}"]
+            line += [f"{_number(r, 'seeds_succeeded'):.0%}", f"{_number(r, 'seeds_succeeded_at_end'):.0%}"]
         table.append(line)
     env = settings.get("env", UNRECORDED)
     if figure == "figure3":
@@ -291,7 +295,7 @@ def _walls_section(folder: Path, settings: dict) -> Section:
                       f"{_number(r, 'minus_random'):+.3f}" if beyond else "—", beyond or "—", goals])
     notes = ["entropy of the visited voxels (side 0.05) of each run's achieved goals; spread = max - min over seeds; "
              "fixed: the ball starts in the layout's r cell every episode, random: in a random free cell, which "
-             "spreads random actions evenly by construction (docs/goal-envs.md)"]
+             "spreads random actions evenly by construction (docs/methods.md)"]
     notes += _peer_notes(r["method"] for r in rows)
     image = folder / "walls.png"
     return Section(f"walls:{folder}", "PointMaze with walls: entropy against random actions (not in the paper)",

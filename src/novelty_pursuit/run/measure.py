@@ -217,6 +217,15 @@ class ExplorationResult:
 
 
 EVAL_MODES = ("sampled", "greedy")
+# summary.json's names before 0.11.0, which said "exit" for every env's success: runs kept from
+# then read under today's names
+SUMMARY_RENAMED = {"final_exit_rate": "final_success_rate", "final_exit_rate_sampled": "final_success_rate_sampled",
+                   "final_exit_rate_greedy": "final_success_rate_greedy", "reached_exit": "ever_succeeded"}
+
+
+def read_summary(data):
+    """A run's summary as this version names its fields (``SUMMARY_RENAMED``)."""
+    return {SUMMARY_RENAMED.get(k, k): v for k, v in data.items()} if isinstance(data, dict) else data
 
 
 @dataclass
@@ -303,18 +312,18 @@ class TrainResult:
         return next((row["env_steps"] for row in self.curve if row["test_success"] >= level), None)
 
     def summary(self) -> dict:
-        """``summary.json``: the final evaluation (per mode where the policy has two), whether the
-        reported policy ever succeeded in an evaluation (``reached_exit``: the env's success),
-        and what the run's env and method add."""
+        """``summary.json``: the final evaluation (per mode where the policy has two), the share of
+        its episodes that succeeded as the env defines success, whether the reported policy ever
+        succeeded in an evaluation (``ever_succeeded``), and what the run's env and method add."""
         c, final = self.config, self.evaluations[-1]
         s = {"method": c.method, "seed": c.seed, "steps": self.steps, "final_return": final.mean,
              "final_return_ci": list(final.interval), "final_episodes": len(final.returns),
-             "final_exit_rate": final.success_rate,
-             "reached_exit": any(e.success_rate > 0 for e in self.evaluations)}
+             "final_success_rate": final.success_rate,
+             "ever_succeeded": any(e.success_rate > 0 for e in self.evaluations)}
         if final.alternate:
             for mode, successes in final.successes_by_mode.items():
                 s[f"final_return_{mode}"] = float(np.mean(final.by_mode[mode]))
-                s[f"final_exit_rate_{mode}"] = float(np.mean(successes))
+                s[f"final_success_rate_{mode}"] = float(np.mean(successes))
         if self.visits is not None:
             s.update(farthest_cell_x=self.farthest_cell(), visited_cells=int((self.visits > 0).sum()))
         if final.spheres:

@@ -23,7 +23,7 @@ RUN_ARTIFACTS = ("config.json", "metrics.csv", "summary.json", "learning_curve.p
                  "tensorboard/events.out.tfevents.*")
 METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length",
                  # pi_g's training episodes only: did it reach its goal, d(ag, g) left at the end,
-                 # the queue's mean novelty then (docs/training.md, "pi_g's diagnostics")
+                 # the queue's mean novelty then (docs/methods.md, "pi_g's diagnostics")
                  "goal_reached", "goal_distance_left", "queue_novelty")
 LOCK = ".lock"
 # TensorBoard event files are flushed at least this often (seconds): an interrupted run exits within it
@@ -221,7 +221,7 @@ class MetricsWriter:
         tag = "eval" if phase == "eval" else phase.replace("-", "_")
         self.tensorboard.add_scalar(f"{tag}/{policy}/mean_return", sum(returns) / len(returns), step)
         successes = [r > 0 for r in returns] if successes is None else successes
-        self.tensorboard.add_scalar(f"{tag}/{policy}/exit_rate", sum(successes) / len(successes), step)
+        self.tensorboard.add_scalar(f"{tag}/{policy}/success_rate", sum(successes) / len(successes), step)
 
     def scalars(self, step: int, values: dict[str, float], prefix: str) -> None:
         for key, value in values.items():
