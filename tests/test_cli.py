@@ -374,3 +374,30 @@ def test_the_cli_page_is_generated_from_the_parser():
         pytest.skip(f"docs/cli.md was printed by another Python's argparse than {python()}'s")
     assert page == cli_markdown(), "docs/cli.md is stale: python -m novelty_pursuit.cli.reference > docs/cli.md"
     assert "## train" in page and "--goal-reward" in page and "### reproduce table1" in page
+
+
+def test_each_kind_of_run_reads_the_options_its_config_declares():
+    """One table of run kinds (run/kinds.py): the env's name picks the kind, the kind's config
+    fields are the options it reads, and a goal env's pursuit part reads what its field lists."""
+    from novelty_pursuit.config import ExploreConfig, TrainConfig
+    from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+    from novelty_pursuit.run.kinds import learner_part, read_settings, run_kind
+
+    for command, env, config, learner in (("explore", "empty-room", ExploreConfig, "acer"),
+                                          ("explore", "gym:FetchReach-v4", GoalExploreConfig, "ddpg"),
+                                          ("train", "mario-1-1", TrainConfig, "acer"),
+                                          ("train", "fetch-reach-spheres", GoalTrainConfig, "ddpg"),
+                                          ("train", "gym:FetchReach-v4", HERConfig, "ddpg"),
+                                          ("train", "no-such-env", TrainConfig, "acer")):
+        kind = run_kind(command, env)
+        assert kind.config is config and learner_part(kind)[0] == learner
+    explore_goal = read_settings(run_kind("explore", "gym:FetchReach-v4"))
+    assert {"queue_size", "rnd_inputs", "ddpg_batch_size", "bin_size"} <= explore_goal
+    assert not {"bonus_coef", "entropy_coef", "eval_interval"} & explore_goal  # no bonus, no ACER there
+    spheres = read_settings(run_kind("train", "fetch-reach-spheres"))
+    assert {"bonus_coef", "env_reward_weight", "pi_e_learner", "eval_interval"} <= spheres
+    assert not {"overlap", "goal_distance"} & spheres
+    maze = read_settings(run_kind("train", "four-rooms"))
+    assert {"goal_distance", "entropy_coef", "overlap"} <= maze and "ddpg_batch_size" not in maze
+    assert_one_line_error(run_cli("explore", "--env", "gym:FetchReach-v4", "--bonus-coef", "0.5"),
+                          "--bonus-coef", "the queue's and RND's options")

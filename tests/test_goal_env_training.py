@@ -414,9 +414,10 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
                  "--out", "unused"]) == 2
     err = capsys.readouterr().err
     assert "--goal-reward is pi_g's goal reward; vanilla has no pi_g" in err and err.count("\n") == 1
-    from novelty_pursuit.cli.commands import _goal_config, _refuse_unread
+    from novelty_pursuit.cli.commands import goal_config, refuse_unread
     from novelty_pursuit.cli.parser import parse_args
     from novelty_pursuit.goal_config import GoalExploreConfig
+    from novelty_pursuit.run.kinds import run_kind
 
     # one option on every family: the sphere task's field and explore's on a goal env
     for command, cls, field, values in (("train", GoalTrainConfig, "pi_g_reward", {"her": "her", "shaping": "shaping"}),
@@ -426,5 +427,5 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
             env = "fetch-reach-spheres" if command == "train" else "gym:FetchReach-v4"
             args = parse_args([command, "--env", env, "--method", "novelty-pursuit", "--goal-reward", given,
                                "--out", "unused"])
-            changed = _refuse_unread(args, command, "ddpg" if command == "train" else "goal")
-            assert getattr(_goal_config(cls, args, changed), field) == held
+            changed = refuse_unread(args, run_kind(command, env))
+            assert getattr(goal_config(cls, args, changed), field) == held

@@ -83,8 +83,8 @@ def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_ru
                                 "variants": {"fine": {}, "coarse": {"bin_size": 0.1},
                                              "onehot": {"method": "novelty-pursuit",
                                                         "pursuit": {"rnd_inputs": "position-onehot"}}}}))
-    (config_type, *_), configs = load_sweep(grid)
-    assert config_type is GoalExploreConfig and configs[("coarse", 0)].bin_size == 0.1
+    kind, configs = load_sweep(grid)
+    assert kind.config is GoalExploreConfig and configs[("coarse", 0)].bin_size == 0.1
     assert configs[("onehot", 0)].pursuit.rnd_inputs == "position-onehot"
     assert configs[("fine", 0)].pursuit.rnd_inputs == "observation"  # the goal envs' default (A.4)
     rows = run_sweep(grid, tmp_path / "out", workers=1, progress=False)
@@ -97,7 +97,7 @@ def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_ru
     for env, command, kind in (("fetch-reach-spheres", "train", GoalTrainConfig),
                                ("gym:FetchReach-v4", "train", HERConfig)):
         grid.write_text(json.dumps({"command": command, "base": {"env": env}, "variants": {"a": {}}}))
-        assert load_sweep(grid)[0][0] is kind
+        assert load_sweep(grid)[0].config is kind
     grid.write_text(json.dumps({"command": "explore", "base": {"method": "random"},
                                 "variants": {"maze": {}, "arm": {"env": "gym:FetchReach-v4"}}}))
     with pytest.raises(NoveltyPursuitError, match="different kinds"):

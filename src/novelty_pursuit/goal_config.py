@@ -11,13 +11,13 @@ import json
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.config import NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.config import NoveltyPursuitConfig
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS, GOAL_ENV_SHAPINGS
 from novelty_pursuit.pursuit.goal_selection import check_goal_selection
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.options import STEPS_MAX, choice, number
-from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES, kind_of
+from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES
 from novelty_pursuit.run.run_record import RunConfig
 
 
@@ -53,10 +53,18 @@ _FLAT_PURSUIT = {"queue_size": "queue_size", "temperature": "temperature", "rnd_
                  "pi_g_env_reward_weight": "env_reward_weight"}
 
 
-def goal_pursuit_field():
-    return field(default_factory=lambda: NoveltyPursuitConfig(**GOAL_PURSUIT), metadata={"help": (
-        "novelty-pursuit's settings that a goal env reads: the queue's size and temperature, what RND scores "
-        "and its learning rate, the bonus's beta and inputs, the env reward's weight in pi_g's reward")})
+# novelty-pursuit's settings that a goal env's runs read: the queue's, RND's, goal selection's; and
+# where the bonus and pi_e run beside pi_g (the sphere task's train), the bonus's and the env
+# reward's weight in pi_g's reward
+GOAL_EXPLORE_READS = ("queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs")
+GOAL_TRAIN_READS = GOAL_EXPLORE_READS + ("bonus_coef", "bonus_inputs", "env_reward_weight")
+
+
+def goal_pursuit_field(reads: tuple[str, ...]):
+    """A goal env's ``pursuit`` part: A.5's goal-env values as defaults, and ``reads``, the
+    fields of it that the run reads (what the command line takes: ``run.kinds.read_settings``)."""
+    return field(default_factory=lambda: NoveltyPursuitConfig(**GOAL_PURSUIT), metadata={"reads": reads, "help": (
+        "novelty-pursuit's settings that a goal env reads: " + ", ".join(reads))})
 
 
 ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
@@ -137,7 +145,7 @@ class GoalExploreConfig(GoalRunConfig):
     shaping_bin_size: float | None = field(default=None, metadata=number(
         "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
         lo_open=True))
-    pursuit: NoveltyPursuitConfig = goal_pursuit_field()
+    pursuit: NoveltyPursuitConfig = goal_pursuit_field(GOAL_EXPLORE_READS)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)  # pi_g's: baselines' HER (A.5)
 
     def __post_init__(self):
@@ -216,7 +224,7 @@ class GoalTrainConfig(GoalRunConfig):
         "3-step returns (n_step=3); with 'paper' pi_e catches 1-2 "
         "spheres even on scripted data that catches four (docs/methods.md); pi_g keeps A.5's DDPG + HER",
         PI_E_LEARNERS))
-    pursuit: NoveltyPursuitConfig = goal_pursuit_field()
+    pursuit: NoveltyPursuitConfig = goal_pursuit_field(GOAL_TRAIN_READS)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
@@ -256,13 +264,6 @@ class GoalTrainConfig(GoalRunConfig):
     def resolved(self) -> GoalTrainConfig:
         self.validate()
         return self
-
-
-def train_config_type(env) -> type:
-    """The config a training run on ``env`` takes (a discrete env's when the name is unknown:
-    its config refuses it in one line)."""
-    kind = kind_of(env)
-    return {"ddpg": GoalTrainConfig, "her": HERConfig}.get(kind.trains if kind else "acer", TrainConfig)
 
 
 def read_saved(config_type, saved: dict) -> dict:

@@ -69,7 +69,7 @@ class EnvKind:
     """What every run on an env of this kind shares: one entry of the registry."""
 
     name: str  # in messages: "maze", "SuperMarioBros level", "goal env"
-    family: str  # whose numbers its runs make (version.NUMBERS_SINCE)
+    numbers: str  # whose numbers its runs make: its key of version.NUMBERS_SINCE
     actions: str  # "discrete" (ACER: mazes, MiniGrid, Mario) or "continuous" (DDPG, A.5)
     success: str  # what a successful episode reaches: "exit", "flag", "spheres" or "goal"
     claims: Callable[[str], bool]  # whether a name is of this kind

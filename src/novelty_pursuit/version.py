@@ -1,25 +1,13 @@
-"""The package version, stored in every run's config.json, and per family of runs the
-version in which its numbers last changed: ``reproduce`` reuses a finished run written by
-that version or a later one (up to this one), so a version that changes one family's numbers
-leaves the other families' finished runs valid."""
+"""The package version, stored in every run's config.json, and for each kind of env's runs
+(``registry.EnvKind.numbers``: the runs whose numbers change together) the version in which
+their numbers last changed: ``reproduce`` reuses a finished run written by that version or a
+later one (up to this one), so a version that changes the mazes' numbers leaves Mario's
+finished runs valid. CHANGELOG.md says which version changed what."""
 
 __version__ = "0.10.0"
 
-# family -> the version whose changes last altered its numbers (benchmarks/run_hashes.py).
-# 0.6.7 changes no number: the discrete envs' observations hold the achieved goal under
-# ``achieved_goal``, as the goal envs' do, so a 0.6.6 resume state (whose replay holds it under
-# the old key) is refused as another version's. 0.7.0 changes the sphere task's preset learner
-# of pi_e to td3-nstep, which every run's config names (``pi_e_learner``): a run of either
-# learner written since 0.6.0 keeps its numbers, so the Fetch family's stays. 0.8.0 changes the
-# sphere task's novelty-pursuit to A.5's pi_g reward (Eq. 3 and the env's rewards), which every
-# run's config names as well (``pi_g_reward``; one written before reads as HER's): the same holds.
-# 0.8.1 returns that default to HER's reward, with which A.5 reports FetchReach's returns (Eq. 3
-# is the row novelty-pursuit-eq3); every run keeps its numbers, as at 0.8.0. 0.9.0 makes explore's
-# pi_g on a goal env add Eq. 3 over experienced paths to HER's reward (``pi_g_shaping``, which every
-# explore config has named since 0.6.1; one written before reads as none): again no run's numbers move.
-# 0.10.0 makes the paper's settings (paper.py) the defaults and ours the row novelty-pursuit-plus: every
-# setting that changed is one a run's config names, so a finished run keeps its numbers under the row
-# its config now reads as (a 0.9.0 novelty-pursuit run is a novelty-pursuit-plus run)
+# numbers -> the version whose changes last altered them (benchmarks/run_hashes.py holds every
+# later version to them); a setting added since, with its default the old behaviour, keeps them
 NUMBERS_SINCE = {
     "mazes": "0.6.0",  # bounded goal rewards (Eq. 3), the bonus on observations
     # 0.6.0: the policies on raw frames, bounded goal rewards, the bonus on frames; 0.6.5: an
@@ -47,8 +35,9 @@ def version_tuple(version) -> tuple[int, ...]:
         return ()
 
 
-def numbers_current(family: str, version) -> bool:
-    """Whether a run of ``family`` written by ``version`` has this version's numbers; a family
-    with no entry (a kind of env added since) has them from this version on."""
-    since = NUMBERS_SINCE.get(family, __version__)
+def numbers_current(numbers: str, version) -> bool:
+    """Whether a run of ``numbers`` (an ``EnvKind.numbers``) written by ``version`` has this
+    version's numbers; a key with no entry (a kind of env added since) has them from this
+    version on."""
+    since = NUMBERS_SINCE.get(numbers, __version__)
     return version_tuple(since) <= version_tuple(version) <= version_tuple(__version__)

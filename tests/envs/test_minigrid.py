@@ -24,7 +24,7 @@ def test_the_achieved_goal_is_the_agent_s_cell_and_the_actions_are_minigrid_s():
         assert obs["direction"] == env.unwrapped.agent_dir
         obs, *_ = env.step(action)
     env.close()
-    assert kind_of(MULTIROOM).family == "minigrid" and not kind_of(MULTIROOM).continuous
+    assert kind_of(MULTIROOM).numbers == "minigrid" and not kind_of(MULTIROOM).continuous
 
 
 def _walls(env, seed):

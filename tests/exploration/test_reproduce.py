@@ -283,9 +283,9 @@ def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_p
 
 def test_fetch_runs_keep_their_family_apart_from_other_goal_envs():
     from novelty_pursuit import version
-    from novelty_pursuit.grids.grid import run_family
+    from novelty_pursuit.grids.grid import numbers_of
 
-    families = {env: run_family({"env": env}) for env in
+    families = {env: numbers_of({"env": env}) for env in
                 ("gym:FetchReach-v4", "fetch-reach-spheres", "gym:PointMaze_UMaze-v3", "gym:AntMaze_UMaze-v5",
                  "four-rooms", "mario-1-1")}
     assert families == {"gym:FetchReach-v4": "fetch", "fetch-reach-spheres": "fetch",

@@ -1,6 +1,6 @@
 """The subcommands: each turns its options into the library's configs and calls one library
-function. Which options a run reads follows from its env's kind (``registry.EnvKind.trains``):
-an option given that the run would not read is refused in one line, never ignored."""
+function. Which options a run reads follows from its kind's config (``run/kinds.py``): an
+option given that the run would not read is refused in one line, never ignored."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.options import flag
 from novelty_pursuit.registry import MARIO_NAMES, env_kind, is_mario
+from novelty_pursuit.run.kinds import RunKind, read_settings, run_kind
 
 
 def _names(*classes, prefix: str = "") -> set[str]:
@@ -31,35 +32,6 @@ _ALWAYS = {"env", "seed", "steps", "torch_threads", "device", "out", "force", "j
            "command"}
 _DDPG = _names(DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
 _ACER = _names(ACERConfig)
-# novelty-pursuit's settings that a goal env reads (goal_config.GOAL_PURSUIT's part)
-_GOAL_PURSUIT = {"queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs"}
-_GOAL_BONUS = {"bonus_coef", "bonus_inputs", "env_reward_weight"}
-_GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
-
-# (command, kind of run: EnvKind.trains for train, "acer" or "goal" for explore) -> (the options such a run
-# reads, what the run is, for the refusal)
-RUNS = {
-    ("explore", "acer"): (_names(ExploreConfig, NoveltyPursuitConfig, ACERConfig),
-                          "on {env} the methods act with ACER (Table 3); --bin-size, "
-                          f"--shaping-bin-size and --env-kwargs apply to {_GOAL_ENVS}"),
-    ("explore", "goal"): (_DDPG | _GOAL_PURSUIT | {"method", "env_kwargs", "bin_size", "goal_reward",
-                                                   "shaping_bin_size"},
-                          "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes DDPG's "
-                          "hyperparameters, the queue's and RND's options"),
-    ("train", "acer"): (_names(TrainConfig, NoveltyPursuitConfig, ACERConfig),
-                        "on {env} every method learns with ACER (Table 3); DDPG options apply to " + _GOAL_ENVS),
-    ("train", "her"): (_DDPG | {"env_kwargs", "method"},
-                       "on {env} train runs DDPG + HER on the env's own goals (its one method, ddpg+her), keeps "
-                       "no resume point and takes DDPG's hyperparameters only"),
-    ("train", "ddpg"): (_DDPG | _GOAL_PURSUIT | _GOAL_BONUS | {"method", "env_kwargs", "checkpoint_interval",
-                                                               "eval_interval", "eval_episodes",
-                                                               "final_eval_episodes",
-                                                               "pi_e_learner", "goal_reward"},
-                        "on {env} every method learns with DDPG (A.5); it takes DDPG's hyperparameters, the "
-                        "queue's, RND's and the bonus's options"),
-}
-
-
 def option(name: str) -> str:
     """How the command line gives the setting held as ``name``: a learner's as ``--hyperparams``."""
     if name in _DDPG:
@@ -73,9 +45,12 @@ def given(args: argparse.Namespace, names=None) -> list[str]:
     return [n for n in names if n in args.given]
 
 
-def _refuse_unread(args: argparse.Namespace, command: str, runs: str) -> set[str]:
-    """The options of the run given; any that ``RUNS[(command, runs)]`` does not read is refused."""
-    reads, what = RUNS[(command, runs)]
+def refuse_unread(args: argparse.Namespace, kind: RunKind) -> set[str]:
+    """The options of the run given; any that a run of ``kind`` does not read (its config's
+    fields, ``kinds.read_settings``; ``--goal-reward`` where it sets a field) is refused."""
+    reads = read_settings(kind) | {"method"} | ({"goal_reward"} if kind.config.__name__ in GOAL_ENV_REWARD_FIELDS
+                                                 else set())
+    what = kind.what
     changed = given(args)
     unread = [n for n in changed if n not in reads and n not in _ALWAYS]
     if unread:
@@ -121,7 +96,7 @@ def _goal_reward(cls, args: argparse.Namespace, changed: set[str]) -> None:
     changed.add(name)
 
 
-def _goal_config(cls, args: argparse.Namespace, changed: set[str]):
+def goal_config(cls, args: argparse.Namespace, changed: set[str]):
     """A goal env's config: the settings given, the class's defaults for the rest (a goal env's
     own: ``GOAL_PURSUIT``'s in the pursuit part, explore's pi_g DDPG)."""
     _goal_reward(cls, args, changed)
@@ -130,8 +105,8 @@ def _goal_config(cls, args: argparse.Namespace, changed: set[str]):
     kwargs = {name: values[name] for name in fields & (changed | {"env", "method", "seed", "torch_threads", "device"})
               if name in values and name not in ("pursuit", "ddpg")}
     if "pursuit" in fields:
-        kwargs["pursuit"] = NoveltyPursuitConfig(**{**GOAL_PURSUIT, **{k: values[k] for k in changed
-                                                                       if k in _GOAL_PURSUIT | _GOAL_BONUS}})
+        reads = next(f for f in dataclasses.fields(cls) if f.name == "pursuit").metadata["reads"]
+        kwargs["pursuit"] = NoveltyPursuitConfig(**{**GOAL_PURSUIT, **{k: values[k] for k in changed if k in reads}})
     return cls(**kwargs, ddpg=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
 
 
@@ -202,31 +177,30 @@ def _with_row(config, label: str | None, args: argparse.Namespace):
 def cmd_train(args: argparse.Namespace) -> None:
     row = None if args.resume else _named_row(args)
     saved = _saved_env(args.out) if args.resume else None
+    kind = run_kind("train", saved if saved is not None else args.env)
     runs = env_kind(saved if saved is not None else args.env).trains
     changed = None
     if args.resume and runs == "her":
         raise NoveltyPursuitError(f"the run in {args.out} is DDPG + HER on {saved}, and those runs keep no resume "
                                   "point; start it again with --force" if saved else
-                                  f"--resume: {RUNS[('train', 'her')][1].format(env=args.env)}")
+                                  f"--resume: {kind.what.format(env=args.env)}")
     if args.resume:
         _refuse_options_on_resume(args)
     else:
         check_pi_e_learner(args.env, args.pi_e_learner)
-        changed = _refuse_unread(args, "train", runs)
+        changed = refuse_unread(args, kind)
         if runs == "her" and "method" in changed:  # its one method, named as its runs are labelled
             if args.method != HERConfig.method:
-                raise NoveltyPursuitError(f"--method {args.method}: {RUNS[('train', 'her')][1].format(env=args.env)}")
+                raise NoveltyPursuitError(f"--method {args.method}: {kind.what.format(env=args.env)}")
             changed = changed - {"method"}
         if runs == "ddpg" and "goal_reward" in changed and args.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"--goal-reward is pi_g's goal reward; {args.method} has no pi_g")
-    from novelty_pursuit.goal_config import train_config_type
     from novelty_pursuit.run.train import resume_config, train
 
-    kind = train_config_type(saved if saved is not None else args.env)
     if args.resume:
-        config = resume_config(args.out, kind)
+        config = resume_config(args.out, kind.config)
     else:
-        config = acer_config(TrainConfig, args) if runs == "acer" else _goal_config(kind, args, changed)
+        config = acer_config(TrainConfig, args) if runs == "acer" else goal_config(kind.config, args, changed)
         config = _with_row(config, row, args)
     start = time.perf_counter()
     try:
@@ -285,14 +259,14 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 def cmd_explore(args: argparse.Namespace) -> None:
     goal_env = env_kind(args.env).continuous
     row = _named_row(args)
-    changed = _refuse_unread(args, "explore", "goal" if goal_env else "acer")
+    changed = refuse_unread(args, run_kind("explore", args.env))
     from novelty_pursuit.run.exploration import explore
 
     if goal_env:
         from novelty_pursuit.run.goal_exploration import check_goal_env_method
 
         check_goal_env_method(args.method, args.env)
-    config = _goal_config(GoalExploreConfig, args, changed) if goal_env else acer_config(ExploreConfig, args)
+    config = goal_config(GoalExploreConfig, args, changed) if goal_env else acer_config(ExploreConfig, args)
     config = _with_row(config, row, args)
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()

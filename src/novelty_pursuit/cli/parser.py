@@ -10,8 +10,6 @@ import typing
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_config import PI_E_LEARNERS
-from novelty_pursuit.learners.acer import ACERConfig
-from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.run.run_record import DEVICE_HELP
 from novelty_pursuit.options import flag
 from novelty_pursuit.registry import DEFAULT_BIN_SIZE, VECTOR_ENVS
@@ -52,7 +50,6 @@ def add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str = 
 
 
 
-LEARNERS = {"acer": ACERConfig, "ddpg": DDPGConfig}  # --hyperparams' two key sets, by the run's learner
 HYPERPARAMS_HELP = ("the learner's hyperparameters, NAME=VALUE each (several after one --hyperparams): ACER's on the "
                     "mazes, MiniGrid and SuperMarioBros, DDPG's on the goal envs, e.g. num_envs=8 entropy_coef=0.01; "
                     "every name with its default and citation: 'novelty-pursuit hyperparams'")
@@ -63,16 +60,15 @@ def add_hyperparams(group) -> None:
                        help=HYPERPARAMS_HELP)
 
 
-def learner_of(args: argparse.Namespace) -> str:
-    """Which learner's hyperparameters a command's run takes: DDPG on a continuous env (its
-    kind's), ACER otherwise, and where the env is unknown (its config then refuses it);
-    ``reproduce`` sets ACER's alone (Table 3's, in every run of a target on the mazes)."""
-    from novelty_pursuit.registry import kind_of
+def learner_of(args: argparse.Namespace) -> type:
+    """Whose hyperparameters a command's run takes: its kind's learner part (``run/kinds.py``;
+    a discrete env's where the env is unknown, whose config then refuses it); ``reproduce``
+    sets ACER's alone (Table 3's, in every run of a target on the mazes)."""
+    from novelty_pursuit.run.kinds import learner_part, run_kind
 
     if args.command == "reproduce":
-        return "acer"
-    kind = kind_of(getattr(args, "env", None) or "")
-    return "ddpg" if kind is not None and kind.continuous else "acer"
+        return learner_part(run_kind("train", None))[1]
+    return learner_part(run_kind(args.command, getattr(args, "env", None)))[1]
 
 
 def read_hyperparams(args: argparse.Namespace) -> None:
@@ -84,20 +80,20 @@ def read_hyperparams(args: argparse.Namespace) -> None:
         return
     from novelty_pursuit.options import field_values
 
-    learner = learner_of(args)
-    cls = LEARNERS[learner]
+    cls = learner_of(args)
+    learner = cls.__name__.removesuffix("Config")
     names = [f.name for f in dataclasses.fields(cls)]
     for item in items:
         name, equals, text = item.partition("=")
         if not equals or name not in names:
             raise NoveltyPursuitError(
-                f"--hyperparams {item}: NAME=VALUE with NAME one of {learner.upper()}'s hyperparameters "
+                f"--hyperparams {item}: NAME=VALUE with NAME one of {learner}'s hyperparameters "
                 f"({', '.join(names)}; 'novelty-pursuit hyperparams' lists them)")
         try:
             value = field_values(cls, [f"{name}={text}"])[name]
         except ValueError as exc:
             raise NoveltyPursuitError(f"--hyperparams {item}: {exc}") from None
-        dest = (cls.FLAG_PREFIX if learner == "ddpg" else "") + name
+        dest = getattr(cls, "FLAG_PREFIX", "") + name
         setattr(args, dest, value)
         args.given.add(dest)
     args.given.discard("hyperparams")
@@ -105,17 +101,19 @@ def read_hyperparams(args: argparse.Namespace) -> None:
 
 def hyperparams_table() -> str:
     """Every learner hyperparameter with its default and citation: the ``hyperparams`` command."""
+    from novelty_pursuit.registry import KINDS, env_preset
+    from novelty_pursuit.run.kinds import RUN_KINDS, learner_part, learners
+
     lines = []
-    for learner, cls in LEARNERS.items():
-        lines.append(f"{learner.upper()} ({'the mazes, MiniGrid, SuperMarioBros' if learner == 'acer' else 'the goal envs'}): "
-                     f"--hyperparams NAME=VALUE")
+    for part, cls in learners().items():
+        trains = {learner for k in RUN_KINDS if learner_part(k)[1] is cls for learner in k.learners}
+        envs = ", ".join(dict.fromkeys(e.name for e in KINDS if e.trains in trains))
+        lines.append(f"{cls.__name__.removesuffix('Config')} (on a {envs}): --hyperparams NAME=VALUE")
         for f in dataclasses.fields(cls):
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             lines.append(f"  {f.name} = {default}: {f.metadata.get('help', '')}")
-        if learner == "acer":
-            from novelty_pursuit.registry import env_preset
-
-            mario = env_preset("mario-1-1")["acer"]
+        mario = env_preset("mario-1-1").get(part)
+        if mario:
             lines.append("  on SuperMarioBros, Table 3's Mario column where not set: "
                          + ", ".join(f"{k}={v}" for k, v in mario.items()))
         lines.append("")

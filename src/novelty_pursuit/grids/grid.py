@@ -1,7 +1,7 @@
 """Grids of runs, as ``reproduce``, ``sweep`` and the benchmarks run them: every (label, seed)
 run in its own folder ``OUT/runs/LABEL/seed-S``, in worker processes (or Ray tasks,
 ``grid_ray.py``), one grid per folder at a time (``RunLock``); a folder that already holds the
-finished results of the same settings, written since its family's numbers last changed
+finished results of the same settings, written since its env's numbers last changed
 (``version.NUMBERS_SINCE``), is reused, so an interrupted grid continues where it stopped.
 The runners below are what a worker runs: one explore or train run on any env, its summary.
 """
@@ -17,24 +17,22 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.goal_config import read_saved, train_config_type
+from novelty_pursuit.goal_config import read_saved
+from novelty_pursuit.run.kinds import run_kind
 from novelty_pursuit.run.exploration import explore
 from novelty_pursuit.run.measure import read_summary
 from novelty_pursuit.grids.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
-from novelty_pursuit.registry import is_goal_env, kind_of
+from novelty_pursuit.registry import kind_of
 from novelty_pursuit.run.run_dir import RunLock, write_json
 from novelty_pursuit.version import __version__, numbers_current
 
 
 def run_explore(config_dict: dict, run_dir: str) -> dict:
-    """One explore run on any env: its env's config (a goal env's ``GoalExploreConfig``)."""
-    from novelty_pursuit.goal_config import GoalExploreConfig
-
-    kind = GoalExploreConfig if is_goal_env(config_dict.get("env")) else ExploreConfig
-    return explore(kind.from_dict(config_dict), run_dir, force=True, progress=False).summary()
+    """One explore run on any env, its config the one of its kind (``run/kinds.py``)."""
+    config = run_kind("explore", config_dict.get("env")).config.from_dict(config_dict)
+    return explore(config, run_dir, force=True, progress=False).summary()
 
 
 def run_train(config_dict: dict, run_dir: str) -> dict:
@@ -43,7 +41,7 @@ def run_train(config_dict: dict, run_dir: str) -> dict:
     continues from it."""
     from novelty_pursuit.run.train import train
 
-    config = train_config_type(config_dict.get("env")).from_dict(config_dict)
+    config = run_kind("train", config_dict.get("env")).config.from_dict(config_dict)
     try:
         return train(config, run_dir, progress=False, resume=True).summary()
     except NoveltyPursuitError:
@@ -85,16 +83,16 @@ def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
     return ""
 
 
-def run_family(config: dict) -> str:
-    """The family of runs whose numbers a config's env belongs to (``version.NUMBERS_SINCE``);
+def numbers_of(config: dict) -> str:
+    """Whose numbers a config's run makes (``EnvKind.numbers``, a key of ``version.NUMBERS_SINCE``);
     a name no kind claims is read as a maze's (a layout file's path before ``maze:`` existed)."""
     kind = kind_of(str(config.get("env", "")))
-    return "mazes" if kind is None else kind.family
+    return "mazes" if kind is None else kind.numbers
 
 
 def _current(saved: dict) -> bool:
-    """Whether a saved run has this version's numbers: written since its family's last change."""
-    return numbers_current(run_family(saved), saved.get("version"))
+    """Whether a saved run has this version's numbers: written since its numbers last changed."""
+    return numbers_current(numbers_of(saved), saved.get("version"))
 
 
 def _with_later_defaults(config_type, saved: dict) -> dict:
@@ -110,7 +108,7 @@ NUMBER_NEUTRAL = ("vector_env",)
 
 
 def same_numbers(saved: dict, wanted: dict) -> bool:
-    """Same settings, and the saved run written since its family's numbers last changed (the
+    """Same settings, and the saved run written since its env's numbers last changed (the
     version a config names is not compared otherwise)."""
     def of(config: dict) -> dict:
         return {k: v for k, v in config.items() if k not in NUMBER_NEUTRAL and k != "version"}

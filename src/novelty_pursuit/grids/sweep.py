@@ -28,32 +28,27 @@ from pathlib import Path
 
 import numpy as np
 
-from novelty_pursuit.config import ExploreConfig, TrainConfig
-from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
 from novelty_pursuit.variants import variant_method, with_variant
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
 from novelty_pursuit.grids.grid import run_all, run_explore, run_train
 from novelty_pursuit.registry import env_kind
 from novelty_pursuit.grids.tables import write_rows_csv
+from novelty_pursuit.run.kinds import COMMANDS, RunKind, run_kind
 
-COMMANDS = ("explore", "train")
-# (command, what train runs on the env: registry.EnvKind.trains) -> (config, runner, marker, measure)
-RUNS = {("explore", "acer"): (ExploreConfig, run_explore, "result.json", "entropy"),
-        ("explore", "ddpg"): (GoalExploreConfig, run_explore, "result.json", "entropy"),
-        ("explore", "her"): (GoalExploreConfig, run_explore, "result.json", "entropy"),
-        ("train", "acer"): (TrainConfig, run_train, "summary.json", "final_return"),
-        ("train", "ddpg"): (GoalTrainConfig, run_train, "summary.json", "final_return"),
-        ("train", "her"): (HERConfig, run_train, "summary.json", "final_test_success")}
+RUNNERS = {"explore": run_explore, "train": run_train}  # a grid's worker function per command
 
 
 MEASURE_LABELS = {"entropy": "entropy", "final_return": "pi_e's final return", "final_test_success": "test success"}
 
 
-def _run_kind(command: str, settings: dict) -> tuple:
-    """What a sweep's run of ``settings`` is on its env (the config's default env if none)."""
-    env = settings.get("env", RUNS[(command, "acer")][0]().env)
-    return RUNS[(command, env_kind(env).trains if isinstance(env, str) else "acer")]
+def _run_kind(command: str, settings: dict) -> RunKind:
+    """What a sweep's run of ``settings`` is on its env (the discrete config's default env if
+    none); an unknown env is a one-line error."""
+    env = settings.get("env", run_kind(command, None).config().env)
+    if isinstance(env, str):
+        env_kind(env)
+    return run_kind(command, env)
 
 
 def _merge(base: dict, changes: dict) -> dict:
@@ -87,7 +82,7 @@ def _bad_name(name: str) -> str | None:
 
 
 def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
-    """The sweep's kind of run (config type, runner, marker, measure: ``RUNS``) and its configs
+    """The sweep's kind of run (``run/kinds.py``) and its configs
     {(variant, seed): config}; one-line errors.
     A sweep of more than ``CONFIRM_ABOVE`` runs needs ``yes``."""
     path = Path(path)
@@ -128,7 +123,7 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
         except NoveltyPursuitError as exc:  # an unknown env
             raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: {exc}") from None
         kinds.add(kind)
-        config_type = kind[0]
+        config_type = kind.config
         settings = _merge(_merge(config_type().to_dict(), base), changes)
         label = settings.get("method")  # a method, or a named variant (NAMED_VARIANTS): its method and settings
         for seed in range(seeds):
@@ -145,7 +140,7 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
                 raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: its settings do not fit the "
                                           f"{command} config ({type(exc).__name__}: {exc})") from None
             configs[(name, seed)] = config
-    if len({k[0] for k in kinds}) > 1:  # one config type: the same runs, measured alike
+    if len(kinds) > 1:  # one kind: the same runs, measured alike
         raise NoveltyPursuitError(f"sweep file {path}: its variants are runs of different kinds (envs of another "
                                   "kind); one sweep compares one kind of run")
     return kinds.pop(), configs
@@ -153,7 +148,8 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
 
 def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None, progress: bool = True,
               force: bool = False, backend: str = "local", address: str | None = None, yes: bool = False) -> list[dict]:
-    (_, runner, marker, measure), configs = load_sweep(path, yes)
+    kind, configs = load_sweep(path, yes)
+    runner, marker, measure = RUNNERS[kind.command], kind.marker, kind.measure
     out = Path(out_dir)
     summaries = run_all(out, configs, runner, marker, workers, progress, "sweep", force=force, backend=backend,
                         address=address)

@@ -58,7 +58,8 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str, window: int = 
 
 def run_label(config: dict, group_by: str) -> str:
     """A run's group: its method, or for ``goal_reward`` novelty-pursuit's goal reward."""
-    from novelty_pursuit.goal_config import read_saved, train_config_type
+    from novelty_pursuit.goal_config import read_saved
+    from novelty_pursuit.run.kinds import run_kind
     from novelty_pursuit.variants import peer_label, variant_label
 
     if config.get("peer"):  # another library's run, of benchmarks/peers.py
@@ -67,7 +68,7 @@ def run_label(config: dict, group_by: str) -> str:
         return f"{config['method']} ({config['pursuit']['goal_reward']})"
     # as this version reads the run: a setting added since takes the value the run had, so a
     # 0.7.0 sphere run (no pi_g_reward: HER's) keeps its row's label
-    return variant_label(read_saved(train_config_type(config.get("env")), config))
+    return variant_label(read_saved(run_kind("train", config.get("env")).config, config))
 
 
 def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | None = None,

@@ -35,6 +35,7 @@ from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
 from novelty_pursuit.run.loop import run_exploration
 from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.goal_config import GoalExploreConfig
+from novelty_pursuit.run.kinds import kind_of_config
 from novelty_pursuit.run.measure import ExplorationResult, plot_visit_heatmap, write_visits_csv
 from novelty_pursuit.learners.networks import build_model
 from novelty_pursuit.pursuit.novelty import RND, VisitCounts
@@ -212,28 +213,25 @@ def explore(config: ExploreConfig | GoalExploreConfig, out_dir: str | Path | Non
             progress: bool = True) -> ExplorationResult:
     """Run ``config.method`` for ``config.steps`` environment steps and measure its visits, on
     any env: an ``ExploreConfig`` on a discrete env (a maze, MiniGrid, SuperMarioBros), a
-    ``GoalExploreConfig`` on a goal env (``goal_exploration.py``), each family giving the
-    env, the explorer's run and its files.
+    ``GoalExploreConfig`` on a goal env (``goal_exploration.py``), the runner of its kind
+    (``run/kinds.py``) giving the env, the explorer's run and its files.
 
     With ``out_dir``, writes ``config.json``, ``result.json``, ``visits.csv`` (cells x, y, count;
     or voxels) and ``visits.png`` (Figure 7's heatmap). Bad input raises
     :class:`NoveltyPursuitError` before anything is written.
     """
-    if isinstance(config, GoalExploreConfig):
-        from novelty_pursuit.run import goal_exploration as family
-    else:
-        family = DiscreteExploration
-    with family.env(config) as (config, env):
+    runner = kind_of_config(config, "explore").runner()
+    with runner.env(config) as (config, env):
         lock = RunLock(Path(out_dir)) if out_dir is not None else None
-        out = prepare_out_dir(out_dir, force, family.ARTIFACTS, lock=lock) if out_dir is not None else None
+        out = prepare_out_dir(out_dir, force, runner.ARTIFACTS, lock=lock) if out_dir is not None else None
         try:
             torch.set_num_threads(config.torch_threads)
             torch.manual_seed(config.seed)
             bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
                        desc=f"{config.method} {config.env}")
-            result = family.run(config, env, bar)
+            result = runner.run(config, env, bar)
             if out is not None:
-                family.write(result, env, out)
+                runner.write(result, env, out)
             return result
         finally:
             if lock is not None:
@@ -241,7 +239,7 @@ def explore(config: ExploreConfig | GoalExploreConfig, out_dir: str | Path | Non
 
 
 class DiscreteExploration:
-    """Exploration on a discrete env (``explore``'s family): ACER's methods in vector envs."""
+    """Exploration on a discrete env (``explore``'s runner): ACER's methods in vector envs."""
 
     ARTIFACTS = EXPLORE_ARTIFACTS
 

@@ -98,56 +98,59 @@ class GoalPursuitExplorer:
         return outcomes
 
 
-# explore's family on a goal env (exploration.explore): its env, its run, its files
-ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
+class GoalExploration:
+    """Exploration on a goal env (``explore``'s runner, ``run/kinds.py``): its env, its run, its files."""
 
+    ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
 
-@contextlib.contextmanager
-def env(config: GoalExploreConfig):
-    """The config with its budget in the env's episodes, and the env's adapter, checked."""
-    config.validate()
-    with open_adapter(config.env, config.bin_size, config.env_kwargs, max_voxels=MAX_VOXELS) as adapter:
-        yield config.resolved(adapter.horizon), adapter
+    @staticmethod
+    @contextlib.contextmanager
+    def env(config: GoalExploreConfig):
+        """The config with its budget in the env's episodes, and the env's adapter, checked."""
+        config.validate()
+        with open_adapter(config.env, config.bin_size, config.env_kwargs, max_voxels=MAX_VOXELS) as adapter:
+            yield config.resolved(adapter.horizon), adapter
 
+    @staticmethod
+    def run(config: GoalExploreConfig, adapter: GoalEnvAdapter, bar) -> ExplorationResult:
+        act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
+        replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
+        goal_rng = streams.rng(config.seed, streams.GOALS)
+        cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
+        pursue = config.method == "novelty-pursuit"
+        shaping, reward_range = None, adapter.reward_range
+        if config.pi_g_shaping == "experience":  # Eq. 3 over experienced paths between voxels: +-1 a step
+            shaping = VoxelShaping(space.low, config.shaping_bin_size or space.threshold)
+            reward_range = (reward_range[0] - 1.0, reward_range[1] + 1.0)
+        goal_policy = ReplayDDPG.for_env(adapter, cfg, cfg.discount(T), reward_range, act_rng,
+                                         replay_rng, device=config.device, shaping=shaping) if pursue else None
+        cutoff = ValueCutoff(goal_policy.ddpg.value, adapter.reward_range, goal_policy.ddpg.gamma, T) \
+            if pursue and shaping is None else None  # a shaped value is no reachability (goal_selection.py)
+        tracker = goal_tracker(p, lambda: GoalNovelty(config.seed, p.rnd_learning_rate, space, p.rnd_inputs,
+                                                      config.device, cfg.precision, adapter.obs_dim),
+                               space, config.seed, cutoff)
+        queue = tracker.queue
+        collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
+        explorer = GoalPursuitExplorer(collector, adapter, tracker, goal_policy, act_rng, goal_rng, config.method)
+        start = time.perf_counter()
+        visits = run_exploration(explorer, collector, space,
+                                 lambda batch: batch["achieved"][:, :-1].reshape(-1, adapter.goal_dim), config.steps,
+                                 bar, lambda: {"goals_reached": f"{explorer.successes}/{explorer.attempts}"})
+        queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
+        return ExplorationResult(config, visits, explorer.attempts, explorer.successes, time.perf_counter() - start,
+                                 queued, goal_space=space.describe())
 
-def run(config: GoalExploreConfig, adapter: GoalEnvAdapter, bar) -> ExplorationResult:
-    act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
-    replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
-    goal_rng = streams.rng(config.seed, streams.GOALS)
-    cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
-    pursue = config.method == "novelty-pursuit"
-    shaping, reward_range = None, adapter.reward_range
-    if config.pi_g_shaping == "experience":  # Eq. 3 over experienced paths between voxels: +-1 a step
-        shaping = VoxelShaping(space.low, config.shaping_bin_size or space.threshold)
-        reward_range = (reward_range[0] - 1.0, reward_range[1] + 1.0)
-    goal_policy = ReplayDDPG.for_env(adapter, cfg, cfg.discount(T), reward_range, act_rng,
-                                     replay_rng, device=config.device, shaping=shaping) if pursue else None
-    cutoff = ValueCutoff(goal_policy.ddpg.value, adapter.reward_range, goal_policy.ddpg.gamma, T) \
-        if pursue and shaping is None else None  # a shaped value is no reachability (goal_selection.py)
-    tracker = goal_tracker(p, lambda: GoalNovelty(config.seed, p.rnd_learning_rate, space, p.rnd_inputs, config.device,
-                                                  cfg.precision, adapter.obs_dim), space, config.seed, cutoff)
-    queue = tracker.queue
-    collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
-    explorer = GoalPursuitExplorer(collector, adapter, tracker, goal_policy, act_rng, goal_rng, config.method)
-    start = time.perf_counter()
-    visits = run_exploration(explorer, collector, space,
-                             lambda batch: batch["achieved"][:, :-1].reshape(-1, adapter.goal_dim), config.steps,
-                             bar, lambda: {"goals_reached": f"{explorer.successes}/{explorer.attempts}"})
-    queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
-    return ExplorationResult(config, visits, explorer.attempts, explorer.successes, time.perf_counter() - start,
-                             queued, goal_space=space.describe())
-
-
-def write(result: ExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:
-    config = result.config
-    write_json(out / "config.json", {**config.to_dict(), "goal_space": adapter.goal_space.describe()})
-    write_json(out / "result.json", {**result.summary(), "queue_goals": None if result.queue_goals is None
-                                     else result.queue_goals.tolist()})
-    index = np.argwhere(result.visits > 0)
-    lines = [",".join(f"v{i}" for i in range(result.visits.ndim)) + ",count"]
-    lines += [",".join(str(int(v)) for v in idx) + f",{result.visits[tuple(idx)]}" for idx in index]
-    (out / "visits.csv").write_text("\n".join(lines) + "\n")
-    _plot_visits(result, adapter.goal_space, out / "visits.png")
+    @staticmethod
+    def write(result: ExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:
+        config = result.config
+        write_json(out / "config.json", {**config.to_dict(), "goal_space": adapter.goal_space.describe()})
+        write_json(out / "result.json", {**result.summary(), "queue_goals": None if result.queue_goals is None
+                                         else result.queue_goals.tolist()})
+        index = np.argwhere(result.visits > 0)
+        lines = [",".join(f"v{i}" for i in range(result.visits.ndim)) + ",count"]
+        lines += [",".join(str(int(v)) for v in idx) + f",{result.visits[tuple(idx)]}" for idx in index]
+        (out / "visits.csv").write_text("\n".join(lines) + "\n")
+        _plot_visits(result, adapter.goal_space, out / "visits.png")
 
 
 def _plot_visits(result: ExplorationResult, space, path: Path) -> None:

@@ -1,5 +1,5 @@
 """The one training driver of every env and learner (Sections 4.3, 5.2, 5.3): a run's state,
-built by its learner's family from the config and the env, runs the one loop of every method
+built by its kind's run state (``run/kinds.py``) from the config and the env, runs the one loop of every method
 (``loop.run_turns``) and ends in one ``measure.TrainResult``.
 
 - ``TrainConfig``: every method with ACER on a discrete env (the mazes, MiniGrid,
@@ -21,19 +21,14 @@ from pathlib import Path
 import torch
 from tqdm.auto import tqdm
 
-from novelty_pursuit.run.acer_training import ACERRun
 from novelty_pursuit.run.checkpoint import load_resume_state, refuse_other_version, save_resume_state
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
-from novelty_pursuit.run.goal_env_training import GoalRun
-from novelty_pursuit.run.her_training import HERRun
+from novelty_pursuit.run.kinds import kind_of_config
 from novelty_pursuit.run.loop import Outputs, RunState, run_turns
 from novelty_pursuit.run.measure import TrainResult
 from novelty_pursuit.run.run_dir import RunLock, prepare_out_dir, write_json
-
-# config type -> the family that builds its run state
-FAMILIES = {TrainConfig: ACERRun, GoalTrainConfig: GoalRun, HERConfig: HERRun}
 
 _save_state = save_resume_state
 
@@ -62,39 +57,37 @@ def train(config: TrainConfig | GoalTrainConfig | HERConfig, out_dir: str | Path
     ``resume``: continue the interrupted run in ``out_dir`` from its last resume point
     (``config`` must be its settings, ``resume_config``); it ends as the uninterrupted run
     would have, bit for bit."""
-    family = FAMILIES.get(type(config))
-    if family is None:
-        raise NoveltyPursuitError(f"train runs a TrainConfig, GoalTrainConfig or HERConfig, not {type(config).__name__}")
-    config = family.checked(config)
-    with family.env(config) as env:
+    state_type = kind_of_config(config, "train").runner()  # the run state of its kind (run/kinds.py)
+    config = state_type.checked(config)
+    with state_type.env(config) as env:
         lock = RunLock(Path(out_dir)) if out_dir is not None else None
         try:
             if resume:
-                out = _open_for_resume(out_dir, config, family, lock)
-                state = load_resume_state(out / "checkpoints" / "resume.pt", family)
+                out = _open_for_resume(out_dir, config, state_type, lock)
+                state = load_resume_state(out / "checkpoints" / "resume.pt", state_type)
                 torch.set_rng_state(state.torch_rng)
             else:
-                out = prepare_out_dir(out_dir, force, family.artifacts, lock=lock) if out_dir is not None else None
-                state = family(config, env)
+                out = prepare_out_dir(out_dir, force, state_type.artifacts, lock=lock) if out_dir is not None else None
+                state = state_type(config, env)
             return _drive(config, state, out, progress, resume)
         finally:
             if lock is not None:
                 lock.release()
 
 
-def _open_for_resume(out_dir, config, family: type[RunState], lock: RunLock) -> Path:
+def _open_for_resume(out_dir, config, state_type: type[RunState], lock: RunLock) -> Path:
     if out_dir is None:
         raise NoveltyPursuitError("--resume needs the --out folder of the run to continue")
     out = Path(out_dir)
-    family.check_resumable(config)
-    saved = family.checked(resume_config(out, type(config)))
+    state_type.check_resumable(config)
+    saved = state_type.checked(resume_config(out, type(config)))
     if json.loads(json.dumps(saved.to_dict())) != json.loads(json.dumps(config.to_dict())):
         raise NoveltyPursuitError(f"the settings differ from those of the run in {out}; --resume continues "
                                   "that run with its own settings")
     lock.acquire()
     try:
-        if (out / family.final_file).exists():
-            raise NoveltyPursuitError(f"the run in {out} has finished ({family.final_file}); nothing to resume")
+        if (out / state_type.final_file).exists():
+            raise NoveltyPursuitError(f"the run in {out} has finished ({state_type.final_file}); nothing to resume")
         if not (out / "checkpoints" / "resume.pt").is_file():
             raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
                                       f"{config.checkpoint_interval}); start it again with --force")

@@ -1,0 +1,106 @@
+"""Every kind of run, one entry each: the command, the learners of the envs it runs on
+(``registry.EnvKind.trains``), its config, what runs it (a run state under ``train``'s
+driver, or an exploration runner under ``explore``'s), the file that says it
+finished and what a sweep reports of it. ``train``, ``explore``, the grids, ``sweep`` and the
+command line read this table; which options a run reads follows from its config's fields
+(``read_settings``).
+
+What runs it is named as ``module:attribute`` and imported when asked, since those modules
+import the configs this table holds (as ``registry.KINDS`` names each env's adapter).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import typing
+from dataclasses import dataclass
+
+from novelty_pursuit.config import ExploreConfig, TrainConfig
+from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+from novelty_pursuit.registry import kind_of
+
+
+@dataclass(frozen=True)
+class RunKind:
+    command: str  # "explore" or "train"
+    learners: tuple[str, ...]  # the EnvKind.trains of the envs it runs on: "acer", "ddpg", "her"
+    config: type  # its config dataclass
+    runs: str  # "module:attribute" of what runs it
+    marker: str  # the file a finished run holds (its result)
+    measure: str  # what a sweep reports of it, a field of that file
+    what: str  # what such a run is, for a refusal of an option it does not read ({env}: the env)
+
+    def runner(self):
+        module, attribute = self.runs.split(":")
+        return getattr(importlib.import_module(module), attribute)
+
+
+_GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
+RUN_KINDS = (
+    RunKind("explore", ("acer",), ExploreConfig, "novelty_pursuit.run.exploration:DiscreteExploration",
+            "result.json", "entropy",
+            f"on {{env}} the methods act with ACER (Table 3); --bin-size, --shaping-bin-size and --env-kwargs apply "
+            f"to {_GOAL_ENVS}"),
+    RunKind("explore", ("ddpg", "her"), GoalExploreConfig, "novelty_pursuit.run.goal_exploration:GoalExploration",
+            "result.json", "entropy",
+            "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes DDPG's hyperparameters, the "
+            "queue's and RND's options"),
+    RunKind("train", ("acer",), TrainConfig, "novelty_pursuit.run.acer_training:ACERRun", "summary.json",
+            "final_return", f"on {{env}} every method learns with ACER (Table 3); DDPG options apply to {_GOAL_ENVS}"),
+    RunKind("train", ("ddpg",), GoalTrainConfig, "novelty_pursuit.run.goal_env_training:GoalRun", "summary.json",
+            "final_return", "on {env} every method learns with DDPG (A.5); it takes DDPG's hyperparameters, the "
+            "queue's, RND's and the bonus's options"),
+    RunKind("train", ("her",), HERConfig, "novelty_pursuit.run.her_training:HERRun", "summary.json",
+            "final_test_success", "on {env} train runs DDPG + HER on the env's own goals (its one method, "
+            "ddpg+her), keeps no resume point and takes DDPG's hyperparameters only"),
+)
+COMMANDS = tuple(dict.fromkeys(k.command for k in RUN_KINDS))
+
+
+def run_kind(command: str, env) -> RunKind:
+    """The kind of a ``command``'s run on ``env``: by what its env's kind trains with (a name no
+    kind claims is read as a discrete env's, whose config then refuses it in one line)."""
+    kind = kind_of(env) if isinstance(env, str) else None
+    learner = kind.trains if kind is not None else "acer"
+    return next(k for k in RUN_KINDS if k.command == command and learner in k.learners)
+
+
+def kind_of_config(config, command: str | None = None) -> RunKind:
+    """The kind of run a config is (``command`` where a config's type serves two)."""
+    for k in RUN_KINDS:
+        if type(config) is k.config and command in (None, k.command):
+            return k
+    known = ", ".join(dict.fromkeys(k.config.__name__ for k in RUN_KINDS if command in (None, k.command)))
+    raise NoveltyPursuitError(f"{command or 'a run'} takes a {known}, not a {type(config).__name__}")
+
+
+def learner_part(kind: RunKind) -> tuple[str, type]:
+    """The part of a kind's config that holds its learner's hyperparameters (``--hyperparams``):
+    the field whose type declares ``HYPERPARAMS`` (``ACERConfig``, ``DDPGConfig``)."""
+    hints = typing.get_type_hints(kind.config)
+    return next((f.name, hints[f.name]) for f in dataclasses.fields(kind.config)
+                if getattr(hints[f.name], "HYPERPARAMS", False))
+
+
+def learners() -> dict[str, type]:
+    """Every learner part of the table's kinds, by its field name (``acer``, ``ddpg``)."""
+    return dict(learner_part(k) for k in RUN_KINDS)
+
+
+def read_settings(kind: RunKind) -> set[str]:
+    """The settings a run of ``kind`` reads, by the names the command line holds them under:
+    its config's fields, and those of its parts (a learner's under its ``FLAG_PREFIX``; of a
+    part whose field declares ``reads``, those alone)."""
+    names = set()
+    hints = typing.get_type_hints(kind.config)
+    for f in dataclasses.fields(kind.config):
+        part = hints[f.name]
+        if not dataclasses.is_dataclass(part):
+            names.add(f.name)
+            continue
+        prefix = getattr(part, "FLAG_PREFIX", "")
+        wanted = f.metadata.get("reads")
+        names |= {prefix + p.name for p in dataclasses.fields(part) if wanted is None or p.name in wanted}
+    return names
