@@ -296,33 +296,6 @@ def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_els
     assert target_methods(parser.parse_args(["reproduce", "fig4", "--env", "four-rooms"])) == FIG4_ROWS
 
 
-def test_goal_env_configs_written_flat_before_0_6_4_read_into_their_pursuit_part():
-    """0.6.3's goal-env configs held the queue's, RND's and the bonus's settings at their top
-    (explore's RND input beside an unread maze default in ``pursuit``): they read so that a
-    finished run's settings equal today's config of the same run."""
-    from novelty_pursuit.goal_config import GoalExploreConfig
-
-    # 0.6.3 named its RND input; today's default reads the observation (A.4)
-    today = GoalTrainConfig(method="bonus", seed=3, pursuit=NoveltyPursuitConfig(**{**GOAL_PURSUIT,
-                                                                                   "rnd_inputs": "position"}))
-    today = today.to_dict()
-    flat = {k: v for k, v in today.items() if k != "pursuit"}
-    flat.update(queue_size=100, temperature=0.5, rnd_learning_rate=5e-4, rnd_inputs="position", bonus_coef=0.01,
-                bonus_inputs="observation", pi_g_env_reward_weight=1.0)
-    assert GoalTrainConfig.from_dict(flat).to_dict() == today
-    flat["pi_g_env_reward_weight"] = 0.5
-    assert GoalTrainConfig.from_dict(flat).pursuit.env_reward_weight == 0.5
-
-    explore = GoalExploreConfig(steps=300).to_dict()
-    old = {**explore, "rnd_inputs": "position-onehot",
-           "pursuit": {**explore["pursuit"], "rnd_inputs": "position-onehot", "bonus_coef": 0.1},
-           "goal_space": {"low": [0, 0, 0]}}
-    read = GoalExploreConfig.from_dict(old)
-    assert read.pursuit.rnd_inputs == "position-onehot" and read.pursuit.bonus_coef == 0.01
-    with pytest.raises(NoveltyPursuitError, match="--rnd-inputs frame"):
-        GoalExploreConfig(pursuit=NoveltyPursuitConfig(rnd_inputs="frame")).validate()
-
-
 def test_one_train_runs_every_env_s_config_to_one_result_with_the_env_s_success(tmp_path):
     """``novelty_pursuit.train`` runs the sphere task's DDPG and DDPG + HER as it runs ACER (one
     driver, one result), each success as its env defines it."""

@@ -88,13 +88,13 @@ def test_a_figure7_reproduction_is_a_section_of_its_own(folders, tmp_path):
     assert report.sections[0].tables[0][1][0] == row["seed"]
 
 
-def test_table2s_section_names_the_reward_reading_of_0_4_0_and_of_0_5_0(tmp_path):
+def test_table2s_section_names_each_rows_reward_reading(tmp_path):
     from novelty_pursuit.report.report import table2_section
 
     columns = ["level", "method", "seeds", "steps", "final_return_mean", "final_return_std", "farthest_x_pos",
                "level_share", "paper_mean", "paper_std"]
     row = ["1-1", "vanilla", "3", "60000", "78.47", "14.47", "3152", "0.997", "8.43", "0.14"]
-    for name, extra, reading in (("old", {}, "clip"), ("new", {"reward": "score"}, "score")):
+    for name, extra, reading in (("clip", {"reward": "clip"}, "clip"), ("score", {"reward": "score"}, "score")):
         folder = tmp_path / name
         folder.mkdir()
         with open(folder / "table2.csv", "w", newline="") as f:
@@ -102,7 +102,7 @@ def test_table2s_section_names_the_reward_reading_of_0_4_0_and_of_0_5_0(tmp_path
             writer.writerow(columns + list(extra))
             writer.writerow(row + list(extra.values()))
         table = table2_section(folder, {}).tables[0]
-        assert table[0][4] == "reward" and table[1][4] == reading  # a csv of 0.4.0 has no column: clip
+        assert table[0][4] == "reward" and table[1][4] == reading
 
 
 def test_force_replaces_only_the_images_a_report_wrote_and_links_out_of_a_folder_are_left_out(folders, tmp_path):

@@ -114,17 +114,6 @@ class RunSettings(RunConfig):
 
     METHODS: typing.ClassVar[tuple[str, ...]] = ()
 
-    @classmethod
-    def from_dict(cls, data: dict):
-        """As ``RunRecord.from_dict``; a config written before 0.5.0 read Mario's reward as
-        ``clip`` (its default then, and the only reading before the field existed)."""
-        data = dict(data)
-        if is_mario(data.get("env")):
-            data.setdefault("mario_reward", "clip")
-        else:  # the reading does not apply off Mario; 0.4.0 wrote its default, clip, there too
-            data["mario_reward"] = MARIO_REWARD
-        return super().from_dict(data)
-
     def resolved(self):
         """A validated copy with the env's default step budget (Table 3) filled in."""
         self.validate()

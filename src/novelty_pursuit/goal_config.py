@@ -45,12 +45,6 @@ GOAL_RND_INPUTS = ("observation", "position-onehot", "position")
 # novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND an
 # MLP on the observation (A.4), the bonus's beta 0.01 (FetchReach)
 GOAL_PURSUIT = {"rnd_inputs": "observation", "bonus_coef": 0.01}
-# what configs written before 0.10.0 ran where they name no RND input: the achieved goal's coordinates
-_PRE_010_PURSUIT = {"rnd_inputs": "position", "bonus_coef": 0.01}
-# the flat settings of goal-env configs written before 0.6.4, now their ``pursuit`` part's
-_FLAT_PURSUIT = {"queue_size": "queue_size", "temperature": "temperature", "rnd_learning_rate": "rnd_learning_rate",
-                 "rnd_inputs": "rnd_inputs", "bonus_coef": "bonus_coef", "bonus_inputs": "bonus_inputs",
-                 "pi_g_env_reward_weight": "env_reward_weight"}
 
 
 # novelty-pursuit's settings that a goal env's runs read: the queue's, RND's, goal selection's; and
@@ -84,19 +78,10 @@ def check_env_kwargs(value) -> None:
 @dataclass
 class GoalRunConfig(RunConfig):
     """What a goal env's configs share beside ``RunConfig``'s: the env as ``gym.make`` takes it
-    and its keyword arguments. Read back with novelty-pursuit's settings in ``pursuit`` (configs
-    written before 0.6.4 held them flat, and are read so)."""
+    and its keyword arguments."""
 
     env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
     env_kwargs: dict = field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs})
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        data = dict(data)
-        flat = {new: data.pop(old) for old, new in _FLAT_PURSUIT.items() if old in data}
-        if flat:
-            data["pursuit"] = {**_PRE_010_PURSUIT, **data.get("pursuit", {}), **flat}
-        return super().from_dict(data)
 
     def validate_pursuit(self) -> None:
         """What a goal env allows of novelty-pursuit's settings (each checked by ``validate``)."""
@@ -162,16 +147,9 @@ class GoalExploreConfig(GoalRunConfig):
 
     @classmethod
     def from_dict(cls, data: dict):
-        """As ``GoalRunRecord.from_dict``; explore writes the goal space it measured in (its fixed
-        bounds, a description of the env, not a setting) beside the settings in config.json.
-        Before 0.6.4 the top-level ``rnd_inputs`` was what RND scored, and ``pursuit`` held the
-        mazes' default beside it; a run written before ``pi_g_shaping`` was one had none."""
-        data = {k: v for k, v in data.items() if k != "goal_space"}
-        if "version" in data and "pi_g_shaping" not in data:
-            data["pi_g_shaping"] = "none"
-        if "rnd_inputs" in data:  # explore on a goal env never read the bonus's beta
-            data["pursuit"] = {**data.get("pursuit", {}), **_PRE_010_PURSUIT, "rnd_inputs": data.pop("rnd_inputs")}
-        return super().from_dict(data)
+        """As ``RunRecord.from_dict``; explore writes the goal space it measured in (its fixed
+        bounds, a description of the env, not a setting) beside the settings in config.json."""
+        return super().from_dict({k: v for k, v in data.items() if k != "goal_space"})
 
     def resolved(self, horizon: int | None = None) -> GoalExploreConfig:
         """A validated copy with the default budget filled in for an env of ``horizon`` steps;

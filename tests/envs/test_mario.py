@@ -102,17 +102,12 @@ def test_reward_reading_of_a3():
         mario_reward(1.0, False, "log")
 
 
-def test_section_5s_score_is_the_default_reading_and_configs_of_0_4_0_keep_the_reading_they_ran_with():
+def test_section_5s_score_is_the_default_reading():
     from novelty_pursuit.config import TrainConfig
 
     assert MarioEnv("1-1").reward_mode == "score" and TrainConfig(env="mario-1-1").mario_reward == "score"
-    saved = TrainConfig(env="mario-1-3", method="vanilla").to_dict()
-    del saved["mario_reward"]  # a Mario run of 0.4.0 before the option existed: it read clip
-    assert TrainConfig.from_dict(saved).mario_reward == "clip"
-    saved["mario_reward"] = "raw"
-    assert TrainConfig.from_dict(saved).mario_reward == "raw"
-    maze = {**TrainConfig(env="four-rooms", method="vanilla").to_dict(), "mario_reward": "clip"}  # 0.4.0's default
-    TrainConfig.from_dict(maze).validate()  # still reads (the reading does not apply to a maze)
+    saved = TrainConfig(env="mario-1-3", method="vanilla", mario_reward="clip").to_dict()
+    assert TrainConfig.from_dict(saved).mario_reward == "clip"  # a run keeps the reading it ran with
 
 
 def test_an_unknown_level_and_maze_only_options_are_one_line_errors(capsys, tmp_path):
@@ -365,19 +360,3 @@ def test_rnd_on_frames_learns_what_it_has_seen_and_not_another_level():
     for _ in range(40):
         rnd.update(seen)
     assert rnd.novelty(seen).mean() < 0.5 * rnd.novelty(other).mean()
-
-
-def test_a_checkpoint_of_0_5_0_whose_policy_read_mario_s_position_is_refused_in_one_line(tmp_path):
-    import torch
-
-    from novelty_pursuit.run.checkpoint import save_checkpoint
-    from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.learners.networks import PixelNet
-    from tests.test_cli import assert_one_line_error, run_cli
-
-    config = {**TrainConfig(env="mario-1-1", method="vanilla").to_dict(), "version": "0.5.0"}
-    # 0.5.0's torso read the Nature CNN's 3,136 features and Mario's tile (x, y)
-    old = PixelNet(7, np.array([255, 15])).state_dict()
-    old["torso.0.weight"] = torch.zeros(512, 3136 + 2)
-    save_checkpoint(tmp_path / "final.pt", config, 1000, {"model": old})
-    assert_one_line_error(run_cli("evaluate", "--checkpoint", str(tmp_path / "final.pt")), "0.5.0", "frames alone")

@@ -270,9 +270,6 @@ def test_ours_shapes_pi_g_over_experienced_paths_and_the_paper_row_and_the_her_r
     assert variant_label(GoalExploreConfig.from_dict(config.to_dict()).to_dict()) == label
     assert variant_label(ours.to_dict()) == "novelty-pursuit-plus"
     assert variant_label(GoalExploreConfig(env="gym:PointMaze_UMaze-v3").to_dict()) == "novelty-pursuit"
-    # a run written before the shaping was a setting had none
-    saved = {k: v for k, v in GoalExploreConfig(env="gym:FetchReach-v4").to_dict().items() if k != "pi_g_shaping"}
-    assert GoalExploreConfig.from_dict(saved).pi_g_shaping == "none"
     # random has no pi_g: its config is the same whatever the default, so its finished runs stay reused
     random = GoalExploreConfig(env="gym:FetchReach-v4", method="random")
     assert (random.pi_g_shaping, random.shaping_bin_size) == ("none", None)

@@ -115,11 +115,6 @@ def same_numbers(saved: dict, wanted: dict) -> bool:
     return _current(saved) and of(saved) == of(wanted)
 
 
-# What reproduce writes at the top of its folder (besides MARKER).
-_OUTPUTS = {"runs", "table1.csv", "table1.md", "table1.json", "figure7.png", "figure7.csv", "figure3.png",
-            "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv", ".lock"}
-
-
 def machine_description() -> str:
     """What ran a reproduction, as the report states it: CPU, cores, Python, PyTorch, NumPy."""
     import platform
@@ -131,9 +126,14 @@ def machine_description() -> str:
             + (f", GPU {torch.cuda.get_device_name(0)}" if torch.cuda.is_available() else ""))
 
 
+# What reproduce writes at the top of its folder (besides MARKER).
+_OUTPUTS = {"runs", "table1.csv", "table1.md", "table1.json", "figure7.png", "figure7.csv", "figure3.png",
+            "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv", ".lock"}
+
+
 def is_reproduction(out: Path) -> bool:
-    """Written by reproduce: it has ``MARKER``, or (folders of 0.3.0 and before) its runs
-    folder and nothing but reproduce's outputs."""
+    """Written by reproduce: it has ``MARKER``, or it holds nothing but reproduce's outputs and a
+    ``runs`` folder (such as the peers' runs ``benchmarks/peers.py`` writes before reproduce)."""
     if (out / MARKER).exists():
         return True
     names = {p.name for p in out.iterdir()}

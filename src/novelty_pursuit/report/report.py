@@ -306,15 +306,14 @@ def table2_section(folder: Path, settings: dict) -> Section:
     rows = _read_csv(folder / "table2.csv")
     table = [["level", "method", "seeds", "steps", "reward", "final return (pi_e), mean ± std", "farthest x_pos",
               "of the way to the flag", "paper (18M steps)"]]
-    # a table2.csv of 0.4.0 has no reward column: every run then read clip
-    table += [[r["level"], display(r["method"]), r["seeds"], r["steps"], r.get("reward") or "clip",
+    table += [[r["level"], display(r["method"]), r["seeds"], r["steps"], r["reward"],
                f"{_number(r, 'final_return_mean'):+.2f} ± {_number(r, 'final_return_std'):.2f}", r["farthest_x_pos"],
                f"{_number(r, 'level_share'):.0%}" if r.get("level_share") not in (None, "nan") else "—",
                f"{_number(r, 'paper_mean'):.2f} ± {_number(r, 'paper_std'):.2f}"] for r in rows]
     images = [p for pattern in ("figure5-*.png", "figure6-*.png", "figure8-*.png") for p in sorted(folder.glob(pattern))]
     notes = ["x_pos: the left edge of the farthest 16-pixel tile any env step of a method's runs reached; "
              "Figures 6 and 8 draw seed 0's visited tiles over the level, methods in rows; reward: the reading of "
-             "SuperMarioBros' reward (score, Section 5's, fits Table 2's scale; clip was 0.4.0's default)"]
+             "SuperMarioBros' reward (score, Section 5's, fits Table 2's scale, or clip, A.3's other reading)"]
     return Section("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros", folder, settings, [table], notes, images)
 
 

@@ -64,20 +64,7 @@ def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, i
     return _maze_policy(load_checkpoint(checkpoint_path(checkpoint)), checkpoint)
 
 
-# SuperMarioBros' policies read Mario's position beside the frames before this version
-MARIO_FRAMES_ONLY_SINCE = "0.6.0"
-
-
 def _maze_policy(state: dict, checkpoint) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
-    from novelty_pursuit.registry import is_mario
-    from novelty_pursuit.version import version_tuple
-
-    saved = state["config"].get("version") if isinstance(state["config"], dict) else None
-    if isinstance(state["config"], dict) and is_mario(state["config"].get("env")) \
-            and version_tuple(saved) < version_tuple(MARIO_FRAMES_ONLY_SINCE):
-        raise NoveltyPursuitError(f"checkpoint {checkpoint} was written by novelty-pursuit {saved}, whose "
-                                  f"SuperMarioBros policies also read Mario's position; since "
-                                  f"{MARIO_FRAMES_ONLY_SINCE} they read the frames alone: evaluate it with {saved}")
     config = TrainConfig.from_dict(state["config"])
     env = checkpoint_env(config, state)
     model = build_model(env, config.acer.observe_direction)
