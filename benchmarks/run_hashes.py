@@ -75,6 +75,11 @@ def digest(*objs) -> str:
     return h(b"", *(feed(o) for o in objs)).hex()[:16]
 
 
+def final_file(run: Path) -> Path:
+    """A finished run's final checkpoint: ``checkpoints/final.pt`` (a goal-env run before 0.11.0: ``final.pt``)."""
+    return next((p for p in (run / "checkpoints" / "final.pt", run / "final.pt") if p.is_file()), run / "final.pt")
+
+
 def train_digest(r) -> str:
     """A training run: its episodes, evaluations and final network parameters."""
     return digest([(e.step, e.env_index, e.episode_return, e.episode_length) for e in r.episodes],
@@ -241,7 +246,7 @@ def goal_env_digests():
             config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4), method)
             config = dataclasses.replace(ours(config, *learner), **learner)
             r = train(config, Path(tmp) / "run", progress=False)
-            model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
+            model = load_checkpoint(final_file(Path(tmp) / "run"))["model"]
             yield (f"goal-env {name}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
                                               r.goal_attempts, r.goal_successes, model))
     # explore's pi_g on HER's reward alone, named where the shaping is a setting (0.9.0's default is
@@ -265,14 +270,14 @@ def goal_env_digests():
             with tempfile.TemporaryDirectory() as tmp:
                 r = train(GoalTrainConfig(method=method, steps=2000, seed=6, eval_interval=1000, eval_episodes=4),
                           Path(tmp) / "run", progress=False)
-                model = load_checkpoint(Path(tmp) / "run" / "final.pt")["model"]
+                model = load_checkpoint(final_file(Path(tmp) / "run"))["model"]
                 yield (f"paper goal-env {method}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],
                                                           r.goal_attempts, r.goal_successes, model))
     # DDPG + HER alone on FetchReach-v4's own goals (her_training.py): its curve and final actor-critic
     with tempfile.TemporaryDirectory() as tmp:
         her = train(HERConfig(env="gym:FetchReach-v4", steps=2000, seed=8), Path(tmp) / "run", progress=False)
         curve = [{k: v for k, v in row.items() if k != "steps_per_s"} for row in her.curve]
-        yield "ddpg+her FetchReach-v4", digest(curve, load_checkpoint(Path(tmp) / "run" / "final.pt")["model"])
+        yield "ddpg+her FetchReach-v4", digest(curve, load_checkpoint(final_file(Path(tmp) / "run"))["model"])
 
 
 def mario_trains(reading: str | None) -> dict:

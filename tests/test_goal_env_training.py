@@ -42,7 +42,7 @@ def test_same_seed_same_weights_and_returns_another_seed_others(tmp_path):
 
     runs = {name: train(_config("bonus", seed), out_dir=tmp_path / name, progress=False)
             for name, seed in (("a", 0), ("b", 0), ("c", 1))}
-    weights = {name: load_checkpoint(tmp_path / name / "final.pt")["model"]["main"] for name in runs}
+    weights = {name: load_checkpoint(tmp_path / name / "checkpoints" / "final.pt")["model"]["main"] for name in runs}
     assert all(torch.equal(weights["a"][k], weights["b"][k]) for k in weights["a"])
     assert not all(torch.equal(weights["a"][k], weights["c"][k]) for k in weights["a"])
     assert [e.returns for e in runs["a"].evaluations] == [e.returns for e in runs["b"].evaluations]
@@ -60,7 +60,7 @@ def test_evaluate_plays_the_saved_pi_e_as_the_final_evaluation_did(tmp_path, cap
     assert replay.checkpoint_step == 800 and len(replay.returns) == 4
     # FetchReach's arm starts in one place and the actor is deterministic: the same returns
     np.testing.assert_allclose(sorted(replay.returns), sorted(run.evaluations[-1].returns), atol=1e-5)
-    assert main(["evaluate", "--checkpoint", str(tmp_path / "np" / "final.pt"), "--episodes", "2"]) == 0
+    assert main(["evaluate", "--checkpoint", str(tmp_path / "np" / "checkpoints" / "final.pt"), "--episodes", "2"]) == 0
     assert "return" in capsys.readouterr().out
 
 
@@ -104,14 +104,14 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
     monkeypatch.setattr(module, "_save_state", save_then_crash)
     halted = tmp_path / "halted"
     assert main([*args, "--out", str(halted)]) != 0
-    assert saved == [400, 800] and not (halted / "final.pt").exists()
+    assert saved == [400, 800] and not (halted / "checkpoints" / "final.pt").exists()
     monkeypatch.setattr(module, "_save_state", save)
     capsys.readouterr()
     assert main(["train", "--resume", "--out", str(halted), "--no-progress"]) == 0
     assert "novelty-pursuit on fetch-reach-spheres:" in capsys.readouterr().out  # the run's env, not the default
 
     def fingerprint(out):
-        model = load_checkpoint(out / "final.pt")["model"]
+        model = load_checkpoint(out / "checkpoints" / "final.pt")["model"]
         return {k: v.tolist() for k, v in model["main"].items()}, (out / "metrics.csv").read_bytes()
 
     assert fingerprint(halted) == fingerprint(tmp_path / "whole")

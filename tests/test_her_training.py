@@ -22,9 +22,11 @@ def test_same_seed_same_curve_and_the_run_folder_holds_it(tmp_path):
     strip = lambda curve: [{k: v for k, v in r.items() if k != "steps_per_s"} for r in curve]
     assert strip(first.curve) == strip(again.curve)
     assert strip(first.curve) != strip(other.curve)
-    saved = json.loads((tmp_path / "a" / "result.json").read_text())
+    saved = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert saved["steps"] == 400 and len(saved["curve"]) == 2
-    for name in ("config.json", "metrics.csv", "success.png", "final.pt"):
+    # every run's layout: the summary, and the final checkpoint in checkpoints/
+    assert not (tmp_path / "a" / "result.json").exists() and not (tmp_path / "a" / "final.pt").exists()
+    for name in ("config.json", "metrics.csv", "success.png", "checkpoints/final.pt"):
         assert (tmp_path / "a" / name).is_file()
 
 

@@ -34,7 +34,7 @@ def test_random_pursues_no_goal_and_the_folder_holds_the_visits(tmp_path):
     result = explore(_config("random"), out_dir=tmp_path / "r", progress=False)
     assert result.goal_attempts == 0 and result.visits.sum() == 1200
     rows = (tmp_path / "r" / "visits.csv").read_text().splitlines()
-    assert rows[0] == "v0,v1,v2,count" and sum(int(r.split(",")[-1]) for r in rows[1:]) == 1200
+    assert rows[0] == "x,y,z,visits" and sum(int(r.split(",")[-1]) for r in rows[1:]) == 1200
     assert (tmp_path / "r" / "visits.png").stat().st_size > 0
 
 

@@ -47,8 +47,8 @@ def checkpoint_env(config: TrainConfig, state: dict) -> MazeEnv:
 
 
 def checkpoint_path(checkpoint: str | Path) -> Path:
-    """The checkpoint a path names: a file, or a finished run's folder (a maze run keeps
-    ``checkpoints/final.pt``, a goal-env run ``final.pt`` at its top)."""
+    """The checkpoint a path names: a file, or a finished run's folder (``checkpoints/final.pt``;
+    a goal-env run of before 0.11.0 kept ``final.pt`` at its top)."""
     path = Path(checkpoint)
     if not path.is_dir():
         return path

@@ -216,8 +216,8 @@ def explore(config: ExploreConfig | GoalExploreConfig, out_dir: str | Path | Non
     ``GoalExploreConfig`` on a goal env (``goal_exploration.py``), the runner of its kind
     (``run/kinds.py``) giving the env, the explorer's run and its files.
 
-    With ``out_dir``, writes ``config.json``, ``result.json``, ``visits.csv`` (cells x, y, count;
-    or voxels) and ``visits.png`` (Figure 7's heatmap). Bad input raises
+    With ``out_dir``, writes ``config.json``, ``result.json``, ``visits.csv`` (the cells' or voxels'
+    x, y, ... and visits) and ``visits.png`` (Figure 7's heatmap). Bad input raises
     :class:`NoveltyPursuitError` before anything is written.
     """
     runner = kind_of_config(config, "explore").runner()

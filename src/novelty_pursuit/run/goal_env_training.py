@@ -44,6 +44,8 @@ from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.registry import SPHERES
 from novelty_pursuit.run.run_dir import MetricsWriter
 
+# the files a run writes (checkpoints/final.pt once finished; a final.pt at the top is a folder of
+# before 0.11.0, replaced with --force)
 ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
 
 
@@ -70,7 +72,6 @@ class GoalRun(RunState):
     counters), pickled between turns, when every env's episode has ended."""
 
     artifacts = ARTIFACTS
-    final_file = "final.pt"
 
     @staticmethod
     def env(config: GoalTrainConfig):
@@ -184,5 +185,6 @@ class GoalRun(RunState):
                            perturbed=self.perturbed)
 
     def finish(self, config: GoalTrainConfig, out: Path, result: TrainResult) -> None:
-        save_checkpoint(out / "final.pt", config.to_dict(), self.evaluations[-1].step,
+        (out / self.final_file).parent.mkdir(exist_ok=True)
+        save_checkpoint(out / self.final_file, config.to_dict(), self.evaluations[-1].step,
                         {"kind": "goal-env-pi_e", "model": self.pi_e.state_dict()})

@@ -34,7 +34,7 @@ from novelty_pursuit.pursuit.goal_selection import ValueCutoff, goal_tracker
 from novelty_pursuit.learners.agents import ReplayDDPG
 from novelty_pursuit.run.collect import EpisodeCollector
 from novelty_pursuit.run.loop import run_exploration
-from novelty_pursuit.run.measure import ExplorationResult
+from novelty_pursuit.run.measure import ExplorationResult, write_visits_csv
 from novelty_pursuit.pursuit.novelty import GoalNovelty
 from novelty_pursuit.run.run_dir import write_json
 
@@ -146,10 +146,7 @@ class GoalExploration:
         write_json(out / "config.json", {**config.to_dict(), "goal_space": adapter.goal_space.describe()})
         write_json(out / "result.json", {**result.summary(), "queue_goals": None if result.queue_goals is None
                                          else result.queue_goals.tolist()})
-        index = np.argwhere(result.visits > 0)
-        lines = [",".join(f"v{i}" for i in range(result.visits.ndim)) + ",count"]
-        lines += [",".join(str(int(v)) for v in idx) + f",{result.visits[tuple(idx)]}" for idx in index]
-        (out / "visits.csv").write_text("\n".join(lines) + "\n")
+        write_visits_csv(out / "visits.csv", result.visits, result.visits > 0, grid=False)
         _plot_visits(result, adapter.goal_space, out / "visits.png")
 
 

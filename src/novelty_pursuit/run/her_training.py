@@ -28,7 +28,8 @@ from novelty_pursuit.run.measure import Evaluation, TrainResult
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run.run_dir import write_json
 
-HER_ARTIFACTS = ("config.json", "metrics.csv", "result.json", "summary.json", "success.png", "final.pt")
+# the files a run writes (result.json and a top-level final.pt: a folder of before 0.11.0, replaced with --force)
+HER_ARTIFACTS = ("config.json", "metrics.csv", "summary.json", "success.png", "checkpoints", "result.json", "final.pt")
 METRIC_COLUMNS = ("epoch", "env_steps", "test_success", "train_success", "critic_loss", "actor_loss", "steps_per_s")
 
 
@@ -66,7 +67,6 @@ class HERRun(RunState):
     resume point (these runs are short: FetchReach's 10K steps take about a minute)."""
 
     artifacts = HER_ARTIFACTS
-    final_file = "final.pt"
     resumable = False
 
     @staticmethod
@@ -150,11 +150,9 @@ class HERRun(RunState):
                            wall_time=wall_time, curve=self.curve)
 
     def finish(self, config: HERConfig, out: Path, result: TrainResult) -> None:
-        save_checkpoint(out / "final.pt", config.to_dict(), result.steps,
+        (out / self.final_file).parent.mkdir(exist_ok=True)
+        save_checkpoint(out / self.final_file, config.to_dict(), result.steps,
                         {"kind": "ddpg-her", "model": self.agent.ddpg.state_dict()})
-        summary = result.summary()  # result.json: the part of it that DDPG + HER wrote before summary.json
-        write_json(out / "result.json", {k: summary[k] for k in ("env", "seed", "steps", "final_test_success",
-                                                                 "steps_to_95", "wall_time_s", "curve")})
         _plot_success(self.curve, out / "success.png", f"DDPG+HER on {config.env}, seed {config.seed}")
 
 

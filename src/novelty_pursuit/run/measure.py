@@ -23,10 +23,17 @@ def visit_counter(space, achieved):
     return count
 
 
-def write_visits_csv(path: Path, visits: np.ndarray, cells: np.ndarray) -> None:
-    """``visits.csv`` (x, y, visits) of the cells where ``cells`` (bool ``[height, width]``) holds."""
-    ys, xs = np.nonzero(cells)
-    Path(path).write_text("\n".join(["x,y,visits"] + [f"{x},{y},{visits[y, x]}" for x, y in zip(xs, ys)]) + "\n")
+def write_visits_csv(path: Path, visits: np.ndarray, cells: np.ndarray, grid: bool = True) -> None:
+    """``visits.csv``, one schema for every run: a row per place where ``cells`` (bool, the
+    shape of ``visits``) holds, its coordinates x, y (and z, ... on a goal env's voxels) and its
+    visits. A grid's counts are ``[y, x]`` (``grid``); a goal env's voxels are indexed in the goal's
+    axis order."""
+    index = np.argwhere(cells)
+    coordinates = index[:, ::-1] if grid else index
+    axes = "xyzw"[:coordinates.shape[1]] if coordinates.shape[1] <= 4 else [f"v{i}" for i in range(index.shape[1])]
+    rows = [",".join([*axes, "visits"])]
+    rows += [",".join(str(int(v)) for v in c) + f",{visits[tuple(i)]}" for c, i in zip(coordinates, index)]
+    Path(path).write_text("\n".join(rows) + "\n")
 
 
 def read_visits_csv(path: Path) -> np.ndarray:
