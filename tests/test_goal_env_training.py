@@ -402,3 +402,19 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
                                "--out", "unused"])
             changed = refuse_unread(args, run_kind(command, env))
             assert getattr(goal_config(cls, args, changed), field) == held
+
+
+
+def test_goal_reward_given_with_a_named_row_is_kept_over_the_row_s_setting(tmp_path):
+    """ours (novelty-pursuit-plus) shapes explore's pi_g on a goal env; --goal-reward her beside
+    it is the user's and wins, as every option given beside a named row does."""
+    import json
+
+    from novelty_pursuit.cli import main
+
+    for reward, shaping in (("her", "none"), ("shaping", "experience")):
+        out = tmp_path / reward
+        assert main(["explore", "--env", "gym:FetchReach-v4", "--method", "novelty-pursuit-plus", "--goal-reward",
+                     reward, "--steps", "200", "--hyperparams", "n_batches=1", "hidden=16", "--no-progress",
+                     "--out", str(out)]) == 0
+        assert json.loads((out / "config.json").read_text())["pi_g_shaping"] == shaping

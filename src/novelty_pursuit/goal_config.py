@@ -252,3 +252,18 @@ def read_saved(config_type, saved: dict) -> dict:
         return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
     except (NoveltyPursuitError, TypeError, ValueError):
         return saved
+
+
+# ``--goal-reward`` on a goal env: the field of its config that holds pi_g's reward, and the value
+# each of the option's two choices sets there (HER's reward alone, A.5; or Eq. 3's shaping: the
+# sphere task's with the Euclidean distance, explore's over experienced paths, added to HER's)
+GOAL_REWARD_FIELDS = {GoalTrainConfig: ("pi_g_reward", {"her": "her", "shaping": "shaping"}),
+                      GoalExploreConfig: ("pi_g_shaping", {"her": "none", "shaping": "experience"})}
+
+
+def goal_reward_setting(config_type: type, reward: str, env: str) -> tuple[str, str]:
+    """``--goal-reward REWARD`` on a goal env: the field of ``config_type`` it sets, and the value."""
+    name, values = GOAL_REWARD_FIELDS[config_type]
+    if reward not in values:
+        raise NoveltyPursuitError(f"--goal-reward {reward}: on {env} pi_g's reward is {' or '.join(values)}")
+    return name, values[reward]

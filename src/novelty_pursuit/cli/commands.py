@@ -14,7 +14,8 @@ import time
 from pathlib import Path
 
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig, with_preset
-from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalExploreConfig, HERConfig, check_pi_e_learner
+from novelty_pursuit.goal_config import (GOAL_PURSUIT, GOAL_REWARD_FIELDS, GoalExploreConfig, HERConfig,
+                                         check_pi_e_learner, goal_reward_setting)
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
@@ -32,6 +33,8 @@ _ALWAYS = {"env", "seed", "steps", "torch_threads", "device", "out", "force", "j
            "command"}
 _DDPG = _names(DDPGConfig, prefix=DDPGConfig.FLAG_PREFIX)
 _ACER = _names(ACERConfig)
+
+
 def option(name: str) -> str:
     """How the command line gives the setting held as ``name``: a learner's as ``--hyperparams``."""
     if name in _DDPG:
@@ -48,8 +51,7 @@ def given(args: argparse.Namespace, names=None) -> list[str]:
 def refuse_unread(args: argparse.Namespace, kind: RunKind) -> set[str]:
     """The options of the run given; any that a run of ``kind`` does not read (its config's
     fields, ``kinds.read_settings``; ``--goal-reward`` where it sets a field) is refused."""
-    reads = read_settings(kind) | {"method"} | ({"goal_reward"} if kind.config.__name__ in GOAL_ENV_REWARD_FIELDS
-                                                 else set())
+    reads = read_settings(kind) | {"method"} | ({"goal_reward"} if kind.config in GOAL_REWARD_FIELDS else set())
     what = kind.what
     changed = given(args)
     unread = [n for n in changed if n not in reads and n not in _ALWAYS]
@@ -76,30 +78,14 @@ def acer_config(cls, args: argparse.Namespace):
                                 for f in dataclasses.fields(kind) if f.name in changed})
 
 
-# ``--goal-reward`` on a goal env: the field of its config that holds pi_g's reward, and the value
-# each of the option's two choices sets there (HER's reward alone, A.5; or Eq. 3's shaping: the
-# sphere task's with the Euclidean distance, explore's over experienced paths, added to HER's)
-GOAL_ENV_REWARD_FIELDS = {"GoalTrainConfig": ("pi_g_reward", {"her": "her", "shaping": "shaping"}),
-                          "GoalExploreConfig": ("pi_g_shaping", {"her": "none", "shaping": "experience"})}
-
-
-def _goal_reward(cls, args: argparse.Namespace, changed: set[str]) -> None:
-    """``--goal-reward`` given on a goal env: set on the field that holds it there."""
-    if "goal_reward" not in changed or cls.__name__ not in GOAL_ENV_REWARD_FIELDS:
-        return
-    name, values = GOAL_ENV_REWARD_FIELDS[cls.__name__]
-    if args.goal_reward not in values:
-        raise NoveltyPursuitError(f"--goal-reward {args.goal_reward}: on {args.env} pi_g's reward is "
-                                  f"{' or '.join(values)}")
-    setattr(args, name, values[args.goal_reward])
-    args.given.add(name)
-    changed.add(name)
-
-
 def goal_config(cls, args: argparse.Namespace, changed: set[str]):
     """A goal env's config: the settings given, the class's defaults for the rest (a goal env's
     own: ``GOAL_PURSUIT``'s in the pursuit part, explore's pi_g DDPG)."""
-    _goal_reward(cls, args, changed)
+    if "goal_reward" in changed and cls in GOAL_REWARD_FIELDS:  # --goal-reward sets its field there
+        name, value = goal_reward_setting(cls, args.goal_reward, args.env)
+        setattr(args, name, value)
+        args.given.add(name)  # a named row then keeps it
+        changed.add(name)
     values = vars(args)
     fields = {f.name for f in dataclasses.fields(cls)}
     kwargs = {name: values[name] for name in fields & (changed | {"env", "method", "seed", "torch_threads", "device"})
