@@ -9,8 +9,8 @@ import pytest
 from novelty_pursuit.report.methods import methods_markdown
 from novelty_pursuit.paper import (FAMILIES, OURS, PAPER, ours_settings, paper_settings,
                                    value_at)
-from novelty_pursuit.variants import (FIG4_ROWS, TABLE1_ROWS, deviations, display, footnotes, variant_label,
-                                      with_variant)
+from novelty_pursuit.variants import (FIG4_ROWS, TABLE1_ROWS, deviations, display, footnote_lines, row_note,
+                                      variant_label, with_variant)
 
 from test_cli import run_cli
 
@@ -75,9 +75,10 @@ def test_rows_of_ours_are_marked_and_footnoted_and_the_papers_are_not():
         assert display(label).endswith(" (ours)") == ours, label
         assert bool(deviations(label, "mazes")) == ours, label
     assert display(f"{OURS}, greedy") == f"{OURS} (ours), greedy"
-    notes = footnotes(["random", "novelty-pursuit", OURS, "novelty-pursuit-eq3"], "mazes")
-    assert [n.split(":")[0] for n in notes] == [f"{OURS} (ours)", "novelty-pursuit-eq3"]
-    assert "goal_reward shaping" in notes[1]
+    rows = ["random", "novelty-pursuit", OURS, "novelty-pursuit-eq3"]
+    notes = footnote_lines((display(r), row_note(r, "mazes")) for r in rows)  # as every printed table
+    assert [n.split(":")[0] for n in notes[1:]] == [f"{OURS} (ours)", "novelty-pursuit-eq3"]
+    assert "goal_reward shaping" in notes[2]
 
 
 def test_with_variant_refuses_a_row_on_a_family_where_it_is_the_papers_row():

@@ -25,15 +25,28 @@ from novelty_pursuit.registry import (MARIO_REWARD, MARIO_REWARDS, VECTOR_ENVS, 
                                       discrete_task, env_preset, is_mario)
 from novelty_pursuit.run.run_record import RunConfig
 
-TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
+# The one list of the paper's methods (Section 5), each with the runs it has: "explore" measures the
+# exploring policy's visits on a discrete env (Table 1), "train" reports pi_e or the baseline's one
+# policy (Figures 3, 4, Table 2), "goal" adds the goal envs (DDPG): the oracles plan on or count a
+# maze's cells, and the bonus explores with ACER alone. "density": MEGA's goals may replace the
+# queue's (RND's novelty, not the counts').
+METHODS = {
+    "random": ("explore", "goal explore"),
+    "vanilla": ("train", "goal train"),
+    "bonus": ("explore", "train", "goal train"),
+    "novelty-pursuit": ("explore", "train", "goal explore", "goal train", "density"),
+    "novelty-pursuit-planning-oracle": ("explore", "density"),
+    "novelty-pursuit-counts-oracle": ("explore",),
+    "novelty-pursuit-oracles": ("explore",),
+}
 
 
-EXPLORE_METHODS = (
-    "random", "bonus", "novelty-pursuit", "novelty-pursuit-planning-oracle",
-    "novelty-pursuit-counts-oracle", "novelty-pursuit-oracles",
-)
-# the methods whose goals may come from MEGA's density instead of the queue (RND's, not the counts')
-MIN_DENSITY_METHODS = ("novelty-pursuit", "novelty-pursuit-planning-oracle")
+def methods(run: str) -> tuple[str, ...]:
+    """The methods that have ``run`` (``METHODS``), in the paper's order."""
+    return tuple(m for m, runs in METHODS.items() if run in runs)
+
+
+TRAIN_METHODS, EXPLORE_METHODS, MIN_DENSITY_METHODS = methods("train"), methods("explore"), methods("density")
 
 
 @dataclass

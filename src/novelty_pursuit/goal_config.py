@@ -11,7 +11,7 @@ import json
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.config import NoveltyPursuitConfig
+from novelty_pursuit.config import NoveltyPursuitConfig, methods
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS, GOAL_ENV_SHAPINGS
 from novelty_pursuit.pursuit.goal_selection import check_goal_selection
@@ -28,8 +28,7 @@ def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
 
 
 
-GOAL_ENV_METHODS = ("random", "novelty-pursuit")  # explore on a goal env: the oracles need a maze's grid
-GOAL_TRAIN_METHODS = ("vanilla", "bonus", "novelty-pursuit")
+GOAL_ENV_METHODS, GOAL_TRAIN_METHODS = methods("goal explore"), methods("goal train")  # config.METHODS
 # the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
 PI_E_LEARNER_SETTINGS = {"paper": {},
                          # TD3's changes, Q(s') capped by the spheres s' has left, the critic on 3-step returns

@@ -133,16 +133,6 @@ def footnote_lines(labelled_notes) -> list[str]:
     return [PAPER_ROWS_LINE, *notes] if notes else []
 
 
-def footnotes(labels, family: str) -> list[str]:
-    """One footnote per row that deviates from the paper's settings, in the order given."""
-    notes = []
-    for label in dict.fromkeys(_row(label) for label in labels):
-        note = row_note(label, family)
-        if note:
-            notes.append(f"{display(label)}: {note}")
-    return notes
-
-
 # the rows of reproduce's grids: the paper's methods, then ours and the named variants beside the
 # method they vary; the default rows leave out MEGA's (a peer beyond the paper, run by naming it)
 TABLE1_ROWS = (*EXPLORE_METHODS, OURS, "bonus-achieved-goal")

@@ -32,7 +32,7 @@ import torch
 from torch import nn
 
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.learners.networks import PRECISIONS, autocast, device_of, to_device
+from novelty_pursuit.learners.networks import PRECISIONS, autocast, device_of, mlp, to_device
 from novelty_pursuit.options import check, choice, number
 
 TARGET_UPDATES = ("cycle", "step")
@@ -187,14 +187,6 @@ class Normalizer:
         self.sum, self.sumsq = array(state["sum"], np.float64), array(state["sumsq"], np.float64)
         self.count = float(state["count"])
         self.mean, self.std = array(state["mean"], np.float32), array(state["std"], np.float32)
-
-
-def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
-    modules: list[nn.Module] = []
-    for _ in range(layers):
-        modules += [nn.Linear(in_dim, hidden), nn.ReLU()]
-        in_dim = hidden
-    return nn.Sequential(*modules, nn.Linear(in_dim, out_dim))
 
 
 class ActorCritic(nn.Module):

@@ -23,6 +23,16 @@ GOAL_INPUTS = ("absolute", "relative", "both")
 _IMAGE_SCALE = (10.0, 5.0, 2.0)
 
 
+def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
+    """``layers`` ReLU layers of ``hidden`` units, then a linear output: DDPG's actor and critic
+    (baselines' 3 x 256) and RND's predictor heads (its extra layers; none for the target)."""
+    modules: list[nn.Module] = []
+    for _ in range(layers):
+        modules += [nn.Linear(in_dim, hidden), nn.ReLU()]
+        in_dim = hidden
+    return nn.Sequential(*modules, nn.Linear(in_dim, out_dim))
+
+
 class _ACERNet(nn.Module):
     """What ACER asks of a network: ``(logits, q)`` from the torso's hidden features, or the
     policy head alone for acting; ``_hidden`` is each network's own."""

@@ -14,7 +14,7 @@ import torch
 from torch import nn
 
 import novelty_pursuit.run.streams as streams
-from novelty_pursuit.learners.networks import autocast, device_of, for_precision
+from novelty_pursuit.learners.networks import autocast, device_of, for_precision, mlp
 
 
 
@@ -72,16 +72,6 @@ def rnd_features(obs: dict[str, np.ndarray], inputs: str = "image+position",
     return np.concatenate([image, achieved], axis=1)
 
 
-def _predictor_head(width: int, extra_layers: int, hidden: int, out_dim: int) -> nn.Sequential:
-    """The output layer on ``width`` features, after ``extra_layers`` ReLU layers of ``hidden``
-    (the predictor's extra capacity; none for the target)."""
-    layers: list[nn.Module] = []
-    for _ in range(extra_layers):
-        layers += [nn.Linear(width, hidden), nn.ReLU()]
-        width = hidden
-    return nn.Sequential(*layers, nn.Linear(width, out_dim))
-
-
 class _RNDNet(nn.Module):
     """A small CNN over the (normalised) 7x7x3 image joined with the coordinates (A.4: RND
     uses a network like the policy's); ``extra_layers`` hidden layers on top for the
@@ -94,7 +84,7 @@ class _RNDNet(nn.Module):
             nn.Conv2d(16, 32, 2), nn.LeakyReLU(),
             nn.Flatten(),
         )
-        self.head = _predictor_head(32 * 5 * 5 + 2, extra_layers, 256, out_dim)
+        self.head = mlp(32 * 5 * 5 + 2, out_dim, 256, extra_layers)  # the predictor's extra layers; none for the target
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         image = x[:, :-2].reshape(-1, 7, 7, 3).permute(0, 3, 1, 2)
@@ -117,7 +107,7 @@ class _FrameRNDNet(nn.Module):
         )
         with torch.no_grad():
             width = self.cnn(torch.zeros(1, 1, size, size)).shape[1]
-        self.head = _predictor_head(width, extra_layers, 512, out_dim)
+        self.head = mlp(width, out_dim, 512, extra_layers)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.cnn(x.reshape(-1, 1, self.size, self.size)))
@@ -131,7 +121,7 @@ class _CoordinateRNDNet(nn.Module):
     def __init__(self, out_dim: int, extra_layers: int, in_dim: int = 2, width: int = 256):
         super().__init__()
         self.net = nn.Sequential(nn.Linear(in_dim, width), nn.LeakyReLU(),
-                                 *_predictor_head(width, extra_layers, width, out_dim))
+                                 *mlp(width, out_dim, width, extra_layers))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
