@@ -27,19 +27,16 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def add_dataclass_options(group, cls, skip: tuple[str, ...] = (), prefix: str = "",
-                           defaults: dict | None = None) -> None:
-    """One ``--option`` per field of ``cls``: the field's help text, type and default (or this
-    command's, from ``defaults``); ``prefix`` keeps apart the fields of two configs that share
-    names (``--ddpg-batch-size``)."""
+def add_dataclass_options(group, cls) -> None:
+    """One ``--option`` per field of ``cls`` (its parts aside): the field's help text, type and
+    default."""
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
-        if f.name in skip or dataclasses.is_dataclass(hints[f.name]):
+        if dataclasses.is_dataclass(hints[f.name]):
             continue
-        name = flag(prefix + f.name)
+        name = flag(f.name)
         kind = hints[f.name]
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-        default = (defaults or {}).get(f.name, default)
         help_text = f"{f.metadata.get('help', '')} (default: {default})".replace("%", "%%")  # argparse formats help
         if kind is bool:
             group.add_argument(name, action=argparse.BooleanOptionalAction, default=default, help=help_text)
