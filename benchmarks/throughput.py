@@ -258,7 +258,10 @@ def bench_ours(method: str, steps: int, env: str = "empty-room",
     config = with_preset(TrainConfig(env=env, method="vanilla" if method in ("a2c", "acer") else method, steps=steps,
                                      seed=0, eval_interval=10**9, eval_episodes=1, final_eval_episodes=1,
                                      vector_env=vector_env))
-    config.acer = dataclasses.replace(config.acer, replay_ratio=0.0 if method == "a2c" else config.acer.replay_ratio)
+    # replay from a quarter of the run on, so that a short run measures replay's updates (the paper's
+    # 40,000 transitions come after a 20K-step run's end)
+    config.acer = dataclasses.replace(config.acer, replay_ratio=0.0 if method == "a2c" else config.acer.replay_ratio,
+                                      replay_start=min(config.acer.replay_start, steps // 4))
     start = time.perf_counter()
     result = train(config, progress=False)
     wall = time.perf_counter() - start - eval_time[0]
