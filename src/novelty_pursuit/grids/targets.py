@@ -75,6 +75,6 @@ TARGETS = (
            "seeds per method (default: 3, as the paper)",
            "steps per run (default: 60000 on this 2-core machine; the paper's is 18M)", seeds=3, env_help=None,
            rows=FIG4_ROWS, default_rows=("vanilla", "bonus", "novelty-pursuit"), acer=False, device=True,
-           rows_help="comma-separated rows to train (default: the paper's three; the named variant "
-                     "bonus-achieved-goal is a fourth)"),
+           rows_help="comma-separated rows to train (default: the paper's three; ours, novelty-pursuit-plus, "
+                     "is a fourth)"),
 )
