@@ -187,6 +187,7 @@ def test_the_hyperparams_command_lists_table_3_s_defaults_and_a_set_one_reaches_
     assert (acer.gamma, acer.trust_region, acer.lr_schedule) == (0.9, False, "constant")
     assert_one_line_error(run_cli("train", "--out", "unused", "--hyperparams", "gamma"), "NAME=VALUE")
     assert_one_line_error(run_cli("train", "--out", "unused", "--hyperparams", "num_envs=two"), "num_envs=two")
+    assert_one_line_error(run_cli("train", "--out", "unused", "--hyperparams", "num_envs=1e9"), "num_envs takes an integer")
 
 
 def test_train_goal_reward_option_and_novelty_pursuit(tmp_path, corridor, capsys):

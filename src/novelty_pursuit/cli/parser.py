@@ -89,7 +89,10 @@ def read_hyperparams(args: argparse.Namespace) -> None:
         try:
             value = field_values(cls, [f"{name}={text}"])[name]
         except ValueError as exc:
-            raise NoveltyPursuitError(f"--hyperparams {item}: {exc}") from None
+            kind = typing.get_type_hints(cls)[name]
+            kind = next((t for t in typing.get_args(kind) if t is not type(None)), kind)
+            what = {bool: "true or false", int: "an integer", float: "a number"}.get(kind, "a value")
+            raise NoveltyPursuitError(f"--hyperparams {item}: {name} takes {what}") from None
         dest = getattr(cls, "FLAG_PREFIX", "") + name
         setattr(args, dest, value)
         args.given.add(dest)
