@@ -234,10 +234,6 @@ class GoalTrainConfig(GoalRunConfig):
             raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
                                       "has no pi_g")
 
-    def make_kwargs(self) -> dict:
-        """What the env is made with: ``env_kwargs``."""
-        return dict(self.env_kwargs)
-
     def resolved(self) -> GoalTrainConfig:
         self.validate()
         return self

@@ -13,9 +13,9 @@ import sys
 import time
 from pathlib import Path
 
-from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig, with_preset
-from novelty_pursuit.goal_config import (GOAL_PURSUIT, GOAL_REWARD_FIELDS, GoalExploreConfig, HERConfig,
-                                         check_pi_e_learner, goal_reward_setting)
+from novelty_pursuit.config import NoveltyPursuitConfig, TrainConfig, with_preset
+from novelty_pursuit.goal_config import (GOAL_PURSUIT, GOAL_REWARD_FIELDS, HERConfig, check_pi_e_learner,
+                                         goal_reward_setting)
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
@@ -91,7 +91,7 @@ def goal_config(cls, args: argparse.Namespace, changed: set[str]):
     kwargs = {name: values[name] for name in fields & (changed | {"env", "method", "seed", "torch_threads", "device"})
               if name in values and name not in ("pursuit", "ddpg")}
     if "pursuit" in fields:
-        reads = next(f for f in dataclasses.fields(cls) if f.name == "pursuit").metadata["reads"]
+        reads = cls.__dataclass_fields__["pursuit"].metadata["reads"]  # the part's fields the run reads
         kwargs["pursuit"] = NoveltyPursuitConfig(**{**GOAL_PURSUIT, **{k: values[k] for k in changed if k in reads}})
     return cls(**kwargs, ddpg=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
 
@@ -245,14 +245,15 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 def cmd_explore(args: argparse.Namespace) -> None:
     goal_env = env_kind(args.env).continuous
     row = _named_row(args)
-    changed = refuse_unread(args, run_kind("explore", args.env))
+    kind = run_kind("explore", args.env)
+    changed = refuse_unread(args, kind)
     from novelty_pursuit.run.exploration import explore
 
     if goal_env:
         from novelty_pursuit.run.goal_exploration import check_goal_env_method
 
         check_goal_env_method(args.method, args.env)
-    config = goal_config(GoalExploreConfig, args, changed) if goal_env else acer_config(ExploreConfig, args)
+    config = goal_config(kind.config, args, changed) if goal_env else acer_config(kind.config, args)
     config = _with_row(config, row, args)
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()

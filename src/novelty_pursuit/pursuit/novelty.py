@@ -84,7 +84,8 @@ class _RNDNet(nn.Module):
             nn.Conv2d(16, 32, 2), nn.LeakyReLU(),
             nn.Flatten(),
         )
-        self.head = mlp(32 * 5 * 5 + 2, out_dim, 256, extra_layers)  # the predictor's extra layers; none for the target
+        # the predictor's extra layers; none for the target
+        self.head = mlp(32 * 5 * 5 + 2, out_dim, 256, extra_layers)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         image = x[:, :-2].reshape(-1, 7, 7, 3).permute(0, 3, 1, 2)

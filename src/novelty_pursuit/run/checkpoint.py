@@ -29,7 +29,9 @@ VERSION = 1
 
 
 def save_checkpoint(path: Path, config: dict, step: int, learner_state: dict) -> None:
-    """Write atomically: a crash mid-save leaves the previous file intact."""
+    """Write atomically: a crash mid-save leaves the previous file intact. Every run's
+    checkpoints go to its folder's ``checkpoints/``, made here on the first."""
+    path.parent.mkdir(exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
     try:
         torch.save({"format": FORMAT, "version": VERSION, "config": config, "step": step, **learner_state}, tmp)

@@ -114,7 +114,7 @@ def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResul
 
     her = state["kind"] == "ddpg-her"
     config = (HERConfig if her else GoalTrainConfig).from_dict(state["config"])
-    adapter = GoalEnvAdapter(config.env, env_kwargs=config.env_kwargs if her else config.make_kwargs())
+    adapter = GoalEnvAdapter(config.env, env_kwargs=config.env_kwargs)
     goal_dim = adapter.goal_dim if her else 0
     # acting only: the discount and the return range matter to the critic's targets, not here;
     # pi_e's networks are its learner's (twin critics with td3)

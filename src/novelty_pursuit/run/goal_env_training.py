@@ -75,7 +75,7 @@ class GoalRun(RunState):
 
     @staticmethod
     def env(config: GoalTrainConfig):
-        return open_adapter(config.env, config.bin_size, config.make_kwargs(),
+        return open_adapter(config.env, config.bin_size, config.env_kwargs,
                             check=functools.partial(check_value_bound, config.ddpg))
 
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
@@ -185,6 +185,5 @@ class GoalRun(RunState):
                            perturbed=self.perturbed)
 
     def finish(self, config: GoalTrainConfig, out: Path, result: TrainResult) -> None:
-        (out / self.final_file).parent.mkdir(exist_ok=True)
         save_checkpoint(out / self.final_file, config.to_dict(), self.evaluations[-1].step,
                         {"kind": "goal-env-pi_e", "model": self.pi_e.state_dict()})

@@ -150,7 +150,6 @@ class HERRun(RunState):
                            wall_time=wall_time, curve=self.curve)
 
     def finish(self, config: HERConfig, out: Path, result: TrainResult) -> None:
-        (out / self.final_file).parent.mkdir(exist_ok=True)
         save_checkpoint(out / self.final_file, config.to_dict(), result.steps,
                         {"kind": "ddpg-her", "model": self.agent.ddpg.state_dict()})
         _plot_success(self.curve, out / "success.png", f"DDPG+HER on {config.env}, seed {config.seed}")
