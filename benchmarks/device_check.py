@@ -20,7 +20,7 @@ def one_run(env: str, method: str, steps: int, device: str) -> dict:
     import torch
 
     from novelty_pursuit.config import TrainConfig, with_preset
-    from novelty_pursuit.run.train import train
+    from novelty_pursuit.run.driver import train
 
     config = with_preset(TrainConfig(env=env, method=method, steps=steps, seed=0, device=device,
                                      eval_interval=10**9, eval_episodes=1, final_eval_episodes=2))

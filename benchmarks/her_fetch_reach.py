@@ -28,7 +28,7 @@ TEST_EPISODES = 40
 
 def ours(seed: int, steps: int) -> tuple[list[tuple[int, float]], float]:
     from novelty_pursuit.goal_config import HERConfig
-    from novelty_pursuit.run.train import train
+    from novelty_pursuit.run.driver import train
 
     start = time.perf_counter()
     result = train(HERConfig(env="gym:FetchReach-v4", steps=steps, seed=seed), progress=False)

@@ -51,7 +51,7 @@ def run_one(job) -> dict:
     import dataclasses
 
     from novelty_pursuit.config import ExploreConfig
-    from novelty_pursuit.run.exploration import explore
+    from novelty_pursuit.run.driver import explore
 
     config = ExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed)
     config = dataclasses.replace(config, acer=dataclasses.replace(config.acer, **overrides["acer"]),

@@ -29,14 +29,14 @@ def one_run(env: str, steps: int, out: str, resume_point: bool) -> dict:
     from novelty_pursuit.run.checkpoint import load_resume_state
     from novelty_pursuit.config import with_preset
     from novelty_pursuit.run.acer_training import ACERRun
-    from novelty_pursuit.run.train import TrainConfig, train
+    from novelty_pursuit.run.driver import TrainConfig, train
 
     config = with_preset(TrainConfig(env=env, method="novelty-pursuit", steps=steps, seed=0, eval_interval=10**9,
                                      eval_episodes=1, final_eval_episodes=1,
                                      checkpoint_interval=steps - 1 if resume_point else 10**9))
     import importlib
 
-    train_module = importlib.import_module("novelty_pursuit.run.train")  # the package's name 'train' is the function
+    train_module = importlib.import_module("novelty_pursuit.run.driver")  # the package's name 'train' is the function
 
     written = {}
     save = train_module._save_state

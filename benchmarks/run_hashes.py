@@ -122,9 +122,9 @@ def main() -> None:
                         help="without the short SuperMarioBros lines that 0.6.0 added")
     args = parser.parse_args()
 
-    from novelty_pursuit.run.exploration import ExploreConfig, explore
+    from novelty_pursuit.run.driver import ExploreConfig, explore
     from novelty_pursuit.learners.acer import ACERConfig
-    from novelty_pursuit.run.train import TrainConfig, train
+    from novelty_pursuit.run.driver import TrainConfig, train
 
     def acer(**kw):
         if "acting_onednn" in ACERConfig.__dataclass_fields__:  # absent before 0.2.0 (always oneDNN)
@@ -218,8 +218,8 @@ def goal_env_digests():
 
     from novelty_pursuit.run.checkpoint import load_checkpoint
     from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
-    from novelty_pursuit.run.train import train
-    from novelty_pursuit.run.exploration import explore
+    from novelty_pursuit.run.driver import train
+    from novelty_pursuit.run.driver import explore
 
     try:
         from novelty_pursuit.variants import with_variant

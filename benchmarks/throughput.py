@@ -231,7 +231,7 @@ def bench_ours(method: str, steps: int, env: str = "empty-room",
     from novelty_pursuit.envs.vector import SubprocessVectorEnv
     from novelty_pursuit.learners.acer import ACER
     from novelty_pursuit.pursuit.novelty import RND
-    from novelty_pursuit.run.train import TrainConfig, train
+    from novelty_pursuit.run.driver import TrainConfig, train
 
     # warm-up: first-use costs (torch.optim's lazy imports, the view cache) are not throughput
     train(with_preset(TrainConfig(env=env, method="vanilla" if method in ("a2c", "acer") else method, steps=160,

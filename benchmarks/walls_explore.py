@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         results = run_all(Path(args.out), configs(args.layouts, args.starts, args.methods, args.seeds, args.steps),
-                          run_explore, "result.json", args.workers, not args.no_progress, "walls",
+                          run_explore, args.workers, not args.no_progress, "walls",
                           slow_first=lambda key: "novelty-pursuit" not in key[0], force=args.force)
     except NoveltyPursuitError as exc:
         print(f"walls_explore: error: {exc}", file=sys.stderr)

@@ -9,7 +9,7 @@ from novelty_pursuit.config import NoveltyPursuitConfig  # noqa: E402
 from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
 from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalTrainConfig  # noqa: E402
-from novelty_pursuit.run.train import train  # noqa: E402
+from novelty_pursuit.run.driver import train  # noqa: E402
 
 
 def _config(method, seed=0):
@@ -88,7 +88,7 @@ def test_a_run_stopped_after_a_resume_point_resumes_to_the_uninterrupted_result(
     from novelty_pursuit.run.checkpoint import load_checkpoint
     from novelty_pursuit.cli import main
 
-    module = importlib.import_module("novelty_pursuit.run.train")  # the one driver writes every resume point
+    module = importlib.import_module("novelty_pursuit.run.driver")  # the one driver writes every resume point
     args = ["train", "--env", "fetch-reach-spheres", "--method", "novelty-pursuit", "--steps", "1400",
             "--checkpoint-interval", "400", "--hyperparams", "n_batches=2", "--hyperparams", "hidden=32", "--no-progress",
             "--goal-selection", selection]

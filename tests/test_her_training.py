@@ -3,7 +3,7 @@ import json
 import pytest
 
 from novelty_pursuit.goal_config import HERConfig
-from novelty_pursuit.run.train import train
+from novelty_pursuit.run.driver import train
 from novelty_pursuit.learners.ddpg import DDPGConfig
 
 pytest.importorskip("gymnasium_robotics")

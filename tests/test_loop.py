@@ -134,7 +134,7 @@ def test_overlap_collects_the_next_turn_beside_the_learning_with_the_policy_as_i
         rows = (tmp_path / name / "metrics.csv").read_text().splitlines()[1:]
         return sorted({r.split(",")[0] for r in rows if ",eval," in r}), rows[-1].split(",")[0]
     assert schedule("whole") == schedule("sequential")
-    train_module = importlib.import_module("novelty_pursuit.run.train")
+    train_module = importlib.import_module("novelty_pursuit.run.driver")
     save_state, saved = train_module._save_state, []
 
     def save_then_crash(path, state):

@@ -26,9 +26,9 @@ def test_ray_gives_the_local_table_and_reuses_finished_runs(ray_session, tmp_pat
     reproduce_table1(tmp_path / "local", **args)
     reproduce_table1(tmp_path / "ray", backend="ray", **args)
     assert (tmp_path / "ray" / "table1.csv").read_bytes() == (tmp_path / "local" / "table1.csv").read_bytes()
-    results = sorted((tmp_path / "ray").glob("runs/*/seed-*/result.json"))
+    results = sorted((tmp_path / "ray").glob("runs/*/seed-*/summary.json"))
     stamps = {p: p.stat().st_mtime_ns for p in results}
-    lost = tmp_path / "ray" / "runs" / "random" / "seed-1" / "result.json"
+    lost = tmp_path / "ray" / "runs" / "random" / "seed-1" / "summary.json"
     lost.unlink()  # an interrupted grid: only this run is unfinished
     reproduce_table1(tmp_path / "ray", backend="ray", **args)
     assert lost.exists() and all(p.stat().st_mtime_ns == t for p, t in stamps.items() if p != lost)
@@ -53,9 +53,9 @@ def test_a_killed_worker_is_retried_and_a_run_that_always_fails_is_named(ray_ses
     configs = {(m, s): ExploreConfig(env=corridor, method=m, seed=s, steps=320)
                for m in ("random", "novelty-pursuit") for s in (0, 1)}
     with pytest.raises(NoveltyPursuitError, match=r"1 run\(s\) failed.*novelty-pursuit seed 1.*always fails"):
-        run_all(tmp_path / "grid", configs, runner, "result.json", 2, False, "test", backend="ray")
+        run_all(tmp_path / "grid", configs, runner, 2, False, "test", backend="ray")
     assert (tmp_path / "killed-once").exists()  # the first try of random seed 0 did die
-    finished = sorted(f"{p.parent.parent.name}/{p.parent.name}" for p in (tmp_path / "grid").glob("runs/*/*/result.json"))
+    finished = sorted(f"{p.parent.parent.name}/{p.parent.name}" for p in (tmp_path / "grid").glob("runs/*/*/summary.json"))
     assert finished == ["novelty-pursuit/seed-0", "random/seed-0", "random/seed-1"]  # the retried one finished
 
 
@@ -73,7 +73,7 @@ def test_ctrl_c_cancels_the_ray_grid_promptly_and_keeps_nothing_half_done(interr
     assert code == 130 and seconds < 60, err
     assert err.strip().splitlines()[-1].startswith("novelty-pursuit: interrupted; kept 0 finished run(s) of 4")
     assert "Token authentication" not in err  # Ray's notice about its local instance's default is not shown
-    assert not list(out.glob("runs/*/seed-*/result.json"))  # nothing reads as finished
+    assert not list(out.glob("runs/*/seed-*/summary.json"))  # nothing reads as finished
     assert len(list(out.glob("runs/*/seed-*"))) <= 1  # one CPU: the queued runs never started
 
 

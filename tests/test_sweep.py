@@ -7,7 +7,7 @@ import pytest
 from novelty_pursuit.cli import main
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.run.exploration import explore
+from novelty_pursuit.run.driver import explore
 from novelty_pursuit.grids.sweep import load_sweep, run_sweep
 
 
@@ -23,9 +23,9 @@ def test_each_variant_is_its_settings_merged_into_the_base_and_runs_as_explore_w
     saved = json.loads((tmp_path / "out" / "runs" / "her" / "seed-1" / "config.json").read_text())
     assert saved["pursuit"]["goal_reward"] == "her" and saved["pursuit"]["queue_size"] == 100  # merged, not replaced
     assert (tmp_path / "out" / "sweep.csv").read_text().splitlines()[0].startswith("variant,seeds,entropy_mean")
-    stamp = (tmp_path / "out" / "runs" / "her" / "seed-1" / "result.json").stat().st_mtime_ns
+    stamp = (tmp_path / "out" / "runs" / "her" / "seed-1" / "summary.json").stat().st_mtime_ns
     assert run_sweep(spec, tmp_path / "out", workers=1, progress=False) == rows  # finished runs reused
-    assert (tmp_path / "out" / "runs" / "her" / "seed-1" / "result.json").stat().st_mtime_ns == stamp
+    assert (tmp_path / "out" / "runs" / "her" / "seed-1" / "summary.json").stat().st_mtime_ns == stamp
     from novelty_pursuit.report.report import build_report
 
     section = build_report([tmp_path / "out"]).sections[0]  # report shows a sweep's table too
@@ -90,9 +90,9 @@ def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_ru
     rows = run_sweep(grid, tmp_path / "out", workers=1, progress=False)
     assert [r["variant"] for r in rows] == ["fine", "coarse", "onehot"]
     assert rows[1]["entropy_mean"] < rows[0]["entropy_mean"]  # fewer, larger voxels: less entropy
-    stamp = (tmp_path / "out" / "runs" / "fine" / "seed-0" / "result.json").stat().st_mtime_ns
+    stamp = (tmp_path / "out" / "runs" / "fine" / "seed-0" / "summary.json").stat().st_mtime_ns
     assert run_sweep(grid, tmp_path / "out", workers=1, progress=False) == rows
-    assert (tmp_path / "out" / "runs" / "fine" / "seed-0" / "result.json").stat().st_mtime_ns == stamp
+    assert (tmp_path / "out" / "runs" / "fine" / "seed-0" / "summary.json").stat().st_mtime_ns == stamp
 
     for env, command, kind in (("fetch-reach-spheres", "train", GoalTrainConfig),
                                ("gym:FetchReach-v4", "train", HERConfig)):

@@ -9,11 +9,11 @@ from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.envs import make_env, make_vector_env
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run.evaluate import evaluate
-from novelty_pursuit.run.exploration import explore
+from novelty_pursuit.run.driver import explore
 from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
 from novelty_pursuit.learners import ACER
 from novelty_pursuit.run.measure import ExplorationResult, TrainResult
-from novelty_pursuit.run.train import train
+from novelty_pursuit.run.driver import train
 from novelty_pursuit.variants import NAMED_VARIANTS, with_variant
 from novelty_pursuit.version import __version__
 

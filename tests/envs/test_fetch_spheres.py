@@ -114,7 +114,7 @@ def test_the_perturbed_evaluation_varies_and_the_fixed_one_does_not(tmp_path):
     training: the same run gives the same perturbed returns, and the fixed ones are untouched."""
     from novelty_pursuit.goal_config import GoalTrainConfig
     from novelty_pursuit.learners.ddpg import DDPGConfig
-    from novelty_pursuit.run.train import train
+    from novelty_pursuit.run.driver import train
 
     def run(jitter, name):
         config = GoalTrainConfig(method="vanilla", steps=400, eval_interval=400, eval_episodes=4,

@@ -173,7 +173,7 @@ def test_training_on_mario_takes_table_3s_column_unless_told_otherwise(tmp_path)
 
 def test_novelty_pursuit_on_mario_same_seed_same_numbers(tmp_path):
     from novelty_pursuit.config import TrainConfig, with_preset
-    from novelty_pursuit.run.train import train
+    from novelty_pursuit.run.driver import train
 
     def run(name):
         config = with_preset(TrainConfig(env="mario-1-1", method="novelty-pursuit", steps=160, max_episode_steps=25,
@@ -323,7 +323,7 @@ def test_a_mario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_res
 
     from novelty_pursuit.cli import main
 
-    train_module = importlib.import_module("novelty_pursuit.run.train")
+    train_module = importlib.import_module("novelty_pursuit.run.driver")
     args = MARIO_RUN
     save_state, saved = train_module._save_state, []
 

@@ -86,7 +86,7 @@ def test_explore_and_train_run_on_a_minigrid_env_and_a_fixed_layout_closes_a_gap
                  "--out", str(tmp_path / "explore"), "--no-progress"]) == 0
     import json
 
-    summary = json.loads((tmp_path / "explore" / "result.json").read_text())
+    summary = json.loads((tmp_path / "explore" / "summary.json").read_text())
     layout = discrete_task(FOUR_ROOMS).layout
     assert summary["reachable_cells"] == len(layout.reachable_cells())
     assert 0 < summary["entropy"] <= summary["max_entropy"] == pytest.approx(np.log(summary["reachable_cells"]))
@@ -105,7 +105,7 @@ def test_a_minigrid_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_
            "160", "--hyperparams", "replay_start=160", "--hyperparams", "replay_ratio=1", "--eval-interval", "240", "--eval-episodes", "1",
            "--final-eval-episodes", "1", "--no-progress"]
     assert main([*run, "--out", str(tmp_path / "whole")]) == 0
-    train_module = importlib.import_module("novelty_pursuit.run.train")
+    train_module = importlib.import_module("novelty_pursuit.run.driver")
     save_state, saved = train_module._save_state, []
 
     def save_then_crash(path, state):

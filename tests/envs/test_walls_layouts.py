@@ -39,7 +39,7 @@ def test_the_u_mazes_random_starts_are_the_registered_env_and_finished_runs_are_
     grid = ["--out", str(tmp_path), "--layouts", "pillar", "--starts", "fixed", "--methods", "random",
             "--seeds", "1", "--workers", "1", "--no-progress"]
     assert walls.main([*grid, "--steps", "1200"]) == 0
-    result = tmp_path / "runs" / "pillar-fixed" / "random" / "seed-0" / "result.json"
+    result = tmp_path / "runs" / "pillar-fixed" / "random" / "seed-0" / "summary.json"
     written = result.stat().st_mtime_ns
     assert "| random |" in capsys.readouterr().out
     # the table as CSV and Markdown, and its figure; report reads them as a section of its own

@@ -7,7 +7,7 @@ from novelty_pursuit.envs import make_vector_env
 from novelty_pursuit.run.collect import RolloutCollector
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
-from novelty_pursuit.run.exploration import explore
+from novelty_pursuit.run.driver import explore
 from novelty_pursuit.pursuit.goal_pursuit import GoalPursuit
 from novelty_pursuit.pursuit.goal_distance import MetricDistance
 from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
@@ -70,7 +70,7 @@ def test_oracles_spread_visits_far_more_than_random_walks():
 def test_explore_writes_results_and_heatmap(tmp_path, corridor):
     out = tmp_path / "run"
     result = explore(small(corridor, "novelty-pursuit-planning-oracle", steps=800), out, progress=False)
-    summary = json.loads((out / "result.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())
     assert summary["entropy"] == pytest.approx(result.entropy)
     assert summary["reachable_cells"] == 6 and summary["steps"] == 800
     assert (out / "visits.png").stat().st_size > 1000

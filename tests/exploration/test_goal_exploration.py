@@ -7,7 +7,7 @@ pytest.importorskip("gymnasium_robotics")
 
 from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
 from novelty_pursuit.goal_config import GoalExploreConfig  # noqa: E402
-from novelty_pursuit.run.exploration import explore  # noqa: E402
+from novelty_pursuit.run.driver import explore  # noqa: E402
 
 
 def _config(method="novelty-pursuit", seed=0):
@@ -62,7 +62,7 @@ def test_table1_on_a_goal_env_runs_explore_s_methods_over_voxels_and_reuses_them
     assert [r["method"] for r in rows] == ["random", "novelty-pursuit"]
     assert all(r["visit_unit"] == "voxels" and r["visited_cells"] > 0 for r in rows)
     assert not (out / "figure7.png").exists() and "no gap closed" in format_table1(rows)
-    result = out / "runs" / "random" / "seed-0" / "result.json"
+    result = out / "runs" / "random" / "seed-0" / "summary.json"
     assert json.loads(result.read_text())["steps"] == 200
     stamp = result.stat().st_mtime_ns
     again = reproduce_table1(out, seeds=1, steps=200, workers=1, env="gym:FetchReach-v4", progress=False)

@@ -96,7 +96,7 @@ def test_min_density_runs_novelty_pursuit_on_a_maze_reproducibly_and_other_metho
     import dataclasses
 
     from novelty_pursuit.config import ExploreConfig
-    from novelty_pursuit.run.exploration import explore
+    from novelty_pursuit.run.driver import explore
     from novelty_pursuit.variants import with_variant
 
     # MEGA's selection is a row of ours: ours' settings with min-density
@@ -118,7 +118,7 @@ def test_min_density_runs_novelty_pursuit_on_a_maze_reproducibly_and_other_metho
 def test_min_density_on_a_goal_env_draws_goals_from_the_first_states_under_the_cutoff():
     pytest.importorskip("gymnasium_robotics")
     from novelty_pursuit.config import NoveltyPursuitConfig
-    from novelty_pursuit.run.exploration import explore
+    from novelty_pursuit.run.driver import explore
     from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalExploreConfig
     from novelty_pursuit.learners.ddpg import DDPGConfig
 

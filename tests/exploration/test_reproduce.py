@@ -22,12 +22,12 @@ def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
     assert rows[0]["gap_closed"] == pytest.approx(0.0)  # random closes none of its own gap
     for name in ("table1.csv", "table1.md", "table1.json", "figure7.png"):
         assert (out / name).exists(), name
-    results = sorted(out.glob("runs/*/seed-*/result.json"))
+    results = sorted(out.glob("runs/*/seed-*/summary.json"))
     assert len(results) == 2 * len(TABLE1_ROWS)
     stamps = {p: p.stat().st_mtime_ns for p in results}
 
     # an interrupted reproduction: one run lost its result; only it runs again
-    lost = out / "runs" / "novelty-pursuit" / "seed-1" / "result.json"
+    lost = out / "runs" / "novelty-pursuit" / "seed-1" / "summary.json"
     lost.unlink()
     again = reproduce_table1(out, seeds=2, steps=320, workers=1, env=corridor, progress=False)
     assert lost.exists()
@@ -39,7 +39,7 @@ def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
     with pytest.raises(NoveltyPursuitError, match="other settings"):
         reproduce_table1(out, seeds=1, steps=400, workers=2, env=corridor, progress=False)
     reproduce_table1(out, seeds=1, steps=400, workers=2, env=corridor, progress=False, force=True)
-    assert json.loads((out / "runs" / "random" / "seed-0" / "result.json").read_text())["steps"] == 400
+    assert json.loads((out / "runs" / "random" / "seed-0" / "summary.json").read_text())["steps"] == 400
 
 
 def test_table1_bad_input(tmp_path):
@@ -84,9 +84,9 @@ def test_explore_cli_bad_input(capsys, args, words):
 def test_explore_cli_refuses_a_non_empty_out(tmp_path, capsys):
     out = tmp_path / "o"
     out.mkdir()
-    (out / "result.json").write_text("mine")
+    (out / "summary.json").write_text("mine")
     assert main(["explore", "--steps", "80", "--out", str(out), "--no-progress"]) == 2
-    assert (out / "result.json").read_text() == "mine"
+    assert (out / "summary.json").read_text() == "mine"
 
 
 @pytest.mark.parametrize("version", [None, "0.2.0"])
@@ -98,9 +98,9 @@ def test_a_run_written_by_another_version_is_not_reused(tmp_path, corridor, vers
     reproduce_table1(out, **kwargs)
     saved = json.loads((run / "config.json").read_text())
     assert saved["version"] == __version__
-    stamp = (run / "result.json").stat().st_mtime_ns
+    stamp = (run / "summary.json").stat().st_mtime_ns
     reproduce_table1(out, **kwargs)
-    assert (run / "result.json").stat().st_mtime_ns == stamp  # this version's run is reused
+    assert (run / "summary.json").stat().st_mtime_ns == stamp  # this version's run is reused
     if version is None:
         del saved["version"]  # as versions before 0.3.0 wrote it
     else:
@@ -109,7 +109,7 @@ def test_a_run_written_by_another_version_is_not_reused(tmp_path, corridor, vers
     with pytest.raises(NoveltyPursuitError, match="other settings .*version"):
         reproduce_table1(out, **kwargs)  # never taken as current, never replaced unasked
     reproduce_table1(out, **kwargs, force=True)
-    assert (run / "result.json").stat().st_mtime_ns != stamp
+    assert (run / "summary.json").stat().st_mtime_ns != stamp
     assert json.loads((run / "config.json").read_text())["version"] == __version__
 
 
@@ -118,12 +118,12 @@ def test_a_run_saved_before_a_setting_was_added_or_dropped_is_reused_at_the_valu
     kwargs = dict(seeds=1, steps=160, workers=1, env=corridor, methods=("novelty-pursuit",), progress=False)
     reproduce_table1(out, **kwargs)
     saved = json.loads((run / "config.json").read_text())
-    stamp = (run / "result.json").stat().st_mtime_ns
+    stamp = (run / "summary.json").stat().st_mtime_ns
     del saved["pursuit"]["her_relabel_prob"]  # as if written before the setting existed
     saved["pursuit"]["her_unit"] = "piece"  # a dropped setting at the value every run now has
     (run / "config.json").write_text(json.dumps(saved))
     reproduce_table1(out, **kwargs)
-    assert (run / "result.json").stat().st_mtime_ns == stamp  # reused, not run again
+    assert (run / "summary.json").stat().st_mtime_ns == stamp  # reused, not run again
     saved["pursuit"]["her_unit"] = "step"  # a dropped setting's other value ran code that is gone
     (run / "config.json").write_text(json.dumps(saved))
     with pytest.raises(NoveltyPursuitError, match="other settings"):
@@ -199,7 +199,7 @@ def test_grid_progress_counts_finished_runs_and_the_steps_of_running_ones(tmp_pa
     from novelty_pursuit.config import TrainConfig
     from novelty_pursuit.grids.grid import GridProgress, steps_so_far
     from novelty_pursuit.run.run_dir import read_metrics
-    from novelty_pursuit.run.train import train
+    from novelty_pursuit.run.driver import train
 
     run = tmp_path / "run"
     train(TrainConfig(env=corridor, steps=400, eval_episodes=1, final_eval_episodes=1), out_dir=run, progress=False)
@@ -230,7 +230,7 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
                        final_eval_episodes=1, acer=ACERConfig(replay_start=80))
 
     def grid(config):
-        return run_all(tmp_path / "grid", {("vanilla", 0): config}, run_train, "summary.json", 1, False, "t",
+        return run_all(tmp_path / "grid", {("vanilla", 0): config}, run_train, 1, False, "t",
                        slow_first=lambda key: 0)
 
     first = grid(base)
@@ -249,7 +249,7 @@ def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_r
 
     out = tmp_path / "t1"
     reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
-    result = out / "runs" / "random" / "seed-0" / "result.json"
+    result = out / "runs" / "random" / "seed-0" / "summary.json"
     stamp = result.stat().st_mtime_ns
     # a later version whose changes altered SuperMarioBros' numbers only: the maze run stays
     written = version.__version__
@@ -268,15 +268,14 @@ def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_r
 
 def test_a_train_run_in_an_explore_runs_slot_is_not_replaced_without_force(tmp_path, corridor):
     from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.run.train import train
+    from novelty_pursuit.run.driver import train
 
     out = tmp_path / "t1"
     reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
     slot = out / "runs" / "random" / "seed-0"
     train(TrainConfig(env=corridor, steps=160, eval_episodes=1, final_eval_episodes=1), slot, force=True,
           progress=False)
-    (slot / "result.json").unlink(missing_ok=True)
-    with pytest.raises(NoveltyPursuitError, match="of another kind"):
+    with pytest.raises(NoveltyPursuitError, match="a finished run of other settings"):
         reproduce_table1(out, seeds=1, steps=320, workers=1, env=corridor, methods=("random",), progress=False)
     assert (slot / "summary.json").is_file() or (slot / "checkpoints" / "final.pt").is_file()
 

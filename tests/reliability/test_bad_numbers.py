@@ -10,7 +10,7 @@ from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.options import numeric_fields
-from novelty_pursuit.run.train import TrainConfig
+from novelty_pursuit.run.driver import TrainConfig
 
 BAD = [
     (("--seed", "-1"), "--seed must be in [0, 4294967295], got -1"),

@@ -90,21 +90,21 @@ def test_reproduce_refuses_to_replace_finished_runs_of_other_settings(tmp_path, 
     args = ["reproduce", "table1", "--seeds", "1", "--methods", "random", "--workers", "1", "--no-progress",
             "--out", str(out)]
     assert main([*args, "--steps", "160"]) == 0
-    before = (out / "runs" / "random" / "seed-0" / "result.json").read_text()
+    before = (out / "runs" / "random" / "seed-0" / "summary.json").read_text()
     capsys.readouterr()
     assert main([*args, "--steps", "240"]) == 2
     line = one_line(capsys)
     assert "finished run of other settings" in line and "steps 160 (wanted 240)" in line
-    assert (out / "runs" / "random" / "seed-0" / "result.json").read_text() == before
+    assert (out / "runs" / "random" / "seed-0" / "summary.json").read_text() == before
     assert main([*args, "--steps", "240", "--force"]) == 0
-    assert json.loads((out / "runs" / "random" / "seed-0" / "result.json").read_text())["steps"] == 240
+    assert json.loads((out / "runs" / "random" / "seed-0" / "summary.json").read_text())["steps"] == 240
 
 
 def test_ctrl_c_stops_a_reproduction_promptly_and_keeps_nothing_half_done(interrupt_grid):
     code, err, seconds, out = interrupt_grid()
     assert code == 130 and seconds < 30
     assert err.strip().splitlines()[-1].startswith("novelty-pursuit: interrupted; kept 0 finished run(s) of 4")
-    assert not list(out.glob("runs/*/seed-*/result.json"))  # nothing reads as finished
+    assert not list(out.glob("runs/*/seed-*/summary.json"))  # nothing reads as finished
     assert len(list(out.glob("runs/*/seed-*"))) <= 1  # the queued runs never started
 
 

@@ -181,7 +181,7 @@ def cmd_train(args: argparse.Namespace) -> None:
             changed = changed - {"method"}
         if runs == "ddpg" and "goal_reward" in changed and args.method != "novelty-pursuit":
             raise NoveltyPursuitError(f"--goal-reward is pi_g's goal reward; {args.method} has no pi_g")
-    from novelty_pursuit.run.train import resume_config, train
+    from novelty_pursuit.run.driver import resume_config, train
 
     if args.resume:
         config = resume_config(args.out, kind.config)
@@ -247,7 +247,7 @@ def cmd_explore(args: argparse.Namespace) -> None:
     row = _named_row(args)
     kind = run_kind("explore", args.env)
     changed = refuse_unread(args, kind)
-    from novelty_pursuit.run.exploration import explore
+    from novelty_pursuit.run.driver import explore
 
     if goal_env:
         from novelty_pursuit.run.goal_exploration import check_goal_env_method

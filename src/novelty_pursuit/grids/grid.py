@@ -20,8 +20,8 @@ from tqdm.auto import tqdm
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
 from novelty_pursuit.goal_config import read_saved
 from novelty_pursuit.run.kinds import run_kind
-from novelty_pursuit.run.exploration import explore
-from novelty_pursuit.run.measure import read_summary
+from novelty_pursuit.run.driver import explore, train
+from novelty_pursuit.run.measure import read_result
 from novelty_pursuit.grids.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import kind_of
@@ -39,8 +39,6 @@ def run_train(config_dict: dict, run_dir: str) -> dict:
     """One training run on any env (its config type from what ``train`` runs there,
     ``registry.EnvKind.trains``): its summary. A run interrupted after a resume point
     continues from it."""
-    from novelty_pursuit.run.train import train
-
     config = run_kind("train", config_dict.get("env")).config.from_dict(config_dict)
     try:
         return train(config, run_dir, progress=False, resume=True).summary()
@@ -53,10 +51,10 @@ def run_train(config_dict: dict, run_dir: str) -> dict:
 MARKER = "reproduction.json"
 
 
-def _saved_settings(run_dir: Path, marker: str) -> tuple[dict, dict] | None:
+def _saved_settings(run_dir: Path) -> tuple[dict, dict] | None:
     """(config, summary) of a finished run folder, or None if unfinished or unreadable."""
     try:
-        return json.loads((run_dir / "config.json").read_text()), read_summary(json.loads((run_dir / marker).read_text()))
+        return json.loads((run_dir / "config.json").read_text()), read_result(run_dir)
     except (OSError, ValueError):
         return None
 
@@ -185,7 +183,7 @@ def _worker_init() -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
+def run_all(out: Path, configs: dict, runner, workers: int | None, progress: bool, desc: str,
             slow_first=lambda key: 0, force: bool = False, backend: str = "local", address: str | None = None) -> dict:
     """Run ``configs`` ({(label, seed): config}) in worker processes (``backend="local"``) or
     as Ray tasks (``"ray"``, ``grid_ray.py``), reusing finished run folders
@@ -206,15 +204,15 @@ def run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, 
         check_reachable(address)
     prepare(out, force)
     with RunLock(out):  # one reproduction per folder at a time
-        return _run_all(out, configs, runner, marker, workers, progress, desc, slow_first, force, backend, address)
+        return _run_all(out, configs, runner, workers, progress, desc, slow_first, force, backend, address)
 
 
-def _run_all(out: Path, configs: dict, runner, marker: str, workers: int | None, progress: bool, desc: str,
+def _run_all(out: Path, configs: dict, runner, workers: int | None, progress: bool, desc: str,
              slow_first, force: bool, backend: str = "local", address: str | None = None) -> dict:
     summaries, todo = {}, []
     for key, config in configs.items():
         run_dir = out / "runs" / key[0] / f"seed-{key[1]}"
-        saved = _saved_settings(run_dir, marker)
+        saved = _saved_settings(run_dir)
         # to_dict names the version, so equal settings also mean this version (numbers change between versions)
         wanted = json.loads(json.dumps(config.resolved().to_dict()))
         if saved is not None:

@@ -22,7 +22,7 @@ from novelty_pursuit.paper import family_of
 from novelty_pursuit.variants import (FIG4_ROWS, NAMED_VARIANTS, TABLE1_CHOICES, TABLE1_ROWS, display, footnote_lines,
                                       is_peer, peer_label, row_note, variant_method, with_variant)
 from novelty_pursuit.grids.grid import run_all, run_explore, run_train
-from novelty_pursuit.run.measure import plot_visit_heatmap, read_summary, read_visits_csv
+from novelty_pursuit.run.measure import plot_visit_heatmap, read_result, read_visits_csv
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import discrete_task, is_goal_env
 from novelty_pursuit.run.run_dir import write_json
@@ -71,7 +71,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     if figure7_only and not mapped:
         raise NoveltyPursuitError(f"Figure 7 compares the queue with the boundary of a maze's map; {env} has none")
     fast = ("random", "novelty-pursuit-oracles", "novelty-pursuit-planning-oracle")
-    summaries = run_all(out, configs, run_explore, "result.json", workers, progress, "table1",
+    summaries = run_all(out, configs, run_explore, workers, progress, "table1",
                         slow_first=lambda key: key[0] in fast, force=force, backend=backend, address=address)
     randoms = [out / "runs" / "random" / f"seed-{s}" for s in range(seeds)]
     numbers = figure7(randoms, out / "figure7.png") if "random" in methods and mapped else None
@@ -185,7 +185,7 @@ def figure7(run_dirs: list[Path], path: Path) -> dict:
     """Figure 7 from the random runs: the first run's visit counts, true boundary and queue,
     and, over all runs, how well the queue matches the boundary (``measure.boundary_agreement``).
     Writes ``path`` and ``figure7.csv`` beside it; returns the means over runs."""
-    summaries = [json.loads((d / "result.json").read_text()) for d in run_dirs]
+    summaries = [read_result(d) for d in run_dirs]
     cells = read_visits_csv(run_dirs[0] / "visits.csv")
     shape = (cells[:, 1].max() + 2, cells[:, 0].max() + 2)
     counts = np.zeros(shape, np.int64)
@@ -250,7 +250,7 @@ def reproduce_fig3(out_dir: str | Path, seeds: int = 5, steps: int | None = None
     configs = train_configs(env, [(g, TrainConfig(method="novelty-pursuit",
                                                    pursuit=NoveltyPursuitConfig(goal_reward=g)))
                                    for g in goal_rewards], seeds, steps, acer)
-    summaries = run_all(out, configs, run_train, "summary.json", workers, progress, "fig3", force=force,
+    summaries = run_all(out, configs, run_train, workers, progress, "fig3", force=force,
                         backend=backend, address=address)
     curves = curves_at_better_mode([out / "runs" / k[0] / f"seed-{k[1]}" for k in sorted(configs)],
                                    {(f"novelty-pursuit ({k[0]})", k[1]): v for k, v in summaries.items()}, "goal_reward")
@@ -277,7 +277,7 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
     check_pi_e_learner(env, pi_e_learner)
     configs = train_configs(env, [(m, with_variant(TrainConfig(env=env, device=device), m)) for m in methods], seeds,
                              steps, acer)
-    summaries = run_all(out, configs, run_train, "summary.json", workers, progress, "fig4",
+    summaries = run_all(out, configs, run_train, workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
                         address=address)
     peers = peer_runs(out, env, next(iter(configs.values())).resolved().steps, seeds)
@@ -313,7 +313,7 @@ def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None,
                for m in methods for seed in range(seeds)}
     for config in configs.values():
         config.validate()
-    summaries = run_all(out, configs, run_train, "summary.json", workers, progress, "fig4",
+    summaries = run_all(out, configs, run_train, workers, progress, "fig4",
                         slow_first=lambda key: key[0] != "novelty-pursuit", force=force, backend=backend,
                         address=address)
     runs = {(out / "runs" / k[0] / f"seed-{k[1]}").resolve(): k[0] for k in sorted(configs)}
@@ -330,7 +330,7 @@ def peer_runs(out: Path, env: str, steps: int, seeds: int) -> dict[Path, dict]:
     for run_dir in sorted(out.glob("runs/*/seed-*")):
         try:
             config = json.loads((run_dir / "config.json").read_text())
-            summary = read_summary(json.loads((run_dir / "summary.json").read_text()))
+            summary = read_result(run_dir)
         except (OSError, ValueError):
             continue
         if config.get("peer") and (config.get("env"), config.get("steps")) == (env, steps) \

@@ -149,9 +149,9 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
 def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None, progress: bool = True,
               force: bool = False, backend: str = "local", address: str | None = None, yes: bool = False) -> list[dict]:
     kind, configs = load_sweep(path, yes)
-    runner, marker, measure = RUNNERS[kind.command], kind.marker, kind.measure
+    runner, measure = RUNNERS[kind.command], kind.measure
     out = Path(out_dir)
-    summaries = run_all(out, configs, runner, marker, workers, progress, "sweep", force=force, backend=backend,
+    summaries = run_all(out, configs, runner, workers, progress, "sweep", force=force, backend=backend,
                         address=address)
     rows = []
     for name in dict.fromkeys(key[0] for key in configs):

@@ -52,7 +52,7 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
         chosen = tuple(f"run.{name}" for name in settings or {})  # the caller's, not the preset's
         for (method, seed), config in train_configs(f"mario-{level}", templates, seeds, steps, None, chosen).items():
             configs[(f"{level}/{method}", seed)] = config
-    summaries = run_all(out, configs, run_train, "summary.json", workers, progress, "table2",
+    summaries = run_all(out, configs, run_train, workers, progress, "table2",
                         slow_first=lambda key: not key[0].endswith("novelty-pursuit"), force=force, backend=backend,
                         address=address)
     rows = []

@@ -15,12 +15,11 @@ acting, so the run can draw Figure 7 as the paper did from random data) and ``bo
 from __future__ import annotations
 
 import contextlib
-import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
 import novelty_pursuit.run.streams as streams
 from novelty_pursuit.learners.agents import ReplayACER
@@ -32,18 +31,20 @@ from novelty_pursuit.pursuit.goal_distance import make_distance
 from novelty_pursuit.pursuit.goal_policy import GoalConditionedLearner
 from novelty_pursuit.pursuit.goal_pursuit import GoalOutcome, GoalPursuit, ShortestPathReacher
 from novelty_pursuit.pursuit.goal_queue import NoveltyQueue
-from novelty_pursuit.run.loop import run_exploration
+from novelty_pursuit.run.checkpoint import save_checkpoint
+from novelty_pursuit.run.loop import RunState, Schedule
 from novelty_pursuit.config import ExploreConfig
-from novelty_pursuit.goal_config import GoalExploreConfig
-from novelty_pursuit.run.kinds import kind_of_config
-from novelty_pursuit.run.measure import ExplorationResult, plot_visit_heatmap, write_visits_csv
+from novelty_pursuit.run.measure import (ExplorationResult, plot_visit_heatmap, visit_counter, visit_entropy,
+                                         write_visits_csv)
 from novelty_pursuit.learners.networks import build_model
 from novelty_pursuit.pursuit.novelty import RND, VisitCounts
 from novelty_pursuit.pursuit.goal_selection import goal_tracker
 from novelty_pursuit.pursuit.novelty_tracker import NoveltyTracker
-from novelty_pursuit.run.run_dir import RunLock, prepare_out_dir, write_json
+from novelty_pursuit.run.run_dir import RUN_ARTIFACTS
 
-EXPLORE_ARTIFACTS = ("result.json", "visits.csv", "visits.png", "config.json")
+STATS_EVERY = 10  # turns between TensorBoard rows of the explorer's learner statistics
+# the files an exploration run writes (result.json: a folder of before 0.11.0, replaced with --force)
+EXPLORE_ARTIFACTS = (*RUN_ARTIFACTS, "visits.png", "result.json")
 
 
 # --- parts ---------------------------------------------------------------------------------
@@ -206,68 +207,97 @@ def make_explorer(config: ExploreConfig, collector: RolloutCollector, task: Disc
     return NoveltyPursuitExplorer(collector, name, tracker, pursuit, learner)
 
 
-# --- the run -------------------------------------------------------------------------------
+# --- the run ---------------------------------------------------------------------------------
 
 
-def explore(config: ExploreConfig | GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
-            progress: bool = True) -> ExplorationResult:
-    """Run ``config.method`` for ``config.steps`` environment steps and measure its visits, on
-    any env: an ``ExploreConfig`` on a discrete env (a maze, MiniGrid, SuperMarioBros), a
-    ``GoalExploreConfig`` on a goal env (``goal_exploration.py``), the runner of its kind
-    (``run/kinds.py``) giving the env, the explorer's run and its files.
+class ExplorationRun(RunState):
+    """An exploration run (``explore``, Section 5.1) as the one driver runs it: the explorer's
+    turns alone on a schedule without evaluations, the achieved goals of every step counted. It
+    keeps no resume point; its ``summary.json`` holds the measurement and the queue at the end
+    (the estimated boundary), ``checkpoints/final.pt`` the explorer's networks."""
 
-    With ``out_dir``, writes ``config.json``, ``result.json``, ``visits.csv`` (the cells' or voxels'
-    x, y, ... and visits) and ``visits.png`` (Figure 7's heatmap). Bad input raises
-    :class:`NoveltyPursuitError` before anything is written.
-    """
-    runner = kind_of_config(config, "explore").runner()
-    with runner.env(config) as (config, env):
-        lock = RunLock(Path(out_dir)) if out_dir is not None else None
-        out = prepare_out_dir(out_dir, force, runner.ARTIFACTS, lock=lock) if out_dir is not None else None
-        try:
-            torch.set_num_threads(config.torch_threads)
-            torch.manual_seed(config.seed)
-            bar = tqdm(total=config.steps, unit="step", unit_scale=True, disable=not progress, dynamic_ncols=True,
-                       desc=f"{config.method} {config.env}")
-            result = runner.run(config, env, bar)
-            if out is not None:
-                runner.write(result, env, out)
-            return result
-        finally:
-            if lock is not None:
-                lock.release()
+    artifacts = EXPLORE_ARTIFACTS
+    resumable = False
+    final_file = "summary.json"
+    collector: Any
+    explorer: Any
+
+    def total_steps(self) -> int:
+        return self.collector.env_steps
+
+    def sides(self):
+        return self.explorer, None
+
+    @property
+    def learners(self) -> dict:
+        """The explorer's learners (pi_g, or a baseline's policy): their statistics go to TensorBoard,
+        their networks to ``checkpoints/final.pt``."""
+        found = {"pi_g": getattr(self.explorer, "learner", None) or getattr(self.explorer, "pi_g", None),
+                 "policy": getattr(self.explorer, "policy_learner", None)}
+        return {tag: learner for tag, learner in found.items() if learner is not None}
+
+    def postfix(self) -> dict:
+        shown = {"entropy": f"{visit_entropy(self.visits):.3f}"}
+        if self.explorer.attempts:
+            shown["goals_reached"] = f"{self.explorer.successes}/{self.explorer.attempts}"
+        return shown
+
+    def close(self) -> None:
+        self.collector.close()
+
+    def summary(self, result: ExplorationResult) -> dict:
+        listed = {k: None if v is None else v.tolist() for k, v in (("queue_goals", result.queue_goals),
+                                                                     ("queue_errors", result.queue_errors))}
+        return {**result.summary(), **listed}
+
+    def finish(self, config, out: Path, result: ExplorationResult) -> None:
+        networks = {f"{tag}_model": learner.state_dict() for tag, learner in self.learners.items()}
+        save_checkpoint(out / "checkpoints" / "final.pt", config.to_dict(), self.total_steps(),
+                        {"kind": "explore", **networks})
+        self.write_visits(result, out)
+
+    def write_visits(self, result: ExplorationResult, out: Path) -> None:
+        raise NotImplementedError
 
 
-class DiscreteExploration:
-    """Exploration on a discrete env (``explore``'s runner): ACER's methods in vector envs."""
+class DiscreteExploration(ExplorationRun):
+    """Exploration on a discrete env: ACER's methods in vector envs."""
 
-    ARTIFACTS = EXPLORE_ARTIFACTS
+    @staticmethod
+    def checked(config: ExploreConfig) -> ExploreConfig:
+        return config.resolved()
 
     @staticmethod
     def env(config: ExploreConfig):
-        config = config.resolved()
-        return contextlib.nullcontext((config, resolve_task(config.env, config.max_episode_steps,
-                                                            config.mario_reward)))
+        return contextlib.nullcontext(resolve_task(config.env, config.max_episode_steps, config.mario_reward))
 
-    @staticmethod
-    def run(config: ExploreConfig, task: DiscreteTask, bar) -> ExplorationResult:
+    def __init__(self, config: ExploreConfig, task: DiscreteTask):
+        torch.manual_seed(config.seed)
         act_rng, replay_rng = streams.rng(config.seed, streams.ACTIONS), streams.rng(config.seed, streams.REPLAY)
-        start = time.perf_counter()
+        self.config, self.task, self.schedule = config, task, Schedule(config.steps, stats_every=STATS_EVERY)
+        super().__init__(self.schedule, np.zeros(task.goal_space.visit_shape, np.int64))
         envs = task.make_vector_env(config.acer.num_envs, config.vector_env)
-        collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
-        explorer = make_explorer(config, collector, task, act_rng, replay_rng)
-        visits = run_exploration(explorer, collector, task.goal_space, rollout_goals, config.steps, bar)
-        reachable = task.reachable()
-        queue, tracker = explorer.queue, explorer.tracker
-        return ExplorationResult(config, visits, explorer.attempts, explorer.successes, time.perf_counter() - start,
-                                 queue.goals if queue is not None else None, reachable,
-                                 queue.errors if queue is not None else None,
-                                 cell_novelty(tracker.estimator, config.env, reachable)
-                                 if tracker and task.layout is not None else None)
+        self.collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
+        self.explorer = make_explorer(config, self.collector, task, act_rng, replay_rng)
 
-    @staticmethod
-    def write(result: ExplorationResult, task: DiscreteTask, out: Path) -> None:
-        write_exploration(result, out)
+    @property
+    def count_visits(self):
+        return visit_counter(self.task.goal_space, rollout_goals)
+
+    def result(self, config: ExploreConfig, out, resumed_at: int, wall_time: float) -> ExplorationResult:
+        reachable, queue, tracker = self.task.reachable(), self.explorer.queue, self.explorer.tracker
+        novelty = cell_novelty(tracker.estimator, config.env, reachable) \
+            if tracker and self.task.layout is not None else None
+        return ExplorationResult(config, self.visits, self.explorer.attempts, self.explorer.successes, wall_time,
+                                 queue.goals if queue is not None else None, reachable,
+                                 queue.errors if queue is not None else None, novelty)
+
+    def write_visits(self, result: ExplorationResult, out: Path) -> None:
+        write_visits_csv(out / "visits.csv", result.visits, result.reachable)
+        s = result.summary()
+        plot_visit_heatmap(result.visits, result.reachable, result.queue_goals, out / "visits.png",
+                           f"{result.label} on {s['env']}, seed {s['seed']}\nentropy {s['entropy']:.3f} "
+                           f"of {s['max_entropy']:.3f}", result.goals_shown)
 
 
 def cell_novelty(estimator, env: str, reachable: np.ndarray, chunk: int = 4096) -> np.ndarray:
@@ -291,16 +321,3 @@ def cell_novelty(estimator, env: str, reachable: np.ndarray, chunk: int = 4096) 
     if cells:
         novelty[ys, xs] = np.concatenate(scores)
     return novelty
-
-
-def write_exploration(result: ExplorationResult, out: Path) -> None:
-    write_json(out / "config.json", result.config.to_dict())
-    write_json(out / "result.json", {**result.summary(),
-                                     "queue_goals": None if result.queue_goals is None else result.queue_goals.tolist(),
-                                     "queue_errors": None if result.queue_errors is None else result.queue_errors.tolist()})
-    write_visits_csv(out / "visits.csv", result.visits, result.reachable)
-    s = result.summary()
-    plot_visit_heatmap(result.visits, result.reachable, result.queue_goals, out / "visits.png",
-                       f"{result.label} on {s['env']}, seed {s['seed']}\nentropy {s['entropy']:.3f} "
-                       f"of {s['max_entropy']:.3f}", result.goals_shown)
-

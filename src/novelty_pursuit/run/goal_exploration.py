@@ -17,12 +17,11 @@ edge voxel), so the maximum is ln(number of voxels).
 
 from __future__ import annotations
 
-import contextlib
 import math
-import time
 from pathlib import Path
 
 import numpy as np
+import torch
 
 import novelty_pursuit.run.streams as streams
 from novelty_pursuit.goal_config import GOAL_ENV_METHODS, GoalExploreConfig
@@ -33,10 +32,11 @@ from novelty_pursuit.pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.pursuit.goal_selection import ValueCutoff, goal_tracker
 from novelty_pursuit.learners.agents import ReplayDDPG
 from novelty_pursuit.run.collect import EpisodeCollector
-from novelty_pursuit.run.loop import run_exploration
-from novelty_pursuit.run.measure import ExplorationResult, write_visits_csv
+from novelty_pursuit.run.exploration import STATS_EVERY, ExplorationRun
+from novelty_pursuit.run.loop import Schedule
+from novelty_pursuit.run.measure import ExplorationResult, visit_counter, write_visits_csv
 from novelty_pursuit.pursuit.novelty import GoalNovelty
-from novelty_pursuit.run.run_dir import write_json
+from novelty_pursuit.run.run_dir import open_run_outputs
 
 class GoalPursuitExplorer:
     """Novelty-pursuit's explorer on a goal env, as the run's loop drives it (``loop.Side``):
@@ -98,21 +98,16 @@ class GoalPursuitExplorer:
         return outcomes
 
 
-class GoalExploration:
-    """Exploration on a goal env (``explore``'s runner, ``run/kinds.py``): its env, its run, its files."""
-
-    ARTIFACTS = ("config.json", "result.json", "visits.csv", "visits.png")
+class GoalExploration(ExplorationRun):
+    """Exploration on a goal env: pi_g a DDPG + HER learner, one whole episode per env a turn."""
 
     @staticmethod
-    @contextlib.contextmanager
     def env(config: GoalExploreConfig):
-        """The config with its budget in the env's episodes, and the env's adapter, checked."""
-        config.validate()
-        with open_adapter(config.env, config.bin_size, config.env_kwargs, max_voxels=MAX_VOXELS) as adapter:
-            yield config.resolved(adapter.horizon), adapter
+        return open_adapter(config.env, config.bin_size, config.env_kwargs, max_voxels=MAX_VOXELS)
 
-    @staticmethod
-    def run(config: GoalExploreConfig, adapter: GoalEnvAdapter, bar) -> ExplorationResult:
+    def __init__(self, config: GoalExploreConfig, adapter: GoalEnvAdapter):
+        config = config.resolved(adapter.horizon)  # the budget in the env's episodes
+        torch.manual_seed(config.seed)
         act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
         replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
         goal_rng = streams.rng(config.seed, streams.GOALS)
@@ -129,25 +124,29 @@ class GoalExploration:
         tracker = goal_tracker(p, lambda: GoalNovelty(config.seed, p.rnd_learning_rate, space, p.rnd_inputs,
                                                       config.device, cfg.precision, adapter.obs_dim),
                                space, config.seed, cutoff)
-        queue = tracker.queue
-        collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
-        explorer = GoalPursuitExplorer(collector, adapter, tracker, goal_policy, act_rng, goal_rng, config.method)
-        start = time.perf_counter()
-        visits = run_exploration(explorer, collector, space,
-                                 lambda batch: batch["achieved"][:, :-1].reshape(-1, adapter.goal_dim), config.steps,
-                                 bar, lambda: {"goals_reached": f"{explorer.successes}/{explorer.attempts}"})
-        queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
-        return ExplorationResult(config, visits, explorer.attempts, explorer.successes, time.perf_counter() - start,
-                                 queued, goal_space=space.describe())
+        self.config, self.adapter, self.schedule = config, adapter, Schedule(config.steps, stats_every=STATS_EVERY)
+        super().__init__(self.schedule, np.zeros(space.visit_shape, np.int64))
+        self.collector = EpisodeCollector(adapter, cfg.num_envs, config.seed)
+        self.explorer = GoalPursuitExplorer(self.collector, adapter, tracker, goal_policy, act_rng, goal_rng,
+                                            config.method)
 
-    @staticmethod
-    def write(result: ExplorationResult, adapter: GoalEnvAdapter, out: Path) -> None:
-        config = result.config
-        write_json(out / "config.json", {**config.to_dict(), "goal_space": adapter.goal_space.describe()})
-        write_json(out / "result.json", {**result.summary(), "queue_goals": None if result.queue_goals is None
-                                         else result.queue_goals.tolist()})
+    @property
+    def count_visits(self):
+        return visit_counter(self.adapter.goal_space,
+                             lambda batch: batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim))
+
+    def open_outputs(self, out, config: GoalExploreConfig, resume: bool):
+        return open_run_outputs(out, {**config.to_dict(), "goal_space": self.adapter.goal_space.describe()}, None)
+
+    def result(self, config: GoalExploreConfig, out, resumed_at: int, wall_time: float) -> ExplorationResult:
+        queue = self.explorer.queue
+        queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
+        return ExplorationResult(config, self.visits, self.explorer.attempts, self.explorer.successes, wall_time,
+                                 queued, goal_space=self.adapter.goal_space.describe())
+
+    def write_visits(self, result: ExplorationResult, out: Path) -> None:
         write_visits_csv(out / "visits.csv", result.visits, result.visits > 0, grid=False)
-        _plot_visits(result, adapter.goal_space, out / "visits.png")
+        _plot_visits(result, self.adapter.goal_space, out / "visits.png")
 
 
 def _plot_visits(result: ExplorationResult, space, path: Path) -> None:

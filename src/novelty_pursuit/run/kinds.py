@@ -1,8 +1,7 @@
 """Every kind of run, one entry each: the command, the learners of the envs it runs on
-(``registry.EnvKind.trains``), its config, what runs it (a run state under ``train``'s
-driver, or an exploration runner under ``explore``'s), the file that says it
-finished and what a sweep reports of it. ``train``, ``explore``, the grids, ``sweep`` and the
-command line read this table; which options a run reads follows from its config's fields
+(``registry.EnvKind.trains``), its config, its run state (``loop.RunState``, run by the one
+driver, ``driver.py``) and what a sweep reports of it (a field of the run's ``summary.json``).
+``train``, ``explore``, the grids, ``sweep`` and the command line read this table; which options a run reads follows from its config's fields
 (``read_settings``).
 
 What runs it is named as ``module:attribute`` and imported when asked, since those modules
@@ -27,8 +26,7 @@ class RunKind:
     command: str  # "explore" or "train"
     learners: tuple[str, ...]  # the EnvKind.trains of the envs it runs on: "acer", "ddpg", "her"
     config: type  # its config dataclass
-    runs: str  # "module:attribute" of what runs it
-    marker: str  # the file a finished run holds (its result)
+    runs: str  # "module:attribute" of its run state
     measure: str  # what a sweep reports of it, a field of that file
     what: str  # what such a run is, for a refusal of an option it does not read ({env}: the env)
 
@@ -40,19 +38,19 @@ class RunKind:
 _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
 RUN_KINDS = (
     RunKind("explore", ("acer",), ExploreConfig, "novelty_pursuit.run.exploration:DiscreteExploration",
-            "result.json", "entropy",
+            "entropy",
             f"on {{env}} the methods act with ACER (Table 3); --bin-size, --shaping-bin-size and --env-kwargs apply "
             f"to {_GOAL_ENVS}"),
     RunKind("explore", ("ddpg", "her"), GoalExploreConfig, "novelty_pursuit.run.goal_exploration:GoalExploration",
-            "result.json", "entropy",
+            "entropy",
             "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes DDPG's hyperparameters, the "
             "queue's and RND's options"),
-    RunKind("train", ("acer",), TrainConfig, "novelty_pursuit.run.acer_training:ACERRun", "summary.json",
+    RunKind("train", ("acer",), TrainConfig, "novelty_pursuit.run.acer_training:ACERRun",
             "final_return", f"on {{env}} every method learns with ACER (Table 3); DDPG options apply to {_GOAL_ENVS}"),
-    RunKind("train", ("ddpg",), GoalTrainConfig, "novelty_pursuit.run.goal_env_training:GoalRun", "summary.json",
+    RunKind("train", ("ddpg",), GoalTrainConfig, "novelty_pursuit.run.goal_env_training:GoalRun",
             "final_return", "on {env} every method learns with DDPG (A.5); it takes DDPG's hyperparameters, the "
             "queue's, RND's and the bonus's options"),
-    RunKind("train", ("her",), HERConfig, "novelty_pursuit.run.her_training:HERRun", "summary.json",
+    RunKind("train", ("her",), HERConfig, "novelty_pursuit.run.her_training:HERRun",
             "final_test_success", "on {env} train runs DDPG + HER on the env's own goals (its one method, "
             "ddpg+her), keeps no resume point and takes DDPG's hyperparameters only"),
 )

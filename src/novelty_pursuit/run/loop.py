@@ -9,8 +9,8 @@ the environment's rewards (Section 4.3); the explorer's novelty estimator, its q
 learn from pi_g's own turns alone, on every env (Section 4.1 and Algorithm 1 put pi_g's states
 in the queue). The loop also
 evaluates the reported policy (pi_e, or the explorer's own learner), counts the achieved goals
-visited, writes metrics and checkpoints. ``run_exploration`` runs it with the explorer alone,
-on every env (``explore``).
+visited, writes metrics and checkpoints. An exploration run (``explore``) is the explorer
+alone, on a schedule without evaluations.
 
 The two families plug in as ``Side``s: ACER on the discrete tasks (a turn is one rollout of T
 steps in N envs: ``exploration.Explorer``, ``exploitation.ExploitationSide``) and DDPG on the goal
@@ -29,7 +29,6 @@ from typing import Any, Protocol
 import numpy as np
 
 from novelty_pursuit.run.collect import Episode
-from novelty_pursuit.run.measure import visit_counter, visit_entropy
 
 
 class Side(Protocol):
@@ -90,14 +89,16 @@ class RunCounters:
 
 
 class RunState(RunCounters):
-    """A training run's state as the one run driver (``train.py``) runs it, on any env with any
-    learner: built by its learner's family (``acer_training``, ``goal_env_training``,
-    ``her_training``) and pickled whole into ``checkpoints/resume.pt`` for ``--resume``."""
+    """A run's state as the one run driver (``driver.py``) runs it, on any env with any learner:
+    built by its kind's run state (``acer_training``, ``goal_env_training``, ``her_training``,
+    ``exploration``, ``goal_exploration``) from ``config`` and pickled whole into
+    ``checkpoints/resume.pt`` for ``--resume``."""
 
     resumable = True  # False: the env's state cannot be saved, so no resume point is written
     overlap = False  # the next turn collected while this one is learnt (run_turns)
     wall_time = 0.0  # seconds the run had taken at its last resume point
     final_file = "checkpoints/final.pt"  # what only a finished run's folder holds
+    config: Any  # the run's settings, as it resolved them
     schedule: Schedule
     count_visits: Callable | None = None  # the loop's visit counter, where the run counts visits
     learners: dict[str, Any] = {}  # TensorBoard tag -> learner whose statistics it logs
@@ -147,6 +148,10 @@ class RunState(RunCounters):
 
     def finish(self, config, out, result) -> None:
         """A finished run's last files (its final checkpoint, figures)."""
+
+    def summary(self, result) -> dict:
+        """What ``summary.json`` holds of the run's result."""
+        return result.summary()
 
 
 def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side, pi_e: Side | None,
@@ -246,20 +251,3 @@ def _timed(collect: Callable[[], tuple], total_steps: Callable[[], int]) -> tupl
     before = total_steps()
     batch, finished = collect()
     return batch, finished, total_steps() - before
-
-
-def run_exploration(side: Side, collector, goal_space, achieved: Callable[[Any], np.ndarray], steps: int,
-                    bar, postfix: Callable[[], dict] | None = None) -> np.ndarray:
-    """An exploration run on any env: ``side``'s turns in ``collector``'s envs for ``steps``
-    environment steps, the achieved goals ``achieved(batch)`` of every turn counted where the
-    env's ``goal_space`` puts them; the visit counts. The collector is closed after."""
-    schedule = Schedule(steps)
-    state = RunCounters(schedule, np.zeros(goal_space.visit_shape, np.int64))
-    try:
-        run_turns(state, lambda: collector.env_steps, side, None, schedule,
-                  count_visits=visit_counter(goal_space, achieved), bar=bar,
-                  postfix=lambda: {"entropy": f"{visit_entropy(state.visits):.3f}", **(postfix() if postfix else {})})
-    finally:
-        bar.close()
-        collector.close()
-    return state.visits

@@ -1,12 +1,12 @@
-"""The one training driver of every env and learner (Sections 4.3, 5.2, 5.3): a run's state,
-built by its kind's run state (``run/kinds.py``) from the config and the env, runs the one loop of every method
-(``loop.run_turns``) and ends in one ``measure.TrainResult``.
+"""The one driver of every run (Sections 4.3, 5.1, 5.2, 5.3): a run's state, built by its
+kind's run state (``run/kinds.py``) from the config and the env, runs the one loop of every
+method (``loop.run_turns``) and ends in one result.
 
-- ``TrainConfig``: every method with ACER on a discrete env (the mazes, MiniGrid,
-  SuperMarioBros; ``acer_training.py``);
-- ``GoalTrainConfig``: Figure 4's methods with DDPG on a continuous env's own reward (the
-  four-sphere task; ``goal_env_training.py``);
-- ``HERConfig``: DDPG + HER on a goal env's desired goals (``her_training.py``, no resume).
+- ``train``: the reported policy's evaluations on a schedule, ending in a ``measure.TrainResult``:
+  ACER on a discrete env (``acer_training.py``), Figure 4's methods with DDPG on the sphere task
+  (``goal_env_training.py``), DDPG + HER on a goal env's own goals (``her_training.py``, no resume);
+- ``explore``: the exploring policy's turns alone, a schedule without evaluations, ending in a
+  ``measure.ExplorationResult`` (``exploration.py``, ``goal_exploration.py``).
 
 The driver owns what every run shares: the folder (prepared, locked, or reopened to resume),
 the progress bar, the resume points, the final files and ``summary.json``.
@@ -22,12 +22,12 @@ import torch
 from tqdm.auto import tqdm
 
 from novelty_pursuit.run.checkpoint import load_resume_state, refuse_other_version, save_resume_state
-from novelty_pursuit.config import TrainConfig
+from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
 from novelty_pursuit.run.kinds import kind_of_config
 from novelty_pursuit.run.loop import Outputs, RunState, run_turns
-from novelty_pursuit.run.measure import TrainResult
+from novelty_pursuit.run.measure import ExplorationResult, TrainResult
 from novelty_pursuit.run.run_dir import RunLock, prepare_out_dir, write_json
 
 _save_state = save_resume_state
@@ -57,7 +57,23 @@ def train(config: TrainConfig | GoalTrainConfig | HERConfig, out_dir: str | Path
     ``resume``: continue the interrupted run in ``out_dir`` from its last resume point
     (``config`` must be its settings, ``resume_config``); it ends as the uninterrupted run
     would have, bit for bit."""
-    state_type = kind_of_config(config, "train").runner()  # the run state of its kind (run/kinds.py)
+    return _run("train", config, out_dir, force, progress, resume)
+
+
+def explore(config: ExploreConfig | GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
+            progress: bool = True) -> ExplorationResult:
+    """Run ``config.method`` for ``config.steps`` environment steps and measure its visits (Section
+    5.1), on any env: an ``ExploreConfig`` on a discrete env (a maze, MiniGrid, SuperMarioBros), a
+    ``GoalExploreConfig`` on a goal env. With ``out_dir``, writes ``config.json``, ``metrics.csv``
+    (the exploring policy's episodes), ``tensorboard/``, ``summary.json`` (with the queue's goals at
+    the end), ``visits.csv`` (the cells' or voxels' x, y, ... and visits), ``visits.png`` (Figure
+    7's heatmap) and ``checkpoints/final.pt`` (the explorer's networks). Bad input raises
+    :class:`NoveltyPursuitError` before anything is written."""
+    return _run("explore", config, out_dir, force, progress, False)
+
+
+def _run(command: str, config, out_dir, force: bool, progress: bool, resume: bool):
+    state_type = kind_of_config(config, command).runner()  # the run state of its kind (run/kinds.py)
     config = state_type.checked(config)
     with state_type.env(config) as env:
         lock = RunLock(Path(out_dir)) if out_dir is not None else None
@@ -97,7 +113,8 @@ def _open_for_resume(out_dir, config, state_type: type[RunState], lock: RunLock)
     return out
 
 
-def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bool) -> TrainResult:
+def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bool):
+    config = state.config  # as the run resolved it (explore's budget on a goal env: its horizon's episodes)
     torch.set_num_threads(config.torch_threads)
     resumed_at, earlier, start = state.total_steps(), state.wall_time, time.perf_counter()
     writer = state.open_outputs(out, config, resume)
@@ -115,7 +132,8 @@ def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bo
     finished = False
     try:
         explorer, pi_e = state.sides()
-        run_turns(state, state.total_steps, explorer, pi_e, state.schedule, state.evaluate, state.count_visits,
+        evaluate = state.evaluate if state.schedule.eval_interval is not None else None  # explore: none
+        run_turns(state, state.total_steps, explorer, pi_e, state.schedule, evaluate, state.count_visits,
                   outputs, bar, state.postfix, state.overlap)
         state.after_training(writer)
         finished = True
@@ -128,5 +146,5 @@ def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bo
     if out is not None and finished:  # only a finished run writes what reads as final
         state.finish(config, out, result)
         (out / "checkpoints" / "resume.pt").unlink(missing_ok=True)
-        write_json(out / "summary.json", result.summary())
+        write_json(out / "summary.json", state.summary(result))
     return result
