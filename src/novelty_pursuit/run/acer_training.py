@@ -31,7 +31,7 @@ from novelty_pursuit.run.checkpoint import save_checkpoint
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.run.evaluate import play_episodes
+from novelty_pursuit.run.evaluate import Evaluator
 from novelty_pursuit.pursuit.exploitation import ExploitationSide
 from novelty_pursuit.run.exploration import Explorer, make_explorer, rollout_goals
 from novelty_pursuit.run.loop import RunState, Schedule
@@ -43,28 +43,6 @@ from novelty_pursuit.run.run_dir import RUN_ARTIFACTS, read_metrics
 
 # Iterations between TensorBoard rows of each learner's ACER statistics (loss parts, grad norm, lr).
 _STATS_EVERY = 10
-
-
-class Evaluator:
-    """Runs the reported policy for a few episodes in its own env, with its own random
-    stream, under no_grad: training state and training random streams are untouched. The
-    stream is seeded by (seed, step), so an evaluation does not depend on earlier ones."""
-
-    def __init__(self, config: TrainConfig):
-        task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
-        self.env, self.succeeded = task.make_env(), task.succeeded
-        self.greedy, self.seed = config.eval_greedy, config.seed
-
-    def __call__(self, model: torch.nn.Module, step: int, episodes: int) -> Evaluation:
-        """The run's own mode, then the other one on the same reset seeds (each episode's
-        reset reseeds the env, and greedy acting draws nothing, so neither changes the other)."""
-        seeds = [self.seed * 1000 + k for k in range(episodes)]
-        rng = streams.rng(self.seed, streams.EVALUATION, step)
-        returns, lengths, successes = play_episodes(model, self.env, seeds, rng, self.greedy, self.succeeded)
-        alternate, alternate_lengths, alternate_successes = play_episodes(model, self.env, seeds, rng,
-                                                                          not self.greedy, self.succeeded)
-        return Evaluation(step, returns, lengths, self.greedy, alternate, alternate_lengths, successes,
-                          alternate_successes)
 
 
 class ACERRun(RunState):

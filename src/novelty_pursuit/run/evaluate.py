@@ -1,4 +1,6 @@
-"""Run a saved policy for a number of episodes."""
+"""Every evaluation of a policy: the reported policy's during an ACER run (``Evaluator``), a goal
+env's deterministic test episodes (``test_episodes``: the sphere task's pi_e, DDPG + HER's
+tests), and a saved policy's (``evaluate``, the command)."""
 
 from __future__ import annotations
 
@@ -11,13 +13,15 @@ import torch
 from novelty_pursuit.run.collect import sample_categorical
 from novelty_pursuit.run.checkpoint import load_checkpoint
 from novelty_pursuit.config import TrainConfig
-from novelty_pursuit.envs import make_env
+from novelty_pursuit.envs import make_env, resolve_task
 from novelty_pursuit.envs.layout import parse_layout
 from novelty_pursuit.envs.maze import MazeEnv
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.learners.networks import build_model, obs_to_torch
 from novelty_pursuit.options import SEED_MAX, check_number
 from novelty_pursuit.registry import MAZE_PREFIX
+from novelty_pursuit.run.measure import Evaluation
+import novelty_pursuit.run.streams as streams
 
 
 
@@ -105,6 +109,45 @@ def play_episodes(model: torch.nn.Module, env, reset_seeds, rng: np.random.Gener
     return play(env, act, reset_seeds, succeeded)
 
 
+class Evaluator:
+    """Runs the reported policy for a few episodes in its own env, with its own random
+    stream, under no_grad: training state and training random streams are untouched. The
+    stream is seeded by (seed, step), so an evaluation does not depend on earlier ones."""
+
+    def __init__(self, config: TrainConfig):
+        task = resolve_task(config.env, config.max_episode_steps, config.mario_reward)
+        self.env, self.succeeded = task.make_env(), task.succeeded
+        self.greedy, self.seed = config.eval_greedy, config.seed
+
+    def __call__(self, model: torch.nn.Module, step: int, episodes: int) -> Evaluation:
+        """The run's own mode, then the other one on the same reset seeds (each episode's
+        reset reseeds the env, and greedy acting draws nothing, so neither changes the other)."""
+        seeds = [self.seed * 1000 + k for k in range(episodes)]
+        rng = streams.rng(self.seed, streams.EVALUATION, step)
+        returns, lengths, successes = play_episodes(model, self.env, seeds, rng, self.greedy, self.succeeded)
+        alternate, alternate_lengths, alternate_successes = play_episodes(model, self.env, seeds, rng,
+                                                                          not self.greedy, self.succeeded)
+        return Evaluation(step, returns, lengths, self.greedy, alternate, alternate_lengths, successes,
+                          alternate_successes)
+
+
+def test_episodes(collector, act, episodes: int, offsets: np.ndarray | None = None) -> dict[str, list]:
+    """``episodes`` whole test episodes in ``collector``'s envs (``collect.EpisodeCollector``), its
+    envs' count at a time, ``act(obs, achieved, desired)`` choosing the actions (a deterministic
+    actor); ``offsets`` ``[episodes, 3]``: each episode's start moved by its gripper offset (the
+    sphere task's perturbed starts). Each episode's return, spheres caught, success and start."""
+    found = {"returns": [], "spheres": [], "success": [], "starts": []}
+    n = len(collector.envs)
+    for start in range(0, episodes, n):
+        options = None if offsets is None else \
+            [{"gripper_offset": offsets[k]} if k < len(offsets) else None for k in range(start, start + n)]
+        batch, _ = collector.collect(act, options)
+        for key, values in (("returns", batch["returns"]), ("spheres", batch["spheres"]),
+                            ("success", batch["success"]), ("starts", batch["achieved"][:, 0])):
+            found[key] += values.tolist()
+    return {key: values[:episodes] for key, values in found.items()}
+
+
 def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResult:
     """A DDPG checkpoint of a goal env run: its deterministic actor for ``episodes`` episodes
     (DDPG + HER on the env's goals, or the sphere task's pi_e, which reads no goal)."""
@@ -139,6 +182,9 @@ def evaluate(checkpoint: str | Path, episodes: int = 10, seed: int = 0, greedy: 
     check_number("episodes", episodes, 1, 10**6, integer=True)
     check_number("seed", seed, 0, SEED_MAX, integer=True)
     state = load_checkpoint(checkpoint_path(checkpoint))  # read once
+    if state.get("kind") == "explore":
+        raise NoveltyPursuitError(f"{checkpoint} holds an exploration run's networks (explore); evaluate plays "
+                                  "the policy a train run reports")
     if state.get("kind") in ("ddpg-her", "goal-env-pi_e"):
         return _evaluate_goal_env(state, episodes, seed)
     config, model, step, env = _maze_policy(state, checkpoint)

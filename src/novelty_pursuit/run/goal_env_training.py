@@ -31,6 +31,7 @@ from novelty_pursuit.learners.agents import ReplayDDPG, check_value_bound
 from novelty_pursuit.pursuit.bonus import BONUS_CLIP, ExplorationBonus
 from novelty_pursuit.run.checkpoint import save_checkpoint
 from novelty_pursuit.run.collect import EpisodeCollector
+from novelty_pursuit.run.evaluate import test_episodes
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter, open_adapter
 from novelty_pursuit.pursuit.exploitation import RewardLearnerSide
 from novelty_pursuit.goal_config import GoalTrainConfig
@@ -51,20 +52,12 @@ ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final
 
 def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int,
               offsets: np.ndarray | None = None) -> Evaluation:
-    """pi_e's deterministic episodes; ``offsets`` ``[episodes, 3]``: each episode's start moved
-    by its gripper offset (the perturbed starts). An episode succeeds when it catches a sphere."""
-    returns, spheres, starts = [], [], []
-    n = len(collector.envs)
-    for start in range(0, episodes, n):
-        options = None if offsets is None else \
-            [{"gripper_offset": offsets[k]} if k < len(offsets) else None for k in range(start, start + n)]
-        batch, _ = collector.collect(lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False), options)
-        returns += batch["returns"].tolist()
-        spheres += batch["spheres"].tolist()
-        starts += batch["achieved"][:, 0].tolist()
-    spheres = spheres[:episodes]
-    return Evaluation(step, returns[:episodes], [collector.adapter.horizon] * len(returns[:episodes]),
-                      successes=[s > 0 for s in spheres], spheres=spheres, starts=starts[:episodes])
+    """pi_e's deterministic episodes (``offsets``: the perturbed starts); an episode succeeds when
+    it catches a sphere."""
+    tests = test_episodes(collector, lambda o, ag, g: pi_e.act(o, np.zeros((len(o), 0)), explore=False), episodes,
+                          offsets)
+    return Evaluation(step, tests["returns"], [collector.adapter.horizon] * len(tests["returns"]),
+                      successes=[s > 0 for s in tests["spheres"]], spheres=tests["spheres"], starts=tests["starts"])
 
 
 class GoalRun(RunState):

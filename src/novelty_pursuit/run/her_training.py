@@ -9,7 +9,6 @@ the goal test of the env's threshold.
 
 from __future__ import annotations
 
-import csv
 import time
 from pathlib import Path
 
@@ -26,11 +25,11 @@ from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run.loop import RunState, Schedule
 from novelty_pursuit.run.measure import Evaluation, TrainResult
 from novelty_pursuit.options import SEED_MAX
-from novelty_pursuit.run.run_dir import write_json
+from novelty_pursuit.run.evaluate import test_episodes
+from novelty_pursuit.run.run_dir import RUN_ARTIFACTS, open_run_outputs
 
 # the files a run writes (result.json and a top-level final.pt: a folder of before 0.11.0, replaced with --force)
-HER_ARTIFACTS = ("config.json", "metrics.csv", "summary.json", "success.png", "checkpoints", "result.json", "final.pt")
-METRIC_COLUMNS = ("epoch", "env_steps", "test_success", "train_success", "critic_loss", "actor_loss", "steps_per_s")
+HER_ARTIFACTS = (*RUN_ARTIFACTS, "success.png", "result.json", "final.pt")
 
 
 class HERSide:
@@ -96,17 +95,14 @@ class HERRun(RunState):
         super().__init__(self.schedule)
         self.next_eval = self.schedule.eval_interval  # baselines tests after each epoch, not before the first
         self.curve: list[dict] = []
-        self.metrics = None
+        self.learners = {"ddpg": self.agent}
         self.start = time.perf_counter()
 
-    def open_outputs(self, out: Path | None, config: HERConfig, resume: bool) -> None:
-        if out is not None:
-            write_json(out / "config.json", {**config.to_dict(), "gamma": self.gamma, "horizon": self.adapter.horizon,
-                                             "epochs": self.epochs, "goal_space": self.adapter.goal_space.describe()})
-            self.metrics_file = open(out / "metrics.csv", "w", newline="")
-            self.metrics = csv.writer(self.metrics_file)
-            self.metrics.writerow(METRIC_COLUMNS)
-        return None  # one row per epoch, written by ``evaluate``
+    def open_outputs(self, out: Path | None, config: HERConfig, resume: bool):
+        """``config.json`` with what the run derives (the discount, horizon, epochs and goal space);
+        metrics.csv holds each epoch's test episodes, summary.json's ``curve`` the epochs."""
+        return open_run_outputs(out, {**config.to_dict(), "gamma": self.gamma, "horizon": self.adapter.horizon,
+                                      "epochs": self.epochs, "goal_space": self.adapter.goal_space.describe()}, None)
 
     def total_steps(self) -> int:
         return self.side.collector.env_steps
@@ -117,10 +113,9 @@ class HERRun(RunState):
     def evaluate(self, episodes: int) -> Evaluation:
         """An epoch's end: the deterministic actor's success over n_test_rollouts per env."""
         side, agent = self.side, self.agent
-        tests = [self.tester.collect(lambda o, ag, g: agent.ddpg.act(o, g, explore=False))[0]
-                 for _ in range(self.config.ddpg.n_test_rollouts)]
-        steps = side.collector.env_steps
-        successes = np.concatenate([t["success"] for t in tests])
+        tests = test_episodes(self.tester, lambda o, ag, g: agent.ddpg.act(o, g, explore=False),
+                              self.config.ddpg.n_test_rollouts * len(self.tester.envs))
+        steps, successes = side.collector.env_steps, tests["success"]
         row = {"epoch": len(self.curve), "env_steps": steps, "test_success": float(np.mean(successes)),
                "train_success": float(np.mean(side.success)),
                "critic_loss": float(np.mean([l["critic_loss"] for l in side.losses])),
@@ -129,12 +124,7 @@ class HERRun(RunState):
                "steps_per_s": steps / (time.perf_counter() - self.start)}
         side.success, side.losses = [], []
         self.curve.append(row)
-        if self.metrics is not None:
-            self.metrics.writerow([f"{row[k]:.6g}" if isinstance(row[k], float) else row[k] for k in METRIC_COLUMNS])
-            self.metrics_file.flush()
-        returns = np.concatenate([t["returns"] for t in tests]).tolist()
-        return Evaluation(steps, returns, [self.adapter.horizon] * len(returns), True,
-                          successes=successes.tolist())
+        return Evaluation(steps, tests["returns"], [self.adapter.horizon] * len(successes), True, successes=successes)
 
     def postfix(self) -> dict:
         return {"test_success": f"{self.curve[-1]['test_success']:.2f}"} if self.curve else {}
@@ -142,8 +132,6 @@ class HERRun(RunState):
     def close(self) -> None:
         self.side.collector.close()
         self.tester.close()
-        if self.metrics is not None:
-            self.metrics_file.close()
 
     def result(self, config: HERConfig, out: Path | None, resumed_at: int, wall_time: float) -> TrainResult:
         return TrainResult(config, self.evaluations, self.total_steps(), out, agents={"reported": self.agent},
