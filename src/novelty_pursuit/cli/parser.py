@@ -208,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     explore = commands.add_parser(
         "explore", help="run an exploration method and measure the entropy of visited states",
         description="Run one exploration method (Section 5.1) and report the entropy of the (x, y) "
-                    "positions its exploring policy visits. With --out, writes config.json, result.json, "
+                    "positions its exploring policy visits. With --out, writes config.json, summary.json, metrics.csv, "
                     "visits.csv and visits.png (Figure 7's heatmap).")
     run = explore.add_argument_group("run")
     add_dataclass_options(run, ExploreConfig)
