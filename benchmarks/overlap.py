@@ -26,7 +26,7 @@ from novelty_pursuit.config import with_preset
 env, method, steps, replay_start, overlap = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
 config = with_preset(TrainConfig(env=env, method=method, steps=steps, seed=0, eval_interval=10**9, eval_episodes=1,
                                  final_eval_episodes=1))
-config = dataclasses.replace(config, overlap=overlap == "1", acer=dataclasses.replace(config.acer,
+config = dataclasses.replace(config, overlap=overlap == "1", learner=dataclasses.replace(config.learner,
                                                                                     replay_start=replay_start))
 start = time.perf_counter()
 result = train(config, progress=False)

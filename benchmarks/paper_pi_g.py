@@ -54,7 +54,7 @@ def run_one(job) -> dict:
     from novelty_pursuit.run.driver import explore
 
     config = ExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed)
-    config = dataclasses.replace(config, acer=dataclasses.replace(config.acer, **overrides["acer"]),
+    config = dataclasses.replace(config, learner=dataclasses.replace(config.learner, **overrides["acer"]),
                                  pursuit=dataclasses.replace(config.pursuit, **overrides["pursuit"]))
     result = explore(config, progress=False)
     row = {"entropy": float(result.entropy), "goal_successes": int(result.goal_successes),

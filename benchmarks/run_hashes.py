@@ -131,21 +131,21 @@ def main() -> None:
             kw["acting_onednn"] = args.acting_onednn
         return ACERConfig(**kw)
 
-    start = "acer.replay_start"
+    start = "learner.replay_start"
     trains = {
         "a2c": ours(TrainConfig(method="vanilla", steps=8000, seed=0, eval_interval=4000, eval_episodes=2,
-                                acer=acer(replay_ratio=0.0))),
+                                learner=acer(replay_ratio=0.0))),
         "acer": ours(TrainConfig(method="vanilla", steps=14000, seed=0, eval_interval=7000, eval_episodes=2,
-                                 acer=acer(replay_start=4000)), start),
+                                 learner=acer(replay_start=4000)), start),
         "bonus": ours(TrainConfig(method="bonus", steps=8000, seed=1, eval_interval=4000, eval_episodes=2,
-                                  acer=acer(replay_start=4000)), start),
+                                  learner=acer(replay_start=4000)), start),
         "novelty-pursuit": ours(TrainConfig(method="novelty-pursuit", steps=16000, seed=2, eval_interval=8000,
-                                            eval_episodes=2, acer=acer(replay_start=4000)), start),
+                                            eval_episodes=2, learner=acer(replay_start=4000)), start),
     }
     for name, config in trains.items():
         print(name, train_digest(train(config, progress=False)))
     for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle"):
-        r = explore(ours(ExploreConfig(method=method, steps=12000, seed=3, acer=acer())), progress=False)
+        r = explore(ours(ExploreConfig(method=method, steps=12000, seed=3, learner=acer())), progress=False)
         print("explore", method, digest(r.visits, r.goal_attempts, r.goal_successes))
     if args.quick:
         return
@@ -154,38 +154,38 @@ def main() -> None:
     layouts = Path(__file__).resolve().parents[1] / "src" / "novelty_pursuit" / "envs" / "layouts"
     more = {
         "novelty-pursuit her": ours(TrainConfig(method="novelty-pursuit", steps=16000, seed=2, eval_interval=8000,
-                                                eval_episodes=2, acer=acer(replay_start=4000),
+                                                eval_episodes=2, learner=acer(replay_start=4000),
                                                 pursuit=NoveltyPursuitConfig(goal_reward="her")),
                                     start, "pursuit.goal_reward"),
         "novelty-pursuit comb": ours(TrainConfig(env=f"maze:{layouts / 'comb.txt'}", method="novelty-pursuit",
                                                  steps=12000, seed=4, eval_interval=6000, eval_episodes=2,
-                                                 acer=acer(replay_start=4000)), start),
+                                                 learner=acer(replay_start=4000)), start),
     }
     for name, config in more.items():
         print(name, train_digest(train(config, progress=False)))
     for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "novelty-pursuit-counts-oracle",
                    "novelty-pursuit-oracles"):
-        r = explore(ours(ExploreConfig(method=method, steps=12000, seed=3, acer=acer())), progress=False)
+        r = explore(ours(ExploreConfig(method=method, steps=12000, seed=3, learner=acer())), progress=False)
         print("explore queue", method, digest(r.visits, r.queue_goals, r.queue_errors))
     if has_paper_rows():  # the paper's rows (0.10.0): its settings are the defaults
         from novelty_pursuit.variants import with_variant
 
         for method in ("novelty-pursuit", "novelty-pursuit-planning-oracle", "bonus", "novelty-pursuit-counts-oracle",
                        "novelty-pursuit-oracles", "novelty-pursuit-eq3"):
-            r = explore(with_variant(ExploreConfig(steps=12000, seed=3, acer=acer()), method), progress=False)
+            r = explore(with_variant(ExploreConfig(steps=12000, seed=3, learner=acer()), method), progress=False)
             print("paper explore", method, digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals))
         for method in ("vanilla", "novelty-pursuit", "bonus"):
             config = TrainConfig(method=method, steps=16000, seed=2, eval_interval=8000, eval_episodes=2,
-                                 acer=acer(replay_start=4000))
+                                 learner=acer(replay_start=4000))
             print("paper", method, train_digest(train(config, progress=False)))
         # paths no other line takes: MEGA's selection on a maze (ours' row), Figure 7's random data
         # and its queue, the overlapped collection and the subprocess envs (each with ours' settings)
-        r = explore(with_variant(ExploreConfig(steps=12000, seed=3, acer=acer()), "novelty-pursuit-min-density"),
+        r = explore(with_variant(ExploreConfig(steps=12000, seed=3, learner=acer()), "novelty-pursuit-min-density"),
                     progress=False)
         print("explore min-density", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals))
-        r = explore(ExploreConfig(method="random", steps=12000, seed=3, acer=acer()), progress=False)
+        r = explore(ExploreConfig(method="random", steps=12000, seed=3, learner=acer()), progress=False)
         print("figure7 random", digest(r.visits, r.queue_goals, r.queue_errors, r.cell_novelty, r.boundary))
-        common = dict(steps=8000, eval_interval=4000, eval_episodes=2, acer=acer(replay_start=4000))
+        common = dict(steps=8000, eval_interval=4000, eval_episodes=2, learner=acer(replay_start=4000))
         for name, config in (("overlap novelty-pursuit-plus", TrainConfig(method="novelty-pursuit", seed=2,
                                                                           overlap=True, **common)),
                              ("subprocess vanilla", TrainConfig(method="vanilla", seed=1, vector_env="subprocess",
@@ -290,8 +290,8 @@ def mario_trains(reading: str | None) -> dict:
     acer = ACERConfig(num_envs=2, rollout_length=20, replay_start=200, buffer_size=2000, learning_rate=2.5e-4,
                       lr_schedule="constant", entropy_coef=0.10)
     common = dict(env="mario-1-1", seed=1, max_episode_steps=100, eval_interval=800, eval_episodes=1,
-                  final_eval_episodes=1, acer=acer, **({"mario_reward": reading} if reading else {}))
-    kept = ("acer.buffer_size", "acer.replay_start")  # the line's own, where ours' differ
+                  final_eval_episodes=1, learner=acer, **({"mario_reward": reading} if reading else {}))
+    kept = ("learner.buffer_size", "learner.replay_start")  # the line's own, where ours' differ
     lines = {
         "mario novelty-pursuit": ours(TrainConfig(method="novelty-pursuit", steps=1600, **common,
                                                   pursuit=NoveltyPursuitConfig(queue_size=20, env_reward_weight=2.0,

@@ -75,7 +75,7 @@ def _num_envs(env: str) -> int:
     from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.registry import env_preset
 
-    return env_preset(env).get("acer", {}).get("num_envs", ACERConfig().num_envs)
+    return env_preset(env).get("learner", {}).get("num_envs", ACERConfig().num_envs)
 
 
 def bench_env_single(steps: int, env_name: str = "empty-room") -> dict:
@@ -260,8 +260,8 @@ def bench_ours(method: str, steps: int, env: str = "empty-room",
                                      vector_env=vector_env))
     # replay from a quarter of the run on, so that a short run measures replay's updates (the paper's
     # 40,000 transitions come after a 20K-step run's end)
-    config.acer = dataclasses.replace(config.acer, replay_ratio=0.0 if method == "a2c" else config.acer.replay_ratio,
-                                      replay_start=min(config.acer.replay_start, steps // 4))
+    config.learner = dataclasses.replace(config.learner, replay_ratio=0.0 if method == "a2c" else config.learner.replay_ratio,
+                                      replay_start=min(config.learner.replay_start, steps // 4))
     start = time.perf_counter()
     result = train(config, progress=False)
     wall = time.perf_counter() - start - eval_time[0]
@@ -273,7 +273,7 @@ def bench_ours(method: str, steps: int, env: str = "empty-room",
     floor = recorder.floor_seconds()
     return {"steps": result.steps, "wall_s": wall, "env_s": recorder.env_time, "floor_s": sum(floor.values()),
             "floor_parts": floor, "peak_rss_mib": rss, "replay_capacity_mib": capacity,
-            "update_ms": recorder.ms_per_update(), "precision": config.acer.precision}
+            "update_ms": recorder.ms_per_update(), "precision": config.learner.precision}
 
 
 # --- Stable-Baselines3 ----------------------------------------------------------------------

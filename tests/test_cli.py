@@ -183,7 +183,7 @@ def test_the_hyperparams_command_lists_table_3_s_defaults_and_a_set_one_reaches_
 
     args = parse_args(["train", "--out", "unused", "--hyperparams", "gamma=0.9", "trust_region=false",
                        "--hyperparams", "lr_schedule=constant"])
-    acer = acer_config(TrainConfig, args).acer
+    acer = acer_config(TrainConfig, args).learner
     assert (acer.gamma, acer.trust_region, acer.lr_schedule) == (0.9, False, "constant")
     assert_one_line_error(run_cli("train", "--out", "unused", "--hyperparams", "gamma"), "NAME=VALUE")
     assert_one_line_error(run_cli("train", "--out", "unused", "--hyperparams", "num_envs=two"), "num_envs=two")
@@ -288,11 +288,11 @@ def test_env_kwargs_reach_the_goal_env_and_its_runs_config(tmp_path):
     saved = json.loads((out / "config.json").read_text())
     assert saved["env_kwargs"] == fixed
     # explore's pi_g moves its targets once per cycle, as baselines' HER (A.5); ours' every step is one option away
-    assert (saved["ddpg"]["target_update"], saved["ddpg"]["schedule_horizon"]) == ("cycle", 50)
+    assert (saved["learner"]["target_update"], saved["learner"]["schedule_horizon"]) == ("cycle", 50)
     proc = run_cli("explore", "--env", "gym:PointMaze_UMaze-v3", "--method", "random", "--steps", "1200",
                    "--hyperparams", "target_update=step", "--no-progress", "--out", str(tmp_path / "step"))
     assert proc.returncode == 0, proc.stderr
-    assert json.loads((tmp_path / "step" / "config.json").read_text())["ddpg"]["target_update"] == "step"
+    assert json.loads((tmp_path / "step" / "config.json").read_text())["learner"]["target_update"] == "step"
     # the adapter makes its envs with them: every reset starts the ball in the r cell, never elsewhere
     adapter = GoalEnvAdapter("gym:PointMaze_UMaze-v3", env_kwargs=fixed)
     env = adapter.make()
@@ -343,12 +343,12 @@ def test_mario_s_preset_overlaps_collection_and_an_option_given_at_its_default_o
     def config(*options):
         return acer_config(TrainConfig, parse_args(["train", *options, "--out", "unused"]))
 
-    assert config("--env", "mario-1-1").overlap and config("--env", "mario-1-1").acer.num_envs == 8
+    assert config("--env", "mario-1-1").overlap and config("--env", "mario-1-1").learner.num_envs == 8
     assert not config("--env", "mario-1-1", "--no-overlap").overlap
-    assert config("--env", "mario-1-1", "--hyperparams", "num_envs=4").acer.num_envs == 4
+    assert config("--env", "mario-1-1", "--hyperparams", "num_envs=4").learner.num_envs == 4
     assert not config("--env", "empty-room").overlap and config("--env", "empty-room", "--overlap").overlap
-    assert config("--env", "mario-1-1", "--hyperparams", "trust_region=false").acer.trust_region is False
-    assert config("--env", "empty-room").acer.trust_region is True  # a switch not given: the field's default
+    assert config("--env", "mario-1-1", "--hyperparams", "trust_region=false").learner.trust_region is False
+    assert config("--env", "empty-room").learner.trust_region is True  # a switch not given: the field's default
 
 
 def test_reproduce_table2_s_runs_take_mario_s_overlap_unless_the_command_line_sets_it():
@@ -362,7 +362,7 @@ def test_reproduce_table2_s_runs_take_mario_s_overlap_unless_the_command_line_se
         configs = train_configs("mario-1-1", [("vanilla", TrainConfig(method="vanilla", **settings))], 2, 1000, None,
                                 tuple(f"run.{k}" for k in settings))
         assert [c.overlap for c in configs.values()] == [overlap, overlap]
-        assert all(c.acer.num_envs == 8 for c in configs.values())  # the rest of the preset either way
+        assert all(c.learner.num_envs == 8 for c in configs.values())  # the rest of the preset either way
 
 
 def test_the_cli_page_is_generated_from_the_parser():
@@ -382,16 +382,18 @@ def test_each_kind_of_run_reads_the_options_its_config_declares():
     fields are the options it reads, and a goal env's pursuit part reads what its field lists."""
     from novelty_pursuit.config import ExploreConfig, TrainConfig
     from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
-    from novelty_pursuit.run.kinds import learner_part, read_settings, run_kind
+    from novelty_pursuit.learners.acer import ACERConfig
+    from novelty_pursuit.learners.ddpg import DDPGConfig
+    from novelty_pursuit.run.kinds import learner_of, read_settings, run_kind
 
-    for command, env, config, learner in (("explore", "empty-room", ExploreConfig, "acer"),
-                                          ("explore", "gym:FetchReach-v4", GoalExploreConfig, "ddpg"),
-                                          ("train", "mario-1-1", TrainConfig, "acer"),
-                                          ("train", "fetch-reach-spheres", GoalTrainConfig, "ddpg"),
-                                          ("train", "gym:FetchReach-v4", HERConfig, "ddpg"),
-                                          ("train", "no-such-env", TrainConfig, "acer")):
+    for command, env, config, learner in (("explore", "empty-room", ExploreConfig, ACERConfig),
+                                          ("explore", "gym:FetchReach-v4", GoalExploreConfig, DDPGConfig),
+                                          ("train", "mario-1-1", TrainConfig, ACERConfig),
+                                          ("train", "fetch-reach-spheres", GoalTrainConfig, DDPGConfig),
+                                          ("train", "gym:FetchReach-v4", HERConfig, DDPGConfig),
+                                          ("train", "no-such-env", TrainConfig, ACERConfig)):
         kind = run_kind(command, env)
-        assert kind.config is config and learner_part(kind)[0] == learner
+        assert kind.config is config and learner_of(kind) is learner
     explore_goal = read_settings(run_kind("explore", "gym:FetchReach-v4"))
     assert {"queue_size", "rnd_inputs", "ddpg_batch_size", "bin_size"} <= explore_goal
     assert not {"bonus_coef", "entropy_coef", "eval_interval"} & explore_goal  # no bonus, no ACER there

@@ -47,7 +47,7 @@ def test_novelty_pursuit_trains_on_cuda_with_its_networks_there(corridor):
 
     config = TrainConfig(env=corridor, method="novelty-pursuit", steps=1600, max_episode_steps=30, eval_interval=800,
                          eval_episodes=2, final_eval_episodes=2, device="cuda",
-                         acer=ACERConfig(replay_start=160))
+                         learner=ACERConfig(replay_start=160))
     result = train(config, progress=False)
     for agent in result.agents.values():
         assert all(p.is_cuda for p in agent.acer.model.parameters())

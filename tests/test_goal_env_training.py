@@ -14,7 +14,7 @@ from novelty_pursuit.run.driver import train  # noqa: E402
 
 def _config(method, seed=0):
     return GoalTrainConfig(method=method, steps=800, seed=seed, eval_interval=400, eval_episodes=4,
-                           final_eval_episodes=4, ddpg=DDPGConfig(n_batches=2, hidden=32))
+                           final_eval_episodes=4, learner=DDPGConfig(n_batches=2, hidden=32))
 
 
 def test_novelty_pursuit_gives_pi_g_every_other_cycle_at_random_until_the_queue_holds_states(tmp_path):
@@ -193,7 +193,7 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
     obs[0, -4:], obs[1, -4:] = 1.0, [1.0, 0.0, 0.0, 1.0]  # the flags of the spheres left
     gamma = 1.0 - 1.0 / adapter.horizon
     for method, slack in (("vanilla", 0.0), ("bonus", 0.01 * BONUS_CLIP / (1.0 - gamma))):
-        state = GoalRun(GoalTrainConfig(method=method, ddpg=DDPGConfig(value_bound="state")), adapter)
+        state = GoalRun(GoalTrainConfig(method=method, learner=DDPGConfig(value_bound="state")), adapter)
         pi_e = pickle.loads(pickle.dumps(state.pi_e))  # as a resume point holds it
         bound = pi_e.return_bound(obs) + pi_e.bound_slack
         np.testing.assert_allclose(bound, np.array([4.0, 2.0, 0.0]) + slack, rtol=1e-6)
@@ -208,7 +208,7 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and says in err[0], err
     with pytest.raises(NoveltyPursuitError, match="FetchReach-v4 states no bound"):
-        train(GoalTrainConfig(env="gym:FetchReach-v4", method="vanilla", ddpg=DDPGConfig(value_bound="state")),
+        train(GoalTrainConfig(env="gym:FetchReach-v4", method="vanilla", learner=DDPGConfig(value_bound="state")),
               out, progress=False)
     assert not out.exists()
 
@@ -274,9 +274,9 @@ def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_els
 
     base = GoalTrainConfig(seed=1)
     leads = with_variant(base, "novelty-pursuit-pi-e-leads")
-    assert (leads.method, leads.pi_e_leads, leads.ddpg.target_update) == ("novelty-pursuit", 25, "step")
+    assert (leads.method, leads.pi_e_leads, leads.learner.target_update) == ("novelty-pursuit", 25, "step")
     ours = with_variant(base, "novelty-pursuit-plus")
-    assert leads.pi_e_learner == ours.pi_e_learner and ours.ddpg.target_update == base.ddpg.target_update == "cycle"
+    assert leads.pi_e_learner == ours.pi_e_learner and ours.learner.target_update == base.learner.target_update == "cycle"
     assert leads.pi_e_ddpg() == ours.pi_e_ddpg()  # pi_e's learner is ours' either way
     paper = with_variant(base, "bonus-paper-ddpg")
     assert (paper.method, paper.pi_e_learner, paper.pi_e_leads) == ("bonus", "paper", 0)
@@ -323,7 +323,7 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     rng = np.random.default_rng(0)
-    runs = {kind: GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_g_reward=kind, ddpg=DDPGConfig(hidden=32)),
+    runs = {kind: GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_g_reward=kind, learner=DDPGConfig(hidden=32)),
                           adapter) for kind in ("her", "shaping")}
     T = adapter.horizon
     achieved = np.cumsum(rng.normal(0, 0.02, (2, T + 1, 3)), axis=1) + np.array([1.3, 0.75, 0.55])
@@ -362,7 +362,7 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
     # MEGA's value cut-off needs a value of arriving, which a shaped pi_g does not learn: off there
     mega = NoveltyPursuitConfig(**{**GOAL_PURSUIT, "goal_selection": "min-density"})
     for kind, cut in (("her", True), ("shaping", False)):
-        state = GoalRun(GoalTrainConfig(pi_g_reward=kind, pursuit=mega, ddpg=DDPGConfig(hidden=32)), adapter)
+        state = GoalRun(GoalTrainConfig(pi_g_reward=kind, pursuit=mega, learner=DDPGConfig(hidden=32)), adapter)
         assert (state.explorer.tracker.cutoff is not None) == cut
     adapter.close()
 

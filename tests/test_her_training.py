@@ -11,7 +11,7 @@ pytest.importorskip("gymnasium_robotics")
 
 def _config(seed=0):
     return HERConfig(env="gym:FetchReach-v4", steps=400, seed=seed,
-                     ddpg=DDPGConfig(n_cycles=1, n_batches=3, n_test_rollouts=1, hidden=32))
+                     learner=DDPGConfig(n_cycles=1, n_batches=3, n_test_rollouts=1, hidden=32))
 
 
 def test_same_seed_same_curve_and_the_run_folder_holds_it(tmp_path):
@@ -36,7 +36,7 @@ def test_cycles_whose_td3_actor_skipped_every_step_report_no_actor_loss():
     import math
 
     config = HERConfig(env="gym:FetchReach-v4", steps=400, seed=0,
-                       ddpg=DDPGConfig(n_cycles=2, n_batches=1, n_test_rollouts=1, hidden=32, twin_critics=True))
+                       learner=DDPGConfig(n_cycles=2, n_batches=1, n_test_rollouts=1, hidden=32, twin_critics=True))
     row = train(config, progress=False).curve[0]
     assert math.isfinite(row["actor_loss"]) and math.isfinite(row["critic_loss"])
 

@@ -84,7 +84,7 @@ def test_rnd_the_queue_and_pi_g_learn_from_pi_g_s_turns_alone_on_a_maze_and_a_go
     from novelty_pursuit.envs import resolve_task
 
     # a maze: ACER's turns are rollouts of 20 x 4 steps
-    config = TrainConfig(method="novelty-pursuit", steps=1600, acer=ACERConfig(replay_start=400)).resolved()
+    config = TrainConfig(method="novelty-pursuit", steps=1600, learner=ACERConfig(replay_start=400)).resolved()
     state = ACERRun(config, resolve_task(config.env))
     pi_g_side, pi_e_side = state.sides()
     run(state, state.total_steps, pi_g_side, pi_e_side, Schedule(config.steps))

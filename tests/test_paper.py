@@ -65,7 +65,7 @@ def test_options_the_user_gives_win_over_ours(tmp_path):
                    "--no-progress", "--out", str(out))
     assert done.returncode == 0, done.stderr
     config = json.loads((out / "config.json").read_text())
-    assert config["pursuit"]["goal_distance"] == "l2" and config["acer"]["entropy_coef"] == 0.05
+    assert config["pursuit"]["goal_distance"] == "l2" and config["learner"]["entropy_coef"] == 0.05
     assert config["pursuit"]["rnd_inputs"] == ours_settings("mazes")["pursuit.rnd_inputs"]
 
 

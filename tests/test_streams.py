@@ -12,7 +12,7 @@ def test_evaluating_more_often_leaves_a_run_s_training_as_it_was(corridor):
     def episodes(method, interval):
         config = TrainConfig(env=corridor, method=method, steps=2400, seed=3, max_episode_steps=30,
                              eval_interval=interval, eval_episodes=2, final_eval_episodes=2,
-                             acer=ACERConfig(replay_start=160))
+                             learner=ACERConfig(replay_start=160))
         result = train(config, progress=False)
         return [(e.step, e.env_index, e.episode_return) for e in result.episodes], len(result.evaluations)
 

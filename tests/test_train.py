@@ -13,7 +13,7 @@ def tiny(env: str, steps: int = 800, seed: int = 0, checkpoint_interval: int = 5
     return TrainConfig(env=env, method=method, steps=steps, seed=seed, max_episode_steps=30,
                        checkpoint_interval=checkpoint_interval, eval_interval=eval_interval, eval_episodes=2,
                        final_eval_episodes=2,
-                       acer=ACERConfig(**acer))
+                       learner=ACERConfig(**acer))
 
 
 def test_same_seed_gives_identical_metrics(corridor, tmp_path):
@@ -56,7 +56,7 @@ def test_run_folder_contents_and_checkpoint_roundtrip(corridor, tmp_path):
 def test_bad_config_raises_before_writing(tmp_path):
     out = tmp_path / "never"
     for config in (TrainConfig(env="nowhere"), TrainConfig(method="magic"), TrainConfig(steps=0),
-                   TrainConfig(acer=ACERConfig(gamma=1.5))):
+                   TrainConfig(learner=ACERConfig(gamma=1.5))):
         with pytest.raises(NoveltyPursuitError):
             train(config, out, progress=False)
     assert not out.exists()

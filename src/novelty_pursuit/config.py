@@ -160,7 +160,7 @@ class RunSettings(RunConfig):
 class ExploreConfig(RunSettings):
     method: str = field(default="novelty-pursuit", metadata={"help": ", ".join(EXPLORE_METHODS)})
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
-    acer: ACERConfig = field(default_factory=ACERConfig)
+    learner: ACERConfig = field(default_factory=ACERConfig)  # ACER's hyperparameters (Table 3)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = EXPLORE_METHODS
 
@@ -184,7 +184,7 @@ class TrainConfig(RunSettings):
         "correct for (pi_e's rollouts lag; pi_g's do not, since pi_g learns on its own turns alone); the same "
         "numbers for a seed, and resumable; pays where a second core is free (docs/performance.md)")})
     pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
-    acer: ACERConfig = field(default_factory=ACERConfig)
+    learner: ACERConfig = field(default_factory=ACERConfig)  # ACER's hyperparameters (Table 3)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = TRAIN_METHODS
 
@@ -197,7 +197,7 @@ class TrainConfig(RunSettings):
 
 def with_preset(config, keep: typing.Iterable[str] = ()):
     """``config`` with its env's preset (``env_preset``) in every setting not named in ``keep``
-    (dotted names such as ``"acer.num_envs"``, ``"run.overlap"`` for the run's own: what the user
+    (dotted names such as ``"learner.num_envs"``, ``"run.overlap"`` for the run's own: what the user
     set themselves)."""
     keep = set(keep)
     changes = {}

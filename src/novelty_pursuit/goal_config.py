@@ -96,11 +96,11 @@ class HERConfig(GoalRunConfig):
     steps: int = field(default=10_000, metadata=number(
         "environment steps of collection, in whole cycles of one episode per env (tests not counted, as "
         "baselines counts them); a test after every n_cycles cycles and after the last", 1, STEPS_MAX))
-    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+    learner: DDPGConfig = field(default_factory=DDPGConfig)  # DDPG's hyperparameters (A.5)
 
     def validate(self) -> None:
         super().validate()
-        self.ddpg.refuse_env_return_options("DDPG + HER")
+        self.learner.refuse_env_return_options("DDPG + HER")
 
     @classmethod
     def from_dict(cls, data: dict):
@@ -130,7 +130,7 @@ class GoalExploreConfig(GoalRunConfig):
         "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
         lo_open=True))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field(GOAL_EXPLORE_READS)
-    ddpg: DDPGConfig = field(default_factory=DDPGConfig)  # pi_g's: baselines' HER (A.5)
+    learner: DDPGConfig = field(default_factory=DDPGConfig)  # pi_g's DDPG: baselines' HER (A.5)
 
     def __post_init__(self):
         if self.method == "random":  # no pi_g to shape: its runs are the same whatever the default
@@ -139,7 +139,7 @@ class GoalExploreConfig(GoalRunConfig):
     def validate(self) -> None:
         super().validate()
         self.validate_pursuit()
-        self.ddpg.refuse_env_return_options("explore's pi_g")
+        self.learner.refuse_env_return_options("explore's pi_g")
         if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
             raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of pi_g's shaping, which "
                                       "--goal-reward her (pi_g_shaping none) leaves out")
@@ -202,7 +202,7 @@ class GoalTrainConfig(GoalRunConfig):
         "spheres even on scripted data that catches four (docs/methods.md); pi_g keeps A.5's DDPG + HER",
         PI_E_LEARNERS))
     pursuit: NoveltyPursuitConfig = goal_pursuit_field(GOAL_TRAIN_READS)
-    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+    learner: DDPGConfig = field(default_factory=DDPGConfig)  # DDPG's hyperparameters (A.5)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
     # ours, of dropped experiments: pi_g's replay also holding pi_e's episodes; the sphere flags in
@@ -221,10 +221,10 @@ class GoalTrainConfig(GoalRunConfig):
         return super().from_dict(data)
 
     def pi_e_ddpg(self) -> DDPGConfig:
-        """pi_e's DDPG settings: ``ddpg`` with the task's action penalty and random actions
+        """pi_e's DDPG settings: ``learner`` with the task's action penalty and random actions
         (``pi_e_action_l2``, ``pi_e_random_eps``) and ``pi_e_learner``'s changes."""
         learner = PI_E_LEARNER_SETTINGS[self.pi_e_learner]
-        return dataclasses.replace(self.ddpg, action_l2=self.pi_e_action_l2, random_eps=self.pi_e_random_eps,
+        return dataclasses.replace(self.learner, action_l2=self.pi_e_action_l2, random_eps=self.pi_e_random_eps,
                                    **learner)
 
     def validate(self) -> None:

@@ -153,7 +153,7 @@ def default_steps(env: str) -> int:
 
 def env_preset(env: str) -> dict[str, dict]:
     """The settings a discrete env takes in place of the mazes' defaults, as nested dicts
-    (``{"acer": {...}, "pursuit": {...}, "run": {...}}``, ``run`` the run config's own); empty for
+    (``{"learner": {...}, "pursuit": {...}, "run": {...}}``, the learner ACER, ``run`` the run config's own); empty for
     the mazes."""
     if env not in MARIO_NAMES:
         return {}
@@ -161,8 +161,8 @@ def env_preset(env: str) -> dict[str, dict]:
         # Table 3's SuperMarioBros column: 8 envs, constant lr 2.5e-4, entropy 0.10 (Mario's clipped
         # rewards are of order 1 a step, so Table 3's entropy weight is not the mazes' problem)
         # and baselines' replay sizes, 50,000 and 10,000 transitions per env (paper.py)
-        "acer": {"num_envs": 8, "learning_rate": 2.5e-4, "lr_schedule": "constant", "entropy_coef": 0.10,
-                 "buffer_size": 400_000, "replay_start": 80_000},
+        "learner": {"num_envs": 8, "learning_rate": 2.5e-4, "lr_schedule": "constant", "entropy_coef": 0.10,
+                    "buffer_size": 400_000, "replay_start": 80_000},
         # Table 3: queue of 20; A.5: pi_g's env-reward weight 2 and reward shaping (Eq. 3), the bonus's
         # beta per level; A.4: RND's CNN on the frames (the newest, as Burda et al. on Mario)
         "pursuit": {"queue_size": 20, "env_reward_weight": 2.0, "bonus_coef": MARIO_BONUS_COEF[env[len("mario-"):]],

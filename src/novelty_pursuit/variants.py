@@ -23,7 +23,7 @@ _PLUS_ORACLES = {f"{OURS}-{oracle}": (f"novelty-pursuit-{oracle}", {})
 _SPHERE_VARIANTS = {
     # pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, and pi_g's
     # targets move after every gradient step as explore's do (ours: docs/methods.md)
-    "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "ddpg.target_update": "step",
+    "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "learner.target_update": "step",
                                                        "pi_g_reward": "her"}),
     # ours with A.5's DDPG for pi_e (its action penalty still ours, 0.02)
     **{f"{method}-paper-ddpg": (method, {"pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
@@ -108,7 +108,7 @@ def _reads(method: str, key: str, family: str) -> bool:
         return True
     if key.startswith("pursuit."):
         return key.startswith("pursuit.bonus_")
-    return not (key.startswith("pi_g_") or (family == "goal-envs" and key.startswith("ddpg.")))
+    return not (key.startswith("pi_g_") or (family == "goal-envs" and key.startswith("learner.")))
 
 
 def row_note(label, family: str) -> str:

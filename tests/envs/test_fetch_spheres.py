@@ -118,7 +118,7 @@ def test_the_perturbed_evaluation_varies_and_the_fixed_one_does_not(tmp_path):
 
     def run(jitter, name):
         config = GoalTrainConfig(method="vanilla", steps=400, eval_interval=400, eval_episodes=4,
-                                 final_eval_episodes=8, eval_start_jitter=jitter, ddpg=DDPGConfig(n_batches=2, hidden=32))
+                                 final_eval_episodes=8, eval_start_jitter=jitter, learner=DDPGConfig(n_batches=2, hidden=32))
         return train(config, tmp_path / name, progress=False)
 
     a, b, plain = run(0.08, "a"), run(0.08, "b"), run(0.0, "plain")

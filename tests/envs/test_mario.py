@@ -160,15 +160,15 @@ def test_training_on_mario_takes_table_3s_column_unless_told_otherwise(tmp_path)
                  "--max-episode-steps", "30", "--eval-episodes", "1", "--final-eval-episodes", "1",
                  "--out", str(out), "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
-    assert config["acer"]["num_envs"] == 2  # given: kept
-    assert (config["acer"]["learning_rate"], config["acer"]["lr_schedule"], config["acer"]["entropy_coef"]) == \
+    assert config["learner"]["num_envs"] == 2  # given: kept
+    assert (config["learner"]["learning_rate"], config["learner"]["lr_schedule"], config["learner"]["entropy_coef"]) == \
         (2.5e-4, "constant", 0.10)  # Table 3's SuperMarioBros column
     assert (config["pursuit"]["queue_size"], config["pursuit"]["env_reward_weight"]) == (20, 2.0)
     assert config["pursuit"]["bonus_coef"] == 0.1  # A.5: beta 0.1 on 1-2 (1.0 on 1-1 and 1-3)
     maze = tmp_path / "m"
     assert main(["train", "--env", "empty-room", "--steps", "80", "--out", str(maze), "--no-progress",
                  "--eval-episodes", "1", "--final-eval-episodes", "1"]) == 0
-    assert json.loads((maze / "config.json").read_text())["acer"]["num_envs"] == 4  # no preset on a maze
+    assert json.loads((maze / "config.json").read_text())["learner"]["num_envs"] == 4  # no preset on a maze
 
 
 def test_novelty_pursuit_on_mario_same_seed_same_numbers(tmp_path):
@@ -178,7 +178,7 @@ def test_novelty_pursuit_on_mario_same_seed_same_numbers(tmp_path):
     def run(name):
         config = with_preset(TrainConfig(env="mario-1-1", method="novelty-pursuit", steps=160, max_episode_steps=25,
                                          eval_episodes=1, final_eval_episodes=1))
-        config.acer.num_envs, config.acer.replay_start = 2, 40  # replay updates begin within the run
+        config.learner.num_envs, config.learner.replay_start = 2, 40  # replay updates begin within the run
         result = train(config, out_dir=tmp_path / name, progress=False)
         return result, (tmp_path / name / "metrics.csv").read_text()
 

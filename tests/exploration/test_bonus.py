@@ -17,7 +17,7 @@ from novelty_pursuit.pursuit.novelty import RND
 def _bonus_estimator(env: str, **pursuit):
     config = ExploreConfig(env=env, method="bonus", pursuit=NoveltyPursuitConfig(**pursuit)).resolved()
     task = resolve_task(config.env, config.max_episode_steps)
-    collector = RolloutCollector(task.make_vector_env(config.acer.num_envs, "sync"), config.acer.rollout_length, 0)
+    collector = RolloutCollector(task.make_vector_env(config.learner.num_envs, "sync"), config.learner.rollout_length, 0)
     try:
         explorer = make_explorer(config, collector, task, np.random.default_rng(0), np.random.default_rng(1))
     finally:

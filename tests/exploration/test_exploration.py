@@ -36,7 +36,7 @@ def small(env, method, steps=2400, seed=0, acer=None, **pursuit):
     from novelty_pursuit.learners.acer import ACERConfig
 
     return ExploreConfig(env=env, method=method, steps=steps, seed=seed, pursuit=NoveltyPursuitConfig(**pursuit),
-                         acer=ACERConfig(**acer))
+                         learner=ACERConfig(**acer))
 
 
 @pytest.mark.parametrize("method", ["novelty-pursuit", "bonus", "novelty-pursuit-counts-oracle"])
@@ -94,8 +94,8 @@ def test_pi_g_replay_keeps_every_rollout_in_time_order():
     from novelty_pursuit.run.exploration import make_explorer
 
     config = small("empty-room", "novelty-pursuit", goal_reward="her").resolved()
-    envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
-    collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
+    envs = make_vector_env(config.env, config.learner.num_envs, config.max_episode_steps)
+    collector = RolloutCollector(envs, config.learner.rollout_length, seed=0)
     explorer = make_explorer(config, collector, resolve_task(config.env), np.random.default_rng(0),
                              np.random.default_rng(1))
     idle = 0
@@ -114,8 +114,8 @@ def test_pi_g_batch_whose_goal_changes_inside_an_episode_cuts_there_and_bootstra
     from novelty_pursuit.run.exploration import make_explorer
 
     config = small("empty-room", "novelty-pursuit", goal_reward="her").resolved()
-    envs = make_vector_env(config.env, config.acer.num_envs, config.max_episode_steps)
-    collector = RolloutCollector(envs, config.acer.rollout_length, seed=0)
+    envs = make_vector_env(config.env, config.learner.num_envs, config.max_episode_steps)
+    collector = RolloutCollector(envs, config.learner.rollout_length, seed=0)
     explorer = make_explorer(config, collector, resolve_task(config.env), np.random.default_rng(0),
                              np.random.default_rng(1))
     rollout, _ = collector.collect(explorer.act, explorer.after_step)

@@ -12,7 +12,7 @@ from novelty_pursuit.run.driver import explore  # noqa: E402
 
 def _config(method="novelty-pursuit", seed=0):
     return GoalExploreConfig(env="gym:FetchReach-v4", method=method, steps=1200, seed=seed,
-                             ddpg=DDPGConfig(n_batches=2, hidden=32))
+                             learner=DDPGConfig(n_batches=2, hidden=32))
 
 
 def test_same_seed_same_visits_and_queue_goals_lie_in_the_goal_space():

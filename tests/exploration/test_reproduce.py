@@ -142,7 +142,7 @@ def test_fig4_passes_acer_options_to_every_run_and_resumes(tmp_path, corridor, c
     assert main(args) == 0
     configs = {m: json.loads((out / "runs" / m / "seed-0" / "config.json").read_text())
                for m in ("vanilla", "bonus", "novelty-pursuit")}
-    assert {m: c["acer"]["entropy_coef"] for m, c in configs.items()} == dict.fromkeys(configs, 0.01)
+    assert {m: c["learner"]["entropy_coef"] for m, c in configs.items()} == dict.fromkeys(configs, 0.01)
     assert (out / "figure4.png").exists() and (out / "figure4_final.csv").exists()
     stamps = {m: (out / "runs" / m / "seed-0" / "summary.json").stat().st_mtime_ns for m in configs}
     assert main(args) == 0
@@ -227,7 +227,7 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
     from novelty_pursuit.grids.grid import run_all, run_train
 
     base = TrainConfig(env=corridor, steps=160, max_episode_steps=20, eval_interval=80, eval_episodes=1,
-                       final_eval_episodes=1, acer=ACERConfig(replay_start=80))
+                       final_eval_episodes=1, learner=ACERConfig(replay_start=80))
 
     def grid(config):
         return run_all(tmp_path / "grid", {("vanilla", 0): config}, run_train, 1, False, "t",
@@ -240,7 +240,7 @@ def test_a_finished_run_is_reused_whatever_its_vector_env_but_not_at_other_setti
     assert grid(dataclasses.replace(base, vector_env="subprocess")) == first
     assert summary.stat().st_mtime_ns == stamp
     with pytest.raises(NoveltyPursuitError, match="other settings"):
-        grid(dataclasses.replace(base, seed=1, acer=ACERConfig(replay_start=40)))
+        grid(dataclasses.replace(base, seed=1, learner=ACERConfig(replay_start=40)))
 
 
 def test_a_version_that_changes_one_family_s_numbers_keeps_the_others_finished_runs(tmp_path, corridor, monkeypatch):

@@ -73,7 +73,7 @@ def test_precision_is_a_recorded_setting_of_the_run_and_an_unknown_one_is_one_li
     run = ["train", "--env", corridor, "--method", "vanilla", "--steps", "160", "--eval-episodes", "1",
            "--final-eval-episodes", "1", "--no-progress"]
     assert main([*run, "--hyperparams", "precision=bf16", "--out", str(tmp_path / "bf16")]) == 0
-    assert json.loads((tmp_path / "bf16" / "config.json").read_text())["acer"]["precision"] == "bf16"
+    assert json.loads((tmp_path / "bf16" / "config.json").read_text())["learner"]["precision"] == "bf16"
     capsys.readouterr()
     assert main([*run, "--hyperparams", "precision=fp16", "--out", str(tmp_path / "fp16")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

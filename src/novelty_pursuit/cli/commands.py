@@ -71,9 +71,9 @@ def acer_config(cls, args: argparse.Namespace):
     Table 3 column) in every ACER and novelty-pursuit setting the user left alone."""
     config = from_args(cls, args)
     config.pursuit = from_args(NoveltyPursuitConfig, args)
-    config.acer = from_args(ACERConfig, args)
+    config.learner = from_args(ACERConfig, args)
     changed = set(given(args))
-    return with_preset(config, {f"{part}.{f.name}" for part, kind in (("acer", ACERConfig),
+    return with_preset(config, {f"{part}.{f.name}" for part, kind in (("learner", ACERConfig),
                                                                      ("pursuit", NoveltyPursuitConfig), ("run", cls))
                                 for f in dataclasses.fields(kind) if f.name in changed})
 
@@ -89,11 +89,11 @@ def goal_config(cls, args: argparse.Namespace, changed: set[str]):
     values = vars(args)
     fields = {f.name for f in dataclasses.fields(cls)}
     kwargs = {name: values[name] for name in fields & (changed | {"env", "method", "seed", "torch_threads", "device"})
-              if name in values and name not in ("pursuit", "ddpg")}
+              if name in values and name not in ("pursuit", "learner")}
     if "pursuit" in fields:
         reads = cls.__dataclass_fields__["pursuit"].metadata["reads"]  # the part's fields the run reads
         kwargs["pursuit"] = NoveltyPursuitConfig(**{**GOAL_PURSUIT, **{k: values[k] for k in changed if k in reads}})
-    return cls(**kwargs, ddpg=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
+    return cls(**kwargs, learner=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
 
 
 def _say_rounded(asked: int, ran: int, num_envs: int) -> None:
@@ -146,15 +146,15 @@ def _with_row(config, label: str | None, args: argparse.Namespace):
         return config
     from novelty_pursuit.variants import with_variant
 
-    prefix = DDPGConfig.FLAG_PREFIX.replace("-", "_")
-    parts = {"pursuit": _names(NoveltyPursuitConfig), "acer": _names(ACERConfig), "ddpg": _names(DDPGConfig)}
+    learner = type(config.learner)  # its options are held as FLAG_PREFIX + name (--hyperparams)
+    prefix, pursuit = getattr(learner, "FLAG_PREFIX", ""), _names(NoveltyPursuitConfig)
     keep = set()
     for name in given(args):
         keep.add(name)
-        for part, names in parts.items():
-            bare = name[len(prefix):] if part == "ddpg" and name.startswith(prefix) else name
-            if bare in names and (part != "ddpg" or name.startswith(prefix)):
-                keep.add(f"{part}.{bare}")
+        if name in pursuit:
+            keep.add(f"pursuit.{name}")
+        if name.startswith(prefix) and name[len(prefix):] in _names(learner):
+            keep.add(f"learner.{name[len(prefix):]}")
     config = with_variant(config, label, keep)
     config.validate()
     return config
@@ -196,7 +196,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run" if runs == "her"
                                         else _interrupted_train(args.out)) from None
     if runs != "acer":  # whole cycles of one episode per env
-        _say_rounded(config.steps, result.steps, config.ddpg.num_envs)
+        _say_rounded(config.steps, result.steps, config.learner.num_envs)
     print(_train_line(result, time.perf_counter() - start))
 
 
@@ -213,7 +213,7 @@ def _train_line(result, wall: float) -> str:
                 + f" (one per epoch); >= 0.95 {'at step ' + str(reached) if reached else 'never'}; "
                 f"results in {result.out_dir}")
     success = env_kind(c.env).success
-    if hasattr(c, "acer"):  # the reported policy's training episodes
+    if isinstance(c.learner, ACERConfig):  # the reported policy's training episodes
         if is_mario(c.env):
             from novelty_pursuit.envs.mario import TILE
 
@@ -258,7 +258,7 @@ def cmd_explore(args: argparse.Namespace) -> None:
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
     s = result.summary()
     if goal_env:
-        _say_rounded(result.config.steps, s["steps"], config.ddpg.num_envs)
+        _say_rounded(result.config.steps, s["steps"], config.learner.num_envs)
     if args.json:
         print(json.dumps(s, sort_keys=True))
         return

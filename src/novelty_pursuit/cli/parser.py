@@ -61,11 +61,11 @@ def learner_of(args: argparse.Namespace) -> type:
     """Whose hyperparameters a command's run takes: its kind's learner part (``run/kinds.py``;
     a discrete env's where the env is unknown, whose config then refuses it); ``reproduce``
     sets ACER's alone (Table 3's, in every run of a target on the mazes)."""
-    from novelty_pursuit.run.kinds import learner_part, run_kind
+    from novelty_pursuit.run.kinds import learner_of, run_kind
 
     if args.command == "reproduce":
-        return learner_part(run_kind("train", None))[1]
-    return learner_part(run_kind(args.command, getattr(args, "env", None)))[1]
+        return learner_of(run_kind("train", None))
+    return learner_of(run_kind(args.command, getattr(args, "env", None)))
 
 
 def read_hyperparams(args: argparse.Namespace) -> None:
@@ -102,17 +102,17 @@ def read_hyperparams(args: argparse.Namespace) -> None:
 def hyperparams_table() -> str:
     """Every learner hyperparameter with its default and citation: the ``hyperparams`` command."""
     from novelty_pursuit.registry import KINDS, env_preset
-    from novelty_pursuit.run.kinds import RUN_KINDS, learner_part, learners
+    from novelty_pursuit.run.kinds import RUN_KINDS, learner_of, learners
 
     lines = []
-    for part, cls in learners().items():
-        trains = {learner for k in RUN_KINDS if learner_part(k)[1] is cls for learner in k.learners}
+    for cls in learners():
+        trains = {learner for k in RUN_KINDS if learner_of(k) is cls for learner in k.learners}
         envs = ", ".join(dict.fromkeys(e.name for e in KINDS if e.trains in trains))
         lines.append(f"{cls.__name__.removesuffix('Config')} (on a {envs}): --hyperparams NAME=VALUE")
         for f in dataclasses.fields(cls):
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             lines.append(f"  {f.name} = {default}: {f.metadata.get('help', '')}")
-        mario = env_preset("mario-1-1").get(part)
+        mario = env_preset("mario-1-1").get("learner") if "acer" in trains else None
         if mario:
             lines.append("  on SuperMarioBros, Table 3's Mario column where not set: "
                          + ", ".join(f"{k}={v}" for k, v in mario.items()))

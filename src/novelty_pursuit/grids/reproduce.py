@@ -57,7 +57,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
     else:
         base = base or ExploreConfig()
         if acer is not None:
-            base = dataclasses.replace(base, acer=acer)
+            base = dataclasses.replace(base, learner=acer)
     out = Path(out_dir)
     configs = {}
     for method in methods:
@@ -229,7 +229,7 @@ def train_configs(env: str, labels_and_configs, seeds: int, steps: int | None, a
         for seed in range(seeds):
             run = with_preset(dataclasses.replace(config, env=env, seed=seed, steps=steps), keep)
             if acer is not None:
-                run = dataclasses.replace(run, acer=acer)
+                run = dataclasses.replace(run, learner=acer)
             if label in NAMED_VARIANTS:  # a named row's settings over the env's preset, as the CLI's --method
                 run = with_variant(run, label, keep)
             run.validate()

@@ -11,7 +11,7 @@ The grid is a JSON file::
                   "her-half": {"pursuit": {"goal_reward": "her", "her_relabel_prob": 0.5}}}}
 
 Each variant's settings are ``base`` with the variant's entries merged in (nested sections
-such as ``pursuit`` and ``acer`` key by key), in the field names of the env's config
+such as ``pursuit`` and ``learner`` key by key), in the field names of the env's config
 (``ExploreConfig`` / ``TrainConfig`` on a discrete env, ``goal_config``'s on a goal env: a run's
 ``config.json`` shows them); ``seed`` is set per run. A ``method`` may
 be a named variant (``bonus-achieved-goal``: the bonus on the achieved goal), which brings its

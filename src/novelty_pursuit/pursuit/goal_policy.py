@@ -24,12 +24,12 @@ class GoalConditionedLearner(ReplayACER):
     def __init__(self, envs, config: ExploreConfig, replay_rng: np.random.Generator, distance, episode_limit: int,
                  frame_stack: bool = False):
         self.p, self.distance = config.pursuit, distance
-        model = build_model(envs, config.acer.observe_direction, goal_conditioned=True,
+        model = build_model(envs, config.learner.observe_direction, goal_conditioned=True,
                             goal_input=self.p.goal_input).to(config.device)
-        acer = dataclasses.replace(config.acer, entropy_coef=self.p.goal_entropy_coef)
+        acer = dataclasses.replace(config.learner, entropy_coef=self.p.goal_entropy_coef)
         super().__init__(model, acer, replay_rng, to_batch=self.stored_goal_batch, frame_stack=frame_stack)
         # a replayed segment's goal may come from this many later rollouts (an episode's length)
-        self.future_rollouts = math.ceil(episode_limit / config.acer.rollout_length)
+        self.future_rollouts = math.ceil(episode_limit / config.learner.rollout_length)
 
     def goal_policy(self, obs: dict[str, np.ndarray], goals: np.ndarray) -> np.ndarray:
         return self.policy({**obs, "goal": goals})

@@ -90,7 +90,7 @@ def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | N
                 raise NoveltyPursuitError(f"{run} is not a training run folder: it has no {name}")
         try:
             config = json.loads((run / "config.json").read_text())
-            if isinstance(config, dict) and "ddpg" in config and "method" not in config:
+            if isinstance(config, dict) and "method" not in config and ("learner" in config or "ddpg" in config):
                 raise NoveltyPursuitError(f"{run} is a DDPG + HER run on {config.get('env')}'s own goals: plot draws "
                                           "evaluation curves of train runs; this run's curve is its success.png")
             label = (labels or {}).get(run) or run_label(config, group_by)

@@ -66,7 +66,7 @@ class ACERRun(RunState):
                                       "it again with --force")
 
     def __init__(self, config: TrainConfig, task):
-        cfg = config.acer
+        cfg = config.learner
         torch.manual_seed(config.seed)
         act_rng, replay_rng = streams.rng(config.seed, streams.ACTIONS), streams.rng(config.seed, streams.REPLAY)
         self.config, self.goal_space = config, task.goal_space

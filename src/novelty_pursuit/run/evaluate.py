@@ -71,7 +71,7 @@ def load_policy(checkpoint: str | Path) -> tuple[TrainConfig, torch.nn.Module, i
 def _maze_policy(state: dict, checkpoint) -> tuple[TrainConfig, torch.nn.Module, int, MazeEnv]:
     config = TrainConfig.from_dict(state["config"])
     env = checkpoint_env(config, state)
-    model = build_model(env, config.acer.observe_direction)
+    model = build_model(env, config.learner.observe_direction)
     try:
         model.load_state_dict(state["model"])
     except (RuntimeError, TypeError, AttributeError):
@@ -162,7 +162,7 @@ def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResul
     # acting only: the discount and the return range matter to the critic's targets, not here;
     # pi_e's networks are its learner's (twin critics with td3)
     ddpg = DDPG(adapter.obs_dim, goal_dim, adapter.action_dim, adapter.max_u,
-                config.ddpg if her else config.pi_e_ddpg(), 0.98, (-1.0, 0.0),
+                config.learner if her else config.pi_e_ddpg(), 0.98, (-1.0, 0.0),
                 np.random.default_rng(seed))
     try:
         ddpg.load_state_dict(state["model"])

@@ -176,7 +176,7 @@ def make_explorer(config: ExploreConfig, collector: RolloutCollector, task: Disc
                   replay_rng: np.random.Generator, name: str | None = None) -> Explorer:
     """The parts of ``config.method`` on ``task``'s envs in ``collector``, composed (see the
     module docstring); ``name`` labels its episodes in metrics.csv (default: the method's)."""
-    cfg, p, method = config.acer, config.pursuit, config.method
+    cfg, p, method = config.learner, config.pursuit, config.method
     envs, name = collector.envs, name or method
     n_actions = int(envs.single_action_space.n)
 
@@ -276,8 +276,8 @@ class DiscreteExploration(ExplorationRun):
         act_rng, replay_rng = streams.rng(config.seed, streams.ACTIONS), streams.rng(config.seed, streams.REPLAY)
         self.config, self.task, self.schedule = config, task, Schedule(config.steps, stats_every=STATS_EVERY)
         super().__init__(self.schedule, np.zeros(task.goal_space.visit_shape, np.int64))
-        envs = task.make_vector_env(config.acer.num_envs, config.vector_env)
-        self.collector = RolloutCollector(envs, config.acer.rollout_length, seed=config.seed)
+        envs = task.make_vector_env(config.learner.num_envs, config.vector_env)
+        self.collector = RolloutCollector(envs, config.learner.rollout_length, seed=config.seed)
         self.explorer = make_explorer(config, self.collector, task, act_rng, replay_rng)
 
     @property

@@ -69,12 +69,12 @@ class GoalRun(RunState):
     @staticmethod
     def env(config: GoalTrainConfig):
         return open_adapter(config.env, config.bin_size, config.env_kwargs,
-                            check=functools.partial(check_value_bound, config.ddpg))
+                            check=functools.partial(check_value_bound, config.learner))
 
     def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
         torch.manual_seed(config.seed)
         rng = {name: streams.rng(config.seed, entry) for name, entry in streams.GOAL_TRAIN.items()}
-        cfg, p, T, method = config.ddpg, config.pursuit, adapter.horizon, config.method
+        cfg, p, T, method = config.learner, config.pursuit, adapter.horizon, config.method
         self.config = config
         gamma = cfg.discount(T)
         env_range = adapter.task_reward_range
@@ -156,7 +156,7 @@ class GoalRun(RunState):
             return
         rng = streams.rng(config.seed, streams.EVAL_STARTS)
         offsets = rng.uniform(-config.eval_start_jitter, config.eval_start_jitter, (config.final_eval_episodes, 3))
-        collector = EpisodeCollector(adapter, config.ddpg.num_envs, config.seed + SEED_MAX // 2 + 1)
+        collector = EpisodeCollector(adapter, config.learner.num_envs, config.seed + SEED_MAX // 2 + 1)
         try:
             self.perturbed = _evaluate(collector, self.pi_e, config.final_eval_episodes, self.total_steps(), offsets)
         finally:

@@ -111,7 +111,7 @@ class GoalExploration(ExplorationRun):
         act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
         replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
         goal_rng = streams.rng(config.seed, streams.GOALS)
-        cfg, p, space, T = config.ddpg, config.pursuit, adapter.goal_space, adapter.horizon
+        cfg, p, space, T = config.learner, config.pursuit, adapter.goal_space, adapter.horizon
         pursue = config.method == "novelty-pursuit"
         shaping, reward_range = None, adapter.reward_range
         if config.pi_g_shaping == "experience":  # Eq. 3 over experienced paths between voxels: +-1 a step

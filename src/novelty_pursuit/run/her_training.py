@@ -80,7 +80,7 @@ class HERRun(RunState):
         torch.manual_seed(config.seed)
         act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
         replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
-        cfg, T = config.ddpg, adapter.horizon
+        cfg, T = config.learner, adapter.horizon
         self.config, self.adapter, self.gamma = config, adapter, cfg.discount(T)
         self.agent = ReplayDDPG.for_env(adapter, cfg, self.gamma, adapter.reward_range, act_rng, replay_rng,
                                         device=config.device)
@@ -114,7 +114,7 @@ class HERRun(RunState):
         """An epoch's end: the deterministic actor's success over n_test_rollouts per env."""
         side, agent = self.side, self.agent
         tests = test_episodes(self.tester, lambda o, ag, g: agent.ddpg.act(o, g, explore=False),
-                              self.config.ddpg.n_test_rollouts * len(self.tester.envs))
+                              self.config.learner.n_test_rollouts * len(self.tester.envs))
         steps, successes = side.collector.env_steps, tests["success"]
         row = {"epoch": len(self.curve), "env_steps": steps, "test_success": float(np.mean(successes)),
                "train_success": float(np.mean(side.success)),

@@ -74,17 +74,15 @@ def kind_of_config(config, command: str | None = None) -> RunKind:
     raise NoveltyPursuitError(f"{command or 'a run'} takes a {known}, not a {type(config).__name__}")
 
 
-def learner_part(kind: RunKind) -> tuple[str, type]:
-    """The part of a kind's config that holds its learner's hyperparameters (``--hyperparams``):
-    the field whose type declares ``HYPERPARAMS`` (``ACERConfig``, ``DDPGConfig``)."""
-    hints = typing.get_type_hints(kind.config)
-    return next((f.name, hints[f.name]) for f in dataclasses.fields(kind.config)
-                if getattr(hints[f.name], "HYPERPARAMS", False))
+def learner_of(kind: RunKind) -> type:
+    """The learner part of a kind's config, its ``learner`` field (``ACERConfig``, ``DDPGConfig``):
+    the hyperparameters ``--hyperparams`` sets."""
+    return typing.get_type_hints(kind.config)["learner"]
 
 
-def learners() -> dict[str, type]:
-    """Every learner part of the table's kinds, by its field name (``acer``, ``ddpg``)."""
-    return dict(learner_part(k) for k in RUN_KINDS)
+def learners() -> tuple[type, ...]:
+    """Every learner part of the table's kinds, in the table's order."""
+    return tuple(dict.fromkeys(learner_of(k) for k in RUN_KINDS))
 
 
 def read_settings(kind: RunKind) -> set[str]:

@@ -24,8 +24,10 @@ class RunRecord:
     @classmethod
     def from_dict(cls, data: dict):
         """The config ``to_dict`` wrote (the version it names is not a setting); a setting since
-        dropped (a class's ``DROPPED``) reads back where it held the value every run now has."""
-        data = without_dropped(cls, {k: v for k, v in data.items() if k != "version"})
+        dropped (a class's ``DROPPED``) reads back where it held the value every run now has, and
+        a learner part named after its learner (``acer``, ``ddpg``: before 0.11.0) as ``learner``."""
+        data = {LEARNER_PARTS.get(k, k): v for k, v in data.items() if k != "version"}
+        data = without_dropped(cls, data)
         hints = typing.get_type_hints(cls)
         try:
             nested = {f.name: hints[f.name](**without_dropped(hints[f.name], data.get(f.name, {})))
@@ -33,6 +35,9 @@ class RunRecord:
             return cls(**{**data, **nested})
         except TypeError as exc:
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
+
+LEARNER_PARTS = {"acer": "learner", "ddpg": "learner"}
 
 
 def without_dropped(cls, data):
