@@ -217,7 +217,8 @@ def goal_env_digests():
     import tempfile
 
     from novelty_pursuit.run.checkpoint import load_checkpoint
-    from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+    from novelty_pursuit.config import ExploreConfig
+    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
     from novelty_pursuit.run.driver import train
     from novelty_pursuit.run.driver import explore
 
@@ -252,19 +253,19 @@ def goal_env_digests():
     # explore's pi_g on HER's reward alone, named where the shaping is a setting (0.9.0's default is
     # experience: its lines follow); PointMaze is a goal env with walls and 300-step episodes
     # (DDPGConfig.schedule_horizon scales the cycle)
-    sparse = {"pi_g_shaping": "none"} if "pi_g_shaping" in GoalExploreConfig.__dataclass_fields__ else {}
+    sparse = {"pi_g_shaping": "none"} if "pi_g_shaping" in ExploreConfig.__dataclass_fields__ else {}
     envs = (("gym:FetchReach-v4", 2000, 7), ("gym:PointMaze_UMaze-v3", 4800, 9))
     rows = [("novelty-pursuit", *envs[0], sparse), ("PointMaze", *envs[1], sparse)]
     if sparse:  # pi_g with Eq. 3 over experienced paths added to HER's reward
         rows += [("experience", *envs[0], {"pi_g_shaping": "experience"}),
                  ("PointMaze experience", *envs[1], {"pi_g_shaping": "experience"})]
     for name, env, steps, seed, shaping in rows:
-        r = explore(ours(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed, **shaping),
+        r = explore(ours(ExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed, **shaping),
                          *shaping), progress=False)
         yield f"goal-env explore {name}", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
     if has_paper_rows():  # the paper's rows (0.10.0): RND on the observation, baselines' HER for pi_g and pi_e
         for name, env, steps, seed in (("FetchReach", *envs[0]), ("PointMaze", *envs[1])):
-            r = explore(GoalExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed), progress=False)
+            r = explore(ExploreConfig(env=env, method="novelty-pursuit", steps=steps, seed=seed), progress=False)
             yield f"paper goal-env explore {name}", digest(r.visits, r.goal_attempts, r.goal_successes, r.queue_goals)
         for method in ("vanilla", "bonus", "novelty-pursuit"):
             with tempfile.TemporaryDirectory() as tmp:

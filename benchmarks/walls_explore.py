@@ -52,11 +52,11 @@ def env_kwargs(layout: str, start: str) -> dict:
 
 def configs(layouts, starts, methods, seeds: int, steps: int | None) -> dict:
     """{("LAYOUT-START/METHOD", seed): explore's config} for ``grid.run_all``."""
-    from novelty_pursuit.goal_config import GOAL_EXPLORE_EPISODES, GoalExploreConfig
+    from novelty_pursuit.config import GOAL_EXPLORE_EPISODES, ExploreConfig
     from novelty_pursuit.variants import with_variant
 
     steps = steps or GOAL_EXPLORE_EPISODES * HORIZON  # explore's default, named so that reuse compares it
-    return {(f"{layout}-{start}/{method}", seed): with_variant(GoalExploreConfig(
+    return {(f"{layout}-{start}/{method}", seed): with_variant(ExploreConfig(
         env=ENV, env_kwargs=env_kwargs(layout, start), seed=seed, steps=steps), method)
         for layout in layouts for start in starts for method in methods for seed in range(seeds)}
 

@@ -381,13 +381,13 @@ def test_each_kind_of_run_reads_the_options_its_config_declares():
     """One table of run kinds (run/kinds.py): the env's name picks the kind, the kind's config
     fields are the options it reads, and a goal env's pursuit part reads what its field lists."""
     from novelty_pursuit.config import ExploreConfig, TrainConfig
-    from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
     from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.run.kinds import learner_of, read_settings, run_kind
 
     for command, env, config, learner in (("explore", "empty-room", ExploreConfig, ACERConfig),
-                                          ("explore", "gym:FetchReach-v4", GoalExploreConfig, DDPGConfig),
+                                          ("explore", "gym:FetchReach-v4", ExploreConfig, DDPGConfig),
                                           ("train", "mario-1-1", TrainConfig, ACERConfig),
                                           ("train", "fetch-reach-spheres", GoalTrainConfig, DDPGConfig),
                                           ("train", "gym:FetchReach-v4", HERConfig, DDPGConfig),

@@ -389,12 +389,12 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
     assert "--goal-reward is pi_g's goal reward; vanilla has no pi_g" in err and err.count("\n") == 1
     from novelty_pursuit.cli.commands import goal_config, refuse_unread
     from novelty_pursuit.cli.parser import parse_args
-    from novelty_pursuit.goal_config import GoalExploreConfig
+    from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.run.kinds import run_kind
 
     # one option on every family: the sphere task's field and explore's on a goal env
     for command, cls, field, values in (("train", GoalTrainConfig, "pi_g_reward", {"her": "her", "shaping": "shaping"}),
-                                        ("explore", GoalExploreConfig, "pi_g_shaping",
+                                        ("explore", ExploreConfig, "pi_g_shaping",
                                          {"her": "none", "shaping": "experience"})):
         for given, held in values.items():
             env = "fetch-reach-spheres" if command == "train" else "gym:FetchReach-v4"

@@ -84,8 +84,8 @@ def test_rows_of_ours_are_marked_and_footnoted_and_the_papers_are_not():
 def test_with_variant_refuses_a_row_on_a_family_where_it_is_the_papers_row():
     from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.goal_config import GoalExploreConfig
+    from novelty_pursuit.config import ExploreConfig
 
     assert with_variant(ExploreConfig(), "novelty-pursuit-eq3").pursuit.goal_reward == "shaping"
     with pytest.raises(NoveltyPursuitError, match="no row"):
-        with_variant(GoalExploreConfig(), "novelty-pursuit-eq3")
+        with_variant(ExploreConfig(env="gym:FetchReach-v4"), "novelty-pursuit-eq3")

@@ -72,10 +72,11 @@ def test_a_named_variant_is_a_method_of_a_sweep_and_brings_its_settings(tmp_path
 
 def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_runs(tmp_path):
     """Every env the registry holds: a sweep on a goal env builds its configs (explore's
-    ``GoalExploreConfig``, the sphere task's ``GoalTrainConfig``, DDPG + HER's ``HERConfig``),
+    ``ExploreConfig``, the sphere task's ``GoalTrainConfig``, DDPG + HER's ``HERConfig``),
     runs them as reproduce does and reuses the finished ones; kinds are not mixed."""
     pytest.importorskip("gymnasium_robotics")
-    from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+    from novelty_pursuit.config import ExploreConfig
+    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
 
     grid = tmp_path / "goal.json"
     grid.write_text(json.dumps({"command": "explore", "seeds": 1,
@@ -84,7 +85,7 @@ def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_ru
                                              "onehot": {"method": "novelty-pursuit",
                                                         "pursuit": {"rnd_inputs": "position-onehot"}}}}))
     kind, configs = load_sweep(grid)
-    assert kind.config is GoalExploreConfig and configs[("coarse", 0)].bin_size == 0.1
+    assert kind.config is ExploreConfig and configs[("coarse", 0)].bin_size == 0.1
     assert configs[("onehot", 0)].pursuit.rnd_inputs == "position-onehot"
     assert configs[("fine", 0)].pursuit.rnd_inputs == "observation"  # the goal envs' default (A.4)
     rows = run_sweep(grid, tmp_path / "out", workers=1, progress=False)

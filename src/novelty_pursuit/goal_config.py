@@ -1,7 +1,7 @@
-"""The goal envs' run configs (docs/methods.md): explore's (pi_g a DDPG + HER learner, A.5),
-train's on the four-sphere task (Figure 4's methods with DDPG), and DDPG + HER on an env's own
-goals. Novelty-pursuit's settings that a goal env reads are the mazes' ``NoveltyPursuitConfig``,
-with A.5's goal-env values as defaults (``GOAL_PURSUIT``).
+"""The goal envs' train configs (docs/methods.md): the four-sphere task's (Figure 4's methods with
+DDPG) and DDPG + HER on an env's own goals; explore's one config is ``config.ExploreConfig``.
+Novelty-pursuit's settings that a goal env reads are the mazes' ``NoveltyPursuitConfig``, with
+A.5's goal-env values as defaults (``GOAL_PURSUIT``).
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import json
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.config import NoveltyPursuitConfig, methods
+from novelty_pursuit.config import (ENV_KWARGS_HELP, GOAL_EXPLORE_READS, GOAL_PURSUIT, ExploreConfig,
+                                    NoveltyPursuitConfig, check_env_kwargs, methods, validate_goal_pursuit)
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS, GOAL_ENV_SHAPINGS
-from novelty_pursuit.pursuit.goal_selection import check_goal_selection
+from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.options import STEPS_MAX, choice, number
 from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES
@@ -28,28 +28,15 @@ def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
 
 
 
-GOAL_ENV_METHODS, GOAL_TRAIN_METHODS = methods("goal explore"), methods("goal train")  # config.METHODS
+GOAL_TRAIN_METHODS = methods("goal train")  # config.METHODS
 # the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
 PI_E_LEARNER_SETTINGS = {"paper": {},
                          # TD3's changes, Q(s') capped by the spheres s' has left, the critic on 3-step returns
                          "td3-nstep": {"twin_critics": True, "target_update": "step", "value_bound": "state",
                                        "n_step": 3}}
 PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
-# explore's pi_g on a goal env: A.5's DDPG + HER with its targets moved after every gradient step.
-# Baselines' once-per-cycle Polyak step carries value one step back per cycle of episodes; behind
-# walls a goal is a hundred steps away and pi_g, so starved, reaches fewer goals than random
-# actions (ours: docs/methods.md); target_update=cycle gives baselines' schedule
-PI_G_DDPG = {"target_update": "step"}  # ours (paper.py); baselines' once per cycle is the paper's
-GOAL_RND_INPUTS = ("observation", "position-onehot", "position")
-# novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND an
-# MLP on the observation (A.4), the bonus's beta 0.01 (FetchReach)
-GOAL_PURSUIT = {"rnd_inputs": "observation", "bonus_coef": 0.01}
-
-
-# novelty-pursuit's settings that a goal env's runs read: the queue's, RND's, goal selection's; and
-# where the bonus and pi_e run beside pi_g (the sphere task's train), the bonus's and the env
-# reward's weight in pi_g's reward
-GOAL_EXPLORE_READS = ("queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs")
+# novelty-pursuit's settings that the sphere task's train runs read: explore's, and with the bonus
+# and pi_e beside pi_g, the bonus's and the env reward's weight in pi_g's reward
 GOAL_TRAIN_READS = GOAL_EXPLORE_READS + ("bonus_coef", "bonus_inputs", "env_reward_weight")
 
 
@@ -58,20 +45,6 @@ def goal_pursuit_field(reads: tuple[str, ...]):
     fields of it that the run reads (what the command line takes: ``run.kinds.read_settings``)."""
     return field(default_factory=lambda: NoveltyPursuitConfig(**GOAL_PURSUIT), metadata={"reads": reads, "help": (
         "novelty-pursuit's settings that a goal env reads: " + ", ".join(reads))})
-
-
-ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
-                   "maze_map, continuing_task, reward_type); recorded in the run's config")
-
-
-def check_env_kwargs(value) -> None:
-    """``--env-kwargs``: a JSON object of the env's own keyword arguments."""
-    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
-        raise NoveltyPursuitError(f"--env-kwargs must be a JSON object of keyword arguments, got {value!r}")
-    try:
-        json.dumps(value)
-    except (TypeError, ValueError):
-        raise NoveltyPursuitError("--env-kwargs must hold JSON values only (a run's config records them)") from None
 
 
 @dataclass
@@ -83,11 +56,7 @@ class GoalRunConfig(RunConfig):
     env_kwargs: dict = field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs})
 
     def validate_pursuit(self) -> None:
-        """What a goal env allows of novelty-pursuit's settings (each checked by ``validate``)."""
-        check_goal_selection(self.pursuit.goal_selection, self.method, ("novelty-pursuit",))
-        if self.pursuit.rnd_inputs not in GOAL_RND_INPUTS:
-            raise NoveltyPursuitError(f"--rnd-inputs {self.pursuit.rnd_inputs}: on a goal env RND scores the achieved "
-                                      f"goal: {', '.join(GOAL_RND_INPUTS)}")
+        validate_goal_pursuit(self)
 
 
 @dataclass
@@ -108,55 +77,6 @@ class HERConfig(GoalRunConfig):
         discount, horizon, epochs and goal space), which are no settings."""
         return super().from_dict({k: v for k, v in data.items() if k not in ("gamma", "horizon", "epochs",
                                                                               "goal_space")})
-
-
-GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
-
-
-@dataclass
-class GoalExploreConfig(GoalRunConfig):
-    method: str = field(default="novelty-pursuit", metadata=choice("exploration method", GOAL_ENV_METHODS))
-    steps: int | None = field(default=None, metadata=number(
-        f"environment steps; default {GOAL_EXPLORE_EPISODES:,} episodes of the env's horizon (50K on FetchReach: "
-        "pi_g's DDPG + HER needs most of them to learn, docs/methods.md)", 1, STEPS_MAX))
-    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
-        "side of the voxels that key the queue and bin the visited achieved goals", 0, None, lo_open=True))
-    # Eq. 3 with d the experienced distance, as the grid mazes shape pi_g: behind walls the Euclidean
-    # d points into them, and HER's sparse reward alone leaves pi_g to find the way round by chance
-    pi_g_shaping: str = field(default="none", metadata=choice(
-        "Eq. 3's shaping added to pi_g's HER reward: none, HER's reward alone, as A.5 reports the goal envs; "
-        "experience (ours), over the experienced paths between voxels of --shaping-bin-size", GOAL_ENV_SHAPINGS))
-    shaping_bin_size: float | None = field(default=None, metadata=number(
-        "side of the voxels of pi_g_shaping experience; default the env's success threshold eps", 0, None,
-        lo_open=True))
-    pursuit: NoveltyPursuitConfig = goal_pursuit_field(GOAL_EXPLORE_READS)
-    learner: DDPGConfig = field(default_factory=DDPGConfig)  # pi_g's DDPG: baselines' HER (A.5)
-
-    def __post_init__(self):
-        if self.method == "random":  # no pi_g to shape: its runs are the same whatever the default
-            self.pi_g_shaping, self.shaping_bin_size = "none", None
-
-    def validate(self) -> None:
-        super().validate()
-        self.validate_pursuit()
-        self.learner.refuse_env_return_options("explore's pi_g")
-        if self.shaping_bin_size is not None and self.pi_g_shaping == "none":
-            raise NoveltyPursuitError("--shaping-bin-size sizes the voxels of pi_g's shaping, which "
-                                      "--goal-reward her (pi_g_shaping none) leaves out")
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        """As ``RunRecord.from_dict``; explore writes the goal space it measured in (its fixed
-        bounds, a description of the env, not a setting) beside the settings in config.json."""
-        return super().from_dict({k: v for k, v in data.items() if k != "goal_space"})
-
-    def resolved(self, horizon: int | None = None) -> GoalExploreConfig:
-        """A validated copy with the default budget filled in for an env of ``horizon`` steps;
-        without a horizon the budget stays as given (None: the env's, filled in when it runs)."""
-        self.validate()
-        if self.steps is not None or horizon is None:
-            return dataclasses.replace(self)
-        return dataclasses.replace(self, steps=GOAL_EXPLORE_EPISODES * horizon)
 
 
 @dataclass
@@ -253,7 +173,7 @@ def read_saved(config_type, saved: dict) -> dict:
 # each of the option's two choices sets there (HER's reward alone, A.5; or Eq. 3's shaping: the
 # sphere task's with the Euclidean distance, explore's over experienced paths, added to HER's)
 GOAL_REWARD_FIELDS = {GoalTrainConfig: ("pi_g_reward", {"her": "her", "shaping": "shaping"}),
-                      GoalExploreConfig: ("pi_g_shaping", {"her": "none", "shaping": "experience"})}
+                      ExploreConfig: ("pi_g_shaping", {"her": "none", "shaping": "experience"})}
 
 
 def goal_reward_setting(config_type: type, reward: str, env: str) -> tuple[str, str]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from novelty_pursuit.config import EXPLORE_METHODS
+from novelty_pursuit.config import EXPLORE_METHODS, env_reads
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.paper import FAMILIES, OURS, OURS_MARK, PAPER, config_family, ours_settings
 
@@ -215,7 +215,7 @@ def _with_setting(config, key: str, value, label: str):
     pursuit = getattr(config, "pursuit", None)
     part, name = _placed(key, lambda n: pursuit is not None and hasattr(pursuit, n))
     holder = getattr(config, part, None) if part else config
-    if holder is None or not hasattr(holder, name):
+    if holder is None or not hasattr(holder, name) or (not part and not env_reads(config, name)):
         if optional:
             return config
         raise NoveltyPursuitError(f"{label} is no row for {getattr(config, 'env', 'this env')}: its runs have no "
@@ -231,6 +231,8 @@ def _saved_setting(config: dict, key: str):
     pursuit = config.get("pursuit")
     part, name = _placed(key, lambda n: isinstance(pursuit, dict) and n in pursuit)
     holder = config.get(part) if part else config
+    if not part and not env_reads(config, name):  # a setting of the other kind of env: none of its runs'
+        return None
     return holder.get(name) if isinstance(holder, dict) else None
 
 

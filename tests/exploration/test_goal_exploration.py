@@ -6,12 +6,12 @@ import pytest
 pytest.importorskip("gymnasium_robotics")
 
 from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
-from novelty_pursuit.goal_config import GoalExploreConfig  # noqa: E402
+from novelty_pursuit.config import ExploreConfig  # noqa: E402
 from novelty_pursuit.run.driver import explore  # noqa: E402
 
 
 def _config(method="novelty-pursuit", seed=0):
-    return GoalExploreConfig(env="gym:FetchReach-v4", method=method, steps=1200, seed=seed,
+    return ExploreConfig(env="gym:FetchReach-v4", method=method, steps=1200, seed=seed,
                              learner=DDPGConfig(n_batches=2, hidden=32))
 
 
@@ -43,10 +43,10 @@ def test_the_default_budget_is_episodes_of_the_envs_horizon_and_is_recorded(tmp_
 
     import novelty_pursuit.goal_config as config
 
-    assert GoalExploreConfig().resolved(horizon=50).steps == config.GOAL_EXPLORE_EPISODES * 50 == 50_000
-    assert GoalExploreConfig(steps=300).resolved(horizon=50).steps == 300
+    assert ExploreConfig(env="gym:FetchReach-v4").resolved(horizon=50).steps == config.GOAL_EXPLORE_EPISODES * 50 == 50_000
+    assert ExploreConfig(env="gym:FetchReach-v4", steps=300).resolved(horizon=50).steps == 300
     monkeypatch.setattr(config, "GOAL_EXPLORE_EPISODES", 4)  # a short default: 2 cycles of 2 envs
-    result = explore(GoalExploreConfig(method="random"), out_dir=tmp_path / "d", progress=False)
+    result = explore(ExploreConfig(env="gym:FetchReach-v4", method="random"), out_dir=tmp_path / "d", progress=False)
     assert result.visits.sum() == 4 * 50  # FetchReach's horizon
     assert json.loads((tmp_path / "d" / "config.json").read_text())["steps"] == 200  # the budget that ran
 

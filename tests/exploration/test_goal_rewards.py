@@ -254,26 +254,26 @@ def test_pi_g_samples_the_env_reward_plus_the_shaping_term():
 def test_ours_shapes_pi_g_over_experienced_paths_and_the_paper_row_and_the_her_row_do_not():
     from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.errors import NoveltyPursuitError
-    from novelty_pursuit.goal_config import GoalExploreConfig
+    from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.variants import TABLE1_CHOICES, TABLE1_ROWS, variant_label, with_variant
 
     # the paper's row: HER's reward alone, as A.5 reports the goal envs; ours shapes it over experienced paths
-    assert GoalExploreConfig().pi_g_shaping == "none"
-    ours = with_variant(GoalExploreConfig(env="gym:PointMaze_UMaze-v3"), "novelty-pursuit-plus")
+    assert ExploreConfig(env="gym:FetchReach-v4").pi_g_shaping == "none"
+    ours = with_variant(ExploreConfig(env="gym:PointMaze_UMaze-v3"), "novelty-pursuit-plus")
     assert ours.pi_g_shaping == "experience"
     label = "novelty-pursuit-her"
-    config = with_variant(GoalExploreConfig(env="gym:PointMaze_UMaze-v3"), label)
+    config = with_variant(ExploreConfig(env="gym:PointMaze_UMaze-v3"), label)
     assert (config.method, config.pi_g_shaping) == ("novelty-pursuit", "none")
-    assert config.pursuit.rnd_inputs == ours.pursuit.rnd_inputs != GoalExploreConfig().pursuit.rnd_inputs  # ours' rest
+    assert config.pursuit.rnd_inputs == ours.pursuit.rnd_inputs != ExploreConfig(env="gym:FetchReach-v4").pursuit.rnd_inputs  # ours' rest
     config.validate()
     # a saved run of each is reported as its row
-    assert variant_label(GoalExploreConfig.from_dict(config.to_dict()).to_dict()) == label
+    assert variant_label(ExploreConfig.from_dict(config.to_dict()).to_dict()) == label
     assert variant_label(ours.to_dict()) == "novelty-pursuit-plus"
-    assert variant_label(GoalExploreConfig(env="gym:PointMaze_UMaze-v3").to_dict()) == "novelty-pursuit"
+    assert variant_label(ExploreConfig(env="gym:PointMaze_UMaze-v3").to_dict()) == "novelty-pursuit"
     # random has no pi_g: its config is the same whatever the default, so its finished runs stay reused
-    random = GoalExploreConfig(env="gym:FetchReach-v4", method="random")
+    random = ExploreConfig(env="gym:FetchReach-v4", method="random")
     assert (random.pi_g_shaping, random.shaping_bin_size) == ("none", None)
-    assert with_variant(GoalExploreConfig(env="gym:FetchReach-v4", shaping_bin_size=0.1), "random") == random
+    assert with_variant(ExploreConfig(env="gym:FetchReach-v4", shaping_bin_size=0.1), "random") == random
     assert label in TABLE1_CHOICES and label not in TABLE1_ROWS  # run where --methods names it
     # a grid maze's pi_g is shaped already (Eq. 3): its runs have no such setting to vary
     with pytest.raises(NoveltyPursuitError, match=f"{label} is no row for four-rooms"):
@@ -282,11 +282,11 @@ def test_ours_shapes_pi_g_over_experienced_paths_and_the_paper_row_and_the_her_r
 
 def test_megas_row_keeps_its_sparse_goal_reward_on_a_goal_env_and_applies_on_a_maze():
     from novelty_pursuit.config import ExploreConfig
-    from novelty_pursuit.goal_config import GoalExploreConfig
+    from novelty_pursuit.config import ExploreConfig
     from novelty_pursuit.variants import variant_label, with_variant
 
     label = "novelty-pursuit-min-density"
-    goal = with_variant(GoalExploreConfig(env="gym:FetchReach-v4"), label)
+    goal = with_variant(ExploreConfig(env="gym:FetchReach-v4"), label)
     assert (goal.pursuit.goal_selection, goal.pi_g_shaping) == ("min-density", "none")  # MEGA's value cut-off
     maze = with_variant(ExploreConfig(env="four-rooms"), label)  # no pi_g_shaping there: the rest applies
     assert maze.pursuit.goal_selection == "min-density"

@@ -119,10 +119,11 @@ def test_min_density_on_a_goal_env_draws_goals_from_the_first_states_under_the_c
     pytest.importorskip("gymnasium_robotics")
     from novelty_pursuit.config import NoveltyPursuitConfig
     from novelty_pursuit.run.driver import explore
-    from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalExploreConfig
+    from novelty_pursuit.config import ExploreConfig
+    from novelty_pursuit.goal_config import GOAL_PURSUIT
     from novelty_pursuit.learners.ddpg import DDPGConfig
 
-    config = GoalExploreConfig(env="gym:FetchReach-v4", steps=1200, learner=DDPGConfig(n_batches=2, hidden=32),
+    config = ExploreConfig(env="gym:FetchReach-v4", steps=1200, learner=DDPGConfig(n_batches=2, hidden=32),
                                pursuit=NoveltyPursuitConfig(**GOAL_PURSUIT, goal_selection="min-density"),
                                pi_g_shaping="none")  # MEGA's sparse reward, whose value the cut-off reads
     first, again = explore(config, progress=False), explore(config, progress=False)

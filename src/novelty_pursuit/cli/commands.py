@@ -92,6 +92,7 @@ def goal_config(cls, args: argparse.Namespace, changed: set[str]):
               if name in values and name not in ("pursuit", "learner")}
     if "pursuit" in fields:
         reads = cls.__dataclass_fields__["pursuit"].metadata["reads"]  # the part's fields the run reads
+        reads = reads["ddpg"] if isinstance(reads, dict) else reads  # explore's: per learner
         kwargs["pursuit"] = NoveltyPursuitConfig(**{**GOAL_PURSUIT, **{k: values[k] for k in changed if k in reads}})
     return cls(**kwargs, learner=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
 
@@ -249,10 +250,6 @@ def cmd_explore(args: argparse.Namespace) -> None:
     changed = refuse_unread(args, kind)
     from novelty_pursuit.run.driver import explore
 
-    if goal_env:
-        from novelty_pursuit.run.goal_exploration import check_goal_env_method
-
-        check_goal_env_method(args.method, args.env)
     config = goal_config(kind.config, args, changed) if goal_env else acer_config(kind.config, args)
     config = _with_row(config, row, args)
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)

@@ -7,7 +7,7 @@ import argparse
 import dataclasses
 import typing
 
-from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.config import GOAL_ONLY, ExploreConfig, NoveltyPursuitConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_config import PI_E_LEARNERS
 from novelty_pursuit.run.run_record import DEVICE_HELP
@@ -29,10 +29,12 @@ class Parser(argparse.ArgumentParser):
 
 def add_dataclass_options(group, cls) -> None:
     """One ``--option`` per field of ``cls`` (its parts aside): the field's help text, type and
-    default."""
+    default. A goal env's own settings are options of their own group (``goal_env``), and a field
+    that another option sets (``--goal-reward``: ``pi_g_shaping``) is none."""
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
-        if dataclasses.is_dataclass(hints[f.name]):
+        if any(dataclasses.is_dataclass(t) for t in (typing.get_args(hints[f.name]) or (hints[f.name],))) \
+                or f.metadata.get("runs") == GOAL_ONLY["runs"] or f.metadata.get("option") is False:
             continue
         name = flag(f.name)
         kind = hints[f.name]
@@ -154,7 +156,7 @@ def json_object(text: str) -> dict:
 
 
 def add_env_kwargs(group) -> None:
-    from novelty_pursuit.goal_config import ENV_KWARGS_HELP
+    from novelty_pursuit.config import ENV_KWARGS_HELP
 
     group.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON",
                        help=f"goal envs (gym:ID): {ENV_KWARGS_HELP}, e.g. "

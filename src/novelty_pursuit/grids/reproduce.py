@@ -90,7 +90,7 @@ def reproduce_table1(out_dir: str | Path, seeds: int = 5, steps: int | None = No
 
 def goal_env_table1_rows() -> tuple[str, ...]:
     """The rows of Table 1 that explore on a goal env can run: its methods and their named variants."""
-    from novelty_pursuit.goal_config import GOAL_ENV_METHODS
+    from novelty_pursuit.config import GOAL_ENV_METHODS
 
     return tuple(m for m in TABLE1_CHOICES if variant_method(m) in GOAL_ENV_METHODS)
 
@@ -100,17 +100,17 @@ def _goal_env_table1(env: str, base, methods: tuple[str, ...], steps: int | None
     of Table 1's rows by default become these two) and its default budget named, so that
     reuse compares it (explore's, 1,000 episodes of the env's horizon)."""
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
-    from novelty_pursuit.goal_config import GOAL_ENV_METHODS, GOAL_EXPLORE_EPISODES, GoalExploreConfig
+    from novelty_pursuit.config import GOAL_ENV_METHODS, GOAL_EXPLORE_EPISODES
 
     if acer is not None:
-        raise NoveltyPursuitError(f"ACER's options: on {env} pi_g is DDPG + HER; give a base GoalExploreConfig")
+        raise NoveltyPursuitError(f"ACER's options: on {env} pi_g is DDPG + HER; give a base ExploreConfig of the env")
     methods = GOAL_ENV_METHODS if tuple(methods) == TABLE1_ROWS else tuple(methods)
     rows = goal_env_table1_rows()
     unknown = [m for m in methods if m not in rows]
     if unknown:
         raise NoveltyPursuitError(f"{', '.join(unknown)}: on a goal env Table 1's rows are {', '.join(rows)} "
                                   "(the oracles need a maze's map, bonus-achieved-goal ACER's actions)")
-    base = base or GoalExploreConfig()
+    base = base or ExploreConfig(env=env)
     if steps is None:
         adapter = GoalEnvAdapter(env, base.bin_size, base.env_kwargs)
         steps = GOAL_EXPLORE_EPISODES * adapter.horizon

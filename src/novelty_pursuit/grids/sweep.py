@@ -124,7 +124,9 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
             raise NoveltyPursuitError(f"sweep file {path}, variant {name!r}: {exc}") from None
         kinds.add(kind)
         config_type = kind.config
-        settings = _merge(_merge(config_type().to_dict(), base), changes)
+        merged = _merge(base, changes)
+        defaults = config_type(env=merged["env"]) if "env" in merged else config_type()  # the env's parts
+        settings = _merge(_merge(defaults.to_dict(), base), changes)
         label = settings.get("method")  # a method, or a named variant (NAMED_VARIANTS): its method and settings
         for seed in range(seeds):
             try:

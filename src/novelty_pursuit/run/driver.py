@@ -24,7 +24,7 @@ from tqdm.auto import tqdm
 from novelty_pursuit.run.checkpoint import load_resume_state, refuse_other_version, save_resume_state
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
 from novelty_pursuit.run.kinds import kind_of_config
 from novelty_pursuit.run.loop import Outputs, RunState, run_turns
 from novelty_pursuit.run.measure import ExplorationResult, TrainResult
@@ -60,11 +60,10 @@ def train(config: TrainConfig | GoalTrainConfig | HERConfig, out_dir: str | Path
     return _run("train", config, out_dir, force, progress, resume)
 
 
-def explore(config: ExploreConfig | GoalExploreConfig, out_dir: str | Path | None = None, force: bool = False,
+def explore(config: ExploreConfig, out_dir: str | Path | None = None, force: bool = False,
             progress: bool = True) -> ExplorationResult:
     """Run ``config.method`` for ``config.steps`` environment steps and measure its visits (Section
-    5.1), on any env: an ``ExploreConfig`` on a discrete env (a maze, MiniGrid, SuperMarioBros), a
-    ``GoalExploreConfig`` on a goal env. With ``out_dir``, writes ``config.json``, ``metrics.csv``
+    5.1), on any env (a maze, MiniGrid, SuperMarioBros, a goal env: ``ExploreConfig``). With ``out_dir``, writes ``config.json``, ``metrics.csv``
     (the exploring policy's episodes), ``tensorboard/``, ``summary.json`` (with the queue's goals at
     the end), ``visits.csv`` (the cells' or voxels' x, y, ... and visits), ``visits.png`` (Figure
     7's heatmap) and ``checkpoints/final.pt`` (the explorer's networks). Bad input raises

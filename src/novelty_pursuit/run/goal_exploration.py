@@ -24,10 +24,9 @@ import numpy as np
 import torch
 
 import novelty_pursuit.run.streams as streams
-from novelty_pursuit.goal_config import GOAL_ENV_METHODS, GoalExploreConfig
+from novelty_pursuit.config import ExploreConfig
 from novelty_pursuit.envs.goal_env import MAX_VOXELS, GoalEnvAdapter, open_adapter
 from novelty_pursuit.pursuit.goal_pursuit import GoalOutcome, GoalPursuitActor
-from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.pursuit.goal_rewards import VoxelShaping
 from novelty_pursuit.pursuit.goal_selection import ValueCutoff, goal_tracker
 from novelty_pursuit.learners.agents import ReplayDDPG
@@ -102,10 +101,10 @@ class GoalExploration(ExplorationRun):
     """Exploration on a goal env: pi_g a DDPG + HER learner, one whole episode per env a turn."""
 
     @staticmethod
-    def env(config: GoalExploreConfig):
+    def env(config: ExploreConfig):
         return open_adapter(config.env, config.bin_size, config.env_kwargs, max_voxels=MAX_VOXELS)
 
-    def __init__(self, config: GoalExploreConfig, adapter: GoalEnvAdapter):
+    def __init__(self, config: ExploreConfig, adapter: GoalEnvAdapter):
         config = config.resolved(adapter.horizon)  # the budget in the env's episodes
         torch.manual_seed(config.seed)
         act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
@@ -135,10 +134,10 @@ class GoalExploration(ExplorationRun):
         return visit_counter(self.adapter.goal_space,
                              lambda batch: batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim))
 
-    def open_outputs(self, out, config: GoalExploreConfig, resume: bool):
+    def open_outputs(self, out, config: ExploreConfig, resume: bool):
         return open_run_outputs(out, {**config.to_dict(), "goal_space": self.adapter.goal_space.describe()}, None)
 
-    def result(self, config: GoalExploreConfig, out, resumed_at: int, wall_time: float) -> ExplorationResult:
+    def result(self, config: ExploreConfig, out, resumed_at: int, wall_time: float) -> ExplorationResult:
         queue = self.explorer.queue
         queued = np.array([s["achieved_goal"] for s in queue.states()]) if len(queue) else None
         return ExplorationResult(config, self.visits, self.explorer.attempts, self.explorer.successes, wall_time,
@@ -177,10 +176,3 @@ def _plot_visits(result: ExplorationResult, space, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def check_goal_env_method(method: str, env: str) -> None:
-    if method not in GOAL_ENV_METHODS:
-        raise NoveltyPursuitError(f"method {method!r} needs a maze (the oracles plan on its grid; vanilla and bonus "
-                                  f"run ACER on discrete actions); on {env}: {', '.join(GOAL_ENV_METHODS)}")
-

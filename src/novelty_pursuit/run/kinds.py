@@ -17,7 +17,9 @@ from dataclasses import dataclass
 
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_config import GoalExploreConfig, GoalTrainConfig, HERConfig
+from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+from novelty_pursuit.learners.acer import ACERConfig
+from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.registry import kind_of
 
 
@@ -25,7 +27,8 @@ from novelty_pursuit.registry import kind_of
 class RunKind:
     command: str  # "explore" or "train"
     learners: tuple[str, ...]  # the EnvKind.trains of the envs it runs on: "acer", "ddpg", "her"
-    config: type  # its config dataclass
+    config: type  # its config dataclass (explore's one serves every env)
+    learner: type  # its config's learner part: the hyperparameters --hyperparams sets
     runs: str  # "module:attribute" of its run state
     measure: str  # what a sweep reports of it, a field of that file
     what: str  # what such a run is, for a refusal of an option it does not read ({env}: the env)
@@ -37,20 +40,21 @@ class RunKind:
 
 _GOAL_ENVS = "continuous goal envs (--env gym:ID, fetch-reach-spheres)"
 RUN_KINDS = (
-    RunKind("explore", ("acer",), ExploreConfig, "novelty_pursuit.run.exploration:DiscreteExploration",
+    RunKind("explore", ("acer",), ExploreConfig, ACERConfig, "novelty_pursuit.run.exploration:DiscreteExploration",
             "entropy",
             f"on {{env}} the methods act with ACER (Table 3); --bin-size, --shaping-bin-size and --env-kwargs apply "
             f"to {_GOAL_ENVS}"),
-    RunKind("explore", ("ddpg", "her"), GoalExploreConfig, "novelty_pursuit.run.goal_exploration:GoalExploration",
+    RunKind("explore", ("ddpg", "her"), ExploreConfig, DDPGConfig,
+            "novelty_pursuit.run.goal_exploration:GoalExploration",
             "entropy",
             "on {env} pi_g is DDPG + HER and episodes are the env's own; it takes DDPG's hyperparameters, the "
             "queue's and RND's options"),
-    RunKind("train", ("acer",), TrainConfig, "novelty_pursuit.run.acer_training:ACERRun",
+    RunKind("train", ("acer",), TrainConfig, ACERConfig, "novelty_pursuit.run.acer_training:ACERRun",
             "final_return", f"on {{env}} every method learns with ACER (Table 3); DDPG options apply to {_GOAL_ENVS}"),
-    RunKind("train", ("ddpg",), GoalTrainConfig, "novelty_pursuit.run.goal_env_training:GoalRun",
+    RunKind("train", ("ddpg",), GoalTrainConfig, DDPGConfig, "novelty_pursuit.run.goal_env_training:GoalRun",
             "final_return", "on {env} every method learns with DDPG (A.5); it takes DDPG's hyperparameters, the "
             "queue's, RND's and the bonus's options"),
-    RunKind("train", ("her",), HERConfig, "novelty_pursuit.run.her_training:HERRun",
+    RunKind("train", ("her",), HERConfig, DDPGConfig, "novelty_pursuit.run.her_training:HERRun",
             "final_test_success", "on {env} train runs DDPG + HER on the env's own goals (its one method, "
             "ddpg+her), keeps no resume point and takes DDPG's hyperparameters only"),
 )
@@ -66,10 +70,13 @@ def run_kind(command: str, env) -> RunKind:
 
 
 def kind_of_config(config, command: str | None = None) -> RunKind:
-    """The kind of run a config is (``command`` where a config's type serves two)."""
-    for k in RUN_KINDS:
-        if type(config) is k.config and command in (None, k.command):
-            return k
+    """The kind of run a config is (``command`` where a config's type serves two; the env where
+    it serves several kinds, as explore's serves every env)."""
+    kinds = [k for k in RUN_KINDS if type(config) is k.config and command in (None, k.command)]
+    if len(kinds) > 1:
+        return run_kind(kinds[0].command, config.env)
+    if kinds:
+        return kinds[0]
     known = ", ".join(dict.fromkeys(k.config.__name__ for k in RUN_KINDS if command in (None, k.command)))
     raise NoveltyPursuitError(f"{command or 'a run'} takes a {known}, not a {type(config).__name__}")
 
@@ -77,7 +84,7 @@ def kind_of_config(config, command: str | None = None) -> RunKind:
 def learner_of(kind: RunKind) -> type:
     """The learner part of a kind's config, its ``learner`` field (``ACERConfig``, ``DDPGConfig``):
     the hyperparameters ``--hyperparams`` sets."""
-    return typing.get_type_hints(kind.config)["learner"]
+    return kind.learner
 
 
 def learners() -> tuple[type, ...]:
@@ -87,16 +94,22 @@ def learners() -> tuple[type, ...]:
 
 def read_settings(kind: RunKind) -> set[str]:
     """The settings a run of ``kind`` reads, by the names the command line holds them under:
-    its config's fields, and those of its parts (a learner's under its ``FLAG_PREFIX``; of a
-    part whose field declares ``reads``, those alone)."""
+    its config's fields (but those whose ``runs`` are other learners': a goal env's voxels on a
+    maze), and those of its parts (the kind's learner's under its ``FLAG_PREFIX``; of a part
+    whose field declares ``reads``, those alone, per learner where it maps them)."""
     names = set()
     hints = typing.get_type_hints(kind.config)
     for f in dataclasses.fields(kind.config):
-        part = hints[f.name]
-        if not dataclasses.is_dataclass(part):
+        runs = f.metadata.get("runs")
+        if runs is not None and not set(runs) & set(kind.learners):
+            continue
+        part = kind.learner if f.name == "learner" else kind.config.part_type(hints[f.name], {})
+        if part is None:
             names.add(f.name)
             continue
         prefix = getattr(part, "FLAG_PREFIX", "")
         wanted = f.metadata.get("reads")
+        if isinstance(wanted, dict):
+            wanted = next((wanted[learner] for learner in kind.learners if learner in wanted), None)
         names |= {prefix + p.name for p in dataclasses.fields(part) if wanted is None or p.name in wanted}
     return names

@@ -167,7 +167,7 @@ class ExplorationResult:
     eps, ``GoalSpace.describe``), with pi_g's goal attempts and successes and the queue at the
     end (the estimated boundary)."""
 
-    config: Any  # ExploreConfig or GoalExploreConfig
+    config: Any  # ExploreConfig
     visits: np.ndarray
     goal_attempts: int
     goal_successes: int

@@ -30,11 +30,23 @@ class RunRecord:
         data = without_dropped(cls, data)
         hints = typing.get_type_hints(cls)
         try:
-            nested = {f.name: hints[f.name](**without_dropped(hints[f.name], data.get(f.name, {})))
-                      for f in dataclasses.fields(cls) if dataclasses.is_dataclass(hints[f.name])}
+            nested = {}
+            for f in dataclasses.fields(cls):
+                part = cls.part_type(hints[f.name], data)
+                if part is not None and f.name in data:
+                    nested[f.name] = part(**without_dropped(part, data[f.name]))
             return cls(**{**data, **nested})
         except TypeError as exc:
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
+
+    @classmethod
+    def part_type(cls, hint, data: dict) -> type | None:
+        """The dataclass a part of type ``hint`` is read as (None: no part); of a part that may be
+        one of several (the learner), the one the config's env takes (``learner_type``)."""
+        options = [t for t in (typing.get_args(hint) or (hint,)) if dataclasses.is_dataclass(t)]
+        if len(options) > 1:
+            return cls.learner_type(str(data.get("env", "")))
+        return options[0] if options else None
 
 
 LEARNER_PARTS = {"acer": "learner", "ddpg": "learner"}
