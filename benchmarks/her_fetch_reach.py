@@ -27,11 +27,11 @@ TEST_EPISODES = 40
 
 
 def ours(seed: int, steps: int) -> tuple[list[tuple[int, float]], float]:
-    from novelty_pursuit.goal_config import HERConfig
+    from novelty_pursuit.config import TrainConfig
     from novelty_pursuit.run.driver import train
 
     start = time.perf_counter()
-    result = train(HERConfig(env="gym:FetchReach-v4", steps=steps, seed=seed), progress=False)
+    result = train(TrainConfig(env="gym:FetchReach-v4", steps=steps, seed=seed), progress=False)
     wall = time.perf_counter() - start
     return [(row["env_steps"], row["test_success"]) for row in result.curve], steps / wall
 

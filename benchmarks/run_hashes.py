@@ -217,8 +217,12 @@ def goal_env_digests():
     import tempfile
 
     from novelty_pursuit.run.checkpoint import load_checkpoint
-    from novelty_pursuit.config import ExploreConfig
-    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+    from novelty_pursuit.config import ExploreConfig, TrainConfig
+    # 0.11.0: one TrainConfig, the sphere task's settings in its task part (``task.``)
+    def GoalTrainConfig(**kwargs):
+        return TrainConfig(env="fetch-reach-spheres", **kwargs)
+
+    HERConfig = TrainConfig
     from novelty_pursuit.run.driver import train
     from novelty_pursuit.run.driver import explore
 
@@ -229,7 +233,7 @@ def goal_env_digests():
             return dataclasses.replace(config, method="bonus" if label == "bonus-achieved-goal" else label)
 
     # A.5's DDPG for pi_e, named where the learner is a setting (0.7.0's preset is td3-nstep)
-    fields = GoalTrainConfig.__dataclass_fields__
+    fields = GoalTrainConfig().task.__dataclass_fields__
     paper = {"pi_e_learner": "paper"} if "pi_e_learner" in fields else {}
     # and pi_g on HER's sparse reward, named where it is a setting (the default but at 0.8.0)
     her = {"pi_g_reward": "her"} if "pi_g_reward" in fields else {}
@@ -245,7 +249,8 @@ def goal_env_digests():
     for name, method, learner in rows:
         with tempfile.TemporaryDirectory() as tmp:
             config = with_variant(GoalTrainConfig(steps=2000, seed=6, eval_interval=1000, eval_episodes=4), method)
-            config = dataclasses.replace(ours(config, *learner), **learner)
+            config = ours(config, *(f"task.{k}" for k in learner))
+            config = dataclasses.replace(config, task=dataclasses.replace(config.task, **learner))
             r = train(config, Path(tmp) / "run", progress=False)
             model = load_checkpoint(final_file(Path(tmp) / "run"))["model"]
             yield (f"goal-env {name}", digest([(e.step, e.returns, e.spheres) for e in r.evaluations],

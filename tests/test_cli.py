@@ -381,7 +381,6 @@ def test_each_kind_of_run_reads_the_options_its_config_declares():
     """One table of run kinds (run/kinds.py): the env's name picks the kind, the kind's config
     fields are the options it reads, and a goal env's pursuit part reads what its field lists."""
     from novelty_pursuit.config import ExploreConfig, TrainConfig
-    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
     from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.run.kinds import learner_of, read_settings, run_kind
@@ -389,8 +388,8 @@ def test_each_kind_of_run_reads_the_options_its_config_declares():
     for command, env, config, learner in (("explore", "empty-room", ExploreConfig, ACERConfig),
                                           ("explore", "gym:FetchReach-v4", ExploreConfig, DDPGConfig),
                                           ("train", "mario-1-1", TrainConfig, ACERConfig),
-                                          ("train", "fetch-reach-spheres", GoalTrainConfig, DDPGConfig),
-                                          ("train", "gym:FetchReach-v4", HERConfig, DDPGConfig),
+                                          ("train", "fetch-reach-spheres", TrainConfig, DDPGConfig),
+                                          ("train", "gym:FetchReach-v4", TrainConfig, DDPGConfig),
                                           ("train", "no-such-env", TrainConfig, ACERConfig)):
         kind = run_kind(command, env)
         assert kind.config is config and learner_of(kind) is learner

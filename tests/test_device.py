@@ -57,10 +57,10 @@ def test_novelty_pursuit_trains_on_cuda_with_its_networks_there(corridor):
 @CUDA
 def test_the_sphere_task_trains_on_cuda():
     pytest.importorskip("gymnasium_robotics")
-    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.config import TrainConfig
     from novelty_pursuit.run.driver import train
 
-    config = GoalTrainConfig(method="novelty-pursuit", steps=800, eval_interval=400, eval_episodes=4,
+    config = TrainConfig(env="fetch-reach-spheres", method="novelty-pursuit", steps=800, eval_interval=400, eval_episodes=4,
                              final_eval_episodes=4, device="cuda")
     result = train(config, progress=False)
     assert result.evaluations[-1].step == 800 and np.isfinite(result.evaluations[-1].mean)

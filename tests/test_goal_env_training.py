@@ -8,12 +8,18 @@ pytest.importorskip("gymnasium_robotics")
 from novelty_pursuit.config import NoveltyPursuitConfig  # noqa: E402
 from novelty_pursuit.learners.ddpg import DDPGConfig  # noqa: E402
 from novelty_pursuit.errors import NoveltyPursuitError  # noqa: E402
-from novelty_pursuit.goal_config import GOAL_PURSUIT, GoalTrainConfig  # noqa: E402
+from novelty_pursuit.config import TrainConfig  # noqa: E402
+from novelty_pursuit.goal_config import GOAL_PURSUIT, SphereTaskConfig  # noqa: E402
+
+
+def flat(config: dict) -> dict:
+    """A sphere run's config.json as versions before 0.11.0 wrote it: the task's settings at the top."""
+    return {**{k: v for k, v in config.items() if k != "task"}, **config["task"]}
 from novelty_pursuit.run.driver import train  # noqa: E402
 
 
 def _config(method, seed=0):
-    return GoalTrainConfig(method=method, steps=800, seed=seed, eval_interval=400, eval_episodes=4,
+    return TrainConfig(env="fetch-reach-spheres", method=method, steps=800, seed=seed, eval_interval=400, eval_episodes=4,
                            final_eval_episodes=4, learner=DDPGConfig(n_batches=2, hidden=32))
 
 
@@ -155,7 +161,7 @@ def test_pi_e_leads_plays_pi_e_s_greedy_actions_first_then_pursues_the_goal():
     collector.close()
     adapter.close()
     with pytest.raises(NoveltyPursuitError, match="pi_e_leads"):
-        GoalTrainConfig(method="vanilla", pi_e_leads=10).validate()
+        TrainConfig(env="fetch-reach-spheres", method="vanilla", task=SphereTaskConfig(pi_e_leads=10)).validate()
 
 
 def test_a_ddpg_her_run_cannot_be_resumed_or_plotted_and_says_so_in_one_line(tmp_path):
@@ -193,7 +199,7 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
     obs[0, -4:], obs[1, -4:] = 1.0, [1.0, 0.0, 0.0, 1.0]  # the flags of the spheres left
     gamma = 1.0 - 1.0 / adapter.horizon
     for method, slack in (("vanilla", 0.0), ("bonus", 0.01 * BONUS_CLIP / (1.0 - gamma))):
-        state = GoalRun(GoalTrainConfig(method=method, learner=DDPGConfig(value_bound="state")), adapter)
+        state = GoalRun(TrainConfig(env="fetch-reach-spheres", method=method, learner=DDPGConfig(value_bound="state")), adapter)
         pi_e = pickle.loads(pickle.dumps(state.pi_e))  # as a resume point holds it
         bound = pi_e.return_bound(obs) + pi_e.bound_slack
         np.testing.assert_allclose(bound, np.array([4.0, 2.0, 0.0]) + slack, rtol=1e-6)
@@ -207,9 +213,8 @@ def test_value_bound_state_caps_pi_e_by_the_spheres_left_plus_what_a_bonus_can_a
                      "--out", str(out)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and says in err[0], err
-    with pytest.raises(NoveltyPursuitError, match="FetchReach-v4 states no bound"):
-        train(GoalTrainConfig(env="gym:FetchReach-v4", method="vanilla", learner=DDPGConfig(value_bound="state")),
-              out, progress=False)
+    with pytest.raises(NoveltyPursuitError, match="DDPG \\+ HER learns the goal reward"):
+        train(TrainConfig(env="gym:FetchReach-v4", learner=DDPGConfig(value_bound="state")), out, progress=False)
     assert not out.exists()
 
 
@@ -221,7 +226,7 @@ def test_pi_e_learner_td3_nstep_changes_pi_e_s_ddpg_alone_and_is_the_sphere_task
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     for learner, twin, update in (("paper", False, "cycle"), ("td3-nstep", True, "step")):
         for method in ("vanilla", "novelty-pursuit"):
-            state = GoalRun(GoalTrainConfig(method=method, pi_e_learner=learner), adapter)
+            state = GoalRun(TrainConfig(env="fetch-reach-spheres", method=method, task=SphereTaskConfig(pi_e_learner=learner)), adapter)
             pi_e = state.pi_e.ddpg
             assert (pi_e.config.twin_critics, pi_e.config.target_update) == (twin, update)
             assert pi_e.main.critic2 is not None if twin else pi_e.main.critic2 is None
@@ -231,7 +236,7 @@ def test_pi_e_learner_td3_nstep_changes_pi_e_s_ddpg_alone_and_is_the_sphere_task
                 # (its action penalty baselines' 1.0 under the default HER reward; times eps under Eq. 3's)
                 assert (pi_g.twin_critics, pi_g.target_update, pi_g.action_l2) == (False, "cycle", 1.0)
     # td3-nstep: TD3 with Q(s') capped by the spheres left and 3-step targets, for pi_e alone
-    state = GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_e_learner="td3-nstep"), adapter)
+    state = GoalRun(TrainConfig(env="fetch-reach-spheres", method="novelty-pursuit", task=SphereTaskConfig(pi_e_learner="td3-nstep")), adapter)
     pi_e = state.pi_e
     assert (pi_e.ddpg.config.twin_critics, pi_e.ddpg.config.n_step, pi_e.ddpg.config.value_bound) == (True, 3, "state")
     assert pi_e.return_bound is not None
@@ -250,15 +255,15 @@ def test_td3_nstep_is_the_sphere_task_s_preset_and_older_runs_read_as_a5_s_ddpg(
     from novelty_pursuit.grids.grid import same_numbers
     from novelty_pursuit.variants import with_variant
 
-    assert (GoalTrainConfig().pi_e_learner, GoalTrainConfig().pi_e_ddpg().n_step) == ("paper", 1)
-    ours = with_variant(GoalTrainConfig(seed=2), "novelty-pursuit-plus")
-    assert (ours.pi_e_learner, ours.pi_e_ddpg().n_step, ours.pi_e_action_l2) == ("td3-nstep", 3, 0.02)
-    saved = {k: v for k, v in ours.to_dict().items() if k != "pi_e_learner"}
-    assert GoalTrainConfig.from_dict({**saved, "version": "0.6.3"}).pi_e_learner == "paper"
-    assert GoalTrainConfig.from_dict({k: v for k, v in saved.items() if k != "version"}).pi_e_learner == "paper"
+    assert (TrainConfig(env="fetch-reach-spheres").task.pi_e_learner, TrainConfig(env="fetch-reach-spheres").pi_e_ddpg().n_step) == ("paper", 1)
+    ours = with_variant(TrainConfig(env="fetch-reach-spheres", seed=2), "novelty-pursuit-plus")
+    assert (ours.task.pi_e_learner, ours.pi_e_ddpg().n_step, ours.task.pi_e_action_l2) == ("td3-nstep", 3, 0.02)
+    saved = {k: v for k, v in flat(ours.to_dict()).items() if k != "pi_e_learner"}
+    assert TrainConfig.from_dict({**saved, "version": "0.6.3"}).task.pi_e_learner == "paper"
+    assert TrainConfig.from_dict({k: v for k, v in saved.items() if k != "version"}).task.pi_e_learner == "paper"
     wanted = ours.to_dict()
     assert same_numbers({**wanted, "version": "0.6.7"}, wanted)
-    assert not same_numbers({**wanted, "version": "0.6.7", "pi_e_learner": "paper"}, wanted)
+    assert not same_numbers({**wanted, "version": "0.6.7", "task": {**wanted["task"], "pi_e_learner": "paper"}}, wanted)
 
 
 def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_elsewhere(capsys):
@@ -272,18 +277,18 @@ def test_the_sphere_task_s_named_variants_set_their_settings_and_are_refused_els
     from novelty_pursuit.config import TrainConfig
     from novelty_pursuit.variants import FIG4_ROWS, SPHERE_FIG4_ROWS, SPHERE_VARIANTS, variant_label, with_variant
 
-    base = GoalTrainConfig(seed=1)
+    base = TrainConfig(env="fetch-reach-spheres", seed=1)
     leads = with_variant(base, "novelty-pursuit-pi-e-leads")
-    assert (leads.method, leads.pi_e_leads, leads.learner.target_update) == ("novelty-pursuit", 25, "step")
+    assert (leads.method, leads.task.pi_e_leads, leads.learner.target_update) == ("novelty-pursuit", 25, "step")
     ours = with_variant(base, "novelty-pursuit-plus")
-    assert leads.pi_e_learner == ours.pi_e_learner and ours.learner.target_update == base.learner.target_update == "cycle"
+    assert leads.task.pi_e_learner == ours.task.pi_e_learner and ours.learner.target_update == base.learner.target_update == "cycle"
     assert leads.pi_e_ddpg() == ours.pi_e_ddpg()  # pi_e's learner is ours' either way
     paper = with_variant(base, "bonus-paper-ddpg")
-    assert (paper.method, paper.pi_e_learner, paper.pi_e_leads) == ("bonus", "paper", 0)
+    assert (paper.method, paper.task.pi_e_learner, paper.task.pi_e_leads) == ("bonus", "paper", 0)
     for label in (*SPHERE_VARIANTS, "vanilla", "bonus", "novelty-pursuit", "bonus-achieved-goal"):
         config = with_variant(base, label)
         config.validate()
-        assert variant_label(GoalTrainConfig.from_dict(config.to_dict()).to_dict()) == label
+        assert variant_label(TrainConfig.from_dict(config.to_dict()).to_dict()) == label
         with pytest.raises(NoveltyPursuitError, match="no row for four-rooms") if label in SPHERE_VARIANTS else \
                 contextlib.nullcontext():
             assert variant_label(with_variant(TrainConfig(env="four-rooms"), label).to_dict()) == label
@@ -302,19 +307,18 @@ def test_one_train_runs_every_env_s_config_to_one_result_with_the_env_s_success(
     import json
 
     import novelty_pursuit
-    from novelty_pursuit.goal_config import HERConfig
 
     spheres = novelty_pursuit.train(_config("vanilla"), tmp_path / "spheres", progress=False)
     assert isinstance(spheres, novelty_pursuit.TrainResult) and spheres.steps == 800
     final = spheres.evaluations[-1]
     assert final.successes == [s > 0 for s in final.spheres]  # a sphere caught
     assert json.loads((tmp_path / "spheres" / "summary.json").read_text())["final_spheres"] == np.mean(final.spheres)
-    her = novelty_pursuit.train(HERConfig(steps=200), tmp_path / "her", progress=False)
+    her = novelty_pursuit.train(TrainConfig(env="gym:FetchReach-v4", steps=200), tmp_path / "her", progress=False)
     tests = her.evaluations[-1]  # the epoch's test episodes: their desired goal reached
     assert her.curve[-1]["test_success"] == tests.success_rate and len(tests.successes) == 4 * 10
     assert json.loads((tmp_path / "her" / "summary.json").read_text())["final_test_success"] == tests.success_rate
     with pytest.raises(NoveltyPursuitError, match="no resume point"):
-        novelty_pursuit.train(HERConfig(steps=200), tmp_path / "her", resume=True)
+        novelty_pursuit.train(TrainConfig(env="gym:FetchReach-v4", steps=200), tmp_path / "her", resume=True)
 
 
 def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_the_sparse_reward():
@@ -323,7 +327,7 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
 
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     rng = np.random.default_rng(0)
-    runs = {kind: GoalRun(GoalTrainConfig(method="novelty-pursuit", pi_g_reward=kind, learner=DDPGConfig(hidden=32)),
+    runs = {kind: GoalRun(TrainConfig(env="fetch-reach-spheres", method="novelty-pursuit", task=SphereTaskConfig(pi_g_reward=kind), learner=DDPGConfig(hidden=32)),
                           adapter) for kind in ("her", "shaping")}
     T = adapter.horizon
     achieved = np.cumsum(rng.normal(0, 0.02, (2, T + 1, 3)), axis=1) + np.array([1.3, 0.75, 0.55])
@@ -362,7 +366,7 @@ def test_pi_g_reward_shaping_pays_eq_3_with_the_euclidean_distance_in_place_of_t
     # MEGA's value cut-off needs a value of arriving, which a shaped pi_g does not learn: off there
     mega = NoveltyPursuitConfig(**{**GOAL_PURSUIT, "goal_selection": "min-density"})
     for kind, cut in (("her", True), ("shaping", False)):
-        state = GoalRun(GoalTrainConfig(pi_g_reward=kind, pursuit=mega, learner=DDPGConfig(hidden=32)), adapter)
+        state = GoalRun(TrainConfig(env="fetch-reach-spheres", task=SphereTaskConfig(pi_g_reward=kind), pursuit=mega, learner=DDPGConfig(hidden=32)), adapter)
         assert (state.explorer.tracker.cutoff is not None) == cut
     adapter.close()
 
@@ -371,18 +375,18 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
     from novelty_pursuit.cli import main
     from novelty_pursuit.variants import NAMED_VARIANTS, SPHERE_VARIANTS, with_variant
 
-    assert GoalTrainConfig().pi_g_reward == "her"  # A.5 reports FetchReach's returns with HER
-    written = {**GoalTrainConfig(seed=3).to_dict(), "version": "0.7.0"}
+    assert TrainConfig(env="fetch-reach-spheres").task.pi_g_reward == "her"  # A.5 reports FetchReach's returns with HER
+    written = {**flat(TrainConfig(env="fetch-reach-spheres", seed=3).to_dict()), "version": "0.7.0"}
     del written["pi_g_reward"]  # a config written before the setting
-    assert GoalTrainConfig.from_dict(written) == GoalTrainConfig(seed=3)  # 0.7.0's runs are the default row's
+    assert TrainConfig.from_dict(written) == TrainConfig(env="fetch-reach-spheres", seed=3)  # 0.7.0's runs are the default row's
     # vanilla and bonus have no pi_g: their runs read as today's, so they stay reused
-    assert GoalTrainConfig.from_dict({**written, "method": "vanilla"}) == GoalTrainConfig(seed=3, method="vanilla")
+    assert TrainConfig.from_dict({**written, "method": "vanilla"}) == TrainConfig(env="fetch-reach-spheres", seed=3, method="vanilla")
     # 0.8.0's default, Eq. 3, is a row of its own; a run of either keeps its setting when read back
-    eq3 = with_variant(GoalTrainConfig(seed=3), "novelty-pursuit-eq3")
-    assert (eq3.method, eq3.pi_g_reward) == ("novelty-pursuit", "shaping") and "novelty-pursuit-eq3" in NAMED_VARIANTS
-    assert GoalTrainConfig.from_dict({**eq3.to_dict(), "version": "0.8.0"}) == eq3
+    eq3 = with_variant(TrainConfig(env="fetch-reach-spheres", seed=3), "novelty-pursuit-eq3")
+    assert (eq3.method, eq3.task.pi_g_reward) == ("novelty-pursuit", "shaping") and "novelty-pursuit-eq3" in NAMED_VARIANTS
+    assert TrainConfig.from_dict({**flat(eq3.to_dict()), "version": "0.8.0"}) == eq3
     assert "novelty-pursuit-her" not in SPHERE_VARIANTS  # the default row is HER's
-    assert with_variant(GoalTrainConfig(), "novelty-pursuit-pi-e-leads").pi_g_reward == "her"  # as measured
+    assert with_variant(TrainConfig(env="fetch-reach-spheres"), "novelty-pursuit-pi-e-leads").task.pi_g_reward == "her"  # as measured
     assert main(["train", "--env", "fetch-reach-spheres", "--method", "vanilla", "--goal-reward", "her",
                  "--out", "unused"]) == 2
     err = capsys.readouterr().err
@@ -393,7 +397,7 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
     from novelty_pursuit.run.kinds import run_kind
 
     # one option on every family: the sphere task's field and explore's on a goal env
-    for command, cls, field, values in (("train", GoalTrainConfig, "pi_g_reward", {"her": "her", "shaping": "shaping"}),
+    for command, cls, field, values in (("train", TrainConfig, "pi_g_reward", {"her": "her", "shaping": "shaping"}),
                                         ("explore", ExploreConfig, "pi_g_shaping",
                                          {"her": "none", "shaping": "experience"})):
         for given, held in values.items():
@@ -401,7 +405,8 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
             args = parse_args([command, "--env", env, "--method", "novelty-pursuit", "--goal-reward", given,
                                "--out", "unused"])
             changed = refuse_unread(args, run_kind(command, env))
-            assert getattr(goal_config(cls, args, changed), field) == held
+            config = goal_config(cls, args, changed)
+            assert getattr(config.task if command == "train" else config, field) == held
 
 
 

@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from novelty_pursuit.goal_config import HERConfig
+from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.run.driver import train
 from novelty_pursuit.learners.ddpg import DDPGConfig
 
@@ -10,7 +10,7 @@ pytest.importorskip("gymnasium_robotics")
 
 
 def _config(seed=0):
-    return HERConfig(env="gym:FetchReach-v4", steps=400, seed=seed,
+    return TrainConfig(env="gym:FetchReach-v4", steps=400, seed=seed,
                      learner=DDPGConfig(n_cycles=1, n_batches=3, n_test_rollouts=1, hidden=32))
 
 
@@ -35,7 +35,7 @@ def test_cycles_whose_td3_actor_skipped_every_step_report_no_actor_loss():
     the epoch's actor loss averages the cycles that report one."""
     import math
 
-    config = HERConfig(env="gym:FetchReach-v4", steps=400, seed=0,
+    config = TrainConfig(env="gym:FetchReach-v4", steps=400, seed=0,
                        learner=DDPGConfig(n_cycles=2, n_batches=1, n_test_rollouts=1, hidden=32, twin_critics=True))
     row = train(config, progress=False).curve[0]
     assert math.isfinite(row["actor_loss"]) and math.isfinite(row["critic_loss"])

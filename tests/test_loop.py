@@ -75,7 +75,7 @@ def test_rnd_the_queue_and_pi_g_learn_from_pi_g_s_turns_alone_on_a_maze_and_a_go
     import numpy as np
 
     from novelty_pursuit.config import TrainConfig
-    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.config import TrainConfig
     from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
     from novelty_pursuit.run.goal_env_training import GoalRun
@@ -99,7 +99,7 @@ def test_rnd_the_queue_and_pi_g_learn_from_pi_g_s_turns_alone_on_a_maze_and_a_go
     # first cycle acts at random (the queue is empty), then pursues goals
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     try:
-        goal = GoalRun(GoalTrainConfig(method="novelty-pursuit", steps=2000), adapter)
+        goal = GoalRun(TrainConfig(env="fetch-reach-spheres", method="novelty-pursuit", steps=2000), adapter)
         run(goal, goal.total_steps, goal.explorer, goal.pi_e_side, Schedule(2000))
         assert goal.iteration == 10  # 5 cycles each
         assert goal.explorer.tracker.estimator.rnd.obs_stats.count == pytest.approx(5 * 200, abs=1e-3)

@@ -99,11 +99,13 @@ def test_a_peer_is_drawn_dashed_whatever_mode_its_label_names(tmp_path, monkeypa
 
 
 def test_a_sphere_run_of_0_7_0_keeps_its_row_and_a_grid_names_its_runs_rows(tmp_path):
-    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.config import TrainConfig
+    from novelty_pursuit.goal_config import SphereTaskConfig
 
-    old = {**GoalTrainConfig(seed=0).to_dict(), "version": "0.7.0"}
+    saved = TrainConfig(env="fetch-reach-spheres", seed=0).to_dict()
+    old = {**{k: v for k, v in saved.items() if k != "task"}, **saved["task"], "version": "0.7.0"}  # before 0.11.0
     del old["pi_g_reward"]  # written before the setting: pi_g pursued with HER's reward
-    new = GoalTrainConfig(seed=0, pi_g_reward="shaping").to_dict()  # Eq. 3, 0.8.0's default
+    new = TrainConfig(env="fetch-reach-spheres", seed=0, task=SphereTaskConfig(pi_g_reward="shaping")).to_dict()  # Eq. 3, 0.8.0's default
     for name, config in (("old", old), ("new", new)):
         run = fake_run(tmp_path, name, "novelty-pursuit", "her", {0: [-1.0], 100: [0.0]})
         (run / "config.json").write_text(json.dumps(config))

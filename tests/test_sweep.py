@@ -72,11 +72,11 @@ def test_a_named_variant_is_a_method_of_a_sweep_and_brings_its_settings(tmp_path
 
 def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_runs(tmp_path):
     """Every env the registry holds: a sweep on a goal env builds its configs (explore's
-    ``ExploreConfig``, the sphere task's ``GoalTrainConfig``, DDPG + HER's ``HERConfig``),
+    ``ExploreConfig``, ``TrainConfig`` on the sphere task and for DDPG + HER),
     runs them as reproduce does and reuses the finished ones; kinds are not mixed."""
     pytest.importorskip("gymnasium_robotics")
     from novelty_pursuit.config import ExploreConfig
-    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+    from novelty_pursuit.config import TrainConfig
 
     grid = tmp_path / "goal.json"
     grid.write_text(json.dumps({"command": "explore", "seeds": 1,
@@ -95,8 +95,8 @@ def test_a_sweep_runs_on_a_goal_env_with_the_goal_envs_configs_and_reuses_its_ru
     assert run_sweep(grid, tmp_path / "out", workers=1, progress=False) == rows
     assert (tmp_path / "out" / "runs" / "fine" / "seed-0" / "summary.json").stat().st_mtime_ns == stamp
 
-    for env, command, kind in (("fetch-reach-spheres", "train", GoalTrainConfig),
-                               ("gym:FetchReach-v4", "train", HERConfig)):
+    for env, command, kind in (("fetch-reach-spheres", "train", TrainConfig),
+                               ("gym:FetchReach-v4", "train", TrainConfig)):
         grid.write_text(json.dumps({"command": command, "base": {"env": env}, "variants": {"a": {}}}))
         assert load_sweep(grid)[0].config is kind
     grid.write_text(json.dumps({"command": "explore", "base": {"method": "random"},

@@ -1,6 +1,7 @@
-"""The runs' settings: novelty-pursuit's (A.5), and the explore and train configs of the discrete
-envs that hold them with ACER's (Table 3, in ``learners/acer.py``); the goal envs' are in
-``goal_config.py``, the named variants in ``variants.py``. Each numeric
+"""The runs' configs, one per command (``ExploreConfig``, ``TrainConfig``), on every env: the run's
+part, the method's (novelty-pursuit's settings, ``pursuit/config.py``), the learner's (ACER's,
+Table 3, or DDPG's, A.5) and the four-sphere task's (``goal_config.py``); the one list of methods;
+the named variants are in ``variants.py``. Each numeric
 field declares its range (``options.number``), each choice its choices, so ``validate``
 checks everything by construction. The paper's values are the defaults except where
 measurement here says otherwise; the docs give the measurements.
@@ -9,22 +10,21 @@ measurement here says otherwise; the docs give the measurements.
 from __future__ import annotations
 
 import dataclasses
-import json
 import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.pursuit.bonus import BONUS_INPUTS
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.pursuit.goal_distance import DISTANCES
-from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_SHAPINGS, GOAL_REWARDS
-from novelty_pursuit.pursuit.goal_selection import GOAL_SELECTIONS, check_goal_selection
+from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_SHAPINGS
+from novelty_pursuit.pursuit.goal_selection import check_goal_selection
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
-from novelty_pursuit.learners.networks import GOAL_INPUTS
-from novelty_pursuit.pursuit.novelty import RND_INPUTS
-from novelty_pursuit.options import STEPS_MAX, check, choice, flag, number
-from novelty_pursuit.registry import (DEFAULT_BIN_SIZE, MARIO_REWARD, MARIO_REWARDS, VECTOR_ENVS, default_steps,
+from novelty_pursuit.options import STEPS_MAX, choice, flag, number
+from novelty_pursuit.registry import (DEFAULT_BIN_SIZE, MARIO_REWARD, MARIO_REWARDS, SPHERES, VECTOR_ENVS,
+                                      default_steps,
                                       discrete_task, env_preset, is_goal_env, is_mario)
+from novelty_pursuit.goal_config import (ENV_KWARGS_HELP, GOAL_EXPLORE_EPISODES, GOAL_EXPLORE_READS, GOAL_PURSUIT,
+                                         GOAL_RND_INPUTS, GOAL_TRAIN_READS, SphereTaskConfig, check_env_kwargs)
+from novelty_pursuit.pursuit.config import NoveltyPursuitConfig
 from novelty_pursuit.run.run_record import RunConfig
 
 # The one list of the paper's methods (Section 5), each with the runs it has: "explore" measures the
@@ -49,59 +49,6 @@ def methods(run: str) -> tuple[str, ...]:
 
 
 TRAIN_METHODS, EXPLORE_METHODS, MIN_DENSITY_METHODS = methods("train"), methods("explore"), methods("density")
-
-
-@dataclass
-class NoveltyPursuitConfig:
-    """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/methods.md)."""
-
-    # settings of dropped experiments, with the value every run had and has: HER's goals from the
-    # whole episode, one per episode piece; min-density with MEGA's value cut-off
-    DROPPED: typing.ClassVar[dict] = {"her_future": "episode", "her_unit": "piece", "density_cutoff": "value"}
-
-    goal_reward: str = field(default="her", metadata=choice(
-        "pi_g's goal reward beside the env's: " + ", ".join(GOAL_REWARDS) + " (A.5 reports the mazes with her; "
-        "shaping is Eq. 3, the row novelty-pursuit-eq3; Mario's preset: shaping); on a goal env her (A.5) or "
-        "shaping: Eq. 3 with the Euclidean distance on the sphere task, over experienced paths between voxels "
-        "added to HER's reward in explore", GOAL_REWARDS))
-    queue_size: int = field(default=100, metadata=number("priority queue capacity (Table 3)", 1, 10**6))
-    temperature: float = field(default=0.5, metadata=number(
-        "softmax temperature over the queue's standardised novelty (footnote 4)", 0, None, lo_open=True))
-    goal_selection: str = field(default="novelty", metadata=choice(
-        "where pi_g's goals come from: novelty, the paper's (the queue's softmax over RND's prediction error, "
-        "Section 4.1), or min-density, MEGA's (Pitis et al., 2020; not the paper's): the least dense of 100 "
-        "achieved goals seen under a kernel density estimate, with MEGA's value cut-off where pi_g's value "
-        "says whether it arrives (docs/methods.md)", GOAL_SELECTIONS))
-    goal_epsilon: float = field(default=1.0, metadata=number(
-        "success when d(ag, g) < epsilon (a cell)", 0, None, lo_open=True))
-    goal_distance: str = field(default="l2", metadata=choice(
-        "d(ag, g): " + ", ".join(DISTANCES) + " (l2: Section 4.2's example; 'experience': the shortest path "
-        "over the experienced transitions, ours)", DISTANCES))
-    goal_input: str = field(default="absolute", metadata=choice(
-        "how pi_g's network sees g: " + ", ".join(GOAL_INPUTS) + " ('absolute' its coordinates, "
-        "'relative' g - ag, 'both')", GOAL_INPUTS))
-    goal_entropy_coef: float = field(default=0.10, metadata=number(
-        "pi_g's entropy weight (Table 3), apart from ACER's --entropy-coef: pi_g's shaping rewards are "
-        "of order 1 a step, the mazes' environment rewards of order 1/190 (docs/methods.md)", 0))
-    env_reward_weight: float = field(default=1.0, metadata=number(
-        "weight of env reward in pi_g's reward (A.5)", 0))
-    her_relabel_prob: float = field(default=0.8, metadata=number(
-        "with --goal-reward her: chance a replayed episode piece gets a future achieved goal (HER's k=4)", 0, 1))
-    rnd_learning_rate: float = field(default=5e-4, metadata=number(
-        "RND predictor Adam learning rate (A.5)", 0, None, lo_open=True))
-    rnd_inputs: str = field(default="image+position", metadata=choice(
-        "what RND scores: " + ", ".join(RND_INPUTS) + " ('image+position': what the policy sees, A.4; 'frame': a "
-        "frame stack's newest frame through RND's CNN, A.4 on Mario; 'observation': a goal env's observation, "
-        "A.4; 'position-onehot': the achieved goal, one one-hot vector per coordinate, ours; 'position': its "
-        "coordinates)", RND_INPUTS + ("observation",)))
-    bonus_coef: float = field(default=0.1, metadata=number("bonus method: weight beta of the RND bonus (A.5)", 0))
-    bonus_inputs: str = field(default="observation", metadata=choice(
-        "bonus method: what its RND reads: 'observation', the policy's (a maze's image and coordinates, A.3, "
-        "A.4; SuperMarioBros' newest frame), the paper's bonus; or 'achieved-goal', novelty-pursuit's --rnd-inputs "
-        "(ours, the named variant bonus-achieved-goal; before 0.6.0 the only bonus)", BONUS_INPUTS))
-
-    def validate(self) -> None:
-        check(self)
 
 
 GOAL_ONLY = {"runs": ("ddpg", "her")}  # field metadata: a setting of the goal envs' runs alone
@@ -164,28 +111,7 @@ class RunSettings(RunConfig):
 
 # --- the goal envs' settings that explore shares with train (goal_config.py) ------------------
 
-GOAL_ENV_METHODS = methods("goal explore")
-GOAL_RND_INPUTS = ("observation", "position-onehot", "position")
-# novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND an
-# MLP on the observation (A.4), the bonus's beta 0.01 (FetchReach)
-GOAL_PURSUIT = {"rnd_inputs": "observation", "bonus_coef": 0.01}
-# novelty-pursuit's settings that a goal env's explore runs read: the queue's, RND's, goal selection's
-GOAL_EXPLORE_READS = ("queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs")
-GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
-ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
-                   "maze_map, continuing_task, reward_type); recorded in the run's config")
-
-
-def check_env_kwargs(value) -> None:
-    """``--env-kwargs``: a JSON object of the env's own keyword arguments."""
-    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
-        raise NoveltyPursuitError(f"--env-kwargs must be a JSON object of keyword arguments, got {value!r}")
-    try:
-        json.dumps(value)
-    except (TypeError, ValueError):
-        raise NoveltyPursuitError("--env-kwargs must hold JSON values only (a run's config records them)") from None
-
-
+GOAL_ENV_METHODS, GOAL_TRAIN_METHODS = methods("goal explore"), methods("goal train")
 def validate_goal_pursuit(config) -> None:
     """What a goal env allows of novelty-pursuit's settings (each checked by ``validate``)."""
     check_goal_selection(config.pursuit.goal_selection, config.method, ("novelty-pursuit",))
@@ -314,28 +240,132 @@ def refuse_others(config, learner: str) -> None:
                                       f"; {config.env} has none")
 
 
+# what a train run on each kind of env (``EnvKind.trains``) takes where its config leaves a setting
+# out: a discrete env's Table 3 budget (``resolved``) and evaluations; the sphere task's (the paper
+# gives no budget for it, docs/methods.md); DDPG + HER's on an env's own goals (baselines' epochs)
+TRAIN_DEFAULTS = {
+    "acer": {"method": "vanilla", "eval_interval": 10_000, "eval_episodes": 5, "checkpoint_interval": 50_000},
+    "ddpg": {"method": "novelty-pursuit", "steps": 50_000, "eval_interval": 5_000, "eval_episodes": 8,
+             "checkpoint_interval": 10_000, "bin_size": DEFAULT_BIN_SIZE},
+    "her": {"method": "ddpg+her", "steps": 10_000},
+}
+EVALUATED = {"runs": ("acer", "ddpg")}  # field metadata: what DDPG + HER's epochs fix themselves
+SPHERE_ONLY = {"runs": ("ddpg",)}
+
+
+def trains(env: str) -> str:
+    """What ``train`` runs on ``env`` (``EnvKind.trains``): "acer", "ddpg" (the sphere task's Figure
+    4 methods) or "her"; a name no kind claims is read as a discrete env's (its checks refuse it)."""
+    from novelty_pursuit.registry import kind_of
+
+    kind = kind_of(env)
+    return kind.trains if kind is not None else "acer"
+
+
 @dataclass
 class TrainConfig(RunSettings):
-    method: str = field(default="vanilla", metadata={"help": ", ".join(TRAIN_METHODS)})
-    checkpoint_interval: int = field(default=50_000, metadata=number(
-        "environment steps between checkpoints (each also a point --resume continues from)", 1, STEPS_MAX))
-    eval_interval: int = field(default=10_000, metadata=number(
-        "environment steps between evaluations", 1, STEPS_MAX))
-    eval_episodes: int = field(default=5, metadata=number(
-        "episodes per periodic evaluation of the reported policy", 1, 10**6))
+    """``train``'s one config, on every env: the run's part (the env, budget, seed, evaluations and
+    checkpoints; a discrete env's step limit, Mario's reward, where its copies step, greedy
+    evaluation and overlap; a goal env's keyword arguments and voxels), the method's part
+    (``method``, ``pursuit``), the learner part the env's kind learns with (``ACERConfig`` on a
+    discrete env, Table 3; ``DDPGConfig`` on a goal env, A.5) and the four-sphere task's part
+    (``task``). What a run on ``env`` reads is what its kind of env reads (``EnvKind.trains``):
+    on a goal env ``gym:ID`` DDPG + HER on the env's own goals, with neither pursuit nor task.
+    A setting left out (None) is the env's (``TRAIN_DEFAULTS``)."""
+
+    steps: int | None = field(default=None, metadata=number(
+        "environment steps; default Table 3's (200K Empty Room, 500K Four Rooms), about 1,000 episodes on a "
+        "custom maze, 50K on the sphere task (the paper gives none), 10K for DDPG + HER on a goal env's own goals "
+        "(whole cycles of one episode per env)", 1, STEPS_MAX))
+    method: str | None = field(default=None, metadata={"help": ", ".join(TRAIN_METHODS), "shown": "vanilla"})
+    checkpoint_interval: int | None = field(default=None, metadata=number(
+        "environment steps between checkpoints (each also a point --resume continues from)", 1, STEPS_MAX,
+        shown="50000; 10000 on the sphere task", **EVALUATED))
+    eval_interval: int | None = field(default=None, metadata=number(
+        "environment steps between evaluations", 1, STEPS_MAX, shown="10000; 5000 on the sphere task", **EVALUATED))
+    eval_episodes: int | None = field(default=None, metadata=number(
+        "episodes per periodic evaluation of the reported policy (a goal env's rounded up to its envs)", 1, 10**6,
+        shown="5; 8 on the sphere task", **EVALUATED))
     final_eval_episodes: int = field(default=20, metadata=number(
-        "episodes of the final evaluation, reported with a 95% bootstrap confidence interval", 1, 10**6))
+        "episodes of the final evaluation, reported with a 95% bootstrap confidence interval", 1, 10**6,
+        **EVALUATED))
     eval_greedy: bool = field(default=False, metadata={
-        "help": "evaluate the most probable action instead of sampling from the policy"})
+        "help": "evaluate the most probable action instead of sampling from the policy", **DISCRETE_ONLY})
     overlap: bool = field(default=False, metadata={"help": (
         "the envs collect the next rollout, in a worker thread, while the learners update on this one, with the "
         "policy as it was when the update began: one rollout of lag, which ACER's stored behaviour probabilities "
         "correct for (pi_e's rollouts lag; pi_g's do not, since pi_g learns on its own turns alone); the same "
-        "numbers for a seed, and resumable; pays where a second core is free (docs/performance.md)")})
-    pursuit: NoveltyPursuitConfig = field(default_factory=NoveltyPursuitConfig)
-    learner: ACERConfig = field(default_factory=ACERConfig)  # ACER's hyperparameters (Table 3)
+        "numbers for a seed, and resumable; pays where a second core is free (docs/performance.md)"),
+        **DISCRETE_ONLY})
+    env_kwargs: dict = field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs,
+                                                             **GOAL_ONLY})
+    bin_size: float | None = field(default=None, metadata=number(
+        "side of the voxels that key the queue", 0, None, lo_open=True, **SPHERE_ONLY))
+    pursuit: NoveltyPursuitConfig | None = field(default=None, metadata={
+        "reads": {"ddpg": GOAL_TRAIN_READS, "her": ()}})
+    learner: ACERConfig | DDPGConfig | None = None
+    task: SphereTaskConfig | None = field(default=None, metadata=SPHERE_ONLY)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = TRAIN_METHODS
+    # ours, of dropped experiments: pi_g's replay also holding pi_e's episodes; the sphere flags in
+    # the achieved goal (the env's own spheres_in_goal, through --env-kwargs, remains)
+    DROPPED: typing.ClassVar[dict] = {"pi_g_reads_pi_e": False, "spheres_in_goal": False}
+
+    def __post_init__(self):
+        runs = trains(self.env)
+        for name, value in TRAIN_DEFAULTS[runs].items():
+            if getattr(self, name) is None:
+                setattr(self, name, value)
+        if self.pursuit is None and runs != "her":  # DDPG + HER has no novelty-pursuit
+            self.pursuit = NoveltyPursuitConfig(**GOAL_PURSUIT) if runs == "ddpg" else NoveltyPursuitConfig()
+        if self.learner is None:
+            self.learner = self.learner_type(self.env)()
+        if self.task is None and self.env == SPHERES:
+            self.task = SphereTaskConfig()
+
+    @staticmethod
+    def learner_type(env: str) -> type:
+        return ACERConfig if trains(env) == "acer" else DDPGConfig
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        """As ``RunRecord.from_dict``; DDPG + HER's config.json also records what it derived (the
+        discount, horizon, epochs and goal space), which are no settings; a sphere run of before
+        0.11.0 held its task's settings at the top (``SphereTaskConfig.nested``)."""
+        data = {k: v for k, v in data.items() if k not in ("gamma", "horizon", "epochs", "goal_space")}
+        return super().from_dict(SphereTaskConfig.nested(data))
+
+    def validate(self) -> None:
+        runs = trains(self.env)
+        learner_for(self, self.learner_type(self.env))
+        refuse_others(self, runs)
+        if runs == "acer":
+            return super().validate()
+        if runs == "her":
+            if self.method != "ddpg+her":
+                raise NoveltyPursuitError(f"method {self.method!r}: on {self.env} train runs DDPG + HER on the env's "
+                                          "own goals, its one method ddpg+her")
+            if self.pursuit is not None:
+                raise NoveltyPursuitError(f"on {self.env} DDPG + HER has no novelty-pursuit settings (pursuit)")
+            RunConfig.validate(self)
+            return self.learner.refuse_env_return_options("DDPG + HER")
+        if self.method not in GOAL_TRAIN_METHODS:
+            raise NoveltyPursuitError(f"unknown method {self.method!r}; known: {', '.join(GOAL_TRAIN_METHODS)}")
+        RunConfig.validate(self)
+        validate_goal_pursuit(self)
+        if self.task.pi_e_leads and self.method != "novelty-pursuit":
+            raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
+                                      "has no pi_g")
+
+    def resolved(self) -> TrainConfig:
+        if trains(self.env) == "acer":
+            return super().resolved()
+        self.validate()
+        return self
+
+    def pi_e_ddpg(self) -> DDPGConfig:
+        """The sphere task's pi_e's DDPG settings (``SphereTaskConfig.pi_e_ddpg``)."""
+        return self.task.pi_e_ddpg(self.learner)
 
     def explore_config(self) -> ExploreConfig:
         """The same settings as explore takes them (train's own, its evaluations', dropped)."""

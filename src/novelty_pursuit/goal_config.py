@@ -1,24 +1,48 @@
-"""The goal envs' train configs (docs/methods.md): the four-sphere task's (Figure 4's methods with
-DDPG) and DDPG + HER on an env's own goals; explore's one config is ``config.ExploreConfig``.
-Novelty-pursuit's settings that a goal env reads are the mazes' ``NoveltyPursuitConfig``, with
-A.5's goal-env values as defaults (``GOAL_PURSUIT``).
+"""The goal envs' settings (docs/methods.md): A.5's goal-env values of novelty-pursuit's part, the
+options of a goal env itself, and the four-sphere task's own part (``SphereTaskConfig``: how pi_e
+learns and is evaluated there). The configs that hold them are ``config.py``'s, one per command.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import typing
 from dataclasses import dataclass, field
 
-from novelty_pursuit.config import (ENV_KWARGS_HELP, GOAL_EXPLORE_READS, GOAL_PURSUIT, ExploreConfig,
-                                    NoveltyPursuitConfig, check_env_kwargs, methods, validate_goal_pursuit)
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS
 from novelty_pursuit.learners.ddpg import DDPGConfig
-from novelty_pursuit.options import STEPS_MAX, choice, number
-from novelty_pursuit.registry import DEFAULT_BIN_SIZE, SPHERES
-from novelty_pursuit.run.run_record import RunConfig
+from novelty_pursuit.options import check, choice, number
+from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS
+from novelty_pursuit.registry import SPHERES
+
+GOAL_RND_INPUTS = ("observation", "position-onehot", "position")
+# novelty-pursuit's settings on a goal env where A.5 gives other values than on the mazes: RND an
+# MLP on the observation (A.4), the bonus's beta 0.01 (FetchReach)
+GOAL_PURSUIT = {"rnd_inputs": "observation", "bonus_coef": 0.01}
+# novelty-pursuit's settings that a goal env's runs read: the queue's, RND's, goal selection's; and
+# where the bonus and pi_e run beside pi_g (the sphere task's train), the bonus's and the env
+# reward's weight in pi_g's reward
+GOAL_EXPLORE_READS = ("queue_size", "temperature", "goal_selection", "rnd_learning_rate", "rnd_inputs")
+GOAL_TRAIN_READS = GOAL_EXPLORE_READS + ("bonus_coef", "bonus_inputs", "env_reward_weight")
+GOAL_EXPLORE_EPISODES = 1_000  # explore's default budget on a goal env, as on a custom maze
+ENV_KWARGS_HELP = ("keyword arguments of the env's constructor, as gym.make(ID, **KWARGS) takes them (PointMaze: "
+                   "maze_map, continuing_task, reward_type); recorded in the run's config")
+# the sphere task's learners of pi_e: DDPGConfig's changes for each (SphereTaskConfig.pi_e_learner)
+PI_E_LEARNER_SETTINGS = {"paper": {},
+                         # TD3's changes, Q(s') capped by the spheres s' has left, the critic on 3-step returns
+                         "td3-nstep": {"twin_critics": True, "target_update": "step", "value_bound": "state",
+                                       "n_step": 3}}
+PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
+
+
+def check_env_kwargs(value) -> None:
+    """``--env-kwargs``: a JSON object of the env's own keyword arguments."""
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise NoveltyPursuitError(f"--env-kwargs must be a JSON object of keyword arguments, got {value!r}")
+    try:
+        json.dumps(value)
+    except (TypeError, ValueError):
+        raise NoveltyPursuitError("--env-kwargs must hold JSON values only (a run's config records them)") from None
 
 
 def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
@@ -27,76 +51,36 @@ def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:
         raise NoveltyPursuitError(f"--pi-e-learner is the four-sphere task's option, not {env}'s")
 
 
-
-GOAL_TRAIN_METHODS = methods("goal train")  # config.METHODS
-# the sphere task's learners of pi_e: DDPGConfig's changes for each (GoalTrainConfig.pi_e_learner)
-PI_E_LEARNER_SETTINGS = {"paper": {},
-                         # TD3's changes, Q(s') capped by the spheres s' has left, the critic on 3-step returns
-                         "td3-nstep": {"twin_critics": True, "target_update": "step", "value_bound": "state",
-                                       "n_step": 3}}
-PI_E_LEARNERS = tuple(PI_E_LEARNER_SETTINGS)
-# novelty-pursuit's settings that the sphere task's train runs read: explore's, and with the bonus
-# and pi_e beside pi_g, the bonus's and the env reward's weight in pi_g's reward
-GOAL_TRAIN_READS = GOAL_EXPLORE_READS + ("bonus_coef", "bonus_inputs", "env_reward_weight")
+# ``--goal-reward`` on a goal env: the field of its config that holds pi_g's reward, and the value
+# each of the option's two choices sets there (HER's reward alone, A.5; or Eq. 3's shaping: the
+# sphere task's with the Euclidean distance, explore's over experienced paths, added to HER's)
+# (by the config's name: the sphere task's task part, explore's own field)
+GOAL_REWARD_FIELDS = {"TrainConfig": ("pi_g_reward", {"her": "her", "shaping": "shaping"}),
+                      "ExploreConfig": ("pi_g_shaping", {"her": "none", "shaping": "experience"})}
 
 
-def goal_pursuit_field(reads: tuple[str, ...]):
-    """A goal env's ``pursuit`` part: A.5's goal-env values as defaults, and ``reads``, the
-    fields of it that the run reads (what the command line takes: ``run.kinds.read_settings``)."""
-    return field(default_factory=lambda: NoveltyPursuitConfig(**GOAL_PURSUIT), metadata={"reads": reads, "help": (
-        "novelty-pursuit's settings that a goal env reads: " + ", ".join(reads))})
+def goal_reward_setting(config_type: type, reward: str, env: str) -> tuple[str, str]:
+    """``--goal-reward REWARD`` on a goal env: the field of ``config_type`` it sets, and the value."""
+    name, values = GOAL_REWARD_FIELDS[config_type.__name__]
+    if reward not in values:
+        raise NoveltyPursuitError(f"--goal-reward {reward}: on {env} pi_g's reward is {' or '.join(values)}")
+    return name, values[reward]
 
 
 @dataclass
-class GoalRunConfig(RunConfig):
-    """What a goal env's configs share beside ``RunConfig``'s: the env as ``gym.make`` takes it
-    and its keyword arguments."""
+class SphereTaskConfig:
+    """The four-sphere task's part of a train config (A.3, Figure 4): how its pi_e learns (and
+    vanilla's and bonus's, whose only learner pi_e is), novelty-pursuit's pi_g reward there, and the
+    second final evaluation from perturbed starts."""
 
-    env: str = field(default="gym:FetchReach-v4", metadata={"help": "a goal-based env, gym:ID"})
-    env_kwargs: dict = field(default_factory=dict, metadata={"help": ENV_KWARGS_HELP, "check": check_env_kwargs})
+    # the settings a config.json of before 0.11.0 held at its top level
+    FIELDS_BEFORE = ("eval_start_jitter", "pi_e_random_eps", "pi_e_action_l2", "pi_e_leads", "pi_g_reward",
+                     "pi_e_learner")
 
-    def validate_pursuit(self) -> None:
-        validate_goal_pursuit(self)
-
-
-@dataclass
-class HERConfig(GoalRunConfig):
-    method: typing.ClassVar[str] = "ddpg+her"  # its runs' label: the one method it trains
-    steps: int = field(default=10_000, metadata=number(
-        "environment steps of collection, in whole cycles of one episode per env (tests not counted, as "
-        "baselines counts them); a test after every n_cycles cycles and after the last", 1, STEPS_MAX))
-    learner: DDPGConfig = field(default_factory=DDPGConfig)  # DDPG's hyperparameters (A.5)
-
-    def validate(self) -> None:
-        super().validate()
-        self.learner.refuse_env_return_options("DDPG + HER")
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        """As ``RunRecord.from_dict``; a run's config.json also records what it derived (the
-        discount, horizon, epochs and goal space), which are no settings."""
-        return super().from_dict({k: v for k, v in data.items() if k not in ("gamma", "horizon", "epochs",
-                                                                              "goal_space")})
-
-
-@dataclass
-class GoalTrainConfig(GoalRunConfig):
-    env: str = field(default=SPHERES, metadata={"help": "a continuous env with an achieved goal"})
-    method: str = field(default="novelty-pursuit", metadata=choice("method", GOAL_TRAIN_METHODS))
-    steps: int = field(default=50_000, metadata=number(
-        "environment steps (the paper gives none for this task; docs/methods.md)", 1, STEPS_MAX))
-    eval_interval: int = field(default=5_000, metadata=number("environment steps between evaluations", 1, STEPS_MAX))
-    eval_episodes: int = field(default=8, metadata=number("episodes per evaluation (rounded up to num_envs)", 1, 10**6))
-    final_eval_episodes: int = field(default=20, metadata=number(
-        "episodes of the final evaluation, with a 95% bootstrap interval", 1, 10**6))
-    checkpoint_interval: int = field(default=10_000, metadata=number(
-        "environment steps between resume points (checkpoints/resume.pt, for --resume)", 1, STEPS_MAX))
     eval_start_jitter: float = field(default=0.08, metadata=number(
         "the sphere task's second final evaluation starts each episode with the gripper moved by a seeded offset "
         "uniform in +-this many metres per axis (never in training; the first, the paper's kind, starts where "
         "FetchReach does, so its deterministic episodes are all one); 0: none (docs/methods.md)", 0, 0.2))
-    bin_size: float = field(default=DEFAULT_BIN_SIZE, metadata=number(
-        "side of the voxels that key the queue", 0, None, lo_open=True))
     pi_e_random_eps: float = field(default=0.0, metadata=number(
         "chance of a uniformly random action in pi_e's own interactions (Section 5.3: vanilla is DDPG with "
         "Gaussian action noise, and pi_e explores so in every method; pi_g keeps baselines' 0.3)", 0, 1))
@@ -121,64 +105,23 @@ class GoalTrainConfig(GoalRunConfig):
         "3-step returns (n_step=3); with 'paper' pi_e catches 1-2 "
         "spheres even on scripted data that catches four (docs/methods.md); pi_g keeps A.5's DDPG + HER",
         PI_E_LEARNERS))
-    pursuit: NoveltyPursuitConfig = goal_pursuit_field(GOAL_TRAIN_READS)
-    learner: DDPGConfig = field(default_factory=DDPGConfig)  # DDPG's hyperparameters (A.5)
-
-    METHODS: typing.ClassVar[tuple[str, ...]] = GOAL_TRAIN_METHODS
-    # ours, of dropped experiments: pi_g's replay also holding pi_e's episodes; the sphere flags in
-    # the achieved goal (the env's own spheres_in_goal, through --env-kwargs, remains)
-    DROPPED: typing.ClassVar[dict] = {"pi_g_reads_pi_e": False, "spheres_in_goal": False}
-
-    @classmethod
-    def from_dict(cls, data: dict):
-        """As ``GoalRunConfig.from_dict``; a run written before ``pi_e_learner`` was a setting
-        (its config.json names a version, not the learner) ran A.5's DDPG, and novelty-pursuit's
-        before ``pi_g_reward`` was one, HER's sparse reward for pi_g."""
-        if "version" in data and "pi_e_learner" not in data:
-            data = {**data, "pi_e_learner": "paper"}
-        if "version" in data and "pi_g_reward" not in data and data.get("method") == "novelty-pursuit":
-            data = {**data, "pi_g_reward": "her"}
-        return super().from_dict(data)
-
-    def pi_e_ddpg(self) -> DDPGConfig:
-        """pi_e's DDPG settings: ``learner`` with the task's action penalty and random actions
-        (``pi_e_action_l2``, ``pi_e_random_eps``) and ``pi_e_learner``'s changes."""
-        learner = PI_E_LEARNER_SETTINGS[self.pi_e_learner]
-        return dataclasses.replace(self.learner, action_l2=self.pi_e_action_l2, random_eps=self.pi_e_random_eps,
-                                   **learner)
 
     def validate(self) -> None:
-        super().validate()
-        self.validate_pursuit()
-        if self.pi_e_leads and self.method != "novelty-pursuit":
-            raise NoveltyPursuitError(f"pi_e_leads is novelty-pursuit's (pi_e leads pi_g's episodes); {self.method} "
-                                      "has no pi_g")
+        check(self)
 
-    def resolved(self) -> GoalTrainConfig:
-        self.validate()
-        return self
+    def pi_e_ddpg(self, learner: DDPGConfig) -> DDPGConfig:
+        """pi_e's DDPG settings: the run's ``learner`` with the task's action penalty and random
+        actions (``pi_e_action_l2``, ``pi_e_random_eps``) and ``pi_e_learner``'s changes."""
+        return dataclasses.replace(learner, action_l2=self.pi_e_action_l2, random_eps=self.pi_e_random_eps,
+                                   **PI_E_LEARNER_SETTINGS[self.pi_e_learner])
 
-
-def read_saved(config_type, saved: dict) -> dict:
-    """A saved config as this version reads it: the settings added since it was written take
-    the values its ``from_dict`` gives such a run (their defaults, or what the run had, e.g.
-    ``pi_g_reward`` "her" before the setting existed); one this version cannot read, as written."""
-    try:
-        return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
-    except (NoveltyPursuitError, TypeError, ValueError):
-        return saved
-
-
-# ``--goal-reward`` on a goal env: the field of its config that holds pi_g's reward, and the value
-# each of the option's two choices sets there (HER's reward alone, A.5; or Eq. 3's shaping: the
-# sphere task's with the Euclidean distance, explore's over experienced paths, added to HER's)
-GOAL_REWARD_FIELDS = {GoalTrainConfig: ("pi_g_reward", {"her": "her", "shaping": "shaping"}),
-                      ExploreConfig: ("pi_g_shaping", {"her": "none", "shaping": "experience"})}
-
-
-def goal_reward_setting(config_type: type, reward: str, env: str) -> tuple[str, str]:
-    """``--goal-reward REWARD`` on a goal env: the field of ``config_type`` it sets, and the value."""
-    name, values = GOAL_REWARD_FIELDS[config_type]
-    if reward not in values:
-        raise NoveltyPursuitError(f"--goal-reward {reward}: on {env} pi_g's reward is {' or '.join(values)}")
-    return name, values[reward]
+    @classmethod
+    def nested(cls, data: dict) -> dict:
+        """A saved train config with the task's settings in its ``task`` part: a sphere run of before
+        0.11.0 held them at the top, and one written before ``pi_e_learner`` was a setting (its
+        config.json names a version, not the learner) ran A.5's DDPG, novelty-pursuit's before
+        ``pi_g_reward`` was one HER's sparse reward for pi_g (their defaults)."""
+        if data.get("env") != SPHERES or "task" in data:
+            return data
+        return {**{k: v for k, v in data.items() if k not in cls.FIELDS_BEFORE},
+                "task": {k: data[k] for k in cls.FIELDS_BEFORE if k in data}}

@@ -115,11 +115,11 @@ PAPER: dict[str, tuple[Setting, ...]] = {
                 "step", "pi_g's targets move after every gradient step"),
     ),
     "spheres": (
-        Setting("pi_g_reward", "her", "A.5: 'reported episode returns ... HER for others' (Eq. 3 is the row "
+        Setting("task.pi_g_reward", "her", "A.5: 'reported episode returns ... HER for others' (Eq. 3 is the row "
                 "novelty-pursuit-eq3)"),
-        Setting("pi_e_learner", "paper", "A.5: baselines' HER DDPG for every learner", "td3-nstep",
+        Setting("task.pi_e_learner", "paper", "A.5: baselines' HER DDPG for every learner", "td3-nstep",
                 "pi_e learns with TD3, Q capped by the spheres left and 3-step returns"),
-        Setting("pi_e_action_l2", 1.0, "A.5: baselines' HER, action_l2 1.0", 0.02,
+        Setting("task.pi_e_action_l2", 1.0, "A.5: baselines' HER, action_l2 1.0", 0.02,
                 "pi_e's action penalty scaled to the task's -0.02 a step (with 1.0 pi_e keeps still)"),
         Setting("pursuit.rnd_inputs", "observation", "A.4: RND is an MLP on the observation, as the policy's",
                 "position", "RND scores the gripper's coordinates"),
@@ -189,7 +189,9 @@ def env_trains(env: str) -> str:
 def config_family(config) -> str:
     """A config's family: a dataclass or a saved config's dict."""
     env = config.get("env") if isinstance(config, dict) else config.env
-    trains = ("pi_e_learner" in config) if isinstance(config, dict) else hasattr(config, "pi_e_learner")
+    # the sphere task's train runs have its task part (a saved one of before 0.11.0: its settings at the top)
+    trains = (config.get("task") is not None or "pi_e_learner" in config) if isinstance(config, dict) \
+        else getattr(config, "task", None) is not None
     return family_of(str(env), trains)
 
 

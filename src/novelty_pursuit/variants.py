@@ -23,10 +23,10 @@ _PLUS_ORACLES = {f"{OURS}-{oracle}": (f"novelty-pursuit-{oracle}", {})
 _SPHERE_VARIANTS = {
     # pi_e leads each of pi_g's episodes for 0-25 steps before pi_g pursues its goal, and pi_g's
     # targets move after every gradient step as explore's do (ours: docs/methods.md)
-    "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"pi_e_leads": 25, "learner.target_update": "step",
-                                                       "pi_g_reward": "her"}),
+    "novelty-pursuit-pi-e-leads": ("novelty-pursuit", {"task.pi_e_leads": 25, "learner.target_update": "step",
+                                                       "task.pi_g_reward": "her"}),
     # ours with A.5's DDPG for pi_e (its action penalty still ours, 0.02)
-    **{f"{method}-paper-ddpg": (method, {"pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
+    **{f"{method}-paper-ddpg": (method, {"task.pi_e_learner": "paper"}) for method in ("vanilla", "bonus",
                                                                                   "novelty-pursuit")},
 }
 NAMED_VARIANTS = {
@@ -36,7 +36,7 @@ NAMED_VARIANTS = {
     # A.5's other sentence on pi_g: Eq. 3 (the paper's l2) and the env's rewards, where the paper's
     # row takes HER's, with which A.5 reports the mazes' and FetchReach's returns
     "novelty-pursuit-eq3": ("novelty-pursuit", {"mazes": {"goal_reward": "shaping"},
-                                                "spheres": {"pi_g_reward": "shaping"}}),
+                                                "spheres": {"task.pi_g_reward": "shaping"}}),
     # the bonus baseline with RND on ours' achieved goal (ours; 0.5.0's bonus)
     "bonus-achieved-goal": ("bonus", {"bonus_inputs": "achieved-goal"}),
     # ours with MEGA's goal selection (Pitis et al., 2020; a peer, not the paper's), on a goal env
@@ -108,7 +108,7 @@ def _reads(method: str, key: str, family: str) -> bool:
         return True
     if key.startswith("pursuit."):
         return key.startswith("pursuit.bonus_")
-    return not (key.startswith("pi_g_") or (family == "goal-envs" and key.startswith("learner.")))
+    return not (key.rpartition(".")[2].startswith("pi_g_") or (family == "goal-envs" and key.startswith("learner.")))
 
 
 def row_note(label, family: str) -> str:

@@ -112,13 +112,14 @@ def test_the_perturbed_evaluation_varies_and_the_fixed_one_does_not(tmp_path):
     """The paper's evaluation of the sphere task is one trajectory 20 times (a fixed start, a
     deterministic pi_e); the perturbed one starts each episode elsewhere, seeded, after
     training: the same run gives the same perturbed returns, and the fixed ones are untouched."""
-    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.config import TrainConfig
+    from novelty_pursuit.goal_config import SphereTaskConfig
     from novelty_pursuit.learners.ddpg import DDPGConfig
     from novelty_pursuit.run.driver import train
 
     def run(jitter, name):
-        config = GoalTrainConfig(method="vanilla", steps=400, eval_interval=400, eval_episodes=4,
-                                 final_eval_episodes=8, eval_start_jitter=jitter, learner=DDPGConfig(n_batches=2, hidden=32))
+        config = TrainConfig(env="fetch-reach-spheres", method="vanilla", steps=400, eval_interval=400, eval_episodes=4,
+                                 final_eval_episodes=8, task=SphereTaskConfig(eval_start_jitter=jitter), learner=DDPGConfig(n_batches=2, hidden=32))
         return train(config, tmp_path / name, progress=False)
 
     a, b, plain = run(0.08, "a"), run(0.08, "b"), run(0.0, "plain")

@@ -6,7 +6,7 @@ import pytest
 
 from novelty_pursuit.pursuit.bonus import BONUS_CLIP, ExplorationBonus
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
-from novelty_pursuit.goal_config import GoalTrainConfig
+from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.variants import with_variant
 from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.run.collect import RolloutCollector
@@ -33,7 +33,7 @@ def test_the_bonus_reads_the_policys_observation_and_the_variant_the_achieved_go
     variant = with_variant(ExploreConfig(), "bonus-achieved-goal")
     assert (variant.method, variant.pursuit.bonus_inputs, variant.pursuit.rnd_inputs) == (
         "bonus", "achieved-goal", "position-onehot")
-    goal = with_variant(GoalTrainConfig(), "bonus-achieved-goal")
+    goal = with_variant(TrainConfig(env="fetch-reach-spheres"), "bonus-achieved-goal")
     assert (goal.method, goal.pursuit.bonus_inputs) == ("bonus", "achieved-goal")
     # ours' achieved goal on a goal env is its coordinates; A.5's beta 0.01 there
     assert (goal.pursuit.rnd_inputs, goal.pursuit.bonus_coef) == ("position", 0.01)
@@ -89,7 +89,7 @@ def test_the_sphere_tasks_bonus_reads_its_observation_and_its_reward_is_r_plus_t
     adapter = GoalEnvAdapter("fetch-reach-spheres")
     try:
         for inputs, kind in (("observation", "observation"), ("achieved-goal", "achieved_goal")):
-            state = GoalRun(with_variant(GoalTrainConfig(steps=400), "bonus" if inputs == "observation"
+            state = GoalRun(with_variant(TrainConfig(env="fetch-reach-spheres", steps=400), "bonus" if inputs == "observation"
                                             else "bonus-achieved-goal"), adapter)
             side = state.explorer
             batch, _ = side.collect()

@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
+from novelty_pursuit.goal_config import SphereTaskConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig
 from novelty_pursuit.learners.acer import ACERConfig
@@ -42,8 +42,8 @@ def test_evaluate_bad_seed(tmp_path, capsys):
     assert "--seed must be in [0, 4294967295], got -1" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("cls", [TrainConfig, ExploreConfig, NoveltyPursuitConfig, ACERConfig, DDPGConfig, HERConfig,
-                                 GoalTrainConfig])
+@pytest.mark.parametrize("cls", [TrainConfig, ExploreConfig, NoveltyPursuitConfig, ACERConfig, DDPGConfig,
+                                 SphereTaskConfig])
 def test_every_numeric_option_declares_its_range(cls):
     # a new option without a range fails here, so it cannot escape the checks
     missing = [f.name for f, _ in numeric_fields(cls) if "range" not in f.metadata]

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from novelty_pursuit.config import NoveltyPursuitConfig, TrainConfig, with_preset
-from novelty_pursuit.goal_config import (GOAL_PURSUIT, GOAL_REWARD_FIELDS, HERConfig, check_pi_e_learner,
+from novelty_pursuit.goal_config import (GOAL_PURSUIT, GOAL_REWARD_FIELDS, SphereTaskConfig, check_pi_e_learner,
                                          goal_reward_setting)
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
@@ -51,7 +51,9 @@ def given(args: argparse.Namespace, names=None) -> list[str]:
 def refuse_unread(args: argparse.Namespace, kind: RunKind) -> set[str]:
     """The options of the run given; any that a run of ``kind`` does not read (its config's
     fields, ``kinds.read_settings``; ``--goal-reward`` where it sets a field) is refused."""
-    reads = read_settings(kind) | {"method"} | ({"goal_reward"} if kind.config in GOAL_REWARD_FIELDS else set())
+    reads = read_settings(kind) | {"method"}
+    if GOAL_REWARD_FIELDS.get(kind.config.__name__, ("",))[0] in reads:  # --goal-reward sets that field there
+        reads.add("goal_reward")
     what = kind.what
     changed = given(args)
     unread = [n for n in changed if n not in reads and n not in _ALWAYS]
@@ -78,10 +80,10 @@ def acer_config(cls, args: argparse.Namespace):
                                 for f in dataclasses.fields(kind) if f.name in changed})
 
 
-def goal_config(cls, args: argparse.Namespace, changed: set[str]):
-    """A goal env's config: the settings given, the class's defaults for the rest (a goal env's
-    own: ``GOAL_PURSUIT``'s in the pursuit part, explore's pi_g DDPG)."""
-    if "goal_reward" in changed and cls in GOAL_REWARD_FIELDS:  # --goal-reward sets its field there
+def goal_config(cls, args: argparse.Namespace, changed: set[str], runs: str = "ddpg"):
+    """A goal env's config: the settings given, the env's defaults for the rest (``GOAL_PURSUIT``'s
+    in the pursuit part; DDPG + HER, ``runs`` "her", has none; the sphere task's task part)."""
+    if "goal_reward" in changed and cls.__name__ in GOAL_REWARD_FIELDS:  # --goal-reward sets its field there
         name, value = goal_reward_setting(cls, args.goal_reward, args.env)
         setattr(args, name, value)
         args.given.add(name)  # a named row then keeps it
@@ -89,11 +91,12 @@ def goal_config(cls, args: argparse.Namespace, changed: set[str]):
     values = vars(args)
     fields = {f.name for f in dataclasses.fields(cls)}
     kwargs = {name: values[name] for name in fields & (changed | {"env", "method", "seed", "torch_threads", "device"})
-              if name in values and name not in ("pursuit", "learner")}
-    if "pursuit" in fields:
-        reads = cls.__dataclass_fields__["pursuit"].metadata["reads"]  # the part's fields the run reads
-        reads = reads["ddpg"] if isinstance(reads, dict) else reads  # explore's: per learner
+              if name in values and name not in ("pursuit", "learner", "task")}
+    if runs != "her":
+        reads = cls.__dataclass_fields__["pursuit"].metadata["reads"][runs]  # the part's fields the run reads
         kwargs["pursuit"] = NoveltyPursuitConfig(**{**GOAL_PURSUIT, **{k: values[k] for k in changed if k in reads}})
+    if "task" in fields and runs == "ddpg":  # the sphere task's part: --pi-e-learner, --goal-reward
+        kwargs["task"] = SphereTaskConfig(**{k: values[k] for k in changed & _names(SphereTaskConfig)})
     return cls(**kwargs, learner=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
 
 
@@ -154,6 +157,8 @@ def _with_row(config, label: str | None, args: argparse.Namespace):
         keep.add(name)
         if name in pursuit:
             keep.add(f"pursuit.{name}")
+        if name in _names(SphereTaskConfig):
+            keep.add(f"task.{name}")
         if name.startswith(prefix) and name[len(prefix):] in _names(learner):
             keep.add(f"learner.{name[len(prefix):]}")
     config = with_variant(config, label, keep)
@@ -177,7 +182,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         check_pi_e_learner(args.env, args.pi_e_learner)
         changed = refuse_unread(args, kind)
         if runs == "her" and "method" in changed:  # its one method, named as its runs are labelled
-            if args.method != HERConfig.method:
+            if args.method != "ddpg+her":
                 raise NoveltyPursuitError(f"--method {args.method}: {kind.what.format(env=args.env)}")
             changed = changed - {"method"}
         if runs == "ddpg" and "goal_reward" in changed and args.method != "novelty-pursuit":
@@ -187,7 +192,7 @@ def cmd_train(args: argparse.Namespace) -> None:
     if args.resume:
         config = resume_config(args.out, kind.config)
     else:
-        config = acer_config(TrainConfig, args) if runs == "acer" else goal_config(kind.config, args, changed)
+        config = acer_config(TrainConfig, args) if runs == "acer" else goal_config(kind.config, args, changed, runs)
         config = _with_row(config, row, args)
     start = time.perf_counter()
     try:

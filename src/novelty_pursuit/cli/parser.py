@@ -7,7 +7,7 @@ import argparse
 import dataclasses
 import typing
 
-from novelty_pursuit.config import GOAL_ONLY, ExploreConfig, NoveltyPursuitConfig, TrainConfig
+from novelty_pursuit.config import ExploreConfig, NoveltyPursuitConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.goal_config import PI_E_LEARNERS
 from novelty_pursuit.run.run_record import DEVICE_HELP
@@ -34,12 +34,13 @@ def add_dataclass_options(group, cls) -> None:
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
         if any(dataclasses.is_dataclass(t) for t in (typing.get_args(hints[f.name]) or (hints[f.name],))) \
-                or f.metadata.get("runs") == GOAL_ONLY["runs"] or f.metadata.get("option") is False:
+                or "acer" not in f.metadata.get("runs", ("acer",)) or f.metadata.get("option") is False:
             continue
         name = flag(f.name)
         kind = hints[f.name]
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-        help_text = f"{f.metadata.get('help', '')} (default: {default})".replace("%", "%%")  # argparse formats help
+        shown = f.metadata.get("shown", default)  # a default the env decides (None in the field): what it is
+        help_text = f"{f.metadata.get('help', '')} (default: {shown})".replace("%", "%%")  # argparse formats help
         if kind is bool:
             group.add_argument(name, action=argparse.BooleanOptionalAction, default=default, help=help_text)
         else:

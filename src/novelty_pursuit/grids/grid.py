@@ -18,7 +18,6 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
-from novelty_pursuit.goal_config import read_saved
 from novelty_pursuit.run.kinds import run_kind
 from novelty_pursuit.run.driver import explore, train
 from novelty_pursuit.run.measure import read_result
@@ -26,6 +25,7 @@ from novelty_pursuit.grids.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import kind_of
 from novelty_pursuit.run.run_dir import RunLock, write_json
+from novelty_pursuit.run.run_record import read_saved
 from novelty_pursuit.version import __version__, numbers_current
 
 

@@ -265,7 +265,7 @@ def reproduce_fig4(out_dir: str | Path, env: str = "empty-room", seeds: int = 5,
                    device: str = "cpu", pi_e_learner: str | None = None) -> list[dict]:
     """Figure 4: vanilla vs bonus vs novelty-pursuit (pi_e) on a maze, same budget; ``acer``
     replaces Table 3's ACER settings in every run; ``pi_e_learner``: the sphere task's pi_e's
-    learner (``GoalTrainConfig``; None: its preset);
+    learner (``SphereTaskConfig.pi_e_learner``; None: its preset);
     ``device``: every run's torch device."""
     from novelty_pursuit.report.plotting import plot_grouped_curves
 
@@ -303,13 +303,14 @@ def curves_at_better_mode(run_dirs: list[Path], summaries: dict, group_by: str) 
 def _reproduce_fig4_goal_env(out: Path, env: str, seeds: int, steps: int | None, workers: int | None,
                              methods: tuple[str, ...], progress: bool, force: bool, backend: str = "local",
                              address: str | None = None, device: str = "cpu", pi_e_learner: str | None = None) -> list[dict]:
-    from novelty_pursuit.goal_config import GoalTrainConfig
+    from novelty_pursuit.goal_config import SphereTaskConfig
     from novelty_pursuit.report.plotting import grouped_curves, plot_grouped_curves
 
     check_number("seeds", seeds, 1, 1000, integer=True)
     given = {**({} if steps is None else {"steps": steps}),
-             **({} if pi_e_learner is None else {"pi_e_learner": pi_e_learner})}
-    configs = {(m, seed): with_variant(GoalTrainConfig(env=env, seed=seed, device=device, **given), m, keep=given)
+             **({} if pi_e_learner is None else {"task": SphereTaskConfig(pi_e_learner=pi_e_learner)})}
+    keep = {"steps"} & set(given) | ({"task.pi_e_learner"} if pi_e_learner is not None else set())
+    configs = {(m, seed): with_variant(TrainConfig(env=env, seed=seed, device=device, **given), m, keep=keep)
                for m in methods for seed in range(seeds)}
     for config in configs.values():
         config.validate()

@@ -58,7 +58,7 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str, window: int = 
 
 def run_label(config: dict, group_by: str) -> str:
     """A run's group: its method, or for ``goal_reward`` novelty-pursuit's goal reward."""
-    from novelty_pursuit.goal_config import read_saved
+    from novelty_pursuit.run.run_record import read_saved
     from novelty_pursuit.run.kinds import run_kind
     from novelty_pursuit.variants import peer_label, variant_label
 
@@ -90,7 +90,7 @@ def grouped_curves(run_dirs, group_by: str = "method", modes: dict[str, str] | N
                 raise NoveltyPursuitError(f"{run} is not a training run folder: it has no {name}")
         try:
             config = json.loads((run / "config.json").read_text())
-            if isinstance(config, dict) and "method" not in config and ("learner" in config or "ddpg" in config):
+            if isinstance(config, dict) and config.get("method", "ddpg+her") == "ddpg+her" and config.get("pursuit") is None:
                 raise NoveltyPursuitError(f"{run} is a DDPG + HER run on {config.get('env')}'s own goals: plot draws "
                                           "evaluation curves of train runs; this run's curve is its success.png")
             label = (labels or {}).get(run) or run_label(config, group_by)

@@ -24,7 +24,6 @@ from tqdm.auto import tqdm
 from novelty_pursuit.run.checkpoint import load_resume_state, refuse_other_version, save_resume_state
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
 from novelty_pursuit.run.kinds import kind_of_config
 from novelty_pursuit.run.loop import Outputs, RunState, run_turns
 from novelty_pursuit.run.measure import ExplorationResult, TrainResult
@@ -35,7 +34,7 @@ _save_state = save_resume_state
 
 def resume_config(out_dir: str | Path, kind: type = TrainConfig):
     """The settings of the interrupted run in ``out_dir`` (its ``config.json``), as a ``kind``
-    (``TrainConfig``, or ``GoalTrainConfig`` for a goal-env run)."""
+    (its ``TrainConfig``)."""
     out = Path(out_dir)
     try:
         data = json.loads((out / "config.json").read_text())
@@ -47,7 +46,7 @@ def resume_config(out_dir: str | Path, kind: type = TrainConfig):
     return kind.from_dict(data)
 
 
-def train(config: TrainConfig | GoalTrainConfig | HERConfig, out_dir: str | Path | None = None, force: bool = False,
+def train(config: TrainConfig, out_dir: str | Path | None = None, force: bool = False,
           progress: bool = True, resume: bool = False) -> TrainResult:
     """Train ``config.method`` on ``config.env``; with ``out_dir``, write the run's files:
     ``config.json``, ``metrics.csv`` (step, phase, policy, episode_return, episode_length per

@@ -151,12 +151,11 @@ def test_episodes(collector, act, episodes: int, offsets: np.ndarray | None = No
 def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResult:
     """A DDPG checkpoint of a goal env run: its deterministic actor for ``episodes`` episodes
     (DDPG + HER on the env's goals, or the sphere task's pi_e, which reads no goal)."""
-    from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
     from novelty_pursuit.envs.goal_env import GoalEnvAdapter
     from novelty_pursuit.learners.ddpg import DDPG
 
     her = state["kind"] == "ddpg-her"
-    config = (HERConfig if her else GoalTrainConfig).from_dict(state["config"])
+    config = TrainConfig.from_dict(state["config"])
     adapter = GoalEnvAdapter(config.env, env_kwargs=config.env_kwargs)
     goal_dim = adapter.goal_dim if her else 0
     # acting only: the discount and the return range matter to the critic's targets, not here;

@@ -34,7 +34,7 @@ from novelty_pursuit.run.collect import EpisodeCollector
 from novelty_pursuit.run.evaluate import test_episodes
 from novelty_pursuit.envs.goal_env import GoalEnvAdapter, open_adapter
 from novelty_pursuit.pursuit.exploitation import RewardLearnerSide
-from novelty_pursuit.goal_config import GoalTrainConfig
+from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.run.goal_exploration import GoalPursuitExplorer
 from novelty_pursuit.pursuit.goal_rewards import EuclideanShaping, no_goal_reward
 from novelty_pursuit.pursuit.goal_selection import ValueCutoff, goal_tracker
@@ -67,11 +67,11 @@ class GoalRun(RunState):
     artifacts = ARTIFACTS
 
     @staticmethod
-    def env(config: GoalTrainConfig):
+    def env(config: TrainConfig):
         return open_adapter(config.env, config.bin_size, config.env_kwargs,
                             check=functools.partial(check_value_bound, config.learner))
 
-    def __init__(self, config: GoalTrainConfig, adapter: GoalEnvAdapter):
+    def __init__(self, config: TrainConfig, adapter: GoalEnvAdapter):
         torch.manual_seed(config.seed)
         rng = {name: streams.rng(config.seed, entry) for name, entry in streams.GOAL_TRAIN.items()}
         cfg, p, T, method = config.learner, config.pursuit, adapter.horizon, config.method
@@ -90,7 +90,7 @@ class GoalRun(RunState):
         pursue = method == "novelty-pursuit"
         w = p.env_reward_weight
         shaping, goal_reward, goal_range = None, None, adapter.reward_range  # Eq. 2 as the env pays it, HER
-        if config.pi_g_reward == "shaping":  # A.5: Eq. 3's shaping and the env's rewards
+        if config.task.pi_g_reward == "shaping":  # A.5: Eq. 3's shaping and the env's rewards
             shaping, goal_reward = EuclideanShaping(adapter.goal_space), no_goal_reward
             goal_range = (-shaping.bound, shaping.bound)
             # baselines' action penalty is sized to HER's -1 a step; Eq. 3 pays distance, about
@@ -119,7 +119,7 @@ class GoalRun(RunState):
         self.tester = EpisodeCollector(adapter, cfg.num_envs, config.seed + SEED_MAX // 2)
         if pursue:
             self.explorer = GoalPursuitExplorer(self.collector, adapter, tracker, pi_g, rng["pi_g act"], rng["goals"],
-                                                "pi_g", self.pi_e, config.pi_e_leads,
+                                                "pi_g", self.pi_e, config.task.pi_e_leads,
                                                 rng["pi_e leads"])
             self.pi_e_side = RewardLearnerSide(self.collector, self.pi_e, "pi_e")
         else:
@@ -152,10 +152,11 @@ class GoalRun(RunState):
         the run's stream [seed, 7], in envs of their own made after training, so nothing of
         training or of the first evaluation changes). None where the env has no such start."""
         config, adapter = self.config, self.collector.adapter
-        if config.eval_start_jitter == 0 or config.env != SPHERES:
+        jitter = config.task.eval_start_jitter if config.task is not None else 0
+        if jitter == 0 or config.env != SPHERES:
             return
         rng = streams.rng(config.seed, streams.EVAL_STARTS)
-        offsets = rng.uniform(-config.eval_start_jitter, config.eval_start_jitter, (config.final_eval_episodes, 3))
+        offsets = rng.uniform(-jitter, jitter, (config.final_eval_episodes, 3))
         collector = EpisodeCollector(adapter, config.learner.num_envs, config.seed + SEED_MAX // 2 + 1)
         try:
             self.perturbed = _evaluate(collector, self.pi_e, config.final_eval_episodes, self.total_steps(), offsets)
@@ -170,13 +171,13 @@ class GoalRun(RunState):
         self.tester.close()
         self.collector.adapter.close()  # a resumed run's own (closing twice is harmless)
 
-    def result(self, config: GoalTrainConfig, out: Path | None, resumed_at: int, wall_time: float) -> TrainResult:
+    def result(self, config: TrainConfig, out: Path | None, resumed_at: int, wall_time: float) -> TrainResult:
         pursuit = self.pi_e_side is not None
         attempts, successes = (self.explorer.attempts, self.explorer.successes) if pursuit else (0, 0)
         return TrainResult(config, self.evaluations, self.total_steps(), out, self.episodes, {"reported": self.pi_e},
                            {}, resumed_at, goal_attempts=attempts, goal_successes=successes, wall_time=wall_time,
                            perturbed=self.perturbed)
 
-    def finish(self, config: GoalTrainConfig, out: Path, result: TrainResult) -> None:
+    def finish(self, config: TrainConfig, out: Path, result: TrainResult) -> None:
         save_checkpoint(out / self.final_file, config.to_dict(), self.evaluations[-1].step,
                         {"kind": "goal-env-pi_e", "model": self.pi_e.state_dict()})

@@ -20,7 +20,7 @@ from novelty_pursuit.envs.goal_env import DEFAULT_BIN_SIZE, GoalEnvAdapter, open
 from novelty_pursuit.learners.agents import ReplayDDPG
 from novelty_pursuit.run.collect import EpisodeCollector
 from novelty_pursuit.run.checkpoint import save_checkpoint
-from novelty_pursuit.goal_config import HERConfig
+from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run.loop import RunState, Schedule
 from novelty_pursuit.run.measure import Evaluation, TrainResult
@@ -69,14 +69,14 @@ class HERRun(RunState):
     resumable = False
 
     @staticmethod
-    def env(config: HERConfig):
+    def env(config: TrainConfig):
         return open_adapter(config.env, DEFAULT_BIN_SIZE, config.env_kwargs)
 
     @staticmethod
-    def check_resumable(config: HERConfig) -> None:
+    def check_resumable(config: TrainConfig) -> None:
         raise NoveltyPursuitError("DDPG + HER runs keep no resume point; start the run again with force")
 
-    def __init__(self, config: HERConfig, adapter: GoalEnvAdapter):
+    def __init__(self, config: TrainConfig, adapter: GoalEnvAdapter):
         torch.manual_seed(config.seed)
         act_rng = streams.rng(config.seed, streams.GOAL_ACTIONS)
         replay_rng = streams.rng(config.seed, streams.GOAL_REPLAY)
@@ -98,7 +98,7 @@ class HERRun(RunState):
         self.learners = {"ddpg": self.agent}
         self.start = time.perf_counter()
 
-    def open_outputs(self, out: Path | None, config: HERConfig, resume: bool):
+    def open_outputs(self, out: Path | None, config: TrainConfig, resume: bool):
         """``config.json`` with what the run derives (the discount, horizon, epochs and goal space);
         metrics.csv holds each epoch's test episodes, summary.json's ``curve`` the epochs."""
         return open_run_outputs(out, {**config.to_dict(), "gamma": self.gamma, "horizon": self.adapter.horizon,
@@ -133,11 +133,11 @@ class HERRun(RunState):
         self.side.collector.close()
         self.tester.close()
 
-    def result(self, config: HERConfig, out: Path | None, resumed_at: int, wall_time: float) -> TrainResult:
+    def result(self, config: TrainConfig, out: Path | None, resumed_at: int, wall_time: float) -> TrainResult:
         return TrainResult(config, self.evaluations, self.total_steps(), out, agents={"reported": self.agent},
                            wall_time=wall_time, curve=self.curve)
 
-    def finish(self, config: HERConfig, out: Path, result: TrainResult) -> None:
+    def finish(self, config: TrainConfig, out: Path, result: TrainResult) -> None:
         save_checkpoint(out / self.final_file, config.to_dict(), result.steps,
                         {"kind": "ddpg-her", "model": self.agent.ddpg.state_dict()})
         _plot_success(self.curve, out / "success.png", f"DDPG+HER on {config.env}, seed {config.seed}")

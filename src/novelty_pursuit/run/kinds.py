@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
-from novelty_pursuit.goal_config import GoalTrainConfig, HERConfig
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.registry import kind_of
@@ -27,7 +26,7 @@ from novelty_pursuit.registry import kind_of
 class RunKind:
     command: str  # "explore" or "train"
     learners: tuple[str, ...]  # the EnvKind.trains of the envs it runs on: "acer", "ddpg", "her"
-    config: type  # its config dataclass (explore's one serves every env)
+    config: type  # its command's one config dataclass
     learner: type  # its config's learner part: the hyperparameters --hyperparams sets
     runs: str  # "module:attribute" of its run state
     measure: str  # what a sweep reports of it, a field of that file
@@ -51,10 +50,10 @@ RUN_KINDS = (
             "queue's and RND's options"),
     RunKind("train", ("acer",), TrainConfig, ACERConfig, "novelty_pursuit.run.acer_training:ACERRun",
             "final_return", f"on {{env}} every method learns with ACER (Table 3); DDPG options apply to {_GOAL_ENVS}"),
-    RunKind("train", ("ddpg",), GoalTrainConfig, DDPGConfig, "novelty_pursuit.run.goal_env_training:GoalRun",
+    RunKind("train", ("ddpg",), TrainConfig, DDPGConfig, "novelty_pursuit.run.goal_env_training:GoalRun",
             "final_return", "on {env} every method learns with DDPG (A.5); it takes DDPG's hyperparameters, the "
             "queue's, RND's and the bonus's options"),
-    RunKind("train", ("her",), HERConfig, DDPGConfig, "novelty_pursuit.run.her_training:HERRun",
+    RunKind("train", ("her",), TrainConfig, DDPGConfig, "novelty_pursuit.run.her_training:HERRun",
             "final_test_success", "on {env} train runs DDPG + HER on the env's own goals (its one method, "
             "ddpg+her), keeps no resume point and takes DDPG's hyperparameters only"),
 )

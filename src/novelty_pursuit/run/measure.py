@@ -296,7 +296,7 @@ class TrainResult:
     the achieved goals visited (a grid's cells), pi_g's goal attempts and successes, and, for
     DDPG + HER, its epochs' test success (``curve``)."""
 
-    config: Any  # TrainConfig, GoalTrainConfig or HERConfig
+    config: Any  # TrainConfig
     evaluations: list[Evaluation]
     steps: int
     out_dir: Path | None = None
@@ -345,7 +345,7 @@ class TrainResult:
         if self.perturbed is not None:
             p = self.perturbed
             s.update(final_return_perturbed=p.mean, final_return_perturbed_ci=list(p.interval),
-                     final_spheres_perturbed=float(np.mean(p.spheres)), start_jitter=c.eval_start_jitter)
+                     final_spheres_perturbed=float(np.mean(p.spheres)), start_jitter=c.task.eval_start_jitter)
         if self.curve:
             s.update(env=c.env, final_test_success=self.curve[-1]["test_success"],
                      steps_to_95=self.steps_to_success(0.95), curve=self.curve)

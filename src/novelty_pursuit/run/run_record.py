@@ -5,6 +5,7 @@ device), each family giving its own env's and budget's default."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import typing
 from dataclasses import dataclass, field
 
@@ -33,7 +34,7 @@ class RunRecord:
             nested = {}
             for f in dataclasses.fields(cls):
                 part = cls.part_type(hints[f.name], data)
-                if part is not None and f.name in data:
+                if part is not None and data.get(f.name) is not None:  # None: a part the run has not
                     nested[f.name] = part(**without_dropped(part, data[f.name]))
             return cls(**{**data, **nested})
         except TypeError as exc:
@@ -109,3 +110,13 @@ class RunConfig(RunRecord):
             part = getattr(self, f.name)
             if dataclasses.is_dataclass(part):
                 part.validate()
+
+
+def read_saved(config_type, saved: dict) -> dict:
+    """A saved config as this version reads it: the settings added since it was written take
+    the values its ``from_dict`` gives such a run (their defaults, or what the run had, e.g.
+    ``pi_g_reward`` "her" before the setting existed); one this version cannot read, as written."""
+    try:
+        return json.loads(json.dumps(config_type.from_dict(saved).to_dict()))
+    except (NoveltyPursuitError, TypeError, ValueError):
+        return saved
