@@ -75,7 +75,7 @@ def test_the_package_has_no_import_cycle():
     graph = _graph()
     assert "novelty_pursuit.run.driver" in graph and graph["novelty_pursuit.run.driver"]  # the walk sees real imports
     # and those inside functions: the report reads its runs' configs only when asked
-    assert "novelty_pursuit.goal_config" in graph["novelty_pursuit.report.plotting"]
+    assert "novelty_pursuit.run.run_record" in graph["novelty_pursuit.report.plotting"]
     assert _cycle(graph) is None, " -> ".join(_cycle(graph))
 
 

@@ -41,7 +41,7 @@ def test_random_pursues_no_goal_and_the_folder_holds_the_visits(tmp_path):
 def test_the_default_budget_is_episodes_of_the_envs_horizon_and_is_recorded(tmp_path, monkeypatch):
     import json
 
-    import novelty_pursuit.goal_config as config
+    import novelty_pursuit.config as config
 
     assert ExploreConfig(env="gym:FetchReach-v4").resolved(horizon=50).steps == config.GOAL_EXPLORE_EPISODES * 50 == 50_000
     assert ExploreConfig(env="gym:FetchReach-v4", steps=300).resolved(horizon=50).steps == 300

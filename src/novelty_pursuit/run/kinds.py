@@ -69,15 +69,13 @@ def run_kind(command: str, env) -> RunKind:
 
 
 def kind_of_config(config, command: str | None = None) -> RunKind:
-    """The kind of run a config is (``command`` where a config's type serves two; the env where
-    it serves several kinds, as explore's serves every env)."""
-    kinds = [k for k in RUN_KINDS if type(config) is k.config and command in (None, k.command)]
-    if len(kinds) > 1:
-        return run_kind(kinds[0].command, config.env)
-    if kinds:
-        return kinds[0]
-    known = ", ".join(dict.fromkeys(k.config.__name__ for k in RUN_KINDS if command in (None, k.command)))
-    raise NoveltyPursuitError(f"{command or 'a run'} takes a {known}, not a {type(config).__name__}")
+    """The kind of run a config is: its command's (``command`` where a config's type serves two),
+    on its env."""
+    commands = [k.command for k in RUN_KINDS if type(config) is k.config and command in (None, k.command)]
+    if not commands:
+        known = ", ".join(dict.fromkeys(k.config.__name__ for k in RUN_KINDS if command in (None, k.command)))
+        raise NoveltyPursuitError(f"{command or 'a run'} takes a {known}, not a {type(config).__name__}")
+    return run_kind(commands[0], config.env)
 
 
 def learner_of(kind: RunKind) -> type:
