@@ -123,7 +123,7 @@ def validate_goal_pursuit(config) -> None:
 def learner_for(config, learner: type) -> None:
     """Refuse a learner part other than the one the env's kind learns with."""
     if not isinstance(config.learner, learner):
-        raise NoveltyPursuitError(f"on {config.env} the learner part is a {learner.__name__}, not a "
+        raise NoveltyPursuitError(f"on {config.env} the learner part is {learner.__name__}, not "
                                   f"{type(config.learner).__name__}")
 
 
@@ -227,6 +227,11 @@ def env_reads(config, name: str) -> bool:
     return runs is None or ("ddpg" if is_goal_env(env) else "acer") in runs
 
 
+# what each kind of run is (``EnvKind.trains``), for a refusal of a setting it does not read
+RUNS_OF = {"acer": "a run with ACER on {env}", "ddpg": "a run with DDPG on {env}",
+           "her": "DDPG + HER on {env}'s own goals"}
+
+
 def refuse_others(config, learner: str) -> None:
     """Refuse, in one line, a setting of the other envs' runs (``GOAL_ONLY``, ``DISCRETE_ONLY``)
     given away from its default: on a maze a goal env's voxels, on a goal env Mario's reward."""
@@ -236,8 +241,8 @@ def refuse_others(config, learner: str) -> None:
             continue
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
         if getattr(config, f.name) != default:
-            raise NoveltyPursuitError(f"{flag(f.name)} is a setting of {'goal envs' if 'ddpg' in runs else 'discrete envs'}"
-                                      f"; {config.env} has none")
+            shown = f.name if dataclasses.is_dataclass(default) or f.name == "task" else flag(f.name)
+            raise NoveltyPursuitError(f"{shown}: {RUNS_OF[learner].format(env=config.env)} reads no such setting")
 
 
 # what a train run on each kind of env (``EnvKind.trains``) takes where its config leaves a setting
