@@ -383,7 +383,7 @@ def test_each_kind_of_run_reads_the_options_its_config_declares():
     from novelty_pursuit.config import ExploreConfig, TrainConfig
     from novelty_pursuit.learners.acer import ACERConfig
     from novelty_pursuit.learners.ddpg import DDPGConfig
-    from novelty_pursuit.run.kinds import learner_of, read_settings, run_kind
+    from novelty_pursuit.run.kinds import read_settings, run_kind
 
     for command, env, config, learner in (("explore", "empty-room", ExploreConfig, ACERConfig),
                                           ("explore", "gym:FetchReach-v4", ExploreConfig, DDPGConfig),
@@ -392,7 +392,7 @@ def test_each_kind_of_run_reads_the_options_its_config_declares():
                                           ("train", "gym:FetchReach-v4", TrainConfig, DDPGConfig),
                                           ("train", "no-such-env", TrainConfig, ACERConfig)):
         kind = run_kind(command, env)
-        assert kind.config is config and learner_of(kind) is learner
+        assert kind.config is config and kind.learner is learner
     explore_goal = read_settings(run_kind("explore", "gym:FetchReach-v4"))
     assert {"queue_size", "rnd_inputs", "ddpg_batch_size", "bin_size"} <= explore_goal
     assert not {"bonus_coef", "entropy_coef", "eval_interval"} & explore_goal  # no bonus, no ACER there

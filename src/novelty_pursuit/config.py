@@ -21,7 +21,7 @@ from novelty_pursuit.learners.ddpg import DDPGConfig
 from novelty_pursuit.options import STEPS_MAX, choice, flag, number
 from novelty_pursuit.registry import (DEFAULT_BIN_SIZE, MARIO_REWARD, MARIO_REWARDS, SPHERES, VECTOR_ENVS,
                                       default_steps,
-                                      discrete_task, env_preset, is_goal_env, is_mario)
+                                      discrete_task, env_preset, is_goal_env, is_mario, kind_of)
 from novelty_pursuit.goal_config import (ENV_KWARGS_HELP, GOAL_EXPLORE_EPISODES, GOAL_EXPLORE_READS, GOAL_PURSUIT,
                                          GOAL_RND_INPUTS, GOAL_TRAIN_READS, SphereTaskConfig, check_env_kwargs)
 from novelty_pursuit.pursuit.config import NoveltyPursuitConfig
@@ -80,6 +80,11 @@ class RunSettings(RunConfig):
 
     METHODS: typing.ClassVar[tuple[str, ...]] = ()
 
+    @staticmethod
+    def learner_type(env: str) -> type:
+        """The learner part of a run on ``env``: ACER's on a discrete env, DDPG's on a goal env."""
+        return ACERConfig if trains(env) == "acer" else DDPGConfig
+
     def resolved(self):
         """A validated copy with the env's default step budget (Table 3) filled in."""
         self.validate()
@@ -108,10 +113,17 @@ class RunSettings(RunConfig):
                                       "observation is none")
 
 
-
-# --- the goal envs' settings that explore shares with train (goal_config.py) ------------------
-
 GOAL_ENV_METHODS, GOAL_TRAIN_METHODS = methods("goal explore"), methods("goal train")
+
+
+def trains(env) -> str:
+    """What a run on ``env`` learns with (``EnvKind.trains``): "acer", "ddpg" (the sphere task's
+    Figure 4 methods; explore's pi_g on a goal env) or "her"; a name no kind claims is read as a
+    discrete env's (its checks refuse it)."""
+    kind = kind_of(env) if isinstance(env, str) else None
+    return kind.trains if kind is not None else "acer"
+
+
 def validate_goal_pursuit(config) -> None:
     """What a goal env allows of novelty-pursuit's settings (each checked by ``validate``)."""
     check_goal_selection(config.pursuit.goal_selection, config.method, ("novelty-pursuit",))
@@ -125,7 +137,6 @@ def learner_for(config, learner: type) -> None:
     if not isinstance(config.learner, learner):
         raise NoveltyPursuitError(f"on {config.env} the learner part is {learner.__name__}, not "
                                   f"{type(config.learner).__name__}")
-
 
 
 @dataclass
@@ -169,16 +180,11 @@ class ExploreConfig(RunSettings):
         if self.pursuit is None:
             self.pursuit = NoveltyPursuitConfig(**GOAL_PURSUIT) if goal else NoveltyPursuitConfig()
         if self.learner is None:
-            self.learner = DDPGConfig() if goal else ACERConfig()
+            self.learner = self.learner_type(self.env)()
         if goal and self.bin_size is None:
             self.bin_size = DEFAULT_BIN_SIZE
         if goal and self.method == "random":  # no pi_g to shape: its runs are the same whatever the default
             self.pi_g_shaping, self.shaping_bin_size = "none", None
-
-    @staticmethod
-    def learner_type(env: str) -> type:
-        """The learner part of a run on ``env``: DDPG's on a goal env, ACER's on a discrete one."""
-        return DDPGConfig if is_goal_env(env) else ACERConfig
 
     @classmethod
     def from_dict(cls, data: dict):
@@ -187,12 +193,10 @@ class ExploreConfig(RunSettings):
         return super().from_dict({k: v for k, v in data.items() if k != "goal_space"})
 
     def validate(self) -> None:
+        learner_for(self, self.learner_type(self.env))
+        refuse_others(self, trains(self.env))
         if not is_goal_env(self.env):
-            learner_for(self, ACERConfig)
-            refuse_others(self, "acer")
             return super().validate()
-        learner_for(self, DDPGConfig)
-        refuse_others(self, "ddpg")
         if self.method not in GOAL_ENV_METHODS:
             raise NoveltyPursuitError(f"method {self.method!r} needs a maze (the oracles plan on its grid; vanilla "
                                       f"and bonus run ACER on discrete actions); on {self.env}: "
@@ -223,8 +227,7 @@ def env_reads(config, name: str) -> bool:
     saved = isinstance(config, dict)
     found = (ExploreConfig if saved else type(config)).__dataclass_fields__.get(name)
     runs = found.metadata.get("runs") if found is not None else None
-    env = str(config.get("env", "")) if saved else config.env
-    return runs is None or ("ddpg" if is_goal_env(env) else "acer") in runs
+    return runs is None or trains(str(config.get("env", "")) if saved else config.env) in runs
 
 
 # what each kind of run is (``EnvKind.trains``), for a refusal of a setting it does not read
@@ -256,15 +259,6 @@ TRAIN_DEFAULTS = {
 }
 EVALUATED = {"runs": ("acer", "ddpg")}  # field metadata: what DDPG + HER's epochs fix themselves
 SPHERE_ONLY = {"runs": ("ddpg",)}
-
-
-def trains(env: str) -> str:
-    """What ``train`` runs on ``env`` (``EnvKind.trains``): "acer", "ddpg" (the sphere task's Figure
-    4 methods) or "her"; a name no kind claims is read as a discrete env's (its checks refuse it)."""
-    from novelty_pursuit.registry import kind_of
-
-    kind = kind_of(env)
-    return kind.trains if kind is not None else "acer"
 
 
 @dataclass
@@ -327,10 +321,6 @@ class TrainConfig(RunSettings):
             self.learner = self.learner_type(self.env)()
         if self.task is None and self.env == SPHERES:
             self.task = SphereTaskConfig()
-
-    @staticmethod
-    def learner_type(env: str) -> type:
-        return ACERConfig if trains(env) == "acer" else DDPGConfig
 
     @classmethod
     def from_dict(cls, data: dict):

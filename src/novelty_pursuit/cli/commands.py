@@ -151,15 +151,16 @@ def _with_row(config, label: str | None, args: argparse.Namespace):
     from novelty_pursuit.variants import with_variant
 
     learner = type(config.learner)  # its options are held as FLAG_PREFIX + name (--hyperparams)
-    prefix, pursuit = getattr(learner, "FLAG_PREFIX", ""), _names(NoveltyPursuitConfig)
+    prefix, pursuit, task, hyperparams = (getattr(learner, "FLAG_PREFIX", ""), _names(NoveltyPursuitConfig),
+                                          _names(SphereTaskConfig), _names(learner))
     keep = set()
     for name in given(args):
         keep.add(name)
         if name in pursuit:
             keep.add(f"pursuit.{name}")
-        if name in _names(SphereTaskConfig):
+        if name in task:
             keep.add(f"task.{name}")
-        if name.startswith(prefix) and name[len(prefix):] in _names(learner):
+        if name.startswith(prefix) and name[len(prefix):] in hyperparams:
             keep.add(f"learner.{name[len(prefix):]}")
     config = with_variant(config, label, keep)
     config.validate()

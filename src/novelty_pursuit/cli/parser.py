@@ -64,11 +64,11 @@ def learner_of(args: argparse.Namespace) -> type:
     """Whose hyperparameters a command's run takes: its kind's learner part (``run/kinds.py``;
     a discrete env's where the env is unknown, whose config then refuses it); ``reproduce``
     sets ACER's alone (Table 3's, in every run of a target on the mazes)."""
-    from novelty_pursuit.run.kinds import learner_of, run_kind
+    from novelty_pursuit.run.kinds import run_kind
 
     if args.command == "reproduce":
-        return learner_of(run_kind("train", None))
-    return learner_of(run_kind(args.command, getattr(args, "env", None)))
+        return run_kind("train", None).learner
+    return run_kind(args.command, getattr(args, "env", None)).learner
 
 
 def read_hyperparams(args: argparse.Namespace) -> None:
@@ -105,11 +105,11 @@ def read_hyperparams(args: argparse.Namespace) -> None:
 def hyperparams_table() -> str:
     """Every learner hyperparameter with its default and citation: the ``hyperparams`` command."""
     from novelty_pursuit.registry import KINDS, env_preset
-    from novelty_pursuit.run.kinds import RUN_KINDS, learner_of, learners
+    from novelty_pursuit.run.kinds import RUN_KINDS, learners
 
     lines = []
     for cls in learners():
-        trains = {learner for k in RUN_KINDS if learner_of(k) is cls for learner in k.learners}
+        trains = {learner for k in RUN_KINDS if k.learner is cls for learner in k.learners}
         envs = ", ".join(dict.fromkeys(e.name for e in KINDS if e.trains in trains))
         lines.append(f"{cls.__name__.removesuffix('Config')} (on a {envs}): --hyperparams NAME=VALUE")
         for f in dataclasses.fields(cls):

@@ -33,7 +33,7 @@ from novelty_pursuit.envs import resolve_task
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run.evaluate import Evaluator
 from novelty_pursuit.pursuit.exploitation import ExploitationSide
-from novelty_pursuit.run.exploration import Explorer, make_explorer, rollout_goals
+from novelty_pursuit.run.exploration import STATS_EVERY, Explorer, make_explorer, rollout_goals
 from novelty_pursuit.run.loop import RunState, Schedule
 from novelty_pursuit.run.measure import Evaluation, TrainResult, visit_counter, write_visits_csv
 from novelty_pursuit.learners.networks import build_model
@@ -41,8 +41,6 @@ from novelty_pursuit.report.plotting import plot_learning_curve
 from novelty_pursuit.registry import MAZE_PREFIX
 from novelty_pursuit.run.run_dir import RUN_ARTIFACTS, read_metrics
 
-# Iterations between TensorBoard rows of each learner's ACER statistics (loss parts, grad norm, lr).
-_STATS_EVERY = 10
 
 
 class ACERRun(RunState):
@@ -71,7 +69,7 @@ class ACERRun(RunState):
         act_rng, replay_rng = streams.rng(config.seed, streams.ACTIONS), streams.rng(config.seed, streams.REPLAY)
         self.config, self.goal_space = config, task.goal_space
         self.schedule = Schedule(config.steps, config.eval_interval, config.eval_episodes,
-                                 config.final_eval_episodes, config.checkpoint_interval, _STATS_EVERY)
+                                 config.final_eval_episodes, config.checkpoint_interval, STATS_EVERY)
         super().__init__(self.schedule, np.zeros(self.goal_space.visit_shape, np.int64))  # Figures 6 and 8
         self.pursuit = config.method == "novelty-pursuit"
         envs = task.make_vector_env(cfg.num_envs, config.vector_env)

@@ -50,7 +50,7 @@ def train(config: TrainConfig, out_dir: str | Path | None = None, force: bool = 
           progress: bool = True, resume: bool = False) -> TrainResult:
     """Train ``config.method`` on ``config.env``; with ``out_dir``, write the run's files:
     ``config.json``, ``metrics.csv`` (step, phase, policy, episode_return, episode_length per
-    finished training episode and per evaluation episode; DDPG + HER: one row per epoch),
+    finished training episode and per evaluation episode; DDPG + HER's: each epoch's test episodes),
     ``tensorboard/``, the final checkpoint (only once the run has finished), its figure and
     ``summary.json``. Bad input raises :class:`NoveltyPursuitError` before anything is written.
     ``resume``: continue the interrupted run in ``out_dir`` from its last resume point

@@ -42,7 +42,7 @@ from novelty_pursuit.pursuit.goal_selection import goal_tracker
 from novelty_pursuit.pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run.run_dir import RUN_ARTIFACTS
 
-STATS_EVERY = 10  # turns between TensorBoard rows of the explorer's learner statistics
+STATS_EVERY = 10  # turns between TensorBoard rows of the learners' statistics (loss parts, grad norm, lr)
 # the files an exploration run writes (result.json: a folder of before 0.11.0, replaced with --force)
 EXPLORE_ARTIFACTS = (*RUN_ARTIFACTS, "visits.png", "result.json")
 
@@ -232,8 +232,7 @@ class ExplorationRun(RunState):
     def learners(self) -> dict:
         """The explorer's learners (pi_g, or a baseline's policy): their statistics go to TensorBoard,
         their networks to ``checkpoints/final.pt``."""
-        found = {"pi_g": getattr(self.explorer, "learner", None) or getattr(self.explorer, "pi_g", None),
-                 "policy": getattr(self.explorer, "policy_learner", None)}
+        found = {"pi_g": self.explorer.learner, "policy": self.explorer.policy_learner}
         return {tag: learner for tag, learner in found.items() if learner is not None}
 
     def postfix(self) -> dict:

@@ -42,7 +42,6 @@ from novelty_pursuit.run.loop import RunState, Schedule
 from novelty_pursuit.run.measure import Evaluation, TrainResult
 from novelty_pursuit.pursuit.novelty import RND, GoalNovelty
 from novelty_pursuit.options import SEED_MAX
-from novelty_pursuit.registry import SPHERES
 from novelty_pursuit.run.run_dir import MetricsWriter
 
 # the files a run writes (checkpoints/final.pt once finished; a final.pt at the top is a folder of
@@ -152,8 +151,8 @@ class GoalRun(RunState):
         the run's stream [seed, 7], in envs of their own made after training, so nothing of
         training or of the first evaluation changes). None where the env has no such start."""
         config, adapter = self.config, self.collector.adapter
-        jitter = config.task.eval_start_jitter if config.task is not None else 0
-        if jitter == 0 or config.env != SPHERES:
+        jitter = config.task.eval_start_jitter
+        if jitter == 0:
             return
         rng = streams.rng(config.seed, streams.EVAL_STARTS)
         offsets = rng.uniform(-jitter, jitter, (config.final_eval_episodes, 3))

@@ -134,6 +134,10 @@ class GoalExploration(ExplorationRun):
         return visit_counter(self.adapter.goal_space,
                              lambda batch: batch["achieved"][:, :-1].reshape(-1, self.adapter.goal_dim))
 
+    @property
+    def learners(self) -> dict:
+        return {"pi_g": self.explorer.pi_g} if self.explorer.pi_g is not None else {}
+
     def open_outputs(self, out, config: ExploreConfig, resume: bool):
         return open_run_outputs(out, {**config.to_dict(), "goal_space": self.adapter.goal_space.describe()}, None)
 

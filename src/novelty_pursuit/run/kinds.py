@@ -15,11 +15,10 @@ import importlib
 import typing
 from dataclasses import dataclass
 
-from novelty_pursuit.config import ExploreConfig, TrainConfig
+from novelty_pursuit.config import ExploreConfig, TrainConfig, trains
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.learners.acer import ACERConfig
 from novelty_pursuit.learners.ddpg import DDPGConfig
-from novelty_pursuit.registry import kind_of
 
 
 @dataclass(frozen=True)
@@ -63,8 +62,7 @@ COMMANDS = tuple(dict.fromkeys(k.command for k in RUN_KINDS))
 def run_kind(command: str, env) -> RunKind:
     """The kind of a ``command``'s run on ``env``: by what its env's kind trains with (a name no
     kind claims is read as a discrete env's, whose config then refuses it in one line)."""
-    kind = kind_of(env) if isinstance(env, str) else None
-    learner = kind.trains if kind is not None else "acer"
+    learner = trains(env)
     return next(k for k in RUN_KINDS if k.command == command and learner in k.learners)
 
 
@@ -78,15 +76,9 @@ def kind_of_config(config, command: str | None = None) -> RunKind:
     return run_kind(commands[0], config.env)
 
 
-def learner_of(kind: RunKind) -> type:
-    """The learner part of a kind's config, its ``learner`` field (``ACERConfig``, ``DDPGConfig``):
-    the hyperparameters ``--hyperparams`` sets."""
-    return kind.learner
-
-
 def learners() -> tuple[type, ...]:
     """Every learner part of the table's kinds, in the table's order."""
-    return tuple(dict.fromkeys(learner_of(k) for k in RUN_KINDS))
+    return tuple(dict.fromkeys(k.learner for k in RUN_KINDS))
 
 
 def read_settings(kind: RunKind) -> set[str]:
