@@ -78,6 +78,28 @@ def test_explore_writes_results_and_heatmap(tmp_path, corridor):
     assert rows[0] == "x,y,visits" and sum(int(r.split(",")[2]) for r in rows[1:]) == 800
 
 
+def test_an_exploration_folder_has_every_run_s_layout_and_evaluate_refuses_its_checkpoint(tmp_path, corridor):
+    """explore runs under the one driver: metrics.csv of the exploring episodes, TensorBoard,
+    summary.json with the queue at the end, checkpoints/final.pt with pi_g's network; a policy
+    that pursues goals is no policy for ``evaluate``, which says so in one line."""
+    from novelty_pursuit.run.checkpoint import load_checkpoint
+    from novelty_pursuit.run.evaluate import evaluate
+    from novelty_pursuit.run.run_dir import read_metrics
+
+    out = tmp_path / "run"
+    result = explore(small(corridor, "novelty-pursuit", steps=800), out, progress=False)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["queue_goals"] == result.queue_goals.tolist() and len(summary["queue_goals"]) > 0
+    assert summary["queue_errors"] == pytest.approx(result.queue_errors.tolist())
+    rows = read_metrics(out / "metrics.csv")
+    assert rows and {r["phase"] for r in rows} == {"train"} and {r["policy"] for r in rows} == {"novelty-pursuit"}
+    assert list((out / "tensorboard").glob("events.out.tfevents.*"))
+    saved = load_checkpoint(out / "checkpoints" / "final.pt")
+    assert saved["kind"] == "explore" and saved["step"] == 800 and set(saved["model"]) == {"pi_g"}
+    with pytest.raises(NoveltyPursuitError, match="exploration run's networks"):
+        evaluate(out / "checkpoints" / "final.pt", episodes=1)
+
+
 def test_bad_exploration_config():
     for config in (ExploreConfig(method="greedy"), ExploreConfig(steps=-1),
                    ExploreConfig(pursuit=NoveltyPursuitConfig(goal_reward="magic")),

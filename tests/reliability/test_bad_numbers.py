@@ -98,3 +98,35 @@ def test_a_benchmarks_field_values_take_each_fields_type():
         field_values(DDPGConfig, ["n_batches=many"])
     with pytest.raises(ValueError):  # not read as False
         field_values(DDPGConfig, ["twin_critics=ture"])
+
+
+def test_one_config_per_command_takes_the_env_s_defaults_and_refuses_another_env_s_settings():
+    """``TrainConfig`` and ``ExploreConfig`` serve every env: a setting left out is the env's kind's
+    (the sphere task's evaluations and task part, DDPG + HER's budget and no pursuit, a goal env's
+    DDPG and A.5's pursuit values), and a setting of another kind of env is one line naming the
+    run that would not read it."""
+    from novelty_pursuit.errors import NoveltyPursuitError
+    from novelty_pursuit.goal_config import GOAL_PURSUIT
+
+    maze, spheres, her = TrainConfig(), TrainConfig(env="fetch-reach-spheres"), TrainConfig(env="gym:FetchReach-v4")
+    assert (maze.method, maze.eval_interval, maze.eval_episodes, maze.checkpoint_interval) == ("vanilla", 10_000, 5,
+                                                                                                 50_000)
+    assert maze.task is None and isinstance(maze.learner, ACERConfig)
+    assert (spheres.method, spheres.steps, spheres.eval_interval, spheres.eval_episodes,
+            spheres.checkpoint_interval) == ("novelty-pursuit", 50_000, 5_000, 8, 10_000)
+    assert spheres.task == SphereTaskConfig() and isinstance(spheres.learner, DDPGConfig)
+    assert spheres.pursuit == NoveltyPursuitConfig(**GOAL_PURSUIT)
+    assert (her.method, her.steps, her.pursuit, her.task) == ("ddpg+her", 10_000, None, None)
+    goal = ExploreConfig(env="gym:FetchReach-v4")
+    assert isinstance(goal.learner, DDPGConfig) and goal.pursuit.rnd_inputs == "observation" and goal.bin_size == 0.05
+    assert isinstance(ExploreConfig().learner, ACERConfig) and ExploreConfig().bin_size is None
+    for config, says in ((TrainConfig(bin_size=0.1), "--bin-size: a run with ACER on empty-room reads no such"),
+                         (TrainConfig(task=SphereTaskConfig()), "task: a run with ACER on empty-room"),
+                         (TrainConfig(env="gym:FetchReach-v4", eval_interval=5), "--eval-interval: DDPG \\+ HER"),
+                         (TrainConfig(env="fetch-reach-spheres", overlap=True), "--overlap: a run with DDPG"),
+                         (ExploreConfig(env="gym:FetchReach-v4", vector_env="subprocess"), "--vector-env"),
+                         (ExploreConfig(env="four-rooms", shaping_bin_size=0.1), "--shaping-bin-size"),
+                         (TrainConfig(env="fetch-reach-spheres", learner=ACERConfig()),
+                          "the learner part is DDPGConfig, not ACERConfig")):
+        with pytest.raises(NoveltyPursuitError, match=says):
+            config.validate()

@@ -250,9 +250,10 @@ class ExplorationRun(RunState):
         return {**result.summary(), **listed}
 
     def finish(self, config, out: Path, result: ExplorationResult) -> None:
-        networks = {f"{tag}_model": learner.state_dict() for tag, learner in self.learners.items()}
+        # every checkpoint's "model": here the explorer's networks by learner (none for random)
+        networks = {tag: learner.state_dict() for tag, learner in self.learners.items()}
         save_checkpoint(out / "checkpoints" / "final.pt", config.to_dict(), self.total_steps(),
-                        {"kind": "explore", **networks})
+                        {"kind": "explore", "model": networks})
         self.write_visits(result, out)
 
     def write_visits(self, result: ExplorationResult, out: Path) -> None:
