@@ -171,19 +171,13 @@ def ours_settings(family: str) -> dict:
 
 def family_of(env: str, trains: bool = False) -> str:
     """The settings family of a run on ``env`` (``trains``: a train run, not explore)."""
-    from novelty_pursuit.registry import is_goal_env, is_mario
+    from novelty_pursuit.registry import env_kind, is_goal_env, is_mario
 
     if is_mario(env):
         return "mario"
     if is_goal_env(env):
-        return "spheres" if trains and env_trains(env) == "ddpg" else "goal-envs"
+        return "spheres" if trains and env_kind(env).trains == "ddpg" else "goal-envs"
     return "mazes"
-
-
-def env_trains(env: str) -> str:
-    from novelty_pursuit.registry import env_kind
-
-    return env_kind(env).trains
 
 
 def config_family(config) -> str:
