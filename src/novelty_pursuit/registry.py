@@ -133,6 +133,29 @@ def is_mario(env: str) -> bool:
     return isinstance(env, str) and env in MARIO_NAMES
 
 
+def env_module(env: str) -> str | None:
+    """The module that gymnasium imports, which runs its code, before it makes the env of a
+    ``gym:MODULE:ID`` or ``minigrid:MODULE:ID`` name (gymnasium's ``module:id`` form); None for
+    every other name."""
+    for prefix in (GOAL_ENV_PREFIX, MINIGRID_PREFIX):
+        if isinstance(env, str) and env.startswith(prefix) and ":" in env[len(prefix):]:
+            return env[len(prefix):].split(":", 1)[0]
+    return None
+
+
+def check_stored_env(env, given: str | None, where: str, must_equal: bool = True) -> None:
+    """Refuse to run the env that a file names (``where``: a checkpoint, a run's config.json, a
+    sweep file) where it names a module to import, unless the user gave that same name (``given``,
+    their ``--env``): a file that came with a downloaded run must not run code. ``must_equal``:
+    a ``given`` name that is not the file's is refused too (evaluate, train --resume)."""
+    if must_equal and given is not None and given != env:
+        raise NoveltyPursuitError(f"--env {given}: {where} is of the env {env!r}")
+    module = env_module(env)
+    if module is not None and given != env:
+        raise NoveltyPursuitError(f"{where} names the env {env!r}, which makes gymnasium import the module "
+                                  f"{module!r} (running its code); if you trust it, give the same name: --env {env}")
+
+
 def gym_id(env: str) -> str:
     """The gymnasium id behind a goal env's name."""
     return GOAL_ENV_NAMES.get(env, env[len(GOAL_ENV_PREFIX):] if env.startswith(GOAL_ENV_PREFIX) else env)

@@ -109,8 +109,9 @@ def _say_rounded(asked: int, ran: int, num_envs: int) -> None:
 
 
 def _refuse_options_on_resume(args: argparse.Namespace) -> None:
-    """--resume takes the run's own settings: any other run option given is refused, not ignored."""
-    others = [k for k in given(args) if k not in ("out", "resume", "no_progress", "command")]
+    """--resume takes the run's own settings: any other run option given is refused, not ignored
+    (``--env``, which must name the run's own env, trusts an env that imports a module)."""
+    others = [k for k in given(args) if k not in ("out", "resume", "no_progress", "command", "env")]
     if others:
         raise NoveltyPursuitError(f"--resume continues the run in {args.out} with its own settings; drop "
                                   + ", ".join(option(k) for k in others))
@@ -191,7 +192,7 @@ def cmd_train(args: argparse.Namespace) -> None:
     from novelty_pursuit.run.driver import resume_config, train
 
     if args.resume:
-        config = resume_config(args.out, kind.config)
+        config = resume_config(args.out, kind.config, env=args.env if "env" in args.given else None)
     else:
         config = acer_config(TrainConfig, args) if runs == "acer" else goal_config(kind.config, args, changed, runs)
         config = _with_row(config, row, args)
@@ -243,7 +244,7 @@ def _train_line(result, wall: float) -> str:
 def cmd_evaluate(args: argparse.Namespace) -> None:
     from novelty_pursuit.run.evaluate import evaluate
 
-    result = evaluate(args.checkpoint, episodes=args.episodes, seed=args.seed, greedy=args.greedy)
+    result = evaluate(args.checkpoint, episodes=args.episodes, seed=args.seed, greedy=args.greedy, env=args.env)
     policy = "greedy" if result.greedy else "sampled"
     print(f"return {result.mean:+.3f} ± {result.std:.3f} over {len(result.returns)} episodes "
           f"({policy} policy, checkpoint at step {result.checkpoint_step})")
@@ -382,7 +383,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     from novelty_pursuit.grids.sweep import format_sweep, run_sweep
 
     rows = run_sweep(args.file, args.out, workers=args.workers, progress=not args.no_progress, force=args.force,
-                     yes=args.yes, backend=args.backend, address=args.address)
+                     yes=args.yes, backend=args.backend, address=args.address, trusted_env=args.env)
     print(format_sweep(rows))
     print(f"written: {args.out}/sweep.csv, sweep.md")
 

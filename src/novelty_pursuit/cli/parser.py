@@ -18,6 +18,9 @@ from novelty_pursuit.grids.targets import TARGETS
 
 FORCE_HELP = ("write into a folder that holds other files, and replace finished runs of other settings "
               "(only reproduce's own files are replaced)")
+# an env that a file names is made without --env unless it names a module to import (gym:MODULE:ID)
+TRUST_HELP = ("the env that {what} names, given to run it where it names a module to import (gym:MODULE:ID, "
+              "minigrid:MODULE:ID: gymnasium imports MODULE, running its code); must be the same name")
 
 
 class Parser(argparse.ArgumentParser):
@@ -207,6 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--episodes", type=int, default=10, help="episodes to run (default: 10)")
     evaluate.add_argument("--seed", type=int, default=0, help="seed of the envs and action sampling (default: 0)")
     evaluate.add_argument("--greedy", action="store_true", help="take the most probable action instead of sampling")
+    evaluate.add_argument("--env", default=None, help=TRUST_HELP.format(what="the checkpoint"))
 
     explore = commands.add_parser(
         "explore", help="run an exploration method and measure the entropy of visited states",
@@ -283,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
                                             "file's format is in docs/reproducing.md.")
     sweep.add_argument("file", help="the sweep's JSON file")
     sweep.add_argument("--out", required=True, help="output folder (runs/VARIANT/seed-S inside)")
+    sweep.add_argument("--env", default=None, help=TRUST_HELP.format(what="the sweep file"))
     sweep.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
     add_grid_options(sweep)
     sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")

@@ -32,7 +32,7 @@ from novelty_pursuit.variants import variant_method, with_variant
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.options import check_number
 from novelty_pursuit.grids.grid import run_all, run_explore, run_train
-from novelty_pursuit.registry import env_kind
+from novelty_pursuit.registry import check_stored_env, env_kind
 from novelty_pursuit.grids.tables import write_rows_csv
 from novelty_pursuit.run.kinds import COMMANDS, RunKind, run_kind
 
@@ -81,10 +81,11 @@ def _bad_name(name: str) -> str | None:
     return None
 
 
-def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
+def load_sweep(path: str | Path, yes: bool = False, trusted_env: str | None = None) -> tuple[tuple, dict]:
     """The sweep's kind of run (``run/kinds.py``) and its configs
     {(variant, seed): config}; one-line errors.
-    A sweep of more than ``CONFIRM_ABOVE`` runs needs ``yes``."""
+    A sweep of more than ``CONFIRM_ABOVE`` runs needs ``yes``; an env that names a module to
+    import, ``trusted_env`` (``registry.check_stored_env``)."""
     path = Path(path)
     try:
         spec = json.loads(path.read_text(), object_pairs_hook=_no_duplicates)
@@ -118,6 +119,8 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
     configs = {}
     kinds = set()
     for name, changes in variants.items():
+        check_stored_env(_merge(base, changes).get("env"), trusted_env, f"sweep file {path}, variant {name!r},",
+                         must_equal=False)
         try:
             kind = _run_kind(command, _merge(base, changes))
         except NoveltyPursuitError as exc:  # an unknown env
@@ -149,8 +152,9 @@ def load_sweep(path: str | Path, yes: bool = False) -> tuple[tuple, dict]:
 
 
 def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None, progress: bool = True,
-              force: bool = False, backend: str = "local", address: str | None = None, yes: bool = False) -> list[dict]:
-    kind, configs = load_sweep(path, yes)
+              force: bool = False, backend: str = "local", address: str | None = None, yes: bool = False,
+              trusted_env: str | None = None) -> list[dict]:
+    kind, configs = load_sweep(path, yes, trusted_env)
     runner, measure = RUNNERS[kind.command], kind.measure
     out = Path(out_dir)
     summaries = run_all(out, configs, runner, workers, progress, "sweep", force=force, backend=backend,

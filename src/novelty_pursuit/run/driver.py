@@ -24,6 +24,7 @@ from tqdm.auto import tqdm
 from novelty_pursuit.run.checkpoint import load_resume_state, refuse_other_version, save_resume_state
 from novelty_pursuit.config import ExploreConfig, TrainConfig
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.registry import check_stored_env
 from novelty_pursuit.run.kinds import kind_of_config
 from novelty_pursuit.run.loop import Outputs, RunState, run_turns
 from novelty_pursuit.run.measure import ExplorationResult, TrainResult
@@ -32,9 +33,10 @@ from novelty_pursuit.run.run_dir import RunLock, prepare_out_dir, write_json
 _save_state = save_resume_state
 
 
-def resume_config(out_dir: str | Path, kind: type = TrainConfig):
+def resume_config(out_dir: str | Path, kind: type = TrainConfig, env: str | None = None):
     """The settings of the interrupted run in ``out_dir`` (its ``config.json``), as a ``kind``
-    (its ``TrainConfig``)."""
+    (its ``TrainConfig``); an env there that names a module to import is refused unless ``env``
+    names it too (``registry.check_stored_env``)."""
     out = Path(out_dir)
     try:
         data = json.loads((out / "config.json").read_text())
@@ -42,7 +44,10 @@ def resume_config(out_dir: str | Path, kind: type = TrainConfig):
         raise NoveltyPursuitError(f"{out} holds no run to resume (no config.json)") from None
     except ValueError:
         raise NoveltyPursuitError(f"{out}/config.json is corrupted") from None
+    if not isinstance(data, dict):
+        raise NoveltyPursuitError(f"{out}/config.json is corrupted (not a JSON object)")
     refuse_other_version(out, data.get("version"))
+    check_stored_env(data.get("env"), env, f"{out}/config.json")
     return kind.from_dict(data)
 
 

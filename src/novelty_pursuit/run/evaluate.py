@@ -19,7 +19,7 @@ from novelty_pursuit.envs.maze import MazeEnv
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.learners.networks import build_model, obs_to_torch
 from novelty_pursuit.options import SEED_MAX, check_number
-from novelty_pursuit.registry import MAZE_PREFIX
+from novelty_pursuit.registry import MAZE_PREFIX, check_stored_env
 from novelty_pursuit.run.measure import Evaluation
 import novelty_pursuit.run.streams as streams
 
@@ -175,12 +175,17 @@ def _evaluate_goal_env(state: dict, episodes: int, seed: int) -> EvaluationResul
     return EvaluationResult(returns, lengths, int(state["step"]), greedy=True)
 
 
-def evaluate(checkpoint: str | Path, episodes: int = 10, seed: int = 0, greedy: bool = False) -> EvaluationResult:
+def evaluate(checkpoint: str | Path, episodes: int = 10, seed: int = 0, greedy: bool = False,
+             env: str | None = None) -> EvaluationResult:
     """Mean episode return of the checkpoint's policy: sampled from pi (as it was trained),
-    or ``greedy`` (argmax); a goal env's DDPG actor is deterministic."""
+    or ``greedy`` (argmax); a goal env's DDPG actor is deterministic. The checkpoint's env is
+    made only where it names no module to import, or ``env`` names it too
+    (``registry.check_stored_env``)."""
     check_number("episodes", episodes, 1, 10**6, integer=True)
     check_number("seed", seed, 0, SEED_MAX, integer=True)
     state = load_checkpoint(checkpoint_path(checkpoint))  # read once
+    stored = state["config"].get("env") if isinstance(state.get("config"), dict) else None
+    check_stored_env(stored, env, f"checkpoint {checkpoint}")
     if state.get("kind") == "explore":
         raise NoveltyPursuitError(f"{checkpoint} holds an exploration run's networks (explore); evaluate plays "
                                   "the policy a train run reports")
