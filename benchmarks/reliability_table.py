@@ -165,3 +165,54 @@ row(23, "reproduce", "table1", "--env", "maze:corr.txt", "--seeds", "1", "--step
 p = subprocess.run([*NP, "explore", "--env", "gym:PointMaze_UMaze-v3", "--steps", "1000", "--no-progress"], capture_output=True, text=True, env=ENV)
 print(f"| 26 | `novelty-pursuit explore --env gym:PointMaze_UMaze-v3 --steps 1000` | {p.returncode} | {last(p.stderr)} |")
 os.chdir("/"); shutil.rmtree(W2, ignore_errors=True)
+# The third review's rows (no file names a module to import, completion records, report's files,
+# resumes, the run lock)
+W3 = Path(tempfile.mkdtemp(prefix="reliability-3-")); os.chdir(W3)
+print("\n| row | command | exit | last line |\n|---|---|---|---|")
+Path("download").mkdir(); Path("download/payload.py").write_text("open('PAYLOAD-RAN', 'w').write('x')\n")
+quiet("train", "--env", "minigrid:MiniGrid-Empty-5x5-v0", "--steps", "400", "--checkpoint-interval", "200", "--no-progress", "--out", "m")
+code = ("import torch; s = torch.load('m/checkpoints/final.pt', weights_only=True); "
+        "s['config']['env'] = 'minigrid:download.payload:MiniGrid-Empty-5x5-v0'; torch.save(s, 'crafted.pt')")
+subprocess.run([PY, "-c", code], env=ENV, check=True)
+row(1, "evaluate", "--checkpoint", "crafted.pt", "--episodes", "1")
+print(f"|  | (the payload ran: {Path('PAYLOAD-RAN').exists()}) | | |")
+shutil.copytree("m", "m2"); os.remove("m2/checkpoints/final.pt")
+c = json.loads(Path("m2/config.json").read_text()); c["env"] = "minigrid:download.payload:MiniGrid-Empty-5x5-v0"
+Path("m2/config.json").write_text(json.dumps(c))
+row(1, "train", "--resume", "--out", "m2", show="(config.json's env: minigrid:download.payload:...) novelty-pursuit train --resume --out m2")
+Path("s.json").write_text(json.dumps({"base": {"env": "gym:download.payload:FetchReach-v4"}}))
+row(1, "sweep", "s.json", "--out", "s1", show="(a sweep file's env: gym:download.payload:FetchReach-v4) novelty-pursuit sweep s.json --out s1")
+print(f"|  | (the payload ran: {Path('PAYLOAD-RAN').exists()}) | | |")
+# the run lock raced: two processes take the lock of the same folder at the same moment, 200 times
+RACE = """import json, sys, time
+from pathlib import Path
+from novelty_pursuit.run.run_dir import RunLock
+from novelty_pursuit.errors import NoveltyPursuitError
+root, t0, trials = Path(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+held = []
+for k in range(trials):
+    time.sleep(max(0.0, t0 + 0.1 * k - time.time() - 0.01))
+    while time.time() < t0 + 0.1 * k:  # both at the same moment: spin the last 10 ms
+        pass
+    try:
+        lock = RunLock(root / str(k)).acquire()
+    except NoveltyPursuitError:
+        continue
+    start = time.time(); time.sleep(0.03); end = time.time(); lock.release()
+    held.append((k, start, end))
+print(json.dumps(held))
+"""
+for kind in ("stale", "fresh"):
+    root = Path(f"race-{kind}"); trials = 200
+    for k in range(trials):
+        (root / str(k)).mkdir(parents=True)
+        if kind == "stale":  # a crashed run's lock: a pid that is gone
+            (root / str(k) / ".lock").write_text(json.dumps({"pid": 2**22 + 1, "host": socket.gethostname()}))
+    t0 = time.time() + 3
+    procs = [subprocess.Popen([PY, "-c", RACE, str(root), str(t0), str(trials)], stdout=subprocess.PIPE, text=True, env=ENV)
+             for _ in range(2)]
+    held = [{k: (a, b) for k, a, b in json.loads(p.communicate()[0])} for p in procs]
+    twice = sum(1 for k in held[0] if k in held[1] and held[0][k][0] < held[1][k][1] and held[1][k][0] < held[0][k][1])
+    print(f"| 5 | two processes take the {kind} lock of one folder at once, {trials} trials | | held by both at once in "
+          f"{twice} of {trials} (held by one: {sum(1 for k in range(trials) if (k in held[0]) != (k in held[1]))}) |")
+os.chdir("/"); shutil.rmtree(W3, ignore_errors=True)

@@ -237,6 +237,61 @@ def test_a_lock_from_another_host_is_kept_while_its_heartbeat_is_fresh(tmp_path,
     assert not (out / LOCK).exists()
 
 
+def _dead_pid() -> int:
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    return dead.pid
+
+
+def test_a_lock_file_being_written_is_not_taken_for_a_stale_one(tmp_path):
+    """An empty LOCK is a writer between creating and filling it (a version before 0.11.0 wrote
+    it so): it is busy until untouched for stale_after_s, never deleted at once."""
+    (tmp_path / LOCK).write_text("")
+    with pytest.raises(NoveltyPursuitError, match="in use"):
+        RunLock(tmp_path).acquire()
+    assert (tmp_path / LOCK).read_text() == ""
+    # and this version's lock is whole whenever it is visible: linked from a file written before
+    seen = []
+    real_link = os.link
+    monkeypatch = pytest.MonkeyPatch()
+    monkeypatch.setattr(os, "link", lambda src, dst: (seen.append(open(src).read()), real_link(src, dst))[1])
+    try:
+        (tmp_path / LOCK).unlink()
+        with RunLock(tmp_path):
+            assert json.loads(seen[0])["pid"] == os.getpid()
+    finally:
+        monkeypatch.undo()
+
+
+def test_two_takers_of_one_stale_lock_leave_one_holder(tmp_path, monkeypatch):
+    """A judges the lock stale; before A removes it, B takes it over and holds it. A must not
+    remove B's lock: it finds B alive and is refused."""
+    (tmp_path / LOCK).write_text(json.dumps({"pid": _dead_pid(), "host": os.uname().nodename}))
+    a, b = RunLock(tmp_path), RunLock(tmp_path)
+    judged = RunLock._stale
+
+    def stale_then_b_takes_over(self, holder):
+        verdict = judged(self, holder)
+        if self is a and not b.held:
+            b.acquire()  # between A's verdict and A's removal
+        return verdict
+
+    monkeypatch.setattr(RunLock, "_stale", stale_then_b_takes_over)
+    with pytest.raises(NoveltyPursuitError, match="in use by process"):
+        a.acquire()
+    assert b.held and not a.held
+    b.release()  # removes the lock only if it is still B's own
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no lock, claim or temporary file left
+
+
+def test_a_holder_whose_lock_was_taken_over_leaves_the_new_holder_s_lock(tmp_path):
+    lock = RunLock(tmp_path).acquire()
+    (tmp_path / LOCK).unlink()  # taken over while this holder stalled: another file now
+    (tmp_path / LOCK).write_text(json.dumps({"pid": 1, "host": "another-node"}))
+    lock.release()
+    assert json.loads((tmp_path / LOCK).read_text())["host"] == "another-node"
+
+
 def test_the_holder_touches_its_lock_while_it_runs(tmp_path, monkeypatch):
     monkeypatch.setattr(RunLock, "heartbeat_s", 0.05)
     with RunLock(tmp_path):
@@ -443,3 +498,19 @@ def test_a_killed_driver_leaves_no_live_worker(tmp_path):
     while any(alive(pid) for pid in workers) and time.time() < deadline:
         time.sleep(0.1)
     assert not any(alive(pid) for pid in workers)
+
+
+def test_reproduce_force_into_a_folder_a_run_holds_writes_nothing(tmp_path, corridor, capsys):
+    out = tmp_path / "held"
+    out.mkdir()
+    (out / "mine.txt").write_text("a user's file")
+    with RunLock(out):  # a train running there
+        before = sorted(p.name for p in out.iterdir())
+        assert main(["reproduce", "table1", "--env", corridor, "--out", str(out), "--force", "--seeds", "1",
+                     "--steps", "200", "--methods", "random", "--no-progress"]) == 2
+        assert "is in use by process" in one_line(capsys)
+        assert sorted(p.name for p in out.iterdir()) == before  # no reproduction.json, no runs/
+    # and a reproduce that would replace nothing of the user's still asks for --force once it is free
+    assert main(["reproduce", "table1", "--env", corridor, "--out", str(out), "--seeds", "1", "--steps", "200",
+                 "--methods", "random", "--no-progress"]) == 2
+    assert "pass --force" in one_line(capsys)

@@ -24,7 +24,7 @@ from novelty_pursuit.run.measure import read_result
 from novelty_pursuit.grids.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import kind_of
-from novelty_pursuit.run.run_dir import RunLock, write_json
+from novelty_pursuit.run.run_dir import LOCK, RunLock, write_json
 from novelty_pursuit.run.run_record import read_saved
 from novelty_pursuit.version import __version__, numbers_current
 
@@ -126,7 +126,7 @@ def machine_description() -> str:
 
 # What reproduce writes at the top of its folder (besides MARKER).
 _OUTPUTS = {"runs", "table1.csv", "table1.md", "table1.json", "figure7.png", "figure7.csv", "figure3.png",
-            "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv", ".lock"}
+            "figure3.csv", "figure3_final.csv", "figure4.png", "figure4.csv", "figure4_final.csv"}
 
 
 def is_reproduction(out: Path) -> bool:
@@ -134,7 +134,7 @@ def is_reproduction(out: Path) -> bool:
     ``runs`` folder (such as the peers' runs ``benchmarks/peers.py`` writes before reproduce)."""
     if (out / MARKER).exists():
         return True
-    names = {p.name for p in out.iterdir()}
+    names = {p.name for p in out.iterdir() if not p.name.startswith(LOCK)}  # the lock's own files
     return "runs" in names and names <= _OUTPUTS
 
 
@@ -143,7 +143,8 @@ def prepare(out: Path, force: bool) -> None:
     other files needs ``force`` (then only reproduce's own files in it are replaced)."""
     if out.exists() and not out.is_dir():
         raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
-    if out.is_dir() and not is_reproduction(out) and any(out.iterdir()) and not force:
+    if out.is_dir() and not is_reproduction(out) and any(not p.name.startswith(LOCK) for p in out.iterdir()) \
+            and not force:
         raise NoveltyPursuitError(f"output folder {out} holds files that reproduce did not write; pass --force to "
                                   "write into it (only reproduce's own tables, figures and runs get replaced)")
     try:
@@ -202,8 +203,14 @@ def run_all(out: Path, configs: dict, runner, workers: int | None, progress: boo
         from novelty_pursuit.grids.grid_ray import check_reachable
 
         check_reachable(address)
-    prepare(out, force)
-    with RunLock(out):  # one reproduction per folder at a time
+    if out.exists() and not out.is_dir():
+        raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
+    with RunLock(out):  # one reproduction per folder at a time; nothing is written before it is ours
+        prepare(out, force)
         return _run_all(out, configs, runner, workers, progress, desc, slow_first, force, backend, address)
 
 

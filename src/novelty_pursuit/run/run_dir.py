@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import secrets
 import shutil
 import socket
 import threading
@@ -31,54 +32,88 @@ FLUSH_SECONDS = 5
 
 
 class RunLock:
-    """One writer per folder: ``LOCK`` is created exclusively and names the process that
-    holds it, and the holder touches it every ``heartbeat_s`` seconds. A lock is stale, and
-    taken over, when its process is gone (same host: the pid is not alive) or, for a holder
-    on another host (a shared filesystem, a Ray cluster), when it has not been touched for
-    ``stale_after_s`` seconds; so a crashed run does not block its folder forever, and no
-    host relies on a pid it cannot see."""
+    """One writer per folder: ``LOCK`` names the process that holds it, and the holder touches
+    it every ``heartbeat_s`` seconds. A lock is stale, and taken over, when its process is gone
+    (same host: the pid is not alive) or, for a holder on another host (a shared filesystem, a
+    Ray cluster), when it has not been touched for ``stale_after_s`` seconds; so a crashed run
+    does not block its folder forever, and no host relies on a pid it cannot see.
+
+    It cannot be held twice. The lock is written whole to a file of its own and then hard-linked
+    as ``LOCK`` (``link`` fails where ``LOCK`` exists, on NFS too), so no reader sees it empty. A
+    stale lock is removed only by the process that first links ``TAKEOVER``, and only if ``LOCK``
+    still holds what was judged stale (each lock names a token of its own; an inode may be reused):
+    a lock taken meanwhile is put back."""
 
     heartbeat_s = 30.0
     stale_after_s = 300.0
+    TAKEOVER = LOCK + ".takeover"
 
     def __init__(self, folder: Path):
         self.path = Path(folder) / LOCK
         self.held = False
+        self._text = None
         self._stop: threading.Event | None = None
 
     def acquire(self) -> RunLock:
-        me = {"pid": os.getpid(), "host": socket.gethostname()}
-        for _ in range(2):
-            try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                holder = self._holder()
-                if holder is not None and not self._stale(holder):
-                    raise NoveltyPursuitError(
-                        f"output folder {self.path.parent} is in use by process {holder.get('pid')} on "
-                        f"{holder.get('host')}; wait for it, or delete {self.path} if that run is gone") from None
-                self.path.unlink(missing_ok=True)  # stale or unreadable: the writer died
-                continue
-            except OSError as exc:
-                raise NoveltyPursuitError(f"cannot write to output folder {self.path.parent}: "
-                                          f"{exc.strerror or exc}") from None
-            with os.fdopen(fd, "w") as f:
-                json.dump(me, f)
-            self.held = True
-            self._stop = threading.Event()
-            threading.Thread(target=self._beat, args=(self._stop,), daemon=True, name="run-lock-heartbeat").start()
-            return self
+        me = {"pid": os.getpid(), "host": socket.gethostname(), "token": secrets.token_hex(8)}
+        mine = self.path.with_name(f"{LOCK}.{me['pid']}.{me['token']}.tmp")
+        try:
+            mine.write_text(json.dumps(me))
+            for attempt in range(5):
+                try:
+                    os.link(mine, self.path)
+                except FileExistsError:
+                    self._take_over_if_stale(mine, last=attempt == 4)
+                    continue
+                self._text = mine.read_text()
+                self.held = True
+                self._stop = threading.Event()
+                threading.Thread(target=self._beat, args=(self._stop,), daemon=True,
+                                 name="run-lock-heartbeat").start()
+                return self
+        except OSError as exc:
+            raise NoveltyPursuitError(f"cannot write to output folder {self.path.parent}: "
+                                      f"{exc.strerror or exc}") from None
+        finally:
+            mine.unlink(missing_ok=True)
         raise NoveltyPursuitError(f"cannot take the lock {self.path}")
 
-    def _holder(self) -> dict | None:
+    def _take_over_if_stale(self, mine: Path, last: bool) -> None:
+        """``LOCK`` exists: refuse if its holder is alive, else remove it (once ``TAKEOVER`` is ours)."""
         try:
-            return json.loads(self.path.read_text())
-        except (OSError, ValueError):
-            return None
+            text = self.path.read_text()
+        except FileNotFoundError:
+            return  # released meanwhile: link again
+        try:
+            holder = json.loads(text)
+        except ValueError:
+            holder = None
+        # a LOCK that names no process (one being written by a version before 0.11.0) is stale
+        # as another host's is: untouched for stale_after_s
+        holder = holder if isinstance(holder, dict) else {}
+        if not self._stale(holder):
+            raise NoveltyPursuitError(
+                f"output folder {self.path.parent} is in use by process {holder.get('pid')} on "
+                f"{holder.get('host')}; wait for it, or delete {self.path} if that run is gone")
+        claim = self.path.with_name(self.TAKEOVER)
+        try:
+            os.link(mine, claim)
+        except FileExistsError:  # another process is taking it over: let it finish
+            if last:
+                raise NoveltyPursuitError(f"another process is taking over the stale lock {self.path}; try again, "
+                                          f"or delete {claim} if none is") from None
+            time.sleep(0.1)
+            return
+        try:
+            _remove_if_same(self.path, text)
+        finally:
+            claim.unlink(missing_ok=True)
 
     def _beat(self, stop: threading.Event) -> None:
         while not stop.wait(self.heartbeat_s):
             try:
+                if self.path.read_text() != self._text:  # taken over (this process stalled): not ours
+                    return
                 os.utime(self.path)
             except OSError:  # released meanwhile, or the folder went away
                 return
@@ -102,7 +137,7 @@ class RunLock:
         if self.held:
             if self._stop is not None:
                 self._stop.set()
-            self.path.unlink(missing_ok=True)
+            _remove_if_same(self.path, self._text)
             self.held = False
 
     def __enter__(self) -> RunLock:
@@ -110,6 +145,23 @@ class RunLock:
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+def _remove_if_same(path: Path, text: str) -> None:
+    """Remove the file at ``path`` if it holds ``text``: it is moved aside at once (``rename`` is
+    atomic) and put back if it holds another (a lock taken meanwhile)."""
+    aside = path.with_name(f"{path.name}.{os.getpid()}.{secrets.token_hex(6)}.aside")
+    try:
+        os.rename(path, aside)
+    except FileNotFoundError:
+        return
+    try:
+        if aside.read_text() != text:
+            os.link(aside, path)
+    except FileExistsError:  # a third process linked its lock meanwhile; it holds the folder
+        pass
+    finally:
+        aside.unlink(missing_ok=True)
 
 
 def _ours(path: Path, artifacts: tuple[str, ...]) -> list[Path]:
@@ -129,7 +181,7 @@ def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str,
     if path.exists() and not path.is_dir():
         raise NoveltyPursuitError(f"output path {path} exists and is not a folder")
     def refuse_if_not_empty() -> None:
-        if not force and any(p.name != LOCK for p in path.iterdir()):
+        if not force and any(not p.name.startswith(LOCK) for p in path.iterdir()):  # the lock's files
             raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
 
     existed = path.is_dir()
