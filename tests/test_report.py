@@ -127,7 +127,45 @@ def test_force_replaces_only_the_images_a_report_wrote_and_links_out_of_a_folder
     page = (out / "report.html").read_text()
     assert "not for the report" not in page and "<script>" not in page
     notes = [n for s in report.sections if s.source in (linked, fake) for n in s.notes]
-    assert any("a link that leaves its folder" in n for n in notes) and any("not a PNG file" in n for n in notes)
+    assert any("a link" in n for n in notes) and any("not a PNG file" in n for n in notes)
+
+
+@pytest.mark.parametrize("what", ["csv-link", "json-link", "runs-link", "fifo", "huge"])
+def test_report_reads_only_regular_files_inside_its_folders(folders, tmp_path, what):
+    """No file reaches the page through a link (a CSV, a JSON or a folder on the way), no FIFO
+    (which would hang the read) and nothing over 64 MiB."""
+    import os
+    import shutil
+
+    root, table, fig4 = folders
+    folder = tmp_path / "downloaded"
+    shutil.copytree(table, folder)
+    secret = tmp_path / "secret"
+    secret.mkdir()
+    (secret / "figure7.csv").write_text("x,y,visits\nSECRET-LINE,1,2\n")
+    (secret / "table1.json").write_text(json.dumps({"rows": [{"method": "SECRET-ROW"}]}))
+    if what == "csv-link":
+        (folder / "figure7.csv").unlink()
+        (folder / "figure7.csv").symlink_to(secret / "figure7.csv")
+    elif what == "json-link":
+        (folder / "table1.json").unlink()
+        (folder / "table1.json").symlink_to(secret / "table1.json")
+    elif what == "runs-link":  # a folder on the way: the runs' config.json files come from elsewhere
+        shutil.copytree(folder / "runs", secret / "runs")
+        for config in (secret / "runs").glob("*/seed-*/config.json"):
+            config.write_text(json.dumps({**json.loads(config.read_text()), "env": "SECRET-ENV"}))
+        shutil.rmtree(folder / "runs")
+        (folder / "runs").symlink_to(secret / "runs")
+    elif what == "fifo":
+        (folder / "figure7.csv").unlink()
+        os.mkfifo(folder / "figure7.csv")
+    else:
+        with open(folder / "table1.json", "r+b") as f:
+            f.truncate(64 * 2**20 + 1)
+    out = tmp_path / "report"
+    write_report([folder, fig4], out)  # returns: a FIFO is not waited on
+    page = (out / "report.md").read_text() + (out / "report.html").read_text()
+    assert "SECRET" not in page
 
 
 def test_odd_markers_corrupted_run_configs_and_html_in_names(folders, tmp_path):

@@ -14,8 +14,12 @@ never fatal.
 from __future__ import annotations
 
 import csv
+import errno
+import io
 import json
 import math
+import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -68,6 +72,7 @@ class Section:
     tables: list[list[list[str]]] = field(default_factory=list)  # each: header row, then rows
     notes: list[str] = field(default_factory=list)
     images: list[Path] = field(default_factory=list)
+    image_data: dict[Path, bytes] = field(default_factory=dict)  # each image's bytes, as read_folder read them
 
 
 # rows that are no method of the paper, marked wherever a table holds them
@@ -102,21 +107,53 @@ class FolderError(Exception):
     """A folder's files cannot be read as reproduce writes them."""
 
 
+READ_LIMIT = 64 * 2**20  # bytes: no file of a reproduction is near it
+
+
+def read_inside(folder: Path, path: Path) -> bytes:
+    """The bytes of ``path``, a regular file inside ``folder`` reached without following any link
+    (each part opened relative to the last with ``O_NOFOLLOW``, so nothing swaps a link in between
+    check and open), of at most ``READ_LIMIT`` bytes; ``FolderError`` for anything else (a link, a
+    FIFO, a device). A report copies what it reads into its page: only its folders' own files."""
+    parts = path.relative_to(folder).parts
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            flags = os.O_RDONLY | os.O_NOFOLLOW | (os.O_NONBLOCK if last else os.O_DIRECTORY)
+            try:
+                child = os.open(part, flags, dir_fd=fd)
+            except OSError as exc:  # ELOOP: a link; ENOTDIR: a link or file where a folder should be
+                raise FolderError(f"{path.relative_to(folder)} unreadable "
+                                  f"({'a link' if exc.errno in (errno.ELOOP, errno.ENOTDIR) else exc.strerror})") \
+                    from None
+            os.close(fd)
+            fd = child
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise FolderError(f"{path.relative_to(folder)} is not a regular file")
+        if info.st_size > READ_LIMIT:
+            raise FolderError(f"{path.relative_to(folder)} is over {READ_LIMIT // 2**20} MiB")
+        with os.fdopen(os.dup(fd), "rb") as handle:
+            return handle.read(READ_LIMIT + 1)[:READ_LIMIT]
+    finally:
+        os.close(fd)
+
+
 def _read_csv(path: Path) -> list[dict]:
     try:
-        with path.open(newline="") as handle:
-            rows = list(csv.DictReader(handle))
-    except (OSError, csv.Error, UnicodeDecodeError) as exc:
+        rows = list(csv.DictReader(io.StringIO(read_inside(path.parent, path).decode(), newline="")))
+    except (csv.Error, UnicodeDecodeError) as exc:
         raise FolderError(f"{path.name} unreadable ({type(exc).__name__})") from None
     if not rows or None in rows[0] or any(None in r.values() for r in rows):
         raise FolderError(f"{path.name} is empty or has ragged rows (half-written?)")
     return rows
 
 
-def _read_json(path: Path) -> dict:
+def _read_json(path: Path, folder: Path | None = None) -> dict:
     try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        data = json.loads(read_inside(folder or path.parent, path))
+    except (ValueError, UnicodeDecodeError) as exc:
         raise FolderError(f"{path.name} unreadable ({type(exc).__name__})") from None
     if not isinstance(data, dict):
         raise FolderError(f"{path.name} is not a JSON object")
@@ -146,8 +183,8 @@ def run_settings(folder: Path) -> dict:
     for path in sorted((folder / "runs").glob("**/seed-*/config.json")):  # Table 2 nests LEVEL/METHOD
         run = path.parent.relative_to(folder / "runs").as_posix()
         try:
-            config = json.loads(path.read_text())
-        except (OSError, ValueError):
+            config = _read_json(path, folder)
+        except FolderError:
             config = None
         if not isinstance(config, dict):
             unreadable.append(run)  # named in the section, not dropped silently
@@ -160,12 +197,9 @@ def run_settings(folder: Path) -> dict:
         values = {json.dumps(c.get(key), sort_keys=True) for _, c in configs}
         return json.loads(values.pop()) if len(values) == 1 else "varies"
 
-    marker = {}
     try:
-        marker = json.loads((folder / MARKER).read_text())
-    except (OSError, ValueError):
-        pass
-    if not isinstance(marker, dict):  # valid JSON of another shape: as if not recorded
+        marker = _read_json(folder / MARKER)
+    except FolderError:  # missing, or valid JSON of another shape: as if not recorded
         marker = {}
     return {"unreadable": unreadable, "env": shared("env"), "steps": shared("steps"), "version": shared("version"),
             "runs": sorted({label for label, _ in configs}),
@@ -320,18 +354,14 @@ def table2_section(folder: Path, settings: dict) -> Section:
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def _own_png(folder: Path, image: Path) -> str | None:
-    """Why ``image`` may not go into the report, or None: it must be a PNG file inside
-    ``folder`` (a link to anywhere else could carry any readable file into the page)."""
+def _own_png(folder: Path, image: Path) -> bytes | str:
+    """``image``'s bytes, or why it may not go into the report: it must be a PNG file inside
+    ``folder`` (``read_inside``: a link could carry any readable file into the page)."""
     try:
-        inside = image.resolve().is_relative_to(folder.resolve())
-        with open(image, "rb") as f:
-            png = f.read(len(_PNG_SIGNATURE)) == _PNG_SIGNATURE
-    except OSError as exc:
-        return f"unreadable ({exc.strerror or exc})"
-    if not inside:
-        return "a link that leaves its folder"
-    return None if png else "not a PNG file"
+        data = read_inside(folder, image)
+    except FolderError as exc:
+        return str(exc)
+    return data if data.startswith(_PNG_SIGNATURE) else "not a PNG file"
 
 
 def read_folder(folder: Path) -> list[Section]:
@@ -361,11 +391,12 @@ def read_folder(folder: Path) -> list[Section]:
     for section in sections:
         kept = []
         for image in section.images:
-            why = _own_png(folder, image)
-            if why is None:
+            data = _own_png(folder, image)
+            if isinstance(data, bytes):
                 kept.append(image)
+                section.image_data[image] = data  # the page gets these bytes: the file is not opened again
             else:
-                section.notes.append(f"image {image.name} left out: {why}")
+                section.notes.append(f"image {image.name} left out: {data}")
         section.images = kept
     return sections
 

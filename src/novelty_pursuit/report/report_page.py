@@ -75,7 +75,7 @@ def to_html(report: Report) -> str:
         parts += [table_html(t) for t in section.tables]
         parts += [f"<p>{html.escape(n)}</p>" for n in section.notes]
         for image in section.images:
-            data = base64.b64encode(image.read_bytes()).decode()
+            data = base64.b64encode(section.image_data[image]).decode()
             parts.append(f"<img alt='{html.escape(section.title)}' src='data:image/png;base64,{data}'>")
         deviations = deviations_of(section)
         if deviations:
@@ -105,10 +105,11 @@ def write_report(folders: list[str | Path], out_dir: str | Path, force: bool = F
     if not report.sections:
         why = "; ".join(f"{f}: {w}" for f, w in report.skipped) or "no folders given"
         raise NoveltyPursuitError(f"nothing to report ({why})")
-    names = {}
+    names, data = {}, {}
     for i, section in enumerate(report.sections):
         for image in section.images:
             names[image] = f"images/{i:02d}-{image.name}"
+            data[image] = section.image_data[image]
     markdown, page = to_markdown(report, names), to_html(report)
     written = out / WRITTEN
     try:
@@ -120,7 +121,7 @@ def write_report(folders: list[str | Path], out_dir: str | Path, force: bool = F
             if stale.is_file() and not stale.is_symlink():
                 stale.unlink()
         for image, name in names.items():
-            (out / name).write_bytes(image.read_bytes())
+            (out / name).write_bytes(data[image])
         written.write_text(json.dumps(sorted(Path(n).name for n in names.values())) + "\n")
         for name, text in (("report.md", markdown), ("report.html", page)):
             tmp = out / f".{name}.tmp"
