@@ -514,3 +514,33 @@ def test_reproduce_force_into_a_folder_a_run_holds_writes_nothing(tmp_path, corr
     assert main(["reproduce", "table1", "--env", corridor, "--out", str(out), "--seeds", "1", "--steps", "200",
                  "--methods", "random", "--no-progress"]) == 2
     assert "pass --force" in one_line(capsys)
+
+
+def test_a_run_stopped_while_it_writes_its_final_files_resumes_to_the_uninterrupted_summary(
+        tmp_path, corridor, monkeypatch, capsys):
+    """Stopped between final.pt and summary.json (a Ctrl-C, a kill, a full disk): the run keeps
+    its resume point, --resume finishes it, and its summary is the uninterrupted run's."""
+    import novelty_pursuit.run.driver as driver
+
+    settings = ["train", "--env", corridor, *TINY, "--checkpoint-interval", "80"]
+    assert main([*settings, "--out", str(tmp_path / "whole")]) == 0
+    real = driver.write_json
+
+    def stop_at_the_summary(path, data):
+        if path.name == "summary.json":
+            raise KeyboardInterrupt
+        real(path, data)
+
+    monkeypatch.setattr(driver, "write_json", stop_at_the_summary)
+    stopped = tmp_path / "stopped"
+    assert main([*settings, "--out", str(stopped)]) == 130
+    assert "train --resume" in capsys.readouterr().err
+    assert (stopped / "checkpoints" / "final.pt").exists() and not (stopped / "summary.json").exists()
+    monkeypatch.undo()
+    assert main(["train", "--resume", "--out", str(stopped), "--no-progress"]) == 0
+
+    def summary(out):
+        return {k: v for k, v in json.loads((out / "summary.json").read_text()).items() if k != "wall_time_s"}
+
+    assert summary(stopped) == summary(tmp_path / "whole")
+    assert not (stopped / "checkpoints" / "resume.pt").exists()

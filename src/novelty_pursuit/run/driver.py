@@ -105,8 +105,8 @@ def _open_for_resume(out_dir, config, state_type: type[RunState], lock: RunLock)
                                   "that run with its own settings")
     lock.acquire()
     try:
-        if (out / state_type.final_file).exists():
-            raise NoveltyPursuitError(f"the run in {out} has finished ({state_type.final_file}); nothing to resume")
+        if (out / "summary.json").exists():  # written last (_drive)
+            raise NoveltyPursuitError(f"the run in {out} has finished (summary.json); nothing to resume")
         if not (out / "checkpoints" / "resume.pt").is_file():
             raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
                                       f"{config.checkpoint_interval}); start it again with --force")
@@ -148,6 +148,8 @@ def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bo
     result = state.result(config, out, resumed_at, earlier + time.perf_counter() - start)
     if out is not None and finished:  # only a finished run writes what reads as final
         state.finish(config, out, result)
-        (out / "checkpoints" / "resume.pt").unlink(missing_ok=True)
+        # summary.json last: the run reads as finished from then on; until then its resume point
+        # stays, so a run stopped while it writes its final files (or on a full disk) resumes
         write_json(out / "summary.json", state.summary(result))
+        (out / "checkpoints" / "resume.pt").unlink(missing_ok=True)
     return result

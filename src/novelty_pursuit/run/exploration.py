@@ -218,7 +218,6 @@ class ExplorationRun(RunState):
 
     artifacts = EXPLORE_ARTIFACTS
     resumable = False
-    final_file = "summary.json"
     collector: Any
     explorer: Any
 

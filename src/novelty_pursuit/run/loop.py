@@ -97,7 +97,7 @@ class RunState(RunCounters):
     resumable = True  # False: the env's state cannot be saved, so no resume point is written
     overlap = False  # the next turn collected while this one is learnt (run_turns)
     wall_time = 0.0  # seconds the run had taken at its last resume point
-    final_file = "checkpoints/final.pt"  # what only a finished run's folder holds
+    final_file = "checkpoints/final.pt"  # the finished run's networks
     config: Any  # the run's settings, as it resolved them
     schedule: Schedule
     count_visits: Callable | None = None  # the loop's visit counter, where the run counts visits
