@@ -7,6 +7,7 @@ from novelty_pursuit.variants import TABLE1_ROWS
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.config import EXPLORE_METHODS
 from novelty_pursuit.grids.reproduce import PAPER_TABLE1, reproduce_table1
+from novelty_pursuit.run.run_dir import write_record
 
 
 def test_table1_runs_every_variant_and_resumes(tmp_path, corridor):
@@ -122,10 +123,12 @@ def test_a_run_saved_before_a_setting_was_added_or_dropped_is_reused_at_the_valu
     del saved["pursuit"]["her_relabel_prob"]  # as if written before the setting existed
     saved["pursuit"]["her_unit"] = "piece"  # a dropped setting at the value every run now has
     (run / "config.json").write_text(json.dumps(saved))
+    write_record(run)  # as that version finished it
     reproduce_table1(out, **kwargs)
     assert (run / "summary.json").stat().st_mtime_ns == stamp  # reused, not run again
     saved["pursuit"]["her_unit"] = "step"  # a dropped setting's other value ran code that is gone
     (run / "config.json").write_text(json.dumps(saved))
+    write_record(run)
     with pytest.raises(NoveltyPursuitError, match="other settings"):
         reproduce_table1(out, **kwargs)
     saved["pursuit"]["no_such_setting"] = 1  # unreadable by this version: compared as written

@@ -429,7 +429,8 @@ def _crafted(path, marker, form):
 
 @pytest.fixture(scope="module")
 def interrupted_run(tmp_path_factory):
-    """A finished run's folder without its final.pt: as if interrupted after its resume point."""
+    """A finished run's folder without its final.pt and completion record: as if interrupted
+    after its resume point."""
     from tests.test_cli import run_cli
 
     out = tmp_path_factory.mktemp("interrupted") / "run"
@@ -437,6 +438,7 @@ def interrupted_run(tmp_path_factory):
                    "--eval-interval", "800", "--eval-episodes", "1", "--final-eval-episodes", "1", "--out",
                    str(out), "--no-progress").returncode == 0
     (out / "checkpoints" / "final.pt").unlink()
+    (out / "complete.json").unlink()
     return out
 
 

@@ -71,6 +71,7 @@ def test_train_resume_refuses_a_config_json_whose_env_imports_a_module(finished_
     out = tmp_path / "run"
     shutil.copytree(finished_run, out)
     (out / "checkpoints" / "final.pt").unlink()  # as if stopped after its last resume point
+    (out / "complete.json").unlink()
     _with_env(out / "config.json", env)
     assert_one_line_error(run_cli("train", "--resume", "--out", str(out)), "import the module", f"--env {env}")
     assert_one_line_error(run_cli("train", "--resume", "--out", str(out), "--env", "empty-room"), "is of the env")

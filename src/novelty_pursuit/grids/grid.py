@@ -24,7 +24,7 @@ from novelty_pursuit.run.measure import read_result
 from novelty_pursuit.grids.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import kind_of
-from novelty_pursuit.run.run_dir import LOCK, RunLock, write_json
+from novelty_pursuit.run.run_dir import LOCK, RunLock, is_complete, write_json
 from novelty_pursuit.run.run_record import read_saved
 from novelty_pursuit.version import __version__, numbers_current
 
@@ -52,7 +52,10 @@ MARKER = "reproduction.json"
 
 
 def _saved_settings(run_dir: Path) -> tuple[dict, dict] | None:
-    """(config, summary) of a finished run folder, or None if unfinished or unreadable."""
+    """(config, summary) of a finished run folder (``run_dir.is_complete``), or None if unfinished
+    or unreadable."""
+    if not is_complete(run_dir):
+        return None
     try:
         return json.loads((run_dir / "config.json").read_text()), read_result(run_dir)
     except (OSError, ValueError):
@@ -312,7 +315,8 @@ def _run_local(todo: list, runner, workers: int | None, bar, summaries: dict, ou
             process.terminate()
         for process in workers_now:
             process.join(10)
-        kept = len(summaries)
+        # a run that finished since the last look is kept too: count what the folders hold
+        kept = len(summaries) + sum(1 for key, _, run_dir in todo if key not in summaries and is_complete(run_dir))
         raise NoveltyPursuitInterrupted(
             f"interrupted; kept {kept} finished run(s) of {total} in {out / 'runs'}; the other "
             f"{total - kept} are unfinished and run again when the same command is given") from None

@@ -25,6 +25,7 @@ import threading
 from pathlib import Path
 
 from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupted
+from novelty_pursuit.run.run_dir import is_complete
 
 BACKENDS = ("local", "ray")  # where reproduce's and sweep's grids run: worker processes, or Ray tasks
 RETRIES = 2  # tries after the first
@@ -112,7 +113,9 @@ def run_on_ray(todo: list, runner, workers: int | None, address: str | None, pro
         except KeyboardInterrupt:
             for ref in pending:
                 ray.cancel(ref, force=True)
-            kept = finished + len(summaries)
+            # a run that finished since the last look is kept too: count what the folders hold
+            kept = finished + len(summaries) + sum(1 for key, _, run_dir in todo
+                                                   if key not in summaries and is_complete(run_dir))
             raise NoveltyPursuitInterrupted(
                 f"interrupted; kept {kept} finished run(s) of {total} in {out / 'runs'}; the other {total - kept} are "
                 "unfinished and run again when the same command is given") from None

@@ -28,7 +28,7 @@ from novelty_pursuit.registry import check_stored_env
 from novelty_pursuit.run.kinds import kind_of_config
 from novelty_pursuit.run.loop import Outputs, RunState, run_turns
 from novelty_pursuit.run.measure import ExplorationResult, TrainResult
-from novelty_pursuit.run.run_dir import RunLock, prepare_out_dir, write_json
+from novelty_pursuit.run.run_dir import RECORD, RunLock, is_complete, prepare_out_dir, write_json, write_record
 
 _save_state = save_resume_state
 
@@ -88,6 +88,8 @@ def _run(command: str, config, out_dir, force: bool, progress: bool, resume: boo
             else:
                 out = prepare_out_dir(out_dir, force, state_type.artifacts, lock=lock) if out_dir is not None else None
                 state = state_type(config, env)
+            if out is not None:  # a record left from before names files this run rewrites
+                (out / RECORD).unlink(missing_ok=True)
             return _drive(config, state, out, progress, resume)
         finally:
             if lock is not None:
@@ -105,8 +107,8 @@ def _open_for_resume(out_dir, config, state_type: type[RunState], lock: RunLock)
                                   "that run with its own settings")
     lock.acquire()
     try:
-        if (out / "summary.json").exists():  # written last (_drive)
-            raise NoveltyPursuitError(f"the run in {out} has finished (summary.json); nothing to resume")
+        if is_complete(out):  # its record holds (_drive)
+            raise NoveltyPursuitError(f"the run in {out} has finished ({RECORD}); nothing to resume")
         if not (out / "checkpoints" / "resume.pt").is_file():
             raise NoveltyPursuitError(f"the run in {out} stopped before its first checkpoint (step "
                                       f"{config.checkpoint_interval}); start it again with --force")
@@ -148,8 +150,9 @@ def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bo
     result = state.result(config, out, resumed_at, earlier + time.perf_counter() - start)
     if out is not None and finished:  # only a finished run writes what reads as final
         state.finish(config, out, result)
-        # summary.json last: the run reads as finished from then on; until then its resume point
+        # its record last: the run reads as finished from then on; until then its resume point
         # stays, so a run stopped while it writes its final files (or on a full disk) resumes
         write_json(out / "summary.json", state.summary(result))
+        write_record(out)  # the run is finished (run_dir.RECORD)
         (out / "checkpoints" / "resume.pt").unlink(missing_ok=True)
     return result

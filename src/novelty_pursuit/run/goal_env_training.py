@@ -42,11 +42,11 @@ from novelty_pursuit.run.loop import RunState, Schedule
 from novelty_pursuit.run.measure import Evaluation, TrainResult
 from novelty_pursuit.pursuit.novelty import RND, GoalNovelty
 from novelty_pursuit.options import SEED_MAX
-from novelty_pursuit.run.run_dir import MetricsWriter
+from novelty_pursuit.run.run_dir import RECORD, MetricsWriter
 
 # the files a run writes (checkpoints/final.pt once finished; a final.pt at the top is a folder of
 # before 0.11.0, replaced with --force)
-ARTIFACTS = ("config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
+ARTIFACTS = (RECORD, "config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
 
 
 def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int,

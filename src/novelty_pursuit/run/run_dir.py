@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
 import secrets
@@ -19,7 +20,12 @@ from novelty_pursuit.errors import NoveltyPursuitError
 
 # Everything a training run writes, as glob patterns; ``force`` removes exactly these (a
 # user's own file in the folder, even in checkpoints/, is never touched).
-RUN_ARTIFACTS = ("config.json", "metrics.csv", "summary.json", "learning_curve.png", "visits.csv",
+# Written last by a finished run: each of its files but its checkpoints and events (which kept
+# folders leave out), with its size and digest. A run is finished when its record holds
+# (``is_complete``), so a run stopped, or short of disk, while it wrote its files is no finished run.
+RECORD = "complete.json"
+UNRECORDED = ("checkpoints", "tensorboard")
+RUN_ARTIFACTS = (RECORD, "config.json", "metrics.csv", "summary.json", "learning_curve.png", "visits.csv",
                  "checkpoints/step_*.pt", "checkpoints/final.pt", "checkpoints/resume.pt", "checkpoints/*.tmp",
                  "tensorboard/events.out.tfevents.*")
 METRIC_FIELDS = ("step", "phase", "policy", "episode_return", "episode_length",
@@ -217,6 +223,34 @@ def write_json(path: Path, data: dict) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
     os.replace(tmp, path)
+
+
+def _recorded(out: Path) -> list[Path]:
+    return [p for p in sorted(out.rglob("*")) if p.is_file() and p.relative_to(out).parts[0] not in UNRECORDED
+            and p.name != RECORD and not p.name.startswith(LOCK) and not p.name.endswith(".tmp")]
+
+
+def _digest(path: Path) -> str:
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def write_record(out: Path) -> None:
+    """``RECORD``: the run's files as they are now (each one's bytes and sha256), written last."""
+    files = {p.relative_to(out).as_posix(): {"bytes": p.stat().st_size, "sha256": _digest(p)} for p in _recorded(out)}
+    write_json(out / RECORD, {"files": files})
+
+
+def is_complete(out: Path) -> bool:
+    """Whether ``out`` holds a finished run: its record, and every file it names as recorded."""
+    try:
+        files = json.loads((Path(out) / RECORD).read_text())["files"]
+        return isinstance(files, dict) and bool(files) and all(
+            (Path(out) / name).is_file() and not (Path(out) / name).is_symlink()
+            and (Path(out) / name).stat().st_size == want["bytes"] and _digest(Path(out) / name) == want["sha256"]
+            for name, want in files.items())
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
 
 
 class MetricsWriter:
