@@ -9,6 +9,7 @@ from novelty_pursuit.cli import main
 from novelty_pursuit.report.report import build_report
 from novelty_pursuit.report.report_page import write_report
 from novelty_pursuit.grids.reproduce import reproduce_fig4, reproduce_table1
+from novelty_pursuit.run.run_dir import write_record
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +46,7 @@ def test_the_report_holds_each_folders_numbers_and_names_what_is_missing(folders
             f"{float(final['final_return_std']):.3f} |") in text
     assert "320 steps a run, 2 seed(s)" in text
     assert {str(f) for f, _ in report.skipped} == {str(broken), str(root / "nowhere")}
-    assert f"`{broken}`: table1.json unreadable" in text  # the broken folder is named with its reason
+    assert f"{broken}: table1.json unreadable" in text  # the broken folder is named with its reason
     missing = "\n".join(report.missing)
     assert "Table 1: entropy of visited states, Empty Room" in missing  # a corridor is not the paper's maze
     assert "Table 2" in missing and "Figure 3" in missing
@@ -235,6 +236,7 @@ def test_runs_and_tables_written_before_success_was_named_so_read_the_same(folde
         s["final_exit_rate_greedy"] = s.pop("final_success_rate_greedy")
         s["final_exit_rate_sampled"] = s.pop("final_success_rate_sampled")
         path.write_text(json.dumps(s))
+        write_record(path.parent)  # as the record written once for results/ holds such a run
     maze = root / "corridor.txt"
     stamps = {p: p.stat().st_mtime_ns for p in (old / "runs").rglob("summary.json")}
     rows = reproduce_fig4(old, env=f"maze:{maze}", seeds=2, steps=320, workers=1, methods=("vanilla",), progress=False)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.learners.ddpg import DDPGConfig
-from novelty_pursuit.options import check, choice, number
+from novelty_pursuit.options import check, check_number, choice, number
 from novelty_pursuit.pursuit.goal_rewards import GOAL_ENV_REWARDS
 from novelty_pursuit.registry import SPHERES
 
@@ -43,6 +43,12 @@ def check_env_kwargs(value) -> None:
         json.dumps(value)
     except (TypeError, ValueError):
         raise NoveltyPursuitError("--env-kwargs must hold JSON values only (a run's config records them)") from None
+    if "render_mode" in value:  # a window (glfw) in a worker or without a display aborts the process
+        raise NoveltyPursuitError("--env-kwargs: render_mode is not an env setting a run takes; runs render nothing "
+                                  "(visits.png, the learning curves and evaluate show what a run did)")
+    if "max_episode_steps" in value:  # gymnasium's TimeLimit: the episode's length, which DDPG's schedule reads
+        check_number("max_episode_steps", value["max_episode_steps"], 1, 10**6, integer=True,
+                     option="--env-kwargs max_episode_steps")
 
 
 def check_pi_e_learner(env: str, pi_e_learner: str | None) -> None:

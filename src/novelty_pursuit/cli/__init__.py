@@ -7,7 +7,9 @@ status 2, never a traceback.
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 
 from novelty_pursuit.cli import commands
 from novelty_pursuit.cli.parser import parse_args
@@ -15,6 +17,17 @@ from novelty_pursuit.errors import NoveltyPursuitError, NoveltyPursuitInterrupte
 
 
 def main(argv: list[str] | None = None) -> int:
+    # called with argv (from Python, the tests), the caller's signal handlers come back after it
+    handlers_before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if argv is not None else {}
+    try:
+        return _main(argv)
+    finally:
+        if threading.current_thread() is threading.main_thread():
+            for number, handler in handlers_before.items():
+                signal.signal(number, handler)
+
+
+def _main(argv: list[str] | None) -> int:
     handlers = {"train": commands.cmd_train, "evaluate": commands.cmd_evaluate, "explore": commands.cmd_explore,
                 "reproduce": commands.cmd_reproduce, "plot": commands.cmd_plot, "envs": commands.cmd_envs,
                 "report": commands.cmd_report, "sweep": commands.cmd_sweep,
@@ -31,4 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("novelty-pursuit: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a full disk, a folder gone: what the system said, in one line
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"novelty-pursuit: error: {exc.strerror or exc}{where}; a stopped run continues with --resume once "
+              "it can be written", file=sys.stderr)
+        return 1
     return 0

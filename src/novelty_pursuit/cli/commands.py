@@ -8,8 +8,10 @@ import argparse
 import dataclasses
 import json
 import math
+import signal
 import statistics
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -98,6 +100,15 @@ def goal_config(cls, args: argparse.Namespace, changed: set[str], runs: str = "d
     if "task" in fields and runs == "ddpg":  # the sphere task's part: --pi-e-learner, --goal-reward
         kwargs["task"] = SphereTaskConfig(**{k: values[k] for k in changed & _names(SphereTaskConfig)})
     return cls(**kwargs, learner=from_args(DDPGConfig, args, DDPGConfig.FLAG_PREFIX))
+
+
+def finished() -> None:
+    """The command's run has finished and its files are complete: a Ctrl-C or SIGTERM from here
+    on (while its line prints, or the interpreter exits) changes nothing, so it exits 0 (``main``
+    gives a Python caller its own handlers back)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def _say_rounded(asked: int, ran: int, num_envs: int) -> None:
@@ -203,6 +214,7 @@ def cmd_train(args: argparse.Namespace) -> None:
     except KeyboardInterrupt:
         raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run" if runs == "her"
                                         else _interrupted_train(args.out)) from None
+    finished()
     if runs != "acer":  # whole cycles of one episode per env
         _say_rounded(config.steps, result.steps, config.learner.num_envs)
     print(_train_line(result, time.perf_counter() - start))
@@ -260,6 +272,7 @@ def cmd_explore(args: argparse.Namespace) -> None:
     config = goal_config(kind.config, args, changed) if goal_env else acer_config(kind.config, args)
     config = _with_row(config, row, args)
     result = explore(config, out_dir=args.out, force=args.force, progress=not args.no_progress)
+    finished()
     s = result.summary()
     if goal_env:
         _say_rounded(result.config.steps, s["steps"], config.learner.num_envs)

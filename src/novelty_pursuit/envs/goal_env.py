@@ -52,7 +52,7 @@ def make_goal_env(env: str, **kwargs) -> gym.Env:
     _register_robotics()
     try:
         return gym.make(env_id, **kwargs)
-    except gym.error.Error as exc:
+    except (gym.error.Error, ValueError) as exc:  # ValueError: no id gymnasium can parse (gym:::)
         raise NoveltyPursuitError(f"unknown gymnasium environment {env_id!r} ({exc})") from None
     except ImportError as exc:  # gymnasium's module:id form names a module to import first
         raise NoveltyPursuitError(f"gymnasium environment {env_id!r}: cannot import its module ({exc})") from None

@@ -8,6 +8,8 @@ counted from the top-left corner of the file, walls included.
 from __future__ import annotations
 
 import math
+import os
+import stat
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,12 +123,27 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
     return Layout(walls=walls, start=start, exit=exit_, name=name)
 
 
-def load_layout(path: str | Path) -> Layout:
-    """Read and parse a layout file; a missing or unreadable file is a :class:`LayoutError` too."""
+LAYOUT_MAX_BYTES = 2**20  # a 1,000 x 1,000 maze; /dev/zero or a FIFO is no layout
+
+
+def read_layout_text(path: str | Path) -> str:
+    """A layout file's text: a regular file of at most ``LAYOUT_MAX_BYTES`` (a device would be read
+    for ever or into all memory, a FIFO waited on), else a :class:`LayoutError`."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO opens at once, and is refused below
+        with os.fdopen(fd, "rb") as f:
+            info = os.fstat(f.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise LayoutError(f"cannot read maze layout {path}: not a regular file")
+            if info.st_size > LAYOUT_MAX_BYTES:
+                raise LayoutError(f"cannot read maze layout {path}: over {LAYOUT_MAX_BYTES // 2**20} MiB")
+            return f.read(LAYOUT_MAX_BYTES + 1).decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
         raise LayoutError(f"cannot read maze layout {path}: {reason}") from None
-    return parse_layout(text, source=str(path))
+
+
+def load_layout(path: str | Path) -> Layout:
+    """Read and parse a layout file; a missing or unreadable file is a :class:`LayoutError` too."""
+    return parse_layout(read_layout_text(path), source=str(path))

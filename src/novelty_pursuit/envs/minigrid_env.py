@@ -24,6 +24,7 @@ import numpy as np
 from novelty_pursuit.envs.layout import Layout
 from novelty_pursuit.envs.task import DiscreteTask, episode_limit
 from novelty_pursuit.errors import NoveltyPursuitError
+from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.registry import MINIGRID_PREFIX
 
 MINIGRID_MOVES = ("left", "right", "forward")  # minigrid's actions 0, 1, 2; 3-6 pick up, drop, toggle, done
@@ -37,8 +38,9 @@ def parse_name(env: str) -> tuple[str, int | None]:
         raise NoveltyPursuitError(f"{env}: name a MiniGrid env after minigrid:, e.g. minigrid:MiniGrid-FourRooms-v0")
     if not at:
         return env_id, None
-    if not seed.isdigit():
-        raise NoveltyPursuitError(f"{env}: the layout seed after @ must be a non-negative integer, got {seed!r}")
+    if not seed.isdigit() or int(seed) > SEED_MAX:  # every reset is seeded with it: NumPy's range
+        raise NoveltyPursuitError(f"{env}: the layout seed after @ must be an integer in [0, {SEED_MAX}], "
+                                  f"got {seed[:30]!r}")
     return env_id, int(seed)
 
 
@@ -48,7 +50,7 @@ def _make(env_id: str, max_steps: int | None = None, render_mode: str | None = N
     kwargs = {} if max_steps is None else {"max_steps": int(max_steps)}
     try:
         env = gym.make(env_id, render_mode=render_mode, **kwargs)
-    except gym.error.Error as exc:
+    except (gym.error.Error, ValueError) as exc:  # ValueError: no id gymnasium can parse
         raise NoveltyPursuitError(f"unknown MiniGrid env {env_id!r} ({exc})") from None
     from minigrid.minigrid_env import MiniGridEnv
 

@@ -25,7 +25,7 @@ from novelty_pursuit.grids.grid import run_all, run_explore, run_train
 from novelty_pursuit.run.measure import plot_visit_heatmap, read_result, read_visits_csv
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import discrete_task, is_goal_env
-from novelty_pursuit.run.run_dir import write_json
+from novelty_pursuit.run.run_dir import write_atomically, write_json
 from novelty_pursuit.grids.tables import better_mode, write_final_returns, write_rows_csv
 from novelty_pursuit.version import numbers_current
 
@@ -147,7 +147,7 @@ def table1_rows(summaries: dict[tuple[str, int], dict], methods, paper: bool = T
 
 def write_table1(rows: list[dict], out: Path) -> None:
     write_rows_csv(rows, out / "table1.csv")
-    (out / "table1.md").write_text(format_table1(rows) + "\n")
+    write_atomically(out / "table1.md", format_table1(rows) + "\n")
     write_json(out / "table1.json", {"rows": rows})
 
 
@@ -200,7 +200,7 @@ def figure7(run_dirs: list[Path], path: Path) -> dict:
     means = {k: float(np.mean([r[k] for r in per_run if r[k] is not None] or [math.nan])) for k in keys}
     lines = ["seed,boundary_size," + ",".join(keys)]
     lines += [f"{r['seed']},{r['boundary_size']}," + ",".join(str(r[k]) for k in keys) for r in per_run]
-    path.with_suffix(".csv").write_text("\n".join(lines) + "\n")
+    write_atomically(path.with_suffix(".csv"), "\n".join(lines) + "\n")
     plot_visit_heatmap(counts, reachable, goals, path,
                        f"Figure 7: {first['method']} data on {first['env']}, {first['steps']} steps, "
                        f"seed {first['seed']}\nmean of {len(per_run)} seed(s): {means['top_k_in_boundary']:.0%} of the "

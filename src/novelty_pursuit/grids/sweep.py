@@ -36,6 +36,8 @@ from novelty_pursuit.registry import check_stored_env, env_kind
 from novelty_pursuit.grids.tables import write_rows_csv
 from novelty_pursuit.run.kinds import COMMANDS, RunKind, run_kind
 
+from novelty_pursuit.run.run_dir import write_atomically
+
 RUNNERS = {"explore": run_explore, "train": run_train}  # a grid's worker function per command
 
 
@@ -165,7 +167,7 @@ def run_sweep(path: str | Path, out_dir: str | Path, workers: int | None = None,
         rows.append({"variant": name, "seeds": len(values), f"{measure}_mean": float(values.mean()),
                      f"{measure}_std": float(values.std()), "per_seed": " ".join(f"{v:.4f}" for v in values)})
     write_rows_csv(rows, out / "sweep.csv")
-    (out / "sweep.md").write_text(format_sweep(rows) + "\n")
+    write_atomically(out / "sweep.md", format_sweep(rows) + "\n")
     return rows
 
 

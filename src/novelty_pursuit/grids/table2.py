@@ -16,7 +16,7 @@ from novelty_pursuit.run.measure import read_visits_csv
 from novelty_pursuit.registry import MARIO_LEVELS
 from novelty_pursuit.grids.reproduce import curves_at_better_mode, train_configs
 from novelty_pursuit.grids.tables import final_return_rows, write_rows_csv
-from novelty_pursuit.run.run_dir import write_json
+from novelty_pursuit.run.run_dir import write_atomically, write_json
 from novelty_pursuit.variants import display, footnote_lines, with_variant
 
 
@@ -121,7 +121,7 @@ def _plot_trajectories(out: Path, level: str, methods: list[str], steps: int, pi
 
 def _write_table2(rows: list[dict], out: Path) -> None:
     write_rows_csv(rows, out / "table2.csv")
-    (out / "table2.md").write_text(format_table2(rows) + "\n")
+    write_atomically(out / "table2.md", format_table2(rows) + "\n")
 
 
 def format_table2(rows: list[dict]) -> str:

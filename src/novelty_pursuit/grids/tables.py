@@ -10,13 +10,15 @@ import numpy as np
 from novelty_pursuit.run.measure import bootstrap_interval
 from novelty_pursuit.variants import display, footnote_lines, row_note
 
+from novelty_pursuit.run.run_dir import write_atomically
+
 
 def write_rows_csv(rows: list[dict], path: Path) -> None:
     """Table rows (dicts with the same keys) as CSV: a header, floats as they are (their
     shortest exact form, so that a reader such as ``report`` rounds them once, not twice)."""
     fields = list(rows[0])
     lines = [",".join(fields)] + [",".join(csv_cell(r[f]) for f in fields) for r in rows]
-    Path(path).write_text("\n".join(lines) + "\n")
+    write_atomically(path, "\n".join(lines) + "\n")
 
 
 def csv_cell(value) -> str:

@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from novelty_pursuit.run.run_dir import save_png, write_atomically  # noqa: E402
+
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing mean over up to ``window`` values (shorter at the start)."""
@@ -34,7 +36,7 @@ def _save_return_axes(fig, ax, ylabel: str, title: str, legend_loc: str, path,
     ax.grid(alpha=0.3)
     ax.legend(loc=legend_loc, fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_png(fig, path)
     plt.close(fig)
 
 
@@ -130,7 +132,7 @@ def plot_grouped_curves(curves: dict[str, dict], path: Path, title: str,
         group = csv_cell(display(label))  # "label, mode" quoted
         rows += [f"{group},{s},{m:.6f},{d:.6f},{len(c['runs'])}" for s, m, d in zip(c["steps"], c["mean"], c["std"])]
     _save_return_axes(fig, ax, "evaluation return", title, "upper left", path, return_range)
-    path.with_suffix(".csv").write_text("\n".join(rows) + "\n")
+    write_atomically(path.with_suffix(".csv"), "\n".join(rows) + "\n")
 
 
 def plot_positions_over_level(level_map: np.ndarray, visits: dict[str, np.ndarray], tile: int, path: Path,
@@ -159,5 +161,5 @@ def plot_positions_over_level(level_map: np.ndarray, visits: dict[str, np.ndarra
     axes[-1, 0].set_xlabel("level x (pixels)")
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_png(fig, path, dpi=100)
     plt.close(fig)

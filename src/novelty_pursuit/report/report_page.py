@@ -17,8 +17,8 @@ def settings_line(section: Section) -> str:
     s = section.settings
     skipped = (f"; skipped, config.json unreadable: {', '.join(s['unreadable'])}" if s.get("unreadable") else "")
     if "env" not in s:
-        return f"source `{section.source}`; settings not recorded{skipped}"
-    return (f"source `{section.source}`; env {s['env']}, {s['steps'] if s['steps'] is not None else 'default'} "
+        return f"source {section.source}; settings not recorded{skipped}"
+    return (f"source {section.source}; env {s['env']}, {s['steps'] if s['steps'] is not None else 'default'} "
             f"steps a run, {s['seeds']} seed(s), runs: {', '.join(s['runs'])}; version {s['version']}; "
             f"machine: {s['machine']}{skipped}")
 
@@ -30,7 +30,10 @@ def deviations_of(section: Section) -> list[str]:
 def _md(text) -> str:
     """Text from folder, variant and maze names as Markdown shows it: no raw HTML, no broken
     table cells or lines."""
-    return html.escape(str(text), quote=False).replace("|", "\\|").replace("\n", " ").replace("\r", " ")
+    text = html.escape(str(text), quote=False).replace("\n", " ").replace("\r", " ")
+    for mark in "\\`[]|":  # no link, image or code span a name could open; no broken table cell
+        text = text.replace(mark, "\\" + mark)
+    return text
 
 
 def to_markdown(report: Report, image_names: dict[Path, str]) -> str:
@@ -53,7 +56,7 @@ def to_markdown(report: Report, image_names: dict[Path, str]) -> str:
     out += [f"- {title}" for title in report.missing] or ["- nothing: every table and figure of the paper is here"]
     if report.skipped:
         out.append("\n## Skipped folders\n")
-        out += [f"- `{_md(folder)}`: {_md(why)}" for folder, why in report.skipped]
+        out += [f"- {_md(folder)}: {_md(why)}" for folder, why in report.skipped]
     return "\n".join(out) + "\n"
 
 

@@ -30,6 +30,7 @@ from novelty_pursuit.run.collect import RolloutCollector
 from novelty_pursuit.run.checkpoint import save_checkpoint
 from novelty_pursuit.config import TrainConfig
 from novelty_pursuit.envs import resolve_task
+from novelty_pursuit.envs.layout import read_layout_text
 from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run.evaluate import Evaluator
 from novelty_pursuit.pursuit.exploitation import ExploitationSide
@@ -157,4 +158,4 @@ def _layout_record(env: str) -> dict:
     maze the policy was trained on, wherever it runs and whatever became of the file."""
     if not env.startswith(MAZE_PREFIX):
         return {}
-    return {"layout_text": Path(env[len(MAZE_PREFIX):]).read_text(encoding="utf-8")}
+    return {"layout_text": read_layout_text(env[len(MAZE_PREFIX):])}

@@ -11,11 +11,13 @@ point from elsewhere (a shared folder, a download, a file swapped in) is refused
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import hmac
 import os
 import pickle
 import secrets
+import stat
 import struct
 from pathlib import Path
 
@@ -35,10 +37,24 @@ def save_checkpoint(path: Path, config: dict, step: int, learner_state: dict) ->
     tmp = path.with_suffix(path.suffix + ".tmp")
     try:
         torch.save({"format": FORMAT, "version": VERSION, "config": config, "step": step, **learner_state}, tmp)
+    except RuntimeError as exc:  # torch's writer on a full disk ("enforce fail"): what the system says
+        tmp.unlink(missing_ok=True)
+        raise _unwritten(path, exc) from None
     except BaseException:  # Ctrl-C mid-write: no half file left behind
         tmp.unlink(missing_ok=True)
         raise
     os.replace(tmp, path)
+
+
+def _unwritten(path: Path, exc: RuntimeError) -> OSError:
+    """torch's failed write as the OSError it was: no space left, where the disk is full."""
+    try:
+        full = os.statvfs(path.parent).f_bavail == 0
+    except OSError:
+        full = False
+    if full:
+        return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+    return OSError(errno.EIO, f"cannot write {path.name} ({str(exc).splitlines()[0][:120]})", str(path))
 
 
 def load_checkpoint(path: str | Path) -> dict:
@@ -98,6 +114,10 @@ def signing_key() -> bytes:
                     pass
             finally:
                 tmp.unlink(missing_ok=True)
+        mode = path.stat().st_mode
+        if mode & 0o077:  # as ssh refuses a private key that others can read: they could sign resume points
+            raise NoveltyPursuitError(f"the key that signs resume points, {path}, can be read or written by others "
+                                      f"(mode {stat.S_IMODE(mode):03o}); make it yours alone: chmod 600 {path}")
         key = path.read_bytes()
     except OSError as exc:
         raise NoveltyPursuitError(f"cannot read or create the key that signs resume points, {path}: "

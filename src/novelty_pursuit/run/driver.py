@@ -84,6 +84,7 @@ def _run(command: str, config, out_dir, force: bool, progress: bool, resume: boo
             if resume:
                 out = _open_for_resume(out_dir, config, state_type, lock)
                 state = load_resume_state(out / "checkpoints" / "resume.pt", state_type)
+                _refuse_edited(out, config, state.config)
                 torch.set_rng_state(state.torch_rng)
             else:
                 out = prepare_out_dir(out_dir, force, state_type.artifacts, lock=lock) if out_dir is not None else None
@@ -116,6 +117,16 @@ def _open_for_resume(out_dir, config, state_type: type[RunState], lock: RunLock)
         lock.release()
         raise
     return out
+
+
+def _refuse_edited(out: Path, config, signed) -> None:
+    """The signed resume point continues the run it was written by: a ``config.json`` edited since
+    (another seed, more steps) would be recorded beside numbers it did not make."""
+    ours, theirs = (json.loads(json.dumps(c.to_dict())) for c in (config, signed))
+    differ = sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
+    if differ:
+        raise NoveltyPursuitError(f"{out}/config.json disagrees with the run's signed resume point in "
+                                  f"{', '.join(differ[:5])}; restore it, or start the run again with --force")
 
 
 def _drive(config, state: RunState, out: Path | None, progress: bool, resume: bool):

@@ -35,7 +35,7 @@ from novelty_pursuit.run.exploration import STATS_EVERY, ExplorationRun
 from novelty_pursuit.run.loop import Schedule
 from novelty_pursuit.run.measure import ExplorationResult, visit_counter, write_visits_csv
 from novelty_pursuit.pursuit.novelty import GoalNovelty
-from novelty_pursuit.run.run_dir import open_run_outputs
+from novelty_pursuit.run.run_dir import open_run_outputs, save_png
 
 class GoalPursuitExplorer:
     """Novelty-pursuit's explorer on a goal env, as the run's loop drives it (``loop.Side``):
@@ -178,5 +178,5 @@ def _plot_visits(result: ExplorationResult, space, path: Path) -> None:
     ax.set_xlabel("achieved goal x")
     ax.set_ylabel("achieved goal y")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, dpi=110)
     plt.close(fig)

@@ -26,7 +26,7 @@ from novelty_pursuit.run.loop import RunState, Schedule
 from novelty_pursuit.run.measure import Evaluation, TrainResult
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run.evaluate import test_episodes
-from novelty_pursuit.run.run_dir import RUN_ARTIFACTS, open_run_outputs
+from novelty_pursuit.run.run_dir import RUN_ARTIFACTS, open_run_outputs, save_png
 
 # the files a run writes (result.json and a top-level final.pt: a folder of before 0.11.0, replaced with --force)
 HER_ARTIFACTS = (*RUN_ARTIFACTS, "success.png", "result.json", "final.pt")
@@ -156,6 +156,6 @@ def _plot_success(curve: list[dict], path: Path, title: str) -> None:
     ax.set_ylim(-0.02, 1.02)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, dpi=110)
     plt.close(fig)
 

@@ -20,6 +20,7 @@ envs (a turn is one whole episode in every env, baselines' cycle:
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from collections.abc import Callable
@@ -28,6 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from novelty_pursuit.errors import NoveltyPursuitError
 from novelty_pursuit.run.collect import Episode
 
 
@@ -208,6 +210,7 @@ def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side
             acting.learn(batch, progress)
             if other is not None:
                 other.learn_from_other(batch, progress)
+            check_finite(getattr(state, "learners", {}), total_steps())
             if following is not None:
                 next_batch, next_finished, state.ahead = following.result()
                 state.ready = (next_batch, next_finished)
@@ -244,6 +247,17 @@ def run_turns(state: RunCounters, total_steps: Callable[[], int], explorer: Side
     finally:
         if pool is not None:  # after an interruption too: the collection in flight ends first
             pool.shutdown(cancel_futures=True)
+
+
+def check_finite(learners: dict, step: int) -> None:
+    """Stop a run whose learning diverged (a learning rate far too large, say): a loss that is no
+    longer finite would otherwise go on, as NaN weights, to a finished run that learnt nothing.
+    The run stops before its next resume point, so its last one is kept."""
+    for tag, learner in learners.items():
+        for name, value in (getattr(learner, "last_stats", None) or {}).items():
+            if "loss" in name and not math.isfinite(value):
+                raise NoveltyPursuitError(f"the run diverged at step {step:,}: {tag}'s {name} is {value} (a learning "
+                                          "rate or scale too large?); it stops there, its last resume point kept")
 
 
 def _timed(collect: Callable[[], tuple], total_steps: Callable[[], int]) -> tuple:

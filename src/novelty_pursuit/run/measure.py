@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from novelty_pursuit.run.run_dir import save_png, write_atomically
+
 
 def visit_counter(space, achieved):
     """The loop's visit counter on an env of goal space ``space`` (the env adapter's): a turn's
@@ -34,7 +36,7 @@ def write_visits_csv(path: Path, visits: np.ndarray, cells: np.ndarray, grid: bo
     axes = "xyzw"[:coordinates.shape[1]] if coordinates.shape[1] <= 4 else [f"v{i}" for i in range(index.shape[1])]
     rows = [",".join([*axes, "visits"])]
     rows += [",".join(str(int(v)) for v in c) + f",{visits[tuple(i)]}" for c, i in zip(coordinates, index)]
-    Path(path).write_text("\n".join(rows) + "\n")
+    write_atomically(path, "\n".join(rows) + "\n")
 
 
 def read_visits_csv(path: Path) -> np.ndarray:
@@ -155,7 +157,7 @@ def plot_visit_heatmap(counts: np.ndarray, reachable: np.ndarray, queue_goals: n
     ax.set_yticks([])
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), fontsize=8, ncol=1, frameon=False)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_png(fig, path, dpi=120)
     plt.close(fig)
 
 

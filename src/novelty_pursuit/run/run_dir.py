@@ -219,10 +219,28 @@ def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str,
     return path
 
 
+def write_atomically(path: Path, data: str | bytes) -> None:
+    """``path`` holds ``data`` whole or is as it was: written beside it, then moved onto it."""
+    path = Path(path)
+    tmp = path.with_name(f"{path.name}.tmp")
+    try:
+        tmp.write_bytes(data.encode() if isinstance(data, str) else data)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
-    os.replace(tmp, path)
+    write_atomically(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
+
+
+def save_png(fig, path: Path, **kwargs) -> None:
+    """A matplotlib figure as ``path`` (a PNG), written atomically."""
+    import io
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", **kwargs)
+    write_atomically(path, buffer.getvalue())
 
 
 def _recorded(out: Path) -> list[Path]:
