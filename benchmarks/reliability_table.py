@@ -183,6 +183,67 @@ row(1, "train", "--resume", "--out", "m2", show="(config.json's env: minigrid:do
 Path("s.json").write_text(json.dumps({"base": {"env": "gym:download.payload:FetchReach-v4"}}))
 row(1, "sweep", "s.json", "--out", "s1", show="(a sweep file's env: gym:download.payload:FetchReach-v4) novelty-pursuit sweep s.json --out s1")
 print(f"|  | (the payload ran: {Path('PAYLOAD-RAN').exists()}) | | |")
+# 2: a finished run's visits.csv cut short afterwards: the run is no finished run, and runs again
+Path("corr.txt").write_text("#####\n#S.G#\n#####\n")
+G = ["table1", "--env", "maze:corr.txt", "--seeds", "1", "--steps", "320", "--methods", "random", "--no-progress"]
+quiet("reproduce", *G, "--out", "g2")
+v = Path("g2/runs/random/seed-0/visits.csv"); v.write_text(v.read_text()[:10])
+row(2, "reproduce", *G, "--out", "g2", show="(a run's visits.csv cut to 10 bytes) novelty-pursuit reproduce table1 ... --out g2")
+print(f"|  | (visits.csv afterwards: {v.stat().st_size} bytes, its run's record holds: {Path('g2/runs/random/seed-0/complete.json').exists()}) | | |")
+# 3: report over a folder whose CSV is a link to a file outside it
+Path("secret.txt").write_text("x,y,visits\nSECRET,1,1\n"); os.remove("g2/figure7.csv"); os.symlink(W3 / "secret.txt", "g2/figure7.csv")
+row(3, "report", "g2", "--out", "rep3", show="(g2/figure7.csv a link to secret.txt) novelty-pursuit report g2 --out rep3")
+print(f"|  | (the secret in the page: {any('SECRET' in p.read_text() for p in Path('rep3').glob('report.*')) if Path('rep3').exists() else False}) | | |")
+# 4: a run stopped between its final.pt and its summary
+STOP = ("import sys, novelty_pursuit.run.driver as d\n"
+        "def stop(path, data): raise KeyboardInterrupt\n"
+        "d.write_json = stop\n"
+        "from novelty_pursuit.cli import main; sys.exit(main(sys.argv[1:]))")
+T4 = ["train", "--env", "maze:corr.txt", "--steps", "400", "--checkpoint-interval", "200", "--no-progress", "--out", "t4"]
+p = subprocess.run([PY, "-c", STOP, *T4], capture_output=True, text=True, env=ENV)
+print(f"| 4 | `novelty-pursuit {' '.join(T4)}`, stopped as it writes summary.json | {p.returncode} | {last(p.stderr)} |")
+row(4, "train", "--resume", "--out", "t4", "--no-progress")
+# 6: reproduce --force into a folder that a running train holds
+p = subprocess.Popen([*NP, "train", "--env", "maze:corr.txt", "--steps", "200000", "--no-progress", "--out", "t6"],
+                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV, start_new_session=True)
+while not Path("t6/.lock").exists(): time.sleep(0.1)
+before = sorted(x.name for x in Path("t6").iterdir())
+row(6, "reproduce", *G, "--out", "t6", "--force")
+print(f"|  | (t6 before: {before}; after: {sorted(x.name for x in Path('t6').iterdir())}) | | |")
+os.killpg(p.pid, signal.SIGKILL); p.wait()
+# 7: the cases that must be one line
+for kwargs in ('{"max_episode_steps": 0}', '{"max_episode_steps": -5}', '{"max_episode_steps": 1e18}', '{"render_mode": "human"}'):
+    row(7, "explore", "--env", "gym:FetchReach-v4", "--steps", "100", "--env-kwargs", kwargs, "--out", "e7", "--no-progress")
+print(f"|  | (e7 written: {Path('e7').exists()}) | | |")
+row(7, "explore", "--env", "gym:::", "--steps", "100")
+row(7, "explore", "--env", "minigrid:MiniGrid-Empty-5x5-v0@99999999999999999999", "--steps", "100")
+row(7, "train", "--env", "maze:corr.txt", "--steps", "2000", "--hyperparams", "learning_rate=1e18", "--no-progress", "--out", "t7")
+Path("ragged").mkdir(); shutil.copytree("g2/runs", "ragged/runs"); shutil.copy("g2/reproduction.json", "ragged/")
+Path("ragged/figure7.csv").write_text("x,y,visits\n1,2\n3,4,5,6\n")
+for name in ("table1.json", "figure7.png"): shutil.copy(f"g2/{name}", "ragged/")
+row(7, "report", "ragged", "--out", "rep7", show="(ragged/figure7.csv with ragged rows) novelty-pursuit report ragged --out rep7")
+os.mkfifo("fifo.txt"); Path("big.txt").write_text("#" * (2**20 + 1))
+for maze in ("/dev/zero", "fifo.txt", "big.txt"):
+    row(7, "explore", "--env", f"maze:{maze}", "--steps", "100")
+p = subprocess.run([PY, "-c", "import os, signal, sys, novelty_pursuit.cli.commands as c\n"
+                    "line = c._train_line\n"
+                    "def late(*a): os.kill(os.getpid(), signal.SIGINT); return line(*a)\n"
+                    "c._train_line = late\n"
+                    "from novelty_pursuit.cli import main; sys.exit(main(sys.argv[1:]))",
+                    "train", "--env", "maze:corr.txt", "--steps", "200", "--no-progress", "--out", "t7s"],
+                   capture_output=True, text=True, env=ENV)
+print(f"| 7 | `novelty-pursuit train --env maze:corr.txt --steps 200 --out t7s`, SIGINT once it has finished | {p.returncode} | {last(p.stdout)[:80]}... |")
+p = subprocess.run([PY, "-c", STOP, *T4[:-1], "t7r"], capture_output=True, text=True, env=ENV)
+c = json.loads(Path("t7r/config.json").read_text()); c["seed"] = 7; Path("t7r/config.json").write_text(json.dumps(c))
+row(7, "train", "--resume", "--out", "t7r", show="(t7r/config.json's seed edited) novelty-pursuit train --resume --out t7r")
+Path("open.key").write_bytes(os.urandom(32)); os.chmod("open.key", 0o644)
+p = subprocess.run([*NP, "train", "--env", "maze:corr.txt", "--steps", "400", "--checkpoint-interval", "200", "--no-progress",
+                    "--out", "t7k"], capture_output=True, text=True, env={**ENV, "NOVELTY_PURSUIT_KEY": str(W3 / "open.key")})
+print(f"| 7 | `NOVELTY_PURSUIT_KEY=open.key (mode 644) novelty-pursuit train ... --out t7k` | {p.returncode} | {last(p.stderr)} |")
+link = "[x](javascript:alert(1))"
+quiet("reproduce", *G, "--out", link); quiet("report", link, "--out", "rep7l")
+md = Path("rep7l/report.md").read_text()
+print(f"| 7 | `novelty-pursuit report '{link}' --out rep7l` | 0 | (a live link in report.md: {'[x](javascript' in md}) |")
 # the run lock raced: two processes take the lock of the same folder at the same moment, 200 times
 RACE = """import json, sys, time
 from pathlib import Path
@@ -213,6 +274,8 @@ for kind in ("stale", "fresh"):
              for _ in range(2)]
     held = [{k: (a, b) for k, a, b in json.loads(p.communicate()[0])} for p in procs]
     twice = sum(1 for k in held[0] if k in held[1] and held[0][k][0] < held[1][k][1] and held[1][k][0] < held[0][k][1])
+    both = sum(1 for k in held[0] if k in held[1])
     print(f"| 5 | two processes take the {kind} lock of one folder at once, {trials} trials | | held by both at once in "
-          f"{twice} of {trials} (held by one: {sum(1 for k in range(trials) if (k in held[0]) != (k in held[1]))}) |")
+          f"{twice} of {trials} (by one: {sum(1 for k in range(trials) if (k in held[0]) != (k in held[1]))}; by both "
+          f"in turn: {both - twice}) |")
 os.chdir("/"); shutil.rmtree(W3, ignore_errors=True)
