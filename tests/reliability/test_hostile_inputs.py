@@ -96,9 +96,10 @@ def test_a_signal_after_the_run_has_finished_exits_0(tmp_path, corridor, monkeyp
         return line(result, wall)
 
     monkeypatch.setattr(commands, "_train_line", interrupted_while_printing)
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     assert main(["train", "--env", corridor, *TINY, "--out", str(tmp_path / "run")]) == 0
     assert (tmp_path / "run" / "complete.json").exists()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the caller's handlers are back
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before  # the caller's, back
 
 
 def test_resume_refuses_a_config_json_edited_since_its_signed_resume_point(tmp_path, corridor, monkeypatch):
