@@ -24,7 +24,7 @@ from novelty_pursuit.run.measure import read_result
 from novelty_pursuit.grids.grid_ray import BACKENDS
 from novelty_pursuit.options import check_number
 from novelty_pursuit.registry import kind_of
-from novelty_pursuit.run.run_dir import LOCK, RunLock, is_complete, write_json
+from novelty_pursuit.run.run_dir import RunLock, entries, is_complete, write_json
 from novelty_pursuit.run.run_record import read_saved
 from novelty_pursuit.version import __version__, numbers_current
 
@@ -137,17 +137,15 @@ def is_reproduction(out: Path) -> bool:
     ``runs`` folder (such as the peers' runs ``benchmarks/peers.py`` writes before reproduce)."""
     if (out / MARKER).exists():
         return True
-    names = {p.name for p in out.iterdir() if not p.name.startswith(LOCK)}  # the lock's own files
+    names = {p.name for p in entries(out)}
     return "runs" in names and names <= _OUTPUTS
 
 
 def prepare(out: Path, force: bool) -> None:
-    """Accept ``out`` if new, empty or a reproduction folder (``MARKER``); a folder holding
-    other files needs ``force`` (then only reproduce's own files in it are replaced)."""
-    if out.exists() and not out.is_dir():
-        raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
-    if out.is_dir() and not is_reproduction(out) and any(not p.name.startswith(LOCK) for p in out.iterdir()) \
-            and not force:
+    """Accept the folder ``out`` (made, its lock held: ``run_all``) if empty or a reproduction
+    folder (``MARKER``); a folder holding other files needs ``force`` (then only reproduce's own
+    files in it are replaced)."""
+    if not is_reproduction(out) and entries(out) and not force:
         raise NoveltyPursuitError(f"output folder {out} holds files that reproduce did not write; pass --force to "
                                   "write into it (only reproduce's own tables, figures and runs get replaced)")
     try:

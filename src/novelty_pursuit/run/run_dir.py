@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import os
 import secrets
@@ -170,6 +171,12 @@ def _remove_if_same(path: Path, text: str) -> None:
         aside.unlink(missing_ok=True)
 
 
+def entries(folder: Path) -> list[Path]:
+    """What ``folder`` holds but its lock's own files (``LOCK``, its claim, temporary and aside
+    files), which say who writes there, not what was written."""
+    return [p for p in Path(folder).iterdir() if not p.name.startswith(LOCK)]
+
+
 def _ours(path: Path, artifacts: tuple[str, ...]) -> list[Path]:
     return sorted({p for pattern in artifacts for p in path.glob(pattern)})
 
@@ -187,7 +194,7 @@ def prepare_out_dir(path: str | Path, force: bool = False, artifacts: tuple[str,
     if path.exists() and not path.is_dir():
         raise NoveltyPursuitError(f"output path {path} exists and is not a folder")
     def refuse_if_not_empty() -> None:
-        if not force and any(not p.name.startswith(LOCK) for p in path.iterdir()):  # the lock's files
+        if not force and entries(path):
             raise NoveltyPursuitError(f"output folder {path} is not empty; pass --force to overwrite its results")
 
     existed = path.is_dir()
@@ -236,8 +243,6 @@ def write_json(path: Path, data: dict) -> None:
 
 def save_png(fig, path: Path, **kwargs) -> None:
     """A matplotlib figure as ``path`` (a PNG), written atomically."""
-    import io
-
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", **kwargs)
     write_atomically(path, buffer.getvalue())
