@@ -77,7 +77,7 @@ def test_a_full_disk_stops_a_run_in_one_line_and_it_resumes_once_there_is_space(
     out = tmp_path / "run"
     assert main([*settings, "--out", str(out)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "No space left on device" in err[0], err
+    assert len(err) == 1 and "No space left on device" in err[0] and "train --resume --out" in err[0], err
     monkeypatch.undo()  # space freed
     assert main(["train", "--resume", "--out", str(out), "--no-progress"]) == 0
     summary = [{k: v for k, v in json.loads((o / "summary.json").read_text()).items() if k != "wall_time_s"}

@@ -46,7 +46,6 @@ def _main(argv: list[str] | None) -> int:
         return 130
     except OSError as exc:  # a full disk, a folder gone: what the system said, in one line
         where = f" ({exc.filename})" if exc.filename else ""
-        print(f"novelty-pursuit: error: {exc.strerror or exc}{where}; a stopped run continues with --resume once "
-              "it can be written", file=sys.stderr)
+        print(f"novelty-pursuit: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 1
     return 0

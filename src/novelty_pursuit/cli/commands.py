@@ -136,12 +136,12 @@ def _saved_env(out: str | None) -> str | None:
         return None
 
 
-def _interrupted_train(out: str) -> str:
-    resume = Path(out) / "checkpoints" / "resume.pt"
-    if resume.is_file():
-        return (f"interrupted; {out} keeps the run up to its last checkpoint: continue it with "
+def _where_train_stands(out: str) -> str:
+    """What a stopped training run left in ``out``: a resume point to continue from, or none."""
+    if (Path(out) / "checkpoints" / "resume.pt").is_file():
+        return (f"{out} keeps the run up to its last checkpoint: continue it with "
                 f"'novelty-pursuit train --resume --out {out}'")
-    return f"interrupted before the first checkpoint; {out} holds no finished or resumable run"
+    return f"{out} holds no finished or resumable run (it stopped before its first checkpoint)"
 
 
 def _named_row(args: argparse.Namespace) -> str | None:
@@ -213,7 +213,12 @@ def cmd_train(args: argparse.Namespace) -> None:
                        resume=args.resume)
     except KeyboardInterrupt:
         raise NoveltyPursuitInterrupted(f"interrupted; {args.out} holds no finished run" if runs == "her"
-                                        else _interrupted_train(args.out)) from None
+                                        else f"interrupted; {_where_train_stands(args.out)}") from None
+    except OSError as exc:  # a full disk: the system's words, and what the run left to resume
+        if runs == "her" or args.out is None:
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        raise OSError(exc.errno, f"{exc.strerror or exc}{where}; {_where_train_stands(args.out)}") from None
     finished()
     if runs != "acer":  # whole cycles of one episode per env
         _say_rounded(config.steps, result.steps, config.learner.num_envs)
