@@ -85,12 +85,11 @@ def _run(command: str, config, out_dir, force: bool, progress: bool, resume: boo
                 out = _open_for_resume(out_dir, config, state_type, lock)
                 state = load_resume_state(out / "checkpoints" / "resume.pt", state_type)
                 _refuse_edited(out, config, state.config)
+                (out / RECORD).unlink(missing_ok=True)  # the stopped run's, which its files fail: rewritten at the end
                 torch.set_rng_state(state.torch_rng)
             else:
                 out = prepare_out_dir(out_dir, force, state_type.artifacts, lock=lock) if out_dir is not None else None
                 state = state_type(config, env)
-            if out is not None:  # a record left from before names files this run rewrites
-                (out / RECORD).unlink(missing_ok=True)
             return _drive(config, state, out, progress, resume)
         finally:
             if lock is not None:
