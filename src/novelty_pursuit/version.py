@@ -4,7 +4,7 @@ their numbers last changed: ``reproduce`` reuses a finished run written by that 
 later one (up to this one), so a version that changes the mazes' numbers leaves Mario's
 finished runs valid. CHANGELOG.md says which version changed what."""
 
-__version__ = "0.12.0"
+__version__ = "1.0.0"
 
 # numbers -> the version whose changes last altered them (benchmarks/run_hashes.py holds every
 # later version to them); a setting added since, with its default the old behaviour, keeps them

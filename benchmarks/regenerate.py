@@ -1,0 +1,208 @@
+"""The 1.0 regeneration: every target of docs/reproducing.md, one folder each, run in order by
+family (the mazes, the goal envs, Mario) and resumable: a finished run is reused, so the
+script started again after a machine went goes on where it stopped.
+
+    .venv/bin/python benchmarks/regenerate.py --family mazes --out /work/regen
+    .venv/bin/python benchmarks/regenerate.py --list
+
+Each target is the commands a user would type (``reproduce ...``, ``benchmarks/peers.py``,
+``benchmarks/walls_explore.py``) into ``OUT/TARGET``. Before they run, finished runs of the
+same settings kept in ``results/`` by an earlier release are copied in where ``seed_from``
+names them; the commands' own reuse check (the same ``config.json``, numbers unchanged since
+``version.NUMBERS_SINCE``, a complete record) decides whether they are kept, and a copied run
+of other settings makes the command refuse, so nothing stale is kept silently. After the
+commands, ``MANIFEST`` is written: the commands, this version and commit, the machine, seeds,
+steps, the runs' versions and their summed wall time. Copy a finished folder into ``results/``
+with ``--keep RESULTS`` (checkpoints, TensorBoard events and locks left out).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SEEDS = 5
+CORRIDORS = ("comb", "corridor-rooms", "serpentine", "spiral")
+LAYOUTS = "src/novelty_pursuit/envs/layouts"
+TABLE1 = ("random,bonus,novelty-pursuit,novelty-pursuit-planning-oracle,novelty-pursuit-counts-oracle,"
+          "novelty-pursuit-oracles,novelty-pursuit-plus,bonus-achieved-goal,novelty-pursuit-min-density")
+EXPLORE = "random,novelty-pursuit,novelty-pursuit-plus"
+
+
+@dataclass(frozen=True)
+class Target:
+    name: str  # the folder's name under results/
+    family: str  # mazes, goal-envs, mario: one worktree and venv each
+    what: str  # the table or figure, as results/index.md names it
+    commands: tuple[tuple[str, ...], ...]  # argv after the python of the venv, --out OUT/name appended
+    seeds: int = SEEDS
+    steps: int | None = None  # None: the env's default budget (Table 3's; a custom maze's rule)
+    seed_from: dict = field(default_factory=dict)  # results/FOLDER -> rows whose runs are copied in first
+
+
+def _reproduce(*args: str) -> tuple[str, ...]:
+    return ("-m", "novelty_pursuit.cli", "reproduce", *args, "--no-progress")
+
+
+def _peers(env: str, algos: str, seeds: int, steps: int | None = None) -> tuple[str, ...]:
+    return ("benchmarks/peers.py", "--env", env, "--algos", algos, "--seeds", str(seeds),
+            *(("--steps", str(steps)) if steps else ()))
+
+
+def _corridor(name: str) -> Target:
+    env = f"maze:{LAYOUTS}/{name}.txt"
+    return Target(f"explore-{name}", "mazes", f"exploration of the corridor maze {name}.txt",
+                  (_reproduce("table1", "--env", env, "--methods", EXPLORE, "--seeds", str(SEEDS)),))
+
+
+TARGETS = (
+    Target("table1-empty-room", "mazes", "Table 1 and Figure 7 (Empty Room)",
+           (_peers("empty-room", "ppo-icm", SEEDS, 200_000),
+            _reproduce("table1", "--env", "empty-room", "--methods", TABLE1, "--seeds", str(SEEDS),
+                       "--steps", "200000")),
+           steps=200_000,
+           seed_from={"v0100/table1-empty-room": TABLE1.split(","), "v066/table1": ["tianshou-ppo-icm"]}),
+    Target("figure4-empty-room", "mazes", "Figure 4 (Empty Room)",
+           (_peers("empty-room", "ppo,a2c,ppo-icm", SEEDS, 200_000),
+            _reproduce("fig4", "--env", "empty-room", "--seeds", str(SEEDS), "--steps", "200000")),
+           steps=200_000,
+           seed_from={"v0100/fig4-empty-room": ["vanilla", "bonus", "novelty-pursuit", "novelty-pursuit-plus"],
+                      "v066/fig4-empty-room": ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]}),
+    Target("explore-four-rooms", "mazes", "exploration of Four Rooms",
+           (_reproduce("table1", "--env", "four-rooms", "--methods", EXPLORE, "--seeds", str(SEEDS),
+                       "--steps", "500000"),), steps=500_000),
+    _corridor("comb"),
+    _corridor("corridor-rooms"),
+    Target("figure4-four-rooms", "mazes", "Figure 4 (Four Rooms)",
+           (_peers("four-rooms", "ppo,a2c,ppo-icm", SEEDS, 500_000),
+            _reproduce("fig4", "--env", "four-rooms", "--seeds", str(SEEDS), "--steps", "500000")),
+           steps=500_000, seed_from={"v066/fig4-four-rooms": ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]}),
+    _corridor("serpentine"),
+    _corridor("spiral"),
+    Target("figure3-empty-room", "mazes", "Figure 3 (Empty Room)",
+           (_reproduce("fig3", "--env", "empty-room", "--seeds", str(SEEDS), "--steps", "200000"),),
+           steps=200_000),
+    Target("figure4-spheres", "goal-envs", "Figure 4 (the four-sphere task)",
+           (_reproduce("fig4", "--env", "fetch-reach-spheres", "--methods",
+                       "vanilla,bonus,novelty-pursuit,novelty-pursuit-plus,vanilla-paper-ddpg,bonus-paper-ddpg,"
+                       "novelty-pursuit-paper-ddpg", "--seeds", str(SEEDS)),)),
+    Target("explore-fetchreach", "goal-envs", "exploration of FetchReach-v4",
+           (_reproduce("table1", "--env", "gym:FetchReach-v4", "--methods", EXPLORE, "--seeds", "3"),), seeds=3),
+    Target("explore-pointmaze", "goal-envs", "exploration of the PointMaze layouts (fixed starts)",
+           (("benchmarks/walls_explore.py", "--starts", "fixed", "--methods", "random", "novelty-pursuit",
+             "novelty-pursuit-plus", "--seeds", "3", "--no-progress"),), seeds=3),
+    Target("table2-mario", "mario", "Table 2 and Figure 5 (SuperMarioBros 1-1, at 1/300 of the paper's 18M steps)",
+           (_reproduce("table2", "--levels", "1-1", "--methods", "vanilla,bonus,novelty-pursuit,novelty-pursuit-plus",
+                       "--seeds", "3", "--steps", "60000"),), seeds=3, steps=60_000),
+)
+
+
+def commit() -> str:
+    """The commit this script's tree is at, and whether files differ from it."""
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "src", "benchmarks"], cwd=ROOT,
+                           capture_output=True, text=True).stdout.strip()
+    return head + (" (with uncommitted changes)" if dirty else "")
+
+
+def run_summaries(folder: Path) -> list[dict]:
+    """Every finished run's config and summary under ``folder/runs`` (any depth: walls_explore nests)."""
+    found = []
+    for record in sorted(folder.glob("runs/**/complete.json")):
+        run = record.parent
+        config = json.loads((run / "config.json").read_text())
+        summary = next((json.loads((run / f).read_text()) for f in ("summary.json", "result.json")
+                        if (run / f).is_file()), {})
+        found.append({"run": str(run.relative_to(folder)), "version": config.get("version", "?"),
+                      "wall_time_s": float(summary.get("wall_time_s") or 0.0)})
+    return found
+
+
+def write_manifest(target: Target, folder: Path, elapsed: float) -> None:
+    from novelty_pursuit.grids.grid import machine_description
+    from novelty_pursuit.version import __version__
+
+    runs = run_summaries(folder)
+    versions = Counter(r["version"] for r in runs)
+    lines = [f"target: {target.name}", f"what: {target.what}", f"family: {target.family}",
+             *(f"command: python {' '.join(c)} --out results/{target.name}" for c in target.commands),
+             f"version: {__version__}", f"commit: {commit()}", f"machine: {machine_description()}",
+             f"seeds: {target.seeds}", f"steps: {target.steps or 'the env default (Table 3; a maze: its rule)'}",
+             f"runs: {len(runs)} ({', '.join(f'{n} written by {v}' for v, n in sorted(versions.items()))})",
+             f"wall time: {sum(r['wall_time_s'] for r in runs) / 3600:.2f} h of runs (one core each), "
+             f"{elapsed / 60:.1f} min for this regeneration's commands"]
+    (folder / "MANIFEST").write_text("\n".join(lines) + "\n")
+
+
+def seed(target: Target, folder: Path) -> None:
+    for source, rows in target.seed_from.items():
+        for row in rows:
+            src, dst = ROOT / "results" / source / "runs" / row, folder / "runs" / row
+            if not src.is_dir():
+                continue
+            for run in sorted(src.glob("seed-*")):
+                if not (dst / run.name).exists() and int(run.name.split("-")[1]) < target.seeds:
+                    shutil.copytree(run, dst / run.name)
+
+
+def regenerate(target: Target, out: Path) -> bool:
+    folder = out / target.name
+    folder.mkdir(parents=True, exist_ok=True)
+    seed(target, folder)
+    start = time.perf_counter()
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "SDL_VIDEODRIVER": "dummy"}
+    for command in target.commands:
+        argv = [sys.executable, *command, "--out", str(folder)]
+        print(f"[{time.strftime('%H:%M:%S')}] {target.name}: {' '.join(command)}", flush=True)
+        if subprocess.run(argv, cwd=ROOT, env=env).returncode != 0:
+            print(f"{target.name}: failed", flush=True)
+            return False
+    write_manifest(target, folder, time.perf_counter() - start)
+    print(f"[{time.strftime('%H:%M:%S')}] {target.name}: done", flush=True)
+    return True
+
+
+def keep(folder: Path, results: Path) -> None:
+    """``folder`` into ``results/NAME`` less checkpoints, events and locks (results/README.md)."""
+    skip = shutil.ignore_patterns("*.pt", "events.out.tfevents.*", ".lock", ".lock.*", "*.tmp")
+    dst = results / folder.name
+    if dst.exists():
+        shutil.rmtree(dst)
+    shutil.copytree(folder, dst, ignore=skip)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--family", choices=sorted({t.family for t in TARGETS}))
+    parser.add_argument("--only", nargs="+", choices=[t.name for t in TARGETS])
+    parser.add_argument("--out", type=Path, default=Path("runs/regen"))
+    parser.add_argument("--keep", type=Path, help="copy finished targets (with a MANIFEST) into this results folder")
+    parser.add_argument("--list", action="store_true")
+    args = parser.parse_args()
+    chosen = [t for t in TARGETS if (not args.family or t.family == args.family) and (not args.only or t.name in args.only)]
+    if args.list:
+        for t in chosen:
+            print(f"{t.name} ({t.family}): " + " ; ".join(" ".join(c) for c in t.commands))
+        return 0
+    if args.keep:
+        for t in chosen:
+            if (args.out / t.name / "MANIFEST").is_file():
+                keep(args.out / t.name, args.keep)
+                print(f"kept {t.name}")
+        return 0
+    failed = [t.name for t in chosen if not regenerate(t, args.out)]
+    print("failed: " + ", ".join(failed) if failed else "all done", flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
