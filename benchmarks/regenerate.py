@@ -26,84 +26,12 @@ import subprocess
 import sys
 import time
 from collections import Counter
-from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SEEDS = 5
-CORRIDORS = ("comb", "corridor-rooms", "serpentine", "spiral")
-LAYOUTS = "src/novelty_pursuit/envs/layouts"
-TABLE1 = ("random,bonus,novelty-pursuit,novelty-pursuit-planning-oracle,novelty-pursuit-counts-oracle,"
-          "novelty-pursuit-oracles,novelty-pursuit-plus,bonus-achieved-goal,novelty-pursuit-min-density")
-EXPLORE = "random,novelty-pursuit,novelty-pursuit-plus"
+sys.path.insert(0, str(ROOT / "src"))
 
-
-@dataclass(frozen=True)
-class Target:
-    name: str  # the folder's name under results/
-    family: str  # mazes, goal-envs, mario: one worktree and venv each
-    what: str  # the table or figure, as results/index.md names it
-    commands: tuple[tuple[str, ...], ...]  # argv after the python of the venv, --out OUT/name appended
-    seeds: int = SEEDS
-    steps: int | None = None  # None: the env's default budget (Table 3's; a custom maze's rule)
-    seed_from: dict = field(default_factory=dict)  # results/FOLDER -> rows whose runs are copied in first
-
-
-def _reproduce(*args: str) -> tuple[str, ...]:
-    return ("-m", "novelty_pursuit.cli", "reproduce", *args, "--no-progress")
-
-
-def _peers(env: str, algos: str, seeds: int, steps: int | None = None) -> tuple[str, ...]:
-    return ("benchmarks/peers.py", "--env", env, "--algos", algos, "--seeds", str(seeds),
-            *(("--steps", str(steps)) if steps else ()))
-
-
-def _corridor(name: str) -> Target:
-    env = f"maze:{LAYOUTS}/{name}.txt"
-    return Target(f"explore-{name}", "mazes", f"exploration of the corridor maze {name}.txt",
-                  (_reproduce("table1", "--env", env, "--methods", EXPLORE, "--seeds", str(SEEDS)),))
-
-
-TARGETS = (
-    Target("table1-empty-room", "mazes", "Table 1 and Figure 7 (Empty Room)",
-           (_peers("empty-room", "ppo-icm", SEEDS, 200_000),
-            _reproduce("table1", "--env", "empty-room", "--methods", TABLE1, "--seeds", str(SEEDS),
-                       "--steps", "200000")),
-           steps=200_000,
-           seed_from={"v0100/table1-empty-room": TABLE1.split(","), "v066/table1": ["tianshou-ppo-icm"]}),
-    Target("figure4-empty-room", "mazes", "Figure 4 (Empty Room)",
-           (_peers("empty-room", "ppo,a2c,ppo-icm", SEEDS, 200_000),
-            _reproduce("fig4", "--env", "empty-room", "--seeds", str(SEEDS), "--steps", "200000")),
-           steps=200_000,
-           seed_from={"v0100/fig4-empty-room": ["vanilla", "bonus", "novelty-pursuit", "novelty-pursuit-plus"],
-                      "v066/fig4-empty-room": ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]}),
-    Target("explore-four-rooms", "mazes", "exploration of Four Rooms",
-           (_reproduce("table1", "--env", "four-rooms", "--methods", EXPLORE, "--seeds", str(SEEDS),
-                       "--steps", "500000"),), steps=500_000),
-    _corridor("comb"),
-    _corridor("corridor-rooms"),
-    Target("figure4-four-rooms", "mazes", "Figure 4 (Four Rooms)",
-           (_peers("four-rooms", "ppo,a2c,ppo-icm", SEEDS, 500_000),
-            _reproduce("fig4", "--env", "four-rooms", "--seeds", str(SEEDS), "--steps", "500000")),
-           steps=500_000, seed_from={"v066/fig4-four-rooms": ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]}),
-    _corridor("serpentine"),
-    _corridor("spiral"),
-    Target("figure3-empty-room", "mazes", "Figure 3 (Empty Room)",
-           (_reproduce("fig3", "--env", "empty-room", "--seeds", str(SEEDS), "--steps", "200000"),),
-           steps=200_000),
-    Target("figure4-spheres", "goal-envs", "Figure 4 (the four-sphere task)",
-           (_reproduce("fig4", "--env", "fetch-reach-spheres", "--methods",
-                       "vanilla,bonus,novelty-pursuit,novelty-pursuit-plus,vanilla-paper-ddpg,bonus-paper-ddpg,"
-                       "novelty-pursuit-paper-ddpg", "--seeds", str(SEEDS)),)),
-    Target("explore-fetchreach", "goal-envs", "exploration of FetchReach-v4",
-           (_reproduce("table1", "--env", "gym:FetchReach-v4", "--methods", EXPLORE, "--seeds", "3"),), seeds=3),
-    Target("explore-pointmaze", "goal-envs", "exploration of the PointMaze layouts (fixed starts)",
-           (("benchmarks/walls_explore.py", "--starts", "fixed", "--methods", "random", "novelty-pursuit",
-             "novelty-pursuit-plus", "--seeds", "3", "--no-progress"),), seeds=3),
-    Target("table2-mario", "mario", "Table 2 and Figure 5 (SuperMarioBros 1-1, at 1/300 of the paper's 18M steps)",
-           (_reproduce("table2", "--levels", "1-1", "--methods", "vanilla,bonus,novelty-pursuit,novelty-pursuit-plus",
-                       "--seeds", "3", "--steps", "60000"),), seeds=3, steps=60_000),
-)
+from novelty_pursuit.report.results import TARGETS, Target  # noqa: E402
 
 
 def commit() -> str:

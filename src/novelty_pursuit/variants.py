@@ -134,14 +134,13 @@ def footnote_lines(labelled_notes) -> list[str]:
 
 
 # the rows of reproduce's grids: the paper's methods, then ours and the named variants beside the
-# method they vary; the default rows leave out MEGA's (a peer beyond the paper, run by naming it)
-TABLE1_ROWS = (*EXPLORE_METHODS, OURS, "bonus-achieved-goal")
+# method they vary; Table 1's also MEGA's goal selection, the peer that selects goals another way
+TABLE1_ROWS = (*EXPLORE_METHODS, OURS, "bonus-achieved-goal", "novelty-pursuit-min-density")
 FIG4_ROWS = ("vanilla", "bonus", "novelty-pursuit", OURS)
 # the four-sphere task's: also pi_g on Eq. 3's shaping and our variant that leads pi_g with pi_e;
 # the paper-DDPG rows of ours run where named
 SPHERE_FIG4_ROWS = (*FIG4_ROWS, "novelty-pursuit-eq3", "novelty-pursuit-pi-e-leads")
-TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-eq3", *_PLUS_ORACLES, "novelty-pursuit-min-density",
-                  "novelty-pursuit-her")
+TABLE1_CHOICES = (*TABLE1_ROWS, "novelty-pursuit-eq3", *_PLUS_ORACLES, "novelty-pursuit-her")
 FIG4_CHOICES = (*FIG4_ROWS, "bonus-achieved-goal", "novelty-pursuit-eq3", "novelty-pursuit-min-density",
                 *SPHERE_VARIANTS)
 

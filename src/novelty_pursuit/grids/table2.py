@@ -66,7 +66,7 @@ def reproduce_table2(out_dir: str | Path, levels: tuple[str, ...] = ("1-1", "1-2
             reading = next(c.mario_reward for k, c in configs.items() if k[0] == f"{level}/{row['label']}")
             rows.append({"level": level, "method": row["label"], "seeds": row["seeds"],
                          "steps": runs[0]["steps"], "reward": reading, "final_return_mean": row["final_return_mean"],
-                         "final_return_std": row["final_return_std"],
+                         "final_return_std": row["final_return_std"], "per_seed": row["per_seed"],
                          "farthest_x_pos": max(farthest), "farthest_x_pos_mean": float(np.mean(farthest)),
                          "level_share": max(farthest) / flag_x if flag_x else math.nan,
                          "paper_mean": paper[0], "paper_std": paper[1], "label": row["row"], "note": row["note"]})

@@ -42,9 +42,9 @@ TARGETS = (
            f"paper's numbers and write table1.csv, table1.md and figure7.png. {REUSED}",
            "seeds per variant (default: 5, as the paper)", "steps per run (default: Table 3's, 200K)",
            rows=TABLE1_CHOICES, default_rows=TABLE1_ROWS,
-           rows_help="comma-separated rows to run: the six variants of Section 5.1, the named variant "
-                     "bonus-achieved-goal (default: these seven), novelty-pursuit-min-density (MEGA's goal "
-                     "selection, not the paper's) and, on a goal env, novelty-pursuit-her (pi_g on HER's reward "
+           rows_help="comma-separated rows to run: the six variants of Section 5.1, ours (novelty-pursuit-plus), "
+                     "the named variant bonus-achieved-goal and novelty-pursuit-min-density (MEGA's goal "
+                     "selection, not the paper's) (default: these nine) and, on a goal env, novelty-pursuit-her (pi_g on HER's reward "
                      "alone, without the default's shaping over experienced paths)"),
     Target("fig7", "Figure 7: the queue against the true exploration boundary, from random data",
            "Run the random policy with RND and the queue alongside for several seeds, draw Figure 7 and report how "
