@@ -1,0 +1,88 @@
+"""results/index.md, docs/reproducing.md's claims and the README's headline are generated from
+the folders in results/: stale text fails here. The claims are checked on every seed."""
+
+from __future__ import annotations
+
+import csv
+import shlex
+from pathlib import Path
+
+import pytest
+
+from novelty_pursuit.report.results import (TARGETS, _budget, above, claims, generated, order, read_manifest,
+                                            splice)
+from novelty_pursuit.variants import TABLE1_ROWS
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.mark.parametrize("path", [p.relative_to(ROOT).as_posix() for p in generated(ROOT)])
+def test_generated_texts_are_current(path):
+    wanted = generated(ROOT)[ROOT / path]
+    assert (ROOT / path).read_text() == wanted, \
+        f"{path} is stale: python -m novelty_pursuit.report.results results --write"
+
+
+def test_above_needs_every_seed_above_every_seed():
+    assert above([2.0, 3.0], [1.0, 1.9])
+    assert not above([2.0, 3.0], [1.0, 2.5])  # overlapping seeds: no claim of "above"
+    assert not above([2.0, 2.0], [2.0])  # a tie is no "above"
+    assert not above([], [1.0])
+
+
+def test_an_order_names_the_pair_that_breaks_it():
+    values = {"a": [3.0, 3.1], "b": [2.0, 2.9], "c": [2.5, 2.6]}
+    assert order(values, ("a", "b"))[0] == "holds"
+    verdict, numbers = order(values, ("a", "b", "c"))
+    assert verdict == "does not hold" and "b and c overlap" in numbers
+    verdict, numbers = order(values, ("c", "a"))
+    assert verdict == "does not hold" and "a above c" in numbers
+    assert order(values, ("a", "d"))[0] == "not measured"
+    # at a fraction of the paper's budget a failed order is no finding against the paper
+    assert _budget(order(values, ("a", "b", "c")), " at 60K")[0] == "not measurable at our budget"
+    assert _budget(order(values, ("a", "b")), " at 60K")[0] == "holds"
+
+
+def test_every_folder_in_results_is_a_target_with_its_manifest():
+    names = {t.name for t in TARGETS}
+    assert len(names) == len(TARGETS)
+    for folder in sorted(p for p in (ROOT / "results").iterdir() if (p / "MANIFEST").is_file()):
+        assert folder.name in names
+        manifest = read_manifest(folder)
+        for key in ("command", "version", "commit", "machine", "seeds", "steps", "runs", "wall time"):
+            assert manifest.get(key), f"{folder.name}/MANIFEST has no {key}"
+        assert any((folder / "runs").iterdir())
+
+
+def test_claims_of_a_regenerated_folder_are_verdicts_not_owed():
+    for claim in claims(ROOT / "results"):
+        regenerated = (ROOT / "results" / claim.target / "MANIFEST").is_file()
+        assert (claim.paper[0] == "owed") == (not regenerated)
+
+
+def test_the_main_job_prints_the_rows_of_results_table1():
+    """The README's main job runs Table 1's default rows and the peers it names first: the rows of
+    results/table1-empty-room, in its order."""
+    folder = ROOT / "results" / "table1-empty-room"
+    if not (folder / "MANIFEST").is_file():
+        pytest.skip("results/table1-empty-room not regenerated yet")
+    readme = (ROOT / "README.md").read_text()
+    main_job = next(line for line in readme.splitlines() if line.startswith("bash setup.sh && ") and "reproduce" in line)
+    peers = []
+    for part in main_job.split(" && "):
+        argv = shlex.split(part)
+        if argv[1:2] == ["benchmarks/peers.py"]:
+            algos = argv[argv.index("--algos") + 1].split(",")
+            peers += [{"ppo-icm": "tianshou-ppo-icm"}.get(a, f"sb3-{a}") for a in algos]
+        if "reproduce" in argv:
+            assert "--methods" not in argv  # the default rows
+    with (folder / "table1.csv").open() as f:
+        rows = [r["method"] for r in csv.DictReader(f)]
+    assert rows == [*TABLE1_ROWS, *peers]
+
+
+def test_splice_replaces_only_between_its_markers():
+    text = "a\n<!-- x:begin -->\nold\n<!-- x:end -->\nb\n"
+    assert splice(text, "x", "new\n") == "a\n<!-- x:begin -->\nnew\n<!-- x:end -->\nb\n"
+    with pytest.raises(ValueError):
+        splice("no markers", "x", "new\n")
