@@ -71,6 +71,64 @@ def write_manifest(target: Target, folder: Path, elapsed: float) -> None:
     (folder / "MANIFEST").write_text("\n".join(lines) + "\n")
 
 
+# ---- runs kept from before 1.0.0, rewritten once in 1.0's files (this goes with the regeneration) ----
+# what a config.json of before 1.0.0 holds that 1.0's does not: a learner part named after its
+# learner, and settings since dropped, each with the value every run of 1.0 has
+LEARNER_PARTS = {"acer": "learner", "ddpg": "learner"}
+DROPPED = {None: {"pi_g_reads_pi_e": False, "spheres_in_goal": False}, "learner": {"acting_onednn": False},
+           "pursuit": {"her_future": "episode", "her_unit": "piece", "density_cutoff": "value"}}
+# summary.json's names before 0.11.0, which said "exit" for every env's success
+SUMMARY_RENAMED = {"final_exit_rate": "final_success_rate", "final_exit_rate_sampled": "final_success_rate_sampled",
+                   "final_exit_rate_greedy": "final_success_rate_greedy", "reached_exit": "ever_succeeded"}
+
+
+def current_config(config: dict, kind: str) -> dict:
+    """A maze run's config of before 1.0.0 as 1.0 writes it, its version kept (the version that ran it)."""
+    from novelty_pursuit.run.kinds import run_kind
+
+    data = {LEARNER_PARTS.get(k, k): v for k, v in config.items()}
+    for part, dropped in DROPPED.items():
+        held = data if part is None else data.get(part) or {}
+        for name, value in dropped.items():
+            if name in held:
+                if held[name] != value:
+                    raise SystemExit(f"a kept run ran with {name} {held[name]!r}, which 1.0 cannot run")
+                del held[name]
+    return {**run_kind(kind, data["env"]).config.from_dict(data).to_dict(), "version": config["version"]}
+
+
+def migrate(run: Path) -> bool:
+    """Rewrite one finished run of before 1.0.0 in 1.0's files (config.json, summary.json for an
+    exploration run's result.json, today's summary names) and its completion record; True if changed."""
+    from novelty_pursuit.run.run_dir import is_complete, write_json, write_record
+
+    if not is_complete(run):
+        return False
+    changed = False
+    if (run / "result.json").is_file() and not (run / "summary.json").is_file():
+        (run / "result.json").rename(run / "summary.json")
+        changed = True
+    summary = json.loads((run / "summary.json").read_text())
+    if any(k in summary for k in SUMMARY_RENAMED):
+        summary = {SUMMARY_RENAMED.get(k, k): v for k, v in summary.items()}
+        write_json(run / "summary.json", summary)
+        changed = True
+    config = json.loads((run / "config.json").read_text())
+    if not config.get("peer"):  # a peer's config is its own (benchmarks/peers.py)
+        kind = "train" if "final_return" in summary else "explore"  # an exploration run's summary has none
+        current = current_config(config, kind)
+        if current != config:
+            write_json(run / "config.json", current)
+            changed = True
+    if changed:
+        write_record(run)
+    return changed
+
+
+def migrate_folder(folder: Path) -> int:
+    return sum(migrate(record.parent) for record in sorted(folder.glob("runs/**/complete.json")))
+
+
 def seed(target: Target, folder: Path) -> None:
     for source, rows in target.seed_from.items():
         for row in rows:
@@ -80,6 +138,7 @@ def seed(target: Target, folder: Path) -> None:
             for run in sorted(src.glob("seed-*")):
                 if not (dst / run.name).exists() and int(run.name.split("-")[1]) < target.seeds:
                     shutil.copytree(run, dst / run.name)
+                    migrate(dst / run.name)
 
 
 def regenerate(target: Target, out: Path) -> bool:
@@ -106,6 +165,9 @@ def keep(folder: Path, results: Path) -> None:
     if dst.exists():
         shutil.rmtree(dst)
     shutil.copytree(folder, dst, ignore=skip)
+    migrated = migrate_folder(dst)
+    if migrated:
+        print(f"{dst}: {migrated} runs of before 1.0.0 rewritten in 1.0's files")
 
 
 def main() -> int:
