@@ -7,8 +7,8 @@ script started again after a machine went goes on where it stopped.
 
 Each target is the commands a user would type (``reproduce ...``, ``benchmarks/peers.py``,
 ``benchmarks/walls_explore.py``) into ``OUT/TARGET``. Before they run, finished runs of the
-same settings kept in ``results/`` by an earlier release are copied in where ``seed_from``
-names them; the commands' own reuse check (the same ``config.json``, numbers unchanged since
+same settings kept in ``results/`` by an earlier release are copied in where
+names them (``SEED_FROM``); the commands' own reuse check (the same ``config.json``, numbers unchanged since
 ``version.NUMBERS_SINCE``, a complete record) decides whether they are kept, and a copied run
 of other settings makes the command refuse, so nothing stale is kept silently. After the
 commands, ``MANIFEST`` is written: the commands, this version and commit, the machine, seeds,
@@ -31,7 +31,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from novelty_pursuit.report.results import TARGETS, Target  # noqa: E402
+from novelty_pursuit.report.results import OURS, TABLE1, TARGETS, Target  # noqa: E402
+
+PEERS = ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]
+# finished runs of the same settings kept in results/ by an earlier release: results/FOLDER -> rows
+SEED_FROM = {
+    "table1-empty-room": {"v0100/table1-empty-room": TABLE1.split(","), "v066/table1": ["tianshou-ppo-icm"]},
+    "figure4-empty-room": {"v0100/fig4-empty-room": ["vanilla", "bonus", "novelty-pursuit", OURS],
+                           "v066/fig4-empty-room": PEERS},
+    "figure4-four-rooms": {"v066/fig4-four-rooms": PEERS},
+}
 
 
 def commit() -> str:
@@ -130,7 +139,7 @@ def migrate_folder(folder: Path) -> int:
 
 
 def seed(target: Target, folder: Path) -> None:
-    for source, rows in target.seed_from.items():
+    for source, rows in SEED_FROM.get(target.name, {}).items():
         for row in rows:
             src, dst = ROOT / "results" / source / "runs" / row, folder / "runs" / row
             if not src.is_dir():

@@ -16,7 +16,7 @@ import argparse
 import csv
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from novelty_pursuit.variants import OURS, display
@@ -41,7 +41,6 @@ class Target:
     commands: tuple[tuple[str, ...], ...]  # argv after the venv's python; --out results/NAME follows
     seeds: int = SEEDS
     steps: int | None = None  # None: the env's default budget (Table 3's; a custom maze's rule)
-    seed_from: dict = field(default_factory=dict)  # results/FOLDER -> rows whose runs an earlier release kept
 
 
 def _reproduce(*args: str) -> tuple[str, ...]:
@@ -62,14 +61,11 @@ TARGETS = (
     Target("table1-empty-room", "mazes", "Table 1 and Figure 7 (Empty Room)",
            (_peers("empty-room", "ppo-icm", 200_000),
             _reproduce("table1", "--env", "empty-room", "--methods", TABLE1, "--seeds", str(SEEDS), "--steps", "200000")),
-           steps=200_000,
-           seed_from={"v0100/table1-empty-room": TABLE1.split(","), "v066/table1": ["tianshou-ppo-icm"]}),
+           steps=200_000),
     Target("figure4-empty-room", "mazes", "Figure 4 (Empty Room)",
            (_peers("empty-room", "ppo,a2c,ppo-icm", 200_000),
             _reproduce("fig4", "--env", "empty-room", "--seeds", str(SEEDS), "--steps", "200000")),
-           steps=200_000,
-           seed_from={"v0100/fig4-empty-room": ["vanilla", "bonus", "novelty-pursuit", OURS],
-                      "v066/fig4-empty-room": ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]}),
+           steps=200_000),
     Target("explore-four-rooms", "mazes", "exploration of Four Rooms",
            (_reproduce("table1", "--env", "four-rooms", "--methods", EXPLORE, "--seeds", str(SEEDS),
                        "--steps", "500000"),), steps=500_000),
@@ -78,7 +74,7 @@ TARGETS = (
     Target("figure4-four-rooms", "mazes", "Figure 4 (Four Rooms)",
            (_peers("four-rooms", "ppo,a2c,ppo-icm", 500_000),
             _reproduce("fig4", "--env", "four-rooms", "--seeds", str(SEEDS), "--steps", "500000")),
-           steps=500_000, seed_from={"v066/fig4-four-rooms": ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]}),
+           steps=500_000),
     _corridor("serpentine"),
     _corridor("spiral"),
     Target("figure3-empty-room", "mazes", "Figure 3 (Empty Room)",
