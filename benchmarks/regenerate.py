@@ -7,8 +7,8 @@ script started again after a machine went goes on where it stopped.
 
 Each target is the commands a user would type (``reproduce ...``, ``benchmarks/peers.py``,
 ``benchmarks/walls_explore.py``) into ``OUT/TARGET``. Before they run, finished runs of the
-same settings kept in ``results/`` by an earlier release are copied in where
-names them (``SEED_FROM``); the commands' own reuse check (the same ``config.json``, numbers unchanged since
+same settings kept in ``results/`` by an earlier release are copied in (``SEED_FROM``) and
+rewritten once in 1.0's files (``migrate``); the commands' own reuse check (the same ``config.json``, numbers unchanged since
 ``version.NUMBERS_SINCE``, a complete record) decides whether they are kept, and a copied run
 of other settings makes the command refuse, so nothing stale is kept silently. After the
 commands, ``MANIFEST`` is written: the commands, this version and commit, the machine, seeds,
