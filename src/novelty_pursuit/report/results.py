@@ -81,8 +81,7 @@ TARGETS = (
            (_reproduce("fig3", "--env", "empty-room", "--seeds", str(SEEDS), "--steps", "200000"),), steps=200_000),
     Target("figure4-spheres", "goal-envs", "Figure 4 (the four-sphere task)",
            (_reproduce("fig4", "--env", "fetch-reach-spheres", "--methods",
-                       "vanilla,bonus,novelty-pursuit,novelty-pursuit-plus,vanilla-paper-ddpg,bonus-paper-ddpg,"
-                       "novelty-pursuit-paper-ddpg", "--seeds", str(SEEDS)),)),
+                       f"vanilla,bonus,novelty-pursuit,novelty-pursuit-eq3,{OURS}", "--seeds", str(SEEDS)),)),
     Target("explore-fetchreach", "goal-envs", "exploration of FetchReach-v4",
            (_reproduce("table1", "--env", "gym:FetchReach-v4", "--methods", EXPLORE, "--seeds", "3"),), seeds=3),
     Target("explore-pointmaze", "goal-envs", "exploration of the PointMaze layouts (fixed starts)",
