@@ -11,7 +11,7 @@ import pytest
 
 from novelty_pursuit.report.results import (TARGETS, _budget, above, claims, generated, order, read_manifest,
                                             splice)
-from novelty_pursuit.variants import TABLE1_ROWS
+from novelty_pursuit.variants import PEER_MARK, TABLE1_ROWS
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -73,7 +73,7 @@ def test_the_main_job_prints_the_rows_of_results_table1():
         argv = shlex.split(part)
         if argv[1:2] == ["benchmarks/peers.py"]:
             algos = argv[argv.index("--algos") + 1].split(",")
-            peers += [{"ppo-icm": "tianshou-ppo-icm"}.get(a, f"sb3-{a}") for a in algos]
+            peers += [{"ppo-icm": "tianshou-ppo-icm"}.get(a, f"sb3-{a}") + PEER_MARK for a in algos]
         if "reproduce" in argv:
             assert "--methods" not in argv  # the default rows
     with (folder / "table1.csv").open() as f:
