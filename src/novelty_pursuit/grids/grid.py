@@ -122,9 +122,20 @@ def machine_description() -> str:
 
     import torch
 
-    return (f"{platform.machine()} {platform.processor() or platform.system()}, {os.cpu_count()} cores, "
+    return (f"{platform.machine()} {_cpu_model() or platform.processor() or platform.system()} "
+            f"({torch.backends.cpu.get_cpu_capability()}), {os.cpu_count()} cores, "
             f"Python {platform.python_version()}, torch {torch.__version__}, numpy {np.__version__}"
             + (f", GPU {torch.cuda.get_device_name(0)}" if torch.cuda.is_available() else ""))
+
+
+def _cpu_model() -> str:
+    """The processor's name where Linux gives it (``platform.processor()`` is empty there): these
+    machines' speeds, and bfloat16's, differ by it."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            return next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), "")
+    except OSError:
+        return ""
 
 
 # What reproduce writes at the top of its folder (besides MARKER).
