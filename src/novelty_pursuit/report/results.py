@@ -326,24 +326,42 @@ def claims_markdown(results: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def goals_reached(folder: Path, row: str) -> str:
+    """pi_g's goals reached of those it pursued, over a row's seeds (its runs' summaries)."""
+    import json
+
+    runs = [json.loads(p.read_text()) for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
+    reached, tried = sum(r.get("goal_successes", 0) for r in runs), sum(r.get("goal_attempts", 0) for r in runs)
+    return f"{reached:,} of {tried:,}" if tried else "—"
+
+
 def headline_markdown(results: Path) -> str:
     """The README's table: per maze target, the paper's row and ours, from the folders."""
-    lines = [GENERATED, "", "| target | seeds | the paper's novelty-pursuit here | ours here | folder |",
-             "|---|---|---|---|---|"]
+    from novelty_pursuit.grids.reproduce import PAPER_MAX_ENTROPY, PAPER_TABLE1
+
+    paper_gap = (PAPER_TABLE1["novelty-pursuit"][0] - PAPER_TABLE1["random"][0]) / \
+        (PAPER_MAX_ENTROPY - PAPER_TABLE1["random"][0])
+    lines = [GENERATED, "", "| target | seeds | the paper's novelty-pursuit here | ours here | the paper's, printed "
+             "| folder |", "|---|---|---|---|---|---|"]
     for name in OURS_GAP:
         folder = results / name
         if (folder / "MANIFEST").is_file():
             g = gaps(folder)
+            printed = f"{paper_gap:.0%}" if name == "table1-empty-room" else "—"
             lines.append(f"| {BY_NAME[name].what}: gap closed | {len(g.get(OURS, []))} "
                          f"| {_span(g.get('novelty-pursuit', [math.nan]), True)} "
-                         f"| {_span(g.get(OURS, [math.nan]), True)} | `results/{name}` |")
+                         f"| {_span(g.get(OURS, [math.nan]), True)} | {printed} | `results/{name}` |")
+            if name == "table1-empty-room":
+                lines.append(f"| {BY_NAME[name].what}: pi_g's goals reached, all seeds | {len(g.get(OURS, []))} "
+                             f"| {goals_reached(folder, 'novelty-pursuit')} | {goals_reached(folder, OURS)} | — "
+                             f"| `results/{name}` |")
     for name in OURS_EXIT:
         folder = results / name
         if (folder / "MANIFEST").is_file():
             s = seeds_succeeded(folder)
             paper, ours = s.get("novelty-pursuit", (0, 0)), s.get(OURS, (0, 0))
             lines.append(f"| {BY_NAME[name].what}: seeds whose pi_e reaches the exit | {ours[1]} | {paper[0]} of {paper[1]} "
-                         f"| {ours[0]} of {ours[1]} | `results/{name}` |")
+                         f"| {ours[0]} of {ours[1]} | — | `results/{name}` |")
     return "\n".join(lines) + "\n"
 
 
