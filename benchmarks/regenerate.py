@@ -150,9 +150,20 @@ def seed(target: Target, folder: Path) -> None:
                     migrate(dst / run.name)
 
 
+def carry_on(target: Target, folder: Path) -> None:
+    """The finished runs of this target that an earlier session kept in ``results/NAME`` (``keep``,
+    whole or in part), copied in where missing, so a regeneration on a fresh machine goes on."""
+    kept = ROOT / "results" / target.name / "runs"
+    for record in sorted(kept.glob("**/complete.json")):
+        dst = folder / "runs" / record.parent.relative_to(kept)
+        if not dst.exists():
+            shutil.copytree(record.parent, dst)
+
+
 def regenerate(target: Target, out: Path) -> bool:
     folder = out / target.name
     folder.mkdir(parents=True, exist_ok=True)
+    carry_on(target, folder)
     seed(target, folder)
     start = time.perf_counter()
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "SDL_VIDEODRIVER": "dummy"}
@@ -167,13 +178,28 @@ def regenerate(target: Target, out: Path) -> bool:
     return True
 
 
+SKIP = shutil.ignore_patterns("*.pt", "events.out.tfevents.*", ".lock", ".lock.*", "*.tmp")
+
+
 def keep(folder: Path, results: Path) -> None:
-    """``folder`` into ``results/NAME`` less checkpoints, events and locks (results/README.md)."""
-    skip = shutil.ignore_patterns("*.pt", "events.out.tfevents.*", ".lock", ".lock.*", "*.tmp")
+    """``folder`` into ``results/NAME`` less checkpoints, events and locks (results/README.md);
+    a target still running (no MANIFEST) keeps only its finished runs, so that none is lost
+    when the machine goes (``carry_on`` takes them up again)."""
+    from novelty_pursuit.run.run_dir import is_complete
+
     dst = results / folder.name
-    if dst.exists():
-        shutil.rmtree(dst)
-    shutil.copytree(folder, dst, ignore=skip)
+    if not (folder / "MANIFEST").is_file():
+        if (dst / "MANIFEST").is_file():
+            return  # a finished target is not replaced by a part of one
+        finished = [r.parent for r in sorted(folder.glob("runs/**/complete.json")) if is_complete(r.parent)]
+        for run in finished:
+            if not (dst / run.relative_to(folder)).exists():
+                shutil.copytree(run, dst / run.relative_to(folder), ignore=SKIP)
+        print(f"{dst}: {len(finished)} finished runs kept (the target is still running)")
+    else:
+        if dst.exists():
+            shutil.rmtree(dst)
+        shutil.copytree(folder, dst, ignore=SKIP)
     migrated = migrate_folder(dst)
     if migrated:
         print(f"{dst}: {migrated} runs of before 1.0.0 rewritten in 1.0's files")
@@ -184,7 +210,8 @@ def main() -> int:
     parser.add_argument("--family", choices=sorted({t.family for t in TARGETS}))
     parser.add_argument("--only", nargs="+", choices=[t.name for t in TARGETS])
     parser.add_argument("--out", type=Path, default=Path("runs/regen"))
-    parser.add_argument("--keep", type=Path, help="copy finished targets (with a MANIFEST) into this results folder")
+    parser.add_argument("--keep", type=Path, help="copy the targets into this results folder: a finished one "
+                                                  "(with its MANIFEST) whole, one still running its finished runs")
     parser.add_argument("--list", action="store_true")
     args = parser.parse_args()
     chosen = [t for t in TARGETS if (not args.family or t.family == args.family) and (not args.only or t.name in args.only)]
@@ -194,9 +221,8 @@ def main() -> int:
         return 0
     if args.keep:
         for t in chosen:
-            if (args.out / t.name / "MANIFEST").is_file():
+            if (args.out / t.name).is_dir():
                 keep(args.out / t.name, args.keep)
-                print(f"kept {t.name}")
         return 0
     failed = [t.name for t in chosen if not regenerate(t, args.out)]
     print("failed: " + ", ".join(failed) if failed else "all done", flush=True)
