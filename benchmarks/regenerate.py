@@ -6,11 +6,10 @@ script started again after a machine went goes on where it stopped.
     .venv/bin/python benchmarks/regenerate.py --list
 
 Each target is the commands a user would type (``reproduce ...``, ``benchmarks/peers.py``,
-``benchmarks/walls_explore.py``) into ``OUT/TARGET``. Before they run, finished runs of the
-same settings kept in ``results/`` by an earlier release are copied in (``SEED_FROM``) and
-rewritten once in 1.0's files (``migrate``); the commands' own reuse check (the same ``config.json``, numbers unchanged since
-``version.NUMBERS_SINCE``, a complete record) decides whether they are kept, and a copied run
-of other settings makes the command refuse, so nothing stale is kept silently. After the
+``benchmarks/walls_explore.py``) into ``OUT/TARGET``. Before they run, the target's finished
+runs kept in ``results/TARGET`` (by an earlier session, whole or in part) are copied in; the
+commands' own reuse check (the same ``config.json``, numbers unchanged since
+``version.NUMBERS_SINCE``, a complete record) decides whether they are kept. After the
 commands, ``MANIFEST`` is written: the commands, this version and commit, the machine, seeds,
 steps, the runs' versions and their summed wall time. Copy a finished folder into ``results/``
 with ``--keep RESULTS`` (checkpoints, TensorBoard events and locks left out).
@@ -31,17 +30,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from novelty_pursuit.report.results import OURS, TABLE1, TARGETS, Target  # noqa: E402
-
-PEERS = ["sb3-ppo", "sb3-a2c", "tianshou-ppo-icm"]
-# finished runs of the same settings kept in results/ by an earlier release: results/FOLDER -> rows
-SEED_FROM = {
-    "table1-empty-room": {"v0100/table1-empty-room": TABLE1.split(","), "v066/table1": ["tianshou-ppo-icm"]},
-    "figure4-empty-room": {"v0100/fig4-empty-room": ["vanilla", "bonus", "novelty-pursuit", OURS],
-                           "v066/fig4-empty-room": PEERS},
-    "figure4-four-rooms": {"v066/fig4-four-rooms": PEERS},
-}
-
+from novelty_pursuit.report.results import TARGETS, Target  # noqa: E402
 
 def commit() -> str:
     """The commit this script's tree is at, and whether files differ from it."""
@@ -57,7 +46,7 @@ def run_summaries(folder: Path) -> list[dict]:
     for record in sorted(folder.glob("runs/**/complete.json")):
         run = record.parent
         config = json.loads((run / "config.json").read_text())
-        summary = next((json.loads((run / f).read_text()) for f in ("summary.json", "result.json")
+        summary = next((json.loads((run / f).read_text()) for f in ("summary.json",)
                         if (run / f).is_file()), {})
         found.append({"run": str(run.relative_to(folder)), "version": config.get("version", "?"),
                       "wall_time_s": float(summary.get("wall_time_s") or 0.0)})
@@ -80,76 +69,6 @@ def write_manifest(target: Target, folder: Path, elapsed: float) -> None:
     (folder / "MANIFEST").write_text("\n".join(lines) + "\n")
 
 
-# ---- runs kept from before 1.0.0, rewritten once in 1.0's files (this goes with the regeneration) ----
-# what a config.json of before 1.0.0 holds that 1.0's does not: a learner part named after its
-# learner, and settings since dropped, each with the value every run of 1.0 has
-LEARNER_PARTS = {"acer": "learner", "ddpg": "learner"}
-DROPPED = {None: {"pi_g_reads_pi_e": False, "spheres_in_goal": False}, "learner": {"acting_onednn": False},
-           "pursuit": {"her_future": "episode", "her_unit": "piece", "density_cutoff": "value"}}
-# summary.json's names before 0.11.0, which said "exit" for every env's success
-SUMMARY_RENAMED = {"final_exit_rate": "final_success_rate", "final_exit_rate_sampled": "final_success_rate_sampled",
-                   "final_exit_rate_greedy": "final_success_rate_greedy", "reached_exit": "ever_succeeded"}
-
-
-def current_config(config: dict, kind: str) -> dict:
-    """A maze run's config of before 1.0.0 as 1.0 writes it, its version kept (the version that ran it)."""
-    from novelty_pursuit.run.kinds import run_kind
-
-    data = {LEARNER_PARTS.get(k, k): v for k, v in config.items()}
-    for part, dropped in DROPPED.items():
-        held = data if part is None else data.get(part) or {}
-        for name, value in dropped.items():
-            if name in held:
-                if held[name] != value:
-                    raise SystemExit(f"a kept run ran with {name} {held[name]!r}, which 1.0 cannot run")
-                del held[name]
-    return {**run_kind(kind, data["env"]).config.from_dict(data).to_dict(), "version": config["version"]}
-
-
-def migrate(run: Path) -> bool:
-    """Rewrite one finished run of before 1.0.0 in 1.0's files (config.json, summary.json for an
-    exploration run's result.json, today's summary names) and its completion record; True if changed."""
-    from novelty_pursuit.run.run_dir import is_complete, write_json, write_record
-
-    if not is_complete(run):
-        return False
-    changed = False
-    if (run / "result.json").is_file() and not (run / "summary.json").is_file():
-        (run / "result.json").rename(run / "summary.json")
-        changed = True
-    summary = json.loads((run / "summary.json").read_text())
-    if any(k in summary for k in SUMMARY_RENAMED):
-        summary = {SUMMARY_RENAMED.get(k, k): v for k, v in summary.items()}
-        write_json(run / "summary.json", summary)
-        changed = True
-    config = json.loads((run / "config.json").read_text())
-    if not config.get("peer"):  # a peer's config is its own (benchmarks/peers.py)
-        kind = "train" if "final_return" in summary else "explore"  # an exploration run's summary has none
-        current = current_config(config, kind)
-        if current != config:
-            write_json(run / "config.json", current)
-            changed = True
-    if changed:
-        write_record(run)
-    return changed
-
-
-def migrate_folder(folder: Path) -> int:
-    return sum(migrate(record.parent) for record in sorted(folder.glob("runs/**/complete.json")))
-
-
-def seed(target: Target, folder: Path) -> None:
-    for source, rows in SEED_FROM.get(target.name, {}).items():
-        for row in rows:
-            src, dst = ROOT / "results" / source / "runs" / row, folder / "runs" / row
-            if not src.is_dir():
-                continue
-            for run in sorted(src.glob("seed-*")):
-                if not (dst / run.name).exists() and int(run.name.split("-")[1]) < target.seeds:
-                    shutil.copytree(run, dst / run.name)
-                    migrate(dst / run.name)
-
-
 def carry_on(target: Target, folder: Path) -> None:
     """The finished runs of this target that an earlier session kept in ``results/NAME`` (``keep``,
     whole or in part), copied in where missing, so a regeneration on a fresh machine goes on."""
@@ -164,7 +83,6 @@ def regenerate(target: Target, out: Path) -> bool:
     folder = out / target.name
     folder.mkdir(parents=True, exist_ok=True)
     carry_on(target, folder)
-    seed(target, folder)
     start = time.perf_counter()
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "SDL_VIDEODRIVER": "dummy"}
     for command in target.commands:
@@ -200,9 +118,6 @@ def keep(folder: Path, results: Path) -> None:
         if dst.exists():
             shutil.rmtree(dst)
         shutil.copytree(folder, dst, ignore=SKIP)
-    migrated = migrate_folder(dst)
-    if migrated:
-        print(f"{dst}: {migrated} runs of before 1.0.0 rewritten in 1.0's files")
 
 
 def main() -> int:

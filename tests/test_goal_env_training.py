@@ -12,9 +12,9 @@ from novelty_pursuit.config import TrainConfig  # noqa: E402
 from novelty_pursuit.goal_config import GOAL_PURSUIT, SphereTaskConfig  # noqa: E402
 
 
-def flat(config: dict) -> dict:
-    """A sphere run's config.json as versions before 0.11.0 wrote it: the task's settings at the top."""
-    return {**{k: v for k, v in config.items() if k != "task"}, **config["task"]}
+def without_task_setting(config: dict, name: str) -> dict:
+    """A sphere run's config.json as written before the task's setting ``name`` existed."""
+    return {**config, "task": {k: v for k, v in config["task"].items() if k != name}}
 from novelty_pursuit.run.driver import train  # noqa: E402
 
 
@@ -258,7 +258,7 @@ def test_td3_nstep_is_the_sphere_task_s_preset_and_older_runs_read_as_a5_s_ddpg(
     assert (TrainConfig(env="fetch-reach-spheres").task.pi_e_learner, TrainConfig(env="fetch-reach-spheres").pi_e_ddpg().n_step) == ("paper", 1)
     ours = with_variant(TrainConfig(env="fetch-reach-spheres", seed=2), "novelty-pursuit-plus")
     assert (ours.task.pi_e_learner, ours.pi_e_ddpg().n_step, ours.task.pi_e_action_l2) == ("td3-nstep", 3, 0.02)
-    saved = {k: v for k, v in flat(ours.to_dict()).items() if k != "pi_e_learner"}
+    saved = without_task_setting(ours.to_dict(), "pi_e_learner")
     assert TrainConfig.from_dict({**saved, "version": "0.6.3"}).task.pi_e_learner == "paper"
     assert TrainConfig.from_dict({k: v for k, v in saved.items() if k != "version"}).task.pi_e_learner == "paper"
     wanted = ours.to_dict()
@@ -376,15 +376,15 @@ def test_pi_g_reward_is_her_by_default_and_before_the_setting_and_eq_3_a_named_r
     from novelty_pursuit.variants import NAMED_VARIANTS, SPHERE_VARIANTS, with_variant
 
     assert TrainConfig(env="fetch-reach-spheres").task.pi_g_reward == "her"  # A.5 reports FetchReach's returns with HER
-    written = {**flat(TrainConfig(env="fetch-reach-spheres", seed=3).to_dict()), "version": "0.7.0"}
-    del written["pi_g_reward"]  # a config written before the setting
+    written = {**without_task_setting(TrainConfig(env="fetch-reach-spheres", seed=3).to_dict(), "pi_g_reward"),
+               "version": "0.7.0"}  # a config written before the setting
     assert TrainConfig.from_dict(written) == TrainConfig(env="fetch-reach-spheres", seed=3)  # 0.7.0's runs are the default row's
     # vanilla and bonus have no pi_g: their runs read as today's, so they stay reused
     assert TrainConfig.from_dict({**written, "method": "vanilla"}) == TrainConfig(env="fetch-reach-spheres", seed=3, method="vanilla")
     # 0.8.0's default, Eq. 3, is a row of its own; a run of either keeps its setting when read back
     eq3 = with_variant(TrainConfig(env="fetch-reach-spheres", seed=3), "novelty-pursuit-eq3")
     assert (eq3.method, eq3.task.pi_g_reward) == ("novelty-pursuit", "shaping") and "novelty-pursuit-eq3" in NAMED_VARIANTS
-    assert TrainConfig.from_dict({**flat(eq3.to_dict()), "version": "0.8.0"}) == eq3
+    assert TrainConfig.from_dict({**eq3.to_dict(), "version": "0.8.0"}) == eq3
     assert "novelty-pursuit-her" not in SPHERE_VARIANTS  # the default row is HER's
     assert with_variant(TrainConfig(env="fetch-reach-spheres"), "novelty-pursuit-pi-e-leads").task.pi_g_reward == "her"  # as measured
     assert main(["train", "--env", "fetch-reach-spheres", "--method", "vanilla", "--goal-reward", "her",

@@ -103,8 +103,8 @@ def test_a_sphere_run_of_0_7_0_keeps_its_row_and_a_grid_names_its_runs_rows(tmp_
     from novelty_pursuit.goal_config import SphereTaskConfig
 
     saved = TrainConfig(env="fetch-reach-spheres", seed=0).to_dict()
-    old = {**{k: v for k, v in saved.items() if k != "task"}, **saved["task"], "version": "0.7.0"}  # before 0.11.0
-    del old["pi_g_reward"]  # written before the setting: pi_g pursued with HER's reward
+    # written before the setting: pi_g pursued with HER's reward
+    old = {**saved, "task": {k: v for k, v in saved["task"].items() if k != "pi_g_reward"}, "version": "0.7.0"}
     new = TrainConfig(env="fetch-reach-spheres", seed=0, task=SphereTaskConfig(pi_g_reward="shaping")).to_dict()  # Eq. 3, 0.8.0's default
     for name, config in (("old", old), ("new", new)):
         run = fake_run(tmp_path, name, "novelty-pursuit", "her", {0: [-1.0], 100: [0.0]})

@@ -184,27 +184,17 @@ def test_odd_markers_corrupted_run_configs_and_html_in_names(folders, tmp_path):
     assert "<b>" not in text and "&lt;b&gt;odd\\|name&lt;/b&gt;" in text
 
 
-def test_a_folder_kept_without_its_runs_is_not_read_as_the_papers_maze(folders, tmp_path):
-    """results/ keeps some folders without their runs, so no config names the env: the table's
-    own paper columns, filled on Empty Room alone, decide whether the paper's numbers apply."""
+def test_a_folder_without_readable_runs_is_skipped_not_guessed(folders, tmp_path):
+    """The settings of a section come from its runs: a reproduction whose runs are gone is named
+    and skipped, never given an env or the paper's numbers by guess."""
     import shutil
 
     _, table, _ = folders
     kept = tmp_path / "kept"
     shutil.copytree(table, kept, ignore=shutil.ignore_patterns("runs"))
     (kept / "runs").mkdir()
-    sections = build_report([kept]).sections
-    assert [s.key for s in sections] == ["table1:an unrecorded env", "figure7:an unrecorded env"]
-    assert all(row[3] == "—" for row in sections[0].tables[0][1:])  # no paper entropy beside a corridor
-    assert "(paper" not in sections[0].notes[0] and "Empty Room" not in sections[1].title
-    # the same table with the paper's column filled, as reproduce writes it on Empty Room
-    data = json.loads((kept / "table1.json").read_text())
-    for row in data["rows"]:
-        row["paper_mean"], row["paper_std"] = 5.129, 0.021
-    (kept / "table1.json").write_text(json.dumps(data))
-    sections = build_report([kept]).sections
-    assert [s.key for s in sections] == ["table1", "figure7"]
-    assert sections[0].tables[0][1][3] == "5.129 ± 0.021"  # PAPER_TABLE1's random row
+    report = build_report([kept])
+    assert report.sections == [] and report.skipped == [(kept, "holds no readable run (its settings are unknown)")]
 
 
 def test_a_tables_csv_holds_its_numbers_exactly_so_the_report_rounds_once(tmp_path):
@@ -222,31 +212,23 @@ def test_a_tables_csv_holds_its_numbers_exactly_so_the_report_rounds_once(tmp_pa
     assert f"{float(read['final_return_std']):.3f}" == "0.751" and read["seeds"] == "5"
 
 
-def test_runs_and_tables_written_before_success_was_named_so_read_the_same(folders, tmp_path):
-    """Before 0.11.0 summary.json and figure4_final.csv said "exit" for every env's success: a
-    folder of then is reused and reported with the same numbers under today's names."""
+def test_a_run_written_before_1_0_is_refused_in_one_line_not_read_by_guess(folders, tmp_path):
+    """Before 0.11.0 a run's config held ACER's part as "acer" and its summary said "exit" for
+    every env's success; 1.0 reads no such file (results/ holds 1.0's): a folder of then is a
+    run of other settings, refused in one line with what differs, and runs again with --force."""
     import shutil
+
+    from novelty_pursuit.errors import NoveltyPursuitError
 
     root, _, fig4 = folders
     old = tmp_path / "fig4"
     shutil.copytree(fig4, old)
-    for path in (old / "runs").rglob("summary.json"):
-        s = json.loads(path.read_text())
-        s["final_exit_rate"], s["reached_exit"] = s.pop("final_success_rate"), s.pop("ever_succeeded")
-        s["final_exit_rate_greedy"] = s.pop("final_success_rate_greedy")
-        s["final_exit_rate_sampled"] = s.pop("final_success_rate_sampled")
-        path.write_text(json.dumps(s))
-        write_record(path.parent)  # as the record written once for results/ holds such a run
+    for path in (old / "runs").rglob("config.json"):
+        config = json.loads(path.read_text())
+        config["acer"] = config.pop("learner")
+        path.write_text(json.dumps(config))
+        write_record(path.parent)
     maze = root / "corridor.txt"
-    stamps = {p: p.stat().st_mtime_ns for p in (old / "runs").rglob("summary.json")}
-    rows = reproduce_fig4(old, env=f"maze:{maze}", seeds=2, steps=320, workers=1, methods=("vanilla",), progress=False)
-    new = list(csv.DictReader((fig4 / "figure4_final.csv").open()))[0]
-    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps  # reused, not run again
-    assert rows[0]["seeds_succeeded"] == float(new["seeds_succeeded"])  # read under today's names
-    table = (old / "figure4_final.csv").read_text()
-    (old / "figure4_final.csv").write_text(table.replace("seeds_succeeded_at_end", "seeds_exit_at_end")
-                                           .replace("seeds_succeeded", "seeds_reached_exit"))
-    write_report([fig4], tmp_path / "now")
-    write_report([old], tmp_path / "then")
-    line = next(x for x in (tmp_path / "now" / "report.md").read_text().splitlines() if x.startswith("| vanilla"))
-    assert line in (tmp_path / "then" / "report.md").read_text() and line.endswith("% |")
+    with pytest.raises(NoveltyPursuitError, match="--force"):
+        reproduce_fig4(old, env=f"maze:{maze}", seeds=2, steps=320, workers=1, methods=("vanilla",), progress=False)
+

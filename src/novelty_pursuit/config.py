@@ -306,9 +306,6 @@ class TrainConfig(RunSettings):
     task: SphereTaskConfig | None = field(default=None, metadata=SPHERE_ONLY)
 
     METHODS: typing.ClassVar[tuple[str, ...]] = TRAIN_METHODS
-    # ours, of dropped experiments: pi_g's replay also holding pi_e's episodes; the sphere flags in
-    # the achieved goal (the env's own spheres_in_goal, through --env-kwargs, remains)
-    DROPPED: typing.ClassVar[dict] = {"pi_g_reads_pi_e": False, "spheres_in_goal": False}
 
     def __post_init__(self):
         runs = trains(self.env)
@@ -325,10 +322,8 @@ class TrainConfig(RunSettings):
     @classmethod
     def from_dict(cls, data: dict):
         """As ``RunRecord.from_dict``; DDPG + HER's config.json also records what it derived (the
-        discount, horizon, epochs and goal space), which are no settings; a sphere run of before
-        0.11.0 held its task's settings at the top (``SphereTaskConfig.nested``)."""
-        data = {k: v for k, v in data.items() if k not in ("gamma", "horizon", "epochs", "goal_space")}
-        return super().from_dict(SphereTaskConfig.nested(data))
+        discount, horizon, epochs and goal space), which are no settings."""
+        return super().from_dict({k: v for k, v in data.items() if k not in ("gamma", "horizon", "epochs", "goal_space")})
 
     def validate(self) -> None:
         runs = trains(self.env)

@@ -79,10 +79,6 @@ class SphereTaskConfig:
     vanilla's and bonus's, whose only learner pi_e is), novelty-pursuit's pi_g reward there, and the
     second final evaluation from perturbed starts."""
 
-    # the settings a config.json of before 0.11.0 held at its top level
-    FIELDS_BEFORE = ("eval_start_jitter", "pi_e_random_eps", "pi_e_action_l2", "pi_e_leads", "pi_g_reward",
-                     "pi_e_learner")
-
     eval_start_jitter: float = field(default=0.08, metadata=number(
         "the sphere task's second final evaluation starts each episode with the gripper moved by a seeded offset "
         "uniform in +-this many metres per axis (never in training; the first, the paper's kind, starts where "
@@ -120,14 +116,3 @@ class SphereTaskConfig:
         actions (``pi_e_action_l2``, ``pi_e_random_eps``) and ``pi_e_learner``'s changes."""
         return dataclasses.replace(learner, action_l2=self.pi_e_action_l2, random_eps=self.pi_e_random_eps,
                                    **PI_E_LEARNER_SETTINGS[self.pi_e_learner])
-
-    @classmethod
-    def nested(cls, data: dict) -> dict:
-        """A saved train config with the task's settings in its ``task`` part: a sphere run of before
-        0.11.0 held them at the top, and one written before ``pi_e_learner`` was a setting (its
-        config.json names a version, not the learner) ran A.5's DDPG, novelty-pursuit's before
-        ``pi_g_reward`` was one HER's sparse reward for pi_g (their defaults)."""
-        if data.get("env") != SPHERES or "task" in data:
-            return data
-        return {**{k: v for k, v in data.items() if k not in cls.FIELDS_BEFORE},
-                "task": {k: data[k] for k in cls.FIELDS_BEFORE if k in data}}

@@ -183,9 +183,8 @@ def family_of(env: str, trains: bool = False) -> str:
 def config_family(config) -> str:
     """A config's family: a dataclass or a saved config's dict."""
     env = config.get("env") if isinstance(config, dict) else config.env
-    # the sphere task's train runs have its task part (a saved one of before 0.11.0: its settings at the top)
-    trains = (config.get("task") is not None or "pi_e_learner" in config) if isinstance(config, dict) \
-        else getattr(config, "task", None) is not None
+    # the sphere task's train runs have its task part
+    trains = config.get("task") is not None if isinstance(config, dict) else getattr(config, "task", None) is not None
     return family_of(str(env), trains)
 
 

@@ -114,26 +114,20 @@ def test_a_run_written_by_another_version_is_not_reused(tmp_path, corridor, vers
     assert json.loads((run / "config.json").read_text())["version"] == __version__
 
 
-def test_a_run_saved_before_a_setting_was_added_or_dropped_is_reused_at_the_value_every_run_has(tmp_path, corridor):
+def test_a_run_saved_before_a_setting_was_added_is_reused_at_the_value_every_run_has(tmp_path, corridor):
     out, run = tmp_path / "t1", tmp_path / "t1" / "runs" / "novelty-pursuit" / "seed-0"
     kwargs = dict(seeds=1, steps=160, workers=1, env=corridor, methods=("novelty-pursuit",), progress=False)
     reproduce_table1(out, **kwargs)
     saved = json.loads((run / "config.json").read_text())
     stamp = (run / "summary.json").stat().st_mtime_ns
     del saved["pursuit"]["her_relabel_prob"]  # as if written before the setting existed
-    saved["pursuit"]["her_unit"] = "piece"  # a dropped setting at the value every run now has
     (run / "config.json").write_text(json.dumps(saved))
     write_record(run)  # as that version finished it
     reproduce_table1(out, **kwargs)
     assert (run / "summary.json").stat().st_mtime_ns == stamp  # reused, not run again
-    saved["pursuit"]["her_unit"] = "step"  # a dropped setting's other value ran code that is gone
+    saved["pursuit"]["her_unit"] = "piece"  # a setting this version has not (one dropped before 1.0)
     (run / "config.json").write_text(json.dumps(saved))
     write_record(run)
-    with pytest.raises(NoveltyPursuitError, match="other settings"):
-        reproduce_table1(out, **kwargs)
-    saved["pursuit"]["no_such_setting"] = 1  # unreadable by this version: compared as written
-    del saved["pursuit"]["her_unit"]
-    (run / "config.json").write_text(json.dumps(saved))
     with pytest.raises(NoveltyPursuitError, match="other settings"):
         reproduce_table1(out, **kwargs)
 

@@ -244,8 +244,8 @@ def _dead_pid() -> int:
 
 
 def test_a_lock_file_being_written_is_not_taken_for_a_stale_one(tmp_path):
-    """An empty LOCK is a writer between creating and filling it (a version before 0.11.0 wrote
-    it so): it is busy until untouched for stale_after_s, never deleted at once."""
+    """An empty (unreadable) LOCK may be a writer between creating and filling it: it is busy
+    until untouched for stale_after_s, never deleted at once."""
     (tmp_path / LOCK).write_text("")
     with pytest.raises(NoveltyPursuitError, match="in use"):
         RunLock(tmp_path).acquire()
@@ -415,7 +415,9 @@ def _crafted(path, marker, form):
 
     import torch
 
-    from novelty_pursuit.run.checkpoint import RESUME_MAGIC, UNSIGNED_MAGIC
+    from novelty_pursuit.run.checkpoint import RESUME_MAGIC
+
+    UNSIGNED_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"  # 0.5.0's
 
     head = pickle.dumps({"format": "novelty-pursuit-resume", "state": _Payload(marker)}, protocol=5)
     if form == "torch":

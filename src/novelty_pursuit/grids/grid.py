@@ -86,7 +86,7 @@ def _difference(saved: dict, wanted: dict, prefix: str = "") -> str:
 
 def numbers_of(config: dict) -> str:
     """Whose numbers a config's run makes (``EnvKind.numbers``, a key of ``version.NUMBERS_SINCE``);
-    a name no kind claims is read as a maze's (a layout file's path before ``maze:`` existed)."""
+    a name no kind claims is read as a maze's."""
     kind = kind_of(str(config.get("env", "")))
     return "mazes" if kind is None else kind.numbers
 

@@ -40,8 +40,6 @@ class ACERConfig:
     command line each is ``--hyperparams NAME=VALUE``."""
 
     HYPERPARAMS: typing.ClassVar[bool] = True
-    # acting ran through oneDNN before 0.2.0 (slower on CPU, the same policy to the last bits)
-    DROPPED: typing.ClassVar[dict] = {"acting_onednn": False}
 
     rollout_length: int = field(default=20, metadata=number("on-policy rollout length T (Table 3)", 1, 10**4))
     num_envs: int = field(default=4, metadata=number("parallel environments N (Table 3)", 1, 1024))

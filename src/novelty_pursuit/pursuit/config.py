@@ -4,7 +4,6 @@ its choices (``options.choice``)."""
 
 from __future__ import annotations
 
-import typing
 from dataclasses import dataclass, field
 
 from novelty_pursuit.learners.networks import GOAL_INPUTS
@@ -19,10 +18,6 @@ from novelty_pursuit.pursuit.novelty import RND_INPUTS
 @dataclass
 class NoveltyPursuitConfig:
     """The parts of novelty-pursuit the paper fixes (A.5) or leaves open (docs/methods.md)."""
-
-    # settings of dropped experiments, with the value every run had and has: HER's goals from the
-    # whole episode, one per episode piece; min-density with MEGA's value cut-off
-    DROPPED: typing.ClassVar[dict] = {"her_future": "episode", "her_unit": "piece", "density_cutoff": "value"}
 
     goal_reward: str = field(default="her", metadata=choice(
         "pi_g's goal reward beside the env's: " + ", ".join(GOAL_REWARDS) + " (A.5 reports the mazes with her; "

@@ -38,8 +38,6 @@ PAPER_PIECES = (
     ("figure4:fetch-reach-spheres", "Figure 4: FetchReach with four spheres (Section 5.3)"),
     ("table2", "Table 2 and Figures 5, 6, 8: SuperMarioBros (Section 5.3, A.2)"),
 )
-# The env of a folder kept without its runs (results/README.md), whose configs named it
-UNRECORDED = "an unrecorded env"
 # Where every row of a piece departs from the paper's printed setup (each row's own settings
 # are its footnote: the rows named after the paper's methods run them, docs/methods.md)
 DEVIATIONS = {
@@ -50,16 +48,11 @@ DEVIATIONS = {
         "unscaled, pi_g keeps still (docs/methods.md)",
     ],
 }
-# a table written before 0.10.0 has no per-row notes: its rows named novelty-pursuit ran ours
-BEFORE_010 = ("written before 0.10.0, when the rows named after the paper's methods ran our settings (now the row "
-              "novelty-pursuit-plus, docs/methods.md)")
 
 
 def row_footnotes(rows: list[dict], key: str) -> list[str]:
     """One footnote per row that does not run the paper's settings: the row's own (``note``, as
-    reproduce wrote it), or of a table written before rows had notes, one line saying so."""
-    if rows and "note" not in rows[0]:
-        return [BEFORE_010]
+    reproduce wrote it)."""
     return footnote_lines((display(r.get(key)), r.get("note")) for r in rows)
 
 
@@ -176,6 +169,13 @@ def _short(value: str) -> str:
     return value if number.is_integer() and "." not in value else f"{number:.3f}"
 
 
+def _env(settings: dict) -> str:
+    """The env a folder's runs ran on (``run_settings``); a section needs one."""
+    if "env" not in settings:
+        raise FolderError("holds no readable run (its settings are unknown)")
+    return settings["env"]
+
+
 def run_settings(folder: Path) -> dict:
     """The settings behind a reproduction: from its runs' ``config.json`` files, what they
     share (env, steps, version) and what they span (methods, seeds)."""
@@ -204,18 +204,15 @@ def run_settings(folder: Path) -> dict:
     return {"unreadable": unreadable, "env": shared("env"), "steps": shared("steps"), "version": shared("version"),
             "runs": sorted({label for label, _ in configs}),
             "seeds": max(sum(1 for label2, _ in configs if label2 == label) for label, _ in configs),
-            "machine": marker.get("machine", "not recorded (reproductions written before the report existed)")}
+            "machine": marker.get("machine", "not recorded")}
 
 
 def _table1_section(folder: Path, settings: dict) -> list[Section]:
     rows = _read_json(folder / "table1.json").get("rows")
     if not isinstance(rows, list) or not rows:
         raise FolderError("table1.json holds no rows")
-    # a folder kept without its runs records no env: the table's own paper columns then say
-    # whether it is the paper's maze (reproduce fills them on Empty Room alone)
-    env = settings.get("env")
-    paper = env == "empty-room" if env else any(math.isfinite(_paper_mean(r)) for r in rows)
-    env = env or ("empty-room" if paper else UNRECORDED)
+    env = _env(settings)
+    paper = env == "empty-room"
     unit = rows[0].get("visit_unit", "cells")
     table = [["method", "entropy (here)", "gap closed", "entropy (paper)", "gap closed (paper)", f"{unit} visited"]]
     for r in rows:
@@ -240,17 +237,10 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
     return sections
 
 
-def _paper_mean(row: dict) -> float:
-    try:
-        return float(row.get("paper_mean", math.nan))
-    except (TypeError, ValueError):
-        return math.nan
-
-
 def _figure7_section(folder: Path, settings: dict, env: str | None = None) -> Section:
     """Figure 7 from a reproduction of Table 1 or of Figure 7 alone (``reproduce fig7``);
     ``env`` where the caller knows it better than the folder's runs."""
-    env = env or settings.get("env") or UNRECORDED
+    env = env or _env(settings)
     lines = _read_csv(folder / "figure7.csv")
     seven = Section("figure7" if env == "empty-room" else f"figure7:{env}",
                     f"Figure 7: the queue and the true boundary ({env})", folder, settings,
@@ -259,22 +249,16 @@ def _figure7_section(folder: Path, settings: dict, env: str | None = None) -> Se
     return seven
 
 
-CSV_RENAMED = {"seeds_reached_exit": "seeds_succeeded", "seeds_exit_at_end": "seeds_succeeded_at_end"}
-
-
 def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: str) -> Section:
-    # the columns' names before 0.11.0, which said "exit" for every env's success
-    rows = [{CSV_RENAMED.get(k, k): v for k, v in r.items()} for r in _read_csv(folder / csv_name)]
+    rows = _read_csv(folder / csv_name)
     spheres = "final_spheres_mean" in rows[0]
     perturbed = spheres and "perturbed_return_mean" in rows[0]
-    modes = "evaluation" in rows[0]  # 0.6.0 on: each row at its better evaluation mode
-    head = ["run", *(["evaluation"] if modes else []), "seeds", "final return, mean ± std over seeds",
-            "95% CI over seeds"]
+    head = ["run", "evaluation", "seeds", "final return, mean ± std over seeds", "95% CI over seeds"]
     head += (["spheres caught per episode"] + (["from perturbed starts: return", "spheres"] if perturbed else [])
              if spheres else ["seeds that succeeded", "succeeded at the end"])
     table = [head]
     for r in rows:
-        line = [display(r["label"]), *([r["evaluation"]] if modes else []), r["seeds"],
+        line = [display(r["label"]), r["evaluation"], r["seeds"],
                 f"{_number(r, 'final_return_mean'):+.3f} ± {_number(r, 'final_return_std'):.3f}",
                 f"{_number(r, 'final_return_ci_low'):+.3f} to {_number(r, 'final_return_ci_high'):+.3f}"]
         if spheres:
@@ -285,13 +269,13 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
         else:
             line += [f"{_number(r, 'seeds_succeeded'):.0%}", f"{_number(r, 'seeds_succeeded_at_end'):.0%}"]
         table.append(line)
-    env = settings.get("env", UNRECORDED)
+    env = _env(settings)
     if figure == "figure3":
         key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env} (pi_e evaluated)"
     else:
         key, title = f"figure4:{env}", f"Figure 4: {env}"
     notes = [f"final evaluation: {rows[0].get('final_episodes', '?')} episodes per seed"
-             + ("; each row at its better mode (sampled from pi, or greedy; own: the run's only mode)" if modes else "")
+             + "; each row at its better mode (sampled from pi, or greedy; own: the run's only mode)"
              + ("; perturbed starts: the gripper moved by a seeded offset before each episode" if perturbed else "")
              + "; the paper draws curves only, so there are no printed numbers to set beside these"]
     notes += _peer_notes(r["label"] for r in rows)

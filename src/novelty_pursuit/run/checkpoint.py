@@ -82,7 +82,6 @@ RESUME_FORMAT = "novelty-pursuit-resume"
 # 750 MiB replays that took 6.8 GiB of RSS on top of the run (benchmarks/resume_point.py); out
 # of band, the arrays are written from where they are.
 RESUME_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers, HMAC-SHA256\n"
-UNSIGNED_MAGIC = b"novelty-pursuit resume state, pickle 5 with out-of-band buffers\n"  # before 0.6.0
 KEY_ENV, TRUST_ENV = "NOVELTY_PURSUIT_KEY", "NOVELTY_PURSUIT_TRUST_RESUME"
 
 
@@ -173,8 +172,7 @@ def _read_resume_file(path: Path) -> dict:
 
         magic = f.read(len(RESUME_MAGIC))
         if magic != RESUME_MAGIC:
-            raise _Unsigned("unsigned (written before 0.6.0)" if magic.startswith(UNSIGNED_MAGIC[:30])
-                            else "not a signed resume point")
+            raise _Unsigned("not a signed resume point")
         mac.update(magic)
         head = read(struct.unpack("<Q", read(8))[0])
         buffers = []

@@ -51,14 +51,12 @@ def checkpoint_env(config: TrainConfig, state: dict) -> MazeEnv:
 
 
 def checkpoint_path(checkpoint: str | Path) -> Path:
-    """The checkpoint a path names: a file, or a finished run's folder (``checkpoints/final.pt``;
-    a goal-env run of before 0.11.0 kept ``final.pt`` at its top)."""
+    """The checkpoint a path names: a file, or a finished run's folder (``checkpoints/final.pt``)."""
     path = Path(checkpoint)
     if not path.is_dir():
         return path
-    for final in (path / "checkpoints" / "final.pt", path / "final.pt"):
-        if final.is_file():
-            return final
+    if (path / "checkpoints" / "final.pt").is_file():
+        return path / "checkpoints" / "final.pt"
     raise NoveltyPursuitError(f"{path} is a folder, not a checkpoint; give a .pt file such as "
                               f"{path}/checkpoints/final.pt")
 

@@ -43,8 +43,8 @@ from novelty_pursuit.pursuit.novelty_tracker import NoveltyTracker
 from novelty_pursuit.run.run_dir import RUN_ARTIFACTS
 
 STATS_EVERY = 10  # turns between TensorBoard rows of the learners' statistics (loss parts, grad norm, lr)
-# the files an exploration run writes (result.json: a folder of before 0.11.0, replaced with --force)
-EXPLORE_ARTIFACTS = (*RUN_ARTIFACTS, "visits.png", "result.json")
+# the files an exploration run writes
+EXPLORE_ARTIFACTS = (*RUN_ARTIFACTS, "visits.png")
 
 
 # --- parts ---------------------------------------------------------------------------------

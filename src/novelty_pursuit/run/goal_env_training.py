@@ -44,9 +44,8 @@ from novelty_pursuit.pursuit.novelty import RND, GoalNovelty
 from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run.run_dir import RECORD, MetricsWriter
 
-# the files a run writes (checkpoints/final.pt once finished; a final.pt at the top is a folder of
-# before 0.11.0, replaced with --force)
-ARTIFACTS = (RECORD, "config.json", "metrics.csv", "tensorboard", "summary.json", "final.pt", "checkpoints")
+# the files a run writes (checkpoints/final.pt once finished)
+ARTIFACTS = (RECORD, "config.json", "metrics.csv", "tensorboard", "summary.json", "checkpoints")
 
 
 def _evaluate(collector: EpisodeCollector, pi_e: ReplayDDPG, episodes: int, step: int,

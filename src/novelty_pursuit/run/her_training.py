@@ -28,8 +28,8 @@ from novelty_pursuit.options import SEED_MAX
 from novelty_pursuit.run.evaluate import test_episodes
 from novelty_pursuit.run.run_dir import RUN_ARTIFACTS, open_run_outputs, save_png
 
-# the files a run writes (result.json and a top-level final.pt: a folder of before 0.11.0, replaced with --force)
-HER_ARTIFACTS = (*RUN_ARTIFACTS, "success.png", "result.json", "final.pt")
+# the files a run writes
+HER_ARTIFACTS = (*RUN_ARTIFACTS, "success.png")
 
 
 class HERSide:

@@ -227,21 +227,11 @@ class ExplorationResult:
 
 
 EVAL_MODES = ("sampled", "greedy")
-# summary.json's names before 0.11.0, which said "exit" for every env's success: runs kept from
-# then read under today's names
-SUMMARY_RENAMED = {"final_exit_rate": "final_success_rate", "final_exit_rate_sampled": "final_success_rate_sampled",
-                   "final_exit_rate_greedy": "final_success_rate_greedy", "reached_exit": "ever_succeeded"}
 
 
 def read_result(run_dir: Path) -> dict:
-    """A finished run's ``summary.json``, as this version names its fields; a folder kept from
-    before 0.11.0 is read so until the regeneration (an exploration run's ``result.json``, the
-    names of ``SUMMARY_RENAMED``). OSError if it holds neither."""
-    path = Path(run_dir) / "summary.json"
-    if not path.is_file() and (Path(run_dir) / "result.json").is_file():
-        path = Path(run_dir) / "result.json"
-    data = json.loads(path.read_text())
-    return {SUMMARY_RENAMED.get(k, k): v for k, v in data.items()} if isinstance(data, dict) else data
+    """A finished run's ``summary.json``; OSError if it has none."""
+    return json.loads((Path(run_dir) / "summary.json").read_text())
 
 
 @dataclass

@@ -95,8 +95,8 @@ class RunLock:
             holder = json.loads(text)
         except ValueError:
             holder = None
-        # a LOCK that names no process (one being written by a version before 0.11.0) is stale
-        # as another host's is: untouched for stale_after_s
+        # a LOCK that names no process (unreadable) is stale as another host's is: untouched for
+        # stale_after_s
         holder = holder if isinstance(holder, dict) else {}
         if not self._stale(holder):
             raise NoveltyPursuitError(
@@ -347,7 +347,7 @@ class MetricsWriter:
 
 def read_metrics(path: str | Path) -> list[dict]:
     """The rows of a ``metrics.csv``: step (int), phase, policy, episode_return (float),
-    episode_length (int; None in evaluation rows before 0.3.0), and for pi_g's episodes
+    episode_length (int), and for pi_g's episodes
     goal_reached (bool), goal_distance_left and queue_novelty (float), else None."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))

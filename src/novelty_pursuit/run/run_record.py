@@ -24,18 +24,15 @@ class RunRecord:
 
     @classmethod
     def from_dict(cls, data: dict):
-        """The config ``to_dict`` wrote (the version it names is not a setting); a setting since
-        dropped (a class's ``DROPPED``) reads back where it held the value every run now has, and
-        a learner part named after its learner (``acer``, ``ddpg``: before 0.11.0) as ``learner``."""
-        data = {LEARNER_PARTS.get(k, k): v for k, v in data.items() if k != "version"}
-        data = without_dropped(cls, data)
+        """The config ``to_dict`` wrote (the version it names is not a setting)."""
+        data = {k: v for k, v in data.items() if k != "version"}
         hints = typing.get_type_hints(cls)
         try:
             nested = {}
             for f in dataclasses.fields(cls):
                 part = cls.part_type(hints[f.name], data)
                 if part is not None and data.get(f.name) is not None:  # None: a part the run has not
-                    nested[f.name] = part(**without_dropped(part, data[f.name]))
+                    nested[f.name] = part(**data[f.name])
             return cls(**{**data, **nested})
         except TypeError as exc:
             raise NoveltyPursuitError(f"config does not match this version of novelty-pursuit: {exc}") from None
@@ -48,22 +45,6 @@ class RunRecord:
         if len(options) > 1:
             return cls.learner_type(str(data.get("env", "")))
         return options[0] if options else None
-
-
-LEARNER_PARTS = {"acer": "learner", "ddpg": "learner"}
-
-
-def without_dropped(cls, data):
-    """``data`` without the settings ``cls`` dropped (``DROPPED``: name -> the value every run now
-    has); a saved run that held another value ran code this version no longer has, and is refused."""
-    dropped = getattr(cls, "DROPPED", {})
-    if not isinstance(data, dict) or not dropped:
-        return data
-    for name, kept in dropped.items():
-        if name in data and data[name] != kept:
-            raise NoveltyPursuitError(f"config ran with {name} {data[name]!r}, a setting this version of "
-                                      f"novelty-pursuit dropped (only {kept!r} remains)")
-    return {k: v for k, v in data.items() if k not in dropped}
 
 
 DEVICE_HELP = ("torch device of the networks: cpu (the default), or cuda or cuda:N where this machine has one; "
