@@ -86,3 +86,24 @@ def test_splice_replaces_only_between_its_markers():
     assert splice(text, "x", "new\n") == "a\n<!-- x:begin -->\nnew\n<!-- x:end -->\nb\n"
     with pytest.raises(ValueError):
         splice("no markers", "x", "new\n")
+
+
+def test_every_kept_run_is_in_1_0_s_files():
+    """No reader of files of before 1.0.0 is left, so every run kept in results/ must be in 1.0's
+    files: its config reads back as this version writes it, and its summary is summary.json."""
+    import json
+
+    from novelty_pursuit.run.kinds import run_kind
+
+    runs = sorted((ROOT / "results").glob("*/runs/**/complete.json"))
+    for record in runs:
+        run = record.parent
+        config = json.loads((run / "config.json").read_text())
+        summary = json.loads((run / "summary.json").read_text())
+        assert not (run / "result.json").exists()
+        if config.get("peer"):
+            continue
+        kind = "train" if "final_return" in summary else "explore"
+        written = json.loads(json.dumps(run_kind(kind, config["env"]).config.from_dict(config).to_dict()))
+        # every setting as this version writes it (a goal env's config also records what it derived)
+        assert all(config.get(k) == v for k, v in written.items() if k != "version"), run
