@@ -57,7 +57,10 @@ def test_every_folder_in_results_is_a_target_with_its_manifest():
 def test_claims_of_a_regenerated_folder_are_verdicts_not_owed():
     for claim in claims(ROOT / "results"):
         regenerated = (ROOT / "results" / claim.target / "MANIFEST").is_file()
-        assert (claim.paper[0] == "owed") == (not regenerated)
+        if regenerated:  # a folder that is there gives a verdict; only a missing one is owed
+            assert "owed" not in (claim.paper[0], claim.ours[0]), claim
+        elif "owed" not in (claim.paper[0], claim.ours[0]):  # or a claim no target runs
+            assert claim.paper[0] == claim.ours[0] == "not measurable at our budget", claim
 
 
 def test_the_main_job_prints_the_rows_of_results_table1():

@@ -238,6 +238,10 @@ def claims(results: Path) -> list[Claim]:
                            "table2-mario", _budget(order(values, ("novelty-pursuit", "bonus", "vanilla")), budget)
                            if mario else _owed("table2-mario"),
                            _budget(order(values, (OURS, "bonus", "vanilla")), budget) if mario else _owed("table2-mario")))
+    for level in ("1-2", "1-3"):  # Table 2's other levels: 2 x 3 seeds x 18M steps is beyond two cores
+        unrun = ("not measurable at our budget", "not run: the regeneration runs level 1-1 alone, at 60K steps")
+        found.append(Claim(f"Table 2, level {level}: novelty-pursuit above bonus above vanilla (final return)",
+                           "table2-mario", unrun, unrun))
     return found
 
 
