@@ -164,12 +164,13 @@ def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool 
     return "does not hold", f"{numbers}: {why}"
 
 
-def _at_least(values: dict[str, list[float]], row: str, share: float) -> tuple[str, str]:
+def _at_least(values: dict[str, list[float]], row: str, share: float, rule: str = "near") -> tuple[str, str]:
+    """Whether ``row`` closes at least ``share`` of the gap on every seed (``rule`` names the test)."""
     if row not in values:
         return "not measured", f"no runs of {display(row)}"
     verdict = "holds" if min(values[row]) >= share else "does not hold"
     return verdict, f"{display(row)} closes {_span(values[row], True)} of the gap ({len(values[row])} seeds; "\
-                    f"near: at least {share:.0%} on every seed)"
+                    f"{rule}: at least {share:.0%} on every seed)"
 
 
 @dataclass
@@ -275,7 +276,8 @@ def ours_targets(results: Path) -> list[tuple[str, str, str]]:
         if not (folder / "MANIFEST").is_file():
             lines.append((f"ours closes at least {share:.0%} of the gap on {name}", *_owed(name)))
             continue
-        lines.append((f"ours closes at least {share:.0%} of the gap on {name}", *_at_least(gaps(folder), OURS, share)))
+        lines.append((f"ours closes at least {share:.0%} of the gap on {name}",
+                      *_at_least(gaps(folder), OURS, share, "the target")))
     for name in OURS_EXIT:
         folder = results / name
         if not (folder / "MANIFEST").is_file():
