@@ -198,11 +198,12 @@ def value_at(config, key: str):
     return holder
 
 
-# what the paper's stated settings do here that the paper does not report; the numbers are the
-# README's, and the command that measures each is named with it
+# what the paper's stated settings do here that the paper does not report; the numbers are
+# results/'s (the README's headline and docs/reproducing.md's claims, generated from its folders)
 FINDINGS = (
     "The mazes' pi_g (A.3's observation, A.5's TF1 RMSProp, baselines' replay sizes, g's coordinates) "
-    "reaches about 1 in 70 of its goals in 100K steps on Empty Room, so `novelty-pursuit` and the counts "
-    "oracle explore as random actions do, where the paper has them close 29% and 52% of the gap; ours' "
-    "settings reach most goals. Which of ours' settings it needs: `benchmarks/paper_pi_g.py` (README).",
+    "reaches few of its goals on Empty Room (results/table1-empty-room: the README's headline), so "
+    "`novelty-pursuit` and the counts oracle explore about as random actions do, where the paper has them "
+    "close 29% and 52% of the gap; ours' settings reach most goals. `benchmarks/paper_pi_g.py` adds ours' "
+    "settings to the paper's row one at a time and all but one.",
 )
