@@ -71,7 +71,7 @@ def test_options_the_user_gives_win_over_ours(tmp_path):
 
 def test_rows_of_ours_are_marked_and_footnoted_and_the_papers_are_not():
     for label in (*TABLE1_ROWS, *FIG4_ROWS):
-        ours = label == OURS or label == "bonus-achieved-goal"
+        ours = label in (OURS, "bonus-achieved-goal", "novelty-pursuit-min-density")
         assert display(label).endswith(" (ours)") == ours, label
         assert bool(deviations(label, "mazes")) == ours, label
     assert display(f"{OURS}, greedy") == f"{OURS} (ours), greedy"

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from novelty_pursuit.report.results import (TARGETS, _budget, above, claims, generated, order, read_manifest,
+from novelty_pursuit.report.results import (TARGETS, at_budget, above, claims, generated, order, read_manifest,
                                             splice)
 from novelty_pursuit.variants import PEER_MARK, TABLE1_ROWS
 
@@ -39,8 +39,8 @@ def test_an_order_names_the_pair_that_breaks_it():
     assert verdict == "does not hold" and "a above c" in numbers
     assert order(values, ("a", "d"))[0] == "not measured"
     # at a fraction of the paper's budget a failed order is no finding against the paper
-    assert _budget(order(values, ("a", "b", "c")), " at 60K")[0] == "not measurable at our budget"
-    assert _budget(order(values, ("a", "b")), " at 60K")[0] == "holds"
+    assert at_budget(order(values, ("a", "b", "c")), " at 60K")[0] == "not measurable at our budget"
+    assert at_budget(order(values, ("a", "b")), " at 60K")[0] == "holds"
 
 
 def test_every_folder_in_results_is_a_target_with_its_manifest():

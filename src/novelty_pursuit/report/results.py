@@ -236,9 +236,9 @@ def claims(results: Path) -> list[Claim]:
         values = {r["method"]: [float(v) for v in r["per_seed"].split()] for r in rows if r["level"] == level}
         budget = f" at {rows[0]['steps']} steps, 1/300 of the paper's 18M" if rows else ""
         found.append(Claim(f"Table 2, level {level}: novelty-pursuit above bonus above vanilla (final return)",
-                           "table2-mario", _budget(order(values, ("novelty-pursuit", "bonus", "vanilla")), budget)
+                           "table2-mario", at_budget(order(values, ("novelty-pursuit", "bonus", "vanilla")), budget)
                            if mario else _owed("table2-mario"),
-                           _budget(order(values, (OURS, "bonus", "vanilla")), budget) if mario else _owed("table2-mario")))
+                           at_budget(order(values, (OURS, "bonus", "vanilla")), budget) if mario else _owed("table2-mario")))
     for level in ("1-2", "1-3"):  # Table 2's other levels: 2 x 3 seeds x 18M steps is beyond two cores
         unrun = ("not measurable at our budget", "not run: the regeneration runs level 1-1 alone, at 60K steps")
         found.append(Claim(f"Table 2, level {level}: novelty-pursuit above bonus above vanilla (final return)",
@@ -251,7 +251,7 @@ def _both(a: tuple[str, str], b: tuple[str, str]) -> tuple[str, str]:
     return verdict, f"{a[1]}. {b[1]}"
 
 
-def _budget(result: tuple[str, str], budget: str) -> tuple[str, str]:
+def at_budget(result: tuple[str, str], budget: str) -> tuple[str, str]:
     """At a fraction of the paper's budget an order that does not hold is no finding against it."""
     verdict, numbers = result
     return ("not measurable at our budget" if verdict == "does not hold" else verdict), numbers + budget
