@@ -244,12 +244,13 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
     from novelty_pursuit.run.collect import sample_categorical
     from novelty_pursuit.envs import make_env, resolve_task
     from novelty_pursuit.run.measure import bootstrap_interval, max_entropy, visit_entropy, write_visits_csv
-    from novelty_pursuit.run.run_dir import MetricsWriter, write_json
+    from novelty_pursuit.run.run_dir import RECORD, MetricsWriter, write_json, write_record
     from novelty_pursuit.version import __version__
 
     torch.set_num_threads(1)
     out = Path(run_dir)
     out.mkdir(parents=True, exist_ok=True)
+    (out / RECORD).unlink(missing_ok=True)  # a run again is unfinished until its new record
     method = peer_name(algo)
     task = resolve_task(env_name)
     frames = task.frame_stack
@@ -321,13 +322,18 @@ def run_one(algo: str, env_name: str, seed: int, steps: int, eval_interval: int,
                "visited_cells": int((recorder.visits > 0).sum()), "reachable_cells": int(reachable.sum()),
                "wall_time_s": round(time.perf_counter() - start, 1), "peer": True}
     write_json(out / "summary.json", summary)
+    write_record(out)  # last: the run is finished once its record holds, as every run of ours
     return summary
 
 
 def finished(run_dir: Path, wanted: dict) -> bool:
-    """A finished run of these settings, written since the peers' numbers last changed."""
+    """A finished run of these settings (its completion record holds), written since the peers'
+    numbers last changed."""
+    from novelty_pursuit.run.run_dir import is_complete
     from novelty_pursuit.version import numbers_current
 
+    if not is_complete(run_dir):
+        return False
     try:
         saved = json.loads((run_dir / "config.json").read_text())
         json.loads((run_dir / "summary.json").read_text())
@@ -338,7 +344,6 @@ def finished(run_dir: Path, wanted: dict) -> bool:
 
 def main() -> int:
     from novelty_pursuit.envs import resolve_task
-    from novelty_pursuit.registry import default_steps
     from novelty_pursuit.errors import NoveltyPursuitError
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -358,12 +363,24 @@ def main() -> int:
         algos = [a for a in args.algos.split(",") if a]
         if any(a not in ALGOS for a in algos) or args.seeds <= 0 or args.workers <= 0:
             raise NoveltyPursuitError(f"algos must be among {', '.join(ALGOS)}; seeds and workers positive")
-        from novelty_pursuit.grids.grid import prepare
+        from novelty_pursuit.grids.grid import make_folder, prepare
+        from novelty_pursuit.run.run_dir import RunLock
 
-        prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects; after the checks
+        make_folder(Path(args.out))
+        with RunLock(Path(args.out)):  # one writer per folder, as reproduce's grids
+            prepare(Path(args.out), args.force)  # a reproduction folder, as reproduce fig4 expects
+            _run_peers(args, algos)
     except NoveltyPursuitError as exc:
         print(f"peers: error: {exc}", file=sys.stderr)
         return 2
+    print(f"peers in {args.out}/runs/{{sb3,tianshou}}-*; draw them with: novelty-pursuit reproduce fig4 --env {args.env} "
+          f"--out {args.out}")
+    return 0
+
+
+def _run_peers(args: argparse.Namespace, algos: list[str]) -> None:
+    """Train each (algo, seed) not finished in ``--out`` (its lock held)."""
+    from novelty_pursuit.registry import default_steps
     from novelty_pursuit.grids.table2 import TABLE2_STEPS
 
     # Table 3's budget on a maze, as reproduce fig4; on SuperMarioBros reproduce table2's on this machine
@@ -380,9 +397,6 @@ def main() -> int:
             print(f"{summary['method']} seed {summary['seed']}: final return {summary['final_return']:+.3f} "
                   f"(95% CI {summary['final_return_ci'][0]:+.3f} to {summary['final_return_ci'][1]:+.3f}) "
                   f"in {summary['wall_time_s']} s", flush=True)
-    print(f"peers in {args.out}/runs/{{sb3,tianshou}}-*; draw them with: novelty-pursuit reproduce fig4 --env {args.env} "
-          f"--out {args.out}")
-    return 0
 
 
 if __name__ == "__main__":

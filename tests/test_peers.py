@@ -101,3 +101,25 @@ def test_a_peer_reads_the_maze_observation_flat_in_the_order_it_always_has(bench
     np.testing.assert_array_equal(flat[:4], np.eye(4, dtype=np.int64)[raw["direction"]])
     np.testing.assert_array_equal(flat[4:-2], raw["image"].ravel())
     np.testing.assert_array_equal(flat[-2:], raw["achieved_goal"])
+
+
+def test_the_command_makes_its_folder_holds_its_lock_and_reuses_a_run_only_once_its_record_holds(
+        tmp_path, benchmark_module, monkeypatch, corridor):
+    """As the README's main job runs it: into a folder that does not exist yet (made, one
+    reproduction folder); the finished run's record is written last, so a second call reuses
+    it, and a run whose record is gone (stopped while writing) runs again."""
+    import sys
+
+    peers = benchmark_module("peers")
+    out = tmp_path / "not" / "yet"
+    argv = ["peers.py", "--env", corridor, "--algos", "ppo", "--seeds", "1", "--steps", "256", "--eval-interval",
+            "1000", "--workers", "1", "--out", str(out)]
+    monkeypatch.setattr(sys, "argv", argv)
+    assert peers.main() == 0
+    run = out / "runs" / "sb3-ppo" / "seed-0"
+    assert (out / "reproduction.json").is_file() and (run / "complete.json").is_file()
+    assert not any(p.name.startswith(".lock") for p in out.iterdir())  # released
+    stamp = (run / "summary.json").stat().st_mtime_ns
+    assert peers.main() == 0 and (run / "summary.json").stat().st_mtime_ns == stamp  # reused
+    (run / "complete.json").unlink()
+    assert peers.main() == 0 and (run / "summary.json").stat().st_mtime_ns != stamp  # unfinished: run again

@@ -152,6 +152,16 @@ def is_reproduction(out: Path) -> bool:
     return "runs" in names and names <= _OUTPUTS
 
 
+def make_folder(out: Path) -> None:
+    """A grid's output folder, made where missing (a file in its place is a one-line error)."""
+    if out.exists() and not out.is_dir():
+        raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
+
+
 def prepare(out: Path, force: bool) -> None:
     """Accept the folder ``out`` (made, its lock held: ``run_all``) if empty or a reproduction
     folder (``MARKER``); a folder holding other files needs ``force`` (then only reproduce's own
@@ -215,12 +225,7 @@ def run_all(out: Path, configs: dict, runner, workers: int | None, progress: boo
         from novelty_pursuit.grids.grid_ray import check_reachable
 
         check_reachable(address)
-    if out.exists() and not out.is_dir():
-        raise NoveltyPursuitError(f"output path {out} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise NoveltyPursuitError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
+    make_folder(out)
     with RunLock(out):  # one reproduction per folder at a time; nothing is written before it is ours
         prepare(out, force)
         return _run_all(out, configs, runner, workers, progress, desc, slow_first, force, backend, address)
