@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from novelty_pursuit.report.results import TARGETS, Target  # noqa: E402
 
+
 def commit() -> str:
     """The commit this script's tree is at, and whether files differ from it."""
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
@@ -41,15 +42,14 @@ def commit() -> str:
 
 
 def run_summaries(folder: Path) -> list[dict]:
-    """Every finished run's config and summary under ``folder/runs`` (any depth: walls_explore nests)."""
+    """Every finished run's version and wall time under ``folder/runs`` (any depth: walls_explore nests)."""
+    from novelty_pursuit.run.measure import read_result
+
     found = []
     for record in sorted(folder.glob("runs/**/complete.json")):
-        run = record.parent
-        config = json.loads((run / "config.json").read_text())
-        summary = next((json.loads((run / f).read_text()) for f in ("summary.json",)
-                        if (run / f).is_file()), {})
-        found.append({"run": str(run.relative_to(folder)), "version": config.get("version", "?"),
-                      "wall_time_s": float(summary.get("wall_time_s") or 0.0)})
+        config = json.loads((record.parent / "config.json").read_text())
+        found.append({"version": config.get("version", "?"),
+                      "wall_time_s": float(read_result(record.parent).get("wall_time_s") or 0.0)})
     return found
 
 
@@ -100,7 +100,7 @@ SKIP = shutil.ignore_patterns("*.pt", "events.out.tfevents.*", ".lock", ".lock.*
 
 
 def keep(folder: Path, results: Path) -> None:
-    """``folder`` into ``results/NAME`` less checkpoints, events and locks (results/README.md);
+    """``folder`` into ``results/NAME`` less checkpoints, events and locks (as git ignores them);
     a target still running (no MANIFEST) keeps only its finished runs, so that none is lost
     when the machine goes (``carry_on`` takes them up again)."""
     from novelty_pursuit.run.run_dir import is_complete

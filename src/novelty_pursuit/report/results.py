@@ -258,12 +258,12 @@ def at_budget(result: tuple[str, str], budget: str) -> tuple[str, str]:
 
 
 def _four_spheres(folder: Path, row: str) -> tuple[str, str]:
-    import json
+    from novelty_pursuit.run.measure import read_result
 
     runs = sorted((folder / "runs" / row).glob("seed-*/summary.json"))
     if not runs:
         return "not measured", f"no runs of {display(row)}"
-    caught = [json.loads(p.read_text())["final_spheres"] for p in runs]
+    caught = [read_result(p.parent)["final_spheres"] for p in runs]
     verdict = "holds" if min(caught) >= 4 else "does not hold"
     return verdict, f"{display(row)} catches {_span(caught)} spheres per final episode ({len(caught)} seeds)"
 
@@ -334,9 +334,9 @@ def claims_markdown(results: Path) -> str:
 
 def goals_reached(folder: Path, row: str) -> str:
     """pi_g's goals reached of those it pursued, over a row's seeds (its runs' summaries)."""
-    import json
+    from novelty_pursuit.run.measure import read_result
 
-    runs = [json.loads(p.read_text()) for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
+    runs = [read_result(p.parent) for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
     reached, tried = sum(r.get("goal_successes", 0) for r in runs), sum(r.get("goal_attempts", 0) for r in runs)
     return f"{reached:,} of {tried:,}" if tried else "—"
 
