@@ -232,3 +232,17 @@ def test_a_run_written_before_1_0_is_refused_in_one_line_not_read_by_guess(folde
     with pytest.raises(NoveltyPursuitError, match="--force"):
         reproduce_fig4(old, env=f"maze:{maze}", seeds=2, steps=320, workers=1, methods=("vanilla",), progress=False)
 
+
+
+def test_a_folder_of_reproductions_stands_for_the_reproductions_inside_it(folders, tmp_path):
+    import shutil
+
+    _, table, fig4 = folders
+    results = tmp_path / "results"  # as results/ is: one folder per target beside an index
+    for folder in (table, fig4):
+        shutil.copytree(folder, results / folder.name)
+    (results / "index.md").write_text("# Results\n")
+    (results / "notes").mkdir()  # a folder that is no reproduction is not one of them
+    whole, parts = build_report([results]), build_report([results / "fig4", results / "table1"])
+    assert [s.title for s in whole.sections] == [s.title for s in parts.sections] and whole.sections
+    assert whole.skipped == [] and whole.missing == parts.missing

@@ -8,7 +8,8 @@ panel per env), ``sweep.csv`` (a sweep of one's own), ``walls.csv`` (PointMaze w
 ``benchmarks/walls_explore.py``). The settings come from the runs' own ``config.json``.
 Pieces of the paper that no folder holds are listed as missing; a folder that is not a
 reproduction, or whose files do not parse (half-written, corrupted), is named and skipped,
-never fatal.
+never fatal. A folder of reproduction folders (such as ``results/``, one per target) stands for
+the reproduction folders directly inside it.
 """
 
 from __future__ import annotations
@@ -392,9 +393,20 @@ class Report:
     missing: list[str]
 
 
+def _expand(folder: Path) -> list[Path]:
+    """``folder``, or the reproduction folders directly inside it where it is not one itself
+    (``results/`` holds one per target beside its index): the files beside them are no
+    reproduction, so they are not named as skipped."""
+    if folder.is_dir() and not is_reproduction(folder):
+        inside = sorted(p for p in folder.iterdir() if p.is_dir() and is_reproduction(p))
+        if inside:
+            return inside
+    return [folder]
+
+
 def build_report(folders: list[str | Path]) -> Report:
     sections, skipped = [], []
-    for folder in map(Path, folders):
+    for folder in (f for given in map(Path, folders) for f in _expand(given)):
         try:
             sections += read_folder(folder)
         except FolderError as exc:

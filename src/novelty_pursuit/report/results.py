@@ -303,7 +303,7 @@ def index_markdown(results: Path) -> str:
     lines = ["# Results", "", GENERATED, "",
              "One folder per table and figure, each written by `benchmarks/regenerate.py` from one commit; its "
              "`MANIFEST` gives the commands, version, commit, machine, seeds, steps and wall time. "
-             "`novelty-pursuit report results/* --out runs/report` draws them all; docs/reproducing.md says "
+             "`novelty-pursuit report results --out runs/report` draws them all; docs/reproducing.md says "
              "which of the paper's claims hold here.", "",
              "| target | folder | seeds | steps | runs | wall time | commit |", "|---|---|---|---|---|---|---|"]
     owed = []
