@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from novelty_pursuit.report.results import (TARGETS, at_budget, above, claims, generated, order, read_manifest,
-                                            splice)
+from novelty_pursuit.report.results import (TARGETS, above, above_each, at_budget, claims, generated, order,
+                                            read_manifest, splice)
 from novelty_pursuit.variants import PEER_MARK, TABLE1_ROWS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,6 +41,15 @@ def test_an_order_names_the_pair_that_breaks_it():
     # at a fraction of the paper's budget a failed order is no finding against the paper
     assert at_budget(order(values, ("a", "b", "c")), " at 60K")[0] == "not measurable at our budget"
     assert at_budget(order(values, ("a", "b")), " at 60K")[0] == "holds"
+
+
+def test_ours_above_each_of_the_papers_rows_needs_no_order_among_them():
+    values = {"ours": [3.0, 3.1], "b": [2.0, 2.9], "c": [2.5, 2.6], "d": [3.05, 3.2]}
+    verdict, numbers = above_each(values, "ours", ("b", "c"))  # b and c overlap: no matter for ours
+    assert verdict == "holds" and numbers.count("ours") == 1
+    verdict, numbers = above_each(values, "ours", ("b", "d"))
+    assert verdict == "does not hold" and "ours and d overlap" in numbers
+    assert above_each(values, "ours", ("e",))[0] == "not measured"
 
 
 def test_every_folder_in_results_is_a_target_with_its_manifest():

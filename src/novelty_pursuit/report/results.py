@@ -164,6 +164,21 @@ def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool 
     return "does not hold", f"{numbers}: {why}"
 
 
+def above_each(values: dict[str, list[float]], top: str, others: tuple[str, ...]) -> tuple[str, str]:
+    """Whether ``top`` lies above each of ``others`` on every seed (ours against the paper's rows,
+    which need no order among themselves for this): (verdict, numbers)."""
+    missing = [r for r in (top, *others) if r not in values]
+    if missing:
+        return "not measured", f"no runs of {', '.join(display(m) for m in missing)}"
+    numbers = f"{display(top)} {_span(values[top])} ({len(values[top])} seeds); " + "; ".join(
+        f"{display(r)} {_span(values[r])} ({len(values[r])} seeds)" for r in others)
+    failed = [r for r in others if not above(values[top], values[r])]
+    if not failed:
+        return "holds", numbers
+    return "does not hold", f"{numbers}: " + "; ".join(f"{display(top)} and {display(r)} overlap" if not above(
+        values[r], values[top]) else f"{display(r)} above {display(top)}" for r in failed)
+
+
 def _at_least(values: dict[str, list[float]], row: str, share: float, rule: str = "near") -> tuple[str, str]:
     """Whether ``row`` closes at least ``share`` of the gap on every seed (``rule`` names the test)."""
     if row not in values:
@@ -224,8 +239,7 @@ def claims(results: Path) -> list[Claim]:
         values = per_seed(folder / "figure4_final.csv", "label") if folder else {}
         found.append(Claim(f"Figure 4 on {where}: novelty-pursuit's pi_e above bonus's above vanilla's (final return)",
                            name, order(values, ("novelty-pursuit", "bonus", "vanilla")) if folder else _owed(name),
-                           _both(order(values, (OURS, "bonus")), order(values, (OURS, "vanilla")))
-                           if folder else _owed(name)))
+                           above_each(values, OURS, ("bonus", "vanilla")) if folder else _owed(name)))
     spheres = have("figure4-spheres")
     found.append(Claim('Figure 4 on the four-sphere task: novelty-pursuit "consistently" catches 4 spheres',
                        "figure4-spheres", _four_spheres(spheres, "novelty-pursuit") if spheres else _owed("figure4-spheres"),
@@ -238,7 +252,7 @@ def claims(results: Path) -> list[Claim]:
         found.append(Claim(f"Table 2, level {level}: novelty-pursuit above bonus above vanilla (final return)",
                            "table2-mario", at_budget(order(values, ("novelty-pursuit", "bonus", "vanilla")), budget)
                            if mario else _owed("table2-mario"),
-                           at_budget(order(values, (OURS, "bonus", "vanilla")), budget) if mario else _owed("table2-mario")))
+                           at_budget(above_each(values, OURS, ("bonus", "vanilla")), budget) if mario else _owed("table2-mario")))
     for level in ("1-2", "1-3"):  # Table 2's other levels: 2 x 3 seeds x 18M steps is beyond two cores
         unrun = ("not measurable at our budget", "not run: the regeneration runs level 1-1 alone, at 60K steps")
         found.append(Claim(f"Table 2, level {level}: novelty-pursuit above bonus above vanilla (final return)",
