@@ -4,13 +4,14 @@ the folders in results/: stale text fails here. The claims are checked on every 
 from __future__ import annotations
 
 import csv
+import json
 import shlex
 from pathlib import Path
 
 import pytest
 
-from novelty_pursuit.report.results import (TARGETS, above, above_each, at_budget, claims, generated, order,
-                                            read_manifest, splice)
+from novelty_pursuit.report.results import (TARGETS, above, above_each, at_budget, claims, generated, goal_shares,
+                                            order, read_manifest, splice)
 from novelty_pursuit.variants import PEER_MARK, TABLE1_ROWS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -70,6 +71,17 @@ def test_claims_of_a_regenerated_folder_are_verdicts_not_owed():
             assert "owed" not in (claim.paper[0], claim.ours[0]), claim
         elif "owed" not in (claim.paper[0], claim.ours[0]):  # or a claim no target runs
             assert claim.paper[0] == claim.ours[0] == "not measurable at our budget", claim
+
+
+def test_goal_shares_are_each_seeds_goals_reached_of_those_pursued(tmp_path):
+    for row, counts in {"her": [(2, 8), (0, 4)], "distance": [(5, 10)]}.items():
+        for seed, (reached, tried) in enumerate(counts):
+            run = tmp_path / "runs" / row / f"seed-{seed}"
+            run.mkdir(parents=True)
+            (run / "summary.json").write_text(json.dumps({"goal_successes": reached, "goal_attempts": tried}))
+    assert goal_shares(tmp_path) == {"her": [0.25, 0.0], "distance": [0.5]}
+    verdict, numbers = order(goal_shares(tmp_path), ("distance", "her"), 1)
+    assert verdict == "holds" and numbers == "distance 50.0% (1 seeds); her 0.0% to 25.0% (2 seeds)"
 
 
 def test_the_main_job_prints_the_rows_of_results_table1():

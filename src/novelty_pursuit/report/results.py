@@ -129,6 +129,18 @@ def gaps(folder: Path) -> dict[str, list[float]]:
     return {m: [(h - low) / (h_max - low) for h in values] for m, values in entropies.items()}
 
 
+def goal_shares(folder: Path) -> dict[str, list[float]]:
+    """Per row, each seed's share of the goals pi_g pursued that it reached (its runs' summaries)."""
+    from novelty_pursuit.run.measure import read_result
+
+    shares: dict[str, list[float]] = {}
+    for path in sorted(folder.glob("runs/*/seed-*/summary.json")):
+        result = read_result(path.parent)
+        if result.get("goal_attempts"):
+            shares.setdefault(path.parent.parent.name, []).append(result["goal_successes"] / result["goal_attempts"])
+    return shares
+
+
 def seeds_succeeded(folder: Path, csv_name: str = "figure4_final.csv") -> dict[str, tuple[int, int]]:
     """Per row: (seeds whose policy succeeded in its final evaluation, seeds)."""
     path = folder / csv_name
@@ -145,12 +157,14 @@ def above(a: list[float], b: list[float]) -> bool:
     return bool(a) and bool(b) and min(a) > max(b)
 
 
-def _span(values: list[float], percent: bool = False) -> str:
-    shown = [f"{100 * v:.0f}%" if percent else f"{v:.3f}" for v in (min(values), max(values))]
+def _span(values: list[float], percent: bool | int = False) -> str:
+    """The lowest and highest seed; ``percent`` as a share in percent (an int: with that many decimals)."""
+    places = 0 if percent is True else int(percent)
+    shown = [f"{100 * v:.{places}f}%" if percent is not False else f"{v:.3f}" for v in (min(values), max(values))]
     return shown[0] if shown[0] == shown[1] else f"{shown[0]} to {shown[1]}"
 
 
-def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool = False) -> tuple[str, str]:
+def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool | int = False) -> tuple[str, str]:
     """Whether ``chain[0]`` lies above ``chain[1]`` above ... on every seed: (verdict, numbers)."""
     missing = [r for r in chain if r not in values]
     if missing:
@@ -231,6 +245,12 @@ def claims(results: Path) -> list[Claim]:
     found.append(Claim("Figure 3: pi_g on HER's reward and on shaping beats the distance reward (pi_e's return)",
                        "figure3-empty-room",
                        _both(order(f3_values, ("her", "distance")), order(f3_values, ("shaping", "distance")))
+                       if f3 else _owed("figure3-empty-room"),
+                       ("not measured", "ours has one goal reward (shaping over experienced paths)")))
+    f3_goals = goal_shares(f3) if f3 else {}
+    found.append(Claim("Figure 3: HER's reward and shaping give pi_g more goals reached than the distance reward "
+                       "(share of pi_g's goals reached)", "figure3-empty-room",
+                       _both(order(f3_goals, ("her", "distance"), 1), order(f3_goals, ("shaping", "distance"), 1))
                        if f3 else _owed("figure3-empty-room"),
                        ("not measured", "ours has one goal reward (shaping over experienced paths)")))
     for name, where in (("figure4-empty-room", "Empty Room"), ("figure4-four-rooms", "Four Rooms"),
