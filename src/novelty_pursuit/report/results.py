@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 from dataclasses import dataclass
@@ -333,6 +334,20 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", "<br>")
 
 
+def _steps(target: Target, folder: Path, manifest: dict[str, str]) -> str:
+    """The steps a run, as the MANIFEST gives them, or where a target takes the env's default
+    budget (Table 3's; a corridor maze's rule), as its runs recorded it."""
+    if target.steps is not None:
+        return f"{int(manifest['steps']):,}" if manifest["steps"].isdigit() else manifest["steps"]
+    budgets = set()
+    for path in folder.glob("runs/*/seed-*/config.json"):
+        steps = json.loads(path.read_text()).get("steps")
+        if isinstance(steps, int):
+            budgets.add(steps)
+    shown = " or ".join(f"{b:,}" for b in sorted(budgets))
+    return f"{shown} (the env's default)" if shown else manifest["steps"]
+
+
 def index_markdown(results: Path) -> str:
     lines = ["# Results", "", GENERATED, "",
              "One folder per table and figure, each written by `benchmarks/regenerate.py` from one commit; its "
@@ -347,7 +362,8 @@ def index_markdown(results: Path) -> str:
             owed.append(t)
             continue
         m = read_manifest(folder)
-        lines.append(f"| {t.what} | [`{t.name}/`]({t.name}/) | {m['seeds']} | {_cell(m['steps'])} | {_cell(m['runs'])} "
+        lines.append(f"| {t.what} | [`{t.name}/`]({t.name}/) | {m['seeds']} | {_cell(_steps(t, folder, m))} "
+                     f"| {_cell(m['runs'])} "
                      f"| {_cell(m['wall time'])} | `{m['commit'][:7]}` |")
     if owed:
         lines += ["", "**Owed** (not regenerated yet; `python benchmarks/regenerate.py --only NAME` makes one):", ""]
