@@ -391,6 +391,11 @@ def goals_reached(folder: Path, row: str) -> str:
     return f"{reached:,} of {tried:,}" if tried else "—"
 
 
+# exploration targets without a known maximum entropy (a goal space with no reachable set to count),
+# shown by their entropy rather than a share of the gap
+ENTROPY_ONLY = ("explore-fetchreach",)
+
+
 def headline_markdown(results: Path) -> str:
     """The README's table: per maze target, the paper's row and ours, from the folders."""
     from novelty_pursuit.grids.reproduce import PAPER_MAX_ENTROPY, PAPER_TABLE1
@@ -411,6 +416,13 @@ def headline_markdown(results: Path) -> str:
                 lines.append(f"| {BY_NAME[name].what}: pi_g's goals reached, all seeds | {len(g.get(OURS, []))} "
                              f"| {goals_reached(folder, 'novelty-pursuit')} | {goals_reached(folder, OURS)} | — "
                              f"| `results/{name}` |")
+    for name in ENTROPY_ONLY:
+        folder = results / name
+        if (folder / "MANIFEST").is_file():
+            h = per_seed(folder / "table1.csv", "method")
+            lines.append(f"| {BY_NAME[name].what}: entropy of visited voxels (random {_span(h.get('random', [math.nan]))}) "
+                         f"| {len(h.get(OURS, []))} | {_span(h.get('novelty-pursuit', [math.nan]))} "
+                         f"| {_span(h.get(OURS, [math.nan]))} | — | `results/{name}` |")
     for name in OURS_EXIT:
         folder = results / name
         if (folder / "MANIFEST").is_file():
