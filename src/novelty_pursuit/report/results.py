@@ -292,15 +292,27 @@ def at_budget(result: tuple[str, str], budget: str) -> tuple[str, str]:
     return ("not measurable at our budget" if verdict == "does not hold" else verdict), numbers + budget
 
 
-def _four_spheres(folder: Path, row: str) -> tuple[str, str]:
+def spheres_caught(folder: Path, row: str, key: str = "final_spheres") -> list[float]:
+    """Per seed, the spheres ``row``'s pi_e caught per final episode (``final_spheres_perturbed``:
+    from the perturbed starts, the second evaluation)."""
     from novelty_pursuit.run.measure import read_result
 
-    runs = sorted((folder / "runs" / row).glob("seed-*/summary.json"))
-    if not runs:
+    return [read_result(p.parent)[key] for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
+
+
+def _spheres(caught: list[float]) -> str:
+    if not caught:
+        return "—"
+    low, high = f"{min(caught):.1f}", f"{max(caught):.1f}"
+    return low if low == high else f"{low} to {high}"
+
+
+def _four_spheres(folder: Path, row: str) -> tuple[str, str]:
+    caught = spheres_caught(folder, row)
+    if not caught:
         return "not measured", f"no runs of {display(row)}"
-    caught = [read_result(p.parent)["final_spheres"] for p in runs]
     verdict = "holds" if min(caught) >= 4 else "does not hold"
-    return verdict, f"{display(row)} catches {_span(caught)} spheres per final episode ({len(caught)} seeds)"
+    return verdict, f"{display(row)} catches {_spheres(caught)} spheres per final episode ({len(caught)} seeds)"
 
 
 def ours_targets(results: Path) -> list[tuple[str, str, str]]:
@@ -423,6 +435,13 @@ def headline_markdown(results: Path) -> str:
             lines.append(f"| {BY_NAME[name].what}: entropy of visited voxels (random {_span(h.get('random', [math.nan]))}) "
                          f"| {len(h.get(OURS, []))} | {_span(h.get('novelty-pursuit', [math.nan]))} "
                          f"| {_span(h.get(OURS, [math.nan]))} | — | `results/{name}` |")
+    folder = results / "figure4-spheres"
+    if (folder / "MANIFEST").is_file():
+        for key, start in (("final_spheres", "FetchReach's start"), ("final_spheres_perturbed", "perturbed starts")):
+            paper, ours = spheres_caught(folder, "novelty-pursuit", key), spheres_caught(folder, OURS, key)
+            lines.append(f"| {BY_NAME[folder.name].what}: spheres caught of 4, {start} | {len(ours)} "
+                         f"| {_spheres(paper)} | {_spheres(ours)} | 4, \"consistently\" "
+                         f"| `results/{folder.name}` |")
     for name in OURS_EXIT:
         folder = results / name
         if (folder / "MANIFEST").is_file():
