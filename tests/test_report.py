@@ -6,7 +6,7 @@ import json
 import pytest
 
 from novelty_pursuit.cli import main
-from novelty_pursuit.report.report import build_report
+from novelty_pursuit.report.report import Section, build_report, paper_order
 from novelty_pursuit.report.report_page import write_report
 from novelty_pursuit.grids.reproduce import reproduce_fig4, reproduce_table1
 from novelty_pursuit.run.run_dir import write_record
@@ -246,3 +246,14 @@ def test_a_folder_of_reproductions_stands_for_the_reproductions_inside_it(folder
     whole, parts = build_report([results]), build_report([results / "fig4", results / "table1"])
     assert [s.title for s in whole.sections] == [s.title for s in parts.sections] and whole.sections
     assert whole.skipped == [] and whole.missing == parts.missing
+
+
+def test_a_folder_of_targets_reads_in_the_papers_order_each_folders_sections_together(tmp_path):
+    def folder(*keys):
+        return [Section(key, key, tmp_path, {}) for key in keys]
+
+    groups = [folder("table1:maze:comb.txt", "figure7:maze:comb.txt"), folder("table2"), folder("figure3"),
+              folder("table1", "figure7"), folder("figure4:four-rooms")]
+    ordered = [[s.key for s in group] for group in paper_order(groups)]
+    assert ordered == [["table1", "figure7"], ["figure3"], ["figure4:four-rooms"], ["table2"],
+                       ["table1:maze:comb.txt", "figure7:maze:comb.txt"]]

@@ -404,13 +404,25 @@ def _expand(folder: Path) -> list[Path]:
     return [folder]
 
 
+def paper_order(groups: list[list[Section]]) -> list[list[Section]]:
+    """Folders' sections in the paper's order (PAPER_PIECES) of the first piece each supplies,
+    folders of no piece of the paper after them, each folder's sections kept together."""
+    rank = {key: i for i, (key, _) in enumerate(PAPER_PIECES)}
+    return sorted(groups, key=lambda group: min((rank.get(s.key, len(rank)) for s in group), default=len(rank)))
+
+
 def build_report(folders: list[str | Path]) -> Report:
     sections, skipped = [], []
-    for folder in (f for given in map(Path, folders) for f in _expand(given)):
-        try:
-            sections += read_folder(folder)
-        except FolderError as exc:
-            skipped.append((folder, str(exc)))
+    for given in map(Path, folders):
+        groups = []
+        for folder in _expand(given):
+            try:
+                groups.append(read_folder(folder))
+            except FolderError as exc:
+                skipped.append((folder, str(exc)))
+        # a folder of targets reads in the paper's order; folders named one by one, as named
+        for group in (paper_order(groups) if len(groups) > 1 else groups):
+            sections += group
     have = {s.key for s in sections}
     missing = [title for key, title in PAPER_PIECES if key not in have]
     return Report(sections, skipped, missing)
