@@ -233,7 +233,6 @@ def test_a_run_written_before_1_0_is_refused_in_one_line_not_read_by_guess(folde
         reproduce_fig4(old, env=f"maze:{maze}", seeds=2, steps=320, workers=1, methods=("vanilla",), progress=False)
 
 
-
 def test_a_folder_of_reproductions_stands_for_the_reproductions_inside_it(folders, tmp_path):
     import shutil
 

@@ -80,7 +80,7 @@ def test_goal_shares_are_each_seeds_goals_reached_of_those_pursued(tmp_path):
             run.mkdir(parents=True)
             (run / "summary.json").write_text(json.dumps({"goal_successes": reached, "goal_attempts": tried}))
     assert goal_shares(tmp_path) == {"her": [0.25, 0.0], "distance": [0.5]}
-    verdict, numbers = order(goal_shares(tmp_path), ("distance", "her"), 1)
+    verdict, numbers = order(goal_shares(tmp_path), ("distance", "her"), percent=True, places=1)
     assert verdict == "holds" and numbers == "distance 50.0% (1 seeds); her 0.0% to 25.0% (2 seeds)"
 
 

@@ -298,7 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
                                              "beside the paper's numbers, with settings, seeds, budget, version "
                                              "and machine: DIR/report.md (images in DIR/images) and a "
                                              "self-contained DIR/report.html.")
-    report.add_argument("folders", nargs="+", metavar="REPRO_DIR", help="folders written by reproduce or sweep, or a folder of them (results/)")
+    report.add_argument("folders", nargs="+", metavar="REPRO_DIR",
+                        help="folders written by reproduce or sweep, or a folder of them (results/)")
     report.add_argument("--out", required=True, help="where report.md and report.html go")
     report.add_argument("--force", action="store_true", help="replace a report already in --out")
     return parser

@@ -421,7 +421,7 @@ def build_report(folders: list[str | Path]) -> Report:
             except FolderError as exc:
                 skipped.append((folder, str(exc)))
         # a folder of targets reads in the paper's order; folders named one by one, as named
-        for group in (paper_order(groups) if len(groups) > 1 else groups):
+        for group in paper_order(groups):
             sections += group
     have = {s.key for s in sections}
     missing = [title for key, title in PAPER_PIECES if key not in have]

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import sys
 from dataclasses import dataclass
@@ -130,16 +129,19 @@ def gaps(folder: Path) -> dict[str, list[float]]:
     return {m: [(h - low) / (h_max - low) for h in values] for m, values in entropies.items()}
 
 
-def goal_shares(folder: Path) -> dict[str, list[float]]:
-    """Per row, each seed's share of the goals pi_g pursued that it reached (its runs' summaries)."""
+def row_results(folder: Path, row: str) -> list[dict]:
+    """Each seed's summary of one row of a target (``runs/ROW/seed-S``), seeds in order."""
     from novelty_pursuit.run.measure import read_result
 
-    shares: dict[str, list[float]] = {}
-    for path in sorted(folder.glob("runs/*/seed-*/summary.json")):
-        result = read_result(path.parent)
-        if result.get("goal_attempts"):
-            shares.setdefault(path.parent.parent.name, []).append(result["goal_successes"] / result["goal_attempts"])
-    return shares
+    return [read_result(p.parent) for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
+
+
+def goal_shares(folder: Path) -> dict[str, list[float]]:
+    """Per row, each seed's share of the goals pi_g pursued that it reached (its runs' summaries)."""
+    rows = sorted(p.name for p in (folder / "runs").iterdir() if p.is_dir()) if (folder / "runs").is_dir() else []
+    shares = {row: [r["goal_successes"] / r["goal_attempts"] for r in row_results(folder, row)
+                    if r.get("goal_attempts")] for row in rows}
+    return {row: values for row, values in shares.items() if values}
 
 
 def seeds_succeeded(folder: Path, csv_name: str = "figure4_final.csv") -> dict[str, tuple[int, int]]:
@@ -158,19 +160,21 @@ def above(a: list[float], b: list[float]) -> bool:
     return bool(a) and bool(b) and min(a) > max(b)
 
 
-def _span(values: list[float], percent: bool | int = False) -> str:
-    """The lowest and highest seed; ``percent`` as a share in percent (an int: with that many decimals)."""
-    places = 0 if percent is True else int(percent)
-    shown = [f"{100 * v:.{places}f}%" if percent is not False else f"{v:.3f}" for v in (min(values), max(values))]
+def _span(values: list[float], percent: bool = False, places: int | None = None) -> str:
+    """The lowest and highest seed; ``percent``: a share, in percent; ``places`` decimals (by
+    default none for a percentage, three otherwise)."""
+    places = (0 if percent else 3) if places is None else places
+    shown = [f"{100 * v:.{places}f}%" if percent else f"{v:.{places}f}" for v in (min(values), max(values))]
     return shown[0] if shown[0] == shown[1] else f"{shown[0]} to {shown[1]}"
 
 
-def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool | int = False) -> tuple[str, str]:
+def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool = False,
+          places: int | None = None) -> tuple[str, str]:
     """Whether ``chain[0]`` lies above ``chain[1]`` above ... on every seed: (verdict, numbers)."""
     missing = [r for r in chain if r not in values]
     if missing:
         return "not measured", f"no runs of {', '.join(display(m) for m in missing)}"
-    numbers = "; ".join(f"{display(r)} {_span(values[r], percent)} ({len(values[r])} seeds)" for r in chain)
+    numbers = "; ".join(f"{display(r)} {_span(values[r], percent, places)} ({len(values[r])} seeds)" for r in chain)
     failed = [(a, b) for a, b in zip(chain, chain[1:]) if not above(values[a], values[b])]
     if not failed:
         return "holds", numbers
@@ -251,7 +255,8 @@ def claims(results: Path) -> list[Claim]:
     f3_goals = goal_shares(f3) if f3 else {}
     found.append(Claim("Figure 3: HER's reward and shaping give pi_g more goals reached than the distance reward "
                        "(share of pi_g's goals reached)", "figure3-empty-room",
-                       _both(order(f3_goals, ("her", "distance"), 1), order(f3_goals, ("shaping", "distance"), 1))
+                       _both(order(f3_goals, ("her", "distance"), percent=True, places=1),
+                             order(f3_goals, ("shaping", "distance"), percent=True, places=1))
                        if f3 else _owed("figure3-empty-room"),
                        ("not measured", "ours has one goal reward (shaping over experienced paths)")))
     for name, where in (("figure4-empty-room", "Empty Room"), ("figure4-four-rooms", "Four Rooms"),
@@ -295,16 +300,11 @@ def at_budget(result: tuple[str, str], budget: str) -> tuple[str, str]:
 def spheres_caught(folder: Path, row: str, key: str = "final_spheres") -> list[float]:
     """Per seed, the spheres ``row``'s pi_e caught per final episode (``final_spheres_perturbed``:
     from the perturbed starts, the second evaluation)."""
-    from novelty_pursuit.run.measure import read_result
-
-    return [read_result(p.parent)[key] for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
+    return [r[key] for r in row_results(folder, row)]
 
 
 def _spheres(caught: list[float]) -> str:
-    if not caught:
-        return "—"
-    low, high = f"{min(caught):.1f}", f"{max(caught):.1f}"
-    return low if low == high else f"{low} to {high}"
+    return _span(caught, places=1) if caught else "—"
 
 
 def _four_spheres(folder: Path, row: str) -> tuple[str, str]:
@@ -348,16 +348,13 @@ def _cell(text: str) -> str:
 
 def _steps(target: Target, folder: Path, manifest: dict[str, str]) -> str:
     """The steps a run, as the MANIFEST gives them, or where a target takes the env's default
-    budget (Table 3's; a corridor maze's rule), as its runs recorded it."""
+    budget (Table 3's; a corridor maze's rule), as its runs share it (``run_settings``)."""
+    from novelty_pursuit.report.report import run_settings
+
     if target.steps is not None:
         return f"{int(manifest['steps']):,}" if manifest["steps"].isdigit() else manifest["steps"]
-    budgets = set()
-    for path in folder.glob("runs/*/seed-*/config.json"):
-        steps = json.loads(path.read_text()).get("steps")
-        if isinstance(steps, int):
-            budgets.add(steps)
-    shown = " or ".join(f"{b:,}" for b in sorted(budgets))
-    return f"{shown} (the env's default)" if shown else manifest["steps"]
+    steps = run_settings(folder).get("steps")
+    return f"{steps:,} (the env's default)" if isinstance(steps, int) else manifest["steps"]
 
 
 def index_markdown(results: Path) -> str:
@@ -396,9 +393,7 @@ def claims_markdown(results: Path) -> str:
 
 def goals_reached(folder: Path, row: str) -> str:
     """pi_g's goals reached of those it pursued, over a row's seeds (its runs' summaries)."""
-    from novelty_pursuit.run.measure import read_result
-
-    runs = [read_result(p.parent) for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
+    runs = row_results(folder, row)
     reached, tried = sum(r.get("goal_successes", 0) for r in runs), sum(r.get("goal_attempts", 0) for r in runs)
     return f"{reached:,} of {tried:,}" if tried else "—"
 
