@@ -84,7 +84,8 @@ def test_a_figure7_reproduction_is_a_section_of_its_own(folders, tmp_path):
     assert not (seven / "table1.json").exists() and (seven / "figure7.csv").exists()
     report = build_report([seven])
     assert report.skipped == [] and [s.title for s in report.sections] == [
-        f"Figure 7: the queue and the true boundary (maze:{maze})"]
+        "Figure 7: the queue and the true boundary (the corridor maze)"]
+    assert report.sections[0].settings["env"] == f"maze:{maze}"  # the full spec stays in the settings line
     row = next(csv.DictReader((seven / "figure7.csv").open()))
     assert report.sections[0].tables[0][1][0] == row["seed"]
 

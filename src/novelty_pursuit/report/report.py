@@ -177,6 +177,14 @@ def _env(settings: dict) -> str:
     return settings["env"]
 
 
+def env_title(env: str) -> str:
+    """How a section title names an env: a maze file by its name (``maze:.../comb.txt`` is
+    "the comb maze"), since the path says where it lies, not what it is; any other spec as given."""
+    if env.startswith("maze:"):
+        return f"the {Path(env[len('maze:'):]).stem} maze"
+    return env
+
+
 def run_settings(folder: Path) -> dict:
     """The settings behind a reproduction: from its runs' ``config.json`` files, what they
     share (env, steps, version) and what they span (methods, seeds)."""
@@ -226,7 +234,7 @@ def _table1_section(folder: Path, settings: dict) -> list[Section]:
                       f"{paper_row[0]:.3f} ± {paper_row[1]:.3f}" if paper_row else "—",
                       f"{100 * paper_gap:.0f}%" if paper_row else "—", f"{_number(r, 'visited_cells'):.0f}"])
     key = "table1" if paper else f"table1:{env}"
-    title = "Table 1: entropy of visited states" + ("" if paper else f" on {env} (not in the paper)")
+    title = "Table 1: entropy of visited states" + ("" if paper else f" on {env_title(env)} (not in the paper)")
     h_max = _number(rows[0], "max_entropy")
     notes = [f"maximum entropy ln(reachable cells) = {h_max:.3f}" + (f" (paper {PAPER_MAX_ENTROPY})" if paper else "")
              + "; gap closed = (H - H_random) / (H_max - H_random)" if math.isfinite(h_max) else NO_GAP[unit]]
@@ -244,7 +252,7 @@ def _figure7_section(folder: Path, settings: dict, env: str | None = None) -> Se
     env = env or _env(settings)
     lines = _read_csv(folder / "figure7.csv")
     seven = Section("figure7" if env == "empty-room" else f"figure7:{env}",
-                    f"Figure 7: the queue and the true boundary ({env})", folder, settings,
+                    f"Figure 7: the queue and the true boundary ({env_title(env)})", folder, settings,
                     images=[folder / "figure7.png"])
     seven.tables.append([list(lines[0]), *[[_short(v) for v in r.values()] for r in lines]])
     return seven
@@ -272,9 +280,9 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
         table.append(line)
     env = _env(settings)
     if figure == "figure3":
-        key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env} (pi_e evaluated)"
+        key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env_title(env)} (pi_e evaluated)"
     else:
-        key, title = f"figure4:{env}", f"Figure 4: {env}"
+        key, title = f"figure4:{env}", f"Figure 4: {env_title(env)}"
     notes = [f"final evaluation: {rows[0].get('final_episodes', '?')} episodes per seed"
              + "; each row at its better mode (sampled from pi, or greedy; own: the run's only mode)"
              + ("; perturbed starts: the gripper moved by a seeded offset before each episode" if perturbed else "")
