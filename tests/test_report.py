@@ -257,3 +257,20 @@ def test_a_folder_of_targets_reads_in_the_papers_order_each_folders_sections_tog
     ordered = [[s.key for s in group] for group in paper_order(groups)]
     assert ordered == [["table1", "figure7"], ["figure3"], ["figure4:four-rooms"], ["table2"],
                        ["table1:maze:comb.txt", "figure7:maze:comb.txt"]]
+
+
+def test_figure3s_section_gives_pi_gs_share_of_goals_reached_per_row(folders):
+    from novelty_pursuit.grids.reproduce import reproduce_fig3
+    from novelty_pursuit.run.measure import read_result
+
+    root, _, _ = folders
+    fig3 = root / "fig3"
+    reproduce_fig3(fig3, seeds=1, steps=640, workers=1, env=f"maze:{root / 'corridor.txt'}",
+                   goal_rewards=("her", "distance"), progress=False)
+    section = build_report([fig3]).sections[0]
+    table = section.tables[0]
+    assert section.key == "figure3" and table[0][-1] == "pi_g's goals reached, per seed"
+    for line in table[1:]:  # each row's share from its own run's counts, not another row's
+        summary = read_result(fig3 / "runs" / line[0] / "seed-0")
+        assert summary["goal_attempts"] > 0
+        assert line[-1] == f"{100 * summary['goal_successes'] / summary['goal_attempts']:.1f}%"

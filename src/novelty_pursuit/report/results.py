@@ -160,7 +160,7 @@ def above(a: list[float], b: list[float]) -> bool:
     return bool(a) and bool(b) and min(a) > max(b)
 
 
-def _span(values: list[float], percent: bool = False, places: int | None = None) -> str:
+def span(values: list[float], percent: bool = False, places: int | None = None) -> str:
     """The lowest and highest seed; ``percent``: a share, in percent; ``places`` decimals (by
     default none for a percentage, three otherwise)."""
     places = (0 if percent else 3) if places is None else places
@@ -174,7 +174,7 @@ def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool 
     missing = [r for r in chain if r not in values]
     if missing:
         return "not measured", f"no runs of {', '.join(display(m) for m in missing)}"
-    numbers = "; ".join(f"{display(r)} {_span(values[r], percent, places)} ({len(values[r])} seeds)" for r in chain)
+    numbers = "; ".join(f"{display(r)} {span(values[r], percent, places)} ({len(values[r])} seeds)" for r in chain)
     failed = [(a, b) for a, b in zip(chain, chain[1:]) if not above(values[a], values[b])]
     if not failed:
         return "holds", numbers
@@ -189,8 +189,8 @@ def above_each(values: dict[str, list[float]], top: str, others: tuple[str, ...]
     missing = [r for r in (top, *others) if r not in values]
     if missing:
         return "not measured", f"no runs of {', '.join(display(m) for m in missing)}"
-    numbers = f"{display(top)} {_span(values[top])} ({len(values[top])} seeds); " + "; ".join(
-        f"{display(r)} {_span(values[r])} ({len(values[r])} seeds)" for r in others)
+    numbers = f"{display(top)} {span(values[top])} ({len(values[top])} seeds); " + "; ".join(
+        f"{display(r)} {span(values[r])} ({len(values[r])} seeds)" for r in others)
     failed = [r for r in others if not above(values[top], values[r])]
     if not failed:
         return "holds", numbers
@@ -203,7 +203,7 @@ def _at_least(values: dict[str, list[float]], row: str, share: float, rule: str 
     if row not in values:
         return "not measured", f"no runs of {display(row)}"
     verdict = "holds" if min(values[row]) >= share else "does not hold"
-    return verdict, f"{display(row)} closes {_span(values[row], True)} of the gap ({len(values[row])} seeds; "\
+    return verdict, f"{display(row)} closes {span(values[row], True)} of the gap ({len(values[row])} seeds; "\
                     f"{rule}: at least {share:.0%} on every seed)"
 
 
@@ -304,7 +304,7 @@ def spheres_caught(folder: Path, row: str, key: str = "final_spheres") -> list[f
 
 
 def _spheres(caught: list[float]) -> str:
-    return _span(caught, places=1) if caught else "—"
+    return span(caught, places=1) if caught else "—"
 
 
 def _four_spheres(folder: Path, row: str) -> tuple[str, str]:
@@ -417,8 +417,8 @@ def headline_markdown(results: Path) -> str:
             g = gaps(folder)
             printed = f"{paper_gap:.0%}" if name == "table1-empty-room" else "—"
             lines.append(f"| {BY_NAME[name].what}: gap closed | {len(g.get(OURS, []))} "
-                         f"| {_span(g.get('novelty-pursuit', [math.nan]), True)} "
-                         f"| {_span(g.get(OURS, [math.nan]), True)} | {printed} | `results/{name}` |")
+                         f"| {span(g.get('novelty-pursuit', [math.nan]), True)} "
+                         f"| {span(g.get(OURS, [math.nan]), True)} | {printed} | `results/{name}` |")
             if name == "table1-empty-room":
                 lines.append(f"| {BY_NAME[name].what}: pi_g's goals reached, all seeds | {len(g.get(OURS, []))} "
                              f"| {goals_reached(folder, 'novelty-pursuit')} | {goals_reached(folder, OURS)} | — "
@@ -427,9 +427,9 @@ def headline_markdown(results: Path) -> str:
         folder = results / name
         if (folder / "MANIFEST").is_file():
             h = per_seed(folder / "table1.csv", "method")
-            lines.append(f"| {BY_NAME[name].what}: entropy of visited voxels (random {_span(h.get('random', [math.nan]))}) "
-                         f"| {len(h.get(OURS, []))} | {_span(h.get('novelty-pursuit', [math.nan]))} "
-                         f"| {_span(h.get(OURS, [math.nan]))} | — | `results/{name}` |")
+            lines.append(f"| {BY_NAME[name].what}: entropy of visited voxels (random {span(h.get('random', [math.nan]))}) "
+                         f"| {len(h.get(OURS, []))} | {span(h.get('novelty-pursuit', [math.nan]))} "
+                         f"| {span(h.get(OURS, [math.nan]))} | — | `results/{name}` |")
     folder = results / "figure4-spheres"
     if (folder / "MANIFEST").is_file():
         for key, start in (("final_spheres", "FetchReach's start"), ("final_spheres_perturbed", "perturbed starts")):
