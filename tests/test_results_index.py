@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from novelty_pursuit.report.results import (TARGETS, above, above_each, at_budget, claims, generated, goal_shares,
-                                            order, read_manifest, splice)
+                                            order, read_manifest, splice, walls_entropies)
 from novelty_pursuit.variants import PEER_MARK, TABLE1_ROWS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -131,3 +131,17 @@ def test_every_kept_run_is_in_1_0_s_files():
         written = json.loads(json.dumps(run_kind(kind, config["env"]).config.from_dict(config).to_dict()))
         # every setting as this version writes it (a goal env's config also records what it derived)
         assert all(config.get(k) == v for k, v in written.items() if k != "version"), run
+
+
+def test_pointmazes_entropies_are_each_layouts_seeds_from_the_start_asked(tmp_path):
+    rows = [("u-maze", "fixed", "random", "6.6 6.5"), ("u-maze", "random", "random", "9.0 9.1"),
+            ("u-maze", "fixed", "novelty-pursuit-plus", "7.1 7.2"), ("pillar", "fixed", "random", "7.7 7.6")]
+    with (tmp_path / "walls.csv").open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["layout", "start", "method", "entropy_per_seed"])
+        writer.writerows(rows)
+    found = walls_entropies(tmp_path)
+    assert list(found) == ["u-maze", "pillar"]  # the table's order
+    assert found["u-maze"] == {"random": [6.6, 6.5], "novelty-pursuit-plus": [7.1, 7.2]}  # random starts left out
+    assert walls_entropies(tmp_path, "random") == {"u-maze": {"random": [9.0, 9.1]}}
+    assert walls_entropies(tmp_path / "none") == {}

@@ -403,6 +403,16 @@ def goals_reached(folder: Path, row: str) -> str:
 ENTROPY_ONLY = ("explore-fetchreach",)
 
 
+def walls_entropies(folder: Path, start: str = "fixed") -> dict[str, dict[str, list[float]]]:
+    """Per PointMaze layout, each method's per-seed entropy of visited voxels from ``start``
+    (``benchmarks/walls_explore.py``'s ``walls.csv``), layouts in the table's order."""
+    found: dict[str, dict[str, list[float]]] = {}
+    for r in _csv(folder / "walls.csv") if (folder / "walls.csv").is_file() else []:
+        if r["start"] == start:
+            found.setdefault(r["layout"], {})[r["method"]] = [float(v) for v in r["entropy_per_seed"].split()]
+    return found
+
+
 def headline_markdown(results: Path) -> str:
     """The README's table: per maze target, the paper's row and ours, from the folders."""
     from novelty_pursuit.grids.reproduce import PAPER_MAX_ENTROPY, PAPER_TABLE1
@@ -430,6 +440,13 @@ def headline_markdown(results: Path) -> str:
             lines.append(f"| {BY_NAME[name].what}: entropy of visited voxels (random {span(h.get('random', [math.nan]))}) "
                          f"| {len(h.get(OURS, []))} | {span(h.get('novelty-pursuit', [math.nan]))} "
                          f"| {span(h.get(OURS, [math.nan]))} | — | `results/{name}` |")
+    folder = results / "explore-pointmaze"
+    if (folder / "MANIFEST").is_file():
+        for layout, h in walls_entropies(folder).items():
+            lines.append(f"| PointMaze's {layout} layout (fixed start): entropy of visited voxels (random "
+                         f"{span(h.get('random', [math.nan]))}) | {len(h.get(OURS, []))} "
+                         f"| {span(h.get('novelty-pursuit', [math.nan]))} | {span(h.get(OURS, [math.nan]))} | — "
+                         f"| `results/{folder.name}` |")
     folder = results / "figure4-spheres"
     if (folder / "MANIFEST").is_file():
         for key, start in (("final_spheres", "FetchReach's start"), ("final_spheres_perturbed", "perturbed starts")):
