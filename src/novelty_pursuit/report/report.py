@@ -258,6 +258,31 @@ def _figure7_section(folder: Path, settings: dict, env: str | None = None) -> Se
     return seven
 
 
+# ---- a row's runs, read back (Figure 3's goal shares; results.py's claims) ----
+
+def row_results(folder: Path, row: str) -> list[dict]:
+    """Each seed's summary of one row of a target (``runs/ROW/seed-S``), seeds in order."""
+    from novelty_pursuit.run.measure import read_result
+
+    return [read_result(p.parent) for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
+
+
+def goal_shares(folder: Path) -> dict[str, list[float]]:
+    """Per row, each seed's share of the goals pi_g pursued that it reached (its runs' summaries)."""
+    rows = sorted(p.name for p in (folder / "runs").iterdir() if p.is_dir()) if (folder / "runs").is_dir() else []
+    shares = {row: [r["goal_successes"] / r["goal_attempts"] for r in row_results(folder, row)
+                    if r.get("goal_attempts")] for row in rows}
+    return {row: values for row, values in shares.items() if values}
+
+
+def span(values: list[float], percent: bool = False, places: int | None = None) -> str:
+    """The lowest and highest seed; ``percent``: a share, in percent; ``places`` decimals (by
+    default none for a percentage, three otherwise)."""
+    places = (0 if percent else 3) if places is None else places
+    shown = [f"{100 * v:.{places}f}%" if percent else f"{v:.{places}f}" for v in (min(values), max(values))]
+    return shown[0] if shown[0] == shown[1] else f"{shown[0]} to {shown[1]}"
+
+
 def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: str) -> Section:
     rows = _read_csv(folder / csv_name)
     spheres = "final_spheres_mean" in rows[0]
@@ -281,8 +306,6 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
     if figure == "figure3":
         # pi_e's return ties every row on Empty Room at our budget; pi_g's own share of the goals
         # it reached is what Figure 3's rewards change first, so it stands beside the return.
-        from novelty_pursuit.report.results import goal_shares, span
-
         shares = goal_shares(folder)
         if shares:
             table[0].append("pi_g's goals reached, per seed")

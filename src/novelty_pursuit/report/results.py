@@ -19,6 +19,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from novelty_pursuit.report.report import goal_shares, row_results, run_settings, span
 from novelty_pursuit.variants import OURS, display
 
 SEEDS = 5
@@ -129,21 +130,6 @@ def gaps(folder: Path) -> dict[str, list[float]]:
     return {m: [(h - low) / (h_max - low) for h in values] for m, values in entropies.items()}
 
 
-def row_results(folder: Path, row: str) -> list[dict]:
-    """Each seed's summary of one row of a target (``runs/ROW/seed-S``), seeds in order."""
-    from novelty_pursuit.run.measure import read_result
-
-    return [read_result(p.parent) for p in sorted((folder / "runs" / row).glob("seed-*/summary.json"))]
-
-
-def goal_shares(folder: Path) -> dict[str, list[float]]:
-    """Per row, each seed's share of the goals pi_g pursued that it reached (its runs' summaries)."""
-    rows = sorted(p.name for p in (folder / "runs").iterdir() if p.is_dir()) if (folder / "runs").is_dir() else []
-    shares = {row: [r["goal_successes"] / r["goal_attempts"] for r in row_results(folder, row)
-                    if r.get("goal_attempts")] for row in rows}
-    return {row: values for row, values in shares.items() if values}
-
-
 def seeds_succeeded(folder: Path, csv_name: str = "figure4_final.csv") -> dict[str, tuple[int, int]]:
     """Per row: (seeds whose policy succeeded in its final evaluation, seeds)."""
     path = folder / csv_name
@@ -160,12 +146,6 @@ def above(a: list[float], b: list[float]) -> bool:
     return bool(a) and bool(b) and min(a) > max(b)
 
 
-def span(values: list[float], percent: bool = False, places: int | None = None) -> str:
-    """The lowest and highest seed; ``percent``: a share, in percent; ``places`` decimals (by
-    default none for a percentage, three otherwise)."""
-    places = (0 if percent else 3) if places is None else places
-    shown = [f"{100 * v:.{places}f}%" if percent else f"{v:.{places}f}" for v in (min(values), max(values))]
-    return shown[0] if shown[0] == shown[1] else f"{shown[0]} to {shown[1]}"
 
 
 def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool = False,
@@ -349,8 +329,6 @@ def _cell(text: str) -> str:
 def _steps(target: Target, folder: Path, manifest: dict[str, str]) -> str:
     """The steps a run, as the MANIFEST gives them, or where a target takes the env's default
     budget (Table 3's; a corridor maze's rule), as its runs share it (``run_settings``)."""
-    from novelty_pursuit.report.report import run_settings
-
     if target.steps is not None:
         return f"{int(manifest['steps']):,}" if manifest["steps"].isdigit() else manifest["steps"]
     steps = run_settings(folder).get("steps")
