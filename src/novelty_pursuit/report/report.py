@@ -303,7 +303,9 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
         else:
             line += [f"{_number(r, 'seeds_succeeded'):.0%}", f"{_number(r, 'seeds_succeeded_at_end'):.0%}"]
         table.append(line)
+    env = _env(settings)
     if figure == "figure3":
+        key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env_title(env)} (pi_e evaluated)"
         # pi_e's return ties every row on Empty Room at our budget; pi_g's own share of the goals
         # it reached is what Figure 3's rewards change first, so it stands beside the return.
         shares = goal_shares(folder)
@@ -311,9 +313,6 @@ def _final_returns_section(folder: Path, settings: dict, csv_name: str, figure: 
             table[0].append("pi_g's goals reached, per seed")
             for line, r in zip(table[1:], rows):
                 line.append(span(shares[r["label"]], percent=True, places=1) if r["label"] in shares else "—")
-    env = _env(settings)
-    if figure == "figure3":
-        key, title = "figure3", f"Figure 3: pi_g's goal rewards on {env_title(env)} (pi_e evaluated)"
     else:
         key, title = f"figure4:{env}", f"Figure 4: {env_title(env)}"
     notes = [f"final evaluation: {rows[0].get('final_episodes', '?')} episodes per seed"

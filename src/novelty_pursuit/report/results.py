@@ -146,8 +146,6 @@ def above(a: list[float], b: list[float]) -> bool:
     return bool(a) and bool(b) and min(a) > max(b)
 
 
-
-
 def order(values: dict[str, list[float]], chain: tuple[str, ...], percent: bool = False,
           places: int | None = None) -> tuple[str, str]:
     """Whether ``chain[0]`` lies above ``chain[1]`` above ... on every seed: (verdict, numbers)."""
@@ -391,6 +389,16 @@ def walls_entropies(folder: Path, start: str = "fixed") -> dict[str, dict[str, l
     return found
 
 
+def _entropy_row(what: str, entropies: dict[str, list[float]], name: str) -> str:
+    """A headline row of an exploration target shown by its entropy: random's seeds in the
+    label, then the paper's row and ours."""
+    def seeds(row: str) -> str:
+        return span(entropies.get(row, [math.nan]))
+
+    return (f"| {what}: entropy of visited voxels (random {seeds('random')}) | {len(entropies.get(OURS, []))} "
+            f"| {seeds('novelty-pursuit')} | {seeds(OURS)} | — | `results/{name}` |")
+
+
 def headline_markdown(results: Path) -> str:
     """The README's table: per maze target, the paper's row and ours, from the folders."""
     from novelty_pursuit.grids.reproduce import PAPER_MAX_ENTROPY, PAPER_TABLE1
@@ -415,16 +423,11 @@ def headline_markdown(results: Path) -> str:
         folder = results / name
         if (folder / "MANIFEST").is_file():
             h = per_seed(folder / "table1.csv", "method")
-            lines.append(f"| {BY_NAME[name].what}: entropy of visited voxels (random {span(h.get('random', [math.nan]))}) "
-                         f"| {len(h.get(OURS, []))} | {span(h.get('novelty-pursuit', [math.nan]))} "
-                         f"| {span(h.get(OURS, [math.nan]))} | — | `results/{name}` |")
+            lines.append(_entropy_row(BY_NAME[name].what, h, name))
     folder = results / "explore-pointmaze"
     if (folder / "MANIFEST").is_file():
         for layout, h in walls_entropies(folder).items():
-            lines.append(f"| PointMaze's {layout} layout (fixed start): entropy of visited voxels (random "
-                         f"{span(h.get('random', [math.nan]))}) | {len(h.get(OURS, []))} "
-                         f"| {span(h.get('novelty-pursuit', [math.nan]))} | {span(h.get(OURS, [math.nan]))} | — "
-                         f"| `results/{folder.name}` |")
+            lines.append(_entropy_row(f"PointMaze's {layout} layout (fixed start)", h, folder.name))
     folder = results / "figure4-spheres"
     if (folder / "MANIFEST").is_file():
         for key, start in (("final_spheres", "FetchReach's start"), ("final_spheres_perturbed", "perturbed starts")):
